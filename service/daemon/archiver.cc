@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "io/file.h"
@@ -121,6 +123,52 @@ bool IsDataError(StatusCode c) {
          c == StatusCode::kInvalidArgument;
 }
 
+// "a%20b.bin" -> "a b.bin" (glTF URIs are percent-encoded).
+std::string PercentDecode(const std::string& s) {
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(uint8_t(s[i + 1])) && std::isxdigit(uint8_t(s[i + 2]))) {
+      out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+// The files a .gltf refers to (buffers and images outside the JSON), as
+// names in its folder: they are claimed, archived and moved with it, and
+// the input is complete only once they are all there. A URI into a
+// subfolder names that folder; data: URIs and absolute or parent paths add
+// nothing (the baker reports them if they are missing). Parsed once per
+// size and mtime of the file.
+std::vector<std::string> GltfResources(const std::string& path, uint64_t bytes, const std::string& signature) {
+  static std::map<std::string, std::pair<std::string, std::vector<std::string>>> cache;
+  auto it = cache.find(path);
+  if (it != cache.end() && it->second.first == signature) return it->second.second;
+  std::vector<std::string> parts;
+  auto text = bytes <= (64u << 20) ? ReadFileToString(path) : StatusOr<std::string>(BadInputError("too large"));
+  if (text.ok()) {
+    const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
+    for (const char* key : {"buffers", "images"}) {
+      if (!j.is_object() || !j.contains(key) || !j[key].is_array()) continue;
+      for (const auto& e : j[key]) {
+        if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
+        const std::string uri = PercentDecode(e["uri"].get<std::string>());
+        if (uri.empty() || uri.rfind("data:", 0) == 0 || uri[0] == '/' || uri.find("..") != std::string::npos ||
+            uri.find("://") != std::string::npos) {
+          continue;
+        }
+        const std::string top = uri.substr(0, uri.find('/'));
+        if (std::find(parts.begin(), parts.end(), top) == parts.end()) parts.push_back(top);
+      }
+    }
+  }
+  cache[path] = {signature, parts};
+  return parts;
+}
+
 }  // namespace
 
 std::vector<Input> ScanFolder(const std::string& dir) {
@@ -143,6 +191,12 @@ std::vector<Input> ScanFolder(const std::string& dir) {
     } else if (ext == ".glb" || ext == ".gltf") {
       in.kind = Input::kGltf;
       in.parts = {n};
+      if (ext == ".gltf") {
+        uint64_t bytes = 0;
+        std::string sig;
+        if (!Stat(JoinPath(dir, n), &bytes, &sig)) continue;
+        for (const std::string& r : GltfResources(JoinPath(dir, n), bytes, sig)) in.parts.push_back(r);
+      }
     } else if (ext == ".done" && has(base) && IsDirectory(JoinPath(dir, base))) {
       in.kind = Input::kObjFolder;
       in.parts = {n, base};

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "pipeline/mcw.h"
@@ -183,6 +184,40 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   EXPECT_EQ(test::ReadBytes(dir_ / "health.txt"), "ok\n");
   EXPECT_EQ(d.Stop(SIGTERM), 0);
   EXPECT_EQ(Lines(log_, " archived "), 2u);
+}
+
+// glTF inputs: a .glb alone, and a .gltf whose buffer lives in a separate
+// .bin (taken only once the .bin is there, and moved with it).
+TEST_F(Mcwd, ArchivesGlbAndGltfWithExternalBuffers) {
+  MCW_REQUIRE_DATA();
+  const std::string glb = test::ReadBytes(test::DataPath("gltf/Fox.glb"));
+  ASSERT_GT(glb.size(), 28u);
+  // GLB: 12-byte header, then chunks of (length, type, bytes): JSON, BIN.
+  auto u32 = [&](size_t o) { uint32_t v; std::memcpy(&v, glb.data() + o, 4); return v; };
+  const uint32_t json_len = u32(12);
+  nlohmann::json j = nlohmann::json::parse(glb.substr(20, json_len));
+  const size_t bin_at = 20 + json_len;
+  const std::string bin = glb.substr(bin_at + 8, u32(bin_at));
+  j["buffers"][0]["uri"] = "fox%20data.bin";  // percent-encoded, as glTF URIs are
+  Daemon d(Args(), log_);
+  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
+  test::WriteBytes(in_ + "/whole.glb", glb);
+  test::WriteBytes(in_ + "/split.gltf", j.dump());
+  // The .gltf waits for its buffer.
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/whole.mcw"); }, 60)) << test::ReadBytes(log_);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  EXPECT_FALSE(fs::exists(out_ + "/split.mcw")) << "taken before its buffer was there";
+  EXPECT_TRUE(fs::exists(in_ + "/split.gltf"));
+  test::WriteBytes(in_ + "/fox data.bin", bin);
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/split.mcw"); }, 60)) << test::ReadBytes(log_);
+  EXPECT_EQ(d.Stop(), 0);
+  EXPECT_TRUE(fs::exists(in_ + "/done/split.gltf"));
+  EXPECT_TRUE(fs::exists(in_ + "/done/fox data.bin")) << "the buffer moves with its .gltf";
+  EXPECT_FALSE(fs::exists(in_ + "/failed"));
+  auto a = ReadInfo(out_ + "/whole.mcw"), b = ReadInfo(out_ + "/split.mcw");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->vertices, b->vertices);
+  EXPECT_EQ(a->frames, b->frames);
 }
 
 TEST_F(Mcwd, KillNineAtAnyMomentLosesNothingAndArchivesOnce) {
