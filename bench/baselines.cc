@@ -2,7 +2,9 @@
 // the same sequences in the same harness (bench/README.md).
 //
 //   mcw_baselines SEQ.pc2 [--quick]
-// prints CSV: sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s
+// prints CSV: sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s,peak_rss_mib
+// (peak RSS of the process while the row ran, the whole input sequence and
+// its decoded copy in memory included; PCA's rows include the one SVD).
 //
 // Each baseline's distortion is measured on its real decoded output:
 //  - draco: every frame as a Draco mesh (libdraco), positions quantized to
@@ -34,6 +36,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/peak_rss.h"
 #include "io/file.h"
 #include "io/io.h"
 
@@ -68,8 +71,8 @@ double Kg(const Sequence& s, const std::vector<float>& dec) {
 
 void Row(const Sequence& s, const std::string& name, const char* coder, const std::string& setting, size_t bytes,
          double kg, double enc, double dec) {
-  std::printf("%s,%s,%s,%zu,%.4f,%.5f,%.4f,%.4f\n", name.c_str(), coder, setting.c_str(), bytes,
-              8.0 * bytes / (double(s.vertex_count) * s.frame_count), kg, enc, dec);
+  std::printf("%s,%s,%s,%zu,%.4f,%.5f,%.4f,%.4f,%.1f\n", name.c_str(), coder, setting.c_str(), bytes,
+              8.0 * bytes / (double(s.vertex_count) * s.frame_count), kg, enc, dec, mcw::bench::PeakRssMiB());
   std::fflush(stdout);
 }
 
@@ -122,6 +125,7 @@ void Draco(const Sequence& s, const std::string& name, bool quick) {
   const std::vector<int> speeds = quick ? std::vector<int>{0} : std::vector<int>{0, 5, 10};
   for (int speed : speeds) {
     for (int b : bits) {
+      mcw::bench::ResetPeakRss();
       draco::Encoder enc;
       enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, b);
       enc.SetAttributeQuantization(draco::GeometryAttribute::GENERIC, 0);
@@ -219,6 +223,7 @@ void Meshopt(const Sequence& s, const std::string& name, bool quick) {
   const std::vector<int> bits = quick ? std::vector<int>{12, 16} : std::vector<int>{10, 12, 14, 16};
   for (bool delta : {false, true}) {
     for (int b : bits) {
+      mcw::bench::ResetPeakRss();
       const double levels = double((1 << b) - 1);
       // 4 x uint16 per vertex: the vertex codec wants a multiple of 4 bytes.
       std::vector<uint16_t> q(size_t(F) * V * 4, 0), prev(size_t(V) * 4, 0), cur(size_t(V) * 4);
@@ -274,6 +279,7 @@ void Meshopt(const Sequence& s, const std::string& name, bool quick) {
 
 void Pca(const Sequence& s, const std::string& name, bool quick) {
   const uint32_t V = s.vertex_count, F = s.frame_count;
+  mcw::bench::ResetPeakRss();
   const double t0 = Now();
   Eigen::MatrixXd A(F, 3 * V);
   for (uint32_t f = 0; f < F; ++f)
@@ -342,7 +348,7 @@ int main(int argc, char** argv) {
   auto s = mcw::ReadAll(**r);
   if (!s.ok()) return 65;
   const std::string name = mcw::BaseName(mcw::StripExtension(argv[1]));
-  std::printf("sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s\n");
+  std::printf("sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s,peak_rss_mib\n");
   if (only.empty() || only == "draco") Draco(*s, name, quick);
   if (only.empty() || only == "meshopt") Meshopt(*s, name, quick);
   if (only.empty() || only == "pca") Pca(*s, name, quick);

@@ -2,7 +2,9 @@
 //
 //   mcw_bench speed SEQ.pc2 [--threads 1,2] [--repeats 5] [--kg 0.5] [--backend highway]
 //       encode and decode throughput (vertex-frames/s, median of the
-//       repeats), from and to memory so that disks do not count
+//       repeats), from and to memory so that disks do not count, and the
+//       peak RSS of the process during each (the input sequence and the
+//       output buffer in memory included)
 //   mcw_bench memory SEQ.pc2 [--lengths 1,4,8]
 //       peak RSS of an encode of the sequence played forward and back to
 //       k times its length (each in a fresh child process)
@@ -18,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/peak_rss.h"
 #include "io/io.h"
 #include "pipeline/mcw.h"
 
@@ -83,9 +86,12 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
   if (!seq.ok()) return 65;
   auto mem = MakeMemoryReader(*seq, path);
   const double vf = double(seq->vertex_count) * seq->frame_count;
-  std::printf("sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_s,bytes,bpvf,kg\n");
+  std::printf(
+      "sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_s,bytes,bpvf,kg,"
+      "encode_peak_rss_mib,decode_peak_rss_mib\n");
   for (int t : threads) {
     std::vector<double> enc_s, dec_s;
+    double enc_rss = 0, dec_rss = 0;
     std::vector<uint8_t> bytes;
     EncodeStats st;
     for (int r = 0; r < repeats; ++r) {
@@ -93,9 +99,13 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
       o.target_value = kg;
       o.threads = t;
       o.backend = backend;
+      bytes.clear();
+      bytes.shrink_to_fit();
+      bench::ResetPeakRss();
       const double t0 = Now();
       auto b = EncodeToMemory(*mem, o, &st);
       enc_s.push_back(Now() - t0);
+      enc_rss = std::max(enc_rss, bench::PeakRssMiB());
       if (!b.ok()) {
         std::fprintf(stderr, "%s\n", b.status().ToString().c_str());
         return 70;
@@ -104,17 +114,22 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
       DecodeOptions d;
       d.threads = t;
       d.backend = backend;
+      bench::ResetPeakRss();
       std::vector<float> out(size_t(seq->vertex_count) * 3 * seq->frame_count);
       const double t1 = Now();
-      auto dec = OpenMcwBytes(bytes, d);
-      if (!dec.ok() || !(*dec)->ReadFrames(0, seq->frame_count, out.data()).ok()) return 70;
-      dec_s.push_back(Now() - t1);
+      {
+        auto dec = OpenMcwBytes(bytes, d);
+        if (!dec.ok() || !(*dec)->ReadFrames(0, seq->frame_count, out.data()).ok()) return 70;
+        dec_s.push_back(Now() - t1);
+      }
+      dec_rss = std::max(dec_rss, bench::PeakRssMiB());
     }
     const double e = Median(enc_s), d = Median(dec_s);
     // MB/s of raw float32 frames.
     const double mb = vf * 12 / 1e6;
-    std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f\n", path.c_str(), kernels::BackendName(backend), t,
-                vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d, bytes.size(), st.bpvf_total, st.kg_percent);
+    std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
+                kernels::BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d, bytes.size(),
+                st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
     std::fflush(stdout);
   }
   return 0;

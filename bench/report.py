@@ -197,12 +197,15 @@ def main():
         w("## Speed\n")
         w(f"mcw at `--kg 0.5`, default settings, from and to memory (disks do not count), median of the repeats, on "
           f"`{os.path.basename(speed[0]['sequence'])}`. Targets: encode at least 10 M and decode at least 25 M "
-          "vertex-frames/s with 2 threads; 2 threads at least 1.6x faster than 1.\n")
-        w("| backend | threads | encode M vertex-frames/s | decode M vertex-frames/s | encode MB/s | decode MB/s | bpvf |")
-        w("|---|---|---|---|---|---|---|")
+          "vertex-frames/s with 2 threads; 2 threads at least 1.6x faster than 1. Peak RSS: of the process during "
+          "the encode or decode, the whole input sequence (and the decoded frames) held in memory included.\n")
+        w("| backend | threads | encode M vertex-frames/s | decode M vertex-frames/s | encode MB/s | decode MB/s | bpvf "
+          "| encode peak RSS MiB | decode peak RSS MiB |")
+        w("|---|---|---|---|---|---|---|---|---|")
         for r in speed:
             w(f"| {r['backend']} | {r['threads']} | {float(r['encode_mvfps']):.2f} | {float(r['decode_mvfps']):.2f} | "
-              f"{float(r['encode_mbps']):.1f} | {float(r['decode_mbps']):.1f} | {float(r['bpvf']):.3f} |")
+              f"{float(r['encode_mbps']):.1f} | {float(r['decode_mbps']):.1f} | {float(r['bpvf']):.3f} | "
+              f"{r.get('encode_peak_rss_mib', '')} | {r.get('decode_peak_rss_mib', '')} |")
         seq = os.path.basename(speed[0]["sequence"]).rsplit(".", 1)[0]
         base = [r for r in rd if r["sequence"] == seq and not r["coder"].startswith("mcw")]
         if base:
@@ -212,13 +215,15 @@ def main():
                     vf = 8 * float(r["bytes"]) / float(r["bpvf"])
                     break
             if vf:
-                w("\nBaselines on the same sequence (one thread, one run; vertex-frames/s):\n")
-                w("| coder | setting | encode M vertex-frames/s | decode M vertex-frames/s | bpvf | KG % |")
-                w("|---|---|---|---|---|---|")
+                w("\nBaselines on the same sequence (one thread, one run; vertex-frames/s; peak RSS of the process "
+                  "for the row, the input and all decoded frames in memory included, PCA's with its SVD):\n")
+                w("| coder | setting | encode M vertex-frames/s | decode M vertex-frames/s | bpvf | KG % | peak RSS MiB |")
+                w("|---|---|---|---|---|---|---|")
                 for r in base:
                     e, d = float(r["encode_s"]), float(r["decode_s"])
                     w(f"| {r['coder']} | {r['setting']} | {vf / e / 1e6 if e > 0 else 0:.2f} | "
-                      f"{vf / d / 1e6 if d > 0 else 0:.2f} | {float(r['bpvf']):.2f} | {float(r['kg']):.3f} |")
+                      f"{vf / d / 1e6 if d > 0 else 0:.2f} | {float(r['bpvf']):.2f} | {float(r['kg']):.3f} | "
+                      f"{r.get('peak_rss_mib') or ''} |")
         w("")
     if memory:
         w("## Memory\n")
