@@ -463,6 +463,9 @@ class GltfReader final : public BasicReader {
       c.times.assign(tmp.begin(), tmp.end());
       for (size_t i = 1; i < n; ++i)
         if (!(c.times[i] >= c.times[i - 1])) return Bad("animation key times are not increasing");
+      // glTF key times are seconds from the clip's start: never negative.
+      if (!(c.times.front() >= 0) || !std::isfinite(c.times.back()))
+        return Bad("animation key times are negative or not finite");
       size_t m = 0;
       MCW_RETURN_IF_ERROR(ReadAccessor(s.output, -1, &tmp, &m));
       const int comps_in_type = ComponentCount(model_.accessors[s.output].type);

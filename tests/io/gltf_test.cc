@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "io/io.h"
 #include "tests/test_util.h"
@@ -181,6 +182,22 @@ TEST_F(SyntheticGltf, CubicSplineUsesTangentsScaledByTheKeyInterval) {
   EXPECT_FLOAT_EQ(s.frame(2)[0], 0.75f);
   EXPECT_FLOAT_EQ(s.frame(4)[0], 1.f);
   EXPECT_FLOAT_EQ(s.frame(0)[0], 0.f);
+}
+
+// Key times are seconds from the clip's start; all-negative ones once gave a
+// negative frame count cast to unsigned (found by the glTF fuzzer).
+TEST_F(SyntheticGltf, NegativeKeyTimesAreRejected) {
+  std::string bin = test::ReadBytes(dir_ / "buf.bin");
+  const float times[2] = {-11.f, -1.f};
+  std::memcpy(bin.data() + 72, times, sizeof times);
+  test::WriteBytes(dir_ / "buf.bin", bin);
+  OpenOptions o;
+  o.clip = "step";
+  auto r = OpenSequence(dir_ / "t.gltf", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kBadInput);
+  EXPECT_NE(r.status().message().find("negative"), std::string::npos) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("t.gltf"), std::string::npos) << r.status().ToString();
 }
 
 }  // namespace

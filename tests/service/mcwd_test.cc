@@ -152,8 +152,11 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   fs::copy_file(test::SamplePath("fox.obj"), in_ + "/bad.obj");
   test::WriteBytes(in_ + "/.hidden.pc2", "x");
   test::WriteBytes(in_ + "/notes.tmp", "x");
-  ASSERT_TRUE(WaitFor([&] { return Count(out_, ".mcw") == 2 && fs::exists(in_ + "/failed/bad.reason.json"); }, 30))
-      << test::ReadBytes(log_);
+  // The sources move to done/ just after their archives land in OUT.
+  ASSERT_TRUE(WaitFor([&] {
+    return Count(out_, ".mcw") == 2 && fs::exists(in_ + "/failed/bad.reason.json") && fs::exists(in_ + "/done/a.pc2") &&
+           fs::exists(in_ + "/done/frames");
+  }, 30)) << test::ReadBytes(log_);
   EXPECT_TRUE(fs::exists(out_ + "/a.json"));
   EXPECT_TRUE(fs::exists(out_ + "/frames.mcw"));
   EXPECT_TRUE(fs::exists(in_ + "/done/a.pc2"));
@@ -173,7 +176,6 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   ASSERT_TRUE(m.ok());
   EXPECT_LE(m->kg_percent, 1.0);
   // Metrics and health over HTTP.
-  const std::string metrics = test::ReadBytes("/dev/null");
   std::string body;
   ASSERT_EQ(std::system(("curl -s 127.0.0.1:19466/metrics > " + dir_ / "metrics.txt").c_str()), 0);
   body = test::ReadBytes(dir_ / "metrics.txt");
