@@ -24,6 +24,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <unordered_map>
 
@@ -133,6 +134,7 @@ class GltfReader final : public BasicReader {
     if (!(fps_ > 0) || fps_ > 10000) return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
     MCW_RETURN_IF_ERROR(Load(path));
     MCW_RETURN_IF_ERROR(PrepareScene());
+    max_frames_ = options.max_bake_frames;
     MCW_RETURN_IF_ERROR(PrepareClip(options.clip));
     info_.format = SourceFormat::kGltf;
     info_.frame_rate = fps_;
@@ -489,7 +491,12 @@ class GltfReader final : public BasicReader {
     (void)t0;
     t_start_ = 0;
     const double frames = std::floor(t1 * fps_ + 1e-9) + 1;
-    if (frames > 1e7) return Bad("animation too long to bake");
+    if (frames > max_frames_) {
+      char why[160];
+      std::snprintf(why, sizeof why, "animation too long to bake: %.0f frames at %g fps (the limit is %u)",
+                    std::min(frames, 1e18), fps_, max_frames_);
+      return Bad(why);
+    }
     frame_count_ = static_cast<uint32_t>(frames);
     return Status::Ok();
   }
@@ -679,6 +686,7 @@ class GltfReader final : public BasicReader {
 
   tinygltf::Model model_;
   double fps_ = 30;
+  uint32_t max_frames_ = 10'000'000;
   double t_start_ = 0;
   std::string clip_name_;
   std::vector<int> parent_;

@@ -86,6 +86,10 @@ struct OpenOptions {
   std::string clip;        // animation name; "" = the first
   double fps = 30;
   bool weld = false;       // merge vertices whose whole trajectory is bit-identical
+  // A clip longer than this is refused as bad input: its length comes from
+  // key times, so a file of a few bytes could otherwise ask for days of
+  // baking (the default is over 90 hours at 30 fps).
+  uint32_t max_bake_frames = 10'000'000;
 };
 
 // Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf.

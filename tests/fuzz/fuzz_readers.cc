@@ -17,6 +17,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   mcw::OpenOptions o;
   o.weld = size % 2 == 1;  // both glTF paths
+  // A clip's length comes from its key times: without a cap, a tiny input
+  // asks for hours of (linear, not hung) baking and trips the timeout.
+  o.max_bake_frames = 20000;
   auto r = mcw::OpenSequence(in.path(), o);
   if (!r.ok()) return 0;
   const uint64_t vf = uint64_t((*r)->vertex_count()) * (*r)->frame_count();

@@ -200,5 +200,30 @@ TEST_F(SyntheticGltf, NegativeKeyTimesAreRejected) {
   EXPECT_NE(r.status().message().find("t.gltf"), std::string::npos) << r.status().ToString();
 }
 
+// A clip's length comes from its key times: one absurdly late key must not
+// ask for days of baking.
+TEST_F(SyntheticGltf, ClipsLongerThanTheBakeLimitAreRejected) {
+  std::string bin = test::ReadBytes(dir_ / "buf.bin");
+  const float times[2] = {0.f, 1e7f};  // 4e7 frames at 4 fps
+  std::memcpy(bin.data() + 72, times, sizeof times);
+  test::WriteBytes(dir_ / "buf.bin", bin);
+  OpenOptions o;
+  o.clip = "step";
+  o.fps = 4;
+  auto r = OpenSequence(dir_ / "t.gltf", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kBadInput);
+  EXPECT_NE(r.status().message().find("too long"), std::string::npos) << r.status().ToString();
+  // The limit is an option: the fixture's own 5-frame clip passes at 5, not at 4.
+  bin = test::ReadBytes(dir_ / "buf.bin");
+  const float ok_times[2] = {0.f, 1.f};
+  std::memcpy(bin.data() + 72, ok_times, sizeof ok_times);
+  test::WriteBytes(dir_ / "buf.bin", bin);
+  o.max_bake_frames = 5;
+  EXPECT_TRUE(OpenSequence(dir_ / "t.gltf", o).ok());
+  o.max_bake_frames = 4;
+  EXPECT_FALSE(OpenSequence(dir_ / "t.gltf", o).ok());
+}
+
 }  // namespace
 }  // namespace mcw
