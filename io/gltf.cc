@@ -473,7 +473,7 @@ class GltfReader final : public BasicReader {
       const int comps_in_type = ComponentCount(model_.accessors[s.output].type);
       const size_t per_key = c.interp == Interp::kCubic ? 3 : 1;
       const size_t total = m * comps_in_type;
-      if (total % (n * per_key) != 0) return Bad("animation output size does not match its keys");
+      if (total == 0 || total % (n * per_key) != 0) return Bad("animation output size does not match its keys");
       c.comps = static_cast<int>(total / (n * per_key));
       const int want = c.path == Path::kRotation ? 4 : (c.path == Path::kWeights ? -1 : 3);
       if (want > 0 && c.comps != want) return Bad("animation output has the wrong size for " + ch.target_path);

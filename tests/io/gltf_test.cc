@@ -225,5 +225,21 @@ TEST_F(SyntheticGltf, ClipsLongerThanTheBakeLimitAreRejected) {
   EXPECT_FALSE(OpenSequence(dir_ / "t.gltf", o).ok());
 }
 
+// An animation output with no values (found by the glTF fuzzer: sampling it
+// indexed an empty array).
+TEST_F(SyntheticGltf, EmptyAnimationOutputIsRejected) {
+  std::string json = test::ReadBytes(dir_ / "t.gltf");
+  const std::string weights = R"("bufferView": 4, "componentType": 5126, "count": 2)";
+  const size_t at = json.find(weights);
+  ASSERT_NE(at, std::string::npos);
+  json.replace(at, weights.size(), R"("bufferView": 4, "componentType": 5126, "count": 0)");
+  test::WriteBytes(dir_ / "t.gltf", json);
+  OpenOptions o;
+  o.clip = "step";
+  auto r = OpenSequence(dir_ / "t.gltf", o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kBadInput) << r.status().ToString();
+}
+
 }  // namespace
 }  // namespace mcw
