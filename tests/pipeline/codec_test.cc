@@ -143,6 +143,51 @@ TEST(Codec, OneFrameLastGofRoundTripsForEveryTarget) {
   }
 }
 
+// When the key frames are most of what is coded (a one- or few-frame
+// sequence, --gof 4), their own error must leave room in the KG budget
+// (the round-trip fuzzer found a one-frame grid at KG 1.21 for 0.97).
+TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
+  // The fuzzer's case: a flat 6 x 6 grid of integer positions, one frame.
+  Sequence grid;
+  grid.vertex_count = 36;
+  grid.frame_count = 1;
+  grid.has_mesh = true;
+  grid.mesh.vertex_count = 36;
+  for (uint32_t y = 0; y + 1 < 6; ++y)
+    for (uint32_t x = 0; x + 1 < 6; ++x) {
+      const uint32_t a = y * 6 + x, t1[3] = {a, a + 1, a + 7}, t2[3] = {a, a + 7, a + 6};
+      grid.mesh.AddFace(t1, 3);
+      grid.mesh.AddFace(t2, 3);
+    }
+  for (uint32_t v = 0; v < 36; ++v) grid.positions.insert(grid.positions.end(), {float(v % 6), float(v / 6), float(v / 6)});
+  auto grid_reader = MakeMemoryReader(grid);
+  EncodeOptions g;
+  g.gof = 4;
+  g.scheme = kernels::Scheme::k20;
+  g.compensation = Compensation::kOff;
+  g.target_value = 0.97;
+  EXPECT_LE(MustEvaluate(*grid_reader, MustEncode(*grid_reader, g)).kg_percent, 0.97);
+
+  auto all = ReadAll(*Sample());
+  ASSERT_TRUE(all.ok());
+  for (uint32_t frames : {1u, 2u, 5u}) {
+    Sequence cut = *all;
+    cut.frame_count = frames;
+    cut.positions.resize(size_t(frames) * cut.vertex_count * 3);
+    auto reader = MakeMemoryReader(cut);
+    for (uint32_t gof : {4u, 0u})
+      for (kernels::Scheme scheme : {kernels::Scheme::k20, kernels::Scheme::k42})
+        for (double kg : {0.2, 1.0, 3.0}) {
+          EncodeOptions o;
+          o.gof = gof;
+          o.scheme = scheme;
+          o.target_value = kg;
+          EXPECT_LE(MustEvaluate(*reader, MustEncode(*reader, o)).kg_percent, kg)
+              << frames << " frames, GOF " << gof << ", scheme " << int(scheme) << ", KG " << kg;
+        }
+  }
+}
+
 TEST(Codec, EncodingTwiceGivesTheSameBytes) {
   auto in = Sample();
   EncodeOptions o;
