@@ -306,9 +306,20 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   std::vector<int32_t> rec(size_t(n) * lanes);
   ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
   const double E = budget.value;
-  // Correction unit (grid steps): per-coordinate rounding to unit/2 keeps a
-  // vertex within sqrt(3)/2 * unit * step <= 0.999 E.
-  const double unit_real = lossless ? 0 : 2.0 * 0.999 * E / (std::sqrt(3.0) * cfg.grid.step);
+  // Correction unit (grid steps): per-coordinate rounding to unit/2, plus the
+  // float32 rounding of the output (half an ulp of the largest coordinate:
+  // the grid can be finer than float far from the origin, as the round-trip
+  // fuzzer found), keeps a vertex within sqrt(3) * (unit/2 * step + ulp/2)
+  // <= 0.999 E.
+  double half_ulp = 0;
+  if (!lossless) {
+    double largest = 0;
+    for (size_t i = 0; i < size_t(n) * lanes; ++i) largest = std::max(largest, std::fabs(double(frames[i])));
+    int ex = 0;
+    std::frexp(largest + E, &ex);  // outputs lie within E of the frames, below 2^ex
+    half_ulp = std::ldexp(1.0, ex - 25);
+  }
+  const double unit_real = lossless ? 0 : 2.0 * (0.999 * E / std::sqrt(3.0) - half_ulp) / cfg.grid.step;
   std::vector<float> out(rec.size());
   if (lossless || unit_real < 1) {
     // Below float resolution a bound can only be kept by the exact floats.
@@ -349,7 +360,12 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
     e += d2;
     m = std::max(m, d2);
   }
-  if (!lossless && m > E * E) return InternalError("max-error corrections miss the bound");
+  if (!lossless && m > E * E) {
+    char why[200];
+    std::snprintf(why, sizeof why, "max-error corrections miss the bound: %.9g > %.9g (grid step %.9g)", std::sqrt(m),
+                  E, cfg.grid.step);
+    return InternalError(why);
+  }
   enc->error = e;
   enc->max_error2 = m;
   return Status::Ok();

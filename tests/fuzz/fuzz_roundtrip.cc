@@ -2,6 +2,7 @@
 // Asserts the target is met and that encoding is deterministic (twice, same
 // bytes) — for every target kind the bytes pick.
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -48,7 +49,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   o.compensation = static_cast<mcw::Compensation>(data[7] % 3);
   mcw::EncodeStats st;
   auto a = mcw::EncodeToMemory(*in, o, &st);
-  if (!a.ok()) std::abort();  // a valid sequence must encode
+  if (!a.ok()) {  // a valid sequence must encode
+    std::fprintf(stderr, "encode failed: %s\n", a.status().ToString().c_str());
+    std::abort();
+  }
   auto b = mcw::EncodeToMemory(*in, o);
   if (!b.ok() || *a != *b) std::abort();  // deterministic
   auto dec = mcw::OpenMcwBytes(*a);

@@ -121,5 +121,41 @@ TEST(MaxError, BelowFloatResolutionFallsBackToExactFloats) {
   EXPECT_EQ(st.max_error, 0);
 }
 
+// Far from the origin float32 is coarser than a small bound's grid: the
+// output's own float rounding must fit in the bound (found by the round-trip
+// fuzzer: 1.0039e-4 for a bound of 1e-4 at coordinates near 143).
+TEST(MaxError, BoundHoldsWhereFloatIsCoarserThanTheGrid) {
+  for (double offset : {140.0, 1000.0})
+    for (double E : {1e-4, 3e-4}) {
+      // Noise a few bounds wide, so that many vertices need corrections.
+      Sequence s = test::MakeWaveSequence(16, 20);
+      uint32_t h = 12345;
+      for (float& p : s.positions) {
+        h = h * 1664525u + 1013904223u;
+        p = static_cast<float>(p + offset + 20 * E * (double(h >> 8) / double(1 << 24) - 0.5));
+      }
+      auto in = MakeMemoryReader(s);
+      EncodeOptions o;
+      o.target = TargetKind::kMaxError;
+      o.target_value = E;
+      auto bytes = EncodeToMemory(*in, o);
+      ASSERT_TRUE(bytes.ok()) << offset << ", " << E << ": " << bytes.status().ToString();
+      auto dec = OpenMcwBytes(*bytes);
+      ASSERT_TRUE(dec.ok());
+      auto out = ReadAll(**dec);
+      ASSERT_TRUE(out.ok());
+      double worst = 0;
+      for (size_t i = 0; i < out->positions.size(); i += 3) {
+        double d2 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double d = double(out->positions[i + c]) - double(s.positions[i + c]);
+          d2 += d * d;
+        }
+        worst = std::max(worst, std::sqrt(d2));
+      }
+      EXPECT_LE(worst, E) << "offset " << offset;
+    }
+}
+
 }  // namespace
 }  // namespace mcw
