@@ -110,6 +110,14 @@ TEST(Codec, BpvfTargetIsHitWithinFivePercent) {
   }
 }
 
+// The first `frames` frames of a sequence.
+Sequence FirstFrames(const Sequence& s, uint32_t frames) {
+  Sequence cut = s;
+  cut.frame_count = frames;
+  cut.positions.resize(size_t(frames) * cut.vertex_count * 3);
+  return cut;
+}
+
 // A last GOF of a single frame has no subbands at all, only its key frame
 // (found by the round-trip fuzzer): every target must round-trip it.
 TEST(Codec, OneFrameLastGofRoundTripsForEveryTarget) {
@@ -117,9 +125,7 @@ TEST(Codec, OneFrameLastGofRoundTripsForEveryTarget) {
   auto all = ReadAll(*in);
   ASSERT_TRUE(all.ok());
   for (uint32_t frames : {17u, 33u, 65u}) {
-    Sequence cut = *all;
-    cut.frame_count = frames;
-    cut.positions.resize(size_t(frames) * cut.vertex_count * 3);
+    Sequence cut = FirstFrames(*all, frames);
     auto reader = MakeMemoryReader(cut);
     for (TargetKind t : {TargetKind::kKg, TargetKind::kBpvf, TargetKind::kMaxError, TargetKind::kLossless}) {
       EncodeOptions o;
@@ -171,9 +177,7 @@ TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
   auto all = ReadAll(*Sample());
   ASSERT_TRUE(all.ok());
   for (uint32_t frames : {1u, 2u, 5u}) {
-    Sequence cut = *all;
-    cut.frame_count = frames;
-    cut.positions.resize(size_t(frames) * cut.vertex_count * 3);
+    Sequence cut = FirstFrames(*all, frames);
     auto reader = MakeMemoryReader(cut);
     for (uint32_t gof : {4u, 0u})
       for (kernels::Scheme scheme : {kernels::Scheme::k20, kernels::Scheme::k42})

@@ -19,6 +19,20 @@ std::unique_ptr<FrameReader> Open(const std::string& path) {
   return r.ok() ? std::move(*r) : nullptr;
 }
 
+// Largest distance of a decoded vertex from its original.
+double WorstVertexError(const Sequence& original, const Sequence& decoded) {
+  double worst = 0;
+  for (size_t i = 0; i + 2 < decoded.positions.size(); i += 3) {
+    double d2 = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(decoded.positions[i + c]) - double(original.positions[i + c]);
+      d2 += d * d;
+    }
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
+
 void ExpectLosslessRoundTrip(FrameReader& in, const std::string& name) {
   EncodeOptions o;
   o.target = TargetKind::kLossless;
@@ -58,15 +72,7 @@ void ExpectMaxErrorHolds(FrameReader& in, double relative, const std::string& na
   ASSERT_TRUE(dec.ok());
   auto out = ReadAll(**dec);
   ASSERT_TRUE(out.ok());
-  double worst = 0;
-  for (size_t i = 0; i < out->positions.size(); i += 3) {
-    double d2 = 0;
-    for (int c = 0; c < 3; ++c) {
-      const double d = double(out->positions[i + c]) - double(seq->positions[i + c]);
-      d2 += d * d;
-    }
-    worst = std::max(worst, std::sqrt(d2));
-  }
+  const double worst = WorstVertexError(*seq, *out);
   EXPECT_LE(worst, E) << name << " at " << relative << " of the diagonal";
   EXPECT_NEAR(worst, st.max_error, 1e-9 * diag) << "the encoder reports the true maximum";
   EXPECT_GT(worst, 0.3 * E) << name << ": far under the bound wastes bits";
@@ -144,16 +150,7 @@ TEST(MaxError, BoundHoldsWhereFloatIsCoarserThanTheGrid) {
       ASSERT_TRUE(dec.ok());
       auto out = ReadAll(**dec);
       ASSERT_TRUE(out.ok());
-      double worst = 0;
-      for (size_t i = 0; i < out->positions.size(); i += 3) {
-        double d2 = 0;
-        for (int c = 0; c < 3; ++c) {
-          const double d = double(out->positions[i + c]) - double(s.positions[i + c]);
-          d2 += d * d;
-        }
-        worst = std::max(worst, std::sqrt(d2));
-      }
-      EXPECT_LE(worst, E) << "offset " << offset;
+      EXPECT_LE(WorstVertexError(s, *out), E) << "offset " << offset;
     }
 }
 
