@@ -12,6 +12,7 @@
 #include <cstring>
 #include <ctime>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -144,7 +145,10 @@ std::string PercentDecode(const std::string& s) {
 // nothing (the baker reports them if they are missing). Parsed once per
 // size and mtime of the file.
 std::vector<std::string> GltfResources(const std::string& path, uint64_t bytes, const std::string& signature) {
+  static std::mutex mu;
   static std::map<std::string, std::pair<std::string, std::vector<std::string>>> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  if (cache.size() > 4096) cache.clear();  // a long-running daemon sees many names come and go
   auto it = cache.find(path);
   if (it != cache.end() && it->second.first == signature) return it->second.second;
   std::vector<std::string> parts;
