@@ -292,6 +292,15 @@ EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t s
   return key;
 }
 
+double KeyFrameError(const CodecConfig& cfg, const EncodedKey& key, const float* frame) {
+  double e = 0;
+  for (size_t i = 0; i < key.decoded.size(); ++i) {
+    const double d = double(cfg.grid.ToFloat(key.decoded[i], int(i % 3))) - double(frame[i]);
+    e += d * d;
+  }
+  return e;
+}
+
 // The correction layer of a GOF: float residuals for --lossless, or the
 // corrections that bring every vertex within the --max-error bound. Updates
 // the GOF's measured error to what the decoder will output.
@@ -509,11 +518,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   }
 
   // Error of the key frame alone: fixed before the allocation starts.
-  double key_error = 0;
-  for (size_t i = 0; i < lanes; ++i) {
-    const double d = double(cfg.grid.ToFloat(key.decoded[i], int(i % 3))) - double(frames[i]);
-    key_error += d * d;
-  }
+  const double key_error = KeyFrameError(cfg, key, frames);
 
   // Measured rate-distortion curve of every subband, in parallel.
   std::vector<SubbandRd> rd(S);

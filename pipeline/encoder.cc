@@ -256,8 +256,10 @@ struct GofOutput {
   uint32_t clusters = 0;
 };
 
-// The key frames of a --kg target. The planned step (KeyFrameStep) suits
-// long GOFs, where a key frame's error is a small part of the frames it
+// A key frame at the planned step (KeyFrameStep), or for a --kg target at
+// the step described below; n: the frames of the GOF it opens.
+//
+// For a --kg target: the planned step suits long GOFs, where a key frame's error is a small part of the frames it
 // reaches; in a short GOF (a short sequence, a one-frame last GOF, --gof 4)
 // the key frame's own error can exceed the GOF's whole budget, which no
 // detail allocation repairs (the round-trip fuzzer found a one-frame sequence
@@ -271,10 +273,10 @@ struct GofOutput {
 // key frame codes it the same way.
 constexpr double kKeyShare = 0.25;
 
-EncodedKey EncodeKgKeyFrame(const FilePlan& plan, const float* frame, uint32_t n) {
+EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options, const float* frame, uint32_t n) {
   const CodecContext& ctx = *plan.ctx;
   const CodecConfig& cfg = ctx.config;
-  const size_t lanes = cfg.lanes();
+  if (options.target != TargetKind::kKg) return EncodeKeyFrame(ctx, frame, plan.key_step);
   const double aim = plan.kg_aim / 100;
   const double allowed =
       kKeyShare * aim * aim * n * KgDenominator(frame, 1, cfg.vertices) / KeyFrameWeight(n, cfg.levels, cfg.scheme);
@@ -282,16 +284,12 @@ EncodedKey EncodeKgKeyFrame(const FilePlan& plan, const float* frame, uint32_t n
   for (;;) {
     EncodedKey key = EncodeKeyFrame(ctx, frame, step);
     if (step == 1) return key;
-    double e = 0;
-    for (size_t i = 0; i < lanes; ++i) {
-      const double d = double(cfg.grid.ToFloat(key.decoded[i], int(i % 3))) - frame[i];
-      e += d * d;
-    }
+    const double e = KeyFrameError(cfg, key, frame);
     if (e <= allowed) return key;
     // The squared error goes with step^2: jump near the step that fits, at
     // least one finer.
     const double fit = std::floor(step * std::sqrt(allowed / e));
-    step = std::max<int32_t>(1, std::min<int32_t>(step - 1, static_cast<int32_t>(std::max(1.0, fit))));
+    step = std::min<int32_t>(step - 1, static_cast<int32_t>(std::max(1.0, fit)));
   }
 }
 
@@ -305,14 +303,9 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   const size_t lanes = cfg.lanes();
   const uint32_t n = cfg.gof_frames(g), V = cfg.vertices;
   const bool has_next = g + 1 < cfg.gof_count();
-  EncodedKey key, next;
-  if (options.target == TargetKind::kKg) {
-    key = EncodeKgKeyFrame(plan, frames.data(), n);
-    if (has_next) next = EncodeKgKeyFrame(plan, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
-  } else {
-    key = EncodeKeyFrame(ctx, frames.data(), plan.key_step);
-    if (has_next) next = EncodeKeyFrame(ctx, &frames[size_t(n) * lanes], plan.key_step);
-  }
+  EncodedKey key = EncodePlannedKeyFrame(plan, options, frames.data(), n);
+  EncodedKey next;
+  if (has_next) next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
   GofBudget budget;
   budget.rms_hint = plan.key_rms;
   if (options.target == TargetKind::kKg) {

@@ -85,6 +85,8 @@ struct EncodedKey {
   std::vector<int32_t> decoded;  // lanes grid ints
 };
 EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step);
+// Squared error (input units^2) of a decoded key frame against the frame.
+double KeyFrameError(const CodecConfig& cfg, const EncodedKey& key, const float* frame);
 
 // Per-GOF target handed to the encoder.
 struct GofBudget {
