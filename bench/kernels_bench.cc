@@ -1,7 +1,7 @@
 // Kernel throughput per backend, beside memcpy of the same buffers.
 //
 // Sizes are those of a real GOF: 64 frames of 10000 vertices (samba) as int32
-// xyz, 7.7 MB. "lift" is one forward lifting level (predict + update) over the
+// xyz, 7.7 MB, in an aligned buffer as the codec allocates it. "lift" is one forward lifting level (predict + update) over the
 // whole GOF, the level that touches every frame; bytes/s counts the GOF
 // buffer once, items/s counts vertex-frames. For OpenCL two figures: the whole
 // call (host buffers wrapped, kernels, results mapped back: "with
@@ -55,6 +55,9 @@ void BM_Memcpy(benchmark::State& state) {
 }
 BENCHMARK(BM_Memcpy)->UseRealTime();
 
+// range(2): vertices. 10000 (samba's size class) makes every frame start on
+// a cache line in the codec's aligned GOF buffer (12 V is a multiple of 64);
+// 10001 puts the frames at every alignment, the general case.
 void BM_Lift(benchmark::State& state) {
   const Kernels* k = Backend(int(state.range(0)));
   if (!k) {
@@ -62,8 +65,11 @@ void BM_Lift(benchmark::State& state) {
     return;
   }
   const Scheme scheme = static_cast<Scheme>(state.range(1));
-  std::vector<int32_t> data = Gof(), boundary(kLanes, 7);
-  LiftArgs a{scheme, data.data(), kLanes, kFrames, 1, boundary.data(), true};
+  const size_t lanes = 3 * size_t(state.range(2));
+  AlignedVector<int32_t> data(kFrames * lanes);
+  for (size_t i = 0; i < data.size(); ++i) data[i] = Gof()[i % Gof().size()];
+  std::vector<int32_t> boundary(lanes, 7);
+  LiftArgs a{scheme, data.data(), lanes, kFrames, 1, boundary.data(), true};
   const double cl0 = state.range(0) == 2 ? opencl::KernelSeconds() : 0;
   for (auto _ : state) {
     k->lift_forward(a);
@@ -74,11 +80,11 @@ void BM_Lift(benchmark::State& state) {
     const double kernel = opencl::KernelSeconds() - cl0;
     state.counters["kernel_GBps"] = benchmark::Counter(double(state.iterations()) * data.size() * 4 / kernel / 1e9);
   }
-  SetRates(state, data.size() * 4, kFrames * kVertices);
+  SetRates(state, data.size() * 4, kFrames * lanes / 3);
 }
 BENCHMARK(BM_Lift)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}})
-    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10000, 10001}})
+    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)", "vertices"})
     ->UseRealTime();
 
 void BM_Quantize(benchmark::State& state) {

@@ -109,12 +109,17 @@ def read_kernels(results):
         return []
     with open(path) as f:
         runs = json.load(f).get("benchmarks", [])
+    # With --benchmark_repetitions the aggregates are there: keep the medians
+    # (this machine is shared and noisy), named like single runs.
+    if any(b.get("aggregate_name") == "median" for b in runs):
+        runs = [dict(b, name=b["name"].removesuffix("_median")) for b in runs if b.get("aggregate_name") == "median"]
     rows = []
     for b in runs:
         if b.get("error_occurred"):
             continue
         rows.append({"name": b["name"], "bytes_per_second": b.get("bytes_per_second", 0),
                      "items_per_second": b.get("items_per_second", 0), "kernel_GBps": b.get("kernel_GBps", "")})
+    rows.sort(key=lambda r: r["name"])  # random interleaving shuffles the order of runs
     with open(os.path.join(results, "kernels.csv"), "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=["name", "bytes_per_second", "items_per_second", "kernel_GBps"])
         wr.writeheader()
@@ -237,10 +242,13 @@ def main():
         w(f"\nGrowth from 1x to {memory[-1]['length_x']}x: {100 * (float(memory[-1]['peak_rss_mib']) / base - 1):+.1f} %.\n")
     if kernels:
         w("## Kernels\n")
-        w("Google Benchmark of each kernel per backend on a GOF-sized buffer (64 frames x 10000 vertices, int32 xyz); "
-          "`lift` is one forward lifting level over the whole GOF. OpenCL (PoCL on this CPU): the whole call (host "
-          "buffers wrapped, kernels run, results mapped back) and, in parentheses, the kernels alone from profiling "
-          "events. Targets: Highway lifting at least 50% of memcpy and 4x scalar; OpenCL within 3x of Highway.\n")
+        w("Google Benchmark of each kernel per backend on a GOF-sized buffer (64 frames x 10000 vertices, int32 xyz, "
+          "in a 64-byte aligned buffer as the codec allocates it), median of 5 runs in random order; `lift` is one "
+          "forward lifting level over the whole GOF. `vertices:10000` puts every frame on a cache line (12 V a "
+          "multiple of 64); `vertices:10001` puts the frames at every alignment, as on every real sequence here. "
+          "OpenCL (PoCL on this CPU): the whole call (host buffers wrapped, kernel run, results mapped back) and, in "
+          "parentheses, the kernel alone from profiling events. Targets: Highway lifting at least 50% of memcpy and "
+          "4x scalar; OpenCL within 3x of Highway.\n")
         w("| benchmark | GB/s | M items/s |")
         w("|---|---|---|")
         for r in kernels:

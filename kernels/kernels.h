@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,29 @@ struct Kernels {
   // that failed may have left its outputs unwritten.
   std::string (*take_error)();
 };
+
+// Buffers the lifting runs over should start on a cache line (kAlignment
+// bytes): a SIMD load or store that straddles two lines costs about twice one
+// that does not, and glibc hands large blocks out 16 bytes past a page start.
+// With 12 V a multiple of 64 (V a multiple of 16) every frame is then aligned.
+constexpr size_t kAlignment = 128;
+template <typename T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <typename U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}
+  T* allocate(size_t count) {
+    return static_cast<T*>(::operator new(count * sizeof(T), std::align_val_t(kAlignment)));
+  }
+  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(kAlignment)); }
+  template <typename U>
+  bool operator==(const AlignedAllocator<U>&) const {
+    return true;
+  }
+};
+template <typename T>
+using AlignedVector = std::vector<T, AlignedAllocator<T>>;
 
 // lane_index for apply_displacement from per-vertex cluster labels.
 std::vector<int32_t> LaneIndex(const uint32_t* label, size_t V);

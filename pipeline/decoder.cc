@@ -106,7 +106,7 @@ class McwReader final : public FrameReader {
   // correction layer (or the plain grid) to floats.
   Status Finish(uint32_t g, const ParsedGof& cur, const std::vector<int32_t>& next_key, std::vector<float>* frames) const {
     const CodecConfig& cfg = c_.header.config;
-    thread_local std::vector<int32_t> rec;
+    thread_local kernels::AlignedVector<int32_t> rec;
     rec.resize(size_t(cur.data.n) * cfg.lanes());
     ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
     frames->resize(rec.size());

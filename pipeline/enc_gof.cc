@@ -58,13 +58,13 @@ struct Variant {
   uint32_t clusters = 1;
   int32_t disp_step = 1;
   std::vector<int32_t> disp;
-  std::vector<int32_t> coeff;
+  kernels::AlignedVector<int32_t> coeff;
   std::vector<uint8_t> labels_bytes, disp_bytes;
   double refine_seconds = 0;
 };
 
 // X: the GOF's grid ints (n frames); B: the next key frame's grid ints (or empty).
-Variant PrepareVariant(const CodecContext& ctx, const std::vector<int32_t>& X_in, const std::vector<int32_t>& B_in,
+Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int32_t>& X_in, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, bool compensate, int32_t disp_step,
                        const EncodeOptions& options) {
   const CodecConfig& cfg = ctx.config;
@@ -77,7 +77,7 @@ Variant PrepareVariant(const CodecContext& ctx, const std::vector<int32_t>& X_in
   Variant v;
   v.label.assign(V, 0);
   v.disp_step = disp_step;
-  std::vector<int32_t> X = X_in;
+  kernels::AlignedVector<int32_t> X = X_in;
   // Clustering from the first two frames (eq. 9-13).
   if (compensate) {
     std::vector<double> p0(lanes), p1(lanes);
@@ -312,7 +312,7 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   const uint32_t n = g.n;
   const bool lossless = cfg.target == TargetKind::kLossless;
   if (!lossless && budget.kind != GofBudget::kMaxError) return Status::Ok();
-  std::vector<int32_t> rec(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> rec(size_t(n) * lanes);
   ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
   const double E = budget.value;
   // Correction unit (grid steps): per-coordinate rounding to unit/2, plus the
@@ -415,7 +415,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   enc.key = std::move(key.bytes);
 
   // Grid ints of the GOF's frames and of the next key frame.
-  std::vector<int32_t> X(size_t(n) * lanes), B;
+  kernels::AlignedVector<int32_t> X(size_t(n) * lanes);
+  std::vector<int32_t> B;
   for (size_t i = 0; i < X.size(); ++i) X[i] = cfg.grid.ToInt(frames[i], int(i % 3));
   if (g.boundary) {
     B.resize(lanes);
@@ -464,7 +465,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   X = std::move(chosen.coeff);
   const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() + 10 +
                                   2 * g.layout.subbands.size());
-  const std::vector<int32_t>& C = X;
+  const kernels::AlignedVector<int32_t>& C = X;
 
   CoefficientCoder coder(ctx.topo, cfg.predictor, k);
   const std::vector<Subband>& subbands = g.layout.subbands;
@@ -491,7 +492,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   };
   // Squared error (input units^2) of the decoded GOF: exact, since both
   // lifting ends are the decoder's own key frames.
-  std::vector<int32_t> rec(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> rec(size_t(n) * lanes);
   auto measure = [&]() {
     ReconstructGof(ctx, g, g.boundary ? next_key->decoded.data() : nullptr, rec.data());
     double e = 0, m = 0;

@@ -3,8 +3,9 @@
 // the scalar reference's arithmetic on vectors: two's-complement wrapping
 // int32 lanes, arithmetic shifts, and for the few floating-point steps the
 // same operations in the same order (no fused multiply-add), so every target
-// gives the scalar reference's bits. Tails shorter than a vector go through
-// the scalar reference itself.
+// gives the scalar reference's bits. Pieces shorter than a vector (tails,
+// and the lifting's heads before an aligned row position) take the scalar
+// reference's arithmetic lane by lane.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "kernels/highway/kernels_hwy.cc"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -12,6 +13,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <vector>
 
 #include "kernels/highway/highway.h"
 #include "kernels/lifting_plan.h"
@@ -25,6 +27,30 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // ---------------------------------------------------------------- lifting
 
+// Lanes before `p` is aligned to a whole vector: a load or store that
+// straddles two cache lines costs about twice as much, and it is the written
+// row that is made aligned (it is read and written; the others only read).
+template <class D>
+size_t HeadToAlign(D d, const int32_t* p, size_t lanes) {
+  const size_t bytes = hn::Lanes(d) * sizeof(int32_t);
+  const size_t mis = reinterpret_cast<uintptr_t>(p) % bytes;
+  return std::min(lanes, mis == 0 ? 0 : (bytes - mis) / sizeof(int32_t));
+}
+
+// Scalar form of one predict lane (the heads and tails of PredictRow).
+template <bool k42>
+inline void PredictLane(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* e, size_t i,
+                        int sign) {
+  uint32_t p;
+  if constexpr (k42) {
+    const uint32_t s = 9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
+    p = uint32_t(static_cast<int32_t>(s) >> 4);
+  } else {
+    p = uint32_t(static_cast<int32_t>(uint32_t(a[i]) + uint32_t(b[i]) + 1u) >> 1);
+  }
+  d[i] = static_cast<int32_t>(sign > 0 ? uint32_t(d[i]) - p : uint32_t(d[i]) + p);
+}
+
 // d -= P (sign > 0) or d += P over `lanes` values.
 template <bool k42>
 void PredictRow(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* e, size_t lanes,
@@ -32,6 +58,7 @@ void PredictRow(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c
   const hn::ScalableTag<int32_t> di;
   const size_t N = hn::Lanes(di);
   size_t i = 0;
+  for (const size_t head = HeadToAlign(di, d, lanes); i < head; ++i) PredictLane<k42>(d, a, b, c, e, i, sign);
   for (; i + N <= lanes; i += N) {
     auto s = hn::Add(hn::LoadU(di, a + i), hn::LoadU(di, b + i));
     hn::Vec<decltype(di)> p;
@@ -43,66 +70,88 @@ void PredictRow(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c
     } else {
       p = hn::ShiftRight<1>(hn::Add(s, hn::Set(di, 1)));
     }
-    const auto v = hn::LoadU(di, d + i);
-    hn::StoreU(sign > 0 ? hn::Sub(v, p) : hn::Add(v, p), di, d + i);
+    const auto v = hn::Load(di, d + i);
+    hn::Store(sign > 0 ? hn::Sub(v, p) : hn::Add(v, p), di, d + i);
   }
-  for (; i < lanes; ++i) {
-    uint32_t p;
-    if constexpr (k42) {
-      const uint32_t s = 9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
-      p = uint32_t(static_cast<int32_t>(s) >> 4);
-    } else {
-      p = uint32_t(static_cast<int32_t>(uint32_t(a[i]) + uint32_t(b[i]) + 1u) >> 1);
-    }
-    d[i] = static_cast<int32_t>(sign > 0 ? uint32_t(d[i]) - p : uint32_t(d[i]) + p);
-  }
+  for (; i < lanes; ++i) PredictLane<k42>(d, a, b, c, e, i, sign);
+}
+
+inline void UpdateLane(int32_t* s, const int32_t* dl, const int32_t* dr, size_t i, int sign) {
+  const uint32_t u = uint32_t(static_cast<int32_t>(uint32_t(dl[i]) + uint32_t(dr[i]) + 2u) >> 2);
+  s[i] = static_cast<int32_t>(sign > 0 ? uint32_t(s[i]) + u : uint32_t(s[i]) - u);
 }
 
 void UpdateRow(int32_t* s, const int32_t* dl, const int32_t* dr, size_t lanes, int sign) {
   const hn::ScalableTag<int32_t> di;
   const size_t N = hn::Lanes(di);
   size_t i = 0;
+  for (const size_t head = HeadToAlign(di, s, lanes); i < head; ++i) UpdateLane(s, dl, dr, i, sign);
   for (; i + N <= lanes; i += N) {
     const auto u = hn::ShiftRight<2>(hn::Add(hn::Add(hn::LoadU(di, dl + i), hn::LoadU(di, dr + i)), hn::Set(di, 2)));
-    const auto v = hn::LoadU(di, s + i);
-    hn::StoreU(sign > 0 ? hn::Add(v, u) : hn::Sub(v, u), di, s + i);
+    const auto v = hn::Load(di, s + i);
+    hn::Store(sign > 0 ? hn::Add(v, u) : hn::Sub(v, u), di, s + i);
   }
-  for (; i < lanes; ++i) {
-    const uint32_t u = uint32_t(static_cast<int32_t>(uint32_t(dl[i]) + uint32_t(dr[i]) + 2u) >> 2);
-    s[i] = static_cast<int32_t>(sign > 0 ? uint32_t(s[i]) + u : uint32_t(s[i]) - u);
-  }
+  for (; i < lanes; ++i) UpdateLane(s, dl, dr, i, sign);
 }
+
+// A level as passes over rows: every predict, then every update (the
+// inverse in reverse), block by block across the lanes so that a block's
+// rows are still in cache for the second pass (lanes are independent, so
+// the order gives the same bits). The rows each step reads are worked out
+// once per level: the mirror index costs a division, too many to repeat per
+// block. Measured on a 64-frame GOF of 10000 vertices, the time is set by
+// loads more than by cache misses (the block size hardly matters); what does
+// matter is alignment (see HeadToAlign and kernels::AlignedVector).
+constexpr size_t kLiftBlock = 1024;
 
 void Lift(const LiftArgs& a, bool forward) {
   if (a.n < 2) return;
   const LevelPlan plan(a.n, a.boundary != nullptr);
-  auto sample = [&](size_t j) { return a.base + j * a.step * a.lanes; };
-  auto at = [&](size_t index) -> const int32_t* { return index == plan.n ? a.boundary : sample(index); };
-  auto predict = [&](int sign) {
-    for (size_t k = 0; k < plan.h; ++k) {
-      int32_t* d = sample(plan.Odd(k));
-      const int32_t* e0 = at(plan.Even(k));
-      const int32_t* e1 = at(plan.Even(k + 1));
-      if (a.scheme == Scheme::k42) {
-        PredictRow<true>(d, e0, e1, at(plan.Even(static_cast<ptrdiff_t>(k) - 1)), at(plan.Even(k + 2)), a.lanes, sign);
-      } else {
-        PredictRow<false>(d, e0, e1, nullptr, nullptr, a.lanes, sign);
-      }
-    }
+  const size_t stride = a.step * a.lanes;
+  auto row = [&](size_t index) -> const int32_t* { return index == plan.n ? a.boundary : a.base + index * stride; };
+  const bool k42 = a.scheme == Scheme::k42;
+  struct PredictRows {
+    int32_t* d;
+    const int32_t *a, *b, *c, *e;
   };
-  auto update = [&](int sign) {
-    if (a.scheme == Scheme::k20 || plan.h == 0) return;
+  struct UpdateRows {
+    int32_t* s;
+    const int32_t *dl, *dr;
+  };
+  std::vector<PredictRows> pr(plan.h);
+  for (size_t k = 0; k < plan.h; ++k) {
+    const ptrdiff_t sk = static_cast<ptrdiff_t>(k);
+    pr[k] = {a.base + plan.Odd(k) * stride, row(plan.Even(sk)), row(plan.Even(sk + 1)),
+             k42 ? row(plan.Even(sk - 1)) : nullptr, k42 ? row(plan.Even(sk + 2)) : nullptr};
+  }
+  std::vector<UpdateRows> ur;
+  if (a.scheme != Scheme::k20) {
     for (size_t j = plan.FirstUpdated(a.fixed_first); j < plan.m; ++j) {
-      UpdateRow(sample(2 * j), sample(plan.Detail(static_cast<ptrdiff_t>(j) - 1)),
-                sample(plan.Detail(static_cast<ptrdiff_t>(j))), a.lanes, sign);
+      const ptrdiff_t sj = static_cast<ptrdiff_t>(j);
+      ur.push_back({a.base + 2 * j * stride, row(plan.Detail(sj - 1)), row(plan.Detail(sj))});
     }
-  };
-  if (forward) {
-    predict(+1);
-    update(+1);
-  } else {
-    update(-1);
-    predict(-1);
+  }
+  for (size_t i0 = 0; i0 < a.lanes; i0 += kLiftBlock) {
+    const size_t len = std::min(kLiftBlock, a.lanes - i0);
+    auto predict = [&](int sign) {
+      for (const PredictRows& r : pr) {
+        if (k42) {
+          PredictRow<true>(r.d + i0, r.a + i0, r.b + i0, r.c + i0, r.e + i0, len, sign);
+        } else {
+          PredictRow<false>(r.d + i0, r.a + i0, r.b + i0, nullptr, nullptr, len, sign);
+        }
+      }
+    };
+    auto update = [&](int sign) {
+      for (const UpdateRows& r : ur) UpdateRow(r.s + i0, r.dl + i0, r.dr + i0, len, sign);
+    };
+    if (forward) {
+      predict(+1);
+      update(+1);
+    } else {
+      update(-1);
+      predict(-1);
+    }
   }
 }
 

@@ -9,71 +9,76 @@
 
 inline int asr(int x, uint s) { return x >> s; }
 
-// One predict step of one level: work-item (i, k) updates lanes
-// [16 i, 16 i + 16) of odd sample k, as int16 vectors (the last one, when
-// lanes is not a multiple of 16, lane by lane). nb holds, per odd sample, the
-// sample indices of its even neighbours a, b, c, e (index n = the boundary).
+// One level of lifting in one launch: work-item i owns a block of lanes of
+// every sample and runs both steps over them (predict then update forward,
+// update then predict inverse). Lanes are independent, so
+// this order gives the scalar reference's bits, and a work-item's rows stay
+// in cache between the two steps. `rows` holds, per odd sample k, the sample
+// indices of its even neighbours a, b, c, e (index n = the boundary), then,
+// per updated even sample j = first + u, those of its details D_{j-1}, D_j.
 __global const int* row(__global const int* data, __global const int* boundary, int index, uint n, size_t stride) {
   return index == (int)n ? boundary : data + (size_t)index * stride;
 }
 
-__kernel void lift_predict(__global int* data, __global const int* boundary, __global const int* nb, uint lanes,
-                           uint step, uint n, int scheme, int sign) {
-  const uint i0 = 16 * get_global_id(0), k = get_global_id(1);
-  if (i0 >= lanes) return;
-  const size_t stride = (size_t)step * lanes;
-  // Even samples (or the boundary) read, an odd sample written: no aliasing.
-  __global const int* restrict a = row(data, boundary, nb[4 * k], n, stride) + i0;
-  __global const int* restrict b = row(data, boundary, nb[4 * k + 1], n, stride) + i0;
-  __global const int* restrict c = row(data, boundary, nb[4 * k + 2], n, stride) + i0;
-  __global const int* restrict e = row(data, boundary, nb[4 * k + 3], n, stride) + i0;
-  __global int* restrict d = data + (size_t)(2 * k + 1) * stride + i0;
-  if (i0 + 16 <= lanes) {
-    const uint16 va = as_uint16(vload16(0, a)), vb = as_uint16(vload16(0, b));
-    uint16 p;
-    if (scheme == 2) {
-      const uint16 s = va + vb;
-      const uint16 t = (s << 3) + s - (as_uint16(vload16(0, c)) + as_uint16(vload16(0, e))) + (uint16)8u;
-      p = as_uint16(as_int16(t) >> 4);
-    } else {
-      const uint16 t = va + vb + (uint16)1u;
-      p = as_uint16(as_int16(t) >> 1);
+// The lane loops are plain scalar code that the device compiler vectorizes
+// (PoCL: LLVM's loop vectorizer, AVX2/AVX-512 on this CPU); vload16 and
+// vstore16 were lowered to 16-byte pieces and ran slower. restrict: the
+// written row is never one of the rows read.
+void predict_lanes(__global int* restrict d, __global const int* restrict a, __global const int* restrict b,
+                   __global const int* restrict c, __global const int* restrict e, uint count, int scheme, int sign) {
+  if (scheme == 2) {
+    for (uint j = 0; j < count; ++j) {
+      const uint p = as_uint(asr(as_int(9u * (as_uint(a[j]) + as_uint(b[j])) - (as_uint(c[j]) + as_uint(e[j])) + 8u), 4));
+      d[j] = as_int(sign > 0 ? as_uint(d[j]) - p : as_uint(d[j]) + p);
     }
-    const uint16 vd = as_uint16(vload16(0, d));
-    vstore16(as_int16(sign > 0 ? vd - p : vd + p), 0, d);
-    return;
-  }
-  for (uint j = 0; i0 + j < lanes; ++j) {
-    const uint va = as_uint(a[j]), vb = as_uint(b[j]);
-    uint p;
-    if (scheme == 2) p = as_uint(asr(as_int(9u * (va + vb) - (as_uint(c[j]) + as_uint(e[j])) + 8u), 4));
-    else p = as_uint(asr(as_int(va + vb + 1u), 1));
-    d[j] = as_int(sign > 0 ? as_uint(d[j]) - p : as_uint(d[j]) + p);
+  } else {
+    for (uint j = 0; j < count; ++j) {
+      const uint p = as_uint(asr(as_int(as_uint(a[j]) + as_uint(b[j]) + 1u), 1));
+      d[j] = as_int(sign > 0 ? as_uint(d[j]) - p : as_uint(d[j]) + p);
+    }
   }
 }
 
-// One update step: work-item (i, j) updates lanes [16 i, 16 i + 16) of even
-// sample 2 (first + j) from details D_{j'-1} and D_{j'} (j' = first + j),
-// indices clamped to the h details: D_{-1} = D_0, D_h = D_{h-1}.
-__kernel void lift_update(__global int* data, uint lanes, uint step, uint first, uint h, int sign) {
-  const uint i0 = 16 * get_global_id(0), j = first + get_global_id(1);
-  if (i0 >= lanes) return;
-  const size_t stride = (size_t)step * lanes;
-  const uint kl = j == 0 ? 0 : min(j - 1, h - 1), kr = min(j, h - 1);
-  // Three different samples: the pointers never alias.
-  __global const int* restrict dl = data + (size_t)(2 * kl + 1) * stride + i0;
-  __global const int* restrict dr = data + (size_t)(2 * kr + 1) * stride + i0;
-  __global int* restrict s = data + (size_t)(2 * j) * stride + i0;
-  if (i0 + 16 <= lanes) {
-    const uint16 t = as_uint16(vload16(0, dl)) + as_uint16(vload16(0, dr)) + (uint16)2u;
-    const uint16 u = as_uint16(as_int16(t) >> 2);
-    const uint16 vs = as_uint16(vload16(0, s));
-    vstore16(as_int16(sign > 0 ? vs + u : vs - u), 0, s);
-    return;
-  }
-  for (uint q = 0; i0 + q < lanes; ++q) {
+void update_lanes(__global int* restrict s, __global const int* restrict dl, __global const int* restrict dr, uint count,
+                  int sign) {
+  for (uint q = 0; q < count; ++q) {
     const uint u = as_uint(asr(as_int(as_uint(dl[q]) + as_uint(dr[q]) + 2u), 2));
     s[q] = as_int(sign > 0 ? as_uint(s[q]) + u : as_uint(s[q]) - u);
+  }
+}
+
+// Lanes per work-item: enough that the row table and pointer work, done once
+// per row, is small beside the vector work (a few work-items per core are
+// left for balance: 30000 lanes give 118).
+#define LIFT_ITEM_LANES 256
+
+__kernel void lift_level(__global int* data, __global const int* boundary, __global const int* rows, uint lanes,
+                         uint step, uint n, uint h, uint first, uint updates, int scheme, int forward) {
+  const uint i0 = LIFT_ITEM_LANES * get_global_id(0);
+  if (i0 >= lanes) return;
+  const uint i1 = min(i0 + LIFT_ITEM_LANES, lanes);
+  const size_t stride = (size_t)step * lanes;
+  __global const int* ur = rows + 4 * h;
+  const int sign = forward ? 1 : -1;
+  for (int pass = 0; pass < 2; ++pass) {
+    if ((pass == 0) == (forward != 0)) {
+      for (uint k = 0; k < h; ++k) {
+        __global const int* nb = rows + 4 * k;
+        __global int* d = data + (size_t)(2 * k + 1) * stride;
+        __global const int* a = row(data, boundary, nb[0], n, stride);
+        __global const int* b = row(data, boundary, nb[1], n, stride);
+        __global const int* c = row(data, boundary, nb[2], n, stride);
+        __global const int* e = row(data, boundary, nb[3], n, stride);
+        predict_lanes(d + i0, a + i0, b + i0, c + i0, e + i0, i1 - i0, scheme, sign);
+      }
+    } else {
+      for (uint u = 0; u < updates; ++u) {
+        __global int* s = data + (size_t)(2 * (first + u)) * stride;
+        __global const int* dl = data + (size_t)ur[2 * u] * stride;
+        __global const int* dr = data + (size_t)ur[2 * u + 1] * stride;
+        update_lanes(s + i0, dl + i0, dr + i0, i1 - i0, sign);
+      }
+    }
   }
 }
 

@@ -188,7 +188,7 @@ struct Runtime {
 // Per thread: queue, kernels, the first error not yet taken, kernel time.
 struct ThreadState {
   cl_command_queue queue = nullptr;
-  cl_kernel predict = nullptr, update = nullptr, disp = nullptr, quant = nullptr, dequant = nullptr, mean = nullptr,
+  cl_kernel lift = nullptr, disp = nullptr, quant = nullptr, dequant = nullptr, mean = nullptr,
             affine = nullptr;
   std::string error;
   double kernel_seconds = 0;
@@ -196,7 +196,7 @@ struct ThreadState {
   bool ready = false;
 
   ~ThreadState() {
-    for (cl_kernel k : {predict, update, disp, quant, dequant, mean, affine})
+    for (cl_kernel k : {lift, disp, quant, dequant, mean, affine})
       if (k) clReleaseKernel(k);
     if (queue) clReleaseCommandQueue(queue);
   }
@@ -211,7 +211,7 @@ struct ThreadState {
     struct {
       cl_kernel* k;
       const char* name;
-    } list[] = {{&predict, "lift_predict"}, {&update, "lift_update"}, {&disp, "apply_displacement"},
+    } list[] = {{&lift, "lift_level"}, {&disp, "apply_displacement"},
                 {&quant, "quantize"},       {&dequant, "dequantize"},  {&mean, "mean_residuals"},
                 {&affine, "affine_normals"}};
     for (auto& e : list) {
@@ -253,14 +253,15 @@ class Buffer {
   Buffer(const Buffer&) = delete;
   cl_mem* arg() { return &mem_; }
   bool ok() const { return bytes_ == 0 || mem_ != nullptr; }
-  // Makes the device's writes visible in the host array.
+  // Queues the map and unmap that make the device's writes visible in the
+  // host array (after the kernels before them on the in-order queue); the
+  // caller's Finish waits for them, so one call waits once.
   bool Sync() {
     if (!mem_) return true;
     cl_int err = CL_SUCCESS;
-    void* p = clEnqueueMapBuffer(st_.queue, mem_, CL_TRUE, CL_MAP_READ, 0, bytes_, 0, nullptr, nullptr, &err);
+    void* p = clEnqueueMapBuffer(st_.queue, mem_, CL_FALSE, CL_MAP_READ, 0, bytes_, 0, nullptr, nullptr, &err);
     if (!st_.Check(err, "clEnqueueMapBuffer")) return false;
-    return st_.Check(clEnqueueUnmapMemObject(st_.queue, mem_, p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject") &&
-           st_.Check(clFinish(st_.queue), "clFinish");
+    return st_.Check(clEnqueueUnmapMemObject(st_.queue, mem_, p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
   }
 
  private:
@@ -274,26 +275,24 @@ bool Arg(ThreadState& st, cl_kernel k, cl_uint i, const T& v) {
   return st.Check(clSetKernelArg(k, i, sizeof(T), &v), "clSetKernelArg");
 }
 
-// Enqueues a kernel over a 1-D or 2-D range (work-groups of 32 along the
-// first dimension, which PoCL runs as SIMD loops), without waiting: calls on
-// the in-order queue run one after the other, and Finish waits for them all.
-bool Enqueue(ThreadState& st, cl_kernel k, size_t g0, size_t g1 = 1) {
-  if (g0 == 0 || g1 == 0) return true;
-  constexpr size_t kLocal = 32;
-  size_t global[2] = {(g0 + kLocal - 1) / kLocal * kLocal, g1};
-  size_t local[2] = {kLocal, 1};
+// Enqueues a kernel over a 1-D range of g items in work-groups of `local`
+// (32 by default, which PoCL runs as SIMD loops over the items), without
+// waiting: calls on the in-order queue run one after the other, and Finish
+// waits for them all.
+bool Enqueue(ThreadState& st, cl_kernel k, size_t g, size_t local = 32) {
+  if (g == 0) return true;
+  size_t global = (g + local - 1) / local * local;
   cl_event ev = nullptr;
-  if (!st.Check(clEnqueueNDRangeKernel(st.queue, k, g1 > 1 ? 2 : 1, nullptr, global, local, 0, nullptr, &ev),
+  if (!st.Check(clEnqueueNDRangeKernel(st.queue, k, 1, nullptr, &global, &local, 0, nullptr, &ev),
                 "clEnqueueNDRangeKernel"))
     return false;
   st.pending.push_back(ev);
   return true;
 }
 
-// Waits for the enqueued kernels and adds their run time (profiling events).
+// Waits for everything queued and adds the kernels' run time (profiling events).
 bool Finish(ThreadState& st) {
-  bool ok = true;
-  if (!st.pending.empty()) ok = st.Check(clWaitForEvents(cl_uint(st.pending.size()), st.pending.data()), "clWaitForEvents");
+  bool ok = st.Check(clFinish(st.queue), "clFinish");
   for (cl_event ev : st.pending) {
     cl_ulong t0 = 0, t1 = 0;
     if (clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0, nullptr) == CL_SUCCESS &&
@@ -306,48 +305,48 @@ bool Finish(ThreadState& st) {
   return ok;
 }
 
-bool Run(ThreadState& st, cl_kernel k, size_t g0, size_t g1 = 1) { return Enqueue(st, k, g0, g1) && Finish(st); }
+// LIFT_ITEM_LANES in kernels.cl.
+constexpr size_t kLiftItemLanes = 256;
 
 void Lift(const LiftArgs& a, bool forward) {
   if (a.n < 2) return;
   ThreadState& st = State();
   if (!st.Init()) return;
   const LevelPlan plan(a.n, a.boundary != nullptr);
-  std::vector<cl_int> nb(4 * plan.h);
-  for (size_t k = 0; k < plan.h; ++k) {
-    nb[4 * k] = cl_int(plan.Even(k));
-    nb[4 * k + 1] = cl_int(plan.Even(k + 1));
-    nb[4 * k + 2] = cl_int(plan.Even(static_cast<ptrdiff_t>(k) - 1));
-    nb[4 * k + 3] = cl_int(plan.Even(k + 2));
-  }
+  // Row table (see lift_level): the predict neighbours, then the update's details.
   const size_t first = plan.FirstUpdated(a.fixed_first);
   const bool update = a.scheme != Scheme::k20 && plan.h > 0 && first < plan.m;
+  const size_t updates = update ? plan.m - first : 0;
+  std::vector<cl_int> rows(4 * plan.h + 2 * updates + 1);
+  for (size_t k = 0; k < plan.h; ++k) {
+    const ptrdiff_t sk = static_cast<ptrdiff_t>(k);
+    rows[4 * k] = cl_int(plan.Even(sk));
+    rows[4 * k + 1] = cl_int(plan.Even(sk + 1));
+    rows[4 * k + 2] = cl_int(plan.Even(sk - 1));
+    rows[4 * k + 3] = cl_int(plan.Even(sk + 2));
+  }
+  for (size_t u = 0; u < updates; ++u) {
+    const ptrdiff_t j = static_cast<ptrdiff_t>(first + u);
+    rows[4 * plan.h + 2 * u] = cl_int(plan.Detail(j - 1));
+    rows[4 * plan.h + 2 * u + 1] = cl_int(plan.Detail(j));
+  }
   const size_t span = ((a.n - 1) * a.step + 1) * a.lanes;
   static const int32_t kNoBoundary = 0;
   Buffer data(st, a.base, span * sizeof(int32_t), true);
   Buffer bnd(st, plan.use_boundary ? a.boundary : &kNoBoundary,
              plan.use_boundary ? a.lanes * sizeof(int32_t) : sizeof(int32_t), false);
-  Buffer nbs(st, nb.data(), nb.size() * sizeof(cl_int), false);
-  if (!data.ok() || !bnd.ok() || !nbs.ok()) return;
+  Buffer tbl(st, rows.data(), rows.size() * sizeof(cl_int), false);
+  if (!data.ok() || !bnd.ok() || !tbl.ok()) return;
   // Neighbour index n stands for the boundary (the plan yields it only when used).
-  const cl_uint lanes = cl_uint(a.lanes), step = cl_uint(a.step), n = cl_uint(a.n);
-  const cl_int scheme = cl_int(a.scheme);
-  auto predict = [&](cl_int sign) {
-    return Arg(st, st.predict, 0, *data.arg()) && Arg(st, st.predict, 1, *bnd.arg()) &&
-           Arg(st, st.predict, 2, *nbs.arg()) && Arg(st, st.predict, 3, lanes) && Arg(st, st.predict, 4, step) &&
-           Arg(st, st.predict, 5, n) && Arg(st, st.predict, 6, scheme) && Arg(st, st.predict, 7, sign) &&
-           Enqueue(st, st.predict, (a.lanes + 15) / 16, plan.h);
-  };
-  auto upd = [&](cl_int sign) {
-    if (!update) return true;
-    // The kernel clamps detail indices as LevelPlan::Detail does.
-    const cl_uint f = cl_uint(first), h = cl_uint(plan.h);
-    return Arg(st, st.update, 0, *data.arg()) && Arg(st, st.update, 1, lanes) && Arg(st, st.update, 2, step) &&
-           Arg(st, st.update, 3, f) && Arg(st, st.update, 4, h) && Arg(st, st.update, 5, sign) &&
-           Enqueue(st, st.update, (a.lanes + 15) / 16, plan.m - first);
-  };
-  const bool ok = forward ? (predict(+1) && upd(+1)) : (upd(-1) && predict(-1));
-  if (Finish(st) && ok) data.Sync();
+  const cl_uint lanes = cl_uint(a.lanes), step = cl_uint(a.step), n = cl_uint(a.n), h = cl_uint(plan.h),
+                f = cl_uint(first), nu = cl_uint(updates);
+  const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
+  cl_kernel k = st.lift;
+  if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) && Arg(st, k, 3, lanes) &&
+      Arg(st, k, 4, step) && Arg(st, k, 5, n) && Arg(st, k, 6, h) && Arg(st, k, 7, f) && Arg(st, k, 8, nu) &&
+      Arg(st, k, 9, scheme) && Arg(st, k, 10, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+    data.Sync();
+  Finish(st);
 }
 
 void LiftForward(const LiftArgs& a) { Lift(a, true); }
@@ -362,8 +361,9 @@ void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t*
   const cl_uint n = cl_uint(lanes);
   const cl_int s = sign;
   if (f.ok() && li.ok() && d.ok() && Arg(st, st.disp, 0, *f.arg()) && Arg(st, st.disp, 1, *li.arg()) &&
-      Arg(st, st.disp, 2, *d.arg()) && Arg(st, st.disp, 3, n) && Arg(st, st.disp, 4, s) && Run(st, st.disp, lanes))
+      Arg(st, st.disp, 2, *d.arg()) && Arg(st, st.disp, 3, n) && Arg(st, st.disp, 4, s) && Enqueue(st, st.disp, lanes))
     f.Sync();
+  Finish(st);
 }
 
 void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
@@ -372,8 +372,9 @@ void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t roun
   Buffer in(st, c, n * 4, false), out(st, q, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step), r = cl_uint(rounding);
   if (in.ok() && out.ok() && Arg(st, st.quant, 0, *in.arg()) && Arg(st, st.quant, 1, *out.arg()) &&
-      Arg(st, st.quant, 2, nn) && Arg(st, st.quant, 3, s) && Arg(st, st.quant, 4, r) && Run(st, st.quant, n))
+      Arg(st, st.quant, 2, nn) && Arg(st, st.quant, 3, s) && Arg(st, st.quant, 4, r) && Enqueue(st, st.quant, n))
     out.Sync();
+  Finish(st);
 }
 
 void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
@@ -382,8 +383,9 @@ void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
   Buffer in(st, q, n * 4, false), out(st, c, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step);
   if (in.ok() && out.ok() && Arg(st, st.dequant, 0, *in.arg()) && Arg(st, st.dequant, 1, *out.arg()) &&
-      Arg(st, st.dequant, 2, nn) && Arg(st, st.dequant, 3, s) && Run(st, st.dequant, n))
+      Arg(st, st.dequant, 2, nn) && Arg(st, st.dequant, 3, s) && Enqueue(st, st.dequant, n))
     out.Sync();
+  Finish(st);
 }
 
 void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
@@ -395,8 +397,9 @@ void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, con
       bp(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false);
   const cl_uint v = cl_uint(V);
   if (bq.ok() && br.ok() && bo.ok() && bp.ok() && Arg(st, st.mean, 0, *bq.arg()) && Arg(st, st.mean, 1, *br.arg()) &&
-      Arg(st, st.mean, 2, *bo.arg()) && Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) && Run(st, st.mean, V))
+      Arg(st, st.mean, 2, *bo.arg()) && Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) && Enqueue(st, st.mean, V))
     br.Sync();
+  Finish(st);
 }
 
 void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
@@ -411,8 +414,9 @@ void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offs
   const cl_uint v = cl_uint(V);
   if (b0.ok() && b1.ok() && bo.ok() && br.ok() && bout.ok() && Arg(st, st.affine, 0, *b0.arg()) &&
       Arg(st, st.affine, 1, *b1.arg()) && Arg(st, st.affine, 2, *bo.arg()) && Arg(st, st.affine, 3, *br.arg()) &&
-      Arg(st, st.affine, 4, v) && Arg(st, st.affine, 5, *bout.arg()) && Run(st, st.affine, V))
+      Arg(st, st.affine, 4, v) && Arg(st, st.affine, 5, *bout.arg()) && Enqueue(st, st.affine, V))
     bout.Sync();
+  Finish(st);
 }
 
 std::string TakeError() {

@@ -51,8 +51,9 @@ TEST(Backends, LiftingMatchesTheScalarReference) {
   const Kernels& ref = ScalarKernels();
   ForEachBackend([&](const Kernels& k, const std::string& name) {
     for (Scheme s : {Scheme::k20, Scheme::k22, Scheme::k42}) {
-      for (size_t n : {2u, 3u, 8u, 17u, 64u}) {
-        for (size_t lanes : {1u, 7u, 37u, 300u}) {
+      for (size_t n : {2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u, 16u, 17u, 64u}) {
+        // 2500 lanes: more than one Highway block of lanes (kLiftBlock).
+        for (size_t lanes : {1u, 7u, 37u, 300u, 2500u}) {
           for (int variant = 0; variant < 4; ++variant) {
             const size_t step = (variant & 1) ? 2 : 1;
             auto data = Random(n * step * lanes, uint32_t(n * 1000 + lanes * 10 + variant));
