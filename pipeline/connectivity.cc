@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <memory>
-#include <unordered_map>
 
 #include "pipeline/entropy/range_coder.h"
 
@@ -61,12 +60,65 @@ class Cache {
 
 uint64_t HalfEdge(uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | b; }
 
+// Half-edge -> face, open addressing with linear probing in one array: a
+// node-based hash map spent most of the connectivity decode in malloc.
+// Keys are HalfEdge()s of real vertices (< 2^32 - 1), so all ones is free.
+class HalfEdgeMap {
+ public:
+  void reserve(size_t n) { Rehash(Capacity(n)); }
+  const uint32_t* find(uint64_t key) const {
+    if (slots_.empty()) return nullptr;
+    for (size_t i = Hash(key) & mask_;; i = (i + 1) & mask_) {
+      if (slots_[i].key == key) return &slots_[i].value;
+      if (slots_[i].key == kEmpty) return nullptr;
+    }
+  }
+  void set(uint64_t key, uint32_t value) {
+    if (2 * (size_ + 1) > slots_.size()) Rehash(Capacity(2 * size_ + 2));
+    for (size_t i = Hash(key) & mask_;; i = (i + 1) & mask_) {
+      if (slots_[i].key == key) {
+        slots_[i].value = value;
+        return;
+      }
+      if (slots_[i].key == kEmpty) {
+        slots_[i] = {key, value};
+        ++size_;
+        return;
+      }
+    }
+  }
+
+ private:
+  static constexpr uint64_t kEmpty = ~uint64_t(0);
+  struct Slot {
+    uint64_t key = kEmpty;
+    uint32_t value = 0;
+  };
+  static size_t Capacity(size_t n) {
+    size_t c = 16;
+    while (c < 2 * n) c *= 2;
+    return c;
+  }
+  static size_t Hash(uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> 20); }
+  void Rehash(size_t capacity) {
+    if (capacity <= slots_.size()) return;
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(capacity, Slot{});
+    mask_ = capacity - 1;
+    size_ = 0;
+    for (const Slot& s : old)
+      if (s.key != kEmpty) set(s.key, s.value);
+  }
+  std::vector<Slot> slots_;
+  size_t mask_ = 0, size_ = 0;
+};
+
 // State shared by encoder and decoder: what the faces so far tell.
 struct State {
   explicit State(uint32_t V) : adjacency(V), seen(V, 0) {}
   std::vector<std::vector<uint32_t>> adjacency;
   std::vector<uint8_t> seen;
-  std::unordered_map<uint64_t, uint32_t> owner;  // half-edge -> latest face holding it
+  HalfEdgeMap owner;  // half-edge -> latest face holding it
   std::vector<uint32_t> offsets{0}, corners;     // the faces so far
   Cache cache;
   uint32_t prev_new = 0;
@@ -88,7 +140,7 @@ struct State {
     offsets.push_back(static_cast<uint32_t>(corners.size()));
     for (uint32_t k = 0; k < n; ++k) {
       const uint32_t a = f[k], b = f[(k + 1) % n];
-      owner[HalfEdge(a, b)] = index;
+      owner.set(HalfEdge(a, b), index);
       auto link = [&](uint32_t x, uint32_t y) {
         auto& adj = adjacency[x];
         if (x != y && std::find(adj.begin(), adj.end(), y) == adj.end()) adj.push_back(y);
@@ -196,9 +248,9 @@ std::vector<uint8_t> EncodeConnectivity(const Mesh& mesh) {
     int64_t best_face = -1;
     uint32_t best_k = 0;
     for (uint32_t k = 0; k < n; ++k) {
-      auto it = st.owner.find(HalfEdge(f[(k + 1) % n], f[k]));
-      if (it != st.owner.end() && int64_t(it->second) > best_face) {
-        best_face = it->second;
+      const uint32_t* owner = st.owner.find(HalfEdge(f[(k + 1) % n], f[k]));
+      if (owner && int64_t(*owner) > best_face) {
+        best_face = *owner;
         best_k = k;
       }
     }
@@ -244,9 +296,10 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
   RangeDecoder rd(data, size);
   auto m = std::make_unique<Models>();
   State st(vertex_count);
-  // No rehashing as faces arrive; bounded by the stream's size, not by what
-  // a (possibly hostile) header claims.
-  st.owner.reserve(size_t(std::min<uint64_t>(corner_count, 64 * uint64_t(size))));
+  // Sized for the corners a real stream of this size holds (a few per byte:
+  // it grows past that if need be), not for what a (possibly hostile)
+  // header claims.
+  st.owner.reserve(size_t(std::min<uint64_t>(corner_count, 8 * uint64_t(size))));
   std::vector<uint32_t> done, cand, face;
   uint64_t corners = 0;
   for (uint64_t fi = 0; fi < face_count; ++fi) {

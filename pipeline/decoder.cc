@@ -53,21 +53,34 @@ class McwReader final : public FrameReader {
                                   " asked, the file has " + std::to_string(cfg.frames));
     }
     const size_t lanes = cfg.lanes();
-    for (uint32_t f = first; f < first + count;) {
+    const uint32_t end = first + count, G = uint32_t(c_.index.size());
+    for (uint32_t f = first; f < end;) {
       const uint32_t g = f / cfg.gof_size;
-      MCW_ASSIGN_OR_RETURN(const std::vector<float>* frames, Frames(g, (first + count - 1) / cfg.gof_size));
-      const uint32_t end = std::min(first + count, cfg.gof_first(g) + cfg.gof_frames(g));
+      // Whole GOFs from here on: decoded straight into `out` (no cache, no
+      // copy), in parallel, when there are several of them or one thread
+      // (a single GOF asked with threads to spare goes through the cache,
+      // whose read-ahead keeps the threads busy for a sequential reader).
+      uint32_t h = g;
+      while (f == cfg.gof_first(g) && h < G && cfg.gof_first(h) + cfg.gof_frames(h) <= end) ++h;
+      if (h > g && (h - g >= 2 || batch_ == 1)) {
+        MCW_RETURN_IF_ERROR(DecodeInto(g, h, out + size_t(f - first) * lanes));
+        f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
+        continue;
+      }
+      MCW_ASSIGN_OR_RETURN(const std::vector<float>* frames, Frames(g, (end - 1) / cfg.gof_size));
+      const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
       std::memcpy(out + size_t(f - first) * lanes, frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
-                  size_t(end - f) * lanes * sizeof(float));
-      f = end;
+                  size_t(stop - f) * lanes * sizeof(float));
+      f = stop;
     }
     return Status::Ok();
   }
 
   // Decodes GOF g from its decoded key frame and the next GOF's (empty for
-  // the last GOF), without the caches: safe to run for several GOFs at once.
+  // the last GOF) into `frames` (its n x lanes floats), without the caches:
+  // safe to run for several GOFs at once.
   Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key, const std::vector<int32_t>& next_key,
-                         std::vector<float>* frames) const {
+                         float* frames) const {
     const IndexEntry& e = c_.index[g];
     thread_local std::vector<uint8_t> payload;
     thread_local ParsedGof parsed;
@@ -102,21 +115,64 @@ class McwReader final : public FrameReader {
     return s.ok() ? s : GofError(g, s);
   }
 
-  // Rebuilds the frames of a parsed GOF: wavelet reconstruction, then the
-  // correction layer (or the plain grid) to floats.
-  Status Finish(uint32_t g, const ParsedGof& cur, const std::vector<int32_t>& next_key, std::vector<float>* frames) const {
+  // Rebuilds the frames of a parsed GOF into `frames` (n x lanes floats):
+  // wavelet reconstruction, then the correction layer (or the plain grid).
+  Status Finish(uint32_t g, const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     thread_local kernels::AlignedVector<int32_t> rec;
     rec.resize(size_t(cur.data.n) * cfg.lanes());
     ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
-    frames->resize(rec.size());
     if (cur.corrections.empty()) {
-      for (size_t i = 0; i < rec.size(); ++i) (*frames)[i] = cfg.grid.ToFloat(rec[i], int(i % 3));
+      for (size_t i = 0; i < rec.size(); ++i) frames[i] = cfg.grid.ToFloat(rec[i], int(i % 3));
       return Status::Ok();
     }
     Status s = ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(), cur.corrections.size(), rec.data(),
-                                frames->data());
+                                frames);
     return s.ok() ? s : GofError(g, s);
+  }
+
+  // The decoded key frames of GOFs [g, key_end), each decoded once: those
+  // kept from the last call are taken, the rest decoded in parallel. The
+  // last one (the right end of GOF key_end - 2) is kept for the next call.
+  Status Keys(uint32_t g, uint32_t key_end, tbb::task_arena& arena, std::map<uint32_t, std::vector<int32_t>>* keys) {
+    for (auto& [k, key] : keys_)
+      if (k >= g && k < key_end) (*keys)[k] = std::move(key);
+    keys_.clear();
+    std::vector<uint32_t> missing;
+    for (uint32_t k = g; k < key_end; ++k)
+      if (!keys->count(k)) missing.push_back(k), (*keys)[k];
+    std::vector<Status> key_status(missing.size());
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
+        key_status[i] = ReadKeyFrame(missing[i], &keys->find(missing[i])->second);
+      });
+    });
+    for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
+    return Status::Ok();
+  }
+
+  // GOFs [g, h) decoded into dst (their frames back to back), batch_ GOFs
+  // at a time so that the key frames held stay bounded.
+  Status DecodeInto(uint32_t g, uint32_t h, float* dst) {
+    const CodecConfig& cfg = c_.header.config;
+    const uint32_t G = uint32_t(c_.index.size());
+    tbb::task_arena arena(threads_);
+    static const std::vector<int32_t> kNone;
+    for (uint32_t b = g; b < h; b += uint32_t(batch_)) {
+      const uint32_t e = std::min<uint32_t>(h, b + uint32_t(batch_)), key_end = std::min(e + 1, G);
+      std::map<uint32_t, std::vector<int32_t>> keys;
+      MCW_RETURN_IF_ERROR(Keys(b, key_end, arena, &keys));
+      std::vector<Status> status(e - b);
+      auto one = [&](uint32_t i) {
+        const uint32_t x = b + i;
+        status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone,
+                                    dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes());
+      };
+      arena.execute([&] { tbb::parallel_for(uint32_t(0), e - b, one); });
+      for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
+      if (e < key_end) keys_[e] = std::move(keys[e]);
+    }
+    return Status::Ok();
   }
 
   // Decoded frames of GOF g. A GOF not yet decoded is decoded together with
@@ -132,39 +188,26 @@ class McwReader final : public FrameReader {
     const bool sequential = !decoded_.empty() && decoded_.back().first + 1 == g;
     if (sequential || g == 0) last = std::max<uint32_t>(last, g + uint32_t(batch_) - 1);
     const uint32_t end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), uint32_t(c_.index.size())});
-    // Key frames first, each decoded once (GOF i needs its own and GOF
-    // i+1's), in parallel; the batch's last right end is kept for the next.
     const uint32_t key_end = std::min<uint32_t>(end + 1, uint32_t(c_.index.size()));
+    tbb::task_arena arena(threads_);
     std::map<uint32_t, std::vector<int32_t>> keys;
-    for (auto& [k, key] : keys_)
-      if (k >= g && k < key_end) keys[k] = std::move(key);
-    std::vector<uint32_t> missing;
-    for (uint32_t k = g; k < key_end; ++k)
-      if (!keys.count(k)) missing.push_back(k), keys[k];
-    std::vector<Status> key_status(missing.size());
+    MCW_RETURN_IF_ERROR(Keys(g, key_end, arena, &keys));
     // Reuse the previous batch's buffers (no new allocation per GOF).
     std::vector<std::pair<uint32_t, std::vector<float>>> batch = std::move(decoded_);
     batch.resize(end - g);
     std::vector<Status> status(end - g);
     static const std::vector<int32_t> kNone;
+    const CodecConfig& cfg = c_.header.config;
     auto one = [&](uint32_t i) {
       batch[i].first = g + i;
-      status[i] = DecodeGofFrames(g + i, keys.at(g + i), g + i + 1 < key_end ? keys.at(g + i + 1) : kNone, &batch[i].second);
+      batch[i].second.resize(size_t(cfg.gof_frames(g + i)) * cfg.lanes());
+      status[i] = DecodeGofFrames(g + i, keys.at(g + i), g + i + 1 < key_end ? keys.at(g + i + 1) : kNone,
+                                  batch[i].second.data());
     };
-    tbb::task_arena arena(threads_);
-    arena.execute([&] {
-      tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
-        key_status[i] = ReadKeyFrame(missing[i], &keys.find(missing[i])->second);
-      });
-    });
-    for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
-    if (batch.size() == 1) {
-      one(0);
-    } else {
-      arena.execute([&] { tbb::parallel_for(uint32_t(0), uint32_t(batch.size()), one); });
-    }
+    // In the arena even for one GOF: its subbands decode in parallel too,
+    // and --threads bounds them.
+    arena.execute([&] { tbb::parallel_for(uint32_t(0), uint32_t(batch.size()), one); });
     for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
-    keys_.clear();
     if (end < key_end) keys_[end] = std::move(keys[end]);
     decoded_ = std::move(batch);
     return &decoded_.front().second;

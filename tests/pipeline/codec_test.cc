@@ -208,15 +208,28 @@ TEST(Codec, FrameRangeEqualsTheSameFramesOfAFullDecode) {
   auto bytes = MustEncode(*in, o);
   auto full = OpenMcwBytes(bytes);
   ASSERT_TRUE(full.ok());
-  auto all = ReadAll(**full);
+  auto all = ReadAll(**full);  // whole GOFs: decoded straight into the output
   ASSERT_TRUE(all.ok());
   const size_t lanes = size_t(in->vertex_count()) * 3;
-  for (auto [a, b] : {std::pair{0u, 1u}, {15u, 17u}, {100u, 163u}, {470u, 479u}}) {
-    auto fresh = OpenMcwBytes(bytes);  // nothing cached
-    ASSERT_TRUE(fresh.ok());
-    std::vector<float> part((b - a) * lanes);
-    ASSERT_TRUE((*fresh)->ReadFrames(a, b - a, part.data()).ok());
-    EXPECT_EQ(0, std::memcmp(part.data(), all->frame(a), part.size() * 4)) << a << ":" << b;
+  // Frame by frame (through the decoder's cache of GOFs) gives the same.
+  auto by_frame = OpenMcwBytes(bytes);
+  ASSERT_TRUE(by_frame.ok());
+  std::vector<float> frame(lanes);
+  for (uint32_t f = 0; f < in->frame_count(); ++f) {
+    ASSERT_TRUE((*by_frame)->ReadFrames(f, 1, frame.data()).ok());
+    ASSERT_EQ(0, std::memcmp(frame.data(), all->frame(f), lanes * 4)) << f;
+  }
+  // Ranges: within a GOF, across two, part + whole GOFs + part, whole GOFs only.
+  for (int threads : {1, 2}) {
+    DecodeOptions d;
+    d.threads = threads;
+    for (auto [a, b] : {std::pair{0u, 1u}, {15u, 17u}, {100u, 163u}, {5u, 90u}, {32u, 96u}, {470u, 479u}}) {
+      auto fresh = OpenMcwBytes(bytes, d);  // nothing cached
+      ASSERT_TRUE(fresh.ok());
+      std::vector<float> part((b - a) * lanes);
+      ASSERT_TRUE((*fresh)->ReadFrames(a, b - a, part.data()).ok());
+      EXPECT_EQ(0, std::memcmp(part.data(), all->frame(a), part.size() * 4)) << a << ":" << b << " threads " << threads;
+    }
   }
 }
 
