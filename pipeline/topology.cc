@@ -150,7 +150,7 @@ Topology BuildTopology(const Mesh& mesh) {
         const uint32_t c = corners[j];
         if (c == v || c == a || c == b || t.rank[c] > t.rank[v]) continue;
         if (para_count[v] < kMaxPara) {
-          uint32_t* slot = &slots[(size_t(v) * kMaxPara + para_count[v]++) * 3];
+          uint32_t* slot = slots.data() + (size_t(v) * kMaxPara + para_count[v]++) * 3;
           slot[0] = a, slot[1] = b, slot[2] = c;
         }
         break;
@@ -161,7 +161,7 @@ Topology BuildTopology(const Mesh& mesh) {
   for (uint32_t v = 0; v < V; ++v) t.para_offsets[v + 1] = t.para_offsets[v] + para_count[v];
   t.para.resize(size_t(t.para_offsets[V]) * 3);
   for (uint32_t v = 0; v < V; ++v)
-    std::copy_n(&slots[size_t(v) * kMaxPara * 3], 3 * para_count[v], &t.para[size_t(t.para_offsets[v]) * 3]);
+    std::copy_n(slots.data() + size_t(v) * kMaxPara * 3, 3 * para_count[v], t.para.data() + size_t(t.para_offsets[v]) * 3);
   return t;
 }
 

@@ -1,6 +1,7 @@
 // Lossless side information: labels, displacements, connectivity.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <random>
 
 #include "pipeline/connectivity.h"
@@ -41,6 +42,45 @@ TEST(SideInfo, DisplacementsRoundTrip) {
   std::vector<int32_t> back;
   ASSERT_TRUE(DecodeDisplacements(bytes.data(), bytes.size(), frames, clusters, &back).ok());
   EXPECT_EQ(back, disp);
+}
+
+// Two triangles sharing edge 1-2, then a quad 2-1-4-5 on the far side.
+TEST(Topology, RingsTraversalAndParallelograms) {
+  Mesh m;
+  m.vertex_count = 6;
+  // (Set directly: GCC 12 warns falsely on AddFace into an empty mesh.)
+  m.face_vertices = {0, 1, 2, 2, 1, 3, 3, 1, 4, 5};
+  m.face_offsets = {0, 3, 6, 10};
+  const Topology t = BuildTopology(m);
+  // Rings: sorted, without duplicates; the quad adds its sides, not its diagonal.
+  auto ring_is = [&](uint32_t v, std::initializer_list<uint32_t> want) {
+    return t.ring_size(v) == want.size() && std::equal(want.begin(), want.end(), t.ring.begin() + t.ring_offsets[v]);
+  };
+  EXPECT_TRUE(ring_is(1, {0, 2, 3, 4}));
+  EXPECT_TRUE(ring_is(3, {1, 2, 5}));
+  for (uint32_t v = 0; v < 6; ++v) EXPECT_EQ(t.order[v], v);
+  // Vertex 3: triangle (3, 2, 1) faces (2, 1, 0) across edge 1-2: 2 + 1 - 0.
+  ASSERT_GE(t.para_offsets[4] - t.para_offsets[3], 1u);
+  const uint32_t* p = &t.para[3 * size_t(t.para_offsets[3])];
+  EXPECT_EQ((std::array<uint32_t, 3>{p[0], p[1], p[2]}), (std::array<uint32_t, 3>{2, 1, 0}));
+  // Vertex 5: fan triangle (3, 4, 5) faces (3, 1, 4) across the diagonal 3-4.
+  bool across_diagonal = false;
+  for (uint32_t i = t.para_offsets[5]; i < t.para_offsets[6]; ++i) {
+    const uint32_t* q = &t.para[3 * size_t(i)];
+    across_diagonal |= std::min(q[0], q[1]) == 3 && std::max(q[0], q[1]) == 4 && q[2] == 1;
+  }
+  EXPECT_TRUE(across_diagonal);
+}
+
+TEST(Topology, ALoneTriangleHasNoParallelograms) {
+  Mesh m;
+  m.vertex_count = 4;  // vertex 3 in no face
+  m.face_vertices = {0, 1, 2};
+  m.face_offsets = {0, 3};
+  const Topology t = BuildTopology(m);
+  EXPECT_TRUE(t.para.empty());
+  for (uint32_t o : t.para_offsets) EXPECT_EQ(o, 0u);
+  EXPECT_EQ(t.components, 2u);
 }
 
 TEST(Connectivity, PolygonsAndOrderKept) {
