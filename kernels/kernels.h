@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <new>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mcw::kernels {
@@ -87,6 +88,9 @@ struct Kernels {
 // bytes): a SIMD load or store that straddles two lines costs about twice one
 // that does not, and glibc hands large blocks out 16 bytes past a page start.
 // With 12 V a multiple of 64 (V a multiple of 16) every frame is then aligned.
+// Sizing an AlignedVector leaves new elements uninitialized (default-, not
+// value-initialized): a GOF buffer is always written whole before it is
+// read, and zeroing 8 MB per GOF first was a tenth of the encoder's time.
 constexpr size_t kAlignment = 128;
 template <typename T>
 struct AlignedAllocator {
@@ -98,6 +102,14 @@ struct AlignedAllocator {
     return static_cast<T*>(::operator new(count * sizeof(T), std::align_val_t(kAlignment)));
   }
   void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(kAlignment)); }
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
   template <typename U>
   bool operator==(const AlignedAllocator<U>&) const {
     return true;

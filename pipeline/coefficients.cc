@@ -63,7 +63,7 @@ struct SubbandModels {
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
     : topo_(topo), predictor_(predictor), k_(k) {
   for (auto& r : r_) r.resize(size_t(topo.V) * 3);
-  cur_r_.resize(size_t(topo.V) * 3);
+  activity_.resize(topo.V);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -112,15 +112,14 @@ void CoefficientCoder::Residuals(const int32_t* q, int mode, int32_t* r) const {
 }
 
 // Spatial context of vertex v: the activity of its traversed neighbours'
-// residuals r (the decoder has exactly these), or "no such neighbour".
-int CoefficientCoder::SpatialContext(const int32_t* r, uint32_t v) const {
+// residuals (the decoder has exactly these), or "no such neighbour". The
+// per-vertex sums |r_x| + |r_y| + |r_z| are kept in `activity` (one load per
+// neighbour instead of three and their absolute values).
+int CoefficientCoder::SpatialContext(const uint64_t* activity, uint32_t v) const {
   const uint32_t b = topo_.prior_offsets[v], e = topo_.prior_offsets[v + 1];
   if (e == b) return kSpatialCtx - 1;
   uint64_t sum = 0;
-  for (uint32_t i = b; i < e; ++i) {
-    const int32_t* rn = r + 3 * size_t(topo_.prior[i]);
-    sum += uint64_t(Abs(rn[0])) + Abs(rn[1]) + Abs(rn[2]);
-  }
+  for (uint32_t i = b; i < e; ++i) sum += activity[topo_.prior[i]];
   return SpatialBucket(2 * sum / (e - b));
 }
 
@@ -177,8 +176,15 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
     rc.Encode(m.mode[0], mode != 0);
     if (mode != 0) rc.Encode(m.mode[1], mode == 2);
   }
+  uint64_t* act = activity_.data();
+  if (spatial) {
+    for (uint32_t v = 0; v < topo_.V; ++v) {
+      const int32_t* rv = r + 3 * size_t(v);
+      act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
+    }
+  }
   for (uint32_t v : topo_.order) {
-    const int sctx = spatial ? SpatialContext(r, v) : 0;
+    const int sctx = spatial ? SpatialContext(act, v) : 0;
     const int tctx = TemporalContext(prev_q, v);
     const int32_t* rv = r + 3 * size_t(v);
     const bool all_zero = rv[0] == 0 && rv[1] == 0 && rv[2] == 0;
@@ -243,7 +249,7 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
   RangeDecoder rd(data, size);
   const size_t lanes = size_t(topo_.V) * 3;
   const bool spatial = predictor_ == Predictor::kSpatial;
-  int32_t* r = cur_r_.data();
+  uint64_t* act = activity_.data();
   {
     auto m = std::make_unique<SubbandModels>();
     const int32_t* prev = nullptr;
@@ -257,13 +263,12 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
       int mode = 0;
       if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
       for (uint32_t v : topo_.order) {
-        const int sctx = spatial ? SpatialContext(r, v) : 0;
+        const int sctx = spatial ? SpatialContext(act, v) : 0;
         const int tctx = TemporalContext(prev, v);
         // Predictions read only earlier vertices of this sample, all decoded.
         int32_t pred[3];
         Predict3(qs, v, mode, pred);
-        int32_t* rv = r + 3 * size_t(v);
-        rv[0] = rv[1] = rv[2] = 0;
+        int32_t rv[3] = {0, 0, 0};
         if (rd.Decode(m->vzero[sctx][tctx])) {
           const int mctx = std::min(sctx, kMagCtx - 1);
           for (int c = 0; c < 3; ++c) {
@@ -276,6 +281,7 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
             rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
           }
         }
+        act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
         for (int c = 0; c < 3; ++c) qs[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
       }
       prev = qs;

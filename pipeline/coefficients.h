@@ -66,14 +66,14 @@ class CoefficientCoder {
   const int32_t* ChooseMode(const int32_t* q, int* mode);
   void Residuals(const int32_t* q, int mode, int32_t* r) const;
   void Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const;
-  int SpatialContext(const int32_t* r, uint32_t v) const;
+  int SpatialContext(const uint64_t* activity, uint32_t v) const;
   int TemporalContext(const int32_t* prev_q, uint32_t v) const;
 
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
-  std::vector<int32_t> r_[3];  // residuals per mode (encoder) / current residuals
-  std::vector<int32_t> cur_r_;
+  std::vector<int32_t> r_[3];     // residuals per mode (encoder)
+  std::vector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
 };
 
 }  // namespace mcw

@@ -470,7 +470,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   CoefficientCoder coder(ctx.topo, cfg.predictor, k);
   const std::vector<Subband>& subbands = g.layout.subbands;
   const size_t S = subbands.size();
-  std::vector<int32_t> q(size_t(n) * lanes, 0);
+  // Only the subbands' positions are quantized and coded (sample 0 is the key frame).
+  kernels::AlignedVector<int32_t> q(size_t(n) * lanes);
   g.steps.assign(S, 1);
   g.coeff.assign(size_t(n) * lanes, 0);
   std::copy(key.decoded.begin(), key.decoded.end(), g.coeff.begin());
