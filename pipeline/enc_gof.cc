@@ -203,12 +203,21 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   const size_t stride = std::max<size_t>(1, total / 65536);
   std::vector<double> mags;
   mags.reserve(total / stride + 1);
+  // Over the subband's coefficients in order (j = sample index x lanes + lane;
+  // every stride-th one sampled), without a division per coefficient.
   uint32_t max_abs = 0;
-  for (size_t j = 0; j < total; ++j) {
-    const int32_t c = C[size_t(sb.positions[j / lanes]) * lanes + j % lanes];
-    const uint32_t a = c < 0 ? 0u - uint32_t(c) : uint32_t(c);
-    max_abs = std::max(max_abs, a);
-    if (j % stride == 0) mags.push_back(a);
+  size_t until_sample = 0;
+  for (uint32_t p : sb.positions) {
+    const int32_t* row = C + size_t(p) * lanes;
+    for (size_t i = 0; i < lanes; ++i) {
+      const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
+      max_abs = std::max(max_abs, a);
+      if (until_sample == 0) {
+        mags.push_back(a);
+        until_sample = stride;
+      }
+      --until_sample;
+    }
   }
   const double dist_scale = double(total) / double(mags.size());
   const int32_t max_step = static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
