@@ -98,10 +98,17 @@ struct AlignedAllocator {
   AlignedAllocator() = default;
   template <typename U>
   AlignedAllocator(const AlignedAllocator<U>&) {}
+  // Aligned by hand inside a plain allocation, the original pointer stored
+  // just before the aligned one: glibc's aligned operator new (memalign)
+  // fragmented the heap, and the encoder's peak RSS grew with the sequence.
   T* allocate(size_t count) {
-    return static_cast<T*>(::operator new(count * sizeof(T), std::align_val_t(kAlignment)));
+    static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= sizeof(void*) && kAlignment % sizeof(void*) == 0);
+    char* raw = static_cast<char*>(::operator new(count * sizeof(T) + kAlignment));
+    char* aligned = raw + (kAlignment - reinterpret_cast<uintptr_t>(raw) % kAlignment);  // 1 .. kAlignment on
+    reinterpret_cast<void**>(aligned)[-1] = raw;  // room: raw is at least pointer-aligned, so the gap is too
+    return reinterpret_cast<T*>(aligned);
   }
-  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(kAlignment)); }
+  void deallocate(T* p, size_t) { ::operator delete(reinterpret_cast<void**>(p)[-1]); }
   template <typename U>
   void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U;

@@ -131,23 +131,39 @@ class McwReader final : public FrameReader {
     return s.ok() ? s : GofError(g, s);
   }
 
-  // The decoded key frames of GOFs [g, key_end), each decoded once: those
-  // kept from the last call are taken, the rest decoded in parallel. The
-  // last one (the right end of GOF key_end - 2) is kept for the next call.
-  Status Keys(uint32_t g, uint32_t key_end, tbb::task_arena& arena, std::map<uint32_t, std::vector<int32_t>>* keys) {
+  // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
+  // frames). Their key frames [b, e + 1) are each decoded once, in parallel
+  // (GOF x needs its own and x + 1's): those kept from the last call are
+  // taken, and the last right end is kept for the next.
+  template <class Dest>
+  Status DecodeBatch(uint32_t b, uint32_t e, tbb::task_arena& arena, Dest dest) {
+    const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
+    std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
-      if (k >= g && k < key_end) (*keys)[k] = std::move(key);
+      if (k >= b && k < key_end) keys[k] = std::move(key);
     keys_.clear();
     std::vector<uint32_t> missing;
-    for (uint32_t k = g; k < key_end; ++k)
-      if (!keys->count(k)) missing.push_back(k), (*keys)[k];
+    for (uint32_t k = b; k < key_end; ++k)
+      if (!keys.count(k)) missing.push_back(k), keys[k];
     std::vector<Status> key_status(missing.size());
     arena.execute([&] {
       tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
-        key_status[i] = ReadKeyFrame(missing[i], &keys->find(missing[i])->second);
+        key_status[i] = ReadKeyFrame(missing[i], &keys.find(missing[i])->second);
       });
     });
     for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
+    static const std::vector<int32_t> kNone;
+    std::vector<Status> status(e - b);
+    // In the arena even for one GOF: its subbands decode in parallel too,
+    // and --threads bounds them.
+    arena.execute([&] {
+      tbb::parallel_for(uint32_t(0), e - b, [&](uint32_t i) {
+        const uint32_t x = b + i;
+        status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
+      });
+    });
+    for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
+    if (e < key_end) keys_[e] = std::move(keys[e]);
     return Status::Ok();
   }
 
@@ -155,22 +171,11 @@ class McwReader final : public FrameReader {
   // at a time so that the key frames held stay bounded.
   Status DecodeInto(uint32_t g, uint32_t h, float* dst) {
     const CodecConfig& cfg = c_.header.config;
-    const uint32_t G = uint32_t(c_.index.size());
     tbb::task_arena arena(threads_);
-    static const std::vector<int32_t> kNone;
     for (uint32_t b = g; b < h; b += uint32_t(batch_)) {
-      const uint32_t e = std::min<uint32_t>(h, b + uint32_t(batch_)), key_end = std::min(e + 1, G);
-      std::map<uint32_t, std::vector<int32_t>> keys;
-      MCW_RETURN_IF_ERROR(Keys(b, key_end, arena, &keys));
-      std::vector<Status> status(e - b);
-      auto one = [&](uint32_t i) {
-        const uint32_t x = b + i;
-        status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone,
-                                    dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes());
-      };
-      arena.execute([&] { tbb::parallel_for(uint32_t(0), e - b, one); });
-      for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
-      if (e < key_end) keys_[e] = std::move(keys[e]);
+      MCW_RETURN_IF_ERROR(DecodeBatch(b, std::min<uint32_t>(h, b + uint32_t(batch_)), arena, [&](uint32_t x) {
+        return dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes();
+      }));
     }
     return Status::Ok();
   }
@@ -188,27 +193,17 @@ class McwReader final : public FrameReader {
     const bool sequential = !decoded_.empty() && decoded_.back().first + 1 == g;
     if (sequential || g == 0) last = std::max<uint32_t>(last, g + uint32_t(batch_) - 1);
     const uint32_t end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), uint32_t(c_.index.size())});
-    const uint32_t key_end = std::min<uint32_t>(end + 1, uint32_t(c_.index.size()));
-    tbb::task_arena arena(threads_);
-    std::map<uint32_t, std::vector<int32_t>> keys;
-    MCW_RETURN_IF_ERROR(Keys(g, key_end, arena, &keys));
+    const CodecConfig& cfg = c_.header.config;
     // Reuse the previous batch's buffers (no new allocation per GOF).
     std::vector<std::pair<uint32_t, std::vector<float>>> batch = std::move(decoded_);
     batch.resize(end - g);
-    std::vector<Status> status(end - g);
-    static const std::vector<int32_t> kNone;
-    const CodecConfig& cfg = c_.header.config;
-    auto one = [&](uint32_t i) {
-      batch[i].first = g + i;
-      batch[i].second.resize(size_t(cfg.gof_frames(g + i)) * cfg.lanes());
-      status[i] = DecodeGofFrames(g + i, keys.at(g + i), g + i + 1 < key_end ? keys.at(g + i + 1) : kNone,
-                                  batch[i].second.data());
-    };
-    // In the arena even for one GOF: its subbands decode in parallel too,
-    // and --threads bounds them.
-    arena.execute([&] { tbb::parallel_for(uint32_t(0), uint32_t(batch.size()), one); });
-    for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
-    if (end < key_end) keys_[end] = std::move(keys[end]);
+    tbb::task_arena arena(threads_);
+    MCW_RETURN_IF_ERROR(DecodeBatch(g, end, arena, [&](uint32_t x) {
+      auto& [index, frames] = batch[x - g];
+      index = x;
+      frames.resize(size_t(cfg.gof_frames(x)) * cfg.lanes());
+      return frames.data();
+    }));
     decoded_ = std::move(batch);
     return &decoded_.front().second;
   }

@@ -5,34 +5,46 @@
 
 namespace mcw {
 
+namespace {
+
+// Counting sort into CSR: the values `each` yields with their keys
+// (0 <= key < keys), grouped by key in the order they came. `each(fn)`
+// calls fn(key, value) for every pair, the same pairs both times it runs.
+// (General sorts of these lists took most of the decoder's set-up.)
+template <class Each>
+void Bucket(size_t keys, Each each, std::vector<uint32_t>* offsets, std::vector<uint32_t>* values) {
+  offsets->assign(keys + 1, 0);
+  each([&](uint32_t key, uint32_t) { ++(*offsets)[key + 1]; });
+  for (size_t k = 0; k < keys; ++k) (*offsets)[k + 1] += (*offsets)[k];
+  values->resize(offsets->back());
+  std::vector<uint32_t> fill(offsets->begin(), offsets->end() - 1);
+  each([&](uint32_t key, uint32_t value) { (*values)[fill[key]++] = value; });
+}
+
+}  // namespace
+
 Topology BuildTopology(const Mesh& mesh) {
   Topology t;
   const uint32_t V = mesh.vertex_count;
   t.V = V;
   // Edges of every polygon (consecutive corners), both ways, bucketed by
-  // their first vertex (a counting sort: a general sort of the edge list
-  // took most of the decoder's set-up), then each small bucket sorted and
-  // deduplicated in place.
-  auto for_each_edge = [&](auto&& fn) {
-    for (size_t f = 0; f < mesh.face_count(); ++f) {
-      const uint32_t* c = mesh.face(f);
-      const uint32_t n = mesh.face_size(f);
-      for (uint32_t k = 0; k < n; ++k) {
-        const uint32_t a = c[k], b = c[(k + 1) % n];
-        if (a == b) continue;
-        fn(a, b);
-        fn(b, a);
-      }
-    }
-  };
-  std::vector<uint32_t> start(V + 1, 0);
-  for_each_edge([&](uint32_t a, uint32_t) { ++start[a + 1]; });
-  for (uint32_t v = 0; v < V; ++v) start[v + 1] += start[v];
-  std::vector<uint32_t> all(start[V]);
-  {
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for_each_edge([&](uint32_t a, uint32_t b) { all[fill[a]++] = b; });
-  }
+  // their first vertex; then each bucket sorted and deduplicated.
+  std::vector<uint32_t> start, all;
+  Bucket(
+      V,
+      [&](auto&& fn) {
+        for (size_t f = 0; f < mesh.face_count(); ++f) {
+          const uint32_t* c = mesh.face(f);
+          const uint32_t n = mesh.face_size(f);
+          for (uint32_t k = 0; k < n; ++k) {
+            const uint32_t a = c[k], b = c[(k + 1) % n];
+            if (a == b) continue;
+            fn(a, b);
+            fn(b, a);
+          }
+        }
+      },
+      &start, &all);
   t.ring_offsets.assign(V + 1, 0);
   t.ring.resize(all.size());
   uint32_t out = 0;
@@ -83,11 +95,10 @@ Topology BuildTopology(const Mesh& mesh) {
       if (t.rank[t.ring[k]] < t.rank[v]) t.prior[o++] = t.ring[k];
   }
 
-  // Parallelograms: triangles (fans of polygons) around each edge. The
-  // corners opposite each edge, in triangle order, bucketed by edge: an
-  // undirected edge (a, b), a < b, is numbered by b's place in a's ring
-  // (hash maps and a sort of the corner list both cost more than the rest
-  // of the topology).
+  // Parallelograms: triangles (fans of polygons) around each edge, from the
+  // corners opposite each edge in triangle order, bucketed by edge (hash
+  // maps and a sort of the corner list both cost more than the rest of the
+  // topology).
   std::vector<std::array<uint32_t, 3>> tris;
   tris.reserve(mesh.face_vertices.size());
   for (size_t f = 0; f < mesh.face_count(); ++f) {
@@ -95,49 +106,41 @@ Topology BuildTopology(const Mesh& mesh) {
     for (uint32_t k = 1; k + 1 < mesh.face_size(f); ++k) tris.push_back({c[0], c[k], c[k + 1]});
   }
   // Triangle edges (the ring's, plus the fan diagonals of polygons) as
-  // lists per lower vertex, sorted; an edge's number is its place there.
-  std::vector<uint32_t> tri_start(V + 1, 0);
-  for (auto& tri : tris)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t a = tri[(k + 1) % 3], b = tri[(k + 2) % 3];
-      if (a != b) ++tri_start[std::min(a, b) + 1];
-    }
-  for (uint32_t v = 0; v < V; ++v) tri_start[v + 1] += tri_start[v];
-  std::vector<uint32_t> tri_adj(tri_start[V]);
-  {
-    std::vector<uint32_t> fill(tri_start.begin(), tri_start.end() - 1);
-    for (auto& tri : tris)
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = tri[(k + 1) % 3], b = tri[(k + 2) % 3];
-        if (a != b) tri_adj[fill[std::min(a, b)]++] = std::max(a, b);
-      }
-  }
+  // lists per lower vertex, sorted; an edge's number is the place of its
+  // first entry there.
+  std::vector<uint32_t> tri_start, tri_adj;
+  Bucket(
+      V,
+      [&](auto&& fn) {
+        for (auto& tri : tris)
+          for (int k = 0; k < 3; ++k) {
+            const uint32_t a = tri[(k + 1) % 3], b = tri[(k + 2) % 3];
+            if (a != b) fn(std::min(a, b), std::max(a, b));
+          }
+      },
+      &tri_start, &tri_adj);
   for (uint32_t v = 0; v < V; ++v) std::sort(tri_adj.begin() + tri_start[v], tri_adj.begin() + tri_start[v + 1]);
-  // (Duplicates stay: lower_bound finds the first, a unique number per edge.)
-  auto edge_id = [&](uint32_t a, uint32_t b) -> uint32_t {
-    if (a > b) std::swap(a, b);
-    const auto first = tri_adj.begin() + tri_start[a], last = tri_adj.begin() + tri_start[a + 1];
-    return static_cast<uint32_t>(std::lower_bound(first, last, b) - tri_adj.begin());
-  };
-  // Degenerate corners (a == b) have no edge: they are skipped below too.
-  std::vector<uint32_t> corner_start(tri_adj.size() + 1, 0);
+  // The edge opposite each corner (none for a degenerate one, a == b: those
+  // are skipped below too), and the corners opposite each edge in triangle order.
   std::vector<uint32_t> tri_edges(tris.size() * 3, UINT32_MAX);
   for (size_t i = 0; i < tris.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      const uint32_t a = tris[i][(k + 1) % 3], b = tris[i][(k + 2) % 3];
+      uint32_t a = tris[i][(k + 1) % 3], b = tris[i][(k + 2) % 3];
       if (a == b) continue;
-      tri_edges[3 * i + k] = edge_id(a, b);
-      ++corner_start[tri_edges[3 * i + k] + 1];
+      if (a > b) std::swap(a, b);
+      const auto first = tri_adj.begin() + tri_start[a], last = tri_adj.begin() + tri_start[a + 1];
+      tri_edges[3 * i + k] = static_cast<uint32_t>(std::lower_bound(first, last, b) - tri_adj.begin());
     }
   }
-  for (size_t e = 0; e < tri_adj.size(); ++e) corner_start[e + 1] += corner_start[e];
-  std::vector<uint32_t> corners(corner_start.back());
-  {
-    std::vector<uint32_t> fill(corner_start.begin(), corner_start.end() - 1);
-    for (size_t i = 0; i < tris.size(); ++i)
-      for (int k = 0; k < 3; ++k)
-        if (tri_edges[3 * i + k] != UINT32_MAX) corners[fill[tri_edges[3 * i + k]]++] = tris[i][k];
-  }
+  std::vector<uint32_t> corner_start, corners;
+  Bucket(
+      tri_adj.size(),
+      [&](auto&& fn) {
+        for (size_t i = 0; i < tris.size(); ++i)
+          for (int k = 0; k < 3; ++k)
+            if (tri_edges[3 * i + k] != UINT32_MAX) fn(tri_edges[3 * i + k], tris[i][k]);
+      },
+      &corner_start, &corners);
   constexpr uint32_t kMaxPara = 4;  // per vertex
   std::vector<uint32_t> para_count(V, 0), slots(size_t(V) * 3 * kMaxPara);
   for (size_t i = 0; i < tris.size(); ++i) {

@@ -20,6 +20,17 @@ std::vector<int32_t> Random(size_t n, int32_t lo, int32_t hi, uint32_t seed) {
   return v;
 }
 
+TEST(AlignedVector, StartsOnACacheLineAndKeepsItsValues) {
+  for (size_t n : {1u, 3u, 1000u, 3000000u}) {
+    AlignedVector<int32_t> v(n);
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(v.data()) % kAlignment, 0u) << n;
+    for (size_t i = 0; i < n; ++i) v[i] = int32_t(i);
+    v.resize(2 * n);  // reallocates: the old values move along
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(v.data()) % kAlignment, 0u) << n;
+    EXPECT_EQ(v[n - 1], int32_t(n - 1));
+  }
+}
+
 TEST(Lifting, EverySchemeIsExactlyInvertible) {
   const Kernels& k = ScalarKernels();
   const size_t lanes = 7;
