@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <memory>
+#include <unordered_map>
 
 #include "pipeline/entropy/range_coder.h"
 
@@ -113,10 +114,47 @@ class HalfEdgeMap {
   size_t mask_ = 0, size_ = 0;
 };
 
+// Known neighbours of every vertex, in the order they became known: the
+// first kInline of each in one flat array, the rest (poles, hostile input)
+// in per-vertex spill lists. A vector per vertex cost a few allocations each
+// on every mesh.
+class Adjacency {
+ public:
+  explicit Adjacency(uint32_t V) : count_(V, 0), inline_(size_t(V) * kInline) {}
+  void Link(uint32_t x, uint32_t y) {
+    const uint32_t n = count_[x];
+    const uint32_t* in = &inline_[size_t(x) * kInline];
+    if (std::find(in, in + std::min(n, kInline), y) != in + std::min(n, kInline)) return;
+    if (n > kInline) {
+      const std::vector<uint32_t>& more = spill_.at(x);
+      if (std::find(more.begin(), more.end(), y) != more.end()) return;
+    }
+    if (n < kInline) {
+      inline_[size_t(x) * kInline + n] = y;
+    } else {
+      spill_[x].push_back(y);
+    }
+    ++count_[x];
+  }
+  void AppendTo(uint32_t x, std::vector<uint32_t>* out) const {
+    const uint32_t* in = &inline_[size_t(x) * kInline];
+    out->insert(out->end(), in, in + std::min(count_[x], kInline));
+    if (count_[x] > kInline) {
+      const std::vector<uint32_t>& more = spill_.at(x);
+      out->insert(out->end(), more.begin(), more.end());
+    }
+  }
+
+ private:
+  static constexpr uint32_t kInline = 8;
+  std::vector<uint32_t> count_, inline_;
+  std::unordered_map<uint32_t, std::vector<uint32_t>> spill_;
+};
+
 // State shared by encoder and decoder: what the faces so far tell.
 struct State {
   explicit State(uint32_t V) : adjacency(V), seen(V, 0) {}
-  std::vector<std::vector<uint32_t>> adjacency;
+  Adjacency adjacency;
   std::vector<uint8_t> seen;
   HalfEdgeMap owner;  // half-edge -> latest face holding it
   std::vector<uint32_t> offsets{0}, corners;     // the faces so far
@@ -129,7 +167,7 @@ struct State {
   // Sorted known neighbours of the given corners.
   void Candidates(const uint32_t* done, size_t n, std::vector<uint32_t>* out) const {
     out->clear();
-    for (size_t i = 0; i < n; ++i) out->insert(out->end(), adjacency[done[i]].begin(), adjacency[done[i]].end());
+    for (size_t i = 0; i < n; ++i) adjacency.AppendTo(done[i], out);
     std::sort(out->begin(), out->end());
     out->erase(std::unique(out->begin(), out->end()), out->end());
   }
@@ -141,12 +179,10 @@ struct State {
     for (uint32_t k = 0; k < n; ++k) {
       const uint32_t a = f[k], b = f[(k + 1) % n];
       owner.set(HalfEdge(a, b), index);
-      auto link = [&](uint32_t x, uint32_t y) {
-        auto& adj = adjacency[x];
-        if (x != y && std::find(adj.begin(), adj.end(), y) == adj.end()) adj.push_back(y);
-      };
-      link(a, b);
-      link(b, a);
+      if (a != b) {
+        adjacency.Link(a, b);
+        adjacency.Link(b, a);
+      }
     }
   }
 };
@@ -297,9 +333,15 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
   auto m = std::make_unique<Models>();
   State st(vertex_count);
   // Sized for the corners a real stream of this size holds (a few per byte:
-  // it grows past that if need be), not for what a (possibly hostile)
+  // storage grows past that if need be), not for what a (possibly hostile)
   // header claims.
-  st.owner.reserve(size_t(std::min<uint64_t>(corner_count, 8 * uint64_t(size))));
+  const size_t expected_corners = size_t(std::min<uint64_t>(corner_count, 8 * uint64_t(size)));
+  st.owner.reserve(expected_corners);
+  // The faces' storage too (growing it a face at a time cost more than a fifth of the set-up).
+  st.corners.reserve(expected_corners);
+  st.offsets.reserve(expected_corners / 3 + 1);
+  mesh->face_vertices.reserve(expected_corners);
+  mesh->face_offsets.reserve(expected_corners / 3 + 1);
   std::vector<uint32_t> done, cand, face;
   uint64_t corners = 0;
   for (uint64_t fi = 0; fi < face_count; ++fi) {

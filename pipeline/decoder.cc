@@ -31,10 +31,11 @@ class McwReader final : public FrameReader {
     if (!kernels_) {
       return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
     }
-    topo_ = BuildTopology(c_.mesh);
-    ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_});
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
+    tbb::task_arena arena(threads_);
+    arena.execute([&] { topo_ = BuildTopology(c_.mesh); });
+    ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_});
     return Status::Ok();
   }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 
+#include <tbb/parallel_invoke.h>
+
 namespace mcw {
 
 namespace {
@@ -21,12 +23,9 @@ void Bucket(size_t keys, Each each, std::vector<uint32_t>* offsets, std::vector<
   each([&](uint32_t key, uint32_t value) { (*values)[fill[key]++] = value; });
 }
 
-}  // namespace
-
-Topology BuildTopology(const Mesh& mesh) {
-  Topology t;
+// Rings, traversal and traversed neighbours.
+void BuildRings(const Mesh& mesh, Topology& t) {
   const uint32_t V = mesh.vertex_count;
-  t.V = V;
   // Edges of every polygon (consecutive corners), both ways, bucketed by
   // their first vertex; then each bucket sorted and deduplicated.
   std::vector<uint32_t> start, all;
@@ -94,12 +93,22 @@ Topology BuildTopology(const Mesh& mesh) {
     for (uint32_t k = t.ring_offsets[v]; k < t.ring_offsets[v + 1]; ++k)
       if (t.rank[t.ring[k]] < t.rank[v]) t.prior[o++] = t.ring[k];
   }
+}
 
-  // Parallelograms: triangles (fans of polygons) around each edge, from the
-  // corners opposite each edge in triangle order, bucketed by edge (hash
-  // maps and a sort of the corner list both cost more than the rest of the
-  // topology).
+// For the parallelograms: triangles (fans of polygons) and the corners
+// opposite each of their edges in triangle order, bucketed by edge (hash
+// maps and a sort of the corner list both cost more than the rest of the
+// topology).
+struct OppositeCorners {
   std::vector<std::array<uint32_t, 3>> tris;
+  std::vector<uint32_t> tri_edges;              // per corner: the opposite edge's number (UINT32_MAX: none)
+  std::vector<uint32_t> corner_start, corners;  // per edge number: the corners opposite it
+};
+
+OppositeCorners FindOppositeCorners(const Mesh& mesh) {
+  const uint32_t V = mesh.vertex_count;
+  OppositeCorners oc;
+  auto& tris = oc.tris;
   tris.reserve(mesh.face_vertices.size());
   for (size_t f = 0; f < mesh.face_count(); ++f) {
     const uint32_t* c = mesh.face(f);
@@ -122,7 +131,8 @@ Topology BuildTopology(const Mesh& mesh) {
   for (uint32_t v = 0; v < V; ++v) std::sort(tri_adj.begin() + tri_start[v], tri_adj.begin() + tri_start[v + 1]);
   // The edge opposite each corner (none for a degenerate one, a == b: those
   // are skipped below too), and the corners opposite each edge in triangle order.
-  std::vector<uint32_t> tri_edges(tris.size() * 3, UINT32_MAX);
+  auto& tri_edges = oc.tri_edges;
+  tri_edges.assign(tris.size() * 3, UINT32_MAX);
   for (size_t i = 0; i < tris.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       uint32_t a = tris[i][(k + 1) % 3], b = tris[i][(k + 2) % 3];
@@ -132,7 +142,7 @@ Topology BuildTopology(const Mesh& mesh) {
       tri_edges[3 * i + k] = static_cast<uint32_t>(std::lower_bound(first, last, b) - tri_adj.begin());
     }
   }
-  std::vector<uint32_t> corner_start, corners;
+  auto& corners = oc.corners;
   Bucket(
       tri_adj.size(),
       [&](auto&& fn) {
@@ -140,7 +150,23 @@ Topology BuildTopology(const Mesh& mesh) {
           for (int k = 0; k < 3; ++k)
             if (tri_edges[3 * i + k] != UINT32_MAX) fn(tri_edges[3 * i + k], tris[i][k]);
       },
-      &corner_start, &corners);
+      &oc.corner_start, &corners);
+  return oc;
+}
+
+}  // namespace
+
+Topology BuildTopology(const Mesh& mesh) {
+  Topology t;
+  const uint32_t V = mesh.vertex_count;
+  t.V = V;
+  // The two halves share nothing until the parallelograms need both (the
+  // caller's task arena bounds the threads).
+  OppositeCorners oc;
+  tbb::parallel_invoke([&] { BuildRings(mesh, t); }, [&] { oc = FindOppositeCorners(mesh); });
+  // Parallelograms of v: triangles (v, a, b) and (a, b, c) sharing edge ab,
+  // a, b, c traversed before v; the first c in triangle order for each.
+  const auto& [tris, tri_edges, corner_start, corners] = oc;
   constexpr uint32_t kMaxPara = 4;  // per vertex
   std::vector<uint32_t> para_count(V, 0), slots(size_t(V) * 3 * kMaxPara);
   for (size_t i = 0; i < tris.size(); ++i) {
