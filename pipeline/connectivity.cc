@@ -124,7 +124,8 @@ class Adjacency {
   void Link(uint32_t x, uint32_t y) {
     const uint32_t n = count_[x];
     const uint32_t* in = &inline_[size_t(x) * kInline];
-    if (std::find(in, in + std::min(n, kInline), y) != in + std::min(n, kInline)) return;
+    const uint32_t* in_end = in + std::min(n, kInline);
+    if (std::find(in, in_end, y) != in_end) return;
     if (n > kInline) {
       const std::vector<uint32_t>& more = spill_.at(x);
       if (std::find(more.begin(), more.end(), y) != more.end()) return;

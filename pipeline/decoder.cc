@@ -33,8 +33,8 @@ class McwReader final : public FrameReader {
     }
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
-    tbb::task_arena arena(threads_);
-    arena.execute([&] { topo_ = BuildTopology(c_.mesh); });
+    arena_.initialize(threads_);
+    arena_.execute([&] { topo_ = BuildTopology(c_.mesh); });
     ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_});
     return Status::Ok();
   }
@@ -137,7 +137,7 @@ class McwReader final : public FrameReader {
   // (GOF x needs its own and x + 1's): those kept from the last call are
   // taken, and the last right end is kept for the next.
   template <class Dest>
-  Status DecodeBatch(uint32_t b, uint32_t e, tbb::task_arena& arena, Dest dest) {
+  Status DecodeBatch(uint32_t b, uint32_t e, Dest dest) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
@@ -147,7 +147,7 @@ class McwReader final : public FrameReader {
     for (uint32_t k = b; k < key_end; ++k)
       if (!keys.count(k)) missing.push_back(k), keys[k];
     std::vector<Status> key_status(missing.size());
-    arena.execute([&] {
+    arena_.execute([&] {
       tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
         key_status[i] = ReadKeyFrame(missing[i], &keys.find(missing[i])->second);
       });
@@ -157,7 +157,7 @@ class McwReader final : public FrameReader {
     std::vector<Status> status(e - b);
     // In the arena even for one GOF: its subbands decode in parallel too,
     // and --threads bounds them.
-    arena.execute([&] {
+    arena_.execute([&] {
       tbb::parallel_for(uint32_t(0), e - b, [&](uint32_t i) {
         const uint32_t x = b + i;
         status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
@@ -172,9 +172,8 @@ class McwReader final : public FrameReader {
   // at a time so that the key frames held stay bounded.
   Status DecodeInto(uint32_t g, uint32_t h, float* dst) {
     const CodecConfig& cfg = c_.header.config;
-    tbb::task_arena arena(threads_);
     for (uint32_t b = g; b < h; b += uint32_t(batch_)) {
-      MCW_RETURN_IF_ERROR(DecodeBatch(b, std::min<uint32_t>(h, b + uint32_t(batch_)), arena, [&](uint32_t x) {
+      MCW_RETURN_IF_ERROR(DecodeBatch(b, std::min<uint32_t>(h, b + uint32_t(batch_)), [&](uint32_t x) {
         return dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes();
       }));
     }
@@ -198,8 +197,7 @@ class McwReader final : public FrameReader {
     // Reuse the previous batch's buffers (no new allocation per GOF).
     std::vector<std::pair<uint32_t, std::vector<float>>> batch = std::move(decoded_);
     batch.resize(end - g);
-    tbb::task_arena arena(threads_);
-    MCW_RETURN_IF_ERROR(DecodeBatch(g, end, arena, [&](uint32_t x) {
+    MCW_RETURN_IF_ERROR(DecodeBatch(g, end, [&](uint32_t x) {
       auto& [index, frames] = batch[x - g];
       index = x;
       frames.resize(size_t(cfg.gof_frames(x)) * cfg.lanes());
@@ -219,6 +217,7 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, std::vector<float>>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept for the next batch
   int threads_ = 1, batch_ = 1;
+  tbb::task_arena arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };
 
 }  // namespace

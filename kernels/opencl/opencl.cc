@@ -313,7 +313,8 @@ void Lift(const LiftArgs& a, bool forward) {
   ThreadState& st = State();
   if (!st.Init()) return;
   const LevelPlan plan(a.n, a.boundary != nullptr);
-  // Row table (see lift_level): the predict neighbours, then the update's details.
+  // Row table (see lift_level): the predict neighbours, then the update's
+  // details; one spare entry so that the buffer is never empty.
   const size_t first = plan.FirstUpdated(a.fixed_first);
   const bool update = a.scheme != Scheme::k20 && plan.h > 0 && first < plan.m;
   const size_t updates = update ? plan.m - first : 0;
