@@ -55,9 +55,11 @@ void BM_Memcpy(benchmark::State& state) {
 }
 BENCHMARK(BM_Memcpy)->UseRealTime();
 
-// range(2): vertices. 10000 (samba's size class) makes every frame start on
-// a cache line in the codec's aligned GOF buffer (12 V is a multiple of 64);
-// 10001 puts the frames at every alignment, the general case.
+// range(2): vertices; range(3): frames packed (0) or FramePitch apart (1),
+// as the codec's GOF buffers hold them. With 10000 vertices (samba's size
+// class) 12 V is a multiple of 64 and both are the same: every frame starts
+// on a cache line. With 10001, packed frames sit at every alignment (the
+// layout before GOF buffers were padded), padded ones on cache lines again.
 void BM_Lift(benchmark::State& state) {
   const Kernels* k = Backend(int(state.range(0)));
   if (!k) {
@@ -66,10 +68,11 @@ void BM_Lift(benchmark::State& state) {
   }
   const Scheme scheme = static_cast<Scheme>(state.range(1));
   const size_t lanes = 3 * size_t(state.range(2));
-  AlignedVector<int32_t> data(kFrames * lanes);
+  const size_t pitch = state.range(3) ? FramePitch(lanes) : lanes;
+  AlignedVector<int32_t> data(kFrames * pitch);
   for (size_t i = 0; i < data.size(); ++i) data[i] = Gof()[i % Gof().size()];
   std::vector<int32_t> boundary(lanes, 7);
-  LiftArgs a{scheme, data.data(), lanes, kFrames, 1, boundary.data(), true};
+  LiftArgs a{scheme, data.data(), lanes, kFrames, 1, boundary.data(), true, pitch};
   const double cl0 = state.range(0) == 2 ? opencl::KernelSeconds() : 0;
   for (auto _ : state) {
     k->lift_forward(a);
@@ -78,13 +81,14 @@ void BM_Lift(benchmark::State& state) {
   }
   if (state.range(0) == 2) {
     const double kernel = opencl::KernelSeconds() - cl0;
-    state.counters["kernel_GBps"] = benchmark::Counter(double(state.iterations()) * data.size() * 4 / kernel / 1e9);
+    state.counters["kernel_GBps"] = benchmark::Counter(double(state.iterations()) * kFrames * lanes * 4 / kernel / 1e9);
   }
-  SetRates(state, data.size() * 4, kFrames * lanes / 3);
+  SetRates(state, kFrames * lanes * 4, kFrames * lanes / 3);
 }
 BENCHMARK(BM_Lift)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10000, 10001}})
-    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)", "vertices"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10000, 10001}, {1}})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10001}, {0}})
+    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)", "vertices", "frames(0=packed,1=padded)"})
     ->UseRealTime();
 
 void BM_Quantize(benchmark::State& state) {

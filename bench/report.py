@@ -244,8 +244,10 @@ def main():
         w("## Kernels\n")
         w("Google Benchmark of each kernel per backend on a GOF-sized buffer (64 frames x 10000 vertices, int32 xyz, "
           "in a 64-byte aligned buffer as the codec allocates it), median of 5 runs in random order; `lift` is one "
-          "forward lifting level over the whole GOF. `vertices:10000` puts every frame on a cache line (12 V a "
-          "multiple of 64); `vertices:10001` puts the frames at every alignment, as on every real sequence here. "
+          "forward lifting level over the whole GOF. `padded`: frames `kernels::FramePitch` apart, on cache lines, "
+          "as the codec's GOF buffers hold them; `packed`: frames back to back, so that with `vertices:10001` they "
+          "sit at every alignment (the codec's layout before padding; with 10000, 12 V is a multiple of 64 and both "
+          "are the same). "
           "OpenCL (PoCL on this CPU): the whole call (host buffers wrapped, kernel run, results mapped back) and, in "
           "parentheses, the kernel alone from profiling events. Targets: Highway lifting at least 50% of memcpy and "
           "4x scalar; OpenCL within 3x of Highway.\n")
@@ -262,7 +264,8 @@ def main():
                      .replace("backend(0=scalar,1=highway,2=opencl):1", "highway")
                      .replace("backend(0=scalar,1=highway,2=opencl):2", "opencl")
                      .replace("scheme(0=2.0,1=2.2,2=4.2):0", "(2,0)").replace("scheme(0=2.0,1=2.2,2=4.2):1", "(2,2)")
-                     .replace("scheme(0=2.0,1=2.2,2=4.2):2", "(4,2)").replace("/real_time", ""))
+                     .replace("scheme(0=2.0,1=2.2,2=4.2):2", "(4,2)").replace("/real_time", "")
+                     .replace("frames(0=packed,1=padded):0", "packed").replace("frames(0=packed,1=padded):1", "padded"))
             head, _, arg = label.rpartition("/")
             if arg in ("0", "1", "2"):  # the other kernels take the backend as their only argument
                 label = f"{head}/{['scalar', 'highway', 'opencl'][int(arg)]}"

@@ -36,7 +36,9 @@ enum class Backend : uint8_t { kScalar = 0, kHighway = 1, kOpenCL = 2 };
 const char* BackendName(Backend b);
 
 // One level of the scan-based lifting transform over n samples of a GOF.
-// Sample j (0 <= j < n) starts at base + j * step * lanes. `boundary`, when
+// Sample j (0 <= j < n) starts at base + j * step * pitch (pitch: the int32s
+// from one frame of the GOF to the next, lanes or more; see FramePitch), and
+// its first `lanes` values are lifted (padding is never read). `boundary`, when
 // not null and n is even, is sample n: the next GOF's key frame, which serves
 // as the right neighbour of the last odd sample and is never modified.
 // With `fixed_first`, sample 0 (this GOF's key frame, coded on its own) is
@@ -53,6 +55,8 @@ struct LiftArgs {
   size_t step;
   const int32_t* boundary;  // may be null
   bool fixed_first;
+  size_t pitch = 0;  // 0: frames are packed (pitch = lanes)
+  size_t frame_pitch() const { return pitch ? pitch : lanes; }
 };
 
 struct Kernels {
@@ -87,7 +91,8 @@ struct Kernels {
 // Buffers the lifting runs over should start on a cache line (kAlignment
 // bytes): a SIMD load or store that straddles two lines costs about twice one
 // that does not, and glibc hands large blocks out 16 bytes past a page start.
-// With 12 V a multiple of 64 (V a multiple of 16) every frame is then aligned.
+// GOF buffers put their frames FramePitch(lanes) apart, so that every frame
+// of the GOF starts on a cache line whatever V is.
 // Sizing an AlignedVector leaves new elements uninitialized (default-, not
 // value-initialized): a GOF buffer is always written whole before it is
 // read, and zeroing 8 MB per GOF first was a tenth of the encoder's time.
@@ -124,6 +129,18 @@ struct AlignedAllocator {
 };
 template <typename T>
 using AlignedVector = std::vector<T, AlignedAllocator<T>>;
+
+// Distance in int32s between consecutive frames of a GOF buffer: `lanes`
+// rounded up to whole cache lines (64 bytes). Real sequences have 12 V bytes
+// per frame, rarely a multiple of 64: packed, nearly every frame starts
+// mid-line, each SIMD load of the lifting's 3 or 5 rows per written row
+// straddles two lines, and Highway's (4,2) ran 35 % slower than on aligned
+// frames (kernels_bench). The padding (at most 15 values) is never read.
+constexpr size_t kCacheLine = 64;
+constexpr size_t FramePitch(size_t lanes) {
+  constexpr size_t per_line = kCacheLine / sizeof(int32_t);
+  return (lanes + per_line - 1) / per_line * per_line;
+}
 
 // lane_index for apply_displacement from per-vertex cluster labels.
 std::vector<int32_t> LaneIndex(const uint32_t* label, size_t V);

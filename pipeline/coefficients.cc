@@ -61,7 +61,7 @@ struct SubbandModels {
 };
 
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
-    : topo_(topo), predictor_(predictor), k_(k) {
+    : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
   for (auto& r : r_) r.resize(size_t(topo.V) * 3);
   activity_.resize(topo.V);
 }
@@ -206,11 +206,10 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
 
 std::vector<uint8_t> CoefficientCoder::EncodeSubband(const Subband& s, const int32_t* q) {
   RangeEncoder rc;
-  const size_t lanes = size_t(topo_.V) * 3;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
   for (uint32_t p : s.positions) {
-    const int32_t* qs = q + size_t(p) * lanes;
+    const int32_t* qs = q + size_t(p) * pitch_;
     CodeSample(rc, *m, qs, prev);
     prev = qs;
   }
@@ -235,10 +234,9 @@ std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subban
 double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q) {
   CostCounter cc;
   auto m = std::make_unique<SubbandModels>();
-  const size_t lanes = size_t(topo_.V) * 3;
   const int32_t* prev = nullptr;
   for (uint32_t p : positions) {
-    const int32_t* qs = q + size_t(p) * lanes;
+    const int32_t* qs = q + size_t(p) * pitch_;
     CodeSample(cc, *m, qs, prev);
     prev = qs;
   }
@@ -247,16 +245,15 @@ double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, co
 
 Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {
   RangeDecoder rd(data, size);
-  const size_t lanes = size_t(topo_.V) * 3;
   const bool spatial = predictor_ == Predictor::kSpatial;
   uint64_t* act = activity_.data();
   {
     auto m = std::make_unique<SubbandModels>();
     const int32_t* prev = nullptr;
     for (uint32_t p : s.positions) {
-      int32_t* qs = q + size_t(p) * lanes;
+      int32_t* qs = q + size_t(p) * pitch_;
       if (!rd.Decode(m->sample)) {
-        std::memset(qs, 0, lanes * sizeof(int32_t));
+        std::memset(qs, 0, size_t(topo_.V) * 3 * sizeof(int32_t));
         prev = qs;
         continue;
       }

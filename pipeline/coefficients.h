@@ -40,7 +40,8 @@ struct SubbandModels;
 bool AllZero(const int32_t* q, size_t n);
 
 // Codes the samples of subbands one after the other; holds the adaptive
-// models of each subband. `q` is the GOF array (n x 3V) of quantized values.
+// models of each subband. `q` is the GOF array of quantized values: n frames
+// of 3V, kernels::FramePitch(3V) apart.
 class CoefficientCoder {
  public:
   CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k);
@@ -50,7 +51,7 @@ class CoefficientCoder {
   // the last (varints), then one range-coder stream per subband (a single
   // subband: its stream alone).
   std::vector<uint8_t> Encode(const std::vector<Subband>& subbands, const int32_t* q);
-  // Decodes into q (n x 3V), overwriting the subbands' positions.
+  // Decodes into q, overwriting the subbands' positions.
   Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q);
 
   // Cost in bits of coding the samples `positions` of one subband from fresh
@@ -72,6 +73,7 @@ class CoefficientCoder {
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
+  size_t pitch_;                  // between frames of q
   std::vector<int32_t> r_[3];     // residuals per mode (encoder)
   std::vector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
 };

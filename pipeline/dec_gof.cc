@@ -92,10 +92,10 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   g.disp_step = static_cast<int32_t>(h.disp_step);
   g.key_step = static_cast<int32_t>(h.key_step);
   g.steps = h.steps;
-  const size_t lanes = cfg.lanes();
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   // Every position is overwritten below (key frame, then each subband):
   // resize only, so a reused GofData costs no clearing.
-  g.coeff.resize(size_t(g.n) * lanes);
+  g.coeff.resize(size_t(g.n) * pitch);
   if (decoded_key) {
     std::memcpy(g.coeff.data(), decoded_key, lanes * sizeof(int32_t));
   } else {
@@ -114,12 +114,12 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   // Per-thread scratch: decoding many GOFs reuses it instead of allocating
   // (and page-faulting) n x lanes ints each time.
   thread_local std::vector<int32_t> q;
-  q.resize(size_t(g.n) * lanes);
+  q.resize(size_t(g.n) * pitch);
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
   MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, q.data()));
   for (size_t s = 0; s < g.layout.subbands.size(); ++s)
     for (uint32_t p : g.layout.subbands[s].positions)
-      ctx.kernels.dequantize(&q[size_t(p) * lanes], &g.coeff[size_t(p) * lanes], lanes, g.steps[s]);
+      ctx.kernels.dequantize(&q[size_t(p) * pitch], &g.coeff[size_t(p) * pitch], lanes, g.steps[s]);
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;

@@ -121,12 +121,18 @@ class McwReader final : public FrameReader {
   Status Finish(uint32_t g, const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     thread_local kernels::AlignedVector<int32_t> rec;
-    rec.resize(size_t(cur.data.n) * cfg.lanes());
+    const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+    rec.resize(size_t(cur.data.n) * pitch);
     ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
     if (cur.corrections.empty()) {
-      for (size_t i = 0; i < rec.size(); ++i) frames[i] = cfg.grid.ToFloat(rec[i], int(i % 3));
+      for (uint32_t t = 0; t < cur.data.n; ++t) {
+        const int32_t* rt = &rec[size_t(t) * pitch];
+        float* ft = frames + size_t(t) * lanes;
+        for (size_t i = 0; i < lanes; ++i) ft[i] = cfg.grid.ToFloat(rt[i], int(i % 3));
+      }
       return Status::Ok();
     }
+    PackFrames(rec.data(), cur.data.n, lanes, pitch);
     Status s = ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(), cur.corrections.size(), rec.data(),
                                 frames);
     return s.ok() ? s : GofError(g, s);

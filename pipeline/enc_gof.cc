@@ -45,10 +45,11 @@ int32_t DisplacementStep(const CodecConfig& cfg, double budget_rms_grid) {
   return 8;
 }
 
+// c and q: frames `pitch` apart.
 void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c, int32_t* q,
-                     size_t lanes, const std::vector<uint32_t>& positions) {
+                     size_t lanes, size_t pitch, const std::vector<uint32_t>& positions) {
   const int32_t r = RoundingFor(s, step);
-  for (uint32_t p : positions) k.quantize(c + size_t(p) * lanes, q + size_t(p) * lanes, lanes, step, r);
+  for (uint32_t p : positions) k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
 }
 
 // One way of preparing a GOF for coding: clusters and displacements (or a
@@ -63,15 +64,15 @@ struct Variant {
   double refine_seconds = 0;
 };
 
-// X: the GOF's grid ints (n frames); B: the next key frame's grid ints (or empty).
+// X: the GOF's grid ints (n frames, pitch() apart); B: the next key frame's grid ints (or empty).
 Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int32_t>& X_in, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, bool compensate, int32_t disp_step,
                        const EncodeOptions& options) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
-  const size_t lanes = cfg.lanes();
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const uint32_t V = cfg.vertices;
-  const uint32_t n = static_cast<uint32_t>(X_in.size() / lanes);
+  const uint32_t n = static_cast<uint32_t>(X_in.size() / pitch);
   const bool boundary = next_key != nullptr;
   const GofLayout layout = MakeLayout(n, boundary, cfg.levels, cfg.scheme);
   Variant v;
@@ -83,7 +84,7 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
     std::vector<double> p0(lanes), p1(lanes);
     for (size_t i = 0; i < lanes; ++i) {
       p0[i] = X[i];
-      p1[i] = X[lanes + i];
+      p1[i] = X[pitch + i];
     }
     ClusterOptions co;
     co.eps = options.cluster_eps;
@@ -104,7 +105,7 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
     for (uint32_t i = 0; i < V; ++i) ++count[v.label[i]];
     std::vector<int64_t> sum(size_t(v.clusters) * 3);
     for (uint32_t t = 1; t <= nd; ++t) {
-      const int32_t* xt = t < n ? &X[size_t(t) * lanes] : B_in.data();
+      const int32_t* xt = t < n ? &X[size_t(t) * pitch] : B_in.data();
       std::fill(sum.begin(), sum.end(), 0);
       for (uint32_t i = 0; i < V; ++i)
         for (int c = 0; c < 3; ++c) sum[3 * size_t(v.label[i]) + c] += int64_t(xt[3 * i + c]) - X[3 * size_t(i) + c];
@@ -115,7 +116,7 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
     }
     const std::vector<int32_t> lane_index = kernels::LaneIndex(v.label.data(), V);
     for (uint32_t t = 1; t < n; ++t)
-      k.apply_displacement(&X[size_t(t) * lanes], lane_index.data(), &v.disp[size_t(t - 1) * v.clusters * 3], lanes, -1);
+      k.apply_displacement(&X[size_t(t) * pitch], lane_index.data(), &v.disp[size_t(t - 1) * v.clusters * 3], lanes, -1);
   }
   // Both ends of the lifting are the decoded key frames (the next one
   // compensated onto this GOF with d_n), exactly as the decoder will have them.
@@ -133,7 +134,7 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
   for (size_t i = 0; i < units.size(); ++i) units[i] = v.disp[i] / disp_step;
   v.disp_bytes = EncodeDisplacements(units, nd, v.clusters);
   // Temporal lifting (the coefficients replace X in place; sample 0 stays the key frame).
-  ForwardTransform(k, layout, X.data(), lanes, boundary ? B.data() : nullptr);
+  ForwardTransform(k, layout, X.data(), lanes, pitch, boundary ? B.data() : nullptr);
   v.coeff = std::move(X);
   return v;
 }
@@ -141,13 +142,13 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
 // Estimated bits of a variant: its side information plus its subbands
 // quantized at the high-rate steps sqrt(12 / w) * rms (first sample of each).
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
-                    double rms_grid, size_t lanes) {
+                    double rms_grid, size_t lanes, size_t pitch) {
   double bits = 8.0 * (v.labels_bytes.size() + v.disp_bytes.size());
   std::vector<int32_t> q(lanes);
   const std::vector<uint32_t> first = {0};
   for (const Subband& s : layout.subbands) {
     const int32_t step = static_cast<int32_t>(std::clamp(std::round(std::sqrt(12.0 / s.weight) * rms_grid), 1.0, 1e9));
-    k.quantize(&v.coeff[size_t(s.positions[0]) * lanes], q.data(), lanes, step, RoundingFor(s, step));
+    k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step, RoundingFor(s, step));
     bits += coder.EstimateBits(first, q.data()) * s.positions.size();
   }
   return bits;
@@ -182,8 +183,8 @@ double QuantizationError(const std::vector<double>& mags, int32_t r, int32_t ste
 // three samples spread over the subband with fresh models, scaled to all its
 // samples; distortions from a spread sample of up to 64K of its coefficients
 // (quantization error depends on |c| alone).
-SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes, double rms_grid,
-                    bool bits_budget) {
+SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes, size_t pitch,
+                    double rms_grid, bool bits_budget) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -191,11 +192,11 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   const size_t picks = std::min<size_t>(3, m);
   // The picked samples, copied together: quantizing them touches 3 frames,
   // not the GOF.
-  std::vector<int32_t> local(picks * lanes), scratch(picks * lanes);
+  std::vector<int32_t> local(picks * pitch), scratch(picks * pitch);
   std::vector<uint32_t> local_pos(picks);
   for (size_t i = 0; i < picks; ++i) {
     const uint32_t p = sb.positions[picks == 1 ? 0 : (i * (m - 1)) / (picks - 1)];
-    std::copy(C + size_t(p) * lanes, C + size_t(p + 1) * lanes, local.begin() + i * lanes);
+    std::copy(C + size_t(p) * pitch, C + size_t(p) * pitch + lanes, local.begin() + i * pitch);
     local_pos[i] = uint32_t(i);
   }
   const double rate_scale = double(m) / double(picks);
@@ -208,7 +209,7 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   uint32_t max_abs = 0;
   size_t until_sample = 0;
   for (uint32_t p : sb.positions) {
-    const int32_t* row = C + size_t(p) * lanes;
+    const int32_t* row = C + size_t(p) * pitch;
     for (size_t i = 0; i < lanes; ++i) {
       const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
       max_abs = std::max(max_abs, a);
@@ -250,9 +251,10 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     const bool price = i % 2 == 0 || i + 1 == ladder.size();
     bool zero = false;
     if (price) {
-      QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, local_pos);
+      QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
       pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
-      zero = AllZero(scratch.data(), scratch.size());
+      zero = true;
+      for (size_t i = 0; i < picks; ++i) zero = zero && AllZero(scratch.data() + i * pitch, lanes);
     }
     pt.dist = QuantizationError(mags, RoundingFor(sb, step), step) * dist_scale;
     rd.points.push_back(pt);
@@ -293,7 +295,7 @@ EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t s
   Subband ks;
   ks.key = true;
   ks.positions = {0};
-  QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, ks.positions);
+  QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, lanes, ks.positions);
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, ctx.kernels);
   key.bytes = coder.Encode({ks}, q.data());
   key.decoded.resize(lanes);
@@ -321,8 +323,10 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   const uint32_t n = g.n;
   const bool lossless = cfg.target == TargetKind::kLossless;
   if (!lossless && budget.kind != GofBudget::kMaxError) return Status::Ok();
-  kernels::AlignedVector<int32_t> rec(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> rec(size_t(n) * cfg.pitch());
   ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
+  PackFrames(rec.data(), n, lanes, cfg.pitch());
+  rec.resize(size_t(n) * lanes);
   const double E = budget.value;
   // Correction unit (grid steps): per-coordinate rounding to unit/2, plus the
   // float32 rounding of the output (half an ulp of the largest coordinate:
@@ -413,7 +417,7 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
 StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
                                const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
   const CodecConfig& cfg = ctx.config;
-  const size_t lanes = cfg.lanes();
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const kernels::Kernels& k = ctx.kernels;
   EncodedGof enc;
   GofData& g = enc.data;
@@ -424,9 +428,14 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   enc.key = std::move(key.bytes);
 
   // Grid ints of the GOF's frames and of the next key frame.
-  kernels::AlignedVector<int32_t> X(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> X(size_t(n) * pitch);
   std::vector<int32_t> B;
-  for (size_t i = 0; i < X.size(); ++i) X[i] = cfg.grid.ToInt(frames[i], int(i % 3));
+  for (uint32_t t = 0; t < n; ++t) {
+    int32_t* xt = &X[size_t(t) * pitch];
+    const float* ft = frames + size_t(t) * lanes;
+    for (size_t i = 0; i < lanes; ++i) xt[i] = cfg.grid.ToInt(ft[i], int(i % 3));
+    std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+  }
   if (g.boundary) {
     B.resize(lanes);
     for (size_t i = 0; i < lanes; ++i) B[i] = cfg.grid.ToInt(frames[size_t(n) * lanes + i], int(i % 3));
@@ -460,8 +469,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       // Auto: keep compensation only if its estimated cost, side information
       // included, is lower at the steps the target suggests.
       CoefficientCoder probe(ctx.topo, cfg.predictor, k);
-      const double with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes);
-      const double without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes);
+      const double with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+      const double without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch);
       chosen = with < without ? std::move(comp) : std::move(plain);
     }
   }
@@ -480,9 +489,9 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   const std::vector<Subband>& subbands = g.layout.subbands;
   const size_t S = subbands.size();
   // Only the subbands' positions are quantized and coded (sample 0 is the key frame).
-  kernels::AlignedVector<int32_t> q(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> q(size_t(n) * pitch);
   g.steps.assign(S, 1);
-  g.coeff.assign(size_t(n) * lanes, 0);
+  g.coeff.assign(size_t(n) * pitch, 0);
   std::copy(key.decoded.begin(), key.decoded.end(), g.coeff.begin());
 
   // Quantizes at `steps` into q and g.coeff (what the decoder will have);
@@ -490,10 +499,11 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // the size is needed.
   std::vector<int32_t> coded_steps;  // the steps enc.coefficients holds
   auto quantize_with_steps = [&](const std::vector<int32_t>& steps) {
-    for (size_t s = 0; s < S; ++s) QuantizeSubband(k, subbands[s], steps[s], C.data(), q.data(), lanes, subbands[s].positions);
+    for (size_t s = 0; s < S; ++s)
+      QuantizeSubband(k, subbands[s], steps[s], C.data(), q.data(), lanes, pitch, subbands[s].positions);
     g.steps = steps;
     for (size_t s = 0; s < S; ++s)
-      for (uint32_t p : subbands[s].positions) k.dequantize(&q[size_t(p) * lanes], &g.coeff[size_t(p) * lanes], lanes, steps[s]);
+      for (uint32_t p : subbands[s].positions) k.dequantize(&q[size_t(p) * pitch], &g.coeff[size_t(p) * pitch], lanes, steps[s]);
   };
   auto code_with_steps = [&](const std::vector<int32_t>& steps) {
     if (g.steps != steps || coded_steps.empty()) quantize_with_steps(steps);
@@ -502,18 +512,22 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   };
   // Squared error (input units^2) of the decoded GOF: exact, since both
   // lifting ends are the decoder's own key frames.
-  kernels::AlignedVector<int32_t> rec(size_t(n) * lanes);
+  kernels::AlignedVector<int32_t> rec(size_t(n) * pitch);
   auto measure = [&]() {
     ReconstructGof(ctx, g, g.boundary ? next_key->decoded.data() : nullptr, rec.data());
     double e = 0, m = 0;
-    for (size_t i = 0; i < rec.size(); i += 3) {
-      double d2 = 0;
-      for (int c = 0; c < 3; ++c) {
-        const double d = double(cfg.grid.ToFloat(rec[i + c], c)) - double(frames[i + c]);
-        d2 += d * d;
+    for (uint32_t t = 0; t < n; ++t) {
+      const int32_t* rt = &rec[size_t(t) * pitch];
+      const float* ft = frames + size_t(t) * lanes;
+      for (size_t i = 0; i < lanes; i += 3) {
+        double d2 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double d = double(cfg.grid.ToFloat(rt[i + c], c)) - double(ft[i + c]);
+          d2 += d * d;
+        }
+        e += d2;
+        m = std::max(m, d2);
       }
-      e += d2;
-      m = std::max(m, d2);
     }
     enc.error = e;
     enc.max_error2 = m;
@@ -534,7 +548,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // Measured rate-distortion curve of every subband, in parallel.
   std::vector<SubbandRd> rd(S);
   tbb::parallel_for(size_t(0), S, [&](size_t s) {
-    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, rms_grid, budget.kind == GofBudget::kBits);
+    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid, budget.kind == GofBudget::kBits);
   });
   auto steps_of = [&](const Allocation& a) {
     std::vector<int32_t> steps(S);

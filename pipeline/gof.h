@@ -42,6 +42,9 @@ struct CodecConfig {
   double target_value = 0;
   Grid grid;
   size_t lanes() const { return size_t(vertices) * 3; }
+  // Distance in int32s between the frames of a GOF buffer (grid ints,
+  // coefficients, quantized values): lanes padded to a cache line.
+  size_t pitch() const { return kernels::FramePitch(lanes()); }
   uint32_t gof_count() const { return (frames + gof_size - 1) / gof_size; }
   uint32_t gof_first(uint32_t g) const { return g * gof_size; }
   uint32_t gof_frames(uint32_t g) const {
@@ -67,12 +70,16 @@ struct GofData {
   std::vector<uint32_t> label;   // per vertex
   std::vector<int32_t> disp;     // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t - 1
   std::vector<int32_t> steps;    // per subband of layout.subbands
-  std::vector<int32_t> coeff;    // n x lanes, dequantized wavelet coefficients; sample 0 = decoded key frame
+  std::vector<int32_t> coeff;    // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key frame
 };
 
-// Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them.
-// `next_key` is the next GOF's decoded key frame (grid ints), null for the last GOF.
+// Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them,
+// into `out` (n frames pitch() apart). `next_key` is the next GOF's decoded
+// key frame (grid ints), null for the last GOF.
 void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out);
+// Moves n frames `pitch` apart together to `lanes` apart, in place (for the
+// code that works on packed frames: the correction layer).
+void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch);
 // The step of a GOF's key frame for a per-coordinate error target (grid
 // units): the high-rate optimum step sqrt(12) * rms / sqrt(w) for the key
 // frame's synthesis weight w (see KeyFrameWeight), corrected for low rates.

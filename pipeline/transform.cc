@@ -25,7 +25,7 @@ double ImpulseEnergy(const GofLayout& L, uint32_t position, uint32_t from) {
   int32_t boundary = 0;
   if (position < L.n) x[position] = kImpulse;
   else boundary = kImpulse;
-  InverseTransform(kernels::ScalarKernels(), L, x.data(), 1, L.boundary ? &boundary : nullptr);
+  InverseTransform(kernels::ScalarKernels(), L, x.data(), 1, 1, L.boundary ? &boundary : nullptr);
   double e = 0;
   for (uint32_t t = from; t < L.n; ++t) e += double(x[t]) * double(x[t]);
   return e / (double(kImpulse) * kImpulse);
@@ -72,25 +72,25 @@ double KeyFrameWeight(uint32_t n, uint32_t requested_levels, kernels::Scheme sch
   return ImpulseEnergy(L, 0, 0) + ImpulseEnergy(L, n, 1);
 }
 
-void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes,
+void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary) {
   uint32_t count = layout.n;
   for (uint32_t l = 1; l <= layout.levels; ++l) {
     kernels::LiftArgs a{layout.scheme, data, lanes, count, size_t(1) << (l - 1), layout.boundary ? boundary : nullptr,
-                        true};
+                        true, pitch};
     k.lift_forward(a);
     count = (count + 1) / 2;
   }
 }
 
-void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes,
+void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary) {
   std::vector<uint32_t> counts(layout.levels + 1);
   counts[0] = layout.n;
   for (uint32_t l = 1; l <= layout.levels; ++l) counts[l] = (counts[l - 1] + 1) / 2;
   for (uint32_t l = layout.levels; l >= 1; --l) {
     kernels::LiftArgs a{layout.scheme, data, lanes, counts[l - 1], size_t(1) << (l - 1),
-                        layout.boundary ? boundary : nullptr, true};
+                        layout.boundary ? boundary : nullptr, true, pitch};
     k.lift_inverse(a);
   }
 }

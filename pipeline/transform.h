@@ -41,11 +41,12 @@ struct GofLayout {
 uint32_t EffectiveLevels(uint32_t n, uint32_t requested);
 GofLayout MakeLayout(uint32_t n, bool boundary, uint32_t requested_levels, kernels::Scheme scheme);
 
-// In place over data (n samples of `lanes` int32); sample 0 must already hold
-// the decoded key frame. `boundary` may be null (mirror).
-void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes,
+// In place over data (n samples of `lanes` int32, `pitch` int32s apart);
+// sample 0 must already hold the decoded key frame. `boundary` may be null
+// (mirror).
+void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary);
-void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes,
+void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary);
 
 // Energy that a unit error in a key frame spreads over the frames it helps

@@ -107,7 +107,7 @@ constexpr size_t kLiftBlock = 1024;
 void Lift(const LiftArgs& a, bool forward) {
   if (a.n < 2) return;
   const LevelPlan plan(a.n, a.boundary != nullptr);
-  const size_t stride = a.step * a.lanes;
+  const size_t stride = a.step * a.frame_pitch();
   auto row = [&](size_t index) -> const int32_t* { return index == plan.n ? a.boundary : a.base + index * stride; };
   const bool k42 = a.scheme == Scheme::k42;
   struct PredictRows {

@@ -53,11 +53,11 @@ void update_lanes(__global int* restrict s, __global const int* restrict dl, __g
 #define LIFT_ITEM_LANES 256
 
 __kernel void lift_level(__global int* data, __global const int* boundary, __global const int* rows, uint lanes,
-                         uint step, uint n, uint h, uint first, uint updates, int scheme, int forward) {
+                         uint pitch, uint step, uint n, uint h, uint first, uint updates, int scheme, int forward) {
   const uint i0 = LIFT_ITEM_LANES * get_global_id(0);
   if (i0 >= lanes) return;
   const uint i1 = min(i0 + LIFT_ITEM_LANES, lanes);
-  const size_t stride = (size_t)step * lanes;
+  const size_t stride = (size_t)step * pitch;
   __global const int* ur = rows + 4 * h;
   const int sign = forward ? 1 : -1;
   for (int pass = 0; pass < 2; ++pass) {

@@ -331,7 +331,7 @@ void Lift(const LiftArgs& a, bool forward) {
     rows[4 * plan.h + 2 * u] = cl_int(plan.Detail(j - 1));
     rows[4 * plan.h + 2 * u + 1] = cl_int(plan.Detail(j));
   }
-  const size_t span = ((a.n - 1) * a.step + 1) * a.lanes;
+  const size_t span = (a.n - 1) * a.step * a.frame_pitch() + a.lanes;
   static const int32_t kNoBoundary = 0;
   Buffer data(st, a.base, span * sizeof(int32_t), true);
   Buffer bnd(st, plan.use_boundary ? a.boundary : &kNoBoundary,
@@ -339,13 +339,13 @@ void Lift(const LiftArgs& a, bool forward) {
   Buffer tbl(st, rows.data(), rows.size() * sizeof(cl_int), false);
   if (!data.ok() || !bnd.ok() || !tbl.ok()) return;
   // Neighbour index n stands for the boundary (the plan yields it only when used).
-  const cl_uint lanes = cl_uint(a.lanes), step = cl_uint(a.step), n = cl_uint(a.n), h = cl_uint(plan.h),
-                f = cl_uint(first), nu = cl_uint(updates);
+  const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step), n = cl_uint(a.n),
+                h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
   cl_kernel k = st.lift;
   if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) && Arg(st, k, 3, lanes) &&
-      Arg(st, k, 4, step) && Arg(st, k, 5, n) && Arg(st, k, 6, h) && Arg(st, k, 7, f) && Arg(st, k, 8, nu) &&
-      Arg(st, k, 9, scheme) && Arg(st, k, 10, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+      Arg(st, k, 4, pitch) && Arg(st, k, 5, step) && Arg(st, k, 6, n) && Arg(st, k, 7, h) && Arg(st, k, 8, f) &&
+      Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) && Arg(st, k, 11, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
     data.Sync();
   Finish(st);
 }

@@ -16,7 +16,7 @@ struct Level {
   const LiftArgs& a;
   LevelPlan plan;
   explicit Level(const LiftArgs& args) : a(args), plan(args.n, args.boundary != nullptr) {}
-  int32_t* sample(size_t j) const { return a.base + j * a.step * a.lanes; }
+  int32_t* sample(size_t j) const { return a.base + j * a.step * a.frame_pitch(); }
   const int32_t* at(size_t index) const { return index == plan.n ? a.boundary : sample(index); }
 };
 

@@ -54,20 +54,31 @@ TEST(Backends, LiftingMatchesTheScalarReference) {
       for (size_t n : {2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u, 16u, 17u, 64u}) {
         // 2500 lanes: more than one Highway block of lanes (kLiftBlock).
         for (size_t lanes : {1u, 7u, 37u, 300u, 2500u}) {
-          for (int variant = 0; variant < 4; ++variant) {
+          // Variants: step 1 or 2, boundary or mirror, fixed first sample;
+          // frames packed, padded to a cache line (FramePitch), or 3 apart more.
+          for (int variant = 0; variant < 12; ++variant) {
             const size_t step = (variant & 1) ? 2 : 1;
-            auto data = Random(n * step * lanes, uint32_t(n * 1000 + lanes * 10 + variant));
+            const int layout = variant / 4;
+            const size_t pitch = layout == 0 ? lanes : layout == 1 ? FramePitch(lanes) : lanes + 3;
+            auto data = Random(n * step * pitch, uint32_t(n * 1000 + lanes * 10 + variant));
             auto bnd = Random(lanes, 99);
+            const auto orig = data;
             auto expect = data;
-            LiftArgs a{s, data.data(), lanes, n, step, (variant & 2) ? bnd.data() : nullptr, variant == 3};
+            LiftArgs a{s, data.data(), lanes, n, step, (variant & 2) ? bnd.data() : nullptr, (variant & 3) == 3, pitch};
             LiftArgs e = a;
             e.base = expect.data();
+            const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) + " lanes=" +
+                                     std::to_string(lanes) + " pitch=" + std::to_string(pitch);
             k.lift_forward(a);
             ref.lift_forward(e);
-            ASSERT_EQ(data, expect) << name << " forward " << SchemeName(s) << " n=" << n << " lanes=" << lanes;
+            ASSERT_EQ(data, expect) << "forward " << what;
+            for (size_t i = 0; i < data.size(); ++i) {
+              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i]) << "padding at " << i << " written: " << what;
+            }
             k.lift_inverse(a);
             ref.lift_inverse(e);
-            ASSERT_EQ(data, expect) << name << " inverse " << SchemeName(s) << " n=" << n << " lanes=" << lanes;
+            ASSERT_EQ(data, expect) << "inverse " << what;
+            ASSERT_EQ(data, orig) << "round trip " << what;
           }
         }
       }

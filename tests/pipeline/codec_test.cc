@@ -40,13 +40,16 @@ TEST(Transform, ForwardInverseIsExactForEveryLayout) {
       for (uint32_t levels : {0u, 1u, 3u}) {
         for (bool boundary : {false, true}) {
           GofLayout L = MakeLayout(n, boundary, levels, s);
-          const size_t lanes = 6;
-          std::vector<int32_t> x(n * lanes), b(lanes, 77);
+          // Frames 8 apart, 6 values each: the 2 padding values must not be touched.
+          const size_t lanes = 6, pitch = 8;
+          std::vector<int32_t> x(n * pitch), b(lanes, 77);
           for (size_t i = 0; i < x.size(); ++i) x[i] = int32_t((i * 7919) % 1000) - 500;
           const auto orig = x;
-          ForwardTransform(k, L, x.data(), lanes, b.data());
+          ForwardTransform(k, L, x.data(), lanes, pitch, b.data());
           for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(x[i], orig[i]) << "key frame must stay";
-          InverseTransform(k, L, x.data(), lanes, b.data());
+          for (size_t i = 0; i < x.size(); ++i) ASSERT_TRUE(i % pitch < lanes || x[i] == orig[i]) << "padding at " << i;
+          ASSERT_TRUE(n < 2 || L.levels == 0 || x != orig) << "the transform changed nothing";
+          InverseTransform(k, L, x.data(), lanes, pitch, b.data());
           ASSERT_EQ(x, orig) << kernels::SchemeName(s) << " n=" << n << " L=" << levels;
           // Every frame belongs to exactly one subband.
           std::vector<int> seen(n, 0);
