@@ -122,6 +122,92 @@ Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* id
   return m;
 }
 
+namespace {
+
+// 3. Robust refinement of each cluster's motion, then border reassignment
+// (labels as they come, not renumbered).
+void RefineStep(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* clp,
+                ClusterReport* report) {
+  Clustering& cl = *clp;
+  const uint32_t V = topo.V;
+  if (cl.count <= 1) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::vector<uint32_t>> members(cl.count);
+  for (uint32_t v = 0; v < V; ++v) members[cl.label[v]].push_back(v);
+  std::vector<Affine> CM(cl.count);
+  const double scale = std::sqrt(eps);
+  for (uint32_t c = 0; c < cl.count; ++c) {
+    const auto& mem = members[c];
+    Affine init = FitAffine(p0, p1, mem.data(), mem.size(), 0);
+    // Small clusters have too few points for a meaningful robust fit.
+    CM[c] = mem.size() >= 8 ? RefineAffineRobust(p0, p1, mem.data(), mem.size(), init, scale) : init;
+  }
+  uint32_t moved = 0;
+  // Clusters too small to carry a motion of their own (a few border
+  // vertices) join the neighbouring cluster that predicts them best.
+  const size_t min_size = 4;
+  for (uint32_t v : topo.order) {
+    const uint32_t own = cl.label[v];
+    if (members[own].size() >= min_size) continue;
+    double best = INFINITY;
+    uint32_t best_c = own;
+    for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
+      const uint32_t c = cl.label[topo.ring[e]];
+      if (c == own || members[c].size() < min_size) continue;
+      const double err = AffineError(CM[c], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
+      if (err < best) {
+        best = err;
+        best_c = c;
+      }
+    }
+    if (best_c != own) {
+      cl.label[v] = best_c;
+      ++moved;
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    for (uint32_t v : topo.order) {
+      const uint32_t own = cl.label[v];
+      double best = AffineError(CM[own], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
+      uint32_t best_c = own;
+      for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
+        const uint32_t c = cl.label[topo.ring[e]];
+        if (c == best_c) continue;
+        const double err = AffineError(CM[c], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
+        // Hysteresis: move only for a clear gain, so noise does not shuffle borders.
+        if (err < 0.5 * best) {
+          best = err;
+          best_c = c;
+        }
+      }
+      if (best_c != own) {
+        cl.label[v] = best_c;
+        ++moved;
+      }
+    }
+  }
+  if (report) {
+    report->moved_vertices = moved;
+    report->refine_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+}
+
+void Renumber(const Topology& topo, Clustering* clp) {
+  Clustering& cl = *clp;
+  const uint32_t V = topo.V;
+  // Canonical numbering: by first appearance in traversal order (drops empty clusters).
+  std::vector<uint32_t> remap(cl.count, UINT32_MAX);
+  uint32_t next = 0;
+  for (uint32_t v : topo.order) {
+    uint32_t& r = remap[cl.label[v]];
+    if (r == UINT32_MAX) r = next++;
+  }
+  for (uint32_t v = 0; v < V; ++v) cl.label[v] = remap[cl.label[v]];
+  cl.count = next;
+}
+
+}  // namespace
+
 Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1, const ClusterOptions& options,
                            ClusterReport* report) {
   const uint32_t V = topo.V;
@@ -192,80 +278,15 @@ Clustering ClusterVertices(const Topology& topo, const double* p0, const double*
     }
   }
   if (report) report->clusters_before_refine = cl.count;
-
-  // 3. Robust refinement of each cluster's motion, then border reassignment.
-  if (options.refine && cl.count > 1) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::vector<uint32_t>> members(cl.count);
-    for (uint32_t v = 0; v < V; ++v) members[cl.label[v]].push_back(v);
-    std::vector<Affine> CM(cl.count);
-    const double scale = std::sqrt(eps);
-    for (uint32_t c = 0; c < cl.count; ++c) {
-      const auto& mem = members[c];
-      Affine init = FitAffine(p0, p1, mem.data(), mem.size(), 0);
-      // Small clusters have too few points for a meaningful robust fit.
-      CM[c] = mem.size() >= 8 ? RefineAffineRobust(p0, p1, mem.data(), mem.size(), init, scale) : init;
-    }
-    uint32_t moved = 0;
-    // Clusters too small to carry a motion of their own (a few border
-    // vertices) join the neighbouring cluster that predicts them best.
-    const size_t min_size = 4;
-    for (uint32_t v : topo.order) {
-      const uint32_t own = cl.label[v];
-      if (members[own].size() >= min_size) continue;
-      double best = INFINITY;
-      uint32_t best_c = own;
-      for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
-        const uint32_t c = cl.label[topo.ring[e]];
-        if (c == own || members[c].size() < min_size) continue;
-        const double err = AffineError(CM[c], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
-        if (err < best) {
-          best = err;
-          best_c = c;
-        }
-      }
-      if (best_c != own) {
-        cl.label[v] = best_c;
-        ++moved;
-      }
-    }
-    for (int pass = 0; pass < 2; ++pass) {
-      for (uint32_t v : topo.order) {
-        const uint32_t own = cl.label[v];
-        double best = AffineError(CM[own], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
-        uint32_t best_c = own;
-        for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
-          const uint32_t c = cl.label[topo.ring[e]];
-          if (c == best_c) continue;
-          const double err = AffineError(CM[c], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
-          // Hysteresis: move only for a clear gain, so noise does not shuffle borders.
-          if (err < 0.5 * best) {
-            best = err;
-            best_c = c;
-          }
-        }
-        if (best_c != own) {
-          cl.label[v] = best_c;
-          ++moved;
-        }
-      }
-    }
-    if (report) {
-      report->moved_vertices = moved;
-      report->refine_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    }
-  }
-
-  // Canonical numbering: by first appearance in traversal order (drops empty clusters).
-  std::vector<uint32_t> remap(cl.count, UINT32_MAX);
-  uint32_t next = 0;
-  for (uint32_t v : topo.order) {
-    uint32_t& r = remap[cl.label[v]];
-    if (r == UINT32_MAX) r = next++;
-  }
-  for (uint32_t v = 0; v < V; ++v) cl.label[v] = remap[cl.label[v]];
-  cl.count = next;
+  if (options.refine) RefineStep(topo, p0, p1, eps, &cl, report);
+  Renumber(topo, &cl);
   return cl;
+}
+
+void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* cl,
+                    ClusterReport* report) {
+  RefineStep(topo, p0, p1, eps, cl, report);
+  Renumber(topo, cl);
 }
 
 }  // namespace mcw

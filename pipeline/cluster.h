@@ -55,6 +55,12 @@ struct ClusterReport {
 Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1, const ClusterOptions& options,
                            ClusterReport* report = nullptr);
 
+// Step 3 alone, on a clustering made without it (options.refine false; eps:
+// the threshold it used, ClusterReport::eps): the same labels as one call
+// with refinement would have given.
+void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* cl,
+                    ClusterReport* report = nullptr);
+
 // The pieces, for tests and tools.
 Affine FitAffine(const double* p0, const double* p1, const uint32_t* idx, size_t n, double ridge);
 // Minimises 1/2 sum_j rho(||M h0_j - p1_j||^2), rho the Cauchy loss of

@@ -111,10 +111,9 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
     if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
     g.disp[i] = static_cast<int32_t>(d);
   }
-  // Per-thread scratch: decoding many GOFs reuses it instead of allocating
-  // (and page-faulting) n x lanes ints each time.
-  thread_local std::vector<int32_t> q;
-  q.resize(size_t(g.n) * pitch);
+  // From the reader's pool: decoding many GOFs reuses it instead of
+  // allocating (and page-faulting) a GOF buffer each time.
+  ScopedBuffer q(ctx.buffers, size_t(g.n) * pitch);
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
   MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, q.data()));
   for (size_t s = 0; s < g.layout.subbands.size(); ++s)

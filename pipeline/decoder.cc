@@ -35,7 +35,7 @@ class McwReader final : public FrameReader {
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
     arena_.initialize(threads_);
     arena_.execute([&] { topo_ = BuildTopology(c_.mesh); });
-    ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_});
+    ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_, &buffers_});
     return Status::Ok();
   }
 
@@ -83,15 +83,18 @@ class McwReader final : public FrameReader {
   Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key, const std::vector<int32_t>& next_key,
                          float* frames) const {
     const IndexEntry& e = c_.index[g];
-    thread_local std::vector<uint8_t> payload;
-    thread_local ParsedGof parsed;
+    // Reused between GOFs, from pools (see pool.h: thread_local buffers are
+    // not safe under TBB's nested loops).
+    std::vector<uint8_t> payload = payloads_.Get();
+    ParsedGof parsed = parsed_.Get();
     Status s = ReadChunk(*src_, e.offset, kChunkGof, &payload);
     if (s.ok()) {
       s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(), key.data(), &parsed);
     }
-    if (!s.ok()) return GofError(g, s);
-    s = Finish(g, parsed, next_key, frames);
+    if (s.ok()) s = Finish(parsed, next_key, frames);
     if (s.ok()) s = KernelStatus(*kernels_);
+    payloads_.Put(std::move(payload));
+    parsed_.Put(std::move(parsed));
     return s.ok() ? s : GofError(g, s);
   }
 
@@ -118,11 +121,11 @@ class McwReader final : public FrameReader {
 
   // Rebuilds the frames of a parsed GOF into `frames` (n x lanes floats):
   // wavelet reconstruction, then the correction layer (or the plain grid).
-  Status Finish(uint32_t g, const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
+  // Errors are the caller's to place (GofError).
+  Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
     const CodecConfig& cfg = c_.header.config;
-    thread_local kernels::AlignedVector<int32_t> rec;
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-    rec.resize(size_t(cur.data.n) * pitch);
+    ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
     ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
     if (cur.corrections.empty()) {
       for (uint32_t t = 0; t < cur.data.n; ++t) {
@@ -133,9 +136,8 @@ class McwReader final : public FrameReader {
       return Status::Ok();
     }
     PackFrames(rec.data(), cur.data.n, lanes, pitch);
-    Status s = ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(), cur.corrections.size(), rec.data(),
-                                frames);
-    return s.ok() ? s : GofError(g, s);
+    return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(), cur.corrections.size(), rec.data(),
+                            frames);
   }
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
@@ -218,6 +220,11 @@ class McwReader final : public FrameReader {
   Container c_;
   const kernels::Kernels* kernels_ = nullptr;
   Topology topo_;
+  // Reused between GOFs (and safe for GOFs decoded at once): GOF buffers,
+  // chunk payloads, parsed GOFs.
+  mutable BufferPool buffers_;
+  mutable Pool<std::vector<uint8_t>> payloads_;
+  mutable Pool<ParsedGof> parsed_;
   std::unique_ptr<CodecContext> ctx_;
   std::vector<std::string> warnings_;
   std::vector<std::pair<uint32_t, std::vector<float>>> decoded_;

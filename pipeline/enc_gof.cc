@@ -59,15 +59,42 @@ struct Variant {
   uint32_t clusters = 1;
   int32_t disp_step = 1;
   std::vector<int32_t> disp;
-  kernels::AlignedVector<int32_t> coeff;
+  Buffer coeff;
   std::vector<uint8_t> labels_bytes, disp_bytes;
-  double refine_seconds = 0;
 };
 
-// X: the GOF's grid ints (n frames, pitch() apart); B: the next key frame's grid ints (or empty).
-Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int32_t>& X_in, const std::vector<int32_t>& B_in,
-                       const EncodedKey& key, const EncodedKey* next_key, bool compensate, int32_t disp_step,
-                       const EncodeOptions& options) {
+// The clusters of a GOF from its first two frames (eq. 9-13), by least
+// squares and region growing; the Ceres refinement (RefineClusters) is a
+// separate step, run only where compensation may be used.
+struct GofClusters {
+  std::vector<double> p0, p1;  // frames 0 and 1, grid units
+  Clustering cl;
+  double eps = 0;
+};
+GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOptions& options) {
+  const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
+  GofClusters c;
+  c.p0.resize(lanes);
+  c.p1.resize(lanes);
+  for (size_t i = 0; i < lanes; ++i) {
+    c.p0[i] = X[i];
+    c.p1[i] = X[pitch + i];
+  }
+  ClusterOptions co;
+  co.eps = options.cluster_eps;
+  co.refine = false;
+  co.kernels = &ctx.kernels;
+  ClusterReport report;
+  c.cl = ClusterVertices(ctx.topo, c.p0.data(), c.p1.data(), co, &report);
+  c.eps = report.eps;
+  return c;
+}
+
+// X: the GOF's grid ints (n frames, pitch() apart); B: the next key frame's
+// grid ints (or empty); clusters: null for the plain variant.
+Variant PrepareVariant(const CodecContext& ctx, const Buffer& X_in, const std::vector<int32_t>& B_in,
+                       const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
+                       int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
@@ -78,23 +105,12 @@ Variant PrepareVariant(const CodecContext& ctx, const kernels::AlignedVector<int
   Variant v;
   v.label.assign(V, 0);
   v.disp_step = disp_step;
-  kernels::AlignedVector<int32_t> X = X_in;
-  // Clustering from the first two frames (eq. 9-13).
+  Buffer X = GetBuffer(ctx.buffers, X_in.size());
+  std::copy(X_in.begin(), X_in.end(), X.begin());
+  const bool compensate = clusters != nullptr;
   if (compensate) {
-    std::vector<double> p0(lanes), p1(lanes);
-    for (size_t i = 0; i < lanes; ++i) {
-      p0[i] = X[i];
-      p1[i] = X[pitch + i];
-    }
-    ClusterOptions co;
-    co.eps = options.cluster_eps;
-    co.refine = options.refine_clusters;
-    co.kernels = &k;
-    ClusterReport report;
-    Clustering cl = ClusterVertices(ctx.topo, p0.data(), p1.data(), co, &report);
-    v.label = std::move(cl.label);
-    v.clusters = cl.count;
-    v.refine_seconds = report.refine_seconds;
+    v.label = clusters->label;
+    v.clusters = clusters->count;
   }
   // Geometry compensation (eq. 14-16): d_t(C) = mean over C of (x_t - x_0),
   // rounded to the displacement step; frames 1..n-1 and the next key frame.
@@ -323,7 +339,8 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   const uint32_t n = g.n;
   const bool lossless = cfg.target == TargetKind::kLossless;
   if (!lossless && budget.kind != GofBudget::kMaxError) return Status::Ok();
-  kernels::AlignedVector<int32_t> rec(size_t(n) * cfg.pitch());
+  ScopedBuffer scoped(ctx.buffers, size_t(n) * cfg.pitch());
+  Buffer& rec = scoped.get();
   ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
   PackFrames(rec.data(), n, lanes, cfg.pitch());
   rec.resize(size_t(n) * lanes);
@@ -428,7 +445,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   enc.key = std::move(key.bytes);
 
   // Grid ints of the GOF's frames and of the next key frame.
-  kernels::AlignedVector<int32_t> X(size_t(n) * pitch);
+  Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
   std::vector<int32_t> B;
   for (uint32_t t = 0; t < n; ++t) {
     int32_t* xt = &X[size_t(t) * pitch];
@@ -451,28 +468,50 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // keeps the cores busy.
   Variant plain, comp, chosen;
   const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
+  GofClusters clusters;
+  auto refine = [&] {
+    if (!options.refine_clusters) return;
+    ClusterReport report;
+    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
+    enc.refine_seconds = report.refine_seconds;
+  };
   if (try_comp && cfg.compensation == Compensation::kOn) {
-    comp = PrepareVariant(ctx, X, B, key, next_key, true, disp_step, options);
+    clusters = ClusterGof(ctx, X, options);
+    refine();
+    comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
   } else if (try_comp) {
-    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, X, B, key, next_key, false, disp_step, options); },
-                         [&] { comp = PrepareVariant(ctx, X, B, key, next_key, true, disp_step, options); });
+    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, X, B, key, next_key, nullptr, disp_step); },
+                         [&] {
+                           clusters = ClusterGof(ctx, X, options);
+                           comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
+                         });
   } else {
-    plain = PrepareVariant(ctx, X, B, key, next_key, false, disp_step, options);
+    plain = PrepareVariant(ctx, X, B, key, next_key, nullptr, disp_step);
   }
   if (!try_comp) {
     chosen = std::move(plain);
+  } else if (cfg.compensation == Compensation::kOn || comp.clusters <= 1) {
+    chosen = std::move(comp);
   } else {
-    enc.refine_seconds = comp.refine_seconds;
-    if (cfg.compensation == Compensation::kOn || comp.clusters <= 1) {
-      chosen = std::move(comp);
-    } else {
-      // Auto: keep compensation only if its estimated cost, side information
-      // included, is lower at the steps the target suggests.
-      CoefficientCoder probe(ctx.topo, cfg.predictor, k);
-      const double with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
-      const double without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch);
-      chosen = with < without ? std::move(comp) : std::move(plain);
+    // Auto: keep compensation only if its estimated cost, side information
+    // included, is lower at the steps the target suggests. It is first
+    // judged with the least-squares clusters; only when that comes within
+    // kWorthRefining of the plain GOF are they refined (Ceres, about a
+    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
+    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
+    // clusters won 69 times, each time with least-squares ones at most
+    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
+    constexpr double kWorthRefining = 1.2;
+    CoefficientCoder probe(ctx.topo, cfg.predictor, k);
+    const double without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch);
+    double with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    if (options.refine_clusters && with < kWorthRefining * without) {
+      refine();
+      PutBuffer(ctx.buffers, std::move(comp.coeff));
+      comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
+      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
     }
+    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
   }
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
@@ -480,19 +519,29 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   g.disp = std::move(chosen.disp);
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
+  PutBuffer(ctx.buffers, std::move(X));
+  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
+  PutBuffer(ctx.buffers, std::move(comp.coeff));
   X = std::move(chosen.coeff);
   const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() + 10 +
                                   2 * g.layout.subbands.size());
-  const kernels::AlignedVector<int32_t>& C = X;
+  const Buffer& C = X;
 
   CoefficientCoder coder(ctx.topo, cfg.predictor, k);
   const std::vector<Subband>& subbands = g.layout.subbands;
   const size_t S = subbands.size();
   // Only the subbands' positions are quantized and coded (sample 0 is the key frame).
-  kernels::AlignedVector<int32_t> q(size_t(n) * pitch);
+  ScopedBuffer q(ctx.buffers, size_t(n) * pitch);
   g.steps.assign(S, 1);
-  g.coeff.assign(size_t(n) * pitch, 0);
+  // Every frame is written before it is read: the key frame here, the
+  // others (each in one subband) whenever steps are chosen.
+  g.coeff = GetBuffer(ctx.buffers, size_t(n) * pitch);
   std::copy(key.decoded.begin(), key.decoded.end(), g.coeff.begin());
+  // GOF buffers back to the pool on every way out with a result.
+  auto release = [&] {
+    PutBuffer(ctx.buffers, std::move(X));
+    PutBuffer(ctx.buffers, std::move(g.coeff));
+  };
 
   // Quantizes at `steps` into q and g.coeff (what the decoder will have);
   // coding them into enc.coefficients is a separate step, done only where
@@ -512,7 +561,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   };
   // Squared error (input units^2) of the decoded GOF: exact, since both
   // lifting ends are the decoder's own key frames.
-  kernels::AlignedVector<int32_t> rec(size_t(n) * pitch);
+  ScopedBuffer rec(ctx.buffers, size_t(n) * pitch);
   auto measure = [&]() {
     ReconstructGof(ctx, g, g.boundary ? next_key->decoded.data() : nullptr, rec.data());
     double e = 0, m = 0;
@@ -539,6 +588,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     measure();
     MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
     MCW_RETURN_IF_ERROR(KernelStatus(k));
+    release();
     return enc;
   }
 
@@ -636,6 +686,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
   MCW_RETURN_IF_ERROR(KernelStatus(k));
+  release();
   return enc;
 }
 

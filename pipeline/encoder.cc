@@ -182,6 +182,7 @@ struct FilePlan {
   FileHeader header;
   Topology topo;
   const kernels::Kernels* kernels = nullptr;
+  BufferPool buffers;  // the GOF buffers of this file's GOFs, reused from one to the next
   std::unique_ptr<CodecContext> ctx;
   std::vector<uint8_t> head_bytes;  // signature, header chunk, connectivity chunk
   uint64_t header_size = 0, connectivity_size = 0;
@@ -221,7 +222,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   header.faces = input.mesh().face_count();
   header.corners = input.mesh().face_vertices.size();
   plan->topo = BuildTopology(input.mesh());
-  plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels});
+  plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
   plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
   AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
   plan->header_size = plan->head_bytes.size();

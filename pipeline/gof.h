@@ -17,6 +17,7 @@
 #include "kernels/kernels.h"
 #include "pipeline/grid.h"
 #include "pipeline/mcw.h"
+#include "pipeline/pool.h"
 #include "pipeline/topology.h"
 #include "pipeline/transform.h"
 
@@ -57,6 +58,7 @@ struct CodecContext {
   const CodecConfig& config;
   const Topology& topo;
   const kernels::Kernels& kernels;
+  BufferPool* buffers = nullptr;  // GOF buffers reused between GOFs (null: allocated each time)
 };
 
 // Everything a GOF chunk holds, decoded, with the coefficients dequantized.
@@ -70,7 +72,7 @@ struct GofData {
   std::vector<uint32_t> label;   // per vertex
   std::vector<int32_t> disp;     // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t - 1
   std::vector<int32_t> steps;    // per subband of layout.subbands
-  std::vector<int32_t> coeff;    // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key frame
+  Buffer coeff;                  // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key frame
 };
 
 // Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them,
@@ -106,7 +108,7 @@ struct GofBudget {
 };
 
 struct EncodedGof {
-  GofData data;  // what the decoder will see
+  GofData data;  // what the decoder will see (data.coeff: released to the context's pool, empty)
   std::vector<uint8_t> key, labels, displacements, coefficients;
   std::vector<uint8_t> corrections;  // max-error corrections or float residuals (may be empty)
   double error = 0;            // squared error (input units^2) of the decoded frames, exact

@@ -78,6 +78,39 @@ TEST(Cluster, PartitionHoldsOnRealMotion) {
   }
 }
 
+// The encoder clusters without refinement first and refines only where
+// compensation may pay: that must give the labels of one refined call.
+TEST(Cluster, RefiningLaterGivesTheSameLabelsAsRefiningAtOnce) {
+  MCW_REQUIRE_DATA();
+  int changed = 0;  // cases where the refinement moved labels (else the check says little)
+  for (const char* name : {"cow.pc2", "fox.pc2", "soldier-walk.pc2"}) {
+    auto r = OpenSequence(test::DataPath(name));
+    ASSERT_TRUE(r.ok());
+    const uint32_t V = (*r)->vertex_count();
+    std::vector<float> f(size_t(2) * V * 3);
+    ASSERT_TRUE((*r)->ReadFrames(10, 2, f.data()).ok());
+    std::vector<double> p0(f.begin(), f.begin() + 3 * V), p1(f.begin() + 3 * V, f.end());
+    Topology topo = BuildTopology((*r)->mesh());
+    for (double eps : {1e-6, 1e-4}) {
+      ClusterOptions o;
+      o.eps = eps;
+      Clustering at_once = ClusterVertices(topo, p0.data(), p1.data(), o);
+      o.refine = false;
+      ClusterReport rep;
+      Clustering later = ClusterVertices(topo, p0.data(), p1.data(), o, &rep);
+      const uint32_t before = later.count;
+      const std::vector<uint32_t> unrefined = later.label;
+      RefineClusters(topo, p0.data(), p1.data(), rep.eps, &later);
+      ExpectPartition(later, topo);
+      EXPECT_EQ(later.count, at_once.count) << name << " eps " << eps;
+      EXPECT_EQ(later.label, at_once.label) << name << " eps " << eps;
+      EXPECT_GT(before, 1u) << name << ": nothing for the refinement to do at eps " << eps;
+      changed += later.label != unrefined;
+    }
+  }
+  EXPECT_GT(changed, 0);
+}
+
 TEST(Cluster, CeresRefinementLowersTheRobustCostOnNoisyNeighbourhoods) {
   // Points moved by a known affine map, with noise and 20% gross outliers.
   std::mt19937 rng(3);

@@ -5,7 +5,11 @@
 #include <atomic>
 #include <cstring>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "pipeline/mcw.h"
+#include "pipeline/pool.h"
 #include "tests/test_util.h"
 
 namespace mcw {
@@ -33,6 +37,33 @@ TEST(Parallel, SameBytesWhateverTheThreadCount) {
       else EXPECT_EQ(*bytes, first) << TargetKindName(t) << " with " << threads << " threads";
     }
   }
+}
+
+// A GOF's body holds its buffer across a nested parallel loop, during which
+// the waiting thread may run another GOF's body: each must still have its own.
+TEST(Parallel, PoolGivesEveryConcurrentUserItsOwnBuffer) {
+  BufferPool pool;
+  std::atomic<int> clobbered{0};
+  tbb::task_arena arena(4);
+  arena.execute([&] {
+    tbb::parallel_for(0, 256, [&](int id) {
+      ScopedBuffer buf(&pool, 1000);
+      std::fill(buf.data(), buf.data() + buf.size(), id);
+      tbb::parallel_for(0, 64, [&](int) {
+        volatile int sink = 0;
+        for (int k = 0; k < 2000; ++k) sink = sink + k;
+      });
+      for (size_t i = 0; i < buf.size(); ++i)
+        if (buf[i] != id) ++clobbered;
+    });
+  });
+  EXPECT_EQ(clobbered.load(), 0);
+  // Buffers come back for reuse: a Get after the loop allocates nothing new.
+  Buffer b = pool.Get();
+  EXPECT_GE(b.capacity(), 1000u);
+  const int32_t* p = b.data();
+  pool.Put(std::move(b));
+  EXPECT_EQ(GetBuffer(&pool, 500).data(), p);
 }
 
 TEST(Parallel, DecodedFramesComeInOrderWhateverTheThreadCount) {
