@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "pipeline/bytes.h"
+#include "pipeline/rounded_mean.h"
 
 namespace mcw {
 
@@ -25,22 +26,19 @@ constexpr int kMagCtx = 4;
 
 inline uint32_t Abs(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
 
-// Activity (sum of |r| over neighbours, 3 coordinates each, times 2 / count).
-inline int SpatialBucket(uint64_t twice_mean) {
-  if (twice_mean == 0) return 0;
-  if (twice_mean <= 2) return 1;
-  if (twice_mean <= 4) return 2;
-  if (twice_mean <= 8) return 3;
-  if (twice_mean <= 16) return 4;
+// Activity bucket of t = floor(2 sum / count) (sum of |r| over the
+// neighbours, 3 coordinates each): 0 for t = 0, then t <= 2, 4, 8, 16, more.
+// Compared without dividing: t <= T exactly when 2 sum < (T + 1) count.
+inline int SpatialBucket(uint64_t sum, uint64_t count) {
+  const uint64_t twice = 2 * sum;
+  if (twice < count) return 0;
+  if (twice < 3 * count) return 1;
+  if (twice < 5 * count) return 2;
+  if (twice < 9 * count) return 3;
+  if (twice < 17 * count) return 4;
   return 5;
 }
 inline int TemporalBucket(uint32_t sum) { return sum == 0 ? 0 : (sum <= 2 ? 1 : 2); }
-
-// Floor of the mean rounded half up, as the mean_residuals kernel computes it.
-inline int32_t RoundedMean(int64_t sum, int64_t count) {
-  const int64_t num = 2 * sum + count, den = 2 * count;
-  return static_cast<int32_t>(num >= 0 ? num / den : -((-num + den - 1) / den));
-}
 
 }  // namespace
 
@@ -120,7 +118,7 @@ int CoefficientCoder::SpatialContext(const uint64_t* activity, uint32_t v) const
   if (e == b) return kSpatialCtx - 1;
   uint64_t sum = 0;
   for (uint32_t i = b; i < e; ++i) sum += activity[topo_.prior[i]];
-  return SpatialBucket(2 * sum / (e - b));
+  return SpatialBucket(sum, e - b);
 }
 
 // Temporal context of vertex v: its magnitude in the previous sample of the
@@ -134,27 +132,32 @@ int CoefficientCoder::TemporalContext(const int32_t* prev_q, uint32_t v) const {
 // The predictor whose residuals look cheapest, judged on every 4th vertex of
 // the traversal by 2 * bitlength(|r|) + 1 per non-zero residual (close to its
 // Elias-gamma code length); only the winner's residuals are then computed in
-// full, into r_[mode] (mode 0: the values themselves, not copied).
+// full, into r_[mode] (mode 0: the values themselves, not copied). The three
+// modes are priced in one pass: the mean serves mode 1 and mode 2's vertices
+// without a parallelogram.
 const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
   int best = 0;
   if (predictor_ == Predictor::kSpatial) {
-    uint64_t best_cost = UINT64_MAX;
-    for (int mode = 0; mode < 3; ++mode) {
-      uint64_t cost = 0;
-      for (size_t i = 0; i < topo_.order.size(); i += 4) {
-        const uint32_t v = topo_.order[i];
-        int32_t pred[3];
-        Predict3(q, v, mode, pred);
-        for (int c = 0; c < 3; ++c) {
-          const uint32_t a = Abs(static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(pred[c])));
-          if (a) cost += 2 * uint64_t(32 - __builtin_clz(a)) + 1;
-        }
-      }
-      if (cost < best_cost) {
-        best_cost = cost;
-        best = mode;
+    auto cost_of = [](int32_t value, int32_t pred) -> uint64_t {
+      const uint32_t a = Abs(static_cast<int32_t>(uint32_t(value) - uint32_t(pred)));
+      return a ? 2 * uint64_t(32 - __builtin_clz(a)) + 1 : 0;
+    };
+    uint64_t cost[3] = {0, 0, 0};
+    for (size_t i = 0; i < topo_.order.size(); i += 4) {
+      const uint32_t v = topo_.order[i];
+      const int32_t* qv = q + 3 * size_t(v);
+      int32_t mean[3], para[3];
+      Predict3(q, v, 1, mean);
+      const bool has_para = topo_.para_offsets[v + 1] > topo_.para_offsets[v];
+      if (has_para) Predict3(q, v, 2, para);
+      for (int c = 0; c < 3; ++c) {
+        cost[0] += cost_of(qv[c], 0);
+        cost[1] += cost_of(qv[c], mean[c]);
+        cost[2] += cost_of(qv[c], has_para ? para[c] : mean[c]);
       }
     }
+    for (int mode = 1; mode < 3; ++mode)
+      if (cost[mode] < cost[best]) best = mode;
   }
   *mode_out = best;
   if (best == 0) return q;

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "pipeline/entropy/range_coder.h"
+#include "pipeline/rounded_mean.h"
 
 namespace mcw::entropy {
 namespace {
@@ -72,6 +73,31 @@ TEST(RangeCoder, TruncatedStreamsAreCountedNotFatal) {
   BitModel d;
   for (int i = 0; i < 10000; ++i) dec.Decode(d);
   EXPECT_GT(dec.overrun(), 4u);
+}
+
+// The predictors' rounded mean multiplies by a reciprocal for small counts:
+// it must give the quotient of the plain division everywhere, at the edges
+// of its fast range (|numerator| near 2^32) and past them.
+TEST(RoundedMean, EqualsTheDivisionItReplaces) {
+  auto plain = [](int64_t sum, int64_t count) {
+    const int64_t num = 2 * sum + count, den = 2 * count;
+    return static_cast<int32_t>(num >= 0 ? num / den : -((-num + den - 1) / den));
+  };
+  std::mt19937_64 rng(7);
+  int64_t checked = 0;
+  for (int64_t count = 1; count <= 2 * kFastCounts + 3; ++count) {
+    std::vector<int64_t> sums;
+    for (int64_t s = -300; s <= 300; ++s) sums.push_back(s);
+    for (int64_t edge : {int64_t(1) << 31, (int64_t(1) << 32) / 2 - count, int64_t(INT32_MAX) * 3}) {
+      for (int64_t d = -3 * count; d <= 3 * count; ++d) sums.push_back(edge + d), sums.push_back(-edge + d);
+    }
+    for (int i = 0; i < 2000; ++i) sums.push_back(int64_t(rng() % (uint64_t(1) << 40)) - (int64_t(1) << 39));
+    for (int64_t s : sums) {
+      ASSERT_EQ(RoundedMean(s, count), plain(s, count)) << "sum " << s << " count " << count;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100000);
 }
 
 }  // namespace
