@@ -441,6 +441,8 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
   std::vector<std::unique_ptr<FilePlan>> plans(jobs.size());
   std::vector<std::unique_ptr<FileWriter>> writers(jobs.size());
   std::atomic<uint32_t> flying{0}, peak_any{0};
+  // The frames of GOFs in flight, reused (no zeroing or page faults per GOF).
+  Pool<std::vector<float>> frame_buffers;
   size_t cur_job = 0;
   uint32_t cur_gof = 0;
   size_t seq = 0;
@@ -497,7 +499,8 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
         item.job = cur_job;
         item.gof = cur_gof;
         const uint32_t n = cfg.gof_frames(cur_gof) + (cur_gof + 1 < cfg.gof_count() ? 1 : 0);
-        item.frames = std::make_shared<std::vector<float>>(size_t(n) * cfg.lanes());
+        item.frames = std::make_shared<std::vector<float>>(frame_buffers.Get());
+        item.frames->resize(size_t(n) * cfg.lanes());
         Status rs = job.input->ReadFrames(cfg.gof_first(cur_gof), n, item.frames->data());
         if (!rs.ok()) item.result = std::make_shared<StatusOr<GofOutput>>(rs);
         ++cur_gof;
@@ -522,6 +525,7 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
               EncodeGofOf(*plans[item.job], item.gof, *item.frames, jobs[item.job]->options));
         }
       }
+      if (item.frames) frame_buffers.Put(std::move(*item.frames));
       item.frames.reset();
       return item;
     });
