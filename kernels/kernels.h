@@ -134,7 +134,7 @@ using AlignedVector = std::vector<T, AlignedAllocator<T>>;
 // rounded up to whole cache lines (64 bytes). Real sequences have 12 V bytes
 // per frame, rarely a multiple of 64: packed, nearly every frame starts
 // mid-line, each SIMD load of the lifting's 3 or 5 rows per written row
-// straddles two lines, and Highway's (4,2) ran 35 % slower than on aligned
+// straddles two lines, and Highway's (4,2) ran a third slower than on aligned
 // frames (kernels_bench). The padding (at most 15 values) is never read.
 constexpr size_t kCacheLine = 64;
 constexpr size_t FramePitch(size_t lanes) {
