@@ -29,6 +29,25 @@ void ExpectPartition(const Clustering& cl, const Topology& topo) {
   EXPECT_EQ(next, cl.count);
 }
 
+// Frames `first` and first + 1 of a real sequence (positions as doubles) and its topology.
+struct TwoFrames {
+  std::vector<double> p0, p1;
+  Topology topo;
+};
+TwoFrames ReadTwoFrames(const char* name, uint32_t first) {
+  TwoFrames t;
+  auto r = OpenSequence(test::DataPath(name));
+  EXPECT_TRUE(r.ok()) << name;
+  if (!r.ok()) return t;
+  const size_t lanes = size_t((*r)->vertex_count()) * 3;
+  std::vector<float> f(2 * lanes);
+  EXPECT_TRUE((*r)->ReadFrames(first, 2, f.data()).ok()) << name;
+  t.p0.assign(f.begin(), f.begin() + lanes);
+  t.p1.assign(f.begin() + lanes, f.end());
+  t.topo = BuildTopology((*r)->mesh());
+  return t;
+}
+
 TEST(Cluster, TwoRigidHalvesGiveTwoClusters) {
   Sequence s = test::MakeWaveSequence(12, 2);
   Topology topo = BuildTopology(s.mesh);
@@ -61,13 +80,8 @@ TEST(Cluster, TwoRigidHalvesGiveTwoClusters) {
 
 TEST(Cluster, PartitionHoldsOnRealMotion) {
   MCW_REQUIRE_DATA();
-  auto r = OpenSequence(test::DataPath("cow.pc2"));
-  ASSERT_TRUE(r.ok());
-  const uint32_t V = (*r)->vertex_count();
-  std::vector<float> f(size_t(2) * V * 3);
-  ASSERT_TRUE((*r)->ReadFrames(100, 2, f.data()).ok());
-  std::vector<double> p0(f.begin(), f.begin() + 3 * V), p1(f.begin() + 3 * V, f.end());
-  Topology topo = BuildTopology((*r)->mesh());
+  const auto [p0, p1, topo] = ReadTwoFrames("cow.pc2", 100);
+  ASSERT_FALSE(p0.empty());
   for (double eps : {1e-6, 1e-4, 1e-2}) {
     ClusterOptions o;
     o.eps = eps;
@@ -84,13 +98,8 @@ TEST(Cluster, RefiningLaterGivesTheSameLabelsAsRefiningAtOnce) {
   MCW_REQUIRE_DATA();
   int changed = 0;  // cases where the refinement moved labels (else the check says little)
   for (const char* name : {"cow.pc2", "fox.pc2", "soldier-walk.pc2"}) {
-    auto r = OpenSequence(test::DataPath(name));
-    ASSERT_TRUE(r.ok());
-    const uint32_t V = (*r)->vertex_count();
-    std::vector<float> f(size_t(2) * V * 3);
-    ASSERT_TRUE((*r)->ReadFrames(10, 2, f.data()).ok());
-    std::vector<double> p0(f.begin(), f.begin() + 3 * V), p1(f.begin() + 3 * V, f.end());
-    Topology topo = BuildTopology((*r)->mesh());
+    const auto [p0, p1, topo] = ReadTwoFrames(name, 10);
+    ASSERT_FALSE(p0.empty()) << name;
     for (double eps : {1e-6, 1e-4}) {
       ClusterOptions o;
       o.eps = eps;
