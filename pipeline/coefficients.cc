@@ -62,6 +62,7 @@ CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, co
     : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
   for (auto& r : r_) r.resize(size_t(topo.V) * 3);
   activity_.resize(topo.V);
+  sctx_.resize(topo.V);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -179,15 +180,22 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
     rc.Encode(m.mode[0], mode != 0);
     if (mode != 0) rc.Encode(m.mode[1], mode == 2);
   }
+  // Every vertex's spatial context first (the encoder has all residuals):
+  // the coding loop below then calls nothing, and the coder's state stays
+  // in registers.
   uint64_t* act = activity_.data();
+  uint8_t* sctx_of = sctx_.data();
   if (spatial) {
     for (uint32_t v = 0; v < topo_.V; ++v) {
       const int32_t* rv = r + 3 * size_t(v);
       act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
     }
+    for (uint32_t v = 0; v < topo_.V; ++v) sctx_of[v] = static_cast<uint8_t>(SpatialContext(act, v));
+  } else {
+    std::fill(sctx_.begin(), sctx_.end(), uint8_t(0));
   }
   for (uint32_t v : topo_.order) {
-    const int sctx = spatial ? SpatialContext(act, v) : 0;
+    const int sctx = sctx_of[v];
     const int tctx = TemporalContext(prev_q, v);
     const int32_t* rv = r + 3 * size_t(v);
     const bool all_zero = rv[0] == 0 && rv[1] == 0 && rv[2] == 0;

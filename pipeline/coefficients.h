@@ -76,6 +76,7 @@ class CoefficientCoder {
   size_t pitch_;                  // between frames of q
   std::vector<int32_t> r_[3];     // residuals per mode (encoder)
   std::vector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
+  std::vector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
 };
 
 }  // namespace mcw

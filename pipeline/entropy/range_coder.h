@@ -34,20 +34,23 @@ struct CostTable {
     }
   }
 };
-inline const CostTable& Costs() {
-  static const CostTable t;
-  return t;
-}
+// Built before main, not on first use: a function-local static would put a
+// guard check, and a call on its cold path, into every priced bit, and the
+// call alone keeps a CostCounter's total out of registers.
+inline const CostTable kCosts;
 // Cost in 1/256 bit of coding `bit` with P(0) = p0.
 inline uint32_t BitCost(uint32_t p0, int bit) {
   const uint32_t p = bit ? kProbOne - p0 : p0;
-  return Costs().cost[p >> 5];
+  return kCosts.cost[p >> 5];
 }
 
 struct BitModel {
   uint16_t fast = kProbOne / 2;
   uint16_t slow = kProbOne / 2;
-  uint8_t count = 0;  // updates so far (saturating): early updates move further
+  // Updates so far (saturating at 255): early updates move further. Not a
+  // char type: stores through one may alias anything, which made the
+  // compiler reload and store the coders' state around every update.
+  uint16_t count = 0;
   uint32_t p0() const { return (uint32_t(fast) + uint32_t(slow)) >> 1; }
   void Update(int bit) {
     // Shift 1 + count, up to 3 (fast) and 7 (slow): close to counting
