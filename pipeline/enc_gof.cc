@@ -1,6 +1,7 @@
 // Encoder side of a GOF: key frame, clustering, compensation, lifting,
 // allocation, quantization and entropy coding (see gof.h for the data flow).
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -170,35 +171,101 @@ double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const Go
   return bits;
 }
 
-// Sum of squared quantization errors of magnitudes a at `step` with
-// rounding offset r: a - floor((a + r) / step) * step. The quotient is taken
-// in double, exact here: a + r < 2^32, so its rounding error stays below the
-// 1 / step that separates it from the next integer; four sums break the
-// dependency chain.
-double QuantizationError(const std::vector<double>& mags, int32_t r, int32_t step) {
+// What quantizing magnitudes a at `step` with rounding offset r does:
+// k = floor((a + r) / step), error a - k * step. The quotient is taken in
+// double, exact here: a + r < 2^31, so its rounding error stays below the
+// 1 / step that separates it from the next integer.
+//   dist   sum of squared errors;
+//   proxy  an order-0 estimate of the bits of the k, in the coder's own
+//          binarisation: the Elias-gamma class of each k (its bit length b,
+//          0 for k = 0) at its empirical entropy, plus b - 1 bits below the
+//          top bit and a sign per non-zero k. It ignores prediction and
+//          contexts; MeasureRd scales it to the real coder (see there).
+// Magnitudes are sampled up to 2^30 (lifted grid values stay far below it),
+// so (a + r) / step < 2^31 and its quotient converts to int32: that keeps
+// the error loop vectorizable on baseline x86-64.
+constexpr uint32_t kMaxSampledMagnitude = 1u << 30;
+struct QuantizationStats {
+  double dist = 0;
+  double proxy = 0;
+};
+QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32_t step) {
   const double rd = r, sd = step;
-  double sum[4] = {0, 0, 0, 0};
-  const size_t n = mags.size();
-  size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    for (int j = 0; j < 4; ++j) {
-      const double a = mags[i + j];
-      const double e = a - double(int64_t((a + rd) / sd)) * sd;
-      sum[j] += e * e;
+  QuantizationStats q;
+  // The error over every magnitude: four partial sums break the dependency
+  // chain, and the loop vectorizes.
+  {
+    double sum[4] = {0, 0, 0, 0};
+    const size_t n = mags.size();
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      for (int j = 0; j < 4; ++j) {
+        const double a = mags[i + j];
+        const double e = a - double(int32_t((a + rd) / sd)) * sd;
+        sum[j] += e * e;
+      }
     }
+    for (; i < n; ++i) {
+      const double a = mags[i];
+      const double e = a - double(int32_t((a + rd) / sd)) * sd;
+      sum[0] += e * e;
+    }
+    q.dist = (sum[0] + sum[1]) + (sum[2] + sum[3]);
   }
-  for (; i < n; ++i) {
-    const double a = mags[i];
-    const double e = a - double(int64_t((a + rd) / sd)) * sd;
-    sum[0] += e * e;
+  // The proxy over every 4th (a histogram does not vectorize; 16K values
+  // estimate the entropy of a few dozen classes well), scaled to all.
+  uint32_t hist[34] = {};
+  size_t counted = 0;
+  // (A product with the reciprocal can be off by one at exact multiples of
+  // the step: immaterial to an estimate.)
+  const double inv = 1.0 / sd;
+  for (size_t i = 0; i < mags.size(); i += 4, ++counted)
+    ++hist[std::bit_width(uint32_t(int32_t((mags[i] + rd) * inv)))];
+  for (int b = 0; b < 34; ++b) {
+    if (hist[b] == 0) continue;
+    const double c = hist[b];
+    q.proxy += c * (-std::log2(c / double(counted)) + (b > 0 ? double(b) : 0.0));  // class, b - 1 bits, sign
   }
-  return (sum[0] + sum[1]) + (sum[2] + sum[3]);
+  q.proxy *= double(mags.size()) / double(counted);
+  return q;
+}
+
+// The ladder entries whose rates are priced with the real coder.
+//
+// With an error target the allocation picks steps between 0.8 and 6.5 est
+// (see MeasureRd), so three anchors sit nearest est, 2.5 est and 6 est; the
+// rates between and beyond them come from the proxy, scaled by its ratio to
+// the real rate at the anchors (log-linear in the step between two anchors,
+// and extrapolated from the nearest two beyond them). Measured on the six
+// development sequences at KG 0.5 and 0.1 against pricing every step: from
+// 0.8 to 6.5 est the rates are off by 0.6 % (median) and 5.3 % (90th
+// percentile), as close as pricing every other step and interpolating
+// (0.7 % and 5.3 % at the unpriced steps), at a third of the pricing.
+//
+// A size target only hints at the rms and its steps spread wider: every
+// other entry is priced there, and the rates between are interpolated; so
+// too on short ladders. `*proxy` tells which.
+std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget, bool* proxy) {
+  std::vector<bool> priced(ladder.size(), false);
+  *proxy = !(bits_budget || ladder.size() <= 6 || !(est > 0));
+  if (!*proxy) {
+    for (size_t i = 0; i < ladder.size(); ++i) priced[i] = i % 2 == 0 || i + 1 == ladder.size();
+    return priced;
+  }
+  for (double f : {1.0, 2.5, 6.0}) {
+    size_t best = 0;
+    for (size_t i = 1; i < ladder.size(); ++i)
+      if (std::fabs(std::log(ladder[i] / (f * est))) < std::fabs(std::log(ladder[best] / (f * est)))) best = i;
+    priced[best] = true;
+  }
+  priced.back() = true;
+  return priced;
 }
 
 // Measured rate-distortion curve of one subband. Rates come from coding up to
 // three samples spread over the subband with fresh models, scaled to all its
-// samples; distortions from a spread sample of up to 64K of its coefficients
-// (quantization error depends on |c| alone).
+// samples; distortions (and the rate proxy) from a spread sample of up to 64K
+// of its coefficients (quantization depends on |c| alone).
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes, size_t pitch,
                     double rms_grid, bool bits_budget) {
   const kernels::Kernels& k = ctx.kernels;
@@ -230,7 +297,7 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
       const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
       max_abs = std::max(max_abs, a);
       if (until_sample == 0) {
-        mags.push_back(a);
+        mags.push_back(std::min(a, kMaxSampledMagnitude));
         until_sample = stride;
       }
       --until_sample;
@@ -238,11 +305,10 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   }
   const double dist_scale = double(total) / double(mags.size());
   const int32_t max_step = static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
-  // The ladder of steps priced, around the high-rate estimate
-  // est = sqrt(12 / w) * rms. With an error target the chosen step was
-  // between 0.8 and 6.5 est on all six development sequences at KG 0.05..3
-  // (or the step that zeroes the whole subband): the ladder spans est / 2
-  // to 16 est, plus that last step. Fine steps are the costliest to price.
+  // The ladder of steps, around the high-rate estimate est = sqrt(12 / w) * rms.
+  // With an error target the chosen step was between 0.8 and 6.5 est on all
+  // six development sequences at KG 0.05..3 (or the step that zeroes the
+  // whole subband): the ladder spans est / 2 to 16 est, plus that last step.
   // A size target only hints at the rms, so its ladder spans est / 32 up.
   const double est = std::sqrt(12.0 / sb.weight) * rms_grid;
   const int32_t min_step =
@@ -252,38 +318,65 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
       : max_step;
   std::vector<int32_t> ladder = StepLadder(min_step, top_step);
   if (ladder.back() < max_step) ladder.push_back(max_step);  // the whole subband zeroed
+  bool use_proxy = false;
+  const std::vector<bool> price = PricedSteps(ladder, est, bits_budget, &use_proxy);
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, k);
-  // Rates are priced at every other step of the ladder (and its last) and
-  // interpolated log-linearly between: bits(step) is smooth in log(step),
-  // and the closed loops below measure what the allocation then picks.
-  // Distortions are cheap and computed at every step.
-  // (Measured against pricing every step on the six development sequences at
-  // KG 0.5 and 0.1: sizes within -0.4%..+0.8%, 10-35% less encode time.)
   std::vector<bool> priced;
+  std::vector<double> proxy;
   for (size_t i = 0; i < ladder.size(); ++i) {
     const int32_t step = ladder[i];
     RdPoint pt;
     pt.step = step;
-    const bool price = i % 2 == 0 || i + 1 == ladder.size();
-    bool zero = false;
-    if (price) {
-      QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
-      pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
-      zero = true;
-      for (size_t i = 0; i < picks; ++i) zero = zero && AllZero(scratch.data() + i * pitch, lanes);
-    }
-    pt.dist = QuantizationError(mags, RoundingFor(sb, step), step) * dist_scale;
+    // The picks are quantized at every step (cheap next to coding them): a
+    // step that zeroes them all is priced (a flag per sample) and ends the
+    // ladder, since coarser steps change nothing.
+    QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
+    bool zero = true;
+    for (size_t j = 0; j < picks; ++j) zero = zero && AllZero(scratch.data() + j * pitch, lanes);
+    if (price[i] || zero) pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
+    const QuantizationStats qs = Quantization(mags, RoundingFor(sb, step), step);
+    pt.dist = qs.dist * dist_scale;
     rd.points.push_back(pt);
-    priced.push_back(price);
-    if (zero) break;  // coarser steps change nothing
+    priced.push_back(price[i] || zero);
+    proxy.push_back(qs.proxy * dist_scale);
+    if (zero) break;
   }
   // An unpriced last point (the ladder ended on it) takes its neighbour's rate.
   if (!priced.back()) rd.points.back().bits = rd.points[rd.points.size() - 2].bits, priced.back() = true;
-  for (size_t i = 1; i + 1 < rd.points.size(); ++i) {
+  const size_t P = rd.points.size();
+  if (use_proxy) {
+    // Ratios real / proxy at the anchors (the last, zeroing, step is not
+    // one: the proxy knows nothing of the per-sample flags).
+    std::vector<std::pair<double, double>> anchor;  // (log step, log ratio)
+    for (size_t i = 0; i + 1 < P; ++i)
+      if (priced[i] && proxy[i] > 0 && rd.points[i].bits > 0)
+        anchor.push_back({std::log(double(rd.points[i].step)), std::log(rd.points[i].bits / proxy[i])});
+    if (!anchor.empty()) {
+      for (size_t i = 0; i + 1 < P; ++i) {
+        if (priced[i]) continue;
+        const double x = std::log(double(rd.points[i].step));
+        double log_ratio = anchor.front().second;
+        if (anchor.size() > 1) {
+          // The bracketing pair, or the nearest pair outside them.
+          size_t a = 1;
+          while (a + 1 < anchor.size() && x > anchor[a].first) ++a;
+          const double t = (x - anchor[a - 1].first) / (anchor[a].first - anchor[a - 1].first);
+          log_ratio = anchor[a - 1].second + (anchor[a].second - anchor[a - 1].second) * t;
+        }
+        const double ratio = std::exp(log_ratio);
+        rd.points[i].bits = ratio * proxy[i];
+        priced[i] = true;
+      }
+    }
+  }
+  // Whatever is left unpriced: log-linear interpolation between its priced neighbours.
+  for (size_t i = 1; i + 1 < P; ++i) {
     if (priced[i]) continue;
-    const double lo = rd.points[i - 1].bits, hi = rd.points[i + 1].bits;
-    const double t = std::log(double(rd.points[i].step) / rd.points[i - 1].step) /
-                     std::log(double(rd.points[i + 1].step) / rd.points[i - 1].step);
+    size_t lo_i = i - 1, hi_i = i + 1;
+    while (!priced[hi_i]) ++hi_i;
+    const double lo = rd.points[lo_i].bits, hi = rd.points[hi_i].bits;
+    const double t = std::log(double(rd.points[i].step) / rd.points[lo_i].step) /
+                     std::log(double(rd.points[hi_i].step) / rd.points[lo_i].step);
     rd.points[i].bits = lo > 0 && hi > 0 ? lo * std::pow(hi / lo, t) : lo + (hi - lo) * t;
   }
   return rd;
@@ -543,44 +636,78 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     PutBuffer(ctx.buffers, std::move(g.coeff));
   };
 
-  // Quantizes at `steps` into q and g.coeff (what the decoder will have);
-  // coding them into enc.coefficients is a separate step, done only where
-  // the size is needed.
-  std::vector<int32_t> coded_steps;  // the steps enc.coefficients holds
-  auto quantize_with_steps = [&](const std::vector<int32_t>& steps) {
-    for (size_t s = 0; s < S; ++s)
-      QuantizeSubband(k, subbands[s], steps[s], C.data(), q.data(), lanes, pitch, subbands[s].positions);
-    g.steps = steps;
-    for (size_t s = 0; s < S; ++s)
-      for (uint32_t p : subbands[s].positions) k.dequantize(&q[size_t(p) * pitch], &g.coeff[size_t(p) * pitch], lanes, steps[s]);
-  };
-  auto code_with_steps = [&](const std::vector<int32_t>& steps) {
-    if (g.steps != steps || coded_steps.empty()) quantize_with_steps(steps);
-    enc.coefficients = coder.Encode(subbands, q.data());
-    coded_steps = steps;
-  };
-  // Squared error (input units^2) of the decoded GOF: exact, since both
-  // lifting ends are the decoder's own key frames.
+  // Quantizing the GOF at a set of steps (into q, and dequantized into
+  // g.coeff: what the decoder will have) and measuring the error of its
+  // reconstruction go by lane ranges, in parallel (see LaneRanges): each
+  // range is quantized, rebuilt and measured while it is in cache. Coding q
+  // into enc.coefficients is a separate step, done only where the size is
+  // needed. The error is the squared error (input units^2) of the decoded
+  // GOF, exact, since both lifting ends are the decoder's own key frames;
+  // partial sums are added in range order, the same whatever the threads.
+  const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
+  const ReconstructionPlan plan = PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
   ScopedBuffer rec(ctx.buffers, size_t(n) * pitch);
-  auto measure = [&]() {
-    ReconstructGof(ctx, g, g.boundary ? next_key->decoded.data() : nullptr, rec.data());
-    double e = 0, m = 0;
-    for (uint32_t t = 0; t < n; ++t) {
-      const int32_t* rt = &rec[size_t(t) * pitch];
-      const float* ft = frames + size_t(t) * lanes;
-      for (size_t i = 0; i < lanes; i += 3) {
-        double d2 = 0;
-        for (int c = 0; c < 3; ++c) {
-          const double d = double(cfg.grid.ToFloat(rt[i + c], c)) - double(ft[i + c]);
-          d2 += d * d;
+  std::vector<double> range_e(ranges.size()), range_m(ranges.size());
+  bool quantized = false;
+  std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
+  std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
+  // `steps`: quantize at them first (null: measure g.coeff as it is);
+  // `measure`: rebuild and measure (else quantize only). Returns the error.
+  auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool measure) {
+    if (steps) {
+      g.steps = *steps;
+      quantized = true;
+    }
+    tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+      const LaneRange r = ranges[i];
+      if (steps) {
+        for (size_t s = 0; s < S; ++s) {
+          const int32_t step = (*steps)[s], rounding = RoundingFor(subbands[s], step);
+          for (uint32_t p : subbands[s].positions) {
+            const size_t at = size_t(p) * pitch + r.begin;
+            k.quantize(C.data() + at, q.data() + at, r.size(), step, rounding);
+            k.dequantize(q.data() + at, g.coeff.data() + at, r.size(), step);
+          }
         }
-        e += d2;
-        m = std::max(m, d2);
       }
+      if (!measure) return;
+      ReconstructLanes(ctx, g, plan, r, rec.data());
+      double e = 0, m = 0;
+      for (uint32_t t = 0; t < n; ++t) {
+        const int32_t* rt = &rec[size_t(t) * pitch];
+        const float* ft = frames + size_t(t) * lanes;
+        for (size_t j = r.begin; j < r.end; j += 3) {
+          double d2 = 0;
+          for (int c = 0; c < 3; ++c) {
+            const double d = double(cfg.grid.ToFloat(rt[j + c], c)) - double(ft[j + c]);
+            d2 += d * d;
+          }
+          e += d2;
+          m = std::max(m, d2);
+        }
+      }
+      range_e[i] = e;
+      range_m[i] = m;
+    });
+    if (!measure) return -1.0;
+    double e = 0, m = 0;
+    for (size_t i = 0; i < ranges.size(); ++i) {
+      e += range_e[i];
+      m = std::max(m, range_m[i]);
     }
     enc.error = e;
     enc.max_error2 = m;
+    measured_steps = g.steps;
     return e;
+  };
+  auto code_with_steps = [&](const std::vector<int32_t>& steps) {
+    if (!quantized || g.steps != steps) quantize_and_measure(&steps, false);
+    enc.coefficients = coder.Encode(subbands, q.data());
+    coded_steps = steps;
+  };
+  // The error of what was coded last (measured only if it was not yet).
+  auto measure = [&]() {
+    if (measured_steps.empty() || measured_steps != g.steps) quantize_and_measure(nullptr, true);
   };
 
   if (budget.kind == GofBudget::kExact || S == 0) {
@@ -616,37 +743,48 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     // Closed loop: the weighted model error is close to, not equal to, the
     // measured one; re-allocate until the measured error sits just under the
     // budget, keeping the best allocation that meets it.
-    std::vector<int32_t> best_steps, last_steps;
-    double best_error = -1;
+    // The allowances known to land under (lo) and over (hi) the budget
+    // bracket the search: a proposal outside them is replaced by their
+    // geometric mean, so two allocations on either side of the budget are
+    // narrowed down instead of alternating. Allocations already measured
+    // are not measured again.
+    std::vector<int32_t> best_steps;
+    double best_error = -1, lo = 0, hi = INFINITY;
+    std::vector<std::pair<std::vector<int32_t>, double>> measured;
     for (int iter = 0, coded = 0; iter < 40 && coded < 12; ++iter) {
       std::vector<int32_t> steps = steps_of(AllocateMinRate(rd, allowed));
-      if (steps == last_steps) {
-        // The discrete curves did not move: push harder in the same direction.
-        allowed *= best_error >= 0 ? 1.1 : 0.9;
-        continue;
+      double e = -1;
+      for (const auto& [st, err] : measured)
+        if (st == steps) e = err;
+      if (e < 0) {
+        e = quantize_and_measure(&steps, true);  // the error needs no entropy coding
+        ++coded;
+        measured.push_back({steps, e});
+        if (std::getenv("MCW_DEBUG")) {
+          std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter, allowed * step2, target,
+                       key_error, e);
+          for (int32_t st : steps) std::fprintf(stderr, " %d", st);
+          std::fprintf(stderr, "\n");
+        }
       }
-      last_steps = steps;
-      quantize_with_steps(steps);  // the error needs no entropy coding
-      ++coded;
-      const double e = measure();
-      if (std::getenv("MCW_DEBUG")) {
-        std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter, allowed * step2, target,
-                     key_error, e);
-        for (int32_t st : steps) std::fprintf(stderr, " %d", st);
-        std::fprintf(stderr, "\n");
-      }
+      double next;
       if (e <= target) {
         if (e > best_error) {
           best_error = e;
           best_steps = steps;
         }
         if (e >= 0.98 * target) break;
-        allowed *= std::min(4.0, target / std::max(e, 1e-30));
+        lo = std::max(lo, allowed);
+        next = allowed * std::min(4.0, std::max(1.1, target / std::max(e, 1e-30)));
       } else {
         // Over: tighten in proportion, and at least by 10% so the discrete
         // curves cannot stall the search.
-        allowed *= std::min(0.9, 0.99 * target / e);
+        hi = std::min(hi, allowed);
+        next = allowed * std::min(0.9, 0.99 * target / e);
       }
+      if (!(next > lo && next < hi)) next = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
+      if (hi < INFINITY && lo > 0 && hi / lo < 1.001) break;  // the allocation jumps here: nothing in between
+      allowed = next;
     }
     if (best_steps.empty()) {
       // Not reachable by allocation (the key frame alone is over): finest steps.

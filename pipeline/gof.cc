@@ -1,26 +1,55 @@
 #include "pipeline/gof.h"
 
+#include <algorithm>
 #include <cstring>
+
+#include <tbb/parallel_for.h>
 
 namespace mcw {
 
-void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {
-  const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
-  const uint32_t V = ctx.config.vertices;
-  std::memcpy(out, gof.coeff.data(), size_t(gof.n) * pitch * sizeof(int32_t));
-  const std::vector<int32_t> lane_index = kernels::LaneIndex(gof.label.data(), V);
-  std::vector<int32_t> boundary;
+std::vector<LaneRange> LaneRanges(const CodecConfig& cfg, const kernels::Kernels& k) {
+  const size_t lanes = cfg.lanes();
+  if (k.backend == kernels::Backend::kOpenCL) return {{0, lanes}};
+  // 1536 lanes (512 vertices): a 64-frame range is 384 KiB, within a core's
+  // L2 cache on the machines measured.
+  constexpr size_t kRange = 1536;
+  static_assert(kRange % 48 == 0);
+  std::vector<LaneRange> ranges;
+  for (size_t b = 0; b < lanes; b += kRange) ranges.push_back({b, std::min(lanes, b + kRange)});
+  return ranges;
+}
+
+ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key) {
+  ReconstructionPlan plan;
+  plan.lane_index = kernels::LaneIndex(gof.label.data(), ctx.config.vertices);
+  plan.displaced = std::any_of(gof.disp.begin(), gof.disp.end(), [](int32_t d) { return d != 0; });
   if (gof.boundary && next_key) {
-    boundary.assign(next_key, next_key + lanes);
+    plan.boundary.assign(next_key, next_key + ctx.config.lanes());
     // The boundary was compensated with d_n onto this GOF's key frame.
     const int32_t* dn = gof.disp.data() + size_t(gof.n - 1) * gof.clusters * 3;
-    ctx.kernels.apply_displacement(boundary.data(), lane_index.data(), dn, lanes, -1);
+    if (plan.displaced)
+      ctx.kernels.apply_displacement(plan.boundary.data(), plan.lane_index.data(), dn, ctx.config.lanes(), -1);
   }
-  InverseTransform(ctx.kernels, gof.layout, out, lanes, pitch, boundary.empty() ? nullptr : boundary.data());
-  for (uint32_t t = 1; t < gof.n; ++t) {
-    const int32_t* dt = gof.disp.data() + size_t(t - 1) * gof.clusters * 3;
-    ctx.kernels.apply_displacement(out + size_t(t) * pitch, lane_index.data(), dt, lanes, +1);
+  return plan;
+}
+
+void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
+                      int32_t* out) {
+  const size_t pitch = ctx.config.pitch(), n = gof.n, w = r.size();
+  for (size_t t = 0; t < n; ++t)
+    std::memcpy(out + t * pitch + r.begin, gof.coeff.data() + t * pitch + r.begin, w * sizeof(int32_t));
+  InverseTransform(ctx.kernels, gof.layout, out + r.begin, w, pitch,
+                   plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
+  for (size_t t = 1; t < n && plan.displaced; ++t) {
+    const int32_t* dt = gof.disp.data() + (t - 1) * gof.clusters * 3;
+    ctx.kernels.apply_displacement(out + t * pitch + r.begin, plan.lane_index.data() + r.begin, dt, w, +1);
   }
+}
+
+void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {
+  const ReconstructionPlan plan = PlanReconstruction(ctx, gof, next_key);
+  const std::vector<LaneRange> ranges = LaneRanges(ctx.config, ctx.kernels);
+  tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) { ReconstructLanes(ctx, gof, plan, ranges[i], out); });
 }
 
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch) {

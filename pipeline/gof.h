@@ -79,6 +79,32 @@ struct GofData {
 // into `out` (n frames pitch() apart). `next_key` is the next GOF's decoded
 // key frame (grid ints), null for the last GOF.
 void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out);
+
+// Reconstruction by lane ranges. Everything after entropy decoding (the
+// inverse lifting, the compensation) treats each lane on its own, so a GOF
+// can be rebuilt a range of lanes at a time, each range through all its
+// frames and levels while it sits in cache, and the ranges in parallel.
+// Whole GOFs are several MB: rebuilt frame by frame, every lifting step
+// streamed the GOF through memory again. ReconstructGof works this way.
+struct LaneRange {
+  size_t begin = 0, end = 0;
+  size_t size() const { return end - begin; }
+};
+// Ranges of whole vertices and whole cache lines (multiples of 48 lanes)
+// covering the lanes; one range on OpenCL, where a launch per level over
+// every lane costs less than many small ones.
+std::vector<LaneRange> LaneRanges(const CodecConfig& cfg, const kernels::Kernels& k);
+// What reconstruction needs besides the coefficients: the lane -> cluster
+// index and the next key frame compensated onto the GOF (empty for none).
+struct ReconstructionPlan {
+  std::vector<int32_t> lane_index;
+  std::vector<int32_t> boundary;
+  bool displaced = false;  // some displacement is not zero (else adding them is skipped)
+};
+ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key);
+// Lanes r of frames 0 .. n-1 into `out` (n frames pitch() apart), from gof.coeff.
+void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
+                      int32_t* out);
 // Moves n frames `pitch` apart together to `lanes` apart, in place (for the
 // code that works on packed frames: the correction layer).
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch);

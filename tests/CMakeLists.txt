@@ -34,6 +34,7 @@ mcw_test(pipeline_test
   pipeline/entropy_test.cc
   pipeline/hostile_test.cc
   pipeline/parallel_test.cc
+  pipeline/reconstruct_test.cc
   pipeline/side_info_test.cc
   pipeline/targets_test.cc)
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
