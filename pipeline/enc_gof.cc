@@ -91,23 +91,22 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
   return c;
 }
 
-// X: the GOF's grid ints (n frames, pitch() apart); B: the next key frame's
-// grid ints (or empty); clusters: null for the plain variant.
-Variant PrepareVariant(const CodecContext& ctx, const Buffer& X_in, const std::vector<int32_t>& B_in,
+// X: the GOF's grid ints (n frames, pitch() apart), lifted in place into the
+// variant's coefficients; B: the next key frame's grid ints (or empty);
+// clusters: null for the plain variant.
+Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
                        int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const uint32_t V = cfg.vertices;
-  const uint32_t n = static_cast<uint32_t>(X_in.size() / pitch);
+  const uint32_t n = static_cast<uint32_t>(X.size() / pitch);
   const bool boundary = next_key != nullptr;
   const GofLayout layout = MakeLayout(n, boundary, cfg.levels, cfg.scheme);
   Variant v;
   v.label.assign(V, 0);
   v.disp_step = disp_step;
-  Buffer X = GetBuffer(ctx.buffers, X_in.size());
-  std::copy(X_in.begin(), X_in.end(), X.begin());
   const bool compensate = clusters != nullptr;
   if (compensate) {
     v.label = clusters->label;
@@ -537,15 +536,20 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   g.key_step = key.step;
   enc.key = std::move(key.bytes);
 
-  // Grid ints of the GOF's frames and of the next key frame.
-  Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+  // Grid ints of the GOF's frames (a variant takes them over and lifts
+  // them in place) and of the next key frame.
+  auto grid_ints = [&] {
+    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+    for (uint32_t t = 0; t < n; ++t) {
+      int32_t* xt = &X[size_t(t) * pitch];
+      const float* ft = frames + size_t(t) * lanes;
+      for (size_t i = 0; i < lanes; ++i) xt[i] = cfg.grid.ToInt(ft[i], int(i % 3));
+      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+    }
+    return X;
+  };
+  Buffer X = grid_ints();
   std::vector<int32_t> B;
-  for (uint32_t t = 0; t < n; ++t) {
-    int32_t* xt = &X[size_t(t) * pitch];
-    const float* ft = frames + size_t(t) * lanes;
-    for (size_t i = 0; i < lanes; ++i) xt[i] = cfg.grid.ToInt(ft[i], int(i % 3));
-    std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-  }
   if (g.boundary) {
     B.resize(lanes);
     for (size_t i = 0; i < lanes; ++i) B[i] = cfg.grid.ToInt(frames[size_t(n) * lanes + i], int(i % 3));
@@ -571,15 +575,17 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   if (try_comp && cfg.compensation == Compensation::kOn) {
     clusters = ClusterGof(ctx, X, options);
     refine();
-    comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
+    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
   } else if (try_comp) {
-    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, X, B, key, next_key, nullptr, disp_step); },
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
                          [&] {
-                           clusters = ClusterGof(ctx, X, options);
-                           comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
+                           clusters = ClusterGof(ctx, Xc, options);
+                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
                          });
   } else {
-    plain = PrepareVariant(ctx, X, B, key, next_key, nullptr, disp_step);
+    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
   }
   if (!try_comp) {
     chosen = std::move(plain);
@@ -601,7 +607,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     if (options.refine_clusters && with < kWorthRefining * without) {
       refine();
       PutBuffer(ctx.buffers, std::move(comp.coeff));
-      comp = PrepareVariant(ctx, X, B, key, next_key, &clusters.cl, disp_step);
+      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
       with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
     }
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
@@ -612,7 +618,6 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   g.disp = std::move(chosen.disp);
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
-  PutBuffer(ctx.buffers, std::move(X));
   PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
   PutBuffer(ctx.buffers, std::move(comp.coeff));
   X = std::move(chosen.coeff);
@@ -646,7 +651,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // partial sums are added in range order, the same whatever the threads.
   const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
   const ReconstructionPlan plan = PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
-  ScopedBuffer rec(ctx.buffers, size_t(n) * pitch);
+  Pool<Buffer> range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
   std::vector<double> range_e(ranges.size()), range_m(ranges.size());
   bool quantized = false;
   std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
@@ -671,12 +676,14 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
         }
       }
       if (!measure) return;
-      ReconstructLanes(ctx, g, plan, r, rec.data());
+      const size_t rp = kernels::FramePitch(r.size());
+      Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
+      ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
       double e = 0, m = 0;
       for (uint32_t t = 0; t < n; ++t) {
-        const int32_t* rt = &rec[size_t(t) * pitch];
-        const float* ft = frames + size_t(t) * lanes;
-        for (size_t j = r.begin; j < r.end; j += 3) {
+        const int32_t* rt = &rec[size_t(t) * rp];
+        const float* ft = frames + size_t(t) * lanes + r.begin;
+        for (size_t j = 0; j < r.size(); j += 3) {
           double d2 = 0;
           for (int c = 0; c < 3; ++c) {
             const double d = double(cfg.grid.ToFloat(rt[j + c], c)) - double(ft[j + c]);
@@ -686,6 +693,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
           m = std::max(m, d2);
         }
       }
+      PutBuffer(&range_buffers, std::move(rec));
       range_e[i] = e;
       range_m[i] = m;
     });

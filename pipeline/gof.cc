@@ -34,22 +34,24 @@ ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& go
 }
 
 void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
-                      int32_t* out) {
+                      int32_t* out, size_t out_pitch) {
   const size_t pitch = ctx.config.pitch(), n = gof.n, w = r.size();
   for (size_t t = 0; t < n; ++t)
-    std::memcpy(out + t * pitch + r.begin, gof.coeff.data() + t * pitch + r.begin, w * sizeof(int32_t));
-  InverseTransform(ctx.kernels, gof.layout, out + r.begin, w, pitch,
+    std::memcpy(out + t * out_pitch, gof.coeff.data() + t * pitch + r.begin, w * sizeof(int32_t));
+  InverseTransform(ctx.kernels, gof.layout, out, w, out_pitch,
                    plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
   for (size_t t = 1; t < n && plan.displaced; ++t) {
     const int32_t* dt = gof.disp.data() + (t - 1) * gof.clusters * 3;
-    ctx.kernels.apply_displacement(out + t * pitch + r.begin, plan.lane_index.data() + r.begin, dt, w, +1);
+    ctx.kernels.apply_displacement(out + t * out_pitch, plan.lane_index.data() + r.begin, dt, w, +1);
   }
 }
 
 void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {
   const ReconstructionPlan plan = PlanReconstruction(ctx, gof, next_key);
   const std::vector<LaneRange> ranges = LaneRanges(ctx.config, ctx.kernels);
-  tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) { ReconstructLanes(ctx, gof, plan, ranges[i], out); });
+  const size_t pitch = ctx.config.pitch();
+  tbb::parallel_for(size_t(0), ranges.size(),
+                    [&](size_t i) { ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch); });
 }
 
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch) {

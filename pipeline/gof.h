@@ -102,9 +102,11 @@ struct ReconstructionPlan {
   bool displaced = false;  // some displacement is not zero (else adding them is skipped)
 };
 ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key);
-// Lanes r of frames 0 .. n-1 into `out` (n frames pitch() apart), from gof.coeff.
+// Lanes r of frames 0 .. n-1, from gof.coeff, into `out`: lane r.begin of
+// frame t at out[t * out_pitch] (a whole GOF buffer: its lane r.begin and
+// pitch(); a buffer for the range alone: FramePitch(r.size())).
 void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
-                      int32_t* out);
+                      int32_t* out, size_t out_pitch);
 // Moves n frames `pitch` apart together to `lanes` apart, in place (for the
 // code that works on packed frames: the correction layer).
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch);

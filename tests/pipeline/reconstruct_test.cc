@@ -69,7 +69,7 @@ TEST(ReconstructGof, ByLaneRangesEqualsAllLanesAtOnce) {
     const int32_t* const keys[] = {next_key.data(), nullptr};
     for (const int32_t* key : keys) {
       Buffer whole(size_t(g.n) * pitch, 0), ranged(size_t(g.n) * pitch, 0);
-      ReconstructLanes(ctx, g, PlanReconstruction(ctx, g, key), LaneRange{0, lanes}, whole.data());
+      ReconstructLanes(ctx, g, PlanReconstruction(ctx, g, key), LaneRange{0, lanes}, whole.data(), pitch);
       ReconstructGof(ctx, g, key, ranged.data());
       for (uint32_t t = 0; t < g.n; ++t)
         for (size_t i = 0; i < lanes; ++i)
