@@ -132,29 +132,32 @@ int CoefficientCoder::TemporalContext(const int32_t* prev_q, uint32_t v) const {
 
 // The predictor whose residuals look cheapest, judged on every 4th vertex of
 // the traversal by 2 * bitlength(|r|) + 1 per non-zero residual (close to its
-// Elias-gamma code length); only the winner's residuals are then computed in
-// full, into r_[mode] (mode 0: the values themselves, not copied). The three
-// modes are priced in one pass: the mean serves mode 1 and mode 2's vertices
-// without a parallelogram.
+// Elias-gamma code length); its residuals go to r_[mode] (mode 0: the values
+// themselves, not copied). The mean residuals are computed in full first
+// (the vectorized kernel; the mean wins nearly always): they price mode 1,
+// and mode 2 at the vertices without a parallelogram, where it falls back to
+// the mean. Only the parallelogram predictions are computed one by one.
 const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
   int best = 0;
   if (predictor_ == Predictor::kSpatial) {
-    auto cost_of = [](int32_t value, int32_t pred) -> uint64_t {
-      const uint32_t a = Abs(static_cast<int32_t>(uint32_t(value) - uint32_t(pred)));
+    auto bits = [](int32_t r) -> uint64_t {
+      const uint32_t a = Abs(r);
       return a ? 2 * uint64_t(32 - __builtin_clz(a)) + 1 : 0;
     };
+    int32_t* r1 = r_[1].data();
+    Residuals(q, 1, r1);
     uint64_t cost[3] = {0, 0, 0};
     for (size_t i = 0; i < topo_.order.size(); i += 4) {
       const uint32_t v = topo_.order[i];
       const int32_t* qv = q + 3 * size_t(v);
-      int32_t mean[3], para[3];
-      Predict3(q, v, 1, mean);
+      const int32_t* rv = r1 + 3 * size_t(v);
       const bool has_para = topo_.para_offsets[v + 1] > topo_.para_offsets[v];
+      int32_t para[3];
       if (has_para) Predict3(q, v, 2, para);
       for (int c = 0; c < 3; ++c) {
-        cost[0] += cost_of(qv[c], 0);
-        cost[1] += cost_of(qv[c], mean[c]);
-        cost[2] += cost_of(qv[c], has_para ? para[c] : mean[c]);
+        cost[0] += bits(qv[c]);
+        cost[1] += bits(rv[c]);
+        cost[2] += has_para ? bits(static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(para[c]))) : bits(rv[c]);
       }
     }
     for (int mode = 1; mode < 3; ++mode)
@@ -162,7 +165,21 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
   }
   *mode_out = best;
   if (best == 0) return q;
-  Residuals(q, best, r_[best].data());
+  if (best == 2) {
+    // The parallelogram where there is one, else the mean residual just computed.
+    int32_t* r2 = r_[2].data();
+    const int32_t* r1 = r_[1].data();
+    for (uint32_t v = 0; v < topo_.V; ++v) {
+      if (topo_.para_offsets[v + 1] > topo_.para_offsets[v]) {
+        int32_t pred[3];
+        Predict3(q, v, 2, pred);
+        for (int c = 0; c < 3; ++c)
+          r2[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(pred[c]));
+      } else {
+        for (int c = 0; c < 3; ++c) r2[3 * size_t(v) + c] = r1[3 * size_t(v) + c];
+      }
+    }
+  }
   return r_[best].data();
 }
 
