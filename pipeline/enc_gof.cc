@@ -130,27 +130,34 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
         for (int c = 0; c < 3; ++c)
           dt[3 * cl + c] = static_cast<int32_t>(disp_step * RoundDiv(sum[3 * cl + c], count[cl] * disp_step));
     }
-    const std::vector<int32_t> lane_index = kernels::LaneIndex(v.label.data(), V);
-    for (uint32_t t = 1; t < n; ++t)
-      k.apply_displacement(&X[size_t(t) * pitch], lane_index.data(), &v.disp[size_t(t - 1) * v.clusters * 3], lanes, -1);
   }
+  const std::vector<int32_t> lane_index =
+      compensate ? kernels::LaneIndex(v.label.data(), V) : std::vector<int32_t>();
   // Both ends of the lifting are the decoded key frames (the next one
   // compensated onto this GOF with d_n), exactly as the decoder will have them.
   std::copy(key.decoded.begin(), key.decoded.end(), X.begin());
   std::vector<int32_t> B;
   if (boundary) {
     B = next_key->decoded;
-    if (compensate) {
-      const std::vector<int32_t> lane_index = kernels::LaneIndex(v.label.data(), V);
-      k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3], lanes, -1);
-    }
+    if (compensate) k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3], lanes, -1);
   }
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
   std::vector<int32_t> units(v.disp.size());
   for (size_t i = 0; i < units.size(); ++i) units[i] = v.disp[i] / disp_step;
   v.disp_bytes = EncodeDisplacements(units, nd, v.clusters);
-  // Temporal lifting (the coefficients replace X in place; sample 0 stays the key frame).
-  ForwardTransform(k, layout, X.data(), lanes, pitch, boundary ? B.data() : nullptr);
+  // Compensation x_t -= d_t(C) of frames 1..n-1, then the temporal lifting
+  // (the coefficients replace X in place; sample 0 stays the key frame), by
+  // lane ranges in parallel, each through all frames while in cache.
+  const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
+  tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+    const LaneRange r = ranges[i];
+    if (compensate) {
+      for (uint32_t t = 1; t < n; ++t)
+        k.apply_displacement(&X[size_t(t) * pitch + r.begin], lane_index.data() + r.begin,
+                             &v.disp[size_t(t - 1) * v.clusters * 3], r.size(), -1);
+    }
+    ForwardTransform(k, layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr);
+  });
   v.coeff = std::move(X);
   return v;
 }
@@ -284,23 +291,29 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   const double rate_scale = double(m) / double(picks);
   const size_t total = m * lanes;
   const size_t stride = std::max<size_t>(1, total / 65536);
-  std::vector<double> mags;
-  mags.reserve(total / stride + 1);
-  // Over the subband's coefficients in order (j = sample index x lanes + lane;
-  // every stride-th one sampled), without a division per coefficient.
-  uint32_t max_abs = 0;
-  size_t until_sample = 0;
+  // The largest magnitude over every coefficient (a loop that vectorizes),
+  // then every stride-th coefficient of the subband in order (j = sample
+  // index x lanes + lane) sampled.
+  int32_t hi = 0, lo = 0;
   for (uint32_t p : sb.positions) {
     const int32_t* row = C + size_t(p) * pitch;
     for (size_t i = 0; i < lanes; ++i) {
-      const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
-      max_abs = std::max(max_abs, a);
-      if (until_sample == 0) {
-        mags.push_back(std::min(a, kMaxSampledMagnitude));
-        until_sample = stride;
-      }
-      --until_sample;
+      hi = std::max(hi, row[i]);
+      lo = std::min(lo, row[i]);
     }
+  }
+  const uint32_t max_abs = std::max(uint32_t(hi), 0u - uint32_t(lo));
+  std::vector<double> mags;
+  mags.reserve(total / stride + 1);
+  size_t first = 0;  // the first lane of the next row sampled
+  for (uint32_t p : sb.positions) {
+    const int32_t* row = C + size_t(p) * pitch;
+    size_t i = first;
+    for (; i < lanes; i += stride) {
+      const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
+      mags.push_back(std::min(a, kMaxSampledMagnitude));
+    }
+    first = i - lanes;
   }
   const double dist_scale = double(total) / double(mags.size());
   const int32_t max_step = static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
@@ -601,9 +614,10 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     // clusters won 69 times, each time with least-squares ones at most
     // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
     constexpr double kWorthRefining = 1.2;
-    CoefficientCoder probe(ctx.topo, cfg.predictor, k);
-    const double without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch);
-    double with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
+    double without = 0, with = 0;
+    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
+                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
     if (options.refine_clusters && with < kWorthRefining * without) {
       refine();
       PutBuffer(ctx.buffers, std::move(comp.coeff));
