@@ -239,14 +239,16 @@ QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32
 // The ladder entries whose rates are priced with the real coder.
 //
 // With an error target the allocation picks steps between 0.8 and 6.5 est
-// (see MeasureRd), so three anchors sit nearest est, 2.5 est and 6 est; the
-// rates between and beyond them come from the proxy, scaled by its ratio to
-// the real rate at the anchors (log-linear in the step between two anchors,
-// and extrapolated from the nearest two beyond them). Measured on the six
-// development sequences at KG 0.5 and 0.1 against pricing every step: from
-// 0.8 to 6.5 est the rates are off by 0.6 % (median) and 5.3 % (90th
-// percentile), as close as pricing every other step and interpolating
-// (0.7 % and 5.3 % at the unpriced steps), at a third of the pricing.
+// (see MeasureRd), so two anchors sit nearest 1.2 est and 4 est; the rates
+// at the other steps come from the proxy, scaled by its ratio to the real
+// rate at the anchors (log-linear in the step, extrapolated beyond them).
+// Measured on the six development sequences at KG 0.5 and 0.1 against
+// pricing every step: from 0.8 to 6.5 est the rates are off by 0.9 %
+// (median) and 7 % (90th percentile); pricing every other step and
+// interpolating, as before, was off by 0.7 % and 5 % at the unpriced steps
+// for five times the pricing. File sizes at equal KG did not change
+// (-0.07 % over 24 encodes of the six sequences at KG 0.1 to 1); three
+// anchors (1, 2.5 and 6 est) did no better (-0.04 %).
 //
 // A size target only hints at the rms and its steps spread wider: every
 // other entry is priced there, and the rates between are interpolated; so
@@ -258,7 +260,7 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
     for (size_t i = 0; i < ladder.size(); ++i) priced[i] = i % 2 == 0 || i + 1 == ladder.size();
     return priced;
   }
-  for (double f : {1.0, 2.5, 6.0}) {
+  for (double f : {1.2, 4.0}) {
     size_t best = 0;
     for (size_t i = 1; i < ladder.size(); ++i)
       if (std::fabs(std::log(ladder[i] / (f * est))) < std::fabs(std::log(ladder[best] / (f * est)))) best = i;
