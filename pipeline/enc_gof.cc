@@ -555,12 +555,12 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // them in place) and of the next key frame.
   auto grid_ints = [&] {
     Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
-    for (uint32_t t = 0; t < n; ++t) {
+    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
       int32_t* xt = &X[size_t(t) * pitch];
       const float* ft = frames + size_t(t) * lanes;
       for (size_t i = 0; i < lanes; ++i) xt[i] = cfg.grid.ToInt(ft[i], int(i % 3));
       std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-    }
+    });
     return X;
   };
   Buffer X = grid_ints();

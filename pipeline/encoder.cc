@@ -17,6 +17,7 @@
 #include "pipeline/encoder.h"
 
 #include <tbb/flow_graph.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 namespace mcw {
@@ -304,9 +305,14 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   const size_t lanes = cfg.lanes();
   const uint32_t n = cfg.gof_frames(g), V = cfg.vertices;
   const bool has_next = g + 1 < cfg.gof_count();
-  EncodedKey key = EncodePlannedKeyFrame(plan, options, frames.data(), n);
-  EncodedKey next;
-  if (has_next) next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
+  // This GOF's key frame and the next one (which that GOF codes too, the
+  // same way), at once: a GOF alone at the end of a file keeps two cores busy.
+  EncodedKey key, next;
+  tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
+                       [&] {
+                         if (has_next)
+                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
+                       });
   GofBudget budget;
   budget.rms_hint = plan.key_rms;
   if (options.target == TargetKind::kKg) {

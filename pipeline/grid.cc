@@ -3,39 +3,55 @@
 #include <algorithm>
 #include <vector>
 
+#include <tbb/parallel_for.h>
+
 namespace mcw {
 
 Status ScanSequence(FrameReader& reader, SequenceStats* stats) {
   const uint32_t V = reader.vertex_count(), F = reader.frame_count();
   stats->vertices = V;
   stats->frames = F;
-  // About 1 MB of frames at a time: the buffer stays in cache and costs no
-  // page faults of its own (64 frames, 8 MB for samba, were about 3 % of an encode).
   const uint32_t chunk = std::max<uint32_t>(1, std::min<uint32_t>(64, (1u << 24) / std::max<uint32_t>(1, V * 3)));
   std::vector<float> buf(size_t(chunk) * V * 3);
-  // Local accumulators: through `stats` every update would be a store.
+  // Each frame's sums in parallel (the scan precedes all GOF work: serial, it
+  // left the other cores idle), folded in frame order: the same result
+  // whatever the threads.
+  struct FrameStats {
+    double lo[3], hi[3], max_abs, kg;
+  };
+  std::vector<FrameStats> fs(chunk);
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   double max_abs = 0, kg_denominator = 0;
   for (uint32_t f0 = 0; f0 < F; f0 += chunk) {
     const uint32_t n = std::min(chunk, F - f0);
     MCW_RETURN_IF_ERROR(reader.ReadFrames(f0, n, buf.data()));
-    for (uint32_t f = 0; f < n; ++f) {
+    tbb::parallel_for(uint32_t(0), n, [&](uint32_t f) {
       const float* p = buf.data() + size_t(f) * V * 3;
+      FrameStats st = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}, 0, 0};
       double sum[3] = {0, 0, 0}, sq = 0;
       for (uint32_t v = 0; v < V; ++v) {
         for (int c = 0; c < 3; ++c) {
           const double x = p[3 * v + c];
           sum[c] += x;
           sq += x * x;
-          lo[c] = std::min(lo[c], x);
-          hi[c] = std::max(hi[c], x);
-          max_abs = std::max(max_abs, std::abs(x));
+          st.lo[c] = std::min(st.lo[c], x);
+          st.hi[c] = std::max(st.hi[c], x);
+          st.max_abs = std::max(st.max_abs, std::abs(x));
         }
       }
       // sum ||v - c||^2 = sum ||v||^2 - V ||c||^2
       double csq = 0;
       for (int c = 0; c < 3; ++c) csq += (sum[c] / V) * (sum[c] / V);
-      kg_denominator += std::max(0.0, sq - V * csq);
+      st.kg = std::max(0.0, sq - V * csq);
+      fs[f] = st;
+    });
+    for (uint32_t f = 0; f < n; ++f) {
+      for (int c = 0; c < 3; ++c) {
+        lo[c] = std::min(lo[c], fs[f].lo[c]);
+        hi[c] = std::max(hi[c], fs[f].hi[c]);
+      }
+      max_abs = std::max(max_abs, fs[f].max_abs);
+      kg_denominator += fs[f].kg;
     }
   }
   for (int c = 0; c < 3; ++c) {
