@@ -204,7 +204,14 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
   }
   if (input.vertex_count() > kMaxVertices) return InvalidArgumentError(input.path() + ": too many vertices for mcw");
-  MCW_RETURN_IF_ERROR(ScanSequence(input, &plan->stats));
+  // The scan of the frames, the topology and the connectivity bytes need
+  // only the input: at once (serial, they delayed the first GOF).
+  Status scanned;
+  std::vector<uint8_t> connectivity;
+  tbb::parallel_invoke([&] { scanned = ScanSequence(input, &plan->stats); },
+                       [&] { plan->topo = BuildTopology(input.mesh()); },
+                       [&] { connectivity = EncodeConnectivity(input.mesh()); });
+  MCW_RETURN_IF_ERROR(scanned);
   const uint32_t V = plan->stats.vertices, F = plan->stats.frames;
   FileHeader& header = plan->header;
   CodecConfig& cfg = header.config;
@@ -222,12 +229,11 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   header.source = input.info();
   header.faces = input.mesh().face_count();
   header.corners = input.mesh().face_vertices.size();
-  plan->topo = BuildTopology(input.mesh());
   plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
   plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
   AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
   plan->header_size = plan->head_bytes.size();
-  AppendChunk(&plan->head_bytes, kChunkConnectivity, EncodeConnectivity(input.mesh()));
+  AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
   plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
   // Per-coordinate error the key frames are sized for. Max-error: the key
   // frames, like the other frames, are corrected where they exceed the bound,
