@@ -414,7 +414,7 @@ EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t s
   EncodedKey key;
   key.step = step;
   std::vector<int32_t> x(lanes), q(lanes);
-  for (size_t i = 0; i < lanes; ++i) x[i] = ctx.config.grid.ToInt(frame[i], int(i % 3));
+  ctx.config.grid.ToInts(frame, x.data(), lanes);
   Subband ks;
   ks.key = true;
   ks.positions = {0};
@@ -558,7 +558,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
       int32_t* xt = &X[size_t(t) * pitch];
       const float* ft = frames + size_t(t) * lanes;
-      for (size_t i = 0; i < lanes; ++i) xt[i] = cfg.grid.ToInt(ft[i], int(i % 3));
+      cfg.grid.ToInts(ft, xt, lanes);
       std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
     });
     return X;
@@ -567,7 +567,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   std::vector<int32_t> B;
   if (g.boundary) {
     B.resize(lanes);
-    for (size_t i = 0; i < lanes; ++i) B[i] = cfg.grid.ToInt(frames[size_t(n) * lanes + i], int(i % 3));
+    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
   }
 
   const double step2 = cfg.grid.step * cfg.grid.step;
@@ -668,6 +668,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
   const ReconstructionPlan plan = PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
   Pool<Buffer> range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
+  std::vector<double> lane_origin(ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
+  for (size_t j = 0; j < lane_origin.size(); ++j) lane_origin[j] = cfg.grid.origin[j % 3];
   std::vector<double> range_e(ranges.size()), range_m(ranges.size());
   bool quantized = false;
   std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
@@ -695,20 +697,37 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       const size_t rp = kernels::FramePitch(r.size());
       Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
       ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
-      double e = 0, m = 0;
+      // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
+      // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
+      // on whole vertices); then per vertex, for the sum and the largest.
+      double e = 0, m = 0, es[4] = {0, 0, 0, 0}, ms[4] = {0, 0, 0, 0};
+      std::vector<double> sq(r.size());
+      const double gs = cfg.grid.step;
       for (uint32_t t = 0; t < n; ++t) {
         const int32_t* rt = &rec[size_t(t) * rp];
         const float* ft = frames + size_t(t) * lanes + r.begin;
-        for (size_t j = 0; j < r.size(); j += 3) {
-          double d2 = 0;
-          for (int c = 0; c < 3; ++c) {
-            const double d = double(cfg.grid.ToFloat(rt[j + c], c)) - double(ft[j + c]);
-            d2 += d * d;
+        for (size_t j = 0; j < r.size(); ++j) {
+          const double d = double(static_cast<float>(lane_origin[j] + double(rt[j]) * gs)) - double(ft[j]);
+          sq[j] = d * d;
+        }
+        // Four partial sums and maxima: one chain through every vertex was a
+        // twentieth of the encoder's time.
+        size_t j = 0;
+        for (; j + 12 <= r.size(); j += 12) {
+          for (int u = 0; u < 4; ++u) {
+            const double d2 = (sq[j + 3 * u] + sq[j + 3 * u + 1]) + sq[j + 3 * u + 2];
+            es[u] += d2;
+            ms[u] = ms[u] > d2 ? ms[u] : d2;
           }
-          e += d2;
-          m = std::max(m, d2);
+        }
+        for (; j < r.size(); j += 3) {
+          const double d2 = (sq[j] + sq[j + 1]) + sq[j + 2];
+          es[0] += d2;
+          ms[0] = ms[0] > d2 ? ms[0] : d2;
         }
       }
+      e = (es[0] + es[1]) + (es[2] + es[3]);
+      m = std::max(std::max(ms[0], ms[1]), std::max(ms[2], ms[3]));
       PutBuffer(&range_buffers, std::move(rec));
       range_e[i] = e;
       range_m[i] = m;

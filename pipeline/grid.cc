@@ -63,6 +63,23 @@ Status ScanSequence(FrameReader& reader, SequenceStats* stats) {
   return Status::Ok();
 }
 
+void Grid::ToInts(const float* x, int32_t* out, size_t lanes) const {
+  // 48 lanes (16 vertices) at a time against their axes' origins: a loop
+  // that vectorizes, where ToInt per lane (its axis i % 3) did not. The same
+  // arithmetic as ToInt, so the same values.
+  double o[48];
+  for (int j = 0; j < 48; ++j) o[j] = origin[j % 3];
+  for (size_t b = 0; b < lanes; b += 48) {
+    const size_t w = std::min<size_t>(48, lanes - b);
+    for (size_t j = 0; j < w; ++j) {
+      double q = RoundHalfEven((double(x[b + j]) - o[j]) / step);
+      q = q > kMaxMagnitude ? double(kMaxMagnitude) : q;
+      q = q < -kMaxMagnitude ? -double(kMaxMagnitude) : q;
+      out[b + j] = static_cast<int32_t>(q);
+    }
+  }
+}
+
 Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms) {
   Grid g;
   for (int c = 0; c < 3; ++c) g.origin[c] = 0.5 * (stats.lo[c] + stats.hi[c]);

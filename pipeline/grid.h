@@ -27,6 +27,16 @@ struct SequenceStats {
 };
 Status ScanSequence(FrameReader& reader, SequenceStats* stats);
 
+// std::nearbyint in the default rounding mode (to nearest, ties to even),
+// for |x| < 2^51, without the libm call baseline x86-64 makes for it:
+// adding 1.5 * 2^52 leaves no bits below the units, so the sum is x rounded
+// as the FPU rounds, and subtracting it back is exact. Larger |x| come out
+// larger than any grid value and are clamped by the caller.
+inline double RoundHalfEven(double x) {
+  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52
+  return (x + kShift) - kShift;
+}
+
 struct Grid {
   double origin[3] = {0, 0, 0};
   double step = 1;
@@ -34,11 +44,13 @@ struct Grid {
   static constexpr int32_t kMaxMagnitude = 1 << 24;
 
   int32_t ToInt(float x, int axis) const {
-    double q = std::nearbyint((double(x) - origin[axis]) / step);
+    double q = RoundHalfEven((double(x) - origin[axis]) / step);
     if (q > kMaxMagnitude) q = kMaxMagnitude;
     if (q < -kMaxMagnitude) q = -kMaxMagnitude;
     return static_cast<int32_t>(q);
   }
+  // ToInt of whole vertices: x[i] on axis i % 3, `lanes` of them.
+  void ToInts(const float* x, int32_t* out, size_t lanes) const;
   float ToFloat(int64_t q, int axis) const { return static_cast<float>(origin[axis] + double(q) * step); }
 };
 

@@ -32,6 +32,7 @@ mcw_test(pipeline_test
   pipeline/cluster_test.cc
   pipeline/codec_test.cc
   pipeline/entropy_test.cc
+  pipeline/grid_test.cc
   pipeline/hostile_test.cc
   pipeline/parallel_test.cc
   pipeline/reconstruct_test.cc
