@@ -538,6 +538,9 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
   return std::move(w.data());
 }
 
+// Single-subband coarsenings tried after the closed loop (see there).
+constexpr int kFillTries = 6;
+
 StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
                                const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
   const CodecConfig& cfg = ctx.config;
@@ -828,6 +831,42 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       if (!(next > lo && next < hi)) next = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
       if (hi < INFINITY && lo > 0 && hi / lo < 1.001) break;  // the allocation jumps here: nothing in between
       allowed = next;
+    }
+    // The allocation moves in jumps (a whole subband a ladder step at a
+    // time, often several at once), so the loop can end well under the
+    // budget with nothing in between. Then single subbands are coarsened by
+    // one step, the one saving the most bits per modelled error first, each
+    // kept if the measured error stays under the budget.
+    if (!best_steps.empty() && best_error < 0.98 * target) {
+      std::vector<size_t> at(S, 0);
+      for (size_t s = 0; s < S; ++s)
+        while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != best_steps[s]) ++at[s];
+      std::vector<bool> blocked(S, false);
+      for (int tries = 0; tries < kFillTries; ++tries) {
+        size_t pick = S;
+        double pick_ratio = 0;
+        for (size_t s = 0; s < S; ++s) {
+          if (blocked[s] || at[s] + 1 >= rd[s].points.size()) continue;
+          const RdPoint &a = rd[s].points[at[s]], &b = rd[s].points[at[s] + 1];
+          const double saved = a.bits - b.bits, added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
+          if (saved > 0 && saved / added > pick_ratio) {
+            pick_ratio = saved / added;
+            pick = s;
+          }
+        }
+        if (pick == S) break;
+        std::vector<int32_t> steps = best_steps;
+        steps[pick] = rd[pick].points[at[pick] + 1].step;
+        const double e = quantize_and_measure(&steps, true);
+        if (e > target) {
+          blocked[pick] = true;
+          continue;
+        }
+        best_steps = steps;
+        best_error = e;
+        ++at[pick];
+        if (e >= 0.98 * target) break;
+      }
     }
     if (best_steps.empty()) {
       // Not reachable by allocation (the key frame alone is over): finest steps.
