@@ -678,8 +678,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
   std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
   // `steps`: quantize at them first (null: measure g.coeff as it is);
-  // `measure`: rebuild and measure (else quantize only). Returns the error.
-  auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool measure) {
+  // `rebuild`: rebuild and measure (else quantize only). Returns the error.
+  auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool rebuild) {
     if (steps) {
       g.steps = *steps;
       quantized = true;
@@ -696,14 +696,14 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
           }
         }
       }
-      if (!measure) return;
+      if (!rebuild) return;
       const size_t rp = kernels::FramePitch(r.size());
       Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
       ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
       // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
       // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
       // on whole vertices); then per vertex, for the sum and the largest.
-      double e = 0, m = 0, es[4] = {0, 0, 0, 0}, ms[4] = {0, 0, 0, 0};
+      double es[4] = {0, 0, 0, 0}, ms[4] = {0, 0, 0, 0};
       std::vector<double> sq(r.size());
       const double gs = cfg.grid.step;
       for (uint32_t t = 0; t < n; ++t) {
@@ -729,13 +729,11 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
           ms[0] = ms[0] > d2 ? ms[0] : d2;
         }
       }
-      e = (es[0] + es[1]) + (es[2] + es[3]);
-      m = std::max(std::max(ms[0], ms[1]), std::max(ms[2], ms[3]));
       PutBuffer(&range_buffers, std::move(rec));
-      range_e[i] = e;
-      range_m[i] = m;
+      range_e[i] = (es[0] + es[1]) + (es[2] + es[3]);
+      range_m[i] = std::max(std::max(ms[0], ms[1]), std::max(ms[2], ms[3]));
     });
-    if (!measure) return -1.0;
+    if (!rebuild) return -1.0;
     double e = 0, m = 0;
     for (size_t i = 0; i < ranges.size(); ++i) {
       e += range_e[i];
