@@ -95,21 +95,6 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
   for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
 }
 
-void CoefficientCoder::Residuals(const int32_t* q, int mode, int32_t* r) const {
-  const size_t n = size_t(topo_.V) * 3;
-  if (mode == 0) {
-    std::memcpy(r, q, n * sizeof(int32_t));
-  } else if (mode == 1) {
-    k_.mean_residuals(q, r, topo_.prior_offsets.data(), topo_.prior.data(), topo_.V);
-  } else {
-    for (uint32_t v = 0; v < topo_.V; ++v) {
-      int32_t pred[3];
-      Predict3(q, v, 2, pred);
-      for (int c = 0; c < 3; ++c) r[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(pred[c]));
-    }
-  }
-}
-
 // Spatial context of vertex v: the activity of its traversed neighbours'
 // residuals (the decoder has exactly these), or "no such neighbour". The
 // per-vertex sums |r_x| + |r_y| + |r_z| are kept in `activity` (one load per
@@ -145,7 +130,7 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
       return a ? 2 * uint64_t(32 - __builtin_clz(a)) + 1 : 0;
     };
     int32_t* r1 = r_[1].data();
-    Residuals(q, 1, r1);
+    k_.mean_residuals(q, r1, topo_.prior_offsets.data(), topo_.prior.data(), topo_.V);
     uint64_t cost[3] = {0, 0, 0};
     for (size_t i = 0; i < topo_.order.size(); i += 4) {
       const uint32_t v = topo_.order[i];

@@ -65,7 +65,6 @@ class CoefficientCoder {
   void CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q);
   // Picks the sample's predictor; returns its residuals (q itself for mode 0).
   const int32_t* ChooseMode(const int32_t* q, int* mode);
-  void Residuals(const int32_t* q, int mode, int32_t* r) const;
   void Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const;
   int SpatialContext(const uint64_t* activity, uint32_t v) const;
   int TemporalContext(const int32_t* prev_q, uint32_t v) const;

@@ -65,18 +65,12 @@ Status ScanSequence(FrameReader& reader, SequenceStats* stats) {
 
 void Grid::ToInts(const float* x, int32_t* out, size_t lanes) const {
   // 48 lanes (16 vertices) at a time against their axes' origins: a loop
-  // that vectorizes, where ToInt per lane (its axis i % 3) did not. The same
-  // arithmetic as ToInt, so the same values.
+  // that vectorizes, where ToInt per lane (its axis i % 3) did not.
   double o[48];
   for (int j = 0; j < 48; ++j) o[j] = origin[j % 3];
   for (size_t b = 0; b < lanes; b += 48) {
     const size_t w = std::min<size_t>(48, lanes - b);
-    for (size_t j = 0; j < w; ++j) {
-      double q = RoundHalfEven((double(x[b + j]) - o[j]) / step);
-      q = q > kMaxMagnitude ? double(kMaxMagnitude) : q;
-      q = q < -kMaxMagnitude ? -double(kMaxMagnitude) : q;
-      out[b + j] = static_cast<int32_t>(q);
-    }
+    for (size_t j = 0; j < w; ++j) out[b + j] = ToIntFrom(x[b + j], o[j]);
   }
 }
 

@@ -43,14 +43,16 @@ struct Grid {
   // Largest |q| the grid is allowed to produce; keeps lifting far from overflow.
   static constexpr int32_t kMaxMagnitude = 1 << 24;
 
-  int32_t ToInt(float x, int axis) const {
-    double q = RoundHalfEven((double(x) - origin[axis]) / step);
-    if (q > kMaxMagnitude) q = kMaxMagnitude;
-    if (q < -kMaxMagnitude) q = -kMaxMagnitude;
-    return static_cast<int32_t>(q);
-  }
+  int32_t ToInt(float x, int axis) const { return ToIntFrom(x, origin[axis]); }
   // ToInt of whole vertices: x[i] on axis i % 3, `lanes` of them.
   void ToInts(const float* x, int32_t* out, size_t lanes) const;
+  // x on the axis whose origin is o, rounded and clamped.
+  int32_t ToIntFrom(float x, double o) const {
+    double q = RoundHalfEven((double(x) - o) / step);
+    q = q > kMaxMagnitude ? double(kMaxMagnitude) : q;
+    q = q < -kMaxMagnitude ? -double(kMaxMagnitude) : q;
+    return static_cast<int32_t>(q);
+  }
   float ToFloat(int64_t q, int axis) const { return static_cast<float>(origin[axis] + double(q) * step); }
 };
 
