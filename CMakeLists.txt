@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # mcw: compression of animated mesh sequences (see README.md).
 cmake_minimum_required(VERSION 3.25)
 project(mcw VERSION 0.1.0 LANGUAGES CXX)

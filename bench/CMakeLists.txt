@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # bench: measurements behind bench/README.md (run them with scripts/bench).
 add_executable(mcw_bench mcw_bench.cc)
 target_link_libraries(mcw_bench PRIVATE mcw_pipeline mcw_io)

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw_baselines: the per-frame and PCA coders mcw is compared with, run on
 // the same sequences in the same harness (bench/README.md).
 //

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Kernel throughput per backend, beside memcpy of the same buffers.
 //
 // Sizes are those of a real GOF: 64 frames of 10000 vertices (samba) as int32

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw_bench: codec-level measurements for bench/README.md.
 //
 //   mcw_bench speed SEQ.pc2 [--threads 1,2] [--repeats 5] [--kg 0.5] [--backend highway]

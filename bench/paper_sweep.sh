@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # The measurement of the codec-part-1 issue: total bpvf on cow, horse-gallop
 # and samba at --kg 0.5 and 0.1, with and without geometry compensation, for
 # lifting (2,0) and (4,2) and GOF 8, 16, 64, for the paper's coefficient

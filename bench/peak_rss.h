@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Peak resident memory of a stretch of work inside one process, for the
 // benchmark tables. Linux keeps the peak in VmHWM (/proc/self/status) and
 // lowers it to the current RSS when "5" is written to /proc/self/clear_refs,

@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 """Writes the benchmark report (Markdown) and its plots (PNG via gnuplot)
 from the CSV files scripts/bench produced. Standard library only."""
 import argparse

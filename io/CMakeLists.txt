@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # io: the sequence model, readers and writers of animation caches, Status.
 add_library(mcw_io
   file.cc

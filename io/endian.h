@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Byte order helpers for file formats (PC2 is little-endian, MDD big-endian).
 #pragma once
 

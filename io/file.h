@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Files: positional reads and atomic, durable writes.
 //
 // Every output mcw makes goes through AtomicFile or AtomicDir: the data is

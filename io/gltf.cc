@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // glTF 2.0 (.glb / .gltf) baked into a vertex sequence.
 //
 // One animation clip is sampled at a fixed frame rate: frame k is the pose at

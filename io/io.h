@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw I/O: the sequence model and the readers and writers of animation caches.
 //
 // This is the one public header of the io library. A sequence is a mesh with

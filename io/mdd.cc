@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // MDD (Motion Designer / LightWave point cache) vertex caches.
 //
 // Layout, big-endian:

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // OBJ meshes and folders of OBJ frames.
 //
 // A mesh is read from `v` and `f` statements only: positions in file order

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // PC2 (POINTCACHE2) vertex caches, as written by 3ds Max and Blender.
 //
 // Layout, little-endian:

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The sequence model: mesh validation, whole-sequence reads, in-memory reader,
 // and the choice of reader by the input's kind.
 #include <cmath>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Status and StatusOr<T>: how every mcw library reports failure.
 //
 // No exception crosses a library API. A function that can fail returns a

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // WriteSequence: streams a reader into a .pc2, .mdd or OBJ frame folder.
 #include <vector>
 

@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # kernels: the codec's hot loops, in three backends that give the same bits:
 # the scalar reference, Highway SIMD (dynamic dispatch) and OpenCL (PoCL here).
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/opencl/kernels.cl MCW_KERNELS_CL)

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw kernels: the hot loops of the codec, one table of functions per backend.
 //
 // This is the one public header of the kernels library. Every kernel works on

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Which samples each lifting step reads: the index logic of one level,
 // shared by every backend so that they cannot disagree (internal to kernels/).
 //

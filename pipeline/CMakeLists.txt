@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # pipeline: the codec (clustering, compensation, lifting, allocation, entropy
 # coding, container) over io and kernels.
 add_library(mcw_pipeline

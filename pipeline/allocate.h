@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Bit allocation across subbands (Payan & Antonini).
 //
 // Each subband i has a measured rate-distortion curve: for each candidate

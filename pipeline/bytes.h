@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Byte-level serialisation for the container: little-endian fixed-width
 // fields and LEB128 varints. ByteReader checks every read against the end and
 // reports the first failure, so parsing hostile bytes cannot run past them.

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Motion-based vertex clustering (paper section 2.1), from the first two
 // frames of a GOF.
 //

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Entropy coding of a GOF's quantized wavelet coefficients.
 //
 // Subbands are coded in layout order (low band first), each sample (a whole

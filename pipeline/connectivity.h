@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Connectivity coding: the faces exactly as given (polygons, face order,
 // corner order and vertex numbering all kept), coded once per file.
 //

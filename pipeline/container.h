@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The .mcw container.
 //
 //   file   := signature header_chunk connectivity_chunk gof_chunk* index_chunk footer

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The correction layer of a GOF, applied to its decoded frames after the
 // wavelet reconstruction (never to the key frames that the lifting uses as
 // ends, so it does not change what other GOFs rebuild).

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // CRC-32C (Castagnoli), the checksum of every .mcw chunk.
 #pragma once
 

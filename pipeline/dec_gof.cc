@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Decoder side of a GOF: parses a chunk payload, decodes labels,
 // displacements and coefficients, and dequantizes. Every field is checked
 // before it sizes anything.

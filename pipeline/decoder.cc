@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Decoding: an .mcw file as a FrameReader.
 //
 // Frame f lies in GOF g = f / T. Rebuilding GOF g needs its own chunk and the

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Encoder side of a GOF: key frame, clustering, compensation, lifting,
 // allocation, quantization and entropy coding (see gof.h for the data flow).
 #include <algorithm>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Whole-sequence encoding: one streaming pass for statistics and the grid,
 // then GOF after GOF (each needs its frames plus the next GOF's key frame),
 // written as chunks while a GOF's exact reconstruction is settled once the

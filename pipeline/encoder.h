@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Internal interface of the whole-sequence encoder (pipeline/encoder.cc).
 #pragma once
 

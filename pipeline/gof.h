@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // One group of frames (GOF): what the encoder makes of it and what the
 // decoder rebuilds from it. Shared by enc_gof.cc, dec_gof.cc and gof.cc.
 //

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The integer coding grid. Positions are quantized once, x -> round((x - o) / s),
 // and everything after (compensation, lifting, coefficient quantization) is
 // integer arithmetic, identical on every backend. The grid is chosen from

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw codec: encoding, decoding, inspection and evaluation of .mcw files.
 //
 // This is the one public header of the pipeline library. Encoding streams

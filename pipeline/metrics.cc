@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Distortion metrics between an original and a decoded sequence.
 //
 //   KG (Karni & Gotsman 2004):  100 ||A - A'||_F / ||A - E(A)||_F, E(A) the

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Objects kept for reuse between GOFs (GOF-sized buffers, parsed chunks).
 //
 // Allocating a GOF buffer per GOF costs its page faults every time (7.7 MB

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The rounded mean of the spatial predictors, shared by the coefficient
 // coder and its tests (internal to pipeline/).
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Lossless coding of the per-GOF side information: cluster labels and the
 // clusters' displacement vectors.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Mesh topology derived from the faces, shared by encoder and decoder: the
 // 1-ring of every vertex, a deterministic traversal order, and for each
 // vertex the already-traversed neighbours and parallelograms that spatial

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The scan-based temporal wavelet transform of one GOF (paper section 3).
 //
 // A GOF of n frames is lifted level by level; at level l the samples are the

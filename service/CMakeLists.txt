@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # service: the programs people run, mcw (the CLI) and mcwd (the archiving daemon).
 add_executable(mcw
   cli/batch.cc

@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # Tests mirror the source folders. Every test binary is registered with ctest
 # through gtest_discover_tests, so `ctest` lists each case.
 include(GoogleTest)

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Helpers shared by the tests: the real data folder, temporary folders,
 // small synthetic files.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The Highway SIMD kernels (internal to kernels/): plain declarations, no
 // SIMD types. Each call dispatches at run time to the best target this CPU
 // supports among those compiled (see kernels_hwy.cc); results are

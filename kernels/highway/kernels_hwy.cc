@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Highway SIMD versions of the kernels, compiled for every target Highway
 // supports here and chosen at run time (HWY_DYNAMIC_DISPATCH). Each loop is
 // the scalar reference's arithmetic on vectors: two's-complement wrapping

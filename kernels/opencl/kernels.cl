@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // OpenCL C 1.2 versions of the kernels (built at run time by opencl.cc).
 // Sums and products are computed as uint and reinterpreted, so every step
 // wraps like the scalar reference (signed overflow is undefined in OpenCL C

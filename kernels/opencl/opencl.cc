@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCL runtime wrapper and the backend's kernel calls.
 //
 // One context and program per process (built on first use from the embedded

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCL backend (internal to kernels/): the kernels of kernels.cl run
 // through the first OpenCL platform and device found (MCW_OPENCL_DEVICE=N
 // picks another), on PoCL here. Errors of the OpenCL API are kept per thread

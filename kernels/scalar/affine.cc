@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Scalar reference of the per-vertex affine normal equations (eq. 9-10).
 //
 // The affine map M (3x4) that best sends the closed 1-ring of v from frame 0

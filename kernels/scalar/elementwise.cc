@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Scalar reference of the element-wise kernels: compensation, quantization,
 // spatial-prediction residuals.
 #include <cstdlib>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Scalar reference of the scan-based integer lifting transform (the formulas
 // are in kernels.h, the index logic in lifting_plan.h):
 //   predict (odd k):  d_k = x_{2k+1} - P(E_k, E_{k+1}, E_{k-1}, E_{k+2});

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The scalar reference kernels (internal to kernels/). Every other backend is
 // tested against these.
 #pragma once

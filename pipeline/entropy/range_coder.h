@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Binary adaptive range coder (carry-propagating, LZMA-style byte output).
 //
 // Probabilities are 15-bit fixed point (P(bit = 0) = p / 2^15). A BitModel

@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # Shared by scripts/demo, scripts/test and scripts/bench: install what is
 # missing, configure and build. Source it; it does nothing by itself.
 
@@ -11,6 +13,7 @@ MCW_PACKAGES=(
   libgtest-dev libbenchmark-dev libcli11-dev libzstd-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtomlplusplus-dev prometheus-cpp-dev libsystemd-dev curl
+  libdraco-dev libmeshoptimizer-dev
 )
 
 mcw_log() { printf '== %s\n' "$*" >&2; }

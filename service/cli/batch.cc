@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw batch: many inputs to --out DIR in one parallel graph, sharded for job
 // arrays (Slurm, Kubernetes Indexed Jobs), idempotent and interruptible.
 #include <unistd.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The codec options shared by mcw encode and mcw batch.
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"

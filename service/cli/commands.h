@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The mcw subcommands. Each Add*Command registers its options on `app` and
 // returns the function that runs it after parsing (returning the exit code).
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw convert INPUT -o OUTPUT: between PC2, MDD, OBJ frame folders and glTF bakes.
 #include <chrono>
 #include <cstdio>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw decode IN.mcw -o OUT.pc2|OUT.mdd|OUTDIR/ [--frames A:B]
 #include <chrono>
 #include <cstdio>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw encode INPUT -o OUT.mcw [target] [codec options]
 #include <chrono>
 #include <cstdio>

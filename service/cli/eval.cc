@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw eval ORIGINAL DECODED: distortion of a decoded sequence (either side may be an .mcw).
 #include <cstdio>
 

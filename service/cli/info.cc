@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw info IN.mcw: what is in a file and where its bytes go.
 #include <cstdio>
 

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // A minimal JSON object writer for --json outputs (one object per line).
 #pragma once
 

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw: the command-line tool. Usage errors exit 2; other failures exit with
 // the code of their Status (65 bad input, 74 I/O error, 75 temporary).
 #include <cstdio>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The life of one input in mcwd: find, claim, encode, verify, archive (or
 // quarantine, or return for a retry), and recovery after a crash.
 #pragma once

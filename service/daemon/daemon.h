@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcwd: the watch-folder archiving service (internal interfaces).
 //
 // One process watches one or more input folders. An input is complete when

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // One log line per event: "TIME mcwd EVENT key=value ..." or a JSON object.
 #include <chrono>
 #include <cstdio>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcwd: archives the animation caches dropped into watched folders.
 //   mcwd watch IN --out OUT [--failed DIR] [--kg P | --bpvf R | --max-error E | --lossless]
 //             [--threads N] [--poll] [--delete-source] [--metrics ADDR:PORT] [--log-json]

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Metrics (prometheus-cpp's registry and text format) served by a small
 // HTTP/1.0 loop on its own thread: GET /metrics and GET /healthz. The same
 // thread pings the systemd watchdog while the main loop shows signs of life.

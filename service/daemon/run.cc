@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcwd's event loop: inotify (or polling) on every watched folder, a
 // stability guard, a periodic backstop scan, and one input at a time.
 #include <poll.h>

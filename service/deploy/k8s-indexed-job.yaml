@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # mcw batch as a Kubernetes Indexed Job: each pod gets JOB_COMPLETION_INDEX
 # (0 .. completions-1) and takes that share of the sorted input list; pass the
 # same count with --shard-count. Pods can be retried freely: inputs whose

@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # mcw batch as a Slurm job array: every array task takes its share of the
 # sorted input list (the shard comes from SLURM_ARRAY_TASK_ID and
 # SLURM_ARRAY_TASK_COUNT). Resubmitting the same array is safe: inputs whose

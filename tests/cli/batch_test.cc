@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw batch: shards, idempotence, bad inputs, and stopping by SIGTERM.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw encode / decode / info / eval as a user runs them.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcw convert as a user runs it: exit codes, one-line errors, no partial output.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Runs the built mcw binary and captures its exit code, stdout and stderr.
 #pragma once
 

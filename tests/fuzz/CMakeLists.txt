@@ -1,3 +1,5 @@
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
 # Fuzz targets. Each is built twice:
 #  - always, as a replay driver that ctest runs over the target's corpus
 #    (tests/fuzz/corpus/NAME, where crashes that were found and fixed stay);

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the .mcw decoder on arbitrary bytes. It must return errors,
 // never crash, hang, or allocate without bound.
 #include "pipeline/mcw.h"

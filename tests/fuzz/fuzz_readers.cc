@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz targets: the animation-cache readers (PC2, MDD, OBJ, glTF) on
 // arbitrary bytes; which one is chosen at build time (MCW_FUZZ_FORMAT).
 #include "io/io.h"

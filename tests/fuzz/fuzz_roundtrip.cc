@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: encode -> decode of a small sequence built from the bytes.
 // Asserts the target is met and that encoding is deterministic (twice, same
 // bytes) — for every target kind the bytes pick.

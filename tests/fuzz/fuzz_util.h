@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Helpers for the fuzz targets: inputs as temporary files (the readers open
 // paths), and the replay driver that runs a target over its corpus without
 // libFuzzer, so ctest checks every saved input and every crash ever found.

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Every kind of bad input gets a clear error naming the file, with the
 // bad-input codes (exit 65 at the CLI).
 #include <gtest/gtest.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Outputs appear whole or not at all, and nothing is overwritten unasked.
 #include <gtest/gtest.h>
 

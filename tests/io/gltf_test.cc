@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // glTF bakes of the three real files: frame counts, finiteness, welding, and
 // agreement with the caches baked independently for ../shared/data.
 #include <gtest/gtest.h>

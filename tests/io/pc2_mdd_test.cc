@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // PC2 and MDD: round trips, header fields, real files.
 #include <gtest/gtest.h>
 

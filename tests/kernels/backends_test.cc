@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Every backend against the scalar reference: every compiled Highway target
 // and the OpenCL device, on random inputs (including the int32 extremes and
 // lengths that are not multiples of any vector width), bit for bit.

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The scalar reference kernels: exact invertibility of every lifting scheme,
 // the documented formulas, and edge cases (wrapping, tiny GOFs).
 #include <gtest/gtest.h>

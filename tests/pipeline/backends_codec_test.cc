@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The three backends make byte-identical .mcw files and byte-identical
 // decoded frames, on every sequence of the real data set.
 #include <gtest/gtest.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Motion-based clustering: the partition property (eq. 13), rigid parts, and
 // what the Ceres refinement buys.
 #include <gtest/gtest.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The codec end to end: targets met (measured with the library's own
 // evaluation), exact lifting round trips, random access, determinism, and
 // hostile containers.

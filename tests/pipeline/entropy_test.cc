@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The range coder and its integer models: exact round trips and honest costs.
 #include <gtest/gtest.h>
 

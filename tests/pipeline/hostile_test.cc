@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Decoder hardening: every prefix of a valid file, every flipped byte, and
 // headers that lie about sizes: always an error (truncated, corrupt or bad
 // input), never a crash, a hang, an undetected change or a huge allocation.

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // The parallel pipeline: same bytes whatever the thread count, frames in
 // order, a bound on GOFs in flight, and cancellation.
 #include <gtest/gtest.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // GOF reconstruction by lane ranges (ReconstructGof) against one pass over
 // all lanes at once, on every backend.
 #include <gtest/gtest.h>

@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // Codec part 2 targets: the max-error guarantee and lossless bit-exactness,
 // asserted on every development sequence.
 #include <gtest/gtest.h>

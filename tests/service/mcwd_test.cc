@@ -1,3 +1,5 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
 // mcwd with a real process, real inotify and temporary folders: drop,
 // quarantine, kill -9 and restart, two instances on one folder, an inotify
 // queue overflow, SIGTERM in the middle of a file, a full disk, polling,
