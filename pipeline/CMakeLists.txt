@@ -20,6 +20,8 @@ add_library(mcw_pipeline
   metrics.cc
   side_info.cc
   topology.cc
-  transform.cc)
+  transform.cc
+  version.cc)
 target_include_directories(mcw_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mcw_pipeline PUBLIC mcw_io mcw_kernels PRIVATE Ceres::ceres Eigen3::Eigen TBB::tbb)
+set_source_files_properties(version.cc PROPERTIES COMPILE_DEFINITIONS MCW_VERSION_STRING="${PROJECT_VERSION}")

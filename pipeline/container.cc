@@ -204,8 +204,11 @@ std::vector<uint8_t> MakeFooter(uint64_t index_offset) {
   return std::move(w.data());
 }
 
-Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vector<uint8_t>* payload,
-                 uint64_t* next_offset) {
+namespace {
+
+// expected == 0: any type.
+Status ReadChunkOf(const ByteSource& src, uint64_t offset, uint32_t expected, uint32_t* type,
+                   std::vector<uint8_t>* payload, uint64_t* next_offset) {
   const std::string where = src.name() + ": chunk at byte " + std::to_string(offset);
   if (offset > src.size() || src.size() - offset < kChunkFraming) return TruncatedError(where + " is cut off");
   uint8_t head[12];
@@ -213,7 +216,9 @@ Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vec
   ByteReader r(head, 12);
   const uint32_t got_type = r.U32();
   const uint64_t len = r.U64();
-  if (got_type != type) return CorruptError(where + ": expected " + TypeName(type) + ", found " + TypeName(got_type));
+  if (expected != 0 && got_type != expected) {
+    return CorruptError(where + ": expected " + TypeName(expected) + ", found " + TypeName(got_type));
+  }
   if (len > src.size() - offset - kChunkFraming) return TruncatedError(where + ": length runs past the end of the file");
   payload->resize(len);
   MCW_RETURN_IF_ERROR(src.Read(offset + 12, len, payload->data()));
@@ -224,12 +229,51 @@ Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vec
 #ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
   // (Fuzz builds skip this check so that mutated inputs reach the parsers
   // behind it; everywhere else a mismatch is an error.)
-  if (crc != want) return CorruptError(where + " (" + TypeName(type) + "): CRC mismatch, the data is corrupt");
+  if (crc != want) return CorruptError(where + " (" + TypeName(got_type) + "): CRC mismatch, the data is corrupt");
 #else
   (void)crc;
   (void)want;
 #endif
+  if (type) *type = got_type;
   if (next_offset) *next_offset = offset + kChunkFraming + len;
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vector<uint8_t>* payload,
+                 uint64_t* next_offset) {
+  return ReadChunkOf(src, offset, type, nullptr, payload, next_offset);
+}
+
+Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type, std::vector<uint8_t>* payload,
+                    uint64_t* next_offset) {
+  return ReadChunkOf(src, offset, 0, type, payload, next_offset);
+}
+
+std::vector<uint8_t> SerializeMetadata(const Metadata& m) {
+  ByteWriter w;
+  w.Var(m.size());
+  for (const auto& [key, value] : m) {
+    w.Str(key);
+    w.Str(value);
+  }
+  return std::move(w.data());
+}
+
+Status ParseMetadata(const uint8_t* data, size_t size, Metadata* m) {
+  ByteReader r(data, size);
+  const uint64_t n = r.Var();
+  // Each pair takes two bytes at least: the count cannot exceed the payload.
+  if (!r.ok() || n > size / 2) return CorruptError("metadata: bad entry count");
+  m->clear();
+  for (uint64_t i = 0; i < n; ++i) {
+    const uint8_t *k = nullptr, *v = nullptr;
+    size_t kn = 0, vn = 0;
+    if (!r.Blob(&k, &kn) || !r.Blob(&v, &vn)) return CorruptError("metadata: entry " + std::to_string(i) + " is cut off");
+    m->emplace_back(std::string(reinterpret_cast<const char*>(k), kn), std::string(reinterpret_cast<const char*>(v), vn));
+  }
+  if (!r.ok() || r.remaining() != 0) return CorruptError("metadata: bytes after the last entry");
   return Status::Ok();
 }
 
@@ -280,7 +324,22 @@ Status OpenContainer(const ByteSource& src, Container* c) {
   // The index must tile the frames with GOFs of the header's size, in order.
   const CodecConfig& cfg = c->header.config;
   if (c->index.size() != cfg.gof_count()) return CorruptError(name + ": index has the wrong number of GOFs");
-  uint64_t prev_end = conn_at + c->connectivity_bytes;
+  // The extra chunks, from the connectivity to the first GOF (or the index):
+  // metadata is read, other types are checked and skipped.
+  const uint64_t extras_end = c->index.empty() ? index_at : c->index[0].offset;
+  uint64_t at = conn_at + c->connectivity_bytes;
+  while (at < extras_end) {
+    uint32_t type = 0;
+    MCW_RETURN_IF_ERROR(ReadAnyChunk(src, at, &type, &payload, &next));
+    if (next > extras_end) return CorruptError(name + ": chunk at byte " + std::to_string(at) + " overlaps the first GOF");
+    if (type == kChunkMetadata) {
+      Status ms = ParseMetadata(payload.data(), payload.size(), &c->metadata);
+      if (!ms.ok()) return ms.WithContext(name);
+    }
+    c->header_bytes += next - at;
+    at = next;
+  }
+  uint64_t prev_end = at;
   for (uint32_t g = 0; g < c->index.size(); ++g) {
     const IndexEntry& e = c->index[g];
     if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) || e.offset < prev_end || e.offset >= index_at) {

@@ -2,7 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The .mcw container.
 //
-//   file   := signature header_chunk connectivity_chunk gof_chunk* index_chunk footer
+//   file   := signature header_chunk connectivity_chunk extra_chunk* gof_chunk* index_chunk footer
 //   signature := 89 'M' 'C' 'W' 0D 0A 1A 0A      (binary-safe, like PNG's)
 //   chunk  := u32 type | u64 payload_length | payload | u32 crc32c(type, length, payload)
 //   footer := u64 offset of the index chunk | u32 crc32c of those 8 bytes | "MCWE"
@@ -11,6 +11,10 @@
 // metadata; the index lists every GOF chunk's offset and frames, so a decoder
 // seeks straight to the GOFs a frame range needs. Every length is checked
 // against the file size and every chunk against its CRC before use.
+// Between the connectivity and the first GOF come optional chunks: the
+// metadata chunk (META: var count, then count x (str key, str value), each str
+// a var length and its bytes), and chunks of types a reader does not know,
+// which it checks (framing, CRC) and skips, so later versions can add some.
 #pragma once
 
 #include <cstdint>
@@ -32,6 +36,7 @@ constexpr uint32_t kChunkHeader = FourCC('H', 'E', 'A', 'D');
 constexpr uint32_t kChunkConnectivity = FourCC('C', 'O', 'N', 'N');
 constexpr uint32_t kChunkGof = FourCC('G', 'O', 'F', ' ');
 constexpr uint32_t kChunkIndex = FourCC('I', 'N', 'D', 'X');
+constexpr uint32_t kChunkMetadata = FourCC('M', 'E', 'T', 'A');
 constexpr uint32_t kFooterMagic = FourCC('M', 'C', 'W', 'E');
 constexpr size_t kChunkFraming = 4 + 8 + 4;
 constexpr size_t kFooterSize = 16;
@@ -48,6 +53,12 @@ struct FileHeader {
 
 std::vector<uint8_t> SerializeHeader(const FileHeader& h);
 Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h);
+
+// Key/value pairs of the metadata chunk, in file order. The encoder writes
+// "encoder" = "mcw " + Version().
+using Metadata = std::vector<std::pair<std::string, std::string>>;
+std::vector<uint8_t> SerializeMetadata(const Metadata& m);
+Status ParseMetadata(const uint8_t* data, size_t size, Metadata* m);
 
 struct IndexEntry {
   uint64_t offset = 0;  // of the chunk (its type field)
@@ -74,13 +85,17 @@ std::unique_ptr<ByteSource> MakeMemorySource(std::vector<uint8_t> bytes, std::st
 // Reads and verifies the chunk at `offset` (type must match); payload returned.
 Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vector<uint8_t>* payload,
                  uint64_t* next_offset = nullptr);
+// The same for a chunk of any type, which is returned in `type`.
+Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type, std::vector<uint8_t>* payload,
+                    uint64_t* next_offset);
 
 // Everything but the GOFs: header, connectivity, index.
 struct Container {
   FileHeader header;
   Mesh mesh;
   std::vector<IndexEntry> index;
-  uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0;
+  Metadata metadata;
+  uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0;  // header_bytes includes the extra chunks
 };
 Status OpenContainer(const ByteSource& src, Container* c);
 

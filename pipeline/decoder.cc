@@ -277,6 +277,9 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.target_value = cfg.target_value;
   info.grid_step = cfg.grid.step;
   info.source = c.header.source;
+  info.metadata = c.metadata;
+  for (const auto& [key, value] : c.metadata)
+    if (key == "encoder") info.encoder = value;
   info.sizes.header = c.header_bytes;
   info.sizes.connectivity = c.connectivity_bytes;
   info.sizes.index = c.index_bytes;

@@ -237,6 +237,10 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   plan->header_size = plan->head_bytes.size();
   AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
   plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
+  // The metadata chunk counts with the header.
+  const size_t before_metadata = plan->head_bytes.size();
+  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata({{"encoder", std::string("mcw ") + Version()}}));
+  plan->header_size += plan->head_bytes.size() - before_metadata;
   // Per-coordinate error the key frames are sized for. Max-error: the key
   // frames, like the other frames, are corrected where they exceed the bound,
   // so they aim at the same RMS as the main layer of the frames around them.

@@ -13,12 +13,18 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/io.h"
 #include "kernels/kernels.h"
 
 namespace mcw {
+
+// The release of this library, "MAJOR.MINOR.PATCH" (CMake's project(VERSION));
+// the programs print it for --version and the encoder records it in every
+// file it writes (the metadata chunk's "encoder" entry: "mcw " + Version()).
+const char* Version();
 
 // What the encoder aims at.
 enum class TargetKind : uint8_t {
@@ -143,7 +149,11 @@ struct FileInfo {
   double target_value = 0;
   double grid_step = 0;
   SourceInfo source;
-  PartSizes sizes;
+  // The metadata chunk's pairs in file order ("encoder" = "mcw 0.1.0", ...);
+  // empty for files written before it existed.
+  std::vector<std::pair<std::string, std::string>> metadata;
+  std::string encoder;  // the "encoder" entry, or empty
+  PartSizes sizes;      // sizes.header includes the metadata chunk
   double bpvf_total = 0, bpvf_geometry = 0;
   std::vector<GofInfo> gofs;
 };

@@ -67,6 +67,14 @@ int RunInfo(const InfoArgs& a) {
     parts.Int("displacements", p.displacements).Int("coefficients", p.coefficients).Int("corrections", p.corrections);
     parts.Int("gof_overhead", p.gof_overhead).Int("index", p.index);
     j.Raw("bytes", parts.str());
+    if (f.encoder.empty()) {
+      j.Raw("encoder", "null");
+    } else {
+      j.Str("encoder", f.encoder);
+    }
+    JsonObject meta;
+    for (const auto& [key, value] : f.metadata) meta.Str(key, value);
+    j.Raw("metadata", meta.str());
     std::string gofs = "[";
     for (size_t i = 0; i < f.gofs.size(); ++i) {
       const GofInfo& g = f.gofs[i];
@@ -80,7 +88,8 @@ int RunInfo(const InfoArgs& a) {
     std::printf("%s\n", j.str().c_str());
     return 0;
   }
-  std::printf("%s: mcw format %u\n", a.input.c_str(), f.format_version);
+  std::printf("%s: mcw format %u, written by %s\n", a.input.c_str(), f.format_version,
+              f.encoder.empty() ? "an unrecorded encoder (no metadata chunk)" : f.encoder.c_str());
   std::printf("  %u frames x %u vertices, %u faces; source %s", f.frames, f.vertices, f.faces, SourceFormatName(f.source.format));
   if (f.source.frame_rate > 0) std::printf(" at %g fps", f.source.frame_rate);
   const std::string levels = f.levels == 0 ? std::string("all") : std::to_string(f.levels);

@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();
   CLI::App app{"mcw: compression of animated mesh sequences (vertex caches)", "mcw"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "mcw 0.1.0");
+  app.set_version_flag("--version", std::string("mcw ") + mcw::Version());
   std::vector<std::pair<CLI::App*, Runner>> commands;
   auto add = [&](Runner r) { commands.emplace_back(app.get_subcommands({}).back(), std::move(r)); };
   add(AddEncodeCommand(app));

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();
   CLI::App app{"mcwd: archives the animation caches dropped into watched folders", "mcwd"};
   std::string config_path;
+  app.set_version_flag("--version", std::string("mcwd ") + mcw::Version());
   app.add_option("--config", config_path, "mcwd.toml with one [[watch]] section per folder");
   bool check = false;
   app.add_flag("--check", check, "Validate the settings, print them and exit");
@@ -42,6 +43,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);

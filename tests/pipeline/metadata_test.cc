@@ -1,0 +1,116 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// The metadata chunk: every file records the encoder's version, and a reader
+// skips chunks of types it does not know (checked, not trusted) between the
+// connectivity and the first GOF, so a later version can add some.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "pipeline/bytes.h"
+#include "pipeline/container.h"
+#include "pipeline/crc32c.h"
+#include "pipeline/mcw.h"
+#include "tests/test_util.h"
+
+namespace mcw {
+namespace {
+
+std::vector<uint8_t> WaveFile() {
+  Sequence s = test::MakeWaveSequence(40, 12);
+  auto r = MakeMemoryReader(s);
+  EncodeOptions o;
+  o.gof = 4;
+  o.threads = 1;
+  auto bytes = EncodeToMemory(*r, o);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+  return bytes.ok() ? *bytes : std::vector<uint8_t>();
+}
+
+struct ChunkAt {
+  size_t offset = 0, length = 0;  // of the payload's chunk: type field to CRC end
+  uint32_t type = 0;
+};
+
+// The chunks after the signature, walked by their framing.
+std::vector<ChunkAt> Chunks(const std::vector<uint8_t>& f) {
+  std::vector<ChunkAt> out;
+  size_t at = 8;
+  while (at + kChunkFraming <= f.size() - kFooterSize) {
+    ChunkAt c;
+    c.offset = at;
+    std::memcpy(&c.type, f.data() + at, 4);
+    uint64_t len = 0;
+    std::memcpy(&len, f.data() + at + 4, 8);
+    c.length = kChunkFraming + len;
+    out.push_back(c);
+    at += c.length;
+  }
+  return out;
+}
+
+void SetCrc(std::vector<uint8_t>* f, const ChunkAt& c) {
+  const uint32_t crc = Crc32c(f->data() + c.offset, c.length - 4);
+  for (int i = 0; i < 4; ++i) (*f)[c.offset + c.length - 4 + i] = uint8_t(crc >> (8 * i));
+}
+
+TEST(Metadata, VersionIsTheProjectVersionAndEveryFileRecordsIt) {
+  EXPECT_STREQ(Version(), MCW_PROJECT_VERSION);
+  const auto f = WaveFile();
+  const auto chunks = Chunks(f);
+  ASSERT_GE(chunks.size(), 4u);
+  EXPECT_EQ(chunks[0].type, kChunkHeader);
+  EXPECT_EQ(chunks[1].type, kChunkConnectivity);
+  EXPECT_EQ(chunks[2].type, kChunkMetadata) << "the metadata chunk follows the connectivity";
+  auto info = ReadInfoBytes(f);
+  ASSERT_TRUE(info.ok()) << info.status().ToString();
+  EXPECT_EQ(info->encoder, std::string("mcw ") + MCW_PROJECT_VERSION);
+  ASSERT_EQ(info->metadata.size(), 1u);
+  EXPECT_EQ(info->metadata[0].first, "encoder");
+  // The header's share of the sizes includes the metadata chunk.
+  EXPECT_EQ(info->sizes.header, chunks[0].offset + chunks[0].length + chunks[2].length);
+}
+
+TEST(Metadata, RoundTripsAnyPairs) {
+  const Metadata m = {{"encoder", "mcw 9.9.9"}, {"shot", "sq010_sh0200"}, {"", ""}, {"utf8", "\xc3\xa9t\xc3\xa9"}};
+  const auto bytes = SerializeMetadata(m);
+  Metadata back;
+  ASSERT_TRUE(ParseMetadata(bytes.data(), bytes.size(), &back).ok());
+  EXPECT_EQ(back, m);
+  // Cut anywhere, or with bytes after the last pair: an error.
+  for (size_t n = 0; n < bytes.size(); ++n) EXPECT_FALSE(ParseMetadata(bytes.data(), n, &back).ok()) << n;
+  auto longer = bytes;
+  longer.push_back(0);
+  EXPECT_FALSE(ParseMetadata(longer.data(), longer.size(), &back).ok());
+}
+
+TEST(Metadata, UnknownChunkTypesAreSkippedAndTheirCrcChecked) {
+  const auto f = WaveFile();
+  auto want = OpenMcwBytes(f);
+  ASSERT_TRUE(want.ok());
+  auto frames = ReadAll(**want);
+  ASSERT_TRUE(frames.ok());
+  // The metadata chunk becomes a chunk of a type no reader knows.
+  const ChunkAt meta = Chunks(f)[2];
+  auto g = f;
+  const uint32_t future = FourCC('Z', 'Z', 'Z', 'Z');
+  std::memcpy(g.data() + meta.offset, &future, 4);
+  SetCrc(&g, meta);
+  auto r = OpenMcwBytes(g);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  auto got = ReadAll(**r);
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(got->positions, frames->positions);
+  auto info = ReadInfoBytes(g);
+  ASSERT_TRUE(info.ok());
+  EXPECT_TRUE(info->encoder.empty());
+  EXPECT_TRUE(info->metadata.empty());
+  // Skipped, but not trusted: a flipped byte in it is still corruption.
+  g[meta.offset + kChunkFraming - 4 + 1] ^= 0x10;
+  auto bad = OpenMcwBytes(g);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kCorrupt) << bad.status().ToString();
+}
+
+}  // namespace
+}  // namespace mcw
