@@ -8,6 +8,10 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The codec is also installed as a shared library (release/CMakeLists.txt),
+# built from the same objects as the static libraries the tests link.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -20,6 +24,9 @@ option(MCW_FUZZ "Build the libFuzzer targets (needs clang; see scripts/fuzz)" OF
 add_compile_options(-Wall -Wextra)
 # Floating point must not depend on the compiler's contraction choices.
 add_compile_options(-ffp-contract=off)
+# Calls inside the shared library stay direct (no interposition through the
+# PLT): the position-independent build costs the static one nothing.
+add_compile_options(-fno-semantic-interposition)
 if(MCW_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -64,6 +71,9 @@ add_subdirectory(kernels)
 add_subdirectory(pipeline)
 add_subdirectory(service)
 add_subdirectory(bench)
+# libmcw.so, headers, CMake and pkg-config packages, man pages, systemd
+# files, and the .deb (cpack).
+add_subdirectory(release)
 
 if(MCW_BUILD_TESTS)
   enable_testing()

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "io/status.h"
+#include "status.h"  // beside this header, in the source tree and installed
 
 namespace mcw {
 

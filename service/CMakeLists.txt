@@ -10,7 +10,8 @@ add_executable(mcw
   cli/eval.cc
   cli/info.cc
   cli/main.cc)
-target_link_libraries(mcw PRIVATE mcw_pipeline mcw_io CLI11::CLI11)
+# The programs use the codec as installed: libmcw.so.0 (release/CMakeLists.txt).
+target_link_libraries(mcw PRIVATE mcw_shared CLI11::CLI11)
 
 find_package(tomlplusplus REQUIRED)
 find_package(prometheus-cpp REQUIRED)
@@ -23,5 +24,5 @@ add_executable(mcwd
   daemon/main.cc
   daemon/metrics.cc
   daemon/run.cc)
-target_link_libraries(mcwd PRIVATE mcw_pipeline mcw_io CLI11::CLI11 tomlplusplus::tomlplusplus
+target_link_libraries(mcwd PRIVATE mcw_shared CLI11::CLI11 tomlplusplus::tomlplusplus
   prometheus-cpp::core PkgConfig::SYSTEMD)

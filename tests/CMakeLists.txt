@@ -36,14 +36,31 @@ mcw_test(pipeline_test
   pipeline/entropy_test.cc
   pipeline/grid_test.cc
   pipeline/hostile_test.cc
+  pipeline/metadata_test.cc
   pipeline/parallel_test.cc
   pipeline/reconstruct_test.cc
   pipeline/side_info_test.cc
   pipeline/targets_test.cc)
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
+target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}")
 
 mcw_test(service_test service/mcwd_test.cc)
 target_link_libraries(service_test PRIVATE mcw_pipeline)
 target_compile_definitions(service_test PRIVATE MCWD_BINARY="$<TARGET_FILE:mcwd>"
   MCW_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/service/deploy")
 add_dependencies(service_test mcwd)
+
+# Release: the licence headers, and the installed tree (programs, libmcw.so.0,
+# headers, CMake and pkg-config packages, a program built against them).
+add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME release.install_tree
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/release/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
+set_tests_properties(release.install_tree PROPERTIES TIMEOUT 600)
+
+# Deploy files: the Kubernetes Job checked against its rules, and the Slurm
+# array script run on a one-node cluster the test starts (root only; 77 skips).
+add_test(NAME deploy.k8s_indexed_job
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/k8s_job_test.py ${PROJECT_SOURCE_DIR}/service/deploy/k8s-indexed-job.yaml)
+add_test(NAME deploy.slurm_array
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/slurm_test.sh $<TARGET_FILE:mcw> ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy.k8s_indexed_job deploy.slurm_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

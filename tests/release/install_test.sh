@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# SPDX-FileCopyrightText: 2026 The mcw authors
+# SPDX-License-Identifier: Apache-2.0
+# The installed tree as a studio would use it: `cmake --install BUILD --prefix P`
+# gives the programs, libmcw.so.0 with its SONAME, the public headers, the
+# CMake and pkg-config packages, man pages and the systemd files; the
+# programs run from P and report the project's version; a small program built
+# against P (once with find_package, once with pkg-config) decodes an .mcw
+# through the public API to the same frames as `mcw decode`.
+#   install_test.sh BUILD_DIR SOURCE_DIR VERSION
+set -euo pipefail
+build=$(cd "${1:?usage: install_test.sh BUILD_DIR SOURCE_DIR VERSION}" && pwd)
+src=$(cd "${2:?}" && pwd)
+version=${3:?}
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/mcw-install-XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+p=$tmp/prefix
+fail() { echo "install_test: FAIL: $*" >&2; exit 1; }
+
+echo "== cmake --install $build --prefix $p"
+cmake --install "$build" --prefix "$p" >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log" >&2; fail "cmake --install"; }
+
+echo "== the installed files"
+for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/io/status.h \
+         include/mcw/kernels/kernels.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
+         lib/cmake/mcw/mcwTargets.cmake lib/pkgconfig/mcw.pc share/man/man1/mcw.1 share/man/man8/mcwd.8 \
+         lib/systemd/system/mcwd.service lib/sysusers.d/mcwd.conf etc/mcwd/mcwd.toml share/doc/mcw/LICENSE \
+         share/doc/mcw/sample/ATTRIBUTION.md; do
+  [ -e "$p/$f" ] || fail "$f is not installed"
+done
+(cd "$p" && find . \( -type f -o -type l \) | sort | sed 's|^\./|  |')
+soname=$(objdump -p "$p/lib/libmcw.so.0" | awk '$1 == "SONAME" {print $2}')
+[ "$soname" = libmcw.so.0 ] || fail "SONAME is '$soname', not libmcw.so.0"
+echo "SONAME $soname"
+ldd "$p/bin/mcw" | grep -q "libmcw.so.0 => $p/bin/../lib/libmcw.so.0" ||
+  ldd "$p/bin/mcw" | grep -q "libmcw.so.0 => $p/lib/libmcw.so.0" || { ldd "$p/bin/mcw"; fail "bin/mcw does not load the installed libmcw.so.0"; }
+grep -q "ExecStart=$p/bin/mcwd " "$p/lib/systemd/system/mcwd.service" || fail "the unit does not start $p/bin/mcwd"
+grep -q "@MCW_" "$p/lib/systemd/system/mcwd.service" && fail "the unit still has placeholders"
+
+echo "== versions"
+[ "$("$p/bin/mcw" --version)" = "mcw $version" ] || fail "mcw --version: $("$p/bin/mcw" --version)"
+[ "$("$p/bin/mcwd" --version)" = "mcwd $version" ] || fail "mcwd --version: $("$p/bin/mcwd" --version)"
+"$p/bin/mcw" --version
+"$p/bin/mcwd" --version
+
+echo "== the installed mcw encodes and decodes the sample"
+"$p/bin/mcw" encode "$src/tests/data/fox.pc2" -o "$tmp/fox.mcw" --kg 1 -q
+"$p/bin/mcw" info "$tmp/fox.mcw" | grep -q "written by mcw $version" || fail "the file does not record mcw $version"
+"$p/bin/mcw" info --json "$tmp/fox.mcw" | grep -q "\"encoder\":\"mcw $version\"" || fail "info --json has no encoder"
+"$p/bin/mcw" decode "$tmp/fox.mcw" -o "$tmp/fox-decoded.pc2" -q
+
+echo "== a program built with find_package(mcw)"
+cmake -S "$src/tests/release/consumer" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$p" >"$tmp/consumer.log" 2>&1 &&
+  cmake --build "$tmp/consumer" >>"$tmp/consumer.log" 2>&1 || { cat "$tmp/consumer.log" >&2; fail "CMake consumer build"; }
+out=$("$tmp/consumer/mcw_consumer" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "CMake consumer: $out"
+echo "$out"
+[ "$out" = "mcw $version: 290 vertices, 479 frames, identical" ] || fail "CMake consumer printed: $out"
+
+echo "== the same program built with pkg-config"
+export PKG_CONFIG_PATH=$p/lib/pkgconfig
+[ "$(pkg-config --modversion mcw)" = "$version" ] || fail "pkg-config --modversion mcw: $(pkg-config --modversion mcw)"
+# shellcheck disable=SC2046
+c++ -std=c++20 "$src/tests/release/consumer/consumer.cc" -o "$tmp/consumer-pc" $(pkg-config --cflags --libs mcw) \
+  -Wl,-rpath,"$(pkg-config --variable=libdir mcw)" || fail "pkg-config consumer build"
+out=$("$tmp/consumer-pc" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "pkg-config consumer: $out"
+echo "$out"
+[ "$out" = "mcw $version: 290 vertices, 479 frames, identical" ] || fail "pkg-config consumer printed: $out"
+
+if [ -x "$src/tests/release/systemd_check.sh" ]; then
+  echo "== systemd unit, sysusers entry and man pages"
+  "$src/tests/release/systemd_check.sh" "$p" || fail "systemd_check.sh"
+fi
+echo "install_test: all checks passed"
