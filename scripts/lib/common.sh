@@ -14,6 +14,7 @@ MCW_PACKAGES=(
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtomlplusplus-dev prometheus-cpp-dev libsystemd-dev curl
   libdraco-dev libmeshoptimizer-dev
+  slurm-wlm munge python3 python3-yaml
 )
 
 mcw_log() { printf '== %s\n' "$*" >&2; }
@@ -41,13 +42,26 @@ mcw_install_deps() {
 
 mcw_jobs() { nproc 2>/dev/null || echo 2; }
 
-# mcw_build BUILD_DIR [cmake args...]: configure (once) and build.
+# The one Release configuration of build/, shared by scripts/demo, scripts/test
+# and scripts/bench: the same flags, so running one after another rebuilds
+# nothing.
+MCW_RELEASE_FLAGS=(-DCMAKE_BUILD_TYPE=Release -DMCW_WERROR=ON)
+
+# mcw_build BUILD_DIR [cmake args...]: configure and build, showing CMake's
+# progress lines. The configure output goes to BUILD_DIR.configure.log; the
+# lines that say what is left out of this build are shown.
 mcw_build() {
   local dir=$1
   shift
+  mcw_log "configuring $dir/ (log: $dir.configure.log)"
   cmake -S "$MCW_ROOT" -B "$dir" "$@" >"$dir.configure.log" 2>&1 || {
     cat "$dir.configure.log" >&2
     return 1
   }
+  grep -E '^-- (bench|mcw):' "$dir.configure.log" >&2 || true
+  mcw_log "building $dir/ with $(mcw_jobs) jobs"
   cmake --build "$dir" -j "$(mcw_jobs)" || return 1
 }
+
+# mcw_build_release: build/ as scripts/demo and scripts/test use it.
+mcw_build_release() { mcw_build build "${MCW_RELEASE_FLAGS[@]}"; }
