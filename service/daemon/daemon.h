@@ -63,7 +63,9 @@ class Metrics {
   Metrics();
   ~Metrics();
   // Starts serving on "ADDR:PORT" (a thread); also pings the systemd watchdog.
+  // PORT 0 takes a free port: Address() says which.
   Status Serve(const std::string& listen, Log* log);
+  std::string Address() const;  // "ADDR:PORT" being served, or empty
   void Done(uint64_t bytes_in, uint64_t bytes_out, double seconds);
   void Failed();
   void Retried();

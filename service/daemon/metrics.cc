@@ -33,6 +33,7 @@ struct Metrics::Impl {
   prometheus::Counter* bytes_out;
   prometheus::Histogram* encode_seconds;
   prometheus::Gauge* queue;
+  std::string address;
   std::atomic<bool> healthy{true};
   std::atomic<bool> stop{false};
   std::atomic<double> last_beat{0};
@@ -74,6 +75,8 @@ void Metrics::QueueDepth(size_t n) { impl_->queue->Set(double(n)); }
 void Metrics::SetHealthy(bool ok) { impl_->healthy = ok; }
 void Metrics::Beat() { impl_->last_beat = MonotonicSeconds(); }
 
+std::string Metrics::Address() const { return impl_->address; }
+
 std::string Metrics::Text() const {
   std::ostringstream s;
   prometheus::TextSerializer().Serialize(s, impl_->registry->Collect());
@@ -101,6 +104,14 @@ Status Metrics::Serve(const std::string& listen, Log* log) {
         ::listen(impl_->fd, 16) != 0) {
       return UnavailableError("--metrics " + listen + ": cannot listen: " + std::strerror(errno));
     }
+    sockaddr_in bound = {};
+    socklen_t len = sizeof bound;
+    char ip[INET_ADDRSTRLEN] = {};
+    if (::getsockname(impl_->fd, reinterpret_cast<sockaddr*>(&bound), &len) != 0 ||
+        !inet_ntop(AF_INET, &bound.sin_addr, ip, sizeof ip)) {
+      return UnavailableError("--metrics " + listen + ": getsockname: " + std::strerror(errno));
+    }
+    impl_->address = std::string(ip) + ":" + std::to_string(ntohs(bound.sin_port));
   }
   impl_->thread = std::thread([this, log, watchdog, watchdog_usec] {
     const int period_ms = watchdog ? int(std::max<uint64_t>(1, watchdog_usec / 2000)) : 500;

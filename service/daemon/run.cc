@@ -73,7 +73,11 @@ int Run(const Config& config) {
     return ExitCodeFor(ms.code());
   }
   sd_notify(0, "READY=1\nSTATUS=watching");
-  log.Event("ready", {{"watches", std::to_string(watches.size())}});
+  if (metrics.Address().empty()) {
+    log.Event("ready", {{"watches", std::to_string(watches.size())}});
+  } else {
+    log.Event("ready", {{"watches", std::to_string(watches.size())}, {"metrics", metrics.Address()}});
+  }
 
   char buf[64 * 1024] __attribute__((aligned(alignof(inotify_event))));
   while (!g_stop.load()) {

@@ -137,8 +137,15 @@ class Mcwd : public ::testing::Test {
 };
 
 TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
-  Daemon d(Args({"--metrics", "127.0.0.1:19466"}), log_);
+  // Port 0: the daemon takes a free port and names it in its ready line (a
+  // fixed port fails where another process holds it).
+  Daemon d(Args({"--metrics", "127.0.0.1:0"}), log_);
   ASSERT_TRUE(WaitFor([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
+  const std::string ready = test::ReadBytes(log_);
+  const size_t at = ready.find(" metrics=127.0.0.1:");
+  ASSERT_NE(at, std::string::npos) << ready;
+  const std::string address = ready.substr(at + 9, ready.find_first_of(" \n", at + 9) - at - 9);
+  ASSERT_NE(address, "127.0.0.1:0") << ready;
   Drop(in_, "a");
   // An OBJ frame folder, complete once its .done marker appears.
   auto fox = OpenSequence(test::SamplePath("fox.pc2"));
@@ -179,12 +186,12 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   EXPECT_LE(m->kg_percent, 1.0);
   // Metrics and health over HTTP.
   std::string body;
-  ASSERT_EQ(std::system(("curl -s 127.0.0.1:19466/metrics > " + dir_ / "metrics.txt").c_str()), 0);
+  ASSERT_EQ(std::system(("curl -s " + address + "/metrics > " + dir_ / "metrics.txt").c_str()), 0);
   body = test::ReadBytes(dir_ / "metrics.txt");
   EXPECT_NE(body.find("mcwd_files_done_total 2"), std::string::npos) << body;
   EXPECT_NE(body.find("mcwd_files_failed_total 1"), std::string::npos) << body;
   EXPECT_NE(body.find("mcwd_encode_seconds_bucket"), std::string::npos);
-  ASSERT_EQ(std::system(("curl -s 127.0.0.1:19466/healthz > " + dir_ / "health.txt").c_str()), 0);
+  ASSERT_EQ(std::system(("curl -s " + address + "/healthz > " + dir_ / "health.txt").c_str()), 0);
   EXPECT_EQ(test::ReadBytes(dir_ / "health.txt"), "ok\n");
   EXPECT_EQ(d.Stop(SIGTERM), 0);
   EXPECT_EQ(Lines(log_, " archived "), 2u);
