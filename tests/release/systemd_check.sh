@@ -2,7 +2,8 @@
 # SPDX-FileCopyrightText: 2026 The mcw authors
 # SPDX-License-Identifier: Apache-2.0
 # Checks what an install tree gives systemd and man:
-#   systemd_check.sh PREFIX        (PREFIX from cmake --install build --prefix PREFIX)
+#   systemd_check.sh PREFIX        (PREFIX from cmake --install build --prefix PREFIX,
+#                                   or /usr for the installed .deb)
 # - lib/systemd/system/mcwd.service: every placeholder filled in, ExecStart=
 #   naming PREFIX/bin/mcwd, no error or warning from systemd-analyze verify,
 #   and an exposure of 2.5 or less from systemd-analyze security --offline;
@@ -18,7 +19,8 @@
 # systemd-analyze is not installed.
 set -uo pipefail
 
-prefix=${1:?usage: systemd_check.sh PREFIX}
+[ $# -eq 1 ] || { echo "usage: systemd_check.sh PREFIX" >&2; exit 2; }
+prefix=$1
 prefix=$(cd "$prefix" 2>/dev/null && pwd) || { echo "systemd_check: $1: no such folder" >&2; exit 2; }
 max_exposure=2.5
 
@@ -38,7 +40,10 @@ trap 'rm -rf "$scratch"' EXIT
 unit=$prefix/lib/systemd/system/mcwd.service
 sysusers=$prefix/lib/sysusers.d/mcwd.conf
 tmpfiles=$prefix/lib/tmpfiles.d/mcwd.conf
-config=$prefix/etc/mcwd/mcwd.toml
+# As the install rules do: the /usr prefix (the .deb) keeps its settings in /etc.
+etc=$prefix/etc
+[ "$prefix" = /usr ] && etc=/etc
+config=$etc/mcwd/mcwd.toml
 for f in "$unit" "$sysusers" "$config" "$prefix/bin/mcwd" \
          "$prefix/share/man/man1/mcw.1" "$prefix/share/man/man8/mcwd.8"; do
   [ -e "$f" ] || fail "$f is missing"
