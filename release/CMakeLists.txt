@@ -12,7 +12,8 @@
 #   lib/systemd/system/mcwd.service   ExecStart= names the prefix's bin/mcwd
 #   lib/sysusers.d/mcwd.conf          the mcwd system user
 #   etc/mcwd/mcwd.toml                example settings (/etc/mcwd for prefix /usr)
-#   share/doc/mcw/                    README, LICENSE, the sample's attribution
+#   share/doc/mcw/                    README, LICENSE, the sample and its attribution,
+#                                     examples/ (mcwd.toml, a tmpfiles.d entry for its folders)
 
 # The shared library: the objects of the three static libraries.
 add_library(mcw_shared SHARED $<TARGET_OBJECTS:mcw_io> $<TARGET_OBJECTS:mcw_kernels> $<TARGET_OBJECTS:mcw_pipeline>)
@@ -61,6 +62,9 @@ install(FILES ${PROJECT_SOURCE_DIR}/tests/data/fox.pc2 ${PROJECT_SOURCE_DIR}/tes
   DESTINATION ${CMAKE_INSTALL_DOCDIR}/sample COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/service/deploy/mcwd.sysusers.conf DESTINATION lib/sysusers.d RENAME mcwd.conf
   COMPONENT mcw)
+# An example only: a package must not make folders under /srv on every host.
+install(FILES ${PROJECT_SOURCE_DIR}/service/deploy/mcwd.tmpfiles.conf ${PROJECT_SOURCE_DIR}/service/deploy/mcwd.toml
+  DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT mcw)
 
 # The unit names the installed mcwd and its settings, so it is written at
 # install time, when the prefix is known (cmake --install --prefix P, or
@@ -98,6 +102,8 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION utils)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# The OpenCL backend needs an ICD (PoCL on a CPU); the unit needs systemd.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "pocl-opencl-icd, systemd")
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${CMAKE_CURRENT_SOURCE_DIR}/deb/postinst ${CMAKE_CURRENT_SOURCE_DIR}/deb/conffiles)

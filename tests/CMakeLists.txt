@@ -55,7 +55,7 @@ add_dependencies(service_test mcwd)
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME release.install_tree
   COMMAND ${PROJECT_SOURCE_DIR}/tests/release/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
-set_tests_properties(release.install_tree PROPERTIES TIMEOUT 600)
+set_tests_properties(release.install_tree PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # Deploy files: the Kubernetes Job checked against its rules, and the Slurm
 # array script run on a one-node cluster the test starts (root only; 77 skips).

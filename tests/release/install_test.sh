@@ -25,7 +25,7 @@ for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h includ
          include/mcw/kernels/kernels.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
          lib/cmake/mcw/mcwTargets.cmake lib/pkgconfig/mcw.pc share/man/man1/mcw.1 share/man/man8/mcwd.8 \
          lib/systemd/system/mcwd.service lib/sysusers.d/mcwd.conf etc/mcwd/mcwd.toml share/doc/mcw/LICENSE \
-         share/doc/mcw/sample/ATTRIBUTION.md; do
+         share/doc/mcw/sample/ATTRIBUTION.md share/doc/mcw/examples/mcwd.tmpfiles.conf; do
   [ -e "$p/$f" ] || fail "$f is not installed"
 done
 (cd "$p" && find . \( -type f -o -type l \) | sort | sed 's|^\./|  |')
@@ -66,8 +66,9 @@ out=$("$tmp/consumer-pc" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "pkg-con
 echo "$out"
 [ "$out" = "mcw $version: 290 vertices, 479 frames, identical" ] || fail "pkg-config consumer printed: $out"
 
-if [ -x "$src/tests/release/systemd_check.sh" ]; then
-  echo "== systemd unit, sysusers entry and man pages"
-  "$src/tests/release/systemd_check.sh" "$p" || fail "systemd_check.sh"
-fi
+echo "== systemd unit, sysusers entry and man pages"
+rc=0
+"$src/tests/release/systemd_check.sh" "$p" || rc=$?
+# 77: systemd-analyze is not installed (scripts/lib/common.sh installs it).
+[ $rc -eq 0 ] || { [ $rc -eq 77 ] && exit 77; fail "systemd_check.sh (exit $rc)"; }
 echo "install_test: all checks passed"

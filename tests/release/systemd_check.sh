@@ -93,9 +93,16 @@ if [ -f "$unit" ]; then
 fi
 
 # --- the settings, as the unit's ExecStartPre checks them ---------------------
+# --check also wants the folders to exist and be writable: the example's
+# folders are made under a scratch root and the settings pointed there.
 if [ -x "$prefix/bin/mcwd" ] && [ -f "$config" ]; then
-  if out=$("$prefix/bin/mcwd" --config "$config" --check 2>&1); then
-    pass "mcwd --config $config --check"
+  mkdir -p "$scratch/settings"
+  while IFS= read -r dir; do mkdir -p "$scratch/settings$dir"; done < <(
+    sed -nE 's/^[[:space:]]*(in|out|failed)[[:space:]]*=[[:space:]]*"([^"]+)".*/\2/p' "$config")
+  sed -E "s|^([[:space:]]*(in\|out\|failed)[[:space:]]*=[[:space:]]*\")/|\1$scratch/settings/|" "$config" \
+    >"$scratch/settings/mcwd.toml"
+  if out=$("$prefix/bin/mcwd" --config "$scratch/settings/mcwd.toml" --check 2>&1); then
+    pass "mcwd --config $config --check (its folders made under a scratch root)"
   else
     printf '%s\n' "$out" | sed 's/^/  mcwd: /' >&2
     fail "mcwd --config $config --check"
