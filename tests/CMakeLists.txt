@@ -44,11 +44,17 @@ mcw_test(pipeline_test
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
 target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}")
 
-mcw_test(service_test service/mcwd_test.cc)
+mcw_test(service_test service/mcwd_test.cc service/mcwd_safety_test.cc)
 target_link_libraries(service_test PRIVATE mcw_pipeline)
 target_compile_definitions(service_test PRIVATE MCWD_BINARY="$<TARGET_FILE:mcwd>"
   MCW_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/service/deploy")
 add_dependencies(service_test mcwd)
+
+# mcwd's settings (mcwd.toml and the command line), apart from the daemon tests.
+mcw_test(service_config_test service/config_test.cc)
+target_compile_definitions(service_config_test PRIVATE MCWD_BINARY="$<TARGET_FILE:mcwd>"
+  MCW_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/service/deploy")
+add_dependencies(service_config_test mcwd)
 
 # Release: the licence headers, and the installed tree (programs, libmcw.so.0,
 # headers, CMake and pkg-config packages, a program built against them).

@@ -55,14 +55,43 @@ bool Ignored(const std::string& name) {
   return ends(".tmp") || ends(".partial") || name == "done" || name == "failed";
 }
 
-// Size and mtime of a file, or of a folder's files (one level).
-bool Stat(const std::string& path, uint64_t* bytes, std::string* sig) {
+// What an entry that is not a regular file is, for a reason message.
+std::string Describe(const std::string& path, const struct stat& st) {
+  if (S_ISLNK(st.st_mode)) {
+    char target[4096];
+    const ssize_t n = ::readlink(path.c_str(), target, sizeof target - 1);
+    return path + ": a symbolic link" + (n > 0 ? " (to " + std::string(target, size_t(n)) + ")" : std::string()) +
+           ", not a regular file: links are never followed";
+  }
+  const char* what = S_ISFIFO(st.st_mode)  ? "a FIFO (named pipe)"
+                     : S_ISCHR(st.st_mode) ? "a character device"
+                     : S_ISBLK(st.st_mode) ? "a block device"
+                     : S_ISSOCK(st.st_mode) ? "a socket"
+                     : S_ISDIR(st.st_mode) ? "a folder"
+                                           : "not a regular file";
+  return path + ": " + what + ", not a regular file: never opened";
+}
+
+void AddSignature(const struct stat& st, uint64_t* bytes, std::string* sig) {
+  *bytes += uint64_t(st.st_size);
+  *sig += std::to_string(st.st_size) + "@" + std::to_string(st.st_mtim.tv_sec) + "." +
+          std::to_string(st.st_mtim.tv_nsec) + ";";
+}
+
+// Size and mtime of a file, or of a folder's entries (one level), never
+// following a link (lstat). Where the part, or an entry of the folder, is
+// not a regular file (or a folder where one is allowed), *bad says what it
+// is. False when the part is missing.
+bool Stat(const std::string& path, bool folder, uint64_t* bytes, std::string* sig, std::string* bad) {
   struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return false;
-  if (!S_ISDIR(st.st_mode)) {
-    *bytes += uint64_t(st.st_size);
-    *sig += std::to_string(st.st_size) + "@" + std::to_string(st.st_mtim.tv_sec) + "." +
-            std::to_string(st.st_mtim.tv_nsec) + ";";
+  if (::lstat(path.c_str(), &st) != 0) return false;
+  if (S_ISREG(st.st_mode) && !folder) {
+    AddSignature(st, bytes, sig);
+    return true;
+  }
+  if (!S_ISDIR(st.st_mode) || !folder) {
+    AddSignature(st, bytes, sig);
+    if (bad->empty()) *bad = Describe(path, st);
     return true;
   }
   DIR* d = ::opendir(path.c_str());
@@ -73,8 +102,55 @@ bool Stat(const std::string& path, uint64_t* bytes, std::string* sig) {
   ::closedir(d);
   std::sort(names.begin(), names.end());
   *sig += "[" + std::to_string(names.size()) + "]";
-  for (const std::string& n : names) Stat(JoinPath(path, n), bytes, sig);
+  for (const std::string& n : names) {
+    const std::string p = JoinPath(path, n);
+    struct stat e;
+    if (::lstat(p.c_str(), &e) != 0) continue;
+    AddSignature(e, bytes, sig);
+    if (!S_ISREG(e.st_mode) && !S_ISDIR(e.st_mode) && bad->empty()) *bad = Describe(p, e);
+  }
   return true;
+}
+
+// A folder mcwd moves files into (done/, failed/), opened without following
+// a link: a link there would make mcwd write wherever it points. With
+// create, a missing folder is made; without, a missing one gives -1.
+StatusOr<int> OpenOwnFolder(const std::string& path, bool create) {
+  if (create) ::mkdir(path.c_str(), 0755);
+  struct stat st;
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT && !create) return -1;
+    return IoError(path + ": " + ErrnoMessage(errno));
+  }
+  if (S_ISLNK(st.st_mode)) {
+    return IoError(path + ": a symbolic link: mcwd never writes through a link (make it a real folder)");
+  }
+  if (!S_ISDIR(st.st_mode)) return IoError(path + ": not a folder");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return IoError(path + ": " + ErrnoMessage(errno));
+  return fd;
+}
+
+// A whole small regular file, opened without following a link and without
+// blocking (a FIFO swapped in after the check is never waited on).
+StatusOr<std::string> ReadRegularFile(const std::string& path, uint64_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return IoError(path + ": " + ErrnoMessage(errno));
+  struct stat st;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || uint64_t(st.st_size) > max_bytes) {
+    ::close(fd);
+    return BadInputError(path + ": not a regular file of at most " + std::to_string(max_bytes) + " bytes");
+  }
+  std::string text(size_t(st.st_size), '\0');
+  size_t got = 0;
+  while (got < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n <= 0) break;
+    got += size_t(n);
+  }
+  ::close(fd);
+  text.resize(got);
+  return text;
 }
 
 std::string Now8601() {
@@ -86,14 +162,33 @@ std::string Now8601() {
   return buf;
 }
 
-// rename() that never replaces: on a clash, NAME.1, NAME.2, ... instead.
-Status MoveNoClobber(const std::string& from, const std::string& dir, const std::string& name) {
+// rename() into an open folder that never replaces: on a clash, NAME.1,
+// NAME.2, ... instead.
+Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir, const std::string& name) {
   for (int k = 0; k < 1000; ++k) {
-    const std::string to = JoinPath(dir, k == 0 ? name : name + "." + std::to_string(k));
-    if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0) return Status::Ok();
-    if (errno != EEXIST) return IoError(from + " -> " + to + ": " + ErrnoMessage(errno));
+    const std::string to = k == 0 ? name : name + "." + std::to_string(k);
+    if (::renameat2(AT_FDCWD, from.c_str(), dir_fd, to.c_str(), RENAME_NOREPLACE) == 0) return Status::Ok();
+    if (errno != EEXIST) return IoError(from + " -> " + JoinPath(dir, to) + ": " + ErrnoMessage(errno));
   }
   return IoError(from + ": no free name in " + dir);
+}
+
+// Writes a small file into an open folder (temporary, fsync, rename, fsync
+// of the folder).
+Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string tmp = "." + name + ".tmp-" + std::to_string(::getpid());
+  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) return IoError(JoinPath(dir, tmp) + ": " + ErrnoMessage(errno));
+  const bool ok = ::write(fd, text.data(), text.size()) == ssize_t(text.size()) && ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!ok || ::renameat(dir_fd, tmp.c_str(), dir_fd, name.c_str()) != 0) {
+    const int e = ok ? errno : err;
+    ::unlinkat(dir_fd, tmp.c_str(), 0);
+    return IoError(JoinPath(dir, name) + ": " + ErrnoMessage(e));
+  }
+  ::fsync(dir_fd);
+  return Status::Ok();
 }
 
 void RemoveTree(const std::string& path) {
@@ -146,7 +241,7 @@ std::string PercentDecode(const std::string& s) {
 // subfolder names that folder; data: URIs and absolute or parent paths add
 // nothing (the baker reports them if they are missing). Parsed once per
 // size and mtime of the file.
-std::vector<std::string> GltfResources(const std::string& path, uint64_t bytes, const std::string& signature) {
+std::vector<std::string> GltfResources(const std::string& path, const std::string& signature) {
   static std::mutex mu;
   static std::map<std::string, std::pair<std::string, std::vector<std::string>>> cache;
   std::lock_guard<std::mutex> lock(mu);
@@ -154,7 +249,7 @@ std::vector<std::string> GltfResources(const std::string& path, uint64_t bytes, 
   auto it = cache.find(path);
   if (it != cache.end() && it->second.first == signature) return it->second.second;
   std::vector<std::string> parts;
-  auto text = bytes <= (64u << 20) ? ReadFileToString(path) : StatusOr<std::string>(BadInputError("too large"));
+  auto text = ReadRegularFile(path, 64u << 20);
   if (text.ok()) {
     const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
     for (const char* key : {"buffers", "images"}) {
@@ -178,20 +273,46 @@ std::vector<std::string> GltfResources(const std::string& path, uint64_t bytes, 
 }  // namespace
 
 std::vector<Input> ScanFolder(const std::string& dir) {
-  std::vector<std::string> names;
+  // Every entry by its own type (lstat): a link is a link, whatever it names.
+  std::map<std::string, mode_t> names;
   if (DIR* d = ::opendir(dir.c_str())) {
-    while (dirent* e = ::readdir(d))
-      if (!Ignored(e->d_name)) names.push_back(e->d_name);
+    while (dirent* e = ::readdir(d)) {
+      struct stat st;
+      if (!Ignored(e->d_name) && ::fstatat(::dirfd(d), e->d_name, &st, AT_SYMLINK_NOFOLLOW) == 0) {
+        names[e->d_name] = st.st_mode;
+      }
+    }
     ::closedir(d);
   }
-  std::sort(names.begin(), names.end());
-  auto has = [&](const std::string& n) { return std::binary_search(names.begin(), names.end(), n); };
+  auto is_file = [&](const std::string& n) {
+    auto it = names.find(n);
+    return it != names.end() && S_ISREG(it->second);
+  };
+  auto is_dir = [&](const std::string& n) {
+    auto it = names.find(n);
+    return it != names.end() && S_ISDIR(it->second);
+  };
   std::vector<Input> out;
-  for (const std::string& n : names) {
+  for (const auto& [n, mode] : names) {
     const std::string ext = Extension(n), base = n.substr(0, n.size() - ext.size());
+    const bool input_ext = ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" ||
+                           ext == ".done";
     Input in;
     in.name = base;
-    if ((ext == ".pc2" || ext == ".mdd") && has(base + ".obj")) {
+    if ((input_ext && !S_ISREG(mode) && !S_ISDIR(mode)) || (!S_ISREG(mode) && !S_ISDIR(mode) && is_file(n + ".done"))) {
+      // A link or a special file where an input's part is expected: it is
+      // quarantined alone, unopened (its reason is NAME.EXT.reason.json).
+      struct stat st;
+      if (::lstat(JoinPath(dir, n).c_str(), &st) != 0) continue;
+      in.name = n;
+      in.parts = {n};
+      in.rejected = Describe(JoinPath(dir, n), st);
+      AddSignature(st, &in.bytes, &in.signature);
+      out.push_back(std::move(in));
+      continue;
+    }
+    if (!S_ISREG(mode) && !(S_ISDIR(mode) && ext.empty())) continue;
+    if ((ext == ".pc2" || ext == ".mdd") && is_file(base + ".obj")) {
       in.kind = Input::kCache;
       in.parts = {n, base + ".obj"};
     } else if (ext == ".glb" || ext == ".gltf") {
@@ -199,18 +320,21 @@ std::vector<Input> ScanFolder(const std::string& dir) {
       in.parts = {n};
       if (ext == ".gltf") {
         uint64_t bytes = 0;
-        std::string sig;
-        if (!Stat(JoinPath(dir, n), &bytes, &sig)) continue;
-        for (const std::string& r : GltfResources(JoinPath(dir, n), bytes, sig)) in.parts.push_back(r);
+        std::string sig, bad;
+        if (!Stat(JoinPath(dir, n), false, &bytes, &sig, &bad)) continue;
+        for (const std::string& r : GltfResources(JoinPath(dir, n), sig)) in.parts.push_back(r);
       }
-    } else if (ext == ".done" && has(base) && IsDirectory(JoinPath(dir, base))) {
+    } else if (ext == ".done" && is_dir(base)) {
       in.kind = Input::kObjFolder;
       in.parts = {n, base};
     } else {
       continue;
     }
     bool ok = true;
-    for (const std::string& p : in.parts) ok = ok && Stat(JoinPath(dir, p), &in.bytes, &in.signature);
+    for (const std::string& p : in.parts) {
+      const bool folder = in.kind == Input::kObjFolder && p == in.parts[1];
+      ok = ok && Stat(JoinPath(dir, p), folder, &in.bytes, &in.signature, &in.rejected);
+    }
     if (ok) out.push_back(std::move(in));
   }
   return out;
@@ -237,6 +361,15 @@ Archiver::~Archiver() {
 Status Archiver::Start() {
   for (const std::string& d : {cfg_.in, cfg_.out})
     if (!IsDirectory(d)) return InvalidArgumentError(d + ": not a folder");
+  // done/ and failed/ are never written through a link (anyone who can
+  // drop files into IN could point them anywhere): such a watch does not
+  // start.
+  std::vector<std::string> own = {cfg_.failed};
+  if (!cfg_.delete_source) own.push_back(JoinPath(cfg_.in, "done"));
+  for (const std::string& d : own) {
+    MCW_ASSIGN_OR_RETURN(const int fd, OpenOwnFolder(d, false));
+    if (fd >= 0) ::close(fd);
+  }
   const std::string base = JoinPath(cfg_.in, kWorkDir);
   ::mkdir(base.c_str(), 0755);
   char host[64] = {};
@@ -298,7 +431,7 @@ void Archiver::RecoverOrphans() {
       // Finish what completed, return the rest: never twice, never lost.
       const std::string out = JoinPath(cfg_.out, in.name + ".mcw");
       bool done = false;
-      if (PathExists(out)) {
+      if (PathExists(out) && in.rejected.empty()) {
         auto r = OpenInput(in, dir);
         done = r.ok() && Verify(**r, out).ok();
         if (done) {
@@ -409,29 +542,36 @@ void Archiver::Archive(const Input& in, const std::string& work) {
     return;
   }
   const std::string done = JoinPath(cfg_.in, "done");
-  ::mkdir(done.c_str(), 0755);
+  auto fd = OpenOwnFolder(done, true);
+  if (!fd.ok()) {
+    log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
+    return;
+  }
   for (const std::string& p : in.parts) {
-    Status s = MoveNoClobber(JoinPath(work, p), done, p);
+    Status s = MoveNoClobber(JoinPath(work, p), *fd, done, p);
     if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
   }
-  SyncDir(done);
+  ::fsync(*fd);
+  ::close(*fd);
 }
 
 void Archiver::Quarantine(const Input& in, const std::string& work, const Status& why) {
-  ::mkdir(cfg_.failed.c_str(), 0755);
+  auto fd = OpenOwnFolder(cfg_.failed, true);
+  if (!fd.ok()) {
+    log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
+    return;
+  }
   for (const std::string& p : in.parts) {
-    Status s = MoveNoClobber(JoinPath(work, p), cfg_.failed, p);
+    Status s = MoveNoClobber(JoinPath(work, p), *fd, cfg_.failed, p);
     if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
   }
   cli::JsonObject j;
   j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("code", StatusCodeName(why.code()));
   j.Int("exit_code", ExitCodeFor(why.code())).Str("message", why.ToString()).Str("failed_at", Now8601());
-  auto f = AtomicFile::Create(JoinPath(cfg_.failed, in.name + ".reason.json"), true);
-  if (f.ok()) {
-    const std::string text = j.str() + "\n";
-    if (f->Write(text.data(), text.size()).ok()) f->Commit().IgnoreError();
-  }
-  SyncDir(cfg_.failed);
+  Status s = WriteFileAt(*fd, cfg_.failed, in.name + ".reason.json", j.str() + "\n");
+  if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
+  ::fsync(*fd);
+  ::close(*fd);
 }
 
 void Archiver::Return(const Input& in, const std::string& work) {
@@ -450,7 +590,17 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   EncodeStats st;
   double verify_s = 0;
   bool reused = false;
-  Status s = EncodeAndVerify(in, work, &st, &verify_s, &reused);
+  // The folders the input will move to must be real folders (not links)
+  // before anything is written: otherwise it waits in IN, retried.
+  Status s = Status::Ok();
+  for (const std::string& d : {cfg_.failed, cfg_.delete_source ? std::string() : JoinPath(cfg_.in, "done")}) {
+    if (d.empty() || !s.ok()) continue;
+    auto fd = OpenOwnFolder(d, false);
+    if (fd.ok() && *fd >= 0) ::close(*fd);
+    if (!fd.ok()) s = fd.status();
+  }
+  if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
+  if (s.ok()) s = EncodeAndVerify(in, work, &st, &verify_s, &reused);
   if (s.ok() && reused) st = StatsOfArchive(JoinPath(cfg_.out, in.name + ".mcw"));
   if (s.ok()) s = WriteReport(in, st, MonotonicSeconds() - t0 - verify_s, verify_s, reused);
   if (s.ok()) {
@@ -517,7 +667,15 @@ bool Archiver::Process(const Input& in) {
   }
   SyncDir(work_);
   log_.Event("claimed", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"bytes", std::to_string(in.bytes)}});
-  Handle(in, work_);
+  // What was claimed is checked again where nobody else writes: a part
+  // swapped for a link or a FIFO after the scan is quarantined, unopened.
+  Input mine = in;
+  for (size_t i = 0; i < mine.parts.size() && mine.rejected.empty(); ++i) {
+    uint64_t bytes = 0;
+    std::string sig;
+    Stat(JoinPath(work_, mine.parts[i]), mine.kind == Input::kObjFolder && i == 1, &bytes, &sig, &mine.rejected);
+  }
+  Handle(mine, work_);
   return true;
 }
 

@@ -2,6 +2,18 @@
 // SPDX-License-Identifier: Apache-2.0
 // The life of one input in mcwd: find, claim, encode, verify, archive (or
 // quarantine, or return for a retry), and recovery after a crash.
+//
+// Links and special files: mcwd never follows a link and never opens what
+// is not a regular file. Entries are typed with lstat; a link, FIFO,
+// device or socket named like an input part (.pc2 .mdd .obj .glb .gltf
+// .done, or the folder of a NAME.done) is moved, as itself, to the failed
+// folder with NAME.EXT.reason.json saying what it is; a link or special
+// file inside an OBJ frame folder (or named by a .gltf) quarantines that
+// input. Claimed parts are checked again in the working folder, so a swap
+// after the scan changes nothing. A done/ or failed/ folder that is a link
+// is refused: the watch does not start (exit 74, the message names the
+// folder), and one that becomes a link later stops inputs from being taken
+// (they stay in IN, retried) until it is a real folder again.
 #pragma once
 
 #include <map>
@@ -19,6 +31,9 @@ struct Input {
   std::vector<std::string> parts;  // names in the folder, primary first
   std::string signature;           // sizes and mtimes of every part
   uint64_t bytes = 0;
+  // Not empty: the input is quarantined, unopened, for this reason (a link,
+  // a FIFO, a device or socket where a file was expected).
+  std::string rejected;
 };
 
 // Complete-looking inputs of a folder (stability is the caller's business).

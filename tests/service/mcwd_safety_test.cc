@@ -1,0 +1,138 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// mcwd against hostile folders (issue #17, "nothing lost, nothing stale"):
+// links and special files, name collisions, glTF URIs, multi-clip glTF,
+// long names, log escaping.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <nlohmann/json.hpp>
+
+#include "pipeline/mcw.h"
+#include "tests/service/mcwd_util.h"
+
+namespace mcw {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace test;
+
+class McwdSafety : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    in_ = dir_ / "in";
+    out_ = dir_ / "out";
+    log_ = dir_ / "mcwd.log";
+    fs::create_directories(in_);
+    fs::create_directories(out_);
+  }
+  std::vector<std::string> Args(std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {"watch", in_, "--out", out_, "--kg", "1", "--stable-seconds", "0.2",
+                                  "--threads", "1", "--once"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+  std::string Log() { return ReadBytes(log_); }
+  TempDir dir_;
+  std::string in_, out_, log_;
+};
+
+bool IsLink(const std::string& p) {
+  struct stat st;
+  return ::lstat(p.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
+}
+
+// Item 1: a link is moved as a link (never read through), a FIFO is never
+// opened (it would block the daemon), and each gets a reason saying what it is.
+TEST_F(McwdSafety, LinksAndSpecialFilesAreQuarantinedWithoutBeingOpened) {
+  const std::string outside = dir_ / "outside";
+  fs::create_directories(outside);
+  DropFox(outside, "secret");
+  fs::create_symlink(outside + "/secret.pc2", in_ + "/link.pc2");
+  fs::copy_file(SamplePath("fox.obj"), in_ + "/link.obj");
+  ASSERT_EQ(::mkfifo((in_ + "/pipe.pc2").c_str(), 0644), 0);
+  fs::copy_file(SamplePath("fox.obj"), in_ + "/pipe.obj");
+  DropFox(in_, "ln");  // a regular ln.pc2 whose mesh is a link
+  fs::remove(in_ + "/ln.obj");
+  fs::create_symlink(outside + "/secret.obj", in_ + "/ln.obj");
+  DropFox(in_, "zgood");
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  // The good input behind them is archived: nothing blocked the daemon.
+  EXPECT_TRUE(fs::exists(out_ + "/zgood.mcw")) << Log();
+  EXPECT_FALSE(fs::exists(out_ + "/link.mcw")) << "a symlinked input was read through";
+  EXPECT_FALSE(fs::exists(out_ + "/ln.mcw")) << "a symlinked mesh was read through";
+  EXPECT_FALSE(fs::exists(out_ + "/pipe.mcw"));
+  const std::string failed = in_ + "/failed";
+  EXPECT_TRUE(IsLink(failed + "/link.pc2")) << Joined(Names(failed));
+  EXPECT_TRUE(IsLink(failed + "/ln.obj")) << Joined(Names(failed));
+  struct stat st;
+  EXPECT_TRUE(::lstat((failed + "/pipe.pc2").c_str(), &st) == 0 && S_ISFIFO(st.st_mode)) << Joined(Names(failed));
+  const std::string r1 = ReadBytes(failed + "/link.pc2.reason.json");
+  EXPECT_NE(r1.find("symbolic link"), std::string::npos) << r1;
+  EXPECT_NE(r1.find(in_ + "/link.pc2"), std::string::npos) << r1;
+  const std::string r2 = ReadBytes(failed + "/pipe.pc2.reason.json");
+  EXPECT_NE(r2.find("FIFO"), std::string::npos) << r2;
+  const std::string r3 = ReadBytes(failed + "/ln.obj.reason.json");
+  EXPECT_NE(r3.find("symbolic link"), std::string::npos) << r3;
+  // What the links pointed to is untouched, and nothing was written there.
+  EXPECT_EQ(Names(outside), (std::vector<std::string>{"secret.obj", "secret.pc2"}));
+  // The regular companions wait in IN for a real partner.
+  EXPECT_TRUE(fs::exists(in_ + "/link.obj"));
+  EXPECT_TRUE(fs::exists(in_ + "/pipe.obj"));
+  EXPECT_TRUE(fs::exists(in_ + "/ln.pc2"));
+}
+
+// Item 1: inside an OBJ frame folder, a linked frame makes the whole input
+// bad (the reader would follow it).
+TEST_F(McwdSafety, LinkInsideAnObjFolderQuarantinesTheFolder) {
+  const std::string outside = dir_ / "outside";
+  fs::create_directories(outside);
+  auto fox = OpenSequence(SamplePath("fox.pc2"));
+  ASSERT_TRUE(fox.ok());
+  Sequence s = *ReadAll(**fox);
+  s.frame_count = 4;
+  s.positions.resize(size_t(4) * s.vertex_count * 3);
+  auto r = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*r, in_ + "/frames/").ok());
+  std::string first;
+  for (const std::string& n : Names(in_ + "/frames")) {
+    if (first.empty() && n.size() > 4 && n.substr(n.size() - 4) == ".obj") first = n;
+  }
+  ASSERT_FALSE(first.empty());
+  fs::rename(in_ + "/frames/" + first, outside + "/" + first);
+  fs::create_symlink(outside + "/" + first, in_ + "/frames/" + first);
+  WriteBytes(in_ + "/frames.done", "");
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  EXPECT_FALSE(fs::exists(out_ + "/frames.mcw"));
+  EXPECT_TRUE(fs::exists(in_ + "/failed/frames/" + first) || IsLink(in_ + "/failed/frames/" + first));
+  const std::string why = ReadBytes(in_ + "/failed/frames.reason.json");
+  EXPECT_NE(why.find("symbolic link"), std::string::npos) << why;
+  EXPECT_NE(why.find(first), std::string::npos) << why;
+  EXPECT_TRUE(fs::exists(outside + "/" + first));
+}
+
+// Item 1: a symlinked done/ or failed/ would let mcwd write outside its
+// folders: the watch refuses to start (exit 74) and names the folder.
+TEST_F(McwdSafety, SymlinkedDoneOrFailedFolderIsRefused) {
+  const std::string outside = dir_ / "outside";
+  fs::create_directories(outside);
+  for (const char* which : {"done", "failed"}) {
+    SCOPED_TRACE(which);
+    fs::remove_all(in_);
+    fs::remove_all(out_);
+    fs::create_directories(in_);
+    fs::create_directories(out_);
+    fs::create_symlink(outside, in_ + "/" + which);
+    DropFox(in_, "a");
+    WriteBytes(in_ + "/bad.pc2", "not a cache");
+    fs::copy_file(SamplePath("fox.obj"), in_ + "/bad.obj");
+    const std::string log = dir_ / (std::string(which) + ".log");
+    EXPECT_EQ(RunMcwd(Args(), log, 40), 74) << ReadBytes(log);
+    EXPECT_NE(ReadBytes(log).find(in_ + "/" + which + ": a symbolic link"), std::string::npos) << ReadBytes(log);
+    EXPECT_TRUE(Names(outside).empty()) << Joined(Names(outside));
+    EXPECT_TRUE(fs::exists(in_ + "/a.pc2"));
+  }
+}
+
+}  // namespace
+}  // namespace mcw
