@@ -5,9 +5,53 @@
 //             [--threads N] [--poll] [--delete-source] [--metrics ADDR:PORT] [--log-json]
 //   mcwd --config mcwd.toml [--check]
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "io/file.h"
 #include "service/daemon/daemon.h"
+
+namespace mcw::daemon {
+// From config.cc: the checks the config file and the command line share.
+bool ValidListen(const std::string& listen, std::string* why);
+std::string FolderKey(const std::string& path);
+}  // namespace mcw::daemon
+
+namespace {
+
+// Positive and finite (CLI::PositiveNumber lets "inf" through).
+const CLI::Validator kPositiveFinite(
+    [](std::string& s) -> std::string {
+      double v = 0;
+      if (!CLI::detail::lexical_cast(s, v) || !std::isfinite(v) || !(v > 0)) return "must be a positive number, got " + s;
+      return {};
+    },
+    "POSITIVE");
+
+// A folder --check makes sure of: it exists, is a folder, and mcwd may
+// create and rename files in it. Returns the exit code (0 when fine).
+int CheckFolder(const std::string& what, const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) {
+    std::fprintf(stderr, "mcwd: error: %s folder %s: %s\n", what.c_str(), path.c_str(), mcw::ErrnoMessage(errno).c_str());
+    return 2;
+  }
+  if (!S_ISDIR(st.st_mode)) {
+    std::fprintf(stderr, "mcwd: error: %s folder %s: not a folder\n", what.c_str(), path.c_str());
+    return 2;
+  }
+  if (::access(path.c_str(), W_OK | X_OK) != 0) {
+    std::fprintf(stderr, "mcwd: error: %s folder %s: not writable: %s\n", what.c_str(), path.c_str(),
+                 mcw::ErrnoMessage(errno).c_str());
+    return 74;
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace mcw::daemon;
@@ -28,15 +72,17 @@ int main(int argc, char** argv) {
   watch->add_option("IN", w.in, "Folder to watch")->required();
   watch->add_option("--out", w.out, "Folder for the archives (.mcw + .json)")->required();
   watch->add_option("--failed", w.failed, "Folder for bad inputs (default IN/failed)");
-  watch->add_option("--kg", kg, "Target KG error in percent (default 0.5)");
-  watch->add_option("--bpvf", bpvf, "Target bits per vertex per frame");
-  watch->add_option("--max-error", max_error, "Largest vertex error (input units)");
+  watch->add_option("--kg", kg, "Target KG error in percent (default 0.5)")->check(kPositiveFinite);
+  watch->add_option("--bpvf", bpvf, "Target bits per vertex per frame")->check(kPositiveFinite);
+  watch->add_option("--max-error", max_error, "Largest vertex error (input units)")->check(kPositiveFinite);
   watch->add_flag("--lossless", lossless, "Bit-exact archives");
-  watch->add_option("--threads", threads, "Encoder threads (default: all cores)");
+  watch->add_option("--threads", threads, "Encoder threads (default: all cores)")->check(CLI::Range(0, 65536));
   watch->add_flag("--poll", w.poll, "No inotify: scan periodically (network file systems)");
   watch->add_flag("--delete-source", w.delete_source, "Delete inputs once archived and verified (default: IN/done/)");
-  watch->add_option("--stable-seconds", w.stable_seconds, "Seconds an input must stay unchanged (default 1)");
-  watch->add_option("--rescan-seconds", w.rescan_seconds, "Backstop / polling scan period (default 30)");
+  watch->add_option("--stable-seconds", w.stable_seconds, "Seconds an input must stay unchanged, 0..86400 (default 1)")
+      ->check(CLI::Range(0.0, 86400.0));
+  watch->add_option("--rescan-seconds", w.rescan_seconds, "Backstop / polling scan period, up to 86400 (default 30)")
+      ->check(kPositiveFinite & CLI::Range(0.0, 86400.0));
   watch->add_flag("--once", cfg.once, "Archive what is there, then exit");
   app.add_option("--metrics", cfg.metrics_listen, "Serve /metrics and /healthz on ADDR:PORT");
   app.add_flag("--log-json", cfg.log_json, "Log one JSON object per line");
@@ -49,6 +95,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
+  }
+  if (!cfg.metrics_listen.empty()) {
+    std::string why;
+    if (!ValidListen(cfg.metrics_listen, &why)) {
+      std::fprintf(stderr, "mcwd: error: --metrics: %s\n", why.c_str());
+      return 2;
+    }
   }
   if (!config_path.empty()) {
     auto c = LoadConfig(config_path);
@@ -77,12 +130,32 @@ int main(int argc, char** argv) {
       w.encode.target_value = kg > 0 ? kg : 0.5;
     }
     w.encode.threads = threads;
+    if (FolderKey(w.in) == FolderKey(w.out) || (!w.failed.empty() && FolderKey(w.in) == FolderKey(w.failed))) {
+      std::fprintf(stderr, "mcwd: error: %s %s is the watched folder: give another folder\n",
+                   FolderKey(w.in) == FolderKey(w.out) ? "--out" : "--failed",
+                   FolderKey(w.in) == FolderKey(w.out) ? w.out.c_str() : w.failed.c_str());
+      return 2;
+    }
     cfg.watches.push_back(w);
   } else {
     std::fprintf(stderr, "mcwd: error: give `watch IN --out OUT` or --config mcwd.toml (see --help)\n");
     return 2;
   }
   if (check) {
+    // The folders must be there and writable (mcwd renames files in all of them).
+    int code = 0;
+    for (const WatchConfig& c : cfg.watches) {
+      std::vector<std::pair<std::string, std::string>> folders = {{"in", c.in}, {"out", c.out}};
+      // The default IN/failed/ and IN/done/ are made when needed: checked only when there.
+      const std::string failed = c.failed.empty() ? mcw::JoinPath(c.in, "failed") : c.failed;
+      if (!c.failed.empty() || mcw::PathExists(failed)) folders.push_back({"failed", failed});
+      if (mcw::PathExists(mcw::JoinPath(c.in, "done"))) folders.push_back({"done", mcw::JoinPath(c.in, "done")});
+      for (const auto& [what, path] : folders) {
+        const int r = CheckFolder(what, path);
+        if (r != 0 && code == 0) code = r;
+      }
+    }
+    if (code != 0) return code;
     for (const WatchConfig& c : cfg.watches) {
       std::printf("watch %s -> %s (failed: %s) target %s %g, threads %d, %s, %s, stable %gs, rescan %gs\n",
                   c.in.c_str(), c.out.c_str(), c.failed.empty() ? (c.in + "/failed").c_str() : c.failed.c_str(),
