@@ -175,20 +175,88 @@ Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir
 
 // Writes a small file into an open folder (temporary, fsync, rename, fsync
 // of the folder).
-Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name, const std::string& text) {
+// of the folder). Without replace, an existing NAME is kept and the call
+// fails with kInvalidArgument.
+Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name, const std::string& text,
+                   bool replace = true) {
   const std::string tmp = "." + name + ".tmp-" + std::to_string(::getpid());
   const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) return IoError(JoinPath(dir, tmp) + ": " + ErrnoMessage(errno));
   const bool ok = ::write(fd, text.data(), text.size()) == ssize_t(text.size()) && ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
-  if (!ok || ::renameat(dir_fd, tmp.c_str(), dir_fd, name.c_str()) != 0) {
+  if (!ok || ::renameat2(dir_fd, tmp.c_str(), dir_fd, name.c_str(), replace ? 0 : RENAME_NOREPLACE) != 0) {
     const int e = ok ? errno : err;
     ::unlinkat(dir_fd, tmp.c_str(), 0);
+    if (e == EEXIST) return InvalidArgumentError(JoinPath(dir, name) + ": exists (kept)");
     return IoError(JoinPath(dir, name) + ": " + ErrnoMessage(e));
   }
   ::fsync(dir_fd);
   return Status::Ok();
+}
+
+bool Exists(int dir_fd, const std::string& name) {
+  struct stat st;
+  return ::fstatat(dir_fd, name.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 || errno != ENOENT;
+}
+
+// NAME, NAME.2, NAME.3, ...: the k-th name an input of this NAME gets.
+std::string Numbered(const std::string& name, int k) { return k == 1 ? name : name + "." + std::to_string(k); }
+
+// Moves parts from `work` into the open folder `dir_fd` (named dir) when
+// `sub` is empty, else into its subfolder `sub` (made if missing).
+// Returns where they went.
+StatusOr<std::string> MoveParts(const std::vector<std::string>& parts, const std::string& work, int dir_fd,
+                                const std::string& dir, const std::string& sub, std::vector<std::string>* errors) {
+  int fd = dir_fd;
+  std::string where = dir;
+  if (!sub.empty()) {
+    if (::mkdirat(dir_fd, sub.c_str(), 0755) != 0 && errno != EEXIST) return IoError(JoinPath(dir, sub) + ": " + ErrnoMessage(errno));
+    fd = ::openat(dir_fd, sub.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (fd < 0) return IoError(JoinPath(dir, sub) + ": " + ErrnoMessage(errno));
+    where = JoinPath(dir, sub);
+  }
+  for (const std::string& p : parts) {
+    Status s = MoveNoClobber(JoinPath(work, p), fd, where, p);
+    if (!s.ok()) errors->push_back(s.ToString());
+  }
+  ::fsync(fd);
+  if (fd != dir_fd) {
+    ::close(fd);
+    ::fsync(dir_fd);
+  }
+  return where;
+}
+
+// The working folder's journal: which input it holds and the archive name
+// chosen for it, written (and synced) before anything is encoded, so that
+// recovery knows which archive, if any, is this input's.
+constexpr const char* kJournal = ".journal";
+
+struct Journal {
+  std::string primary, stem;
+};
+
+Status WriteJournal(const std::string& work, const Journal& j) {
+  const int fd = ::open(work.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return IoError(work + ": " + ErrnoMessage(errno));
+  nlohmann::json o = {{"primary", j.primary}, {"stem", j.stem}};
+  Status s = WriteFileAt(fd, work, kJournal, o.dump() + "\n");
+  ::close(fd);
+  return s;
+}
+
+Journal ReadJournal(const std::string& work) {
+  Journal j;
+  auto text = ReadRegularFile(JoinPath(work, kJournal), 1 << 20);
+  if (!text.ok()) return j;
+  const nlohmann::json o = nlohmann::json::parse(*text, nullptr, false);
+  if (o.is_object() && o.contains("primary") && o["primary"].is_string() && o.contains("stem") &&
+      o["stem"].is_string()) {
+    j.primary = o["primary"].get<std::string>();
+    j.stem = o["stem"].get<std::string>();
+  }
+  return j;
 }
 
 void RemoveTree(const std::string& path) {
@@ -426,21 +494,29 @@ void Archiver::RecoverOrphans() {
       ::close(fd);
       continue;
     }
+    const Journal journal = ReadJournal(dir);
     for (const Input& in : GroupParts(dir)) {
       log_.Event("recovering", {{"input", in.name}, {"from", dir}});
       // Finish what completed, return the rest: never twice, never lost.
-      const std::string out = JoinPath(cfg_.out, in.name + ".mcw");
+      // Only the archive the journal names can be this input's (a name
+      // taken by another input, even one that decodes alike, is not).
       bool done = false;
-      if (PathExists(out) && in.rejected.empty()) {
-        auto r = OpenInput(in, dir);
-        done = r.ok() && Verify(**r, out).ok();
-        if (done) {
-          WriteReport(in, StatsOfArchive(out), 0, 0, true).IgnoreError();
-          Archive(in, dir);
+      if (journal.primary == in.parts[0] && !journal.stem.empty() && in.rejected.empty()) {
+        const std::string out = JoinPath(cfg_.out, journal.stem + ".mcw");
+        if (PathExists(out)) {
+          auto r = OpenInput(in, dir);
+          done = r.ok() && Verify(**r, out).ok();
+          if (done) {
+            if (!PathExists(JoinPath(cfg_.out, journal.stem + ".json"))) {
+              WriteReport(in, journal.stem, StatsOfArchive(out), 0, 0, true).IgnoreError();
+            }
+            Archive(in, dir, journal.stem);
+          }
         }
       }
       if (!done) Return(in, dir);
     }
+    ::unlink(JoinPath(dir, kJournal).c_str());
     if (::rmdir(dir.c_str()) == 0 || !PathExists(dir)) ::unlink(lock.c_str());
     ::close(fd);
   }
@@ -491,25 +567,21 @@ Status Archiver::Verify(FrameReader& original, const std::string& mcw_path) cons
   return Status::Ok();
 }
 
-Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, EncodeStats* st, double* verify_s,
-                                 bool* reused) {
-  const std::string out = JoinPath(cfg_.out, in.name + ".mcw");
+Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const std::string& stem, EncodeStats* st,
+                                 double* verify_s) {
+  const std::string out = JoinPath(cfg_.out, stem + ".mcw");
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<FrameReader> reader, OpenInput(in, work));
-  *reused = false;
-  if (PathExists(out)) {
-    // Only an earlier run of ours can have written it (outputs appear
-    // whole): if it verifies against this input it is kept, else the name
-    // belongs to something else and nothing is overwritten.
-    if (Verify(*reader, out).ok()) {
-      *reused = true;
-      return Status::Ok();
-    }
-    return InvalidArgumentError(out + ": exists and is not this input's archive (not overwritten)");
-  }
   EncodeOptions o = cfg_.encode;
   o.cancel = &stop_;
   o.progress = [this](const Progress&) { metrics_.Beat(); };
-  MCW_ASSIGN_OR_RETURN(*st, EncodeToFile(*reader, out, o, false));
+  auto enc = EncodeToFile(*reader, out, o, false);
+  if (!enc.ok() && enc.status().code() == StatusCode::kInvalidArgument && PathExists(out)) {
+    // Another instance took the name meanwhile: nothing of ours is there;
+    // tried again later under the next free name.
+    return UnavailableError(out + ": taken by another input meanwhile");
+  }
+  if (!enc.ok()) return enc.status();
+  *st = *enc;
   const double t0 = MonotonicSeconds();
   Status v = Verify(*reader, out);
   *verify_s = MonotonicSeconds() - t0;
@@ -520,38 +592,41 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, Encod
   return Status::Ok();
 }
 
-Status Archiver::WriteReport(const Input& in, const EncodeStats& st, double encode_s, double verify_s,
-                             bool reused) const {
+Status Archiver::WriteReport(const Input& in, const std::string& stem, const EncodeStats& st, double encode_s,
+                             double verify_s, bool reused) const {
   cli::JsonObject j;
-  j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("output", JoinPath(cfg_.out, in.name + ".mcw"));
+  j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("output", JoinPath(cfg_.out, stem + ".mcw"));
   j.Str("archived_at", Now8601()).Int("input_bytes", static_cast<long long>(in.bytes));
   j.Int("output_bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
   j.Num("bpvf_total", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
   j.Num("max_error", st.max_error).Num("encode_seconds", encode_s).Num("verify_seconds", verify_s);
   j.Str("target", TargetKindName(cfg_.encode.target)).Num("target_value", cfg_.encode.target_value);
   j.Bool("recovered", reused);
-  MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(JoinPath(cfg_.out, in.name + ".json"), true));
+  // Never replaces a report (the name was free when the archive's was chosen).
+  MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(JoinPath(cfg_.out, stem + ".json"), false));
   const std::string text = j.str() + "\n";
   MCW_RETURN_IF_ERROR(f.Write(text.data(), text.size()));
   return f.Commit();
 }
 
-void Archiver::Archive(const Input& in, const std::string& work) {
+void Archiver::Archive(const Input& in, const std::string& work, const std::string& stem) {
   if (cfg_.delete_source) {
     for (const std::string& p : in.parts) RemoveTree(JoinPath(work, p));
     return;
   }
+  // Sources go to done/ under their own names; those of NAME.k.mcw (an
+  // earlier input had NAME) into done/NAME.k/, so that no source is
+  // replaced and the parts of one input stay together.
   const std::string done = JoinPath(cfg_.in, "done");
   auto fd = OpenOwnFolder(done, true);
   if (!fd.ok()) {
     log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
     return;
   }
-  for (const std::string& p : in.parts) {
-    Status s = MoveNoClobber(JoinPath(work, p), *fd, done, p);
-    if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
-  }
-  ::fsync(*fd);
+  std::vector<std::string> errors;
+  auto where = MoveParts(in.parts, work, *fd, done, stem == in.name ? std::string() : stem, &errors);
+  if (!where.ok()) errors.push_back(where.status().ToString());
+  for (const std::string& e : errors) log_.Event("error", {{"message", e}});
   ::close(*fd);
 }
 
@@ -561,16 +636,37 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
     log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
     return;
   }
-  for (const std::string& p : in.parts) {
-    Status s = MoveNoClobber(JoinPath(work, p), *fd, cfg_.failed, p);
-    if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
+  // The first bad input of a NAME: its parts in failed/ and
+  // NAME.reason.json; the k-th: failed/NAME.k/ and NAME.k.reason.json.
+  // Nothing there is ever replaced.
+  int k = 1;
+  for (;; ++k) {
+    const std::string stem = Numbered(in.name, k);
+    if (Exists(*fd, stem + ".reason.json")) continue;
+    bool free = true;
+    if (k == 1) {
+      for (const std::string& p : in.parts) free = free && !Exists(*fd, p);
+    } else {
+      free = !Exists(*fd, stem);
+    }
+    if (free || k > 100000) break;
   }
+  std::vector<std::string> errors;
+  auto where = MoveParts(in.parts, work, *fd, cfg_.failed, k == 1 ? std::string() : Numbered(in.name, k), &errors);
+  if (!where.ok()) errors.push_back(where.status().ToString());
   cli::JsonObject j;
   j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("code", StatusCodeName(why.code()));
   j.Int("exit_code", ExitCodeFor(why.code())).Str("message", why.ToString()).Str("failed_at", Now8601());
-  Status s = WriteFileAt(*fd, cfg_.failed, in.name + ".reason.json", j.str() + "\n");
-  if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
-  ::fsync(*fd);
+  j.Str("moved_to", where.ok() ? *where : std::string());
+  const std::string text = j.str() + "\n";
+  for (;; ++k) {  // another instance may take the name first
+    Status s = WriteFileAt(*fd, cfg_.failed, Numbered(in.name, k) + ".reason.json", text, /*replace=*/false);
+    if (s.ok() || s.code() != StatusCode::kInvalidArgument || k > 100000) {
+      if (!s.ok()) errors.push_back(s.ToString());
+      break;
+    }
+  }
+  for (const std::string& e : errors) log_.Event("error", {{"message", e}});
   ::close(*fd);
 }
 
@@ -589,7 +685,7 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   const double t0 = MonotonicSeconds();
   EncodeStats st;
   double verify_s = 0;
-  bool reused = false;
+  const bool reused = false;
   // The folders the input will move to must be real folders (not links)
   // before anything is written: otherwise it waits in IN, retried.
   Status s = Status::Ok();
@@ -600,19 +696,38 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
     if (!fd.ok()) s = fd.status();
   }
   if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
-  if (s.ok()) s = EncodeAndVerify(in, work, &st, &verify_s, &reused);
-  if (s.ok() && reused) st = StatsOfArchive(JoinPath(cfg_.out, in.name + ".mcw"));
-  if (s.ok()) s = WriteReport(in, st, MonotonicSeconds() - t0 - verify_s, verify_s, reused);
+  // The archive's name: NAME, or NAME.2, NAME.3, ... where an earlier input
+  // (another kind of file of that NAME, or the NAME delivered again) has it.
+  std::string stem = in.name;
+  for (int k = 2; PathExists(JoinPath(cfg_.out, stem + ".mcw")) || PathExists(JoinPath(cfg_.out, stem + ".json"));
+       ++k) {
+    stem = Numbered(in.name, k);
+  }
+  if (s.ok()) s = WriteJournal(work, {in.parts[0], stem});
+  bool written = false;
+  if (s.ok()) s = EncodeAndVerify(in, work, stem, &st, &verify_s);
   if (s.ok()) {
-    Archive(in, work);
-    retry_.erase(in.name);
+    written = true;
+    s = WriteReport(in, stem, st, MonotonicSeconds() - t0 - verify_s, verify_s, reused);
+  }
+  if (!s.ok() && written) {
+    // Ours, verified, but its report could not be written: the input goes
+    // back to IN, and its archive with it (else it would be made twice).
+    ::unlink(JoinPath(cfg_.out, stem + ".mcw").c_str());
+    SyncDir(cfg_.out);
+  }
+  const std::string out = JoinPath(cfg_.out, stem + ".mcw");
+  if (s.ok()) {
+    Archive(in, work, stem);
+    ::unlink(JoinPath(work, kJournal).c_str());
+    retry_.erase(in.parts[0]);
     metrics_.Done(in.bytes, st.sizes.total, MonotonicSeconds() - t0);
     char bpvf[32], kg[32], secs[32];
     std::snprintf(bpvf, sizeof bpvf, "%.3f", st.bpvf_total);
     std::snprintf(kg, sizeof kg, "%.4f", st.kg_percent);
     std::snprintf(secs, sizeof secs, "%.3f", MonotonicSeconds() - t0);
     log_.Event("archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
-                            {"output", JoinPath(cfg_.out, in.name + ".mcw")},
+                            {"output", out},
                             {"bytes", std::to_string(st.sizes.total)},
                             {"bpvf", bpvf},
                             {"kg", kg},
@@ -623,8 +738,9 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   if (stop_.load() || !IsDataError(s.code())) {
     // Transient (disk full, I/O, stopped): back to IN, tried again later.
     Return(in, work);
+    ::unlink(JoinPath(work, kJournal).c_str());
     if (!stop_.load()) {
-      Backoff& b = retry_[in.name];
+      Backoff& b = retry_[in.parts[0]];
       b.attempts++;
       const double delay = std::min(300.0, std::pow(2.0, b.attempts - 1));
       b.next = MonotonicSeconds() + delay;
@@ -642,6 +758,7 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   for (size_t at; (at = msg.find(work + "/")) != std::string::npos;) msg.replace(at, work.size(), cfg_.in);
   s = Status(s.code(), msg);
   Quarantine(in, work, s);
+  ::unlink(JoinPath(work, kJournal).c_str());
   metrics_.Failed();
   log_.Event("failed", {{"input", JoinPath(cfg_.in, in.parts[0])},
                         {"moved_to", cfg_.failed},

@@ -14,6 +14,15 @@
 // is refused: the watch does not start (exit 74, the message names the
 // folder), and one that becomes a link later stops inputs from being taken
 // (they stay in IN, retried) until it is a real folder again.
+//
+// Names: an input's archive is OUT/NAME.mcw with OUT/NAME.json, or
+// NAME.2.mcw / NAME.2.json, NAME.3..., where an earlier input of that NAME
+// (NAME.pc2 beside NAME.glb, the NAME delivered again) has the name; its
+// sources go to done/ (done/NAME.k/ for NAME.k). A bad input's parts go to
+// failed/ with NAME.reason.json, the k-th of a NAME to failed/NAME.k/ with
+// NAME.k.reason.json. No archive, report, source or reason is replaced.
+// The working folder's journal names the archive chosen for what it
+// holds: after a crash only that archive is taken as the input's.
 #pragma once
 
 #include <map>
@@ -54,19 +63,22 @@ class Archiver {
   bool Process(const Input& in);
 
   const WatchConfig& config() const { return cfg_; }
-  // Seconds until a failed-transiently input may be tried again (0 = now).
-  double RetryDelay(const std::string& name) const;
+  // Seconds until a failed-transiently input (by its primary part) may be
+  // tried again (0 = now).
+  double RetryDelay(const std::string& primary) const;
 
  private:
   enum class Outcome { kArchived, kFailed, kRetry };
   Outcome Handle(const Input& in, const std::string& work);
-  Status EncodeAndVerify(const Input& in, const std::string& work, EncodeStats* st, double* verify_s, bool* reused);
+  Status EncodeAndVerify(const Input& in, const std::string& work, const std::string& stem, EncodeStats* st,
+                         double* verify_s);
   Status Verify(FrameReader& original, const std::string& mcw_path) const;
-  void Archive(const Input& in, const std::string& work);
+  void Archive(const Input& in, const std::string& work, const std::string& stem);
   void Quarantine(const Input& in, const std::string& work, const Status& why);
   void Return(const Input& in, const std::string& work);
   StatusOr<std::unique_ptr<FrameReader>> OpenInput(const Input& in, const std::string& dir) const;
-  Status WriteReport(const Input& in, const EncodeStats& st, double encode_s, double verify_s, bool reused) const;
+  Status WriteReport(const Input& in, const std::string& stem, const EncodeStats& st, double encode_s, double verify_s,
+                     bool reused) const;
 
   WatchConfig cfg_;
   Log& log_;

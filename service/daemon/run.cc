@@ -120,12 +120,13 @@ int Run(const Config& config) {
       std::vector<Input> found = ScanFolder(wc.in);
       std::map<std::string, Watch::Seen> seen;
       std::vector<const Input*> ready;
+      // By primary part: NAME.pc2 and NAME.glb are two inputs.
       for (const Input& in : found) {
-        auto it = w.seen.find(in.name);
+        auto it = w.seen.find(in.parts[0]);
         Watch::Seen s{in.signature, now};
         if (it != w.seen.end() && it->second.signature == in.signature) s.since = it->second.since;
-        seen[in.name] = s;
-        if (now - s.since >= wc.stable_seconds && w.archiver->RetryDelay(in.name) <= 0) ready.push_back(&in);
+        seen[in.parts[0]] = s;
+        if (now - s.since >= wc.stable_seconds && w.archiver->RetryDelay(in.parts[0]) <= 0) ready.push_back(&in);
       }
       w.seen = std::move(seen);
       queued += ready.size();
@@ -133,7 +134,7 @@ int Run(const Config& config) {
       for (const Input* in : ready) {
         if (g_stop.load()) break;
         w.archiver->Process(*in);
-        w.seen.erase(in->name);
+        w.seen.erase(in->parts[0]);
       }
       w.archiver->RecoverOrphans();  // instances that died meanwhile
     }

@@ -134,5 +134,65 @@ TEST_F(McwdSafety, SymlinkedDoneOrFailedFolderIsRefused) {
   }
 }
 
+// Item 2: a NAME delivered again (different content, then the first content
+// again) is archived under a distinct name each time; nothing lands in
+// failed/, no archive, report or source in done/ is replaced.
+TEST_F(McwdSafety, SameNameAgainIsArchivedUnderADistinctName) {
+  DropFox(in_, "a");
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  ASSERT_TRUE(fs::exists(out_ + "/a.mcw")) << Log();
+  const std::string first = ReadBytes(out_ + "/a.mcw"), first_report = ReadBytes(out_ + "/a.json");
+  DropFox(in_, "a", 12);
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  DropFox(in_, "a");
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Joined(Names(in_ + "/failed")) << Log();
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"a.2.json", "a.2.mcw", "a.3.json", "a.3.mcw", "a.json", "a.mcw"}));
+  EXPECT_EQ(ReadBytes(out_ + "/a.mcw"), first);
+  EXPECT_EQ(ReadBytes(out_ + "/a.json"), first_report);
+  auto two = ReadInfo(out_ + "/a.2.mcw");
+  ASSERT_TRUE(two.ok());
+  EXPECT_EQ(two->frames, 12u);
+  const auto report = nlohmann::json::parse(ReadBytes(out_ + "/a.2.json"));
+  EXPECT_EQ(report["output"], out_ + "/a.2.mcw");
+  EXPECT_EQ(report["frames"], 12);
+  // Each source kept in done/, beside its archive's name.
+  EXPECT_EQ(ReadBytes(in_ + "/done/a.pc2"), ReadBytes(SamplePath("fox.pc2")));
+  EXPECT_TRUE(fs::exists(in_ + "/done/a.2/a.pc2") && fs::exists(in_ + "/done/a.2/a.obj")) << Joined(Names(in_ + "/done"));
+  EXPECT_TRUE(fs::exists(in_ + "/done/a.3/a.pc2")) << Joined(Names(in_ + "/done"));
+  auto orig = OpenSequence(in_ + "/done/a.2/a.pc2");
+  ASSERT_TRUE(orig.ok());
+  EXPECT_EQ((*orig)->frame_count(), 12u);
+}
+
+// Item 2: two bad inputs of one name: two reasons, neither overwritten.
+TEST_F(McwdSafety, ReasonsAreNeverOverwritten) {
+  for (int i = 0; i < 2; ++i) {
+    WriteBytes(in_ + "/bad.pc2", "not a cache " + std::to_string(i));
+    fs::copy_file(SamplePath("fox.obj"), in_ + "/bad.obj");
+    ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  }
+  const std::string failed = in_ + "/failed";
+  EXPECT_TRUE(fs::exists(failed + "/bad.reason.json")) << Joined(Names(failed));
+  EXPECT_TRUE(fs::exists(failed + "/bad.2.reason.json")) << Joined(Names(failed));
+  EXPECT_EQ(ReadBytes(failed + "/bad.pc2"), "not a cache 0");
+  EXPECT_EQ(ReadBytes(failed + "/bad.2/bad.pc2"), "not a cache 1") << Joined(Names(failed));
+  const auto r = nlohmann::json::parse(ReadBytes(failed + "/bad.2.reason.json"));
+  EXPECT_EQ(r["input"], in_ + "/bad.pc2");
+}
+
+// Item 2: NAME.pc2 and NAME.glb in IN together: both archived.
+TEST_F(McwdSafety, PcTwoAndGlbOfOneNameAreBothArchived) {
+  MCW_REQUIRE_DATA();
+  DropFox(in_, "fox");
+  fs::copy_file(DataPath("gltf/Fox.glb"), in_ + "/fox.glb");
+  ASSERT_EQ(RunMcwd(Args(), log_, 60), 0) << Log();
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Joined(Names(in_ + "/failed")) << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/fox.mcw") && fs::exists(out_ + "/fox.2.mcw")) << Joined(Names(out_));
+  EXPECT_TRUE(fs::exists(in_ + "/done/fox.glb") || fs::exists(in_ + "/done/fox.2/fox.glb"));
+  EXPECT_TRUE(fs::exists(in_ + "/done/fox.pc2") || fs::exists(in_ + "/done/fox.2/fox.pc2"));
+  EXPECT_TRUE(Names(in_) == (std::vector<std::string>{".mcwd", "done"})) << Joined(Names(in_));
+}
+
 }  // namespace
 }  // namespace mcw
