@@ -1,10 +1,16 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // mcw decode IN.mcw -o OUT.pc2|OUT.mdd|OUTDIR/ [--frames A:B]
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
+#include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
@@ -75,6 +81,41 @@ Status ParseRange(const std::string& s, uint32_t frames, uint32_t* first, uint32
   return Status::Ok();
 }
 
+// OBJ frames into a folder that exists, with --force: only the files this
+// decode writes are replaced, whatever else the folder holds stays. The
+// frames are written whole into a hidden temporary folder beside it (as any
+// output), then moved in one by one (each rename replaces one file
+// atomically), and the temporary folder goes.
+Status WriteFramesIntoFolder(FrameReader& reader, const std::string& dir_in) {
+  namespace fs = std::filesystem;
+  std::string dir = dir_in;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  const std::string staging = TemporaryPathFor(dir);
+  MCW_RETURN_IF_ERROR(WriteSequence(reader, staging + "/", WriteOptions{}));
+  std::error_code ec;
+  std::vector<std::string> names;
+  for (fs::directory_iterator it(staging, ec), end; !ec && it != end; it.increment(ec)) {
+    names.push_back(it->path().filename().string());
+  }
+  Status s = ec ? IoError(staging + ": cannot list: " + ec.message()) : Status::Ok();
+  for (const std::string& name : names) {
+    if (!s.ok()) break;
+    const std::string to = JoinPath(dir, name);
+    if (IsDirectory(to)) {
+      s = InvalidArgumentError(to + ": is a folder, not replaced by a frame file");
+    } else if (::rename(JoinPath(staging, name).c_str(), to.c_str()) != 0) {
+      s = IoError(to + ": rename failed: " + ErrnoMessage(errno));
+    }
+  }
+  if (s.ok()) {
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0 || (::fsync(fd) != 0 && errno != EINVAL)) s = IoError(dir + ": fsync failed: " + ErrnoMessage(errno));
+    if (fd >= 0) ::close(fd);
+  }
+  fs::remove_all(staging, ec);  // empty when all went well
+  return s;
+}
+
 int RunDecode(const DecodeArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   DecodeOptions o;
@@ -89,7 +130,11 @@ int RunDecode(const DecodeArgs& a) {
   RangeReader range(**reader, first, end - first);
   WriteOptions w;
   w.overwrite = a.force;
-  Status s = WriteSequence(range, a.output, w);
+  auto kind = OutputKindForPath(a.output);
+  if (!kind.ok()) return Fail(kind.status());
+  Status s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output)
+                 ? WriteFramesIntoFolder(range, a.output)
+                 : WriteSequence(range, a.output, w);
   if (!s.ok()) return Fail(s);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double vf = double(range.vertex_count()) * range.frame_count();
@@ -117,7 +162,8 @@ Runner AddDecodeCommand(CLI::App& app) {
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
-  cmd->add_flag("-f,--force", a->force, "Overwrite existing outputs");
+  cmd->add_flag("-f,--force", a->force,
+                "Overwrite existing outputs (into an existing OUTDIR/: only the frame files written)");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
   return [a] { return RunDecode(*a); };
 }
