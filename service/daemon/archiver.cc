@@ -162,6 +162,11 @@ std::string Now8601() {
   return buf;
 }
 
+bool SameInode(const std::string& a, const std::string& b) {
+  struct stat x, y;
+  return ::lstat(a.c_str(), &x) == 0 && ::lstat(b.c_str(), &y) == 0 && x.st_dev == y.st_dev && x.st_ino == y.st_ino;
+}
+
 // rename() into an open folder that never replaces: on a clash, NAME.1,
 // NAME.2, ... instead.
 Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir, const std::string& name) {
@@ -169,6 +174,10 @@ Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir
     const std::string to = k == 0 ? name : name + "." + std::to_string(k);
     if (::renameat2(AT_FDCWD, from.c_str(), dir_fd, to.c_str(), RENAME_NOREPLACE) == 0) return Status::Ok();
     if (errno != EEXIST) return IoError(from + " -> " + JoinPath(dir, to) + ": " + ErrnoMessage(errno));
+    if (SameInode(from, JoinPath(dir, to))) {  // a shared buffer already moved by its other user
+      ::unlink(from.c_str());
+      return Status::Ok();
+    }
   }
   return IoError(from + ": no free name in " + dir);
 }
@@ -303,20 +312,31 @@ std::string PercentDecode(const std::string& s) {
   return out;
 }
 
+bool IsInputExtension(const std::string& ext) {
+  return ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" || ext == ".done";
+}
+
 // The files a .gltf refers to (buffers and images outside the JSON), as
 // names in its folder: they are claimed, archived and moved with it, and
-// the input is complete only once they are all there. A URI into a
-// subfolder names that folder; data: URIs and absolute or parent paths add
-// nothing (the baker reports them if they are missing). Parsed once per
-// size and mtime of the file.
-std::vector<std::string> GltfResources(const std::string& path, const std::string& signature) {
+// the input is complete only once they are all there. A URI must name a
+// plain file beside the .gltf once percent-decoded: no '/', no '..', no
+// hidden or temporary file, not done/ or failed/, not a file with an
+// input's extension (another input's part); anything else makes *bad say
+// which URI and why (the .gltf is then quarantined alone). data: URIs add
+// nothing. Parsed once per size and mtime of the file.
+struct GltfRefs {
+  std::vector<std::string> parts;
+  std::string bad;
+};
+
+GltfRefs GltfResources(const std::string& path, const std::string& signature) {
   static std::mutex mu;
-  static std::map<std::string, std::pair<std::string, std::vector<std::string>>> cache;
+  static std::map<std::string, std::pair<std::string, GltfRefs>> cache;
   std::lock_guard<std::mutex> lock(mu);
   if (cache.size() > 4096) cache.clear();  // a long-running daemon sees many names come and go
   auto it = cache.find(path);
   if (it != cache.end() && it->second.first == signature) return it->second.second;
-  std::vector<std::string> parts;
+  GltfRefs refs;
   auto text = ReadRegularFile(path, 64u << 20);
   if (text.ok()) {
     const nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
@@ -324,18 +344,84 @@ std::vector<std::string> GltfResources(const std::string& path, const std::strin
       if (!j.is_object() || !j.contains(key) || !j[key].is_array()) continue;
       for (const auto& e : j[key]) {
         if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
-        const std::string uri = PercentDecode(e["uri"].get<std::string>());
-        if (uri.empty() || uri.rfind("data:", 0) == 0 || uri[0] == '/' || uri.find("..") != std::string::npos ||
-            uri.find("://") != std::string::npos) {
+        const std::string raw = e["uri"].get<std::string>();
+        if (raw.rfind("data:", 0) == 0) continue;
+        const std::string uri = PercentDecode(raw);
+        const char* why = nullptr;
+        if (uri.empty()) {
+          why = "is empty";
+        } else if (uri.find('/') != std::string::npos || uri.find('\\') != std::string::npos || uri == "." ||
+                   uri == ".." || uri.find('\0') != std::string::npos) {
+          why = "is a path, not a file name beside the .gltf";
+        } else if (uri == "done" || uri == "failed") {
+          why = "names mcwd's done/ or failed/ folder";
+        } else if (Ignored(uri)) {
+          why = "names a hidden or temporary file";
+        } else if (IsInputExtension(Extension(uri))) {
+          why = "names a file of another input (.pc2 .mdd .obj .glb .gltf .done)";
+        }
+        if (why) {
+          if (refs.bad.empty()) {
+            refs.bad = path + ": " + key + " URI '" + uri + "'" + (raw != uri ? " (written '" + raw + "')" : "") +
+                       " " + why + ": not claimed";
+          }
           continue;
         }
-        const std::string top = uri.substr(0, uri.find('/'));
-        if (std::find(parts.begin(), parts.end(), top) == parts.end()) parts.push_back(top);
+        if (std::find(refs.parts.begin(), refs.parts.end(), uri) == refs.parts.end()) refs.parts.push_back(uri);
       }
     }
   }
-  cache[path] = {signature, parts};
-  return parts;
+  cache[path] = {signature, refs};
+  return refs;
+}
+
+// True when a .gltf of `dir` other than `self` names `resource`: it must
+// then stay in `dir` for that one (the claimer takes a copy).
+bool SharedWithOthers(const std::string& dir, const std::string& self, const std::string& resource) {
+  DIR* d = ::opendir(dir.c_str());
+  if (!d) return false;
+  bool shared = false;
+  while (dirent* e = ::readdir(d)) {
+    const std::string n = e->d_name;
+    struct stat st;
+    if (shared || n == self || Ignored(n) || Extension(n) != ".gltf") continue;
+    if (::fstatat(::dirfd(d), n.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0 || !S_ISREG(st.st_mode)) continue;
+    uint64_t bytes = 0;
+    std::string sig;
+    AddSignature(st, &bytes, &sig);
+    const GltfRefs refs = GltfResources(JoinPath(dir, n), sig);
+    shared = std::find(refs.parts.begin(), refs.parts.end(), resource) != refs.parts.end();
+  }
+  ::closedir(d);
+  return shared;
+}
+
+// A second name for a file (a hard link), or a copy where linking is
+// refused (another file system, protected_hardlinks); never follows a link.
+bool LinkOrCopy(const std::string& from, const std::string& to) {
+  if (::link(from.c_str(), to.c_str()) == 0) return true;
+  if (errno == EEXIST) return false;
+  const int in = ::open(from.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+  if (in < 0) return false;
+  struct stat st;
+  const int out = ::fstat(in, &st) == 0 && S_ISREG(st.st_mode)
+                      ? ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644)
+                      : -1;
+  bool ok = out >= 0;
+  char buf[1 << 16];
+  for (ssize_t n; ok && (n = ::read(in, buf, sizeof buf)) != 0;) ok = n > 0 && ::write(out, buf, size_t(n)) == n;
+  ok = ok && ::fsync(out) == 0;
+  ::close(in);
+  if (out >= 0) ::close(out);
+  if (!ok && out >= 0) ::unlink(to.c_str());
+  return ok;
+}
+
+// Same bytes (a copy taken of a shared buffer).
+bool SameBytes(const std::string& a, const std::string& b) {
+  if (SameInode(a, b)) return true;
+  auto x = ReadRegularFile(a, 1ull << 32), y = ReadRegularFile(b, 1ull << 32);
+  return x.ok() && y.ok() && *x == *y;
 }
 
 }  // namespace
@@ -390,7 +476,18 @@ std::vector<Input> ScanFolder(const std::string& dir) {
         uint64_t bytes = 0;
         std::string sig, bad;
         if (!Stat(JoinPath(dir, n), false, &bytes, &sig, &bad)) continue;
-        for (const std::string& r : GltfResources(JoinPath(dir, n), sig)) in.parts.push_back(r);
+        const GltfRefs refs = GltfResources(JoinPath(dir, n), sig);
+        for (const std::string& r : refs.parts) {
+          auto f = names.find(r);
+          if (f != names.end() && !S_ISREG(f->second) && refs.bad.empty()) {
+            struct stat st;
+            if (::lstat(JoinPath(dir, r).c_str(), &st) == 0) in.rejected = JoinPath(dir, n) + ": URI '" + r + "': " + Describe(JoinPath(dir, r), st);
+          }
+        }
+        if (!refs.bad.empty()) in.rejected = refs.bad;
+        if (in.rejected.empty()) {
+          for (const std::string& r : refs.parts) in.parts.push_back(r);
+        }
       }
     } else if (ext == ".done" && is_dir(base)) {
       in.kind = Input::kObjFolder;
@@ -675,7 +772,13 @@ void Archiver::Return(const Input& in, const std::string& work) {
   for (const std::string& p : in.parts) {
     const std::string from = JoinPath(work, p), to = JoinPath(cfg_.in, p);
     if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) != 0) {
-      log_.Event("error", {{"message", "cannot return " + from + ": " + ErrnoMessage(errno)}, {"kept", from}});
+      const int err = errno;
+      // The copy of a buffer that another .gltf kept in IN: that one stays.
+      if (err == EEXIST && SameBytes(from, to)) {
+        ::unlink(from.c_str());
+        continue;
+      }
+      log_.Event("error", {{"message", "cannot return " + from + ": " + ErrnoMessage(err)}, {"kept", from}});
     }
   }
   SyncDir(cfg_.in);
@@ -769,18 +872,28 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
 
 bool Archiver::Process(const Input& in) {
   // Claim: the primary part first; whoever renames it owns the input.
-  std::vector<std::string> claimed;
-  for (const std::string& p : in.parts) {
+  // A buffer that another .gltf in IN also names is not moved but copied
+  // (hard-linked): it stays for that one, and the last user takes it.
+  std::vector<std::pair<std::string, bool>> claimed;  // name, copied
+  for (size_t i = 0; i < in.parts.size(); ++i) {
+    const std::string& p = in.parts[i];
     const std::string from = JoinPath(cfg_.in, p), to = JoinPath(work_, p);
-    if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) != 0) {
+    const bool copy = i > 0 && in.kind == Input::kGltf && SharedWithOthers(cfg_.in, in.parts[0], p);
+    const bool ok = copy ? LinkOrCopy(from, to)
+                         : ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0;
+    if (!ok) {
       if (claimed.empty()) return false;  // taken by another process
       // A companion vanished under us: put back what we took.
-      for (const std::string& c : claimed) {
-        ::renameat2(AT_FDCWD, JoinPath(work_, c).c_str(), AT_FDCWD, JoinPath(cfg_.in, c).c_str(), RENAME_NOREPLACE);
+      for (const auto& [c, copied] : claimed) {
+        if (copied) {
+          ::unlink(JoinPath(work_, c).c_str());
+        } else {
+          ::renameat2(AT_FDCWD, JoinPath(work_, c).c_str(), AT_FDCWD, JoinPath(cfg_.in, c).c_str(), RENAME_NOREPLACE);
+        }
       }
       return false;
     }
-    claimed.push_back(p);
+    claimed.push_back({p, copy});
   }
   SyncDir(work_);
   log_.Event("claimed", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"bytes", std::to_string(in.bytes)}});

@@ -21,6 +21,12 @@
 // sources go to done/ (done/NAME.k/ for NAME.k). A bad input's parts go to
 // failed/ with NAME.reason.json, the k-th of a NAME to failed/NAME.k/ with
 // NAME.k.reason.json. No archive, report, source or reason is replaced.
+// A .gltf's buffer and image URIs must be plain file names beside it (no
+// '/', no '..', once percent-decoded; not a folder, not done/ or failed/,
+// not a hidden or temporary file, not a file with an input's extension):
+// else the .gltf alone is quarantined, its reason naming the URI. A
+// buffer that another .gltf in IN also names is hard-linked (or copied)
+// into the claim, not moved: the last of its users takes it.
 // The working folder's journal names the archive chosen for what it
 // holds: after a crash only that archive is taken as the input's.
 #pragma once

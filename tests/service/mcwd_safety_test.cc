@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <cstring>
+
 #include <nlohmann/json.hpp>
 
 #include "pipeline/mcw.h"
@@ -192,6 +194,83 @@ TEST_F(McwdSafety, PcTwoAndGlbOfOneNameAreBothArchived) {
   EXPECT_TRUE(fs::exists(in_ + "/done/fox.glb") || fs::exists(in_ + "/done/fox.2/fox.glb"));
   EXPECT_TRUE(fs::exists(in_ + "/done/fox.pc2") || fs::exists(in_ + "/done/fox.2/fox.pc2"));
   EXPECT_TRUE(Names(in_) == (std::vector<std::string>{".mcwd", "done"})) << Joined(Names(in_));
+}
+
+// Fox.glb split into a .gltf (JSON, buffer URI `uri`) and its buffer bytes.
+std::pair<std::string, std::string> SplitGlb(const std::string& uri) {
+  const std::string glb = ReadBytes(DataPath("gltf/Fox.glb"));
+  auto u32 = [&](size_t o) {
+    uint32_t v;
+    std::memcpy(&v, glb.data() + o, 4);
+    return v;
+  };
+  const uint32_t json_len = u32(12);
+  nlohmann::json j = nlohmann::json::parse(glb.substr(20, json_len));
+  const size_t bin_at = 20 + json_len;
+  j["buffers"][0]["uri"] = uri;
+  return {j.dump(), glb.substr(bin_at + 8, u32(bin_at))};
+}
+
+std::string GltfNaming(const std::string& uri) {
+  return nlohmann::json({{"asset", {{"version", "2.0"}}}, {"buffers", {{{"uri", uri}, {"byteLength", 4}}}}}).dump();
+}
+
+// Item 3: a URI must be a plain file name beside the .gltf, not a folder,
+// not done/ or failed/, not another input: else the .gltf alone is
+// quarantined, its reason naming the URI, and nothing else is touched.
+TEST_F(McwdSafety, GltfUrisCannotClaimFoldersOrOtherInputs) {
+  fs::create_directories(in_ + "/done");
+  WriteBytes(in_ + "/done/old.pc2", "an earlier source");
+  WriteBytes(in_ + "/0done.gltf", GltfNaming("done/old.pc2"));
+  WriteBytes(in_ + "/0whole-done.gltf", GltfNaming("done"));
+  WriteBytes(in_ + "/0input.gltf", GltfNaming("a.pc2"));
+  WriteBytes(in_ + "/0up.gltf", GltfNaming("%2e%2e%2Fsecret.bin"));
+  fs::create_directories(in_ + "/sub");
+  WriteBytes(in_ + "/sub/x.bin", "1234");
+  WriteBytes(in_ + "/0sub.gltf", GltfNaming("sub"));
+  DropFox(in_, "a");
+  ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 40), 0) << Log();
+  EXPECT_EQ(ReadBytes(in_ + "/done/old.pc2"), "an earlier source") << Joined(Names(in_ + "/done"));
+  EXPECT_TRUE(fs::exists(out_ + "/a.mcw")) << "another input's part was claimed by a .gltf" << Log();
+  EXPECT_TRUE(fs::exists(in_ + "/sub/x.bin")) << "a folder was claimed by a .gltf";
+  const std::string failed = in_ + "/failed";
+  for (const auto& [name, uri] : std::vector<std::pair<std::string, std::string>>{
+           {"0done", "done/old.pc2"}, {"0whole-done", "done"}, {"0input", "a.pc2"}, {"0up", "../secret.bin"},
+           {"0sub", "sub"}}) {
+    SCOPED_TRACE(name);
+    EXPECT_TRUE(fs::exists(failed + "/" + name + ".gltf")) << Joined(Names(failed));
+    const std::string why = ReadBytes(failed + "/" + name + ".reason.json");
+    EXPECT_NE(why.find("'" + uri + "'"), std::string::npos) << why;
+  }
+  EXPECT_EQ(Names(failed).size(), 10u) << Joined(Names(failed)) << ": only the .gltf files and their reasons";
+}
+
+// Item 3: two .gltf sharing one buffer are both archived; the buffer stays
+// until the last of them is, then goes (to done/, or deleted).
+TEST_F(McwdSafety, GltfFilesSharingABufferAreAllArchived) {
+  MCW_REQUIRE_DATA();
+  for (bool del : {false, true}) {
+    SCOPED_TRACE(del ? "--delete-source" : "done/");
+    fs::remove_all(in_);
+    fs::remove_all(out_);
+    fs::create_directories(in_);
+    fs::create_directories(out_);
+    const auto [json, bin] = SplitGlb("shared.bin");
+    WriteBytes(in_ + "/shared.bin", bin);
+    WriteBytes(in_ + "/one.gltf", json);
+    WriteBytes(in_ + "/two.gltf", json);
+    ASSERT_EQ(RunMcwd(Args(del ? std::vector<std::string>{"--delete-source"} : std::vector<std::string>{}), log_, 60),
+              0)
+        << Log();
+    EXPECT_TRUE(fs::exists(out_ + "/one.mcw") && fs::exists(out_ + "/two.mcw")) << Joined(Names(out_)) << Log();
+    const std::vector<std::string> left = del ? std::vector<std::string>{".mcwd"} : std::vector<std::string>{".mcwd", "done"};
+    EXPECT_EQ(Names(in_), left) << Joined(Names(in_));
+    EXPECT_FALSE(fs::exists(in_ + "/failed"));
+    if (!del) {
+      EXPECT_TRUE(fs::exists(in_ + "/done/one.gltf") && fs::exists(in_ + "/done/two.gltf"));
+      EXPECT_EQ(ReadBytes(in_ + "/done/shared.bin"), bin) << Joined(Names(in_ + "/done"));
+    }
+  }
 }
 
 }  // namespace
