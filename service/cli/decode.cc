@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "io/endian.h"
 #include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -19,7 +20,7 @@ namespace mcw::cli {
 namespace {
 
 struct DecodeArgs {
-  std::string input, output, frames, backend = "highway";
+  std::string input, output, frames, format, backend = "highway";
   int threads = 0;
   bool json = false, force = false, quiet = false;
 };
@@ -116,12 +117,87 @@ Status WriteFramesIntoFolder(FrameReader& reader, const std::string& dir_in) {
   return s;
 }
 
+// Writes all of n bytes to fd (a pipe takes them in pieces).
+Status WriteAll(int fd, const void* data, size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t r = ::write(fd, p, n);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      return (err == ENOSPC || err == EDQUOT || err == EFBIG) ? UnavailableError("stdout: write failed: " + ErrnoMessage(err))
+                                                             : IoError("stdout: write failed: " + ErrnoMessage(err));
+    }
+    p += r;
+    n -= size_t(r);
+  }
+  return Status::Ok();
+}
+
+// A PC2 or MDD cache streamed to fd front to back (no seek: a pipe works),
+// byte for byte what WriteSequence writes to OUT.pc2 / OUT.mdd; the mesh is
+// not written (stdout holds one stream).
+Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
+  const uint32_t V = reader.vertex_count(), F = reader.frame_count();
+  const SourceInfo& info = reader.info();
+  std::vector<unsigned char> head;
+  if (kind == OutputKind::kPc2) {
+    head.resize(32);
+    std::memcpy(head.data(), "POINTCACHE2\0", 12);
+    StoreLE32(&head[12], 1);
+    StoreLE32(&head[16], V);
+    StoreLEFloat(&head[20], info.format == SourceFormat::kPc2 ? info.pc2_start_frame : 0.f);
+    StoreLEFloat(&head[24], info.format == SourceFormat::kPc2 ? info.pc2_sample_rate : 1.f);
+    StoreLE32(&head[28], F);
+  } else {
+    head.resize(8 + size_t(F) * 4);
+    StoreBE32(&head[0], F);
+    StoreBE32(&head[4], V);
+    const double fps = info.frame_rate > 0 ? info.frame_rate : 30.0;
+    for (uint32_t f = 0; f < F; ++f) {
+      StoreBEFloat(&head[8 + size_t(f) * 4], info.mdd_times.size() == F ? info.mdd_times[f] : float(f / fps));
+    }
+  }
+  MCW_RETURN_IF_ERROR(WriteAll(fd, head.data(), head.size()));
+  const uint32_t chunk = 64;
+  std::vector<float> buf(size_t(chunk) * V * 3);
+  for (uint32_t f = 0; f < F; f += chunk) {
+    const uint32_t n = std::min(chunk, F - f);
+    MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf.data()));
+    const size_t count = size_t(n) * V * 3;
+    for (size_t i = 0; i < count; ++i) {
+      if (kind == OutputKind::kPc2) StoreLEFloat(&buf[i], buf[i]);
+      else StoreBEFloat(&buf[i], buf[i]);
+    }
+    MCW_RETURN_IF_ERROR(WriteAll(fd, buf.data(), count * 4));
+  }
+  return Status::Ok();
+}
+
 int RunDecode(const DecodeArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   DecodeOptions o;
   Status bs = ParseBackend(a.backend, &o.backend);
   if (!bs.ok()) return Fail(bs);
   o.threads = a.threads;
+  // "-o -": a PC2 (or, with --format mdd, an MDD) cache on stdout.
+  const bool to_stdout = a.output == "-";
+  OutputKind stream_kind = OutputKind::kPc2;
+  if (!a.format.empty()) {
+    if (a.format == "mdd") stream_kind = OutputKind::kMdd;
+    else if (a.format != "pc2") return Fail(InvalidArgumentError("--format must be pc2 or mdd, got '" + a.format + "'"));
+    if (!to_stdout) {
+      auto k = OutputKindForPath(a.output);
+      if (!k.ok()) return Fail(k.status());
+      if (*k != stream_kind) {
+        return Fail(InvalidArgumentError("--format " + a.format + " with -o " + a.output +
+                                         ": the output's name gives another format (--format is for -o -)"));
+      }
+    }
+  }
+  if (to_stdout && ::isatty(1) == 1) {
+    return Fail(InvalidArgumentError("-o -: standard output is a terminal, not writing a binary cache there"));
+  }
   auto reader = OpenMcw(a.input, o);
   if (!reader.ok()) return Fail(reader.status());
   uint32_t first = 0, end = 0;
@@ -130,21 +206,27 @@ int RunDecode(const DecodeArgs& a) {
   RangeReader range(**reader, first, end - first);
   WriteOptions w;
   w.overwrite = a.force;
-  auto kind = OutputKindForPath(a.output);
-  if (!kind.ok()) return Fail(kind.status());
-  Status s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output)
-                 ? WriteFramesIntoFolder(range, a.output)
-                 : WriteSequence(range, a.output, w);
+  Status s;
+  if (to_stdout) {
+    s = StreamCache(range, stream_kind, 1);
+  } else {
+    auto kind = OutputKindForPath(a.output);
+    if (!kind.ok()) return Fail(kind.status());
+    s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output) ? WriteFramesIntoFolder(range, a.output)
+                                                                           : WriteSequence(range, a.output, w);
+  }
   if (!s.ok()) return Fail(s);
+  // With the cache on stdout, the summary goes to stderr.
+  FILE* report = to_stdout ? stderr : stdout;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double vf = double(range.vertex_count()) * range.frame_count();
   if (a.json) {
     JsonObject j;
     j.Str("input", a.input).Str("output", a.output).Int("first_frame", first).Int("frames", end - first);
     j.Int("vertices", range.vertex_count()).Num("seconds", secs).Num("vertex_frames_per_second", vf / secs);
-    std::printf("%s\n", j.str().c_str());
+    std::fprintf(report, "%s\n", j.str().c_str());
   } else if (!a.quiet) {
-    std::printf("decoded %s -> %s: frames %u:%u of %u x %u vertices in %.3f s (%.2f M vertex-frames/s)\n",
+    std::fprintf(report, "decoded %s -> %s: frames %u:%u of %u x %u vertices in %.3f s (%.2f M vertex-frames/s)\n",
                 a.input.c_str(), a.output.c_str(), first, end, (*reader)->frame_count(), range.vertex_count(), secs,
                 vf / secs / 1e6);
   }
@@ -157,7 +239,9 @@ Runner AddDecodeCommand(CLI::App& app) {
   auto a = std::make_shared<DecodeArgs>();
   CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd or OBJ frames");
   cmd->add_option("INPUT", a->input, "The .mcw file")->required();
-  cmd->add_option("-o,--output", a->output, "OUT.pc2, OUT.mdd (both also write OUT.obj) or OUTDIR/")->required();
+  cmd->add_option("-o,--output", a->output,
+                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUTDIR/, or - for a PC2 on stdout")->required();
+  cmd->add_option("--format", a->format, "With -o -: pc2 (default) or mdd");
   cmd->add_option("--frames", a->frames, "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");

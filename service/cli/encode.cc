@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
@@ -28,6 +29,12 @@ std::string HumanBytes(double b) {
 }
 
 int RunEncode(const EncodeArgs& a) {
+  // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
+  // a cache it is not: only with --force.
+  if (Extension(a.output) != ".mcw" && !a.force) {
+    return Fail(InvalidArgumentError(a.output + ": the output is an .mcw file but its name does not end in .mcw "
+                                     "(pass --force to write it under this name)"));
+  }
   EncodeOptions o;
   Status os = a.codec.ToOptions(&o);
   if (!os.ok()) return Fail(os);
@@ -84,7 +91,7 @@ Runner AddEncodeCommand(CLI::App& app) {
   a->in.Add(cmd);
   a->codec.Add(cmd);
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
-  cmd->add_flag("-f,--force", a->force, "Overwrite an existing output");
+  cmd->add_flag("-f,--force", a->force, "Overwrite an existing output; allow a name not ending in .mcw");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
   return [a] { return RunEncode(*a); };
 }
