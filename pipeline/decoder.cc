@@ -199,20 +199,30 @@ class McwReader final : public FrameReader {
   StatusOr<const std::vector<float>*> Frames(uint32_t g, uint32_t last) {
     for (auto& [cached, frames] : decoded_)
       if (cached == g) return &frames;
+    const uint32_t G = uint32_t(c_.index.size());
+    // What the caller asked for, then what is read ahead on top of it.
+    const uint32_t asked_end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), G});
     // Reading on from the last batch: read ahead a whole batch.
     const bool sequential = !decoded_.empty() && decoded_.back().first + 1 == g;
     if (sequential || g == 0) last = std::max<uint32_t>(last, g + uint32_t(batch_) - 1);
-    const uint32_t end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), uint32_t(c_.index.size())});
+    const uint32_t end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), G});
     const CodecConfig& cfg = c_.header.config;
     // Reuse the previous batch's buffers (no new allocation per GOF).
     std::vector<std::pair<uint32_t, std::vector<float>>> batch = std::move(decoded_);
-    batch.resize(end - g);
-    MCW_RETURN_IF_ERROR(DecodeBatch(g, end, [&](uint32_t x) {
-      auto& [index, frames] = batch[x - g];
-      index = x;
-      frames.resize(size_t(cfg.gof_frames(x)) * cfg.lanes());
-      return frames.data();
-    }));
+    auto decode = [&](uint32_t e) {
+      batch.resize(e - g);
+      return DecodeBatch(g, e, [&](uint32_t x) {
+        auto& [index, frames] = batch[x - g];
+        index = x;
+        frames.resize(size_t(cfg.gof_frames(x)) * cfg.lanes());
+        return frames.data();
+      });
+    };
+    Status s = decode(end);
+    // Damage in a GOF read ahead is not the caller's: the GOFs asked for are
+    // decoded alone, and the damage is reported only if a read reaches it.
+    if (!s.ok() && end > asked_end) s = decode(asked_end);
+    MCW_RETURN_IF_ERROR(s);
     decoded_ = std::move(batch);
     return &decoded_.front().second;
   }
