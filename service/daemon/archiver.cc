@@ -237,20 +237,24 @@ StatusOr<std::string> MoveParts(const std::vector<std::string>& parts, const std
   return where;
 }
 
-// The working folder's journal: which input it holds and the archive name
-// chosen for it, written (and synced) before anything is encoded, so that
-// recovery knows which archive, if any, is this input's.
+// The working folder's journal: which input it holds and the archive
+// names chosen for it (one per clip), written (and synced) before anything
+// is encoded, so that recovery knows which archives, if any, are this
+// input's.
 constexpr const char* kJournal = ".journal";
 
 struct Journal {
-  std::string primary, stem;
+  std::string primary;
+  std::vector<Target> targets;
 };
 
 Status WriteJournal(const std::string& work, const Journal& j) {
   const int fd = ::open(work.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return IoError(work + ": " + ErrnoMessage(errno));
-  nlohmann::json o = {{"primary", j.primary}, {"stem", j.stem}};
-  Status s = WriteFileAt(fd, work, kJournal, o.dump() + "\n");
+  nlohmann::json t = nlohmann::json::array();
+  for (const Target& x : j.targets) t.push_back({{"stem", x.stem}, {"clip", x.clip}, {"first", x.first_choice}});
+  nlohmann::json o = {{"primary", j.primary}, {"targets", t}};
+  Status s = WriteFileAt(fd, work, kJournal, o.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   ::close(fd);
   return s;
 }
@@ -260,12 +264,63 @@ Journal ReadJournal(const std::string& work) {
   auto text = ReadRegularFile(JoinPath(work, kJournal), 1 << 20);
   if (!text.ok()) return j;
   const nlohmann::json o = nlohmann::json::parse(*text, nullptr, false);
-  if (o.is_object() && o.contains("primary") && o["primary"].is_string() && o.contains("stem") &&
-      o["stem"].is_string()) {
-    j.primary = o["primary"].get<std::string>();
-    j.stem = o["stem"].get<std::string>();
+  if (!o.is_object() || !o.contains("primary") || !o["primary"].is_string() || !o.contains("targets") ||
+      !o["targets"].is_array()) {
+    return j;
   }
+  for (const auto& t : o["targets"]) {
+    if (!t.is_object() || !t.contains("stem") || !t["stem"].is_string() || !t.contains("clip") ||
+        !t["clip"].is_string()) {
+      return j;
+    }
+    j.targets.push_back({t["clip"].get<std::string>(), t["stem"].get<std::string>(), t.value("first", true)});
+  }
+  j.primary = o["primary"].get<std::string>();
   return j;
+}
+
+// The animation names of a .glb or .gltf (empty when it has none or cannot
+// be read: the baker then says why), read without following a link.
+std::vector<std::string> ClipNames(const std::string& path) {
+  std::vector<std::string> names;
+  std::string json;
+  if (Extension(path) == ".gltf") {
+    auto t = ReadRegularFile(path, 64u << 20);
+    if (!t.ok()) return names;
+    json = *t;
+  } else {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return names;
+    uint8_t h[20];
+    uint32_t len = 0;
+    if (::pread(fd, h, 20, 0) == 20 && std::memcmp(h, "glTF", 4) == 0 && std::memcmp(h + 16, "JSON", 4) == 0) {
+      std::memcpy(&len, h + 12, 4);
+      if (len <= (64u << 20)) {
+        json.resize(len);
+        if (::pread(fd, json.data(), len, 20) != ssize_t(len)) json.clear();
+      }
+    }
+    ::close(fd);
+  }
+  const nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+  if (!j.is_object() || !j.contains("animations") || !j["animations"].is_array()) return names;
+  for (const auto& a : j["animations"]) {
+    names.push_back(a.is_object() && a.contains("name") && a["name"].is_string() ? a["name"].get<std::string>() : "");
+  }
+  return names;
+}
+
+// A clip name as part of a file name: letters, digits, '-', '_' and '.'
+// kept (not leading), anything else '_', at most 64 bytes.
+std::string FileSafe(const std::string& clip, size_t index) {
+  std::string out;
+  for (char c : clip) {
+    const bool ok = std::isalnum(uint8_t(c)) || c == '-' || c == '_' || (c == '.' && !out.empty());
+    out += ok ? c : '_';
+    if (out.size() >= 64) break;
+  }
+  if (out.empty() || out.find_first_not_of('_') == std::string::npos) out = "clip" + std::to_string(index);
+  return out;
 }
 
 void RemoveTree(const std::string& path) {
@@ -592,30 +647,90 @@ void Archiver::RecoverOrphans() {
       continue;
     }
     const Journal journal = ReadJournal(dir);
+    const std::string dead = BaseName(dir);
     for (const Input& in : GroupParts(dir)) {
       log_.Event("recovering", {{"input", in.name}, {"from", dir}});
       // Finish what completed, return the rest: never twice, never lost.
-      // Only the archive the journal names can be this input's (a name
-      // taken by another input, even one that decodes alike, is not).
-      bool done = false;
-      if (journal.primary == in.parts[0] && !journal.stem.empty() && in.rejected.empty()) {
-        const std::string out = JoinPath(cfg_.out, journal.stem + ".mcw");
-        if (PathExists(out)) {
-          auto r = OpenInput(in, dir);
-          done = r.ok() && Verify(**r, out).ok();
-          if (done) {
-            if (!PathExists(JoinPath(cfg_.out, journal.stem + ".json"))) {
-              WriteReport(in, journal.stem, StatsOfArchive(out), 0, 0, true).IgnoreError();
-            }
-            Archive(in, dir, journal.stem);
+      // Only the archives the journal names, reserved by the dead instance,
+      // can be this input's (another input's, even one that decodes alike,
+      // is never taken).
+      const bool mine = journal.primary == in.parts[0] && !journal.targets.empty() && in.rejected.empty();
+      bool done = mine;
+      for (const Target& t : mine ? journal.targets : std::vector<Target>{}) {
+        const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
+        auto r = OpenInput(in, dir, t.clip);
+        done = done && ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out).ok();
+      }
+      if (done) {
+        for (const Target& t : journal.targets) {
+          const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
+          if (!PathExists(JoinPath(cfg_.out, t.stem + ".json"))) {
+            WriteReport(in, t, StatsOfArchive(out), 0, 0, true).IgnoreError();
           }
         }
+        Archive(in, dir, journal.targets, ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size() &&
+                                              in.kind == Input::kGltf);
+      } else {
+        // Archives of some clips only: they were the dead instance's own
+        // (its reservation), and the input is archived again as a whole.
+        for (const Target& t : mine ? journal.targets : std::vector<Target>{}) {
+          if (ReservedBy(t.stem) != dead) continue;
+          ::unlink(JoinPath(cfg_.out, t.stem + ".mcw").c_str());
+          ::unlink(JoinPath(cfg_.out, t.stem + ".json").c_str());
+        }
+        Return(in, dir);
       }
-      if (!done) Return(in, dir);
     }
     ::unlink(JoinPath(dir, kJournal).c_str());
+    ReleaseReservations(dead);
     if (::rmdir(dir.c_str()) == 0 || !PathExists(dir)) ::unlink(lock.c_str());
     ::close(fd);
+  }
+}
+
+StatusOr<std::string> Archiver::Reserve(const std::string& base) {
+  const std::string id = BaseName(work_);
+  for (int k = 1; k < 100000; ++k) {
+    const std::string stem = Numbered(base, k), mark = JoinPath(cfg_.out, "." + stem + ".reserved");
+    auto taken = [&] { return PathExists(JoinPath(cfg_.out, stem + ".mcw")) || PathExists(JoinPath(cfg_.out, stem + ".json")); };
+    if (taken()) continue;
+    const int fd = ::open(mark.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      if (errno == EEXIST) continue;  // another instance is making it
+      return IoError(mark + ": " + ErrnoMessage(errno));
+    }
+    const bool ok = ::write(fd, id.data(), id.size()) == ssize_t(id.size()) && ::fsync(fd) == 0;
+    ::close(fd);
+    if (!ok) {
+      ::unlink(mark.c_str());
+      return IoError(mark + ": cannot be written");
+    }
+    if (taken()) {  // finished by another instance between the check and the mark
+      ::unlink(mark.c_str());
+      continue;
+    }
+    return stem;
+  }
+  return IoError(JoinPath(cfg_.out, base) + ": no free archive name");
+}
+
+std::string Archiver::ReservedBy(const std::string& stem) const {
+  auto t = ReadRegularFile(JoinPath(cfg_.out, "." + stem + ".reserved"), 4096);
+  return t.ok() ? *t : std::string();
+}
+
+void Archiver::ReleaseReservations(const std::string& id) {
+  DIR* d = ::opendir(cfg_.out.c_str());
+  if (!d) return;
+  std::vector<std::string> marks;
+  while (dirent* e = ::readdir(d)) {
+    const std::string n = e->d_name;
+    if (n.size() > 10 && n[0] == '.' && n.compare(n.size() - 9, 9, ".reserved") == 0) marks.push_back(n);
+  }
+  ::closedir(d);
+  for (const std::string& n : marks) {
+    const std::string stem = n.substr(1, n.size() - 10);
+    if (ReservedBy(stem) == id) ::unlink(JoinPath(cfg_.out, n).c_str());
   }
 }
 
@@ -625,9 +740,11 @@ double Archiver::RetryDelay(const std::string& name) const {
   return std::max(0.0, it->second.next - MonotonicSeconds());
 }
 
-StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, const std::string& dir) const {
+StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, const std::string& dir,
+                                                           const std::string& clip) const {
   OpenOptions o;
   o.require_mesh = true;
+  o.clip = clip;
   if (in.kind == Input::kCache) o.mesh_path = JoinPath(dir, in.parts[1]);
   const std::string path = JoinPath(dir, in.kind == Input::kObjFolder ? in.parts[1] : in.parts[0]);
   return OpenSequence(path, o);
@@ -664,10 +781,10 @@ Status Archiver::Verify(FrameReader& original, const std::string& mcw_path) cons
   return Status::Ok();
 }
 
-Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const std::string& stem, EncodeStats* st,
+Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const Target& target, EncodeStats* st,
                                  double* verify_s) {
-  const std::string out = JoinPath(cfg_.out, stem + ".mcw");
-  MCW_ASSIGN_OR_RETURN(std::unique_ptr<FrameReader> reader, OpenInput(in, work));
+  const std::string out = JoinPath(cfg_.out, target.stem + ".mcw");
+  MCW_ASSIGN_OR_RETURN(std::unique_ptr<FrameReader> reader, OpenInput(in, work, target.clip));
   EncodeOptions o = cfg_.encode;
   o.cancel = &stop_;
   o.progress = [this](const Progress&) { metrics_.Beat(); };
@@ -689,10 +806,12 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
   return Status::Ok();
 }
 
-Status Archiver::WriteReport(const Input& in, const std::string& stem, const EncodeStats& st, double encode_s,
+Status Archiver::WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s,
                              double verify_s, bool reused) const {
+  const std::string& stem = target.stem;
   cli::JsonObject j;
   j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("output", JoinPath(cfg_.out, stem + ".mcw"));
+  if (in.kind == Input::kGltf && !target.clip.empty()) j.Str("clip", target.clip);
   j.Str("archived_at", Now8601()).Int("input_bytes", static_cast<long long>(in.bytes));
   j.Int("output_bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
   j.Num("bpvf_total", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
@@ -706,8 +825,8 @@ Status Archiver::WriteReport(const Input& in, const std::string& stem, const Enc
   return f.Commit();
 }
 
-void Archiver::Archive(const Input& in, const std::string& work, const std::string& stem) {
-  if (cfg_.delete_source) {
+void Archiver::Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep) {
+  if (cfg_.delete_source && !keep) {
     for (const std::string& p : in.parts) RemoveTree(JoinPath(work, p));
     return;
   }
@@ -721,7 +840,8 @@ void Archiver::Archive(const Input& in, const std::string& work, const std::stri
     return;
   }
   std::vector<std::string> errors;
-  auto where = MoveParts(in.parts, work, *fd, done, stem == in.name ? std::string() : stem, &errors);
+  auto where = MoveParts(in.parts, work, *fd, done, targets.empty() || targets[0].first_choice ? std::string() : targets[0].stem,
+                         &errors);
   if (!where.ok()) errors.push_back(where.status().ToString());
   for (const std::string& e : errors) log_.Event("error", {{"message", e}});
   ::close(*fd);
@@ -799,30 +919,82 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
     if (!fd.ok()) s = fd.status();
   }
   if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
-  // The archive's name: NAME, or NAME.2, NAME.3, ... where an earlier input
-  // (another kind of file of that NAME, or the NAME delivered again) has it.
-  std::string stem = in.name;
-  for (int k = 2; PathExists(JoinPath(cfg_.out, stem + ".mcw")) || PathExists(JoinPath(cfg_.out, stem + ".json"));
-       ++k) {
-    stem = Numbered(in.name, k);
-  }
-  if (s.ok()) s = WriteJournal(work, {in.parts[0], stem});
-  bool written = false;
-  if (s.ok()) s = EncodeAndVerify(in, work, stem, &st, &verify_s);
+  // What to make: one archive, or one per clip of a glTF with several
+  // (NAME.CLIP.mcw). Clips that cannot be asked for by name (unnamed but
+  // the first, or a name used twice) are not archived: the source is then
+  // kept (in done/, even with --delete-source).
+  std::vector<Target> targets;
+  std::vector<std::string> skipped;
   if (s.ok()) {
-    written = true;
-    s = WriteReport(in, stem, st, MonotonicSeconds() - t0 - verify_s, verify_s, reused);
+    const std::vector<std::string> clips =
+        in.kind == Input::kGltf ? ClipNames(JoinPath(work, in.parts[0])) : std::vector<std::string>{};
+    if (clips.size() <= 1) {
+      targets.push_back({clips.empty() ? std::string() : clips[0], in.name, true});
+    } else {
+      for (size_t i = 0; i < clips.size(); ++i) {
+        const bool unique = std::find(clips.begin(), clips.begin() + long(i), clips[i]) == clips.begin() + long(i);
+        if (!unique || (clips[i].empty() && i > 0)) {
+          skipped.push_back("#" + std::to_string(i) + " '" + clips[i] + "'");
+          continue;
+        }
+        targets.push_back({clips[i], in.name + "." + FileSafe(clips[i], i), true});
+      }
+    }
   }
-  if (!s.ok() && written) {
-    // Ours, verified, but its report could not be written: the input goes
-    // back to IN, and its archive with it (else it would be made twice).
-    ::unlink(JoinPath(cfg_.out, stem + ".mcw").c_str());
+  // Each archive's name: BASE, or BASE.2, BASE.3, ... where an earlier
+  // input (another kind of file of that NAME, the NAME delivered again) has
+  // it; reserved (OUT/.STEM.reserved) so that no other instance takes it.
+  for (Target& t : targets) {
+    if (!s.ok()) break;
+    auto stem = Reserve(t.stem);
+    if (!stem.ok()) s = stem.status();
+    if (s.ok()) {
+      t.first_choice = *stem == t.stem;
+      t.stem = *stem;
+    }
+  }
+  if (s.ok()) s = WriteJournal(work, {in.parts[0], targets});
+  std::vector<std::string> written;
+  EncodeStats total;
+  double verify_total = 0;
+  for (const Target& t : targets) {
+    if (!s.ok()) break;
+    const double t1 = MonotonicSeconds();
+    verify_s = 0;
+    s = EncodeAndVerify(in, work, t, &st, &verify_s);
+    if (s.ok()) {
+      written.push_back(JoinPath(cfg_.out, t.stem + ".mcw"));
+      s = WriteReport(in, t, st, MonotonicSeconds() - t1 - verify_s, verify_s, reused);
+      if (s.ok()) written.push_back(JoinPath(cfg_.out, t.stem + ".json"));
+    }
+    total.sizes.total += st.sizes.total;
+    total.bpvf_total = st.bpvf_total;
+    total.kg_percent = std::max(total.kg_percent, st.kg_percent);
+    verify_total += verify_s;
+  }
+  if (!s.ok()) {
+    // Ours, verified, but the input as a whole is not archived: it goes
+    // back to IN (or to failed/), and what was made of it goes too (else
+    // it would be made twice).
+    for (const std::string& w : written) ::unlink(w.c_str());
     SyncDir(cfg_.out);
   }
-  const std::string out = JoinPath(cfg_.out, stem + ".mcw");
+  st = total;
+  std::string out;
+  for (const Target& t : targets) out += (out.empty() ? "" : ",") + JoinPath(cfg_.out, t.stem + ".mcw");
   if (s.ok()) {
-    Archive(in, work, stem);
+    if (!skipped.empty()) {
+      log_.Event("clips-not-archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
+                                        {"clips", [&] {
+                                           std::string c;
+                                           for (const std::string& k : skipped) c += (c.empty() ? "" : ", ") + k;
+                                           return c;
+                                         }()},
+                                        {"source", "kept in done/"}});
+    }
+    Archive(in, work, targets, !skipped.empty());
     ::unlink(JoinPath(work, kJournal).c_str());
+    ReleaseReservations(BaseName(work));
     retry_.erase(in.parts[0]);
     metrics_.Done(in.bytes, st.sizes.total, MonotonicSeconds() - t0);
     char bpvf[32], kg[32], secs[32];
@@ -838,6 +1010,7 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
                             {"recovered", reused ? "true" : "false"}});
     return Outcome::kArchived;
   }
+  ReleaseReservations(BaseName(work));
   if (stop_.load() || !IsDataError(s.code())) {
     // Transient (disk full, I/O, stopped): back to IN, tried again later.
     Return(in, work);
@@ -862,6 +1035,7 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   s = Status(s.code(), msg);
   Quarantine(in, work, s);
   ::unlink(JoinPath(work, kJournal).c_str());
+  ReleaseReservations(BaseName(work));
   metrics_.Failed();
   log_.Event("failed", {{"input", JoinPath(cfg_.in, in.parts[0])},
                         {"moved_to", cfg_.failed},

@@ -27,6 +27,11 @@
 // else the .gltf alone is quarantined, its reason naming the URI. A
 // buffer that another .gltf in IN also names is hard-linked (or copied)
 // into the claim, not moved: the last of its users takes it.
+// A glTF with several clips gives one archive per clip, NAME.CLIP.mcw (the
+// clip name made file-safe) with NAME.CLIP.json naming the clip; the
+// source moves (or is deleted) only once every clip is archived and
+// verified. A name being made is marked OUT/.STEM.reserved (the
+// instance's id), so two instances never pick one name.
 // The working folder's journal names the archive chosen for what it
 // holds: after a crash only that archive is taken as the input's.
 #pragma once
@@ -49,6 +54,13 @@ struct Input {
   // Not empty: the input is quarantined, unopened, for this reason (a link,
   // a FIFO, a device or socket where a file was expected).
   std::string rejected;
+};
+
+// One archive to make of an input: the whole of it, or one clip of a glTF.
+struct Target {
+  std::string clip;          // animation name ("" = the first / none)
+  std::string stem;          // OUT/STEM.mcw, OUT/STEM.json
+  bool first_choice = true;  // false: STEM is BASE.k, an earlier input had BASE
 };
 
 // Complete-looking inputs of a folder (stability is the caller's business).
@@ -76,14 +88,21 @@ class Archiver {
  private:
   enum class Outcome { kArchived, kFailed, kRetry };
   Outcome Handle(const Input& in, const std::string& work);
-  Status EncodeAndVerify(const Input& in, const std::string& work, const std::string& stem, EncodeStats* st,
+  Status EncodeAndVerify(const Input& in, const std::string& work, const Target& target, EncodeStats* st,
                          double* verify_s);
+  // The first free name of BASE, BASE.2, ... in OUT, marked as ours.
+  StatusOr<std::string> Reserve(const std::string& base);
+  std::string ReservedBy(const std::string& stem) const;  // the instance id, "" = none
+  void ReleaseReservations(const std::string& id);
   Status Verify(FrameReader& original, const std::string& mcw_path) const;
-  void Archive(const Input& in, const std::string& work, const std::string& stem);
+  // Moves (or deletes) the sources once every target is archived; keep: to
+  // done/ even with --delete-source (clips that could not be archived).
+  void Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep);
   void Quarantine(const Input& in, const std::string& work, const Status& why);
   void Return(const Input& in, const std::string& work);
-  StatusOr<std::unique_ptr<FrameReader>> OpenInput(const Input& in, const std::string& dir) const;
-  Status WriteReport(const Input& in, const std::string& stem, const EncodeStats& st, double encode_s, double verify_s,
+  StatusOr<std::unique_ptr<FrameReader>> OpenInput(const Input& in, const std::string& dir,
+                                                   const std::string& clip = "") const;
+  Status WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s, double verify_s,
                      bool reused) const;
 
   WatchConfig cfg_;

@@ -273,5 +273,36 @@ TEST_F(McwdSafety, GltfFilesSharingABufferAreAllArchived) {
   }
 }
 
+// Item 4: every clip of a glTF is archived (NAME.CLIP.mcw, its report
+// naming the clip), and the source is deleted only once all are.
+TEST_F(McwdSafety, EveryClipOfAGltfIsArchived) {
+  MCW_REQUIRE_DATA();
+  fs::copy_file(DataPath("gltf/Soldier.glb"), in_ + "/soldier.glb");
+  ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
+  const std::vector<std::string> clips = {"Idle", "Run", "TPose", "Walk"};
+  std::vector<std::string> want;
+  for (const std::string& c : clips) {
+    want.push_back("soldier." + c + ".json");
+    want.push_back("soldier." + c + ".mcw");
+  }
+  EXPECT_EQ(Names(out_), want) << Log();
+  for (const std::string& c : clips) {
+    SCOPED_TRACE(c);
+    OpenOptions o;
+    o.clip = c;
+    auto src = OpenSequence(DataPath("gltf/Soldier.glb"), o);
+    ASSERT_TRUE(src.ok());
+    auto info = ReadInfo(out_ + "/soldier." + c + ".mcw");
+    ASSERT_TRUE(info.ok());
+    EXPECT_EQ(info->frames, (*src)->frame_count());
+    EXPECT_EQ(info->vertices, (*src)->vertex_count());
+    const auto report = nlohmann::json::parse(ReadBytes(out_ + "/soldier." + c + ".json"));
+    EXPECT_EQ(report["clip"], c);
+    EXPECT_EQ(report["frames"], (*src)->frame_count());
+  }
+  EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
+}
+
 }  // namespace
 }  // namespace mcw
