@@ -8,7 +8,10 @@ add_library(mcw_io
   obj.cc
   pc2.cc
   sequence.cc
+  source_id.cc
   status.cc
   write.cc)
 target_include_directories(mcw_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(mcw_io PRIVATE TinyGLTF::TinyGLTF Eigen3::Eigen)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+target_link_libraries(mcw_io PRIVATE TinyGLTF::TinyGLTF Eigen3::Eigen PkgConfig::XXHASH)

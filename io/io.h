@@ -80,6 +80,20 @@ class FrameReader {
   virtual Status ReadFrames(uint32_t first, uint32_t count, float* out) = 0;
 };
 
+// Which bytes an input is: its parts (a .pc2/.mdd and the mesh it would be
+// opened with, every regular file of an OBJ frame folder, a .glb, a .gltf and
+// the files its URIs name beside it), their total size, the newest mtime, and
+// one XXH3-128 over each part's name, size and bytes in that order. An archive
+// records it, so a rerun can tell a changed input from the one it was made of.
+struct SourceIdentity {
+  std::string name;   // base name of the input (NAME of NAME.pc2, a folder's name)
+  std::string kind;   // "pc2", "mdd", "obj-frames", "glb" or "gltf"
+  uint64_t bytes = 0;
+  int64_t mtime_ns = 0;   // nanoseconds since 1970 (UTC) of the newest part
+  std::string xxh3_128;   // 32 lower-case hex digits, high half first
+  std::vector<std::string> parts;
+};
+
 // Options for opening any input.
 struct OpenOptions {
   std::string mesh_path;  // OBJ giving the topology of a PC2/MDD ("" = NAME.obj beside it, if any)
@@ -93,6 +107,10 @@ struct OpenOptions {
   // baking (the default is over 90 hours at 30 fps).
   uint32_t max_bake_frames = 10'000'000;
 };
+
+// The identity of INPUT as OpenSequence(INPUT, options) would read it (reads
+// every part once; fails when a part cannot be read or changes size).
+StatusOr<SourceIdentity> IdentifySource(const std::string& input, const OpenOptions& options);
 
 // Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf.
 StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path,

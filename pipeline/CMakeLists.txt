@@ -19,6 +19,7 @@ add_library(mcw_pipeline
   memory.cc
   metrics.cc
   side_info.cc
+  source_metadata.cc
   topology.cc
   transform.cc
   version.cc)

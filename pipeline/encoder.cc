@@ -178,7 +178,26 @@ constexpr double kMaxErrorRms[] = {0.25, 0.4, 0.6};
 // Default GOF size (frames), chosen by measurement: see bench/README.md.
 constexpr uint32_t kDefaultGof = 64;
 
+std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "target=%s:%.17g gof=%u lifting=%s levels=%u compensation=%s predictor=%s cluster_eps=%.17g "
+                "refine=%d fps=%.17g weld=%d",
+                TargetKindName(o.target), o.target == TargetKind::kLossless ? 0.0 : o.target_value,
+                o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels, CompensationName(o.compensation),
+                PredictorName(o.predictor), o.cluster_eps, o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
+  // Names last, quoted: they may hold spaces.
+  return std::string(buf) + " clip=\"" + open.clip + "\" mesh=\"" + open.mesh_path + "\"";
+}
+
 namespace {
+
+// The file's metadata: the encoder, then what the caller adds.
+Metadata FileMetadata(const EncodeOptions& options) {
+  Metadata m = {{"encoder", std::string("mcw ") + Version()}};
+  m.insert(m.end(), options.metadata.begin(), options.metadata.end());
+  return m;
+}
 
 // Everything fixed for a file before its GOFs are coded.
 struct FilePlan {
@@ -239,7 +258,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
   // The metadata chunk counts with the header.
   const size_t before_metadata = plan->head_bytes.size();
-  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata({{"encoder", std::string("mcw ") + Version()}}));
+  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options)));
   plan->header_size += plan->head_bytes.size() - before_metadata;
   // Per-coordinate error the key frames are sized for. Max-error: the key
   // frames, like the other frames, are corrected where they exceed the bound,
@@ -647,7 +666,9 @@ void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& optio
       OpenOptions oo = items[i].open;
       oo.require_mesh = true;
       MCW_ASSIGN_OR_RETURN(me.reader, OpenSequence(items[i].input, oo));
-      MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(items[i].output, overwrite));
+      job.options.metadata.insert(job.options.metadata.end(), items[i].metadata.begin(), items[i].metadata.end());
+      if (items[i].more_metadata) MCW_RETURN_IF_ERROR(items[i].more_metadata(&job.options.metadata));
+      MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(items[i].output, overwrite || items[i].overwrite));
       me.sink = std::make_unique<FileSink>(std::move(f));
       job.input = me.reader.get();
       job.sink = me.sink.get();

@@ -72,7 +72,21 @@ struct EncodeOptions {
                                     // one more, read ahead); 0 = 2 x threads
   std::function<void(const Progress&)> progress;  // called after each GOF (from one thread)
   const std::atomic<bool>* cancel = nullptr;      // set to stop: no further GOF is started
+  // Pairs written to the file's metadata chunk after "encoder" (see
+  // SourceMetadata: the source's identity and the settings).
+  std::vector<std::pair<std::string, std::string>> metadata;
 };
+
+// The settings that shape a file's bytes, as one canonical line: target,
+// GOF, lifting, levels, compensation, predictor, clustering, and how the
+// source is opened (mesh, clip, fps, weld). Backend and threads are left out:
+// every backend and thread count gives the same bytes.
+std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
+
+// The metadata pairs that tie an archive to its source: source.name,
+// source.kind, source.bytes, source.mtime_ns, source.xxh3_128, settings.
+std::vector<std::pair<std::string, std::string>> SourceMetadata(const SourceIdentity& source,
+                                                                const std::string& settings);
 
 // Bytes per part of a file and the figures derived from them.
 struct PartSizes {
@@ -111,6 +125,11 @@ StatusOr<EncodeStats> EncodeToCallback(FrameReader& input, const EncodeOptions& 
 struct BatchItem {
   std::string input, output;
   OpenOptions open;
+  bool overwrite = false;  // replace an existing output (as the call's `overwrite` does for all)
+  std::vector<std::pair<std::string, std::string>> metadata;  // added to the options' metadata
+  // Called when the item is opened, from the graph: more metadata (e.g. the
+  // source's identity, read then rather than before the graph starts).
+  std::function<Status(std::vector<std::pair<std::string, std::string>>*)> more_metadata;
 };
 struct BatchResult {
   Status status;
@@ -158,6 +177,11 @@ struct FileInfo {
   std::vector<GofInfo> gofs;
 };
 StatusOr<FileInfo> ReadInfo(const std::string& path);
+// Ok when `archive`'s metadata says it was made from these bytes
+// (source.bytes and source.xxh3_128) with these settings; otherwise an
+// error (kCorrupt: other source or settings; kBadInput: nothing recorded)
+// saying which differs.
+Status MatchesSource(const FileInfo& archive, const SourceIdentity& source, const std::string& settings);
 StatusOr<FileInfo> ReadInfoBytes(const std::vector<uint8_t>& bytes, const std::string& name = "<memory>");
 
 // Distortion of `decoded` against `original` (same vertex and frame counts).

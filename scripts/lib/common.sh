@@ -13,7 +13,7 @@ MCW_PACKAGES=(
   libgtest-dev libbenchmark-dev libcli11-dev libzstd-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libtomlplusplus-dev prometheus-cpp-dev libsystemd-dev curl
-  libdraco-dev libmeshoptimizer-dev
+  libdraco-dev libmeshoptimizer-dev libxxhash-dev
   slurm-wlm munge python3 python3-yaml
   systemd groff-base man-db mandoc
 )

@@ -126,16 +126,33 @@ int RunBatch(BatchArgs a) {
   if (!os.ok()) return Fail(os);
   if (!IsDirectory(a.out)) return Fail(InvalidArgumentError(a.out + ": --out must be an existing folder"));
 
-  // This shard's share of the sorted list: every N-th input from I.
-  std::vector<BatchItem> items;
+  // Two inputs of one name would write one output, perhaps from two shards
+  // that never meet: the whole list is checked, so every shard fails alike.
   std::map<std::string, std::string> names;
+  for (const std::string& input : inputs) {
+    auto [pos, fresh] = names.emplace(OutputName(input), input);
+    if (!fresh) {
+      return Fail(BadInputError("the input list names " + pos->second + " and " + input + ", which would both write " +
+                                JoinPath(a.out, pos->first) + ": give them distinct names (or run them apart)"));
+    }
+  }
+  // This shard's share of the sorted list: every N-th input from I.
+  const OpenOptions open = a.in.ToOpenOptions(true);
+  const std::string settings = SettingsText(options, open);
+  std::vector<BatchItem> items;
   for (size_t i = shard; i < inputs.size(); i += shards) {
     BatchItem it;
     it.input = inputs[i];
     it.output = JoinPath(a.out, OutputName(inputs[i]));
-    it.open = a.in.ToOpenOptions(true);
-    auto [pos, fresh] = names.emplace(it.output, it.input);
-    if (!fresh) return Fail(InvalidArgumentError(it.input + " and " + pos->second + " would both write " + it.output));
+    it.open = open;
+    // The archive records the bytes it is made of (read when the graph
+    // opens the input) and the settings.
+    it.more_metadata = [input = it.input, open, settings](std::vector<std::pair<std::string, std::string>>* m) {
+      MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(input, open));
+      const auto pairs = SourceMetadata(id, settings);
+      m->insert(m->end(), pairs.begin(), pairs.end());
+      return Status::Ok();
+    };
     items.push_back(it);
   }
 
@@ -145,12 +162,14 @@ int RunBatch(BatchArgs a) {
     if (!report) return Fail(IoError(a.report + ": cannot open the report: " + ErrnoMessage(errno)));
   }
   std::mutex mu;
-  size_t done = 0, skipped = 0, bad = 0, failed = 0;
-  auto record = [&](const BatchItem& it, const char* outcome, const Status& s, const EncodeStats* st) {
+  size_t done = 0, skipped = 0, bad = 0, failed = 0;  // done counts the redone too
+  auto record = [&](const BatchItem& it, const char* outcome, const Status& s, const EncodeStats* st,
+                    const std::string& redo_reason = std::string()) {
     std::lock_guard<std::mutex> lock(mu);
     JsonObject j;
     j.Str("input", it.input).Str("output", it.output).Str("status", outcome).Int("code", ExitCodeFor(s.code()));
     if (!s.ok()) j.Str("message", s.ToString());
+    if (!redo_reason.empty()) j.Str("replaced", redo_reason);
     if (st) {
       j.Int("bytes", static_cast<long long>(st->sizes.total)).Num("bpvf", st->bpvf_total).Num("kg_percent", st->kg_percent);
       j.Num("max_error", st->max_error).Num("seconds", st->seconds);
@@ -165,28 +184,40 @@ int RunBatch(BatchArgs a) {
     } else if (!s.ok()) {
       std::fprintf(stderr, "mcw: %s: %s\n", outcome, s.ToString().c_str());
     } else if (!a.quiet) {
+      if (!redo_reason.empty()) std::printf("replacing %s\n", redo_reason.c_str());
       std::printf("%s: %s -> %s\n", outcome, it.input.c_str(), it.output.c_str());
       std::fflush(stdout);
     }
   };
 
-  // Idempotence: an output that exists and verifies is not redone.
+  // Idempotence: an output is kept only when it verifies (every chunk's
+  // CRC) and records this input's bytes and these settings; a truncated,
+  // corrupt, stale or other-settings output is redone (written beside it,
+  // renamed over it once complete), and the report says why.
   std::vector<BatchItem> todo;
-  for (const BatchItem& it : items) {
+  std::vector<std::string> why_redo;
+  for (BatchItem it : items) {
     if (!PathExists(it.output) || a.force) {
       todo.push_back(it);
+      why_redo.emplace_back();
+      continue;
+    }
+    auto id = IdentifySource(it.input, it.open);
+    if (!id.ok()) {
+      ++(Outcome(id.status().code()) == std::string("bad") ? bad : failed);
+      record(it, Outcome(id.status().code()), id.status(), nullptr);
       continue;
     }
     auto info = ReadInfo(it.output);
-    if (info.ok()) {
+    Status keep = info.ok() ? MatchesSource(*info, *id, settings) : info.status();
+    if (keep.ok()) {
       ++skipped;
       record(it, "skipped", Status::Ok(), nullptr);
-    } else {
-      ++bad;
-      record(it, "bad", InvalidArgumentError(it.output + ": exists but does not verify (" + info.status().ToString() +
-                                                 "); pass --force to replace it"),
-             nullptr);
+      continue;
     }
+    it.overwrite = true;
+    why_redo.push_back(info.ok() ? it.output + ": " + keep.message() : keep.ToString());
+    todo.push_back(it);
   }
 
   struct sigaction sa = {};
@@ -204,7 +235,8 @@ int RunBatch(BatchArgs a) {
       else if (std::string(outcome) == "bad") ++bad;
       else ++failed;
     }
-    record(todo[i], outcome, r.status, r.status.ok() ? &r.stats : nullptr);
+    record(todo[i], r.status.ok() && !why_redo[i].empty() ? "redone" : outcome, r.status,
+           r.status.ok() ? &r.stats : nullptr, why_redo[i]);
   });
   if (report) std::fclose(report);
   if (!a.quiet) {

@@ -51,6 +51,12 @@ int RunEncode(const EncodeArgs& a) {
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
   PrintWarnings(r);
+  // The archive records the bytes it is made of and how (mcw info shows it;
+  // mcw batch and mcwd keep an archive only when both still match).
+  const OpenOptions open = a.in.ToOpenOptions(true);
+  auto id = IdentifySource(a.input, open);
+  if (!id.ok()) return Fail(id.status());
+  o.metadata = SourceMetadata(*id, SettingsText(o, open));
   auto st = EncodeToFile(r, a.output, o, a.force);
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());

@@ -97,6 +97,8 @@ int RunInfo(const InfoArgs& a) {
               f.gofs.size(), kernels::SchemeName(f.scheme), levels.c_str(), CompensationName(f.compensation),
               PredictorName(f.predictor));
   std::printf("  target %s, grid step %.6g\n", TargetText(f).c_str(), f.grid_step);
+  for (const auto& [key, value] : f.metadata)
+    if (key != "encoder") std::printf("  %-16s %s\n", (key + ":").c_str(), value.c_str());
   auto row = [&](const char* name, uint64_t bytes) {
     std::printf("  %-14s %10llu bytes  %6.2f%%  %7.4f bpvf\n", name, static_cast<unsigned long long>(bytes),
                 100.0 * bytes / p.total, 8.0 * bytes / vf);

@@ -155,5 +155,91 @@ TEST(Batch, SigtermStopsCleanlyAndARerunFinishes) {
   EXPECT_EQ(size_t(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{})), inputs.size());
 }
 
+// The rerun matrix: an output is skipped only when it verifies and records
+// this input's bytes and these settings; other settings, a changed input, a
+// corrupt, truncated or foreign output are redone (atomically), never failed
+// and never kept.
+TEST(Batch, RerunSkipsOnlyTheSameInputWithTheSameSettings) {
+  TempDir dir;
+  auto inputs = MakeInputs(dir, 2);
+  const std::string out0 = dir / "out/in00.mcw", out1 = dir / "out/in01.mcw";
+  auto run = [&](const std::string& extra) {
+    const std::string report = dir / "r.jsonl";
+    fs::remove(report);
+    CliResult r = RunCli("batch -q --threads 1 --files-from " + ShellQuote(dir / "list.txt") + " --out " +
+                         ShellQuote(dir / "out") + " --report " + ShellQuote(report) + " " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    std::map<std::string, std::string> status;
+    for (const std::string& line : Lines(test::ReadBytes(report))) status[Field(line, "input")] = Field(line, "status");
+    return status;
+  };
+  auto st = run("--kg 1");
+  EXPECT_EQ(st[inputs[0]], "done");
+  // The file records where it came from and how it was made.
+  auto info = ReadInfo(out0);
+  ASSERT_TRUE(info.ok());
+  std::map<std::string, std::string> meta(info->metadata.begin(), info->metadata.end());
+  EXPECT_EQ(meta["source.name"], "in00");
+  EXPECT_EQ(meta["source.kind"], "pc2");
+  EXPECT_EQ(meta["source.xxh3_128"].size(), 32u);
+  EXPECT_NE(meta["settings"].find("target=kg:1 "), std::string::npos) << meta["settings"];
+  // Same input, same settings: skipped, the file untouched.
+  const std::string bytes0 = test::ReadBytes(out0);
+  st = run("--kg 1");
+  EXPECT_EQ(st[inputs[0]], "skipped");
+  EXPECT_EQ(st[inputs[1]], "skipped");
+  EXPECT_EQ(test::ReadBytes(out0), bytes0);
+  // Other settings: redone, and the file says so.
+  st = run("--lossless");
+  EXPECT_EQ(st[inputs[0]], "redone");
+  EXPECT_EQ(st[inputs[1]], "redone");
+  info = ReadInfo(out0);
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->target, TargetKind::kLossless);
+  // A changed input (a re-bake: one byte of the cache differs): only it is redone.
+  std::string cache = test::ReadBytes(inputs[0]);
+  cache[cache.size() - 3] ^= 0x01;
+  test::WriteBytes(inputs[0], cache);
+  st = run("--lossless");
+  EXPECT_EQ(st[inputs[0]], "redone");
+  EXPECT_EQ(st[inputs[1]], "skipped");
+  auto dec = OpenMcw(out0);
+  auto src = OpenSequence(inputs[0]);
+  ASSERT_TRUE(dec.ok() && src.ok());
+  auto m = Evaluate(**src, **dec);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->max_error, 0.0) << "the archive is of the new bytes";
+  // A corrupt output (a flipped byte) and a truncated one: redone.
+  std::string corrupt = test::ReadBytes(out0);
+  corrupt[corrupt.size() / 2] ^= 0x40;
+  test::WriteBytes(out0, corrupt);
+  test::WriteBytes(out1, test::ReadBytes(out1).substr(0, 1000));
+  st = run("--lossless");
+  EXPECT_EQ(st[inputs[0]], "redone");
+  EXPECT_EQ(st[inputs[1]], "redone");
+  EXPECT_TRUE(Verifies(out0));
+  EXPECT_TRUE(Verifies(out1));
+  // No temporaries left.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{}), 2);
+}
+
+// Two inputs of one base name in different folders would write one output,
+// maybe from different shards: every shard refuses the list up front.
+TEST(Batch, SameNameInTwoFoldersFailsEveryShardUpFront) {
+  TempDir dir;
+  MakeInputs(dir, 2);
+  fs::create_directories(dir / "other");
+  fs::copy_file(test::SamplePath("fox.pc2"), dir / "other/in00.pc2");
+  fs::copy_file(test::SamplePath("fox.obj"), dir / "other/in00.obj");
+  test::WriteBytes(dir / "list.txt", test::ReadBytes(dir / "list.txt") + (dir / "other/in00.pc2") + "\n");
+  for (int s = 0; s < 3; ++s) {
+    CliResult r = RunCli("batch -q --files-from " + ShellQuote(dir / "list.txt") + " --out " + ShellQuote(dir / "out") +
+                         " --shard " + std::to_string(s) + "/3");
+    EXPECT_EQ(r.exit_code, 65) << "shard " << s << ": " << r.err;
+    EXPECT_NE(r.err.find("would both write"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{}), 0);
+}
+
 }  // namespace
 }  // namespace mcw
