@@ -15,6 +15,8 @@
 #include <ctime>
 #include <map>
 #include <mutex>
+#include <atomic>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -167,6 +169,39 @@ bool SameInode(const std::string& a, const std::string& b) {
   return ::lstat(a.c_str(), &x) == 0 && ::lstat(b.c_str(), &y) == 0 && x.st_dev == y.st_dev && x.st_ino == y.st_ino;
 }
 
+// This host's name as it appears in temporaries ('-' kept; '/' and
+// control characters, which cannot be in a file name, become '_').
+const std::string& HostName() {
+  static const std::string host = [] {
+    char h[65] = {};
+    ::gethostname(h, sizeof h - 1);
+    std::string s = h[0] ? h : "localhost";
+    for (char& c : s)
+      if (c == '/' || uint8_t(c) < 0x20) c = '_';
+    return s;
+  }();
+  return host;
+}
+
+// The temporary name mcwd writes `name` under: ".NAME.tmp-HOST-PID-N",
+// NAME cut to 120 bytes so that any name that fits has a temporary that
+// fits, and HOST so that an instance on another host of a shared folder
+// can tell it is not its own.
+std::string TempName(const std::string& name) {
+  static std::atomic<unsigned> counter{0};
+  return "." + name.substr(0, 120) + ".tmp-" + HostName() + "-" + std::to_string(::getpid()) + "-" +
+         std::to_string(counter.fetch_add(1));
+}
+
+// `name`, or where name + a suffix of `suffix` bytes would be longer than
+// a file name may be (255), its first 200 bytes, '~' and a hash of it.
+std::string Fit(const std::string& name, size_t suffix) {
+  if (name.size() + suffix <= 255) return name;
+  char h[20];
+  std::snprintf(h, sizeof h, "~%016zx", std::hash<std::string>{}(name));
+  return name.substr(0, 200) + h;
+}
+
 // rename() into an open folder that never replaces: on a clash, NAME.1,
 // NAME.2, ... instead.
 Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir, const std::string& name) {
@@ -188,8 +223,8 @@ Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir
 // fails with kInvalidArgument.
 Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name, const std::string& text,
                    bool replace = true) {
-  const std::string tmp = "." + name + ".tmp-" + std::to_string(::getpid());
-  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+  const std::string tmp = TempName(name);
+  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) return IoError(JoinPath(dir, tmp) + ": " + ErrnoMessage(errno));
   const bool ok = ::write(fd, text.data(), text.size()) == ssize_t(text.size()) && ::fsync(fd) == 0;
   const int err = errno;
@@ -592,10 +627,8 @@ Status Archiver::Start() {
   }
   const std::string base = JoinPath(cfg_.in, kWorkDir);
   ::mkdir(base.c_str(), 0755);
-  char host[64] = {};
-  ::gethostname(host, sizeof host - 1);
   std::random_device rd;
-  const std::string id = std::string(host) + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
+  const std::string id = HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
   work_ = JoinPath(base, id);
   lock_path_ = work_ + ".lock";
   lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -616,10 +649,22 @@ void Archiver::RemoveStaleTemporaries() {
       const std::string n = e->d_name;
       const size_t at = n.rfind(".tmp-");
       if (n.empty() || n[0] != '.' || at == std::string::npos) continue;
-      const long pid = std::strtol(n.c_str() + at + 5, nullptr, 10);
+      // ".NAME.tmp-HOST-PID-N" (mcwd) or ".NAME.tmp-PID-N" (mcw, older
+      // mcwd: of this host). Another host's are never touched: its pid
+      // means nothing here.
+      const std::string tail = n.substr(at + 5);
+      const size_t last = tail.rfind('-');
+      if (last == std::string::npos || last == 0) continue;
+      const size_t before = tail.rfind('-', last - 1);
+      const std::string host = before == std::string::npos ? std::string() : tail.substr(0, before);
+      const std::string pid_text = tail.substr(before == std::string::npos ? 0 : before + 1,
+                                               last - (before == std::string::npos ? 0 : before + 1));
+      if (!host.empty() && host != HostName()) continue;
+      char* stop = nullptr;
+      const long pid = std::strtol(pid_text.c_str(), &stop, 10);
+      if (pid_text.empty() || *stop != '\0' || pid <= 0) continue;
       // Temporaries of live processes (another mcwd, an mcw) are theirs.
-      if (pid > 0 && ::kill(pid_t(pid), 0) == 0) continue;
-      if (pid > 0 && errno != ESRCH) continue;
+      if (::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;
       RemoveTree(JoinPath(dir, n));
       log_.Event("removed-stale-temporary", {{"path", JoinPath(dir, n)}});
     }
@@ -656,16 +701,25 @@ void Archiver::RecoverOrphans() {
       // is never taken).
       const bool mine = journal.primary == in.parts[0] && !journal.targets.empty() && in.rejected.empty();
       bool done = mine;
+      std::vector<mcw::Metrics> measured;
       for (const Target& t : mine ? journal.targets : std::vector<Target>{}) {
         const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
+        if (!done) break;
         auto r = OpenInput(in, dir, t.clip);
-        done = done && ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out).ok();
+        mcw::Metrics m;
+        done = ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out, &m).ok();
+        measured.push_back(m);
       }
       if (done) {
-        for (const Target& t : journal.targets) {
+        for (size_t i = 0; i < journal.targets.size(); ++i) {
+          const Target& t = journal.targets[i];
           const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
           if (!PathExists(JoinPath(cfg_.out, t.stem + ".json"))) {
-            WriteReport(in, t, StatsOfArchive(out), 0, 0, true).IgnoreError();
+            // Its true errors, measured by the verification just done.
+            EncodeStats st = StatsOfArchive(out);
+            st.kg_percent = measured[i].kg_percent;
+            st.max_error = measured[i].max_error;
+            WriteReport(in, t, st, 0, 0, true).IgnoreError();
           }
         }
         Archive(in, dir, journal.targets, ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size() &&
@@ -683,6 +737,7 @@ void Archiver::RecoverOrphans() {
     }
     ::unlink(JoinPath(dir, kJournal).c_str());
     ReleaseReservations(dead);
+    RemoveStaleTemporaries();  // what the dead instance was writing
     if (::rmdir(dir.c_str()) == 0 || !PathExists(dir)) ::unlink(lock.c_str());
     ::close(fd);
   }
@@ -692,6 +747,13 @@ StatusOr<std::string> Archiver::Reserve(const std::string& base) {
   const std::string id = BaseName(work_);
   for (int k = 1; k < 100000; ++k) {
     const std::string stem = Numbered(base, k), mark = JoinPath(cfg_.out, "." + stem + ".reserved");
+    if (stem.size() + 10 > 255) {
+      return BadInputError("the name '" + base + "' is " + std::to_string(base.size()) +
+                           " bytes long: too long for its archive's names in " + cfg_.out +
+                           " (." + (k == 1 ? std::string("NAME") : "NAME." + std::to_string(k)) +
+                           ".reserved must fit in 255 bytes: at most " + std::to_string(245 - (stem.size() - base.size())) +
+                           " bytes)");
+    }
     auto taken = [&] { return PathExists(JoinPath(cfg_.out, stem + ".mcw")) || PathExists(JoinPath(cfg_.out, stem + ".json")); };
     if (taken()) continue;
     const int fd = ::open(mark.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
@@ -751,7 +813,7 @@ StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, cons
 }
 
 // Decodes the written file and checks it against the input and the target.
-Status Archiver::Verify(FrameReader& original, const std::string& mcw_path) const {
+Status Archiver::Verify(FrameReader& original, const std::string& mcw_path, mcw::Metrics* measured) const {
   auto dec = OpenMcw(mcw_path);
   if (!dec.ok()) return dec.status();
   if ((*dec)->vertex_count() != original.vertex_count() || (*dec)->frame_count() != original.frame_count()) {
@@ -772,6 +834,7 @@ Status Archiver::Verify(FrameReader& original, const std::string& mcw_path) cons
   }
   auto m = Evaluate(original, **dec);
   if (!m.ok()) return m.status();
+  if (measured) *measured = *m;
   if (t.target == TargetKind::kKg && m->kg_percent > t.target_value) {
     return InternalError(mcw_path + ": decodes at KG " + std::to_string(m->kg_percent) + " %, above the target");
   }
@@ -788,13 +851,46 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
   EncodeOptions o = cfg_.encode;
   o.cancel = &stop_;
   o.progress = [this](const Progress&) { metrics_.Beat(); };
-  auto enc = EncodeToFile(*reader, out, o, false);
-  if (!enc.ok() && enc.status().code() == StatusCode::kInvalidArgument && PathExists(out)) {
-    // Another instance took the name meanwhile: nothing of ours is there;
-    // tried again later under the next free name.
-    return UnavailableError(out + ": taken by another input meanwhile");
+  // Written under a temporary that names this host (see TempName), synced,
+  // renamed into place without replacing anything, the folder synced.
+  const int dir_fd = ::open(cfg_.out.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0) return IoError(cfg_.out + ": " + ErrnoMessage(errno));
+  const std::string tmp = TempName(target.stem + ".mcw");
+  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    ::close(dir_fd);
+    return IoError(JoinPath(cfg_.out, tmp) + ": " + ErrnoMessage(err));
   }
-  if (!enc.ok()) return enc.status();
+  std::vector<uint8_t> buf;
+  buf.reserve(1 << 20);
+  auto flush = [&]() -> Status {
+    for (size_t at = 0; at < buf.size();) {
+      const ssize_t n = ::write(fd, buf.data() + at, buf.size() - at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return IoError(JoinPath(cfg_.out, tmp) + ": " + ErrnoMessage(n < 0 ? errno : ENOSPC));
+      at += size_t(n);
+    }
+    buf.clear();
+    return Status::Ok();
+  };
+  auto enc = EncodeToCallback(*reader, o, [&](const uint8_t* p, size_t n) -> Status {
+    buf.insert(buf.end(), p, p + n);
+    return buf.size() >= (1 << 20) ? flush() : Status::Ok();
+  });
+  Status w = enc.ok() ? flush() : enc.status();
+  if (w.ok() && ::fsync(fd) != 0) w = IoError(JoinPath(cfg_.out, tmp) + ": fsync: " + ErrnoMessage(errno));
+  ::close(fd);
+  if (w.ok() && ::renameat2(dir_fd, tmp.c_str(), dir_fd, (target.stem + ".mcw").c_str(), RENAME_NOREPLACE) != 0) {
+    // EEXIST: another program made it meanwhile; tried again later under
+    // the next free name.
+    w = errno == EEXIST ? UnavailableError(out + ": made by another program meanwhile")
+                        : IoError(out + ": " + ErrnoMessage(errno));
+  }
+  if (!w.ok()) ::unlinkat(dir_fd, tmp.c_str(), 0);
+  if (w.ok()) ::fsync(dir_fd);
+  ::close(dir_fd);
+  MCW_RETURN_IF_ERROR(w);
   *st = *enc;
   const double t0 = MonotonicSeconds();
   Status v = Verify(*reader, out);
@@ -810,8 +906,8 @@ Status Archiver::WriteReport(const Input& in, const Target& target, const Encode
                              double verify_s, bool reused) const {
   const std::string& stem = target.stem;
   cli::JsonObject j;
-  j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("output", JoinPath(cfg_.out, stem + ".mcw"));
-  if (in.kind == Input::kGltf && !target.clip.empty()) j.Str("clip", target.clip);
+  j.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("output", ValidUtf8(JoinPath(cfg_.out, stem + ".mcw")));
+  if (in.kind == Input::kGltf && !target.clip.empty()) j.Str("clip", ValidUtf8(target.clip));
   j.Str("archived_at", Now8601()).Int("input_bytes", static_cast<long long>(in.bytes));
   j.Int("output_bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
   j.Num("bpvf_total", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
@@ -819,10 +915,12 @@ Status Archiver::WriteReport(const Input& in, const Target& target, const Encode
   j.Str("target", TargetKindName(cfg_.encode.target)).Num("target_value", cfg_.encode.target_value);
   j.Bool("recovered", reused);
   // Never replaces a report (the name was free when the archive's was chosen).
-  MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(JoinPath(cfg_.out, stem + ".json"), false));
-  const std::string text = j.str() + "\n";
-  MCW_RETURN_IF_ERROR(f.Write(text.data(), text.size()));
-  return f.Commit();
+  const int fd = ::open(cfg_.out.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return IoError(cfg_.out + ": " + ErrnoMessage(errno));
+  Status s = WriteFileAt(fd, cfg_.out, stem + ".json", j.str() + "\n", /*replace=*/false);
+  ::close(fd);
+  if (s.code() == StatusCode::kInvalidArgument) return UnavailableError(s.message());  // made meanwhile
+  return s;
 }
 
 void Archiver::Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep) {
@@ -856,28 +954,30 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
   // The first bad input of a NAME: its parts in failed/ and
   // NAME.reason.json; the k-th: failed/NAME.k/ and NAME.k.reason.json.
   // Nothing there is ever replaced.
+  // (Names too long for a suffix are cut, with a hash: see Fit.)
+  auto reason = [&](int k) { return Fit(Numbered(in.name, k), 12) + ".reason.json"; };
   int k = 1;
   for (;; ++k) {
-    const std::string stem = Numbered(in.name, k);
-    if (Exists(*fd, stem + ".reason.json")) continue;
+    if (Exists(*fd, reason(k))) continue;
     bool free = true;
     if (k == 1) {
       for (const std::string& p : in.parts) free = free && !Exists(*fd, p);
     } else {
-      free = !Exists(*fd, stem);
+      free = !Exists(*fd, Fit(Numbered(in.name, k), 0));
     }
     if (free || k > 100000) break;
   }
   std::vector<std::string> errors;
-  auto where = MoveParts(in.parts, work, *fd, cfg_.failed, k == 1 ? std::string() : Numbered(in.name, k), &errors);
+  auto where =
+      MoveParts(in.parts, work, *fd, cfg_.failed, k == 1 ? std::string() : Fit(Numbered(in.name, k), 0), &errors);
   if (!where.ok()) errors.push_back(where.status().ToString());
   cli::JsonObject j;
-  j.Str("input", JoinPath(cfg_.in, in.parts[0])).Str("code", StatusCodeName(why.code()));
-  j.Int("exit_code", ExitCodeFor(why.code())).Str("message", why.ToString()).Str("failed_at", Now8601());
-  j.Str("moved_to", where.ok() ? *where : std::string());
+  j.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("code", StatusCodeName(why.code()));
+  j.Int("exit_code", ExitCodeFor(why.code())).Str("message", ValidUtf8(why.ToString())).Str("failed_at", Now8601());
+  j.Str("moved_to", ValidUtf8(where.ok() ? *where : std::string()));
   const std::string text = j.str() + "\n";
   for (;; ++k) {  // another instance may take the name first
-    Status s = WriteFileAt(*fd, cfg_.failed, Numbered(in.name, k) + ".reason.json", text, /*replace=*/false);
+    Status s = WriteFileAt(*fd, cfg_.failed, reason(k), text, /*replace=*/false);
     if (s.ok() || s.code() != StatusCode::kInvalidArgument || k > 100000) {
       if (!s.ok()) errors.push_back(s.ToString());
       break;
@@ -953,6 +1053,9 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
       t.stem = *stem;
     }
   }
+  if (!s.ok() && s.code() == StatusCode::kBadInput && s.message().rfind("the name '", 0) == 0) {
+    s = BadInputError(JoinPath(cfg_.in, in.parts[0]) + ": " + s.message());
+  }
   if (s.ok()) s = WriteJournal(work, {in.parts[0], targets});
   std::vector<std::string> written;
   EncodeStats total;
@@ -1011,6 +1114,10 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
     return Outcome::kArchived;
   }
   ReleaseReservations(BaseName(work));
+  // A name too long for a folder is the input's fault: no retry mends it.
+  if (s.code() == StatusCode::kIoError && s.message().find(ErrnoMessage(ENAMETOOLONG)) != std::string::npos) {
+    s = BadInputError(s.message() + " (the input's name is too long)");
+  }
   if (stop_.load() || !IsDataError(s.code())) {
     // Transient (disk full, I/O, stopped): back to IN, tried again later.
     Return(in, work);

@@ -94,7 +94,8 @@ class Archiver {
   StatusOr<std::string> Reserve(const std::string& base);
   std::string ReservedBy(const std::string& stem) const;  // the instance id, "" = none
   void ReleaseReservations(const std::string& id);
-  Status Verify(FrameReader& original, const std::string& mcw_path) const;
+  // measured: the errors found (lossy targets; 0 for lossless).
+  Status Verify(FrameReader& original, const std::string& mcw_path, mcw::Metrics* measured = nullptr) const;
   // Moves (or deletes) the sources once every target is archived; keep: to
   // done/ even with --delete-source (clips that could not be archived).
   void Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep);
@@ -122,5 +123,10 @@ class Archiver {
 std::vector<Input> GroupParts(const std::string& dir);
 
 double MonotonicSeconds();
+
+// `s` with every byte that is not part of valid UTF-8 replaced by U+FFFD:
+// JSON logs, reports and reasons stay valid whatever bytes a name has
+// (plain-text logs write such bytes as \xNN instead).
+std::string ValidUtf8(const std::string& s);
 
 }  // namespace mcw::daemon

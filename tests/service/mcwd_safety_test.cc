@@ -39,6 +39,12 @@ class McwdSafety : public ::testing::Test {
   std::string in_, out_, log_;
 };
 
+size_t Lines(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = 0; (at = text.find(what, at)) != std::string::npos; ++at) ++n;
+  return n;
+}
+
 bool IsLink(const std::string& p) {
   struct stat st;
   return ::lstat(p.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
@@ -302,6 +308,131 @@ TEST_F(McwdSafety, EveryClipOfAGltfIsArchived) {
     EXPECT_EQ(report["frames"], (*src)->frame_count());
   }
   EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
+}
+
+// Item 5: a long base name is archived when its names fit, and failed with
+// a reason when they cannot (it was classed as transient: retried forever).
+TEST_F(McwdSafety, LongNamesAreArchivedOrFailedNeverRetriedForever) {
+  const std::string fits(240, 'a'), too_long(250, 'b');
+  DropFox(in_, fits);
+  DropFox(in_, too_long);
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/" + fits + ".mcw")) << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/" + fits + ".json")) << Log();
+  EXPECT_TRUE(fs::exists(in_ + "/failed/" + too_long + ".pc2")) << Joined(Names(in_ + "/failed"));
+  std::string reason;
+  for (const std::string& n : Names(in_ + "/failed"))
+    if (n.find(".reason.json") != std::string::npos) reason = ReadBytes(in_ + "/failed/" + n);
+  EXPECT_NE(reason.find("too long"), std::string::npos) << reason;
+  EXPECT_NE(reason.find(too_long + ".pc2"), std::string::npos) << reason;
+  EXPECT_EQ(Lines(Log(), "retry-later"), 0u) << Log();
+}
+
+// Item 5: the temporaries of a dead instance are removed by a running one
+// as soon as it sees the instance is dead, and a temporary of another host
+// (its name says which) is never removed.
+TEST_F(McwdSafety, DeadInstancesTemporariesAreRemovedOtherHostsAreKept) {
+  char host[64] = {};
+  ::gethostname(host, sizeof host - 1);
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);  // a pid that is surely dead now
+  const std::string dead = std::to_string(child);
+  const std::string other = out_ + "/.x.mcw.tmp-some-other-host-" + dead + "-0";
+  WriteBytes(other, "being written on another host");
+  const pid_t pid = StartMcwd({"watch", in_, "--out", out_, "--stable-seconds", "0.2", "--rescan-seconds", "0.3"}, log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(Log(), " ready ") == 1; }, 10)) << Log();
+  // An instance of this host dies: its working folder, its free lock, a
+  // temporary it left in OUT.
+  const std::string id = std::string(host) + "-" + dead + "-7";
+  fs::create_directories(in_ + "/.mcwd/" + id);
+  WriteBytes(in_ + "/.mcwd/" + id + ".lock", "");
+  const std::string mine = out_ + "/.y.mcw.tmp-" + std::string(host) + "-" + dead + "-0";
+  WriteBytes(mine, "left by a killed instance");
+  const bool removed = WaitUntil([&] { return !fs::exists(mine); }, 10);
+  kill(pid, SIGTERM);
+  waitpid(pid, nullptr, 0);
+  EXPECT_TRUE(removed) << Log();
+  EXPECT_TRUE(fs::exists(other)) << "another host's temporary was removed";
+  EXPECT_FALSE(fs::exists(in_ + "/.mcwd/" + id)) << Log();
+}
+
+// Item 5: plain-text logs escape control characters in names (one event,
+// one line); JSON logs stay valid UTF-8 whatever bytes a name has.
+TEST_F(McwdSafety, LogsEscapeNames) {
+  const std::string nl = "evil\nname", bad = "bad\xff\xfe";
+  for (const std::string& n : {nl, bad}) {
+    WriteBytes(in_ + "/" + n + ".pc2", "not a cache");
+    fs::copy_file(SamplePath("fox.obj"), in_ + "/" + n + ".obj");
+  }
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  const std::string text = Log();
+  EXPECT_NE(text.find("evil\\x0aname"), std::string::npos) << text;
+  size_t lines = 0;
+  for (size_t at = 0; at < text.size(); at = text.find('\n', at) + 1) {
+    ++lines;
+    EXPECT_TRUE(std::isdigit(uint8_t(text[at]))) << "a line that is not an event: " << text.substr(at, 40);
+    if (text.find('\n', at) == std::string::npos) break;
+  }
+  EXPECT_GT(lines, 2u);
+  // JSON, on fresh copies of the same names.
+  fs::remove_all(in_);
+  fs::create_directories(in_);
+  for (const std::string& n : {nl, bad}) {
+    WriteBytes(in_ + "/" + n + ".pc2", "not a cache");
+    fs::copy_file(SamplePath("fox.obj"), in_ + "/" + n + ".obj");
+  }
+  const std::string jlog = dir_ / "json.log";
+  ASSERT_EQ(RunMcwd(Args({"--log-json"}), jlog, 40), 0) << ReadBytes(jlog);
+  const std::string js = ReadBytes(jlog);
+  size_t events = 0, failed = 0;
+  for (size_t at = 0, end; at < js.size(); at = end + 1) {
+    end = js.find('\n', at);
+    if (end == std::string::npos) end = js.size();
+    const auto j = nlohmann::json::parse(js.substr(at, end - at), nullptr, false);
+    EXPECT_FALSE(j.is_discarded()) << js.substr(at, end - at);
+    ++events;
+    if (!j.is_discarded() && j.value("event", "") == "failed") ++failed;
+  }
+  EXPECT_GT(events, 2u);
+  EXPECT_EQ(failed, 2u) << js;
+}
+
+// Item 5: the report written when recovery finds a dead instance's
+// finished archive gives the archive's true KG and max error (were 0, 0).
+TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
+  char host[64] = {};
+  ::gethostname(host, sizeof host - 1);
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  const std::string id = std::string(host) + "-" + std::to_string(child) + "-3";
+  const std::string work = in_ + "/.mcwd/" + id;
+  fs::create_directories(work);
+  WriteBytes(work + ".lock", "");
+  DropFox(work, "r");
+  WriteBytes(work + "/.journal", R"({"primary":"r.pc2","targets":[{"stem":"r","clip":"","first":true}]})");
+  WriteBytes(out_ + "/.r.reserved", id);
+  auto src = OpenSequence(work + "/r.pc2");
+  ASSERT_TRUE(src.ok());
+  EncodeOptions o;
+  o.target = TargetKind::kKg;
+  o.target_value = 1;
+  o.threads = 1;
+  ASSERT_TRUE(EncodeToFile(**src, out_ + "/r.mcw", o).ok());
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  ASSERT_TRUE(fs::exists(out_ + "/r.json")) << Log();
+  const auto report = nlohmann::json::parse(ReadBytes(out_ + "/r.json"));
+  auto orig = OpenSequence(in_ + "/done/r.pc2");
+  auto dec = OpenMcw(out_ + "/r.mcw");
+  ASSERT_TRUE(orig.ok() && dec.ok());
+  auto m = Evaluate(**orig, **dec);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(report["recovered"], true);
+  EXPECT_GT(m->kg_percent, 0);
+  EXPECT_NEAR(report["kg_percent"].get<double>(), m->kg_percent, 1e-9);
+  EXPECT_NEAR(report["max_error"].get<double>(), m->max_error, 1e-9);
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"r.json", "r.mcw"})) << "the reservation is released";
 }
 
 }  // namespace
