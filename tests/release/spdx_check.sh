@@ -12,7 +12,9 @@ grep -q 'Apache License' LICENSE && grep -q 'Version 2.0, January 2004' LICENSE 
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
   mapfile -t files < <(git ls-files --cached --others --exclude-standard)
 else
-  mapfile -t files < <(find . -path ./build -prune -o -type f -print | sed 's|^\./||')
+  # No git here (a tarball, a root without it): every file but git's own and
+  # the build folders.
+  mapfile -t files < <(find . \( -name .git -o -path './build*' \) -prune -o -type f -print | sed 's|^\./||')
 fi
 missing=0 checked=0
 for f in "${files[@]}"; do
