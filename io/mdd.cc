@@ -9,6 +9,7 @@
 // animated frames without counting it in the header ("rest frame needed to
 // keep frames in sync"). Such a file is accepted with a warning and its leading
 // rest frame skipped, so the frames line up with the header's times.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -83,6 +84,14 @@ class MddReader final : public BasicReader {
   uint64_t data_offset_ = 0;
 };
 
+// Frames per write chunk: at most frames_per_read, at most 16 MiB of
+// floats (at least one frame).
+uint32_t ChunkFrames(uint32_t frames_per_read, uint32_t vertices) {
+  const uint64_t frame_bytes = uint64_t(vertices) * 12;
+  const uint64_t by_bytes = std::max<uint64_t>(1, (uint64_t(16) << 20) / std::max<uint64_t>(1, frame_bytes));
+  return uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(frames_per_read, by_bytes)));
+}
+
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options) {
@@ -104,9 +113,12 @@ Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
     StoreBEFloat(&head[8 + size_t(f) * 4], t);
   }
   MCW_RETURN_IF_ERROR(out.Write(head.data(), head.size()));
-  std::vector<float> buf(size_t(frames_per_read) * V * 3);
-  for (uint32_t f = 0; f < F; f += frames_per_read) {
-    uint32_t n = std::min(frames_per_read, F - f);
+  // The chunk is bounded in bytes too: a (possibly crafted) huge vertex
+  // count must not size a buffer of frames_per_read frames up front.
+  const uint32_t chunk = ChunkFrames(frames_per_read, V);
+  std::vector<float> buf(size_t(chunk) * V * 3);
+  for (uint32_t f = 0; f < F; f += chunk) {
+    uint32_t n = std::min(chunk, F - f);
     MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf.data()));
     const size_t count = size_t(n) * V * 3;
     for (size_t i = 0; i < count; ++i) StoreBEFloat(&buf[i], buf[i]);

@@ -8,6 +8,7 @@
 //   samples * points * float32 xyz
 // The reader checks the file length against the header before reading any
 // frame, then serves frame ranges by seeking.
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -73,6 +74,14 @@ class Pc2Reader final : public BasicReader {
   InputFile file_;
 };
 
+// Frames per write chunk: at most frames_per_read, at most 16 MiB of
+// floats (at least one frame).
+uint32_t ChunkFrames(uint32_t frames_per_read, uint32_t vertices) {
+  const uint64_t frame_bytes = uint64_t(vertices) * 12;
+  const uint64_t by_bytes = std::max<uint64_t>(1, (uint64_t(16) << 20) / std::max<uint64_t>(1, frame_bytes));
+  return uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(frames_per_read, by_bytes)));
+}
+
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const OpenOptions& options) {
@@ -93,9 +102,12 @@ Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
   StoreLEFloat(h + 24, info.format == SourceFormat::kPc2 ? info.pc2_sample_rate : 1.f);
   StoreLE32(h + 28, F);
   MCW_RETURN_IF_ERROR(out.Write(h, sizeof h));
-  std::vector<float> buf(size_t(frames_per_read) * V * 3);
-  for (uint32_t f = 0; f < F; f += frames_per_read) {
-    uint32_t n = std::min(frames_per_read, F - f);
+  // The chunk is bounded in bytes too: a (possibly crafted) huge vertex
+  // count must not size a buffer of frames_per_read frames up front.
+  const uint32_t chunk = ChunkFrames(frames_per_read, V);
+  std::vector<float> buf(size_t(chunk) * V * 3);
+  for (uint32_t f = 0; f < F; f += chunk) {
+    uint32_t n = std::min(chunk, F - f);
     MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf.data()));
     const size_t count = size_t(n) * V * 3;
     if constexpr (std::endian::native == std::endian::big) {

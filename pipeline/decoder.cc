@@ -35,6 +35,12 @@ class McwReader final : public FrameReader {
     }
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
+    // GOFs decoded at once hold about four GOF-sized buffers each (the
+    // coefficients, the quantized values, the rebuilt grid, the frames):
+    // at most 1 GiB of them in flight, at least one GOF, however many
+    // vertices the file has.
+    const uint64_t gof_bytes = uint64_t(c_.header.config.gof_size) * c_.header.config.pitch() * 4 * 4;
+    batch_ = int(std::clamp<uint64_t>((uint64_t(1) << 30) / std::max<uint64_t>(1, gof_bytes), 1, uint64_t(batch_)));
     arena_.initialize(threads_);
     arena_.execute([&] { topo_ = BuildTopology(c_.mesh); });
     ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_, &buffers_});

@@ -4,11 +4,14 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <new>
+#include <stdexcept>
 
 #include "io/endian.h"
 #include "io/file.h"
@@ -159,7 +162,8 @@ Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
     }
   }
   MCW_RETURN_IF_ERROR(WriteAll(fd, head.data(), head.size()));
-  const uint32_t chunk = 64;
+  // 64 frames, or fewer so that the buffer stays within 16 MiB.
+  const uint32_t chunk = uint32_t(std::clamp<uint64_t>((uint64_t(16) << 20) / (uint64_t(V) * 12 + 1), 1, 64));
   std::vector<float> buf(size_t(chunk) * V * 3);
   for (uint32_t f = 0; f < F; f += chunk) {
     const uint32_t n = std::min(chunk, F - f);
@@ -174,7 +178,7 @@ Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
   return Status::Ok();
 }
 
-int RunDecode(const DecodeArgs& a) {
+int RunDecodeOrThrow(const DecodeArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   DecodeOptions o;
   Status bs = ParseBackend(a.backend, &o.backend);
@@ -231,6 +235,18 @@ int RunDecode(const DecodeArgs& a) {
                 vf / secs / 1e6);
   }
   return 0;
+}
+
+// Out of memory is an error like any other: one line, and the stack unwound
+// so that no temporary output is left behind.
+int RunDecode(const DecodeArgs& a) {
+  try {
+    return RunDecodeOrThrow(a);
+  } catch (const std::bad_alloc&) {
+    return Fail(IoError(a.input + ": out of memory while decoding"));
+  } catch (const std::length_error&) {
+    return Fail(IoError(a.input + ": out of memory while decoding (a buffer too large)"));
+  }
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 // mcw encode INPUT -o OUT.mcw [target] [codec options]
 #include <chrono>
 #include <cstdio>
+#include <new>
+#include <stdexcept>
 
 #include "io/file.h"
 #include "pipeline/mcw.h"
@@ -28,7 +30,7 @@ std::string HumanBytes(double b) {
   return buf;
 }
 
-int RunEncode(const EncodeArgs& a) {
+int RunEncodeOrThrow(const EncodeArgs& a) {
   // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
   // a cache it is not: only with --force.
   if (Extension(a.output) != ".mcw" && !a.force) {
@@ -85,6 +87,18 @@ int RunEncode(const EncodeArgs& a) {
     std::printf("  time %.3f s (%.2f M vertex-frames/s)\n", s.seconds, s.vertices * double(s.frames) / s.seconds / 1e6);
   }
   return 0;
+}
+
+// Out of memory is an error like any other: one line, and the stack unwound
+// so that no temporary output is left behind.
+int RunEncode(const EncodeArgs& a) {
+  try {
+    return RunEncodeOrThrow(a);
+  } catch (const std::bad_alloc&) {
+    return Fail(IoError(a.input + ": out of memory while encoding"));
+  } catch (const std::length_error&) {
+    return Fail(IoError(a.input + ": out of memory while encoding (a buffer too large)"));
+  }
 }
 
 }  // namespace

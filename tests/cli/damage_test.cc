@@ -4,8 +4,13 @@
 // a decode needs it, and crafted sizes cost neither memory nor temporaries.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 
+#include "pipeline/container.h"
 #include "pipeline/mcw.h"
 #include "tests/cli/run_cli.h"
 
@@ -52,6 +57,108 @@ TEST(CliDamage, ACorruptGofIsReportedOnlyByADecodeThatNeedsIt) {
   r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "end.pc2") + " --frames " +
              std::to_string(g.first_frame) + ":");
   EXPECT_EQ(r.exit_code, 65) << r.err;
+}
+
+// A valid file whose header (CRC and all) claims `vertices`: the header
+// chunk rewritten, everything after it moved along, the index and footer
+// remade.
+std::string WithVertexCount(const std::string& file, uint32_t vertices) {
+  std::vector<uint8_t> bytes(file.begin(), file.end());
+  auto src = MakeMemorySource(bytes, "x");
+  Container c;
+  EXPECT_TRUE(OpenContainer(*src, &c).ok());
+  std::vector<uint8_t> payload;
+  uint64_t header_end = 0;
+  EXPECT_TRUE(ReadChunk(*src, 8, kChunkHeader, &payload, &header_end).ok());
+  FileHeader h = c.header;
+  h.config.vertices = vertices;
+  std::vector<uint8_t> out(bytes.begin(), bytes.begin() + 8);
+  AppendChunk(&out, kChunkHeader, SerializeHeader(h));
+  const int64_t delta = int64_t(out.size()) - int64_t(header_end);
+  const uint64_t index_at = bytes.size() - c.index_bytes;
+  out.insert(out.end(), bytes.begin() + header_end, bytes.begin() + index_at);
+  std::vector<IndexEntry> index = c.index;
+  for (IndexEntry& e : index) e.offset += delta;
+  const uint64_t new_index_at = out.size();
+  AppendChunk(&out, kChunkIndex, SerializeIndex(index));
+  const std::vector<uint8_t> footer = MakeFooter(new_index_at);
+  out.insert(out.end(), footer.begin(), footer.end());
+  return std::string(out.begin(), out.end());
+}
+
+struct Limited {
+  int exit_code = -1;
+  long max_rss_kb = 0;
+  std::string err;
+};
+
+// Runs mcw with its address space limited to `as_bytes` (0: not); reports its exit
+// code (128 + signal when killed) and peak RSS.
+Limited RunLimited(const std::vector<std::string>& args, uint64_t as_bytes, const std::string& err_path) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (as_bytes > 0) {
+      rlimit r{rlim_t(as_bytes), rlim_t(as_bytes)};
+      setrlimit(RLIMIT_AS, &r);
+    }
+    FILE* f = std::fopen(err_path.c_str(), "w");
+    if (f) dup2(fileno(f), 2);
+    std::vector<std::string> copy = args;
+    std::string bin = MCW_BINARY;
+    std::vector<char*> argv = {bin.data()};
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  rusage ru{};
+  Limited l;
+  if (wait4(pid, &st, 0, &ru) == pid) {
+    l.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    l.max_rss_kb = ru.ru_maxrss;
+  }
+  l.err = test::ReadBytes(err_path);
+  return l;
+}
+
+// A small CRC-valid file claiming as many vertices as its size allows: the
+// decode must not allocate for them what the file cannot hold, fail
+// cleanly (exit 65 or 74, one line), and leave no temporary.
+TEST(CliDamage, ACraftedVertexCountCostsNeitherMemoryNorATemporary) {
+  TempDir dir;
+  const std::string mcw = dir / "fox.mcw";
+  CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(mcw) + " --kg 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string good = test::ReadBytes(mcw);
+  const std::string crafted = WithVertexCount(good, uint32_t(60 * good.size()));
+  ASSERT_TRUE(OpenMcwBytes(std::vector<uint8_t>(good.begin(), good.end())).ok());
+  test::WriteBytes(dir / "crafted.mcw", crafted);
+  fs::create_directory(dir / "out");
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer reserves terabytes of address space and doubles RSS:
+  // no address-space limit, a looser RSS bound.
+  const uint64_t limits[] = {0};
+  const long rss_bound_kb = 3 * 1024 * 1024;
+#else
+  // 3 GiB, and so little that the decode runs out of memory (which must be
+  // an error like any other, leaving no temporary).
+  const uint64_t limits[] = {uint64_t(3) << 30, uint64_t(400) << 20};
+  const long rss_bound_kb = 1024 * 1024;
+#endif
+  for (const uint64_t limit : limits)
+  for (const char* output : {"x.pc2", "x.mdd", "frames/"}) {
+    SCOPED_TRACE(std::string(output) + " under " + std::to_string(limit >> 20) + " MiB");
+    Limited l = RunLimited({"decode", dir / "crafted.mcw", "-o", dir / "out/" + output, "--threads", "2"}, limit,
+                           dir / "err");
+    EXPECT_TRUE(l.exit_code == 65 || l.exit_code == 74) << l.exit_code << ": " << l.err;
+    EXPECT_NE(l.err.find("crafted.mcw"), std::string::npos) << l.err;
+    EXPECT_EQ(std::count(l.err.begin(), l.err.end(), '\n'), 1) << l.err;
+    EXPECT_LT(l.max_rss_kb, rss_bound_kb) << "peak RSS " << l.max_rss_kb << " KiB";
+    std::vector<std::string> left;
+    for (auto& e : fs::directory_iterator(dir / "out")) left.push_back(e.path().filename().string());
+    EXPECT_EQ(left, std::vector<std::string>{}) << "nothing left in out/";
+  }
 }
 
 }  // namespace
