@@ -9,6 +9,7 @@
 // The reader checks the file length against the header before reading any
 // frame, then serves frame ranges by seeking.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -42,6 +43,9 @@ class Pc2Reader final : public BasicReader {
     if (points <= 0) return BadInputError(path + ": PC2 header says " + std::to_string(points) + " points");
     if (samples < 0) return BadInputError(path + ": PC2 header says " + std::to_string(samples) + " samples");
     if (samples == 0) return BadInputError(path + ": no frames (PC2 header says 0 samples)");
+    // Decoded files restore these: a NaN start frame would travel on.
+    if (!std::isfinite(start)) return BadInputError(path + ": PC2 header: start frame is not a finite number");
+    if (!std::isfinite(rate)) return BadInputError(path + ": PC2 header: sample rate is not a finite number");
     const uint64_t expected = kPc2HeaderBytes + uint64_t(samples) * uint64_t(points) * 12;
     if (file_.size() != expected) {
       const std::string what = file_.size() < expected ? "truncated" : "longer than its header says";
