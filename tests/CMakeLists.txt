@@ -49,6 +49,12 @@ target_link_libraries(service_test PRIVATE mcw_pipeline)
 target_compile_definitions(service_test PRIVATE MCWD_BINARY="$<TARGET_FILE:mcwd>"
   MCW_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/service/deploy")
 add_dependencies(service_test mcwd)
+# mcwd killed (strace-injected SIGKILL) at every rename / unlink of each
+# multi-part path, then restarted: prints the table of trials (77 skips
+# without strace).
+add_test(NAME McwdKillTrials COMMAND ${PROJECT_SOURCE_DIR}/tests/service/kill_trials.sh $<TARGET_FILE:mcwd>
+  ${PROJECT_SOURCE_DIR}/tests/data ${MCW_DATA_DIR})
+set_tests_properties(McwdKillTrials PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 
 # mcwd's settings (mcwd.toml and the command line), apart from the daemon tests.
 mcw_test(service_config_test service/config_test.cc)

@@ -272,15 +272,27 @@ StatusOr<std::string> MoveParts(const std::vector<std::string>& parts, const std
   return where;
 }
 
-// The working folder's journal: which input it holds and the archive
-// names chosen for it (one per clip), written (and synced) before anything
-// is encoded, so that recovery knows which archives, if any, are this
-// input's.
+// The working folder's journal: what the folder holds and what is being
+// done with it, written (temporary, fsync, rename) before each step that
+// moves or deletes anything, so that whoever recovers the folder after a
+// kill finishes or undoes that step:
+//   claim       parts are being renamed in from IN: all go back;
+//   encode      targets (archive names, reserved) are being made: if every
+//               one is there and verifies, the input is archived, else the
+//               dead instance's ones are removed and the parts go back;
+//   archive     archives and reports are in place: what is left moves to
+//               done/[dest/] (or is deleted: del);
+//   quarantine  what is left moves to failed/[dest/], then the reason;
+//   return      what is left goes back to IN.
 constexpr const char* kJournal = ".journal";
 
 struct Journal {
-  std::string primary;
+  std::string phase, primary;
+  std::vector<std::string> parts;
   std::vector<Target> targets;
+  std::string dest;            // archive, quarantine: the subfolder ("" = none)
+  bool del = false;            // archive: delete instead of moving to done/
+  std::string reason, text;    // quarantine: the reason's name and contents
 };
 
 Status WriteJournal(const std::string& work, const Journal& j) {
@@ -288,7 +300,8 @@ Status WriteJournal(const std::string& work, const Journal& j) {
   if (fd < 0) return IoError(work + ": " + ErrnoMessage(errno));
   nlohmann::json t = nlohmann::json::array();
   for (const Target& x : j.targets) t.push_back({{"stem", x.stem}, {"clip", x.clip}, {"first", x.first_choice}});
-  nlohmann::json o = {{"primary", j.primary}, {"targets", t}};
+  nlohmann::json o = {{"phase", j.phase}, {"primary", j.primary}, {"parts", j.parts}, {"targets", t},
+                      {"dest", j.dest},   {"del", j.del},         {"reason", j.reason}, {"text", j.text}};
   Status s = WriteFileAt(fd, work, kJournal, o.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   ::close(fd);
   return s;
@@ -299,19 +312,44 @@ Journal ReadJournal(const std::string& work) {
   auto text = ReadRegularFile(JoinPath(work, kJournal), 1 << 20);
   if (!text.ok()) return j;
   const nlohmann::json o = nlohmann::json::parse(*text, nullptr, false);
-  if (!o.is_object() || !o.contains("primary") || !o["primary"].is_string() || !o.contains("targets") ||
-      !o["targets"].is_array()) {
-    return j;
-  }
-  for (const auto& t : o["targets"]) {
-    if (!t.is_object() || !t.contains("stem") || !t["stem"].is_string() || !t.contains("clip") ||
-        !t["clip"].is_string()) {
-      return j;
+  auto str = [&](const char* k) { return o.contains(k) && o[k].is_string() ? o[k].get<std::string>() : std::string(); };
+  if (!o.is_object()) return j;
+  if (o.contains("targets") && o["targets"].is_array()) {
+    for (const auto& t : o["targets"]) {
+      if (!t.is_object() || !t.contains("stem") || !t["stem"].is_string() || !t.contains("clip") ||
+          !t["clip"].is_string()) {
+        return Journal();
+      }
+      j.targets.push_back({t["clip"].get<std::string>(), t["stem"].get<std::string>(), t.value("first", true)});
     }
-    j.targets.push_back({t["clip"].get<std::string>(), t["stem"].get<std::string>(), t.value("first", true)});
   }
-  j.primary = o["primary"].get<std::string>();
+  if (o.contains("parts") && o["parts"].is_array()) {
+    for (const auto& p : o["parts"])
+      if (p.is_string()) j.parts.push_back(p.get<std::string>());
+  }
+  j.phase = str("phase");
+  j.primary = str("primary");
+  j.dest = str("dest");
+  j.reason = str("reason");
+  j.text = str("text");
+  j.del = o.value("del", false);
   return j;
+}
+
+// The entries of a working folder but its journal.
+std::vector<std::string> Entries(const std::string& dir) {
+  std::vector<std::string> names;
+  if (DIR* d = ::opendir(dir.c_str())) {
+    while (dirent* e = ::readdir(d)) {
+      const std::string n = e->d_name;
+      if (n != "." && n != ".." && n != kJournal && n.rfind(std::string(".") + kJournal + ".tmp-", 0) != 0) {
+        names.push_back(n);
+      }
+    }
+    ::closedir(d);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 // The animation names of a .glb or .gltf (empty when it has none or cannot
@@ -693,24 +731,31 @@ void Archiver::RecoverOrphans() {
     }
     const Journal journal = ReadJournal(dir);
     const std::string dead = BaseName(dir);
-    for (const Input& in : GroupParts(dir)) {
-      log_.Event("recovering", {{"input", in.name}, {"from", dir}});
-      // Finish what completed, return the rest: never twice, never lost.
-      // Only the archives the journal names, reserved by the dead instance,
-      // can be this input's (another input's, even one that decodes alike,
-      // is never taken).
-      const bool mine = journal.primary == in.parts[0] && !journal.targets.empty() && in.rejected.empty();
-      bool done = mine;
-      std::vector<mcw::Metrics> measured;
-      for (const Target& t : mine ? journal.targets : std::vector<Target>{}) {
-        const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
+    if (!Entries(dir).empty()) {
+      log_.Event("recovering", {{"from", dir}, {"phase", journal.phase.empty() ? "none" : journal.phase}});
+    }
+    if (journal.phase == "archive") {
+      FinishArchive(dir, journal.dest, journal.del);
+    } else if (journal.phase == "quarantine") {
+      FinishQuarantine(dir, journal.dest, journal.reason, journal.text);
+    } else if (journal.phase == "encode") {
+      bool recovered = false;
+      for (const Input& in : GroupParts(dir)) {
+        if (in.parts[0] != journal.primary || !in.rejected.empty() || journal.targets.empty()) continue;
+        // Only the archives the journal names, reserved by the dead
+        // instance, can be this input's (another input's, even one that
+        // decodes alike, is never taken).
+        bool done = true;
+        std::vector<mcw::Metrics> measured;
+        for (const Target& t : journal.targets) {
+          const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
+          if (!done) break;
+          auto r = OpenInput(in, dir, t.clip);
+          mcw::Metrics m;
+          done = ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out, &m).ok();
+          measured.push_back(m);
+        }
         if (!done) break;
-        auto r = OpenInput(in, dir, t.clip);
-        mcw::Metrics m;
-        done = ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out, &m).ok();
-        measured.push_back(m);
-      }
-      if (done) {
         for (size_t i = 0; i < journal.targets.size(); ++i) {
           const Target& t = journal.targets[i];
           const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
@@ -722,20 +767,38 @@ void Archiver::RecoverOrphans() {
             WriteReport(in, t, st, 0, 0, true).IgnoreError();
           }
         }
-        Archive(in, dir, journal.targets, ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size() &&
-                                              in.kind == Input::kGltf);
-      } else {
-        // Archives of some clips only: they were the dead instance's own
-        // (its reservation), and the input is archived again as a whole.
-        for (const Target& t : mine ? journal.targets : std::vector<Target>{}) {
+        log_.Event("archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
+                                {"output", JoinPath(cfg_.out, journal.targets[0].stem + ".mcw")},
+                                {"recovered", "true"}});
+        Archive(in, dir, journal.targets,
+                in.kind == Input::kGltf && ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size());
+        recovered = true;
+      }
+      if (!recovered) {
+        // Archives of some targets only: they were the dead instance's
+        // own (its reservation); the input is archived again as a whole.
+        for (const Target& t : journal.targets) {
           if (ReservedBy(t.stem) != dead) continue;
           ::unlink(JoinPath(cfg_.out, t.stem + ".mcw").c_str());
           ::unlink(JoinPath(cfg_.out, t.stem + ".json").c_str());
         }
-        Return(in, dir);
+        FinishReturn(dir);
       }
+    } else {
+      FinishReturn(dir);  // claim, return, or no journal: back to IN
+    }
+    if (!Entries(dir).empty()) {  // a part could not go back (see FinishReturn): tried again later
+      ::close(fd);
+      continue;
     }
     ::unlink(JoinPath(dir, kJournal).c_str());
+    if (DIR* w = ::opendir(dir.c_str())) {  // a journal's temporary, from a kill while it was written
+      std::vector<std::string> tmps;
+      while (dirent* e = ::readdir(w))
+        if (std::string(e->d_name).rfind(std::string(".") + kJournal + ".tmp-", 0) == 0) tmps.push_back(e->d_name);
+      ::closedir(w);
+      for (const std::string& t : tmps) ::unlink(JoinPath(dir, t).c_str());
+    }
     ReleaseReservations(dead);
     RemoveStaleTemporaries();  // what the dead instance was writing
     if (::rmdir(dir.c_str()) == 0 || !PathExists(dir)) ::unlink(lock.c_str());
@@ -924,13 +987,27 @@ Status Archiver::WriteReport(const Input& in, const Target& target, const Encode
 }
 
 void Archiver::Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep) {
-  if (cfg_.delete_source && !keep) {
-    for (const std::string& p : in.parts) RemoveTree(JoinPath(work, p));
-    return;
-  }
   // Sources go to done/ under their own names; those of NAME.k.mcw (an
   // earlier input had NAME) into done/NAME.k/, so that no source is
   // replaced and the parts of one input stay together.
+  Journal j;
+  j.phase = "archive";
+  j.primary = in.parts[0];
+  j.parts = in.parts;
+  j.targets = targets;
+  j.del = cfg_.delete_source && !keep;
+  j.dest = targets.empty() || targets[0].first_choice ? std::string() : targets[0].stem;
+  Status s = WriteJournal(work, j);
+  if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
+  FinishArchive(work, j.dest, j.del);
+}
+
+void Archiver::FinishArchive(const std::string& work, const std::string& dest, bool del) {
+  if (del) {
+    for (const std::string& p : Entries(work)) RemoveTree(JoinPath(work, p));
+    SyncDir(work);
+    return;
+  }
   const std::string done = JoinPath(cfg_.in, "done");
   auto fd = OpenOwnFolder(done, true);
   if (!fd.ok()) {
@@ -938,8 +1015,7 @@ void Archiver::Archive(const Input& in, const std::string& work, const std::vect
     return;
   }
   std::vector<std::string> errors;
-  auto where = MoveParts(in.parts, work, *fd, done, targets.empty() || targets[0].first_choice ? std::string() : targets[0].stem,
-                         &errors);
+  auto where = MoveParts(Entries(work), work, *fd, done, dest, &errors);
   if (!where.ok()) errors.push_back(where.status().ToString());
   for (const std::string& e : errors) log_.Event("error", {{"message", e}});
   ::close(*fd);
@@ -967,18 +1043,42 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
     }
     if (free || k > 100000) break;
   }
+  ::close(*fd);
+  Journal j;
+  j.phase = "quarantine";
+  j.primary = in.parts[0];
+  j.parts = in.parts;
+  j.dest = k == 1 ? std::string() : Fit(Numbered(in.name, k), 0);
+  j.reason = reason(k);
+  cli::JsonObject r;
+  r.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("code", StatusCodeName(why.code()));
+  r.Int("exit_code", ExitCodeFor(why.code())).Str("message", ValidUtf8(why.ToString())).Str("failed_at", Now8601());
+  r.Str("moved_to", ValidUtf8(j.dest.empty() ? cfg_.failed : JoinPath(cfg_.failed, j.dest)));
+  j.text = r.str() + "\n";
+  Status s = WriteJournal(work, j);
+  if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
+  FinishQuarantine(work, j.dest, j.reason, j.text);
+}
+
+void Archiver::FinishQuarantine(const std::string& work, const std::string& dest, const std::string& reason,
+                                const std::string& text) {
+  auto fd = OpenOwnFolder(cfg_.failed, true);
+  if (!fd.ok()) {
+    log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
+    return;
+  }
   std::vector<std::string> errors;
-  auto where =
-      MoveParts(in.parts, work, *fd, cfg_.failed, k == 1 ? std::string() : Fit(Numbered(in.name, k), 0), &errors);
+  auto where = MoveParts(Entries(work), work, *fd, cfg_.failed, dest, &errors);
   if (!where.ok()) errors.push_back(where.status().ToString());
-  cli::JsonObject j;
-  j.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("code", StatusCodeName(why.code()));
-  j.Int("exit_code", ExitCodeFor(why.code())).Str("message", ValidUtf8(why.ToString())).Str("failed_at", Now8601());
-  j.Str("moved_to", ValidUtf8(where.ok() ? *where : std::string()));
-  const std::string text = j.str() + "\n";
-  for (;; ++k) {  // another instance may take the name first
-    Status s = WriteFileAt(*fd, cfg_.failed, reason(k), text, /*replace=*/false);
-    if (s.ok() || s.code() != StatusCode::kInvalidArgument || k > 100000) {
+  // The reason last; written already (a kill just after) when the same
+  // text is there; another instance may have taken the name: the next.
+  const std::string stem = reason.substr(0, reason.size() - 12);
+  for (int k = 1; k < 100000; ++k) {
+    const std::string name = k == 1 ? reason : Fit(stem + "." + std::to_string(k), 12) + ".reason.json";
+    auto have = ReadRegularFile(JoinPath(cfg_.failed, name), 1 << 20);
+    if (have.ok() && *have == text) break;
+    Status s = WriteFileAt(*fd, cfg_.failed, name, text, /*replace=*/false);
+    if (s.ok() || s.code() != StatusCode::kInvalidArgument) {
       if (!s.ok()) errors.push_back(s.ToString());
       break;
     }
@@ -988,8 +1088,18 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
 }
 
 void Archiver::Return(const Input& in, const std::string& work) {
+  Journal j;
+  j.phase = "return";
+  j.primary = in.parts[0];
+  j.parts = in.parts;
+  Status s = WriteJournal(work, j);
+  if (!s.ok()) log_.Event("error", {{"message", s.ToString()}});
+  FinishReturn(work);
+}
+
+void Archiver::FinishReturn(const std::string& work) {
   // Back where it came from, to be picked up again (by anyone).
-  for (const std::string& p : in.parts) {
+  for (const std::string& p : Entries(work)) {
     const std::string from = JoinPath(work, p), to = JoinPath(cfg_.in, p);
     if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) != 0) {
       const int err = errno;
@@ -1056,7 +1166,14 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   if (!s.ok() && s.code() == StatusCode::kBadInput && s.message().rfind("the name '", 0) == 0) {
     s = BadInputError(JoinPath(cfg_.in, in.parts[0]) + ": " + s.message());
   }
-  if (s.ok()) s = WriteJournal(work, {in.parts[0], targets});
+  if (s.ok()) {
+    Journal j;
+    j.phase = "encode";
+    j.primary = in.parts[0];
+    j.parts = in.parts;
+    j.targets = targets;
+    s = WriteJournal(work, j);
+  }
   std::vector<std::string> written;
   EncodeStats total;
   double verify_total = 0;
@@ -1155,6 +1272,20 @@ bool Archiver::Process(const Input& in) {
   // Claim: the primary part first; whoever renames it owns the input.
   // A buffer that another .gltf in IN also names is not moved but copied
   // (hard-linked): it stays for that one, and the last user takes it.
+  // The journal first: a kill between the renames leaves a folder whose
+  // recovery returns every part.
+  {
+    Journal j;
+    j.phase = "claim";
+    j.primary = in.parts[0];
+    j.parts = in.parts;
+    Status s = WriteJournal(work_, j);
+    if (!s.ok()) {
+      log_.Event("error", {{"message", s.ToString()}});
+      return false;
+    }
+  }
+  auto drop_journal = [&] { ::unlink(JoinPath(work_, kJournal).c_str()); };
   std::vector<std::pair<std::string, bool>> claimed;  // name, copied
   for (size_t i = 0; i < in.parts.size(); ++i) {
     const std::string& p = in.parts[i];
@@ -1163,7 +1294,10 @@ bool Archiver::Process(const Input& in) {
     const bool ok = copy ? LinkOrCopy(from, to)
                          : ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0;
     if (!ok) {
-      if (claimed.empty()) return false;  // taken by another process
+      if (claimed.empty()) {  // taken by another process
+        drop_journal();
+        return false;
+      }
       // A companion vanished under us: put back what we took.
       for (const auto& [c, copied] : claimed) {
         if (copied) {
@@ -1172,6 +1306,7 @@ bool Archiver::Process(const Input& in) {
           ::renameat2(AT_FDCWD, JoinPath(work_, c).c_str(), AT_FDCWD, JoinPath(cfg_.in, c).c_str(), RENAME_NOREPLACE);
         }
       }
+      drop_journal();
       return false;
     }
     claimed.push_back({p, copy});

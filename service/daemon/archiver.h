@@ -101,6 +101,13 @@ class Archiver {
   void Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep);
   void Quarantine(const Input& in, const std::string& work, const Status& why);
   void Return(const Input& in, const std::string& work);
+  // The second halves of those, driven by the journal: they move (or
+  // delete) whatever is still in `work`, so that recovery can run them
+  // again after a kill at any point.
+  void FinishArchive(const std::string& work, const std::string& dest, bool del);
+  void FinishQuarantine(const std::string& work, const std::string& dest, const std::string& reason,
+                        const std::string& text);
+  void FinishReturn(const std::string& work);
   StatusOr<std::unique_ptr<FrameReader>> OpenInput(const Input& in, const std::string& dir,
                                                    const std::string& clip = "") const;
   Status WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s, double verify_s,

@@ -411,7 +411,7 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
   fs::create_directories(work);
   WriteBytes(work + ".lock", "");
   DropFox(work, "r");
-  WriteBytes(work + "/.journal", R"({"primary":"r.pc2","targets":[{"stem":"r","clip":"","first":true}]})");
+  WriteBytes(work + "/.journal", R"({"phase":"encode","primary":"r.pc2","parts":["r.pc2","r.obj"],"targets":[{"stem":"r","clip":"","first":true}]})");
   WriteBytes(out_ + "/.r.reserved", id);
   auto src = OpenSequence(work + "/r.pc2");
   ASSERT_TRUE(src.ok());
@@ -433,6 +433,49 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
   EXPECT_NEAR(report["kg_percent"].get<double>(), m->kg_percent, 1e-9);
   EXPECT_NEAR(report["max_error"].get<double>(), m->max_error, 1e-9);
   EXPECT_EQ(Names(out_), (std::vector<std::string>{"r.json", "r.mcw"})) << "the reservation is released";
+}
+
+// Item 6: a dead instance's folder with only some parts of an input (a kill
+// between the renames of its claim, or of its move to done/) is finished or
+// undone from its journal: nothing stays in IN/.mcwd, nothing is lost or
+// made twice. (tests/service/kill_trials.sh kills at every such rename.)
+TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
+  char host[64] = {};
+  ::gethostname(host, sizeof host - 1);
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  // Killed between the two renames of its claim: x.pc2 taken, x.obj in IN.
+  const std::string a = in_ + "/.mcwd/" + std::string(host) + "-" + std::to_string(child) + "-1";
+  fs::create_directories(a);
+  WriteBytes(a + ".lock", "");
+  DropFox(in_, "x");
+  fs::rename(in_ + "/x.pc2", a + "/x.pc2");
+  WriteBytes(a + "/.journal", R"({"phase":"claim","primary":"x.pc2","parts":["x.pc2","x.obj"]})");
+  // Killed between the two renames of its move to done/: y archived,
+  // y.pc2 in done/, y.obj still in its folder.
+  const std::string b = in_ + "/.mcwd/" + std::string(host) + "-" + std::to_string(child) + "-2";
+  fs::create_directories(b);
+  WriteBytes(b + ".lock", "");
+  DropFox(b, "y");
+  {
+    auto src = OpenSequence(b + "/y.pc2");
+    ASSERT_TRUE(src.ok());
+    EncodeOptions o;
+    o.target_value = 1;
+    o.threads = 1;
+    ASSERT_TRUE(EncodeToFile(**src, out_ + "/y.mcw", o).ok());
+    WriteBytes(out_ + "/y.json", "{}");
+  }
+  fs::create_directories(in_ + "/done");
+  fs::rename(b + "/y.pc2", in_ + "/done/y.pc2");
+  WriteBytes(b + "/.journal",
+             R"({"phase":"archive","primary":"y.pc2","parts":["y.pc2","y.obj"],"targets":[{"stem":"y","clip":""}],"dest":"","del":false})");
+  ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
+  EXPECT_EQ(Names(in_ + "/.mcwd"), std::vector<std::string>{}) << Log();
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"x.json", "x.mcw", "y.json", "y.mcw"}));
+  EXPECT_EQ(Names(in_ + "/done"), (std::vector<std::string>{"x.obj", "x.pc2", "y.obj", "y.pc2"}));
+  EXPECT_EQ(Names(in_), (std::vector<std::string>{".mcwd", "done"}));
 }
 
 }  // namespace
