@@ -255,13 +255,22 @@ class GltfReader final : public BasicReader {
         parent_[c] = static_cast<int>(n);
       }
     }
-    // Reject cycles: following parents from any node must end.
-    for (size_t n = 0; n < N; ++n) {
-      int p = static_cast<int>(n);
-      for (size_t steps = 0; p != -1; ++steps) {
-        if (steps > N) return Bad("node tree has a cycle");
-        p = parent_[p];
+    // Reject cycles: with one parent per node, a node in (or under) a cycle
+    // is one no walk down from the roots reaches. Linear, no recursion (a
+    // chain of 200,000 nested nodes is as cheap as 200,000 roots).
+    {
+      std::vector<char> reached(N, 0);
+      std::vector<int> stack;
+      for (size_t n = 0; n < N; ++n)
+        if (parent_[n] == -1) stack.push_back(static_cast<int>(n));
+      while (!stack.empty()) {
+        const int n = stack.back();
+        stack.pop_back();
+        reached[n] = 1;
+        for (int c : model_.nodes[n].children) stack.push_back(c);
       }
+      for (size_t n = 0; n < N; ++n)
+        if (!reached[n]) return Bad("node tree has a cycle");
     }
     std::vector<int> roots;
     int scene = model_.defaultScene >= 0 ? model_.defaultScene : (model_.scenes.empty() ? -1 : 0);

@@ -4,6 +4,11 @@
 // synthetic PC2 and glTF files made here, read through mcw.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -56,6 +61,101 @@ TEST(CliInput, APc2WithANonFiniteStartOrRateIsRefusedAtOpen) {
   test::WriteBytes(dir / "t.pc2", Pc2(-5, 0.5));
   CliResult r = RunCli("convert " + ShellQuote(dir / "t.pc2") + " -o " + ShellQuote(dir / "ok.pc2") + " -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+// A glTF of `triangles` separate triangles on node `mesh_node` of a chain of
+// `chain` nested nodes, moved by one translation channel whose last key is
+// at `last_key` seconds (no animation when 0). The buffer is `bin` (its
+// bytes are returned for a .glb's BIN chunk or a .bin file); `extra`
+// adds members (images, more buffers) to the JSON object.
+struct GltfParts {
+  std::string json, bin;
+};
+GltfParts MakeGltf(uint32_t triangles, double last_key, uint32_t chain, const std::string& buffer_uri,
+                   const std::string& extra_buffers = "", const std::string& extra_views = "",
+                   const std::string& extra = "") {
+  GltfParts g;
+  const uint32_t V = 3 * triangles;
+  for (uint32_t t = 0; t < triangles; ++t) {
+    const float x = float(t);
+    for (float p : {x, 0.f, 0.f, x + 1, 0.f, 0.f, x, 1.f, 0.f}) g.bin += LeF(p);
+  }
+  const size_t pos_bytes = g.bin.size();
+  g.bin += LeF(0) + LeF(float(last_key));
+  for (float p : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f}) g.bin += LeF(p);
+  const std::string n = std::to_string(V);
+  std::string nodes;
+  for (uint32_t i = 0; i + 1 < chain; ++i) nodes += "{\"children\":[" + std::to_string(i + 1) + "]},";
+  nodes += "{\"mesh\":0}";
+  const std::string leaf = std::to_string(chain - 1);
+  g.json = "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[" + nodes +
+           "],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
+           "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":" + n + ",\"type\":\"VEC3\"},"
+           "{\"bufferView\":1,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
+           "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
+           "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(pos_bytes) + "},"
+           "{\"buffer\":0,\"byteOffset\":" + std::to_string(pos_bytes) + ",\"byteLength\":8},"
+           "{\"buffer\":0,\"byteOffset\":" + std::to_string(pos_bytes + 8) + ",\"byteLength\":24}" + extra_views + "],"
+           "\"buffers\":[{" + (buffer_uri.empty() ? "" : "\"uri\":\"" + buffer_uri + "\",") +
+           "\"byteLength\":" + std::to_string(g.bin.size()) + "}" + extra_buffers + "]" +
+           (last_key > 0 ? ",\"animations\":[{\"samplers\":[{\"input\":1,\"output\":2}],\"channels\":[{\"sampler\":0,"
+                           "\"target\":{\"node\":" + leaf + ",\"path\":\"translation\"}}]}]"
+                         : "") +
+           extra + "}";
+  return g;
+}
+
+std::string Glb(std::string json, std::string bin) {
+  while (json.size() % 4) json += ' ';
+  while (bin.size() % 4) bin += '\0';
+  const std::string chunks = Le32(uint32_t(json.size())) + "JSON" + json + Le32(uint32_t(bin.size())) +
+                             std::string("BIN\0", 4) + bin;
+  return "glTF" + Le32(2) + Le32(uint32_t(12 + chunks.size())) + chunks;
+}
+
+struct Measured {
+  int exit_code = -1;
+  long max_rss_kb = 0;
+  double seconds = 0;
+  std::string err;
+};
+
+// Runs mcw, with its peak RSS and time.
+Measured RunMeasured(const std::vector<std::string>& args, const std::string& err_path) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    FILE* f = std::fopen(err_path.c_str(), "w");
+    if (f) dup2(fileno(f), 2);
+    std::vector<std::string> copy = args;
+    std::string bin = MCW_BINARY;
+    std::vector<char*> argv = {bin.data()};
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  rusage ru{};
+  Measured m;
+  if (wait4(pid, &st, 0, &ru) == pid) {
+    m.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    m.max_rss_kb = ru.ru_maxrss;
+  }
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.err = test::ReadBytes(err_path);
+  return m;
+}
+
+// 200,000 nested nodes, the mesh on the innermost, animated: linear time.
+TEST(CliInput, AGltfChainOfNestedNodesIsReadInLinearTime) {
+  TempDir dir;
+  GltfParts g = MakeGltf(1, 0.1, 200000, "");
+  test::WriteBytes(dir / "chain.glb", Glb(g.json, g.bin));
+  Measured m = RunMeasured({"convert", dir / "chain.glb", "-o", dir / "chain.pc2", "-q"}, dir / "err");
+  EXPECT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_LT(m.seconds, 20) << "a chain of 200,000 nodes";
+  EXPECT_EQ(test::ReadBytes(dir / "chain.pc2").size(), 32u + 4 * 3 * 12);
 }
 
 }  // namespace
