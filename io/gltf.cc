@@ -36,6 +36,9 @@
 namespace mcw {
 namespace {
 
+// A bake of more frames x vertices than this is refused (README, Inputs).
+constexpr uint64_t kMaxBakeVertexFrames = uint64_t(1) << 31;
+
 using Eigen::Matrix4d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
@@ -508,6 +511,16 @@ class GltfReader final : public BasicReader {
                     std::min(frames, 1e18), fps_, max_frames_);
       return Bad(why);
     }
+    // The bake's work is frames x vertices (every frame evaluates every
+    // vertex): bounded too, so that a long clip of a big mesh is refused at
+    // once rather than baked for hours.
+    if (frames * std::max<double>(1, vertex_count_) > double(kMaxBakeVertexFrames)) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "animation too long to bake: %.0f frames x %u vertices at %g fps (the limit is %llu vertex-frames)",
+                    frames, vertex_count_, fps_, static_cast<unsigned long long>(kMaxBakeVertexFrames));
+      return Bad(why);
+    }
     frame_count_ = static_cast<uint32_t>(frames);
     return Status::Ok();
   }
@@ -697,7 +710,7 @@ class GltfReader final : public BasicReader {
 
   tinygltf::Model model_;
   double fps_ = 30;
-  uint32_t max_frames_ = 10'000'000;
+  uint32_t max_frames_ = 1'000'000;
   double t_start_ = 0;
   std::string clip_name_;
   std::vector<int> parent_;

@@ -104,8 +104,9 @@ struct OpenOptions {
   bool weld = false;       // merge vertices whose whole trajectory is bit-identical
   // A clip longer than this is refused as bad input: its length comes from
   // key times, so a file of a few bytes could otherwise ask for days of
-  // baking (the default is over 90 hours at 30 fps).
-  uint32_t max_bake_frames = 10'000'000;
+  // baking (the default is over 9 hours at 30 fps). Its frames x vertices
+  // are bounded as well, to 2^31 vertex-frames.
+  uint32_t max_bake_frames = 1'000'000;
 };
 
 // The identity of INPUT as OpenSequence(INPUT, options) would read it (reads

@@ -147,6 +147,27 @@ Measured RunMeasured(const std::vector<std::string>& args, const std::string& er
   return m;
 }
 
+// A clip whose last key is at 300,000 s (9 M frames at 30 fps) and one of
+// 900,001 frames x 3000 vertices are refused at once, with the limit named.
+TEST(CliInput, AGltfBakeBeyondTheLimitsIsRefusedAtOnce) {
+  TempDir dir;
+  GltfParts g = MakeGltf(1, 300000, 1, "");
+  test::WriteBytes(dir / "long.glb", Glb(g.json, g.bin));
+  Measured m = RunMeasured({"convert", dir / "long.glb", "-o", dir / "long.pc2", "-q"}, dir / "err");
+  EXPECT_EQ(m.exit_code, 65) << m.err;
+  EXPECT_NE(m.err.find("too long to bake: 9000001 frames at 30 fps (the limit is 1000000)"), std::string::npos) << m.err;
+  EXPECT_LT(m.seconds, 20);
+  g = MakeGltf(1000, 30000, 1, "");
+  test::WriteBytes(dir / "wide.glb", Glb(g.json, g.bin));
+  m = RunMeasured({"convert", dir / "wide.glb", "-o", dir / "wide.pc2", "-q"}, dir / "err");
+  EXPECT_EQ(m.exit_code, 65) << m.err;
+  EXPECT_NE(m.err.find("900001 frames x 3000 vertices at 30 fps (the limit is 2147483648 vertex-frames)"),
+            std::string::npos)
+      << m.err;
+  EXPECT_LT(m.seconds, 20);
+  EXPECT_FALSE(fs::exists(dir / "wide.pc2"));
+}
+
 // 200,000 nested nodes, the mesh on the innermost, animated: linear time.
 TEST(CliInput, AGltfChainOfNestedNodesIsReadInLinearTime) {
   TempDir dir;
