@@ -23,6 +23,8 @@
 // triangles left with a repeated corner (degenerate in every frame) dropped.
 #include <tiny_gltf.h>
 
+#include <nlohmann/json.hpp>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -169,8 +171,28 @@ class GltfReader final : public BasicReader {
 
   Status Load(const std::string& path) {
     if (!PathExists(path)) return BadInputError(path + ": no such file");
+    const bool glb = Extension(path) == ".glb";
+    MCW_ASSIGN_OR_RETURN(std::string bytes, ReadFileToString(path));
+    // Positions are all that is needed: images are never read, and external
+    // buffers only when an accessor uses them (the JSON is rewritten so that
+    // tinygltf loads neither; a 3 GB texture beside a small mesh costs nothing).
+    std::string json_text = glb ? GlbJson(bytes) : bytes;
+    bool changed = false;
+    if (!json_text.empty()) {
+      try {
+        nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+        if (!doc.is_discarded() && doc.is_object()) {
+          changed = SkipUnneededFiles(&doc);
+          if (changed) json_text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+        }
+      } catch (const std::exception&) {
+        changed = false;  // tinygltf reads the file as it is and says what is wrong
+      }
+      if (!changed && !glb) json_text.clear();
+    }
+    if (changed && glb) bytes = WithGlbJson(bytes, json_text);
     tinygltf::TinyGLTF loader;
-    // Positions are all we need: skip decoding textures.
+    // No texture is decoded either (embedded images are passed over as they are).
     loader.SetImageLoader(
         [](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
           return true;
@@ -178,9 +200,16 @@ class GltfReader final : public BasicReader {
         nullptr);
     std::string err, warn;
     bool ok = false;
+    const std::string base = DirName(path);
     try {
-      ok = Extension(path) == ".glb" ? loader.LoadBinaryFromFile(&model_, &err, &warn, path)
-                                     : loader.LoadASCIIFromFile(&model_, &err, &warn, path);
+      if (glb) {
+        ok = loader.LoadBinaryFromMemory(&model_, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+                                         static_cast<unsigned int>(bytes.size()), base);
+      } else {
+        const std::string& text = changed ? json_text : bytes;
+        ok = loader.LoadASCIIFromString(&model_, &err, &warn, text.data(), static_cast<unsigned int>(text.size()),
+                                        base);
+      }
     } catch (const std::exception& e) {
       err = e.what();
       ok = false;
@@ -194,6 +223,86 @@ class GltfReader final : public BasicReader {
       return Bad(err.empty() ? "cannot parse" : err);
     }
     return Status::Ok();
+  }
+
+  // The JSON chunk of a .glb ("" when the container is malformed: tinygltf
+  // then says what is wrong).
+  static std::string GlbJson(const std::string& b) {
+    if (b.size() < 20 || b.compare(0, 4, "glTF") != 0) return "";
+    uint32_t len = 0, type = 0;
+    std::memcpy(&len, b.data() + 12, 4);
+    std::memcpy(&type, b.data() + 16, 4);
+    if (type != 0x4E4F534Au || len > b.size() - 20) return "";
+    return b.substr(20, len);
+  }
+
+  // The .glb with its JSON chunk replaced (padded with spaces to 4 bytes).
+  static std::string WithGlbJson(const std::string& b, std::string json) {
+    uint32_t old_len = 0;
+    std::memcpy(&old_len, b.data() + 12, 4);
+    while (json.size() % 4) json += ' ';
+    std::string out = b.substr(0, 12);
+    const uint32_t len = static_cast<uint32_t>(json.size()), type = 0x4E4F534Au;
+    out.append(reinterpret_cast<const char*>(&len), 4).append(reinterpret_cast<const char*>(&type), 4) += json;
+    out += b.substr(20 + size_t(old_len));
+    const uint32_t total = static_cast<uint32_t>(out.size());
+    std::memcpy(out.data() + 8, &total, 4);
+    return out;
+  }
+
+  // Points every image at a one-byte data URI (no file read, no buffer
+  // slice) and every external buffer that no accessor uses at a one-byte
+  // data URI. Returns whether anything changed.
+  static bool SkipUnneededFiles(nlohmann::json* doc) {
+    static const char* kTinyImage = "data:image/png;base64,AA==";
+    static const char* kTinyBuffer = "data:application/octet-stream;base64,AA==";
+    auto external = [](const nlohmann::json& o) {
+      auto it = o.find("uri");
+      return it != o.end() && it->is_string() && it->get_ref<const std::string&>().rfind("data:", 0) != 0;
+    };
+    bool changed = false;
+    if (auto images = doc->find("images"); images != doc->end() && images->is_array()) {
+      for (nlohmann::json& im : *images) {
+        if (!im.is_object() || (!external(im) && !im.contains("bufferView"))) continue;
+        im.erase("bufferView");
+        im.erase("mimeType");
+        im["uri"] = kTinyImage;
+        changed = true;
+      }
+    }
+    auto buffers = doc->find("buffers");
+    if (buffers == doc->end() || !buffers->is_array()) return changed;
+    std::vector<char> used(buffers->size(), 0);
+    auto views = doc->find("bufferViews");
+    auto use_view = [&](const nlohmann::json& v) {
+      if (!v.is_number_integer() || views == doc->end() || !views->is_array()) return;
+      const int64_t i = v.get<int64_t>();
+      if (i < 0 || size_t(i) >= views->size()) return;
+      const nlohmann::json& bv = (*views)[size_t(i)];
+      if (!bv.is_object() || !bv.contains("buffer") || !bv["buffer"].is_number_integer()) return;
+      const int64_t b = bv["buffer"].get<int64_t>();
+      if (b >= 0 && size_t(b) < used.size()) used[size_t(b)] = 1;
+    };
+    if (auto acc = doc->find("accessors"); acc != doc->end() && acc->is_array()) {
+      for (const nlohmann::json& a : *acc) {
+        if (!a.is_object()) continue;
+        if (a.contains("bufferView")) use_view(a["bufferView"]);
+        if (a.contains("sparse") && a["sparse"].is_object()) {
+          const nlohmann::json& sp = a["sparse"];
+          for (const char* part : {"indices", "values"})
+            if (sp.contains(part) && sp[part].is_object() && sp[part].contains("bufferView"))
+              use_view(sp[part]["bufferView"]);
+        }
+      }
+    }
+    for (size_t b = 0; b < buffers->size(); ++b) {
+      nlohmann::json& buf = (*buffers)[b];
+      if (used[b] || !buf.is_object() || !external(buf)) continue;
+      buf["uri"] = kTinyBuffer;
+      buf["byteLength"] = 1;
+      changed = true;
+    }
+    return changed;
   }
 
   // Reads accessor `index` as doubles, `comps` per element.

@@ -147,6 +147,47 @@ Measured RunMeasured(const std::vector<std::string>& args, const std::string& er
   return m;
 }
 
+void MakeSparse(const std::string& path, uint64_t bytes) {
+  test::WriteBytes(path, "");
+  fs::resize_file(path, bytes);
+}
+
+// Images are never read and an external buffer only when an accessor uses
+// it: a 1 GiB texture and a 1 GiB buffer used by no accessor (only by an
+// image) cost nothing; the buffer the mesh uses is still read.
+TEST(CliInput, AGltfsImagesAndUnusedBuffersAreNotRead) {
+  TempDir dir;
+  MakeSparse(dir / "big.png", uint64_t(1) << 30);
+  MakeSparse(dir / "big.bin", uint64_t(1) << 30);
+  const std::string big_buffer = ",{\"uri\":\"big.bin\",\"byteLength\":1073741824}";
+  const std::string big_view = ",{\"buffer\":1,\"byteOffset\":0,\"byteLength\":1073741824}";
+  const std::string images = ",\"images\":[{\"uri\":\"big.png\"},{\"bufferView\":3,\"mimeType\":\"image/png\"}],"
+                             "\"textures\":[{\"source\":0},{\"source\":1}]";
+  GltfParts g = MakeGltf(2, 1, 1, "mesh.bin", big_buffer, big_view, images);
+  test::WriteBytes(dir / "mesh.bin", g.bin);
+  test::WriteBytes(dir / "a.gltf", g.json);
+  GltfParts b = MakeGltf(2, 1, 1, "", big_buffer, big_view, images);
+  test::WriteBytes(dir / "a.glb", Glb(b.json, b.bin));
+#if defined(__SANITIZE_ADDRESS__)
+  const long bound_kb = 600 * 1024;
+#else
+  const long bound_kb = 300 * 1024;
+#endif
+  for (const char* input : {"a.gltf", "a.glb"}) {
+    SCOPED_TRACE(input);
+    const std::string out = dir / (std::string(input) + ".pc2");
+    Measured m = RunMeasured({"convert", dir / input, "-o", out, "-q"}, dir / "err");
+    EXPECT_EQ(m.exit_code, 0) << m.err;
+    EXPECT_LT(m.max_rss_kb, bound_kb) << "peak RSS " << m.max_rss_kb << " KiB";
+    // 31 frames (1 s at 30 fps) of 6 vertices, the last moved by 1 in x.
+    const std::string pc2 = test::ReadBytes(out);
+    ASSERT_EQ(pc2.size(), 32u + 31 * 6 * 12);
+    float x = 0;
+    std::memcpy(&x, pc2.data() + 32 + 30 * 72, 4);
+    EXPECT_EQ(x, 1.f);
+  }
+}
+
 // A clip whose last key is at 300,000 s (9 M frames at 30 fps) and one of
 // 900,001 frames x 3000 vertices are refused at once, with the limit named.
 TEST(CliInput, AGltfBakeBeyondTheLimitsIsRefusedAtOnce) {
