@@ -34,6 +34,7 @@ mcw_test(pipeline_test
   pipeline/cluster_test.cc
   pipeline/codec_test.cc
   pipeline/entropy_test.cc
+  pipeline/golden_test.cc
   pipeline/grid_test.cc
   pipeline/hostile_test.cc
   pipeline/metadata_test.cc
@@ -42,7 +43,8 @@ mcw_test(pipeline_test
   pipeline/side_info_test.cc
   pipeline/targets_test.cc)
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
-target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}"
+  MCW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 mcw_test(service_test service/mcwd_test.cc service/mcwd_safety_test.cc)
 target_link_libraries(service_test PRIVATE mcw_pipeline)
