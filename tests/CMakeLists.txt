@@ -78,3 +78,6 @@ add_test(NAME deploy.k8s_indexed_job
 add_test(NAME deploy.slurm_array
   COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/slurm_test.sh $<TARGET_FILE:mcw> ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy.k8s_indexed_job deploy.slurm_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# A second decoder written from docs/format.md alone, checked against tests/golden.
+add_subdirectory(spec_decoder)
