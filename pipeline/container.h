@@ -15,6 +15,10 @@
 // metadata chunk (META: var count, then count x (str key, str value), each str
 // a var length and its bytes), and chunks of types a reader does not know,
 // which it checks (framing, CRC) and skips, so later versions can add some.
+// Versions: HEAD's u16 is the major version (a reader refuses a newer one);
+// the minor version is META's "format.minor" (absent: 0), raised by a change
+// that old readers can ignore (new chunk types, new metadata keys): every
+// minor of a major is readable. See docs/format.md, section 5.3.
 #pragma once
 
 #include <cstdint>

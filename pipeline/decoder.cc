@@ -8,6 +8,7 @@
 // frame of one GOF more than it covers. GOFs are decoded in parallel batches
 // (see Frames), so reading a sequence front to back decodes every GOF once.
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 
@@ -294,8 +295,10 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.grid_step = cfg.grid.step;
   info.source = c.header.source;
   info.metadata = c.metadata;
-  for (const auto& [key, value] : c.metadata)
+  for (const auto& [key, value] : c.metadata) {
     if (key == "encoder") info.encoder = value;
+    if (key == "format.minor") info.format_minor = uint32_t(std::strtoul(value.c_str(), nullptr, 10));
+  }
   info.sizes.header = c.header_bytes;
   info.sizes.connectivity = c.connectivity_bytes;
   info.sizes.index = c.index_bytes;

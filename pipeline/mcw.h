@@ -159,7 +159,8 @@ struct GofInfo {
 };
 
 struct FileInfo {
-  uint32_t format_version = 0;
+  uint32_t format_version = 0;  // the major version (HEAD); a reader refuses a newer one
+  uint32_t format_minor = 0;    // META "format.minor" (absent: 0); every minor of a major is readable
   uint32_t vertices = 0, frames = 0, faces = 0, gof_size = 0, levels = 0;
   kernels::Scheme scheme = kernels::Scheme::k42;
   Compensation compensation = Compensation::kAuto;

@@ -55,7 +55,10 @@ int RunInfo(const InfoArgs& a) {
   const double vf = double(f.vertices) * f.frames;
   if (a.json) {
     JsonObject j;
-    j.Str("file", a.input).Int("format_version", f.format_version).Int("vertices", f.vertices).Int("frames", f.frames);
+    // schema names this object's layout; a field's meaning never changes
+    // under one schema (new fields may appear).
+    j.Str("schema", "mcw.info/1").Str("file", a.input).Int("format_version", f.format_version);
+    j.Int("format_minor", f.format_minor).Int("vertices", f.vertices).Int("frames", f.frames);
     j.Int("faces", f.faces).Int("gof_size", f.gof_size).Int("gofs", static_cast<long long>(f.gofs.size()));
     j.Str("lifting", kernels::SchemeName(f.scheme)).Int("levels", f.levels).Str("compensation", CompensationName(f.compensation));
     j.Str("predictor", PredictorName(f.predictor)).Str("target", TargetKindName(f.target)).Num("target_value", f.target_value);
@@ -88,7 +91,7 @@ int RunInfo(const InfoArgs& a) {
     std::printf("%s\n", j.str().c_str());
     return 0;
   }
-  std::printf("%s: mcw format %u, written by %s\n", a.input.c_str(), f.format_version,
+  std::printf("%s: mcw format %u.%u, written by %s\n", a.input.c_str(), f.format_version, f.format_minor,
               f.encoder.empty() ? "an unrecorded encoder (no metadata chunk)" : f.encoder.c_str());
   std::printf("  %u frames x %u vertices, %u faces; source %s", f.frames, f.vertices, f.faces, SourceFormatName(f.source.format));
   if (f.source.frame_rate > 0) std::printf(" at %g fps", f.source.frame_rate);

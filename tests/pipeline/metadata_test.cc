@@ -112,5 +112,38 @@ TEST(Metadata, UnknownChunkTypesAreSkippedAndTheirCrcChecked) {
   EXPECT_EQ(bad.status().code(), StatusCode::kCorrupt) << bad.status().ToString();
 }
 
+// Version rules: a newer major is refused with a message that says so; any
+// minor of this major is read (the minor lives in the metadata chunk).
+TEST(Metadata, NewerMajorIsRefusedNewerMinorIsRead) {
+  Sequence s = test::MakeWaveSequence(40, 12);
+  auto r = MakeMemoryReader(s);
+  EncodeOptions o;
+  o.gof = 4;
+  o.threads = 1;
+  o.metadata = {{"format.minor", "7"}, {"future.key", "kept, not understood"}};
+  auto f = EncodeToMemory(*r, o);
+  ASSERT_TRUE(f.ok());
+  auto info = ReadInfoBytes(*f);
+  ASSERT_TRUE(info.ok()) << info.status().ToString();
+  EXPECT_EQ(info->format_version, 1u);
+  EXPECT_EQ(info->format_minor, 7u);
+  EXPECT_TRUE(OpenMcwBytes(*f).ok());
+  // Major 2: HEAD's first two bytes, the CRC made right again.
+  auto g = *f;
+  const ChunkAt head = Chunks(g)[0];
+  ASSERT_EQ(head.type, kChunkHeader);
+  g[head.offset + kChunkFraming - 4] = 2;
+  g[head.offset + kChunkFraming - 4 + 1] = 0;
+  SetCrc(&g, head);
+  auto bad = OpenMcwBytes(g);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kBadInput);
+  EXPECT_NE(bad.status().message().find("format version 2 is newer"), std::string::npos) << bad.status().ToString();
+  // A file without the key is minor 0.
+  auto plain = ReadInfoBytes(WaveFile());
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->format_minor, 0u);
+}
+
 }  // namespace
 }  // namespace mcw
