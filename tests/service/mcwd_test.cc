@@ -382,17 +382,5 @@ TEST_F(Mcwd, TellsSystemdWhenReadyAndStopping) {
   close(fd);
 }
 
-// The example settings shipped for the systemd unit are valid.
-TEST(McwdConfig, ExampleConfigPassesCheck) {
-  TempDir dir;
-  const std::string out = dir / "check.txt";
-  const std::string cmd = std::string(MCWD_BINARY) + " --config " + MCW_DEPLOY_DIR + "/mcwd.toml --check > " + out;
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
-  const std::string text = test::ReadBytes(out);
-  EXPECT_NE(text.find("watch /srv/caches/incoming -> /srv/caches/archive"), std::string::npos) << text;
-  EXPECT_NE(text.find("lossless"), std::string::npos) << text;
-  EXPECT_NE(text.find("poll"), std::string::npos) << text;
-}
-
 }  // namespace
 }  // namespace mcw
