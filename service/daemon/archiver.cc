@@ -663,20 +663,47 @@ Status Archiver::Start() {
     MCW_ASSIGN_OR_RETURN(const int fd, OpenOwnFolder(d, false));
     if (fd >= 0) ::close(fd);
   }
+  MCW_RETURN_IF_ERROR(MakeWorkDir());
+  RemoveStaleTemporaries();
+  RecoverOrphans();
+  return Status::Ok();
+}
+
+Status Archiver::MakeWorkDir() {
   const std::string base = JoinPath(cfg_.in, kWorkDir);
   ::mkdir(base.c_str(), 0755);
   std::random_device rd;
   const std::string id = HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
-  work_ = JoinPath(base, id);
-  lock_path_ = work_ + ".lock";
-  lock_fd_ = ::open(lock_path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    return IoError(lock_path_ + ": cannot create the working folder's lock: " + ErrnoMessage(errno));
+  const std::string work = JoinPath(base, id), lock = work + ".lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0 || ::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    return IoError(lock + ": cannot create the working folder's lock: " + ErrnoMessage(err));
   }
-  if (::mkdir(work_.c_str(), 0755) != 0) return IoError(work_ + ": " + ErrnoMessage(errno));
-  RemoveStaleTemporaries();
-  RecoverOrphans();
+  if (::mkdir(work.c_str(), 0755) != 0) {
+    const int err = errno;
+    ::unlink(lock.c_str());
+    ::close(fd);
+    return IoError(work + ": " + ErrnoMessage(err));
+  }
+  work_ = work;
+  lock_path_ = lock;
+  lock_fd_ = fd;
   return Status::Ok();
+}
+
+void Archiver::LeaveIfNotEmpty() {
+  if (Entries(work_).empty()) return;
+  const int old_fd = lock_fd_;
+  const std::string old = work_;
+  Status s = MakeWorkDir();
+  if (!s.ok()) {
+    log_.Event("error", {{"message", s.ToString()}, {"kept", old}});
+    return;
+  }
+  log_.Event("left-for-recovery", {{"folder", old}});
+  ::close(old_fd);  // its lock free: recovery (ours, or another instance's) finishes it
 }
 
 void Archiver::RemoveStaleTemporaries() {
@@ -1307,6 +1334,7 @@ bool Archiver::Process(const Input& in) {
         }
       }
       drop_journal();
+      LeaveIfNotEmpty();
       return false;
     }
     claimed.push_back({p, copy});
@@ -1322,6 +1350,7 @@ bool Archiver::Process(const Input& in) {
     Stat(JoinPath(work_, mine.parts[i]), mine.kind == Input::kObjFolder && i == 1, &bytes, &sig, &mine.rejected);
   }
   Handle(mine, work_);
+  LeaveIfNotEmpty();
   return true;
 }
 

@@ -73,6 +73,14 @@ class Archiver {
 
   // Creates the working folder and its lock; recovers orphaned ones.
   Status Start();
+  // A new working folder and its lock (work_, lock_path_, lock_fd_).
+  Status MakeWorkDir();
+  // Anything left in the working folder once an input is done with (a
+  // part that could not go back because IN has a new file of its name, a
+  // folder that could not be written) must never be taken for the next
+  // input's: the folder is left to recovery, its lock released, and a new
+  // one is made.
+  void LeaveIfNotEmpty();
   // Finishes or returns the inputs of working folders whose owner died.
   void RecoverOrphans();
   // Removes temporaries (ours, from dead processes) from the output folders.
