@@ -83,10 +83,13 @@ struct EncodeOptions {
 // every backend and thread count gives the same bytes.
 std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
 
-// The metadata pairs that tie an archive to its source: source.name,
-// source.kind, source.bytes, source.mtime_ns, source.xxh3_128, settings.
+// The metadata pairs that tie an archive to its source: created (UTC,
+// "YYYY-MM-DDTHH:MM:SSZ"; SOURCE_DATE_EPOCH, where set, gives the time, for
+// reproducible files), source.name, source.kind, source.clip (only when
+// `clip` is given), source.bytes, source.mtime_ns, source.xxh3_128, settings.
 std::vector<std::pair<std::string, std::string>> SourceMetadata(const SourceIdentity& source,
-                                                                const std::string& settings);
+                                                                const std::string& settings,
+                                                                const std::string& clip = std::string());
 
 // Bytes per part of a file and the figures derived from them.
 struct PartSizes {

@@ -139,6 +139,9 @@ int RunBatch(BatchArgs a) {
   // This shard's share of the sorted list: every N-th input from I.
   const OpenOptions open = a.in.ToOpenOptions(true);
   const std::string settings = SettingsText(options, open);
+  std::vector<std::pair<std::string, std::string>> user_meta;
+  Status ms = a.codec.UserMetadata(&user_meta);
+  if (!ms.ok()) return Fail(ms);
   std::vector<BatchItem> items;
   for (size_t i = shard; i < inputs.size(); i += shards) {
     BatchItem it;
@@ -147,10 +150,12 @@ int RunBatch(BatchArgs a) {
     it.open = open;
     // The archive records the bytes it is made of (read when the graph
     // opens the input) and the settings.
-    it.more_metadata = [input = it.input, open, settings](std::vector<std::pair<std::string, std::string>>* m) {
+    it.more_metadata = [input = it.input, open, settings,
+                        user_meta](std::vector<std::pair<std::string, std::string>>* m) {
       MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(input, open));
-      const auto pairs = SourceMetadata(id, settings);
+      const auto pairs = SourceMetadata(id, settings, open.clip);
       m->insert(m->end(), pairs.begin(), pairs.end());
+      m->insert(m->end(), user_meta.begin(), user_meta.end());
       return Status::Ok();
     };
     items.push_back(it);

@@ -1,6 +1,8 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // The codec options shared by mcw encode and mcw batch.
+#include <cctype>
+
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 
@@ -22,6 +24,8 @@ void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--meta", meta, "KEY=VALUE to record in the file's metadata (repeatable), e.g. shot=sq010_sh0200")
+      ->allow_extra_args(false);  // one KEY=VALUE per --meta: what follows is not taken
 }
 
 Status CodecArgs::ToOptions(EncodeOptions* o) const {
@@ -57,6 +61,28 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   o->refine_clusters = !no_refine;
   o->cluster_eps = cluster_eps;
   o->threads = threads;
+  return Status::Ok();
+}
+
+Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const {
+  for (const std::string& m : meta) {
+    const size_t eq = m.find('=');
+    const std::string key = m.substr(0, eq), value = eq == std::string::npos ? std::string() : m.substr(eq + 1);
+    if (eq == std::string::npos || key.empty() || key.size() > 64) {
+      return InvalidArgumentError("--meta " + m + ": give KEY=VALUE with a key of 1 to 64 characters");
+    }
+    for (char c : key) {
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') {
+        return InvalidArgumentError("--meta " + m + ": a key is letters, digits, '_', '-' and '.'");
+      }
+    }
+    if (key == "encoder" || key == "created" || key == "settings" || key.rfind("format.", 0) == 0 ||
+        key.rfind("source.", 0) == 0) {
+      return InvalidArgumentError("--meta " + m + ": '" + key + "' is written by mcw itself");
+    }
+    if (value.size() > 4096) return InvalidArgumentError("--meta " + key + ": the value is longer than 4096 bytes");
+    out->emplace_back(key, value);
+  }
   return Status::Ok();
 }
 

@@ -47,8 +47,13 @@ struct CodecArgs {
   bool no_compensation = false, no_refine = false;
   double cluster_eps = 0;
   int threads = 0;
+  std::vector<std::string> meta;  // --meta KEY=VALUE, in order
   void Add(CLI::App* cmd);
   Status ToOptions(EncodeOptions* o) const;
+  // The --meta pairs, checked: a key of letters, digits, '_', '-', '.' (at most
+  // 64), not one the programs write themselves (encoder, created, settings,
+  // format.*, source.*); a value of at most 4096 bytes.
+  Status UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const;
 };
 Status ParseBackend(const std::string& name, kernels::Backend* out);
 

@@ -58,7 +58,9 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   const OpenOptions open = a.in.ToOpenOptions(true);
   auto id = IdentifySource(a.input, open);
   if (!id.ok()) return Fail(id.status());
-  o.metadata = SourceMetadata(*id, SettingsText(o, open));
+  o.metadata = SourceMetadata(*id, SettingsText(o, open), open.clip);
+  Status ms = a.codec.UserMetadata(&o.metadata);
+  if (!ms.ok()) return Fail(ms);
   auto st = EncodeToFile(r, a.output, o, a.force);
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());
