@@ -15,7 +15,7 @@ MCW_PACKAGES=(
   libtomlplusplus-dev prometheus-cpp-dev libsystemd-dev curl
   libdraco-dev libmeshoptimizer-dev libxxhash-dev
   slurm-wlm munge python3 python3-yaml
-  systemd groff-base man-db mandoc strace
+  systemd groff-base man-db mandoc strace file
 )
 
 mcw_log() { printf '== %s\n' "$*" >&2; }
