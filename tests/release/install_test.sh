@@ -32,8 +32,10 @@ done
 soname=$(objdump -p "$p/lib/libmcw.so.0" | awk '$1 == "SONAME" {print $2}')
 [ "$soname" = libmcw.so.0 ] || fail "SONAME is '$soname', not libmcw.so.0"
 echo "SONAME $soname"
-ldd "$p/bin/mcw" | grep -q "libmcw.so.0 => $p/bin/../lib/libmcw.so.0" ||
-  ldd "$p/bin/mcw" | grep -q "libmcw.so.0 => $p/lib/libmcw.so.0" || { ldd "$p/bin/mcw"; fail "bin/mcw does not load the installed libmcw.so.0"; }
+# (outputs are captured, not piped into grep -q: under pipefail an early
+# exit of grep would fail the writer with SIGPIPE)
+libs=$(ldd "$p/bin/mcw")
+grep -qE "libmcw.so.0 => $p/(bin/\.\./)?lib/libmcw.so.0" <<<"$libs" || { echo "$libs"; fail "bin/mcw does not load the installed libmcw.so.0"; }
 grep -q "ExecStart=$p/bin/mcwd " "$p/lib/systemd/system/mcwd.service" || fail "the unit does not start $p/bin/mcwd"
 grep -q "@MCW_" "$p/lib/systemd/system/mcwd.service" && fail "the unit still has placeholders"
 
@@ -45,8 +47,10 @@ echo "== versions"
 
 echo "== the installed mcw encodes and decodes the sample"
 "$p/bin/mcw" encode "$src/tests/data/fox.pc2" -o "$tmp/fox.mcw" --kg 1 -q
-"$p/bin/mcw" info "$tmp/fox.mcw" | grep -q "written by mcw $version" || fail "the file does not record mcw $version"
-"$p/bin/mcw" info --json "$tmp/fox.mcw" | grep -q "\"encoder\":\"mcw $version\"" || fail "info --json has no encoder"
+info=$("$p/bin/mcw" info "$tmp/fox.mcw")
+grep -q "written by mcw $version" <<<"$info" || fail "the file does not record mcw $version"
+info=$("$p/bin/mcw" info --json "$tmp/fox.mcw")
+grep -q "\"encoder\":\"mcw $version\"" <<<"$info" || fail "info --json has no encoder"
 "$p/bin/mcw" decode "$tmp/fox.mcw" -o "$tmp/fox-decoded.pc2" -q
 
 echo "== a program built with find_package(mcw)"

@@ -25,10 +25,11 @@ for f in "${files[@]}"; do
   base=${f##*/}
   case "$base" in
     *.cc|*.h|*.cl|*.in|*.py|*.sh|*.yaml|*.toml|*.service|*.conf|*.cmake|*.1|*.8|*.pc.in|CMakeLists.txt) ;;
-    *) head -c 2 "$f" | grep -q '#!' || continue ;;   # scripts without an extension
+    *) [ "$(head -c 2 "$f")" = '#!' ] || continue ;;   # scripts without an extension
   esac
   checked=$((checked + 1))
-  if ! head -n 5 "$f" | grep -q 'SPDX-License-Identifier: Apache-2.0'; then
+  # (no pipe into grep -q: under pipefail an early exit of grep fails head)
+  if ! grep -q 'SPDX-License-Identifier: Apache-2.0' < <(head -n 5 "$f"); then
     echo "no SPDX-License-Identifier in the first lines of $f" >&2
     missing=$((missing + 1))
   fi

@@ -66,7 +66,7 @@ if [ -f "$unit" ]; then
   out=$(MANPATH=$prefix/share/man: SYSTEMD_LOG_COLOR=0 systemd-analyze verify "$man_opt" "$unit" 2>&1)
   rc=$?
   [ -n "$out" ] && printf '%s\n' "$out" | sed 's/^/  verify: /' >&2
-  if [ $rc -ne 0 ] || printf '%s\n' "$out" | grep -q 'mcwd\.service'; then
+  if [ $rc -ne 0 ] || grep -q 'mcwd\.service' <<<"$out"; then
     fail "systemd-analyze verify $unit (exit $rc, messages above)"
   else
     pass "systemd-analyze verify $man_opt: no error, no warning"
@@ -114,9 +114,9 @@ if [ -f "$sysusers" ] && need systemd-sysusers systemd; then
   # An empty root: the entry must create both, whatever this machine has.
   out=$(systemd-sysusers --dry-run --root="$scratch/dry" "$sysusers" 2>&1)
   rc=$?
-  if [ $rc -ne 0 ] || printf '%s\n' "$out" | grep -q "^$sysusers:" ||
-     ! printf '%s\n' "$out" | grep -q "Creating group 'mcwd'" ||
-     ! printf '%s\n' "$out" | grep -q "Creating user 'mcwd'"; then
+  if [ $rc -ne 0 ] || grep -q "^$sysusers:" <<<"$out" ||
+     ! grep -q "Creating group 'mcwd'" <<<"$out" ||
+     ! grep -q "Creating user 'mcwd'" <<<"$out"; then
     printf '%s\n' "$out" | sed 's/^/  sysusers: /' >&2
     fail "systemd-sysusers --dry-run $sysusers (exit $rc)"
   else
@@ -141,7 +141,7 @@ elif [ -f "$tmpfiles" ] && [ -f "$sysusers" ] && need systemd-tmpfiles systemd; 
     [ -d "$root$path" ] || { bad="$bad $path(missing)"; continue; }
     if [ "$user" = mcwd ] && [ "$(stat -c %u "$root$path")" != "$uid" ]; then bad="$bad $path(owner)"; fi
   done < "$tmpfiles"
-  if [ $rc -ne 0 ] || [ -z "$uid" ] || [ -n "$bad" ] || printf '%s\n' "$out" | grep -q "^$tmpfiles:"; then
+  if [ $rc -ne 0 ] || [ -z "$uid" ] || [ -n "$bad" ] || grep -q "^$tmpfiles:" <<<"$out"; then
     printf '%s\n' "$out" | sed 's/^/  tmpfiles: /' >&2
     fail "systemd-tmpfiles --create $tmpfiles (exit $rc)${bad:+, wrong:$bad}"
   else
@@ -160,7 +160,7 @@ for page in "$prefix/share/man/man1/mcw.1" "$prefix/share/man/man8/mcwd.8"; do
   if [ $rc -ne 0 ] || [ -n "$out" ]; then
     printf '%s\n' "$out" | sed 's/^/  groff: /' >&2
     fail "$page does not render cleanly (exit $rc)"
-  elif ! head -n 20 "$page" | grep -q "^\.TH $(echo "${name%.*}" | tr "[:lower:]" "[:upper:]") ${name##*.} "; then
+  elif ! grep -q "^\.TH $(echo "${name%.*}" | tr "[:lower:]" "[:upper:]") ${name##*.} " < <(head -n 20 "$page"); then
     fail "$page: no .TH line naming ${name%.*}(${name##*.})"
   else
     lines=$(groff -man -Tutf8 "$page" 2>/dev/null | wc -l)
