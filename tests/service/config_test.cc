@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <regex>
 
 #include "tests/cli/run_cli.h"
 
@@ -136,10 +135,16 @@ TEST_F(ConfigCheck, ExampleConfigPassesWhereItsFoldersExist) {
   std::string text = test::ReadBytes(std::string(MCW_DEPLOY_DIR) + "/mcwd.toml");
   ASSERT_NE(text.find("/srv/caches/"), std::string::npos);
   const std::string root = dir_ / "srv";
-  text = std::regex_replace(text, std::regex("/srv/caches"), root);
-  std::smatch m;
-  for (std::string rest = text; std::regex_search(rest, m, std::regex("\"(" + root + "[^\"]*)\"")); rest = m.suffix())
-    fs::create_directories(m[1].str());
+  // Every "/srv/caches..." becomes "ROOT...", and each such quoted folder is
+  // made. (Plain string search: GCC 12's <regex> trips -Wmaybe-uninitialized
+  // in the sanitizer build.)
+  for (size_t at; (at = text.find("/srv/caches")) != std::string::npos;) text.replace(at, 11, root);
+  for (size_t at = 0; (at = text.find("\"" + root, at)) != std::string::npos;) {
+    const size_t end = text.find('"', at + 1);
+    ASSERT_NE(end, std::string::npos);
+    fs::create_directories(text.substr(at + 1, end - at - 1));
+    at = end + 1;
+  }
   test::WriteBytes(config_, text);
   CliResult r = RunCli("--config " + ShellQuote(config_) + " --check", MCWD_BINARY);
   ASSERT_EQ(r.exit_code, 0) << r.err;
