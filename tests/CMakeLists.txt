@@ -69,7 +69,8 @@ add_dependencies(service_config_test mcwd)
 # headers, CMake and pkg-config packages, a program built against them).
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME release.install_tree
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/release/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/release/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION}
+          ${MCW_SANITIZE})
 set_tests_properties(release.install_tree PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # Deploy files: the Kubernetes Job checked against its rules, and the Slurm

@@ -7,11 +7,17 @@
 # programs run from P and report the project's version; a small program built
 # against P (once with find_package, once with pkg-config) decodes an .mcw
 # through the public API to the same frames as `mcw decode`.
-#   install_test.sh BUILD_DIR SOURCE_DIR VERSION
+#   install_test.sh BUILD_DIR SOURCE_DIR VERSION [SANITIZE]
+# SANITIZE (ON for an ASan+UBSan build): the consumer is built with the same
+# sanitizers, since an instrumented libmcw.so needs their runtime first.
 set -euo pipefail
-build=$(cd "${1:?usage: install_test.sh BUILD_DIR SOURCE_DIR VERSION}" && pwd)
+build=$(cd "${1:?usage: install_test.sh BUILD_DIR SOURCE_DIR VERSION [SANITIZE]}" && pwd)
 src=$(cd "${2:?}" && pwd)
 version=${3:?}
+consumer_flags=""
+case "${4:-OFF}" in
+  ON|1|TRUE|YES|on|true|yes) consumer_flags="-fsanitize=address,undefined -fno-sanitize=vptr" ;;
+esac
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/mcw-install-XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 p=$tmp/prefix
@@ -54,7 +60,8 @@ grep -q "\"encoder\":\"mcw $version\"" <<<"$info" || fail "info --json has no en
 "$p/bin/mcw" decode "$tmp/fox.mcw" -o "$tmp/fox-decoded.pc2" -q
 
 echo "== a program built with find_package(mcw)"
-cmake -S "$src/tests/release/consumer" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$p" >"$tmp/consumer.log" 2>&1 &&
+cmake -S "$src/tests/release/consumer" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$p" -DCMAKE_CXX_FLAGS="$consumer_flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="$consumer_flags" >"$tmp/consumer.log" 2>&1 &&
   cmake --build "$tmp/consumer" >>"$tmp/consumer.log" 2>&1 || { cat "$tmp/consumer.log" >&2; fail "CMake consumer build"; }
 out=$("$tmp/consumer/mcw_consumer" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "CMake consumer: $out"
 echo "$out"
@@ -64,7 +71,7 @@ echo "== the same program built with pkg-config"
 export PKG_CONFIG_PATH=$p/lib/pkgconfig
 [ "$(pkg-config --modversion mcw)" = "$version" ] || fail "pkg-config --modversion mcw: $(pkg-config --modversion mcw)"
 # shellcheck disable=SC2046
-c++ -std=c++20 "$src/tests/release/consumer/consumer.cc" -o "$tmp/consumer-pc" $(pkg-config --cflags --libs mcw) \
+c++ -std=c++20 $consumer_flags "$src/tests/release/consumer/consumer.cc" -o "$tmp/consumer-pc" $(pkg-config --cflags --libs mcw) \
   -Wl,-rpath,"$(pkg-config --variable=libdir mcw)" || fail "pkg-config consumer build"
 out=$("$tmp/consumer-pc" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "pkg-config consumer: $out"
 echo "$out"

@@ -343,8 +343,10 @@ TEST_F(Mcwd, PollingAndConfigFileWithTwoFolders) {
   // A broken config file is an error naming the file and line.
   test::WriteBytes(dir_ / "bad.toml", "[[watch]]\nin = \n");
   Daemon bad({"--config", dir_ / "bad.toml"}, dir_ / "bad.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_NE(test::ReadBytes(dir_ / "bad.log").find("bad.toml:2"), std::string::npos) << test::ReadBytes(dir_ / "bad.log");
+  // (Waited for, not slept: under a sanitizer on a loaded machine the
+  // daemon's start took longer than a fixed 300 ms.)
+  EXPECT_TRUE(WaitFor([&] { return test::ReadBytes(dir_ / "bad.log").find("bad.toml:2") != std::string::npos; }, 20))
+      << test::ReadBytes(dir_ / "bad.log");
 }
 
 TEST_F(Mcwd, TellsSystemdWhenReadyAndStopping) {
