@@ -19,7 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::CliResult;
+using test::Measured;
 using test::RunCli;
+using test::RunMeasured;
 using test::ShellQuote;
 using test::TempDir;
 
@@ -86,42 +88,6 @@ std::string WithVertexCount(const std::string& file, uint32_t vertices) {
   return std::string(out.begin(), out.end());
 }
 
-struct Limited {
-  int exit_code = -1;
-  long max_rss_kb = 0;
-  std::string err;
-};
-
-// Runs mcw with its address space limited to `as_bytes` (0: not); reports its exit
-// code (128 + signal when killed) and peak RSS.
-Limited RunLimited(const std::vector<std::string>& args, uint64_t as_bytes, const std::string& err_path) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (as_bytes > 0) {
-      rlimit r{rlim_t(as_bytes), rlim_t(as_bytes)};
-      setrlimit(RLIMIT_AS, &r);
-    }
-    FILE* f = std::fopen(err_path.c_str(), "w");
-    if (f) dup2(fileno(f), 2);
-    std::vector<std::string> copy = args;
-    std::string bin = MCW_BINARY;
-    std::vector<char*> argv = {bin.data()};
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  int st = 0;
-  rusage ru{};
-  Limited l;
-  if (wait4(pid, &st, 0, &ru) == pid) {
-    l.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    l.max_rss_kb = ru.ru_maxrss;
-  }
-  l.err = test::ReadBytes(err_path);
-  return l;
-}
-
 // A small CRC-valid file claiming as many vertices as its size allows: the
 // decode must not allocate for them what the file cannot hold, fail
 // cleanly (exit 65 or 74, one line), and leave no temporary.
@@ -149,8 +115,8 @@ TEST(CliDamage, ACraftedVertexCountCostsNeitherMemoryNorATemporary) {
   for (const uint64_t limit : limits)
   for (const char* output : {"x.pc2", "x.mdd", "frames/"}) {
     SCOPED_TRACE(std::string(output) + " under " + std::to_string(limit >> 20) + " MiB");
-    Limited l = RunLimited({"decode", dir / "crafted.mcw", "-o", dir / "out/" + output, "--threads", "2"}, limit,
-                           dir / "err");
+    Measured l = RunMeasured({"decode", dir / "crafted.mcw", "-o", dir / "out/" + output, "--threads", "2"},
+                             dir / "err", limit);
     EXPECT_TRUE(l.exit_code == 65 || l.exit_code == 74) << l.exit_code << ": " << l.err;
     EXPECT_NE(l.err.find("crafted.mcw"), std::string::npos) << l.err;
     EXPECT_EQ(std::count(l.err.begin(), l.err.end(), '\n'), 1) << l.err;

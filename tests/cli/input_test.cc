@@ -20,7 +20,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::CliResult;
+using test::Measured;
 using test::RunCli;
+using test::RunMeasured;
 using test::ShellQuote;
 using test::TempDir;
 
@@ -111,40 +113,6 @@ std::string Glb(std::string json, std::string bin) {
   const std::string chunks = Le32(uint32_t(json.size())) + "JSON" + json + Le32(uint32_t(bin.size())) +
                              std::string("BIN\0", 4) + bin;
   return "glTF" + Le32(2) + Le32(uint32_t(12 + chunks.size())) + chunks;
-}
-
-struct Measured {
-  int exit_code = -1;
-  long max_rss_kb = 0;
-  double seconds = 0;
-  std::string err;
-};
-
-// Runs mcw, with its peak RSS and time.
-Measured RunMeasured(const std::vector<std::string>& args, const std::string& err_path) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* f = std::fopen(err_path.c_str(), "w");
-    if (f) dup2(fileno(f), 2);
-    std::vector<std::string> copy = args;
-    std::string bin = MCW_BINARY;
-    std::vector<char*> argv = {bin.data()};
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  int st = 0;
-  rusage ru{};
-  Measured m;
-  if (wait4(pid, &st, 0, &ru) == pid) {
-    m.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    m.max_rss_kb = ru.ru_maxrss;
-  }
-  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  m.err = test::ReadBytes(err_path);
-  return m;
 }
 
 void MakeSparse(const std::string& path, uint64_t bytes) {
