@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "pipeline/mcw.h"
+#include "tests/service/mcwd_util.h"
 #include "tests/test_util.h"
 
 namespace mcw {
@@ -27,31 +28,14 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::TempDir;
+using test::WaitUntil;
 
 // A running mcwd.
 class Daemon {
  public:
   Daemon(const std::vector<std::string>& args, const std::string& log, long fsize_limit = 0,
-         const std::vector<std::string>& env = {}) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      if (fsize_limit > 0) {
-        rlimit r{rlim_t(fsize_limit), rlim_t(fsize_limit)};
-        setrlimit(RLIMIT_FSIZE, &r);
-      }
-      for (const std::string& e : env) putenv(const_cast<char*>(e.c_str()));
-      FILE* f = std::fopen(log.c_str(), "a");
-      if (f) dup2(fileno(f), 2);
-      std::vector<char*> argv;
-      std::string bin = MCWD_BINARY;
-      argv.push_back(bin.data());
-      std::vector<std::string> copy = args;
-      for (std::string& a : copy) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(bin.c_str(), argv.data());
-      _exit(127);
-    }
-  }
+         const std::vector<std::string>& env = {})
+      : pid_(test::StartMcwd(args, log, fsize_limit, env)) {}
   ~Daemon() {
     if (pid_ > 0) {
       kill(pid_, SIGKILL);
@@ -71,14 +55,6 @@ class Daemon {
   pid_t pid_ = -1;
 };
 
-bool WaitFor(const std::function<bool()>& cond, double seconds) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return cond();
-}
 
 size_t Count(const std::string& dir, const std::string& ext) {
   size_t n = 0;
@@ -140,7 +116,7 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   // Port 0: the daemon takes a free port and names it in its ready line (a
   // fixed port fails where another process holds it).
   Daemon d(Args({"--metrics", "127.0.0.1:0"}), log_);
-  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
   const std::string ready = test::ReadBytes(log_);
   const size_t at = ready.find(" metrics=127.0.0.1:");
   ASSERT_NE(at, std::string::npos) << ready;
@@ -162,7 +138,7 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   test::WriteBytes(in_ + "/.hidden.pc2", "x");
   test::WriteBytes(in_ + "/notes.tmp", "x");
   // The sources move to done/ just after their archives land in OUT.
-  ASSERT_TRUE(WaitFor([&] {
+  ASSERT_TRUE(WaitUntil([&] {
     return Count(out_, ".mcw") == 2 && fs::exists(in_ + "/failed/bad.reason.json") && fs::exists(in_ + "/done/a.pc2") &&
            fs::exists(in_ + "/done/frames");
   }, 30)) << test::ReadBytes(log_);
@@ -211,16 +187,16 @@ TEST_F(Mcwd, ArchivesGlbAndGltfWithExternalBuffers) {
   const std::string bin = glb.substr(bin_at + 8, u32(bin_at));
   j["buffers"][0]["uri"] = "fox%20data.bin";  // percent-encoded, as glTF URIs are
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") == 1; }, 10)) << test::ReadBytes(log_);
   test::WriteBytes(in_ + "/whole.glb", glb);
   test::WriteBytes(in_ + "/split.gltf", j.dump());
   // The .gltf waits for its buffer.
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/whole.mcw"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/whole.mcw"); }, 60)) << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   EXPECT_FALSE(fs::exists(out_ + "/split.mcw")) << "taken before its buffer was there";
   EXPECT_TRUE(fs::exists(in_ + "/split.gltf"));
   test::WriteBytes(in_ + "/fox data.bin", bin);
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/split.mcw"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/split.mcw"); }, 60)) << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_TRUE(fs::exists(in_ + "/done/split.gltf"));
   EXPECT_TRUE(fs::exists(in_ + "/done/fox data.bin")) << "the buffer moves with its .gltf";
@@ -242,7 +218,7 @@ TEST_F(Mcwd, KillNineAtAnyMomentLosesNothingAndArchivesOnce) {
     EXPECT_TRUE(NoTemporaries(out_) || true);  // temporaries may remain until the next start cleans them
   }
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitFor([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
@@ -258,7 +234,7 @@ TEST_F(Mcwd, TwoInstancesOnOneFolderTakeEachInputOnce) {
   Daemon a(Args(), log_), b(Args(), log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (int i = 0; i < n; ++i) Drop(in_, "x" + std::to_string(i));
-  ASSERT_TRUE(WaitFor([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
   EXPECT_EQ(a.Stop(), 0);
   EXPECT_EQ(b.Stop(), 0);
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
@@ -274,16 +250,16 @@ TEST_F(Mcwd, InotifyQueueOverflowTriggersARescan) {
   }
   if (limit > 200000) GTEST_SKIP() << "max_queued_events is " << limit << ": too many files to overflow it here";
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " ready ") == 1; }, 10));
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") == 1; }, 10));
   DropBig(in_, "big");  // keeps mcwd busy, not reading its events
-  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
   // Each touched file is two events (create, close): overflow the queue.
   const std::string noise = dir_ / "noise.sh";
   test::WriteBytes(noise, "cd " + in_ + " && for i in $(seq " + std::to_string(limit / 2 + 2000) +
                               "); do : > .noise$i; done");
   ASSERT_EQ(std::system(("sh " + noise).c_str()), 0);
   Drop(in_, "late");
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/late.mcw"); }, 120)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/late.mcw"); }, 120)) << test::ReadBytes(log_);
   EXPECT_GE(Lines(log_, "inotify-overflow"), 1u) << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
 }
@@ -291,7 +267,7 @@ TEST_F(Mcwd, InotifyQueueOverflowTriggersARescan) {
 TEST_F(Mcwd, SigtermMidFileRollsBackAndExitsZero) {
   Daemon d(Args(), log_);
   DropBig(in_, "big");
-  ASSERT_TRUE(WaitFor([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_EQ(d.Stop(SIGTERM), 0);
   EXPECT_TRUE(NoTemporaries(out_));
@@ -299,7 +275,7 @@ TEST_F(Mcwd, SigtermMidFileRollsBackAndExitsZero) {
   const bool archived = fs::exists(out_ + "/big.mcw"), pending = fs::exists(in_ + "/big.pc2");
   EXPECT_TRUE(archived != pending) << "archived " << archived << ", pending " << pending;
   Daemon again(Args(), log_);
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(in_ + "/done/big.pc2"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/big.pc2"); }, 60)) << test::ReadBytes(log_);
   EXPECT_EQ(again.Stop(), 0);
   EXPECT_TRUE(ReadInfo(out_ + "/big.mcw").ok());
 }
@@ -309,14 +285,14 @@ TEST_F(Mcwd, FullDiskIsRetriedAndNothingIsLost) {
   {
     // A 20 KB file-size limit: the archive cannot be written (EFBIG).
     Daemon d(Args(), log_, 20 * 1024);
-    ASSERT_TRUE(WaitFor([&] { return Lines(log_, "retry-later") >= 1; }, 30)) << test::ReadBytes(log_);
+    ASSERT_TRUE(WaitUntil([&] { return Lines(log_, "retry-later") >= 1; }, 30)) << test::ReadBytes(log_);
     EXPECT_EQ(d.Stop(), 0);
   }
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << "a full disk never puts a good input into failed";
   EXPECT_TRUE(fs::exists(in_ + "/a.pc2")) << "returned to IN";
   EXPECT_TRUE(NoTemporaries(out_));
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(in_ + "/done/a.pc2"); }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/a.pc2"); }, 30)) << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_TRUE(ReadInfo(out_ + "/a.mcw").ok());
 }
@@ -332,7 +308,7 @@ TEST_F(Mcwd, PollingAndConfigFileWithTwoFolders) {
   Daemon d({"--config", dir_ / "mcwd.toml"}, log_);
   Drop(in_, "lossy");
   Drop(in2, "exact");
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(out_ + "/lossy.mcw") && fs::exists(out2 + "/exact.mcw"); }, 60))
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/lossy.mcw") && fs::exists(out2 + "/exact.mcw"); }, 60))
       << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   auto a = ReadInfo(out_ + "/lossy.mcw"), b = ReadInfo(out2 + "/exact.mcw");
@@ -345,7 +321,7 @@ TEST_F(Mcwd, PollingAndConfigFileWithTwoFolders) {
   Daemon bad({"--config", dir_ / "bad.toml"}, dir_ / "bad.log");
   // (Waited for, not slept: under a sanitizer on a loaded machine the
   // daemon's start took longer than a fixed 300 ms.)
-  EXPECT_TRUE(WaitFor([&] { return test::ReadBytes(dir_ / "bad.log").find("bad.toml:2") != std::string::npos; }, 20))
+  EXPECT_TRUE(WaitUntil([&] { return test::ReadBytes(dir_ / "bad.log").find("bad.toml:2") != std::string::npos; }, 20))
       << test::ReadBytes(dir_ / "bad.log");
 }
 
@@ -359,14 +335,14 @@ TEST_F(Mcwd, TellsSystemdWhenReadyAndStopping) {
   // WATCHDOG_USEC turns the watchdog on (systemd sets it from WatchdogSec).
   Daemon d(Args(), log_, 0, {"NOTIFY_SOCKET=" + sock, "WATCHDOG_USEC=400000"});
   std::string got;
-  WaitFor([&] {
+  WaitUntil([&] {
     char buf[512];
     const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
     if (n > 0) got.append(buf, size_t(n)).append("|");
     return got.find("READY=1") != std::string::npos;
   }, 10);
   EXPECT_NE(got.find("READY=1"), std::string::npos);
-  WaitFor([&] {
+  WaitUntil([&] {
     char buf[512];
     const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
     if (n > 0) got.append(buf, size_t(n)).append("|");
@@ -374,7 +350,7 @@ TEST_F(Mcwd, TellsSystemdWhenReadyAndStopping) {
   }, 5);
   EXPECT_NE(got.find("WATCHDOG=1"), std::string::npos) << got;
   EXPECT_EQ(d.Stop(), 0);
-  WaitFor([&] {
+  WaitUntil([&] {
     char buf[512];
     const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
     if (n > 0) got.append(buf, size_t(n)).append("|");

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,9 +23,17 @@ namespace mcw::test {
 
 namespace mfs = std::filesystem;
 
-inline pid_t StartMcwd(const std::vector<std::string>& args, const std::string& log) {
+// Starts mcwd with ARGS, stderr appended to `log`; `fsize_limit` > 0 sets
+// RLIMIT_FSIZE (a full disk), `env` adds NAME=VALUE entries.
+inline pid_t StartMcwd(const std::vector<std::string>& args, const std::string& log, long fsize_limit = 0,
+                       const std::vector<std::string>& env = {}) {
   const pid_t pid = fork();
   if (pid == 0) {
+    if (fsize_limit > 0) {
+      rlimit r{rlim_t(fsize_limit), rlim_t(fsize_limit)};
+      setrlimit(RLIMIT_FSIZE, &r);
+    }
+    for (const std::string& e : env) putenv(const_cast<char*>(e.c_str()));
     FILE* f = std::fopen(log.c_str(), "a");
     if (f) dup2(fileno(f), 2);
     std::vector<char*> argv;
