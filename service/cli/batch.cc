@@ -221,6 +221,11 @@ int RunBatch(BatchArgs a) {
       continue;
     }
     it.overwrite = true;
+    // The identity was just read to compare: record it rather than read the
+    // input again when the graph opens it.
+    it.metadata = SourceMetadata(*id, settings, it.open.clip);
+    it.metadata.insert(it.metadata.end(), user_meta.begin(), user_meta.end());
+    it.more_metadata = nullptr;
     why_redo.push_back(info.ok() ? it.output + ": " + keep.message() : keep.ToString());
     todo.push_back(it);
   }
