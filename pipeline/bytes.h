@@ -70,6 +70,8 @@ class ByteReader {
     for (int shift = 0; shift < 64; shift += 7) {
       if (p_ >= end_) return Fail();
       const uint8_t b = *p_++;
+      // The 10th byte holds bit 63 only: anything above is not a u64.
+      if (shift == 63 && (b & 0x7e)) return Fail();
       v |= uint64_t(b & 0x7f) << shift;
       if (!(b & 0x80)) return v;
     }

@@ -121,12 +121,15 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   if (V == 0 || V > kMaxVertices) return CorruptError("vertex count " + std::to_string(V) + " out of range");
   if (F == 0 || F > (1u << 31)) return CorruptError("frame count " + std::to_string(F) + " out of range");
   if (gof == 0 || gof > kMaxGofSize) return CorruptError("GOF size " + std::to_string(gof) + " out of range");
-  if (scheme > 2 || levels > 16 || comp > 2 || pred > 1 || target > 3) return CorruptError("unknown codec settings");
+  if (scheme > 2 || levels > kMaxLevels || comp > 2 || pred > 1 || target > 3) {
+    return CorruptError("unknown codec settings");
+  }
+  if (!std::isfinite(c.target_value) || c.target_value < 0) return CorruptError("invalid target value");
   if (!(c.grid.step > 0) || !std::isfinite(c.grid.step) || !std::isfinite(c.grid.origin[0]) ||
       !std::isfinite(c.grid.origin[1]) || !std::isfinite(c.grid.origin[2])) {
     return CorruptError("invalid coding grid");
   }
-  if (h->corners > (uint64_t(1) << 32) || h->faces > h->corners / 3 + 1) return CorruptError("face counts out of range");
+  if (h->corners >= (uint64_t(1) << 32) || h->faces > h->corners / 3) return CorruptError("face counts out of range");
   c.vertices = static_cast<uint32_t>(V);
   c.frames = static_cast<uint32_t>(F);
   c.gof_size = static_cast<uint32_t>(gof);
@@ -142,10 +145,17 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   s.frame_rate = r.F64();
   s.pc2_start_frame = r.F32();
   s.pc2_sample_rate = r.F32();
+  if (!(s.frame_rate >= 0) || !std::isfinite(s.frame_rate) || !std::isfinite(s.pc2_start_frame) ||
+      !std::isfinite(s.pc2_sample_rate)) {
+    return CorruptError("invalid source timing");
+  }
   const uint64_t times = r.Var();
   if (!r.ok() || (times != 0 && times != F) || times * 4 > r.remaining()) return CorruptError("bad frame time table");
   s.mdd_times.resize(times);
-  for (auto& t : s.mdd_times) t = r.F32();
+  for (auto& t : s.mdd_times) {
+    t = r.F32();
+    if (!std::isfinite(t)) return CorruptError("bad frame time table");
+  }
   const uint64_t names = r.Var();
   if (!r.ok() || (names != 0 && names != F) || names > r.remaining()) return CorruptError("bad frame name table");
   s.frame_names.resize(names);
@@ -332,6 +342,10 @@ Status OpenContainer(const ByteSource& src, Container* c) {
     uint32_t type = 0;
     MCW_RETURN_IF_ERROR(ReadAnyChunk(src, at, &type, &payload, &next));
     if (next > extras_end) return CorruptError(name + ": chunk at byte " + std::to_string(at) + " overlaps the first GOF");
+    if (type == kChunkHeader || type == kChunkConnectivity || type == kChunkGof || type == kChunkIndex) {
+      return CorruptError(name + ": a " + TypeName(type) + " chunk at byte " + std::to_string(at) +
+                          ", where only other chunk types may be");
+    }
     if (type == kChunkMetadata) {
       Status ms = ParseMetadata(payload.data(), payload.size(), &c->metadata);
       if (!ms.ok()) return ms.WithContext(name);
@@ -339,13 +353,30 @@ Status OpenContainer(const ByteSource& src, Container* c) {
     c->header_bytes += next - at;
     at = next;
   }
+  // GOF chunks follow one another with nothing between them, the first
+  // right after the extra chunks, the index right after the last: every
+  // byte of the file belongs to a chunk (each GOF's CRC is checked when it
+  // is decoded, or by mcw verify).
   uint64_t prev_end = at;
   for (uint32_t g = 0; g < c->index.size(); ++g) {
     const IndexEntry& e = c->index[g];
-    if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) || e.offset < prev_end || e.offset >= index_at) {
+    if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) || e.offset != prev_end ||
+        e.offset + kChunkFraming > index_at) {
       return CorruptError(name + ": index entry " + std::to_string(g) + " is inconsistent");
     }
-    prev_end = e.offset + kChunkFraming;
+    uint8_t head[12];
+    MCW_RETURN_IF_ERROR(src.Read(e.offset, sizeof head, head));
+    ByteReader hr(head, sizeof head);
+    const uint32_t type = hr.U32();
+    const uint64_t length = hr.U64();
+    if (type != kChunkGof || length > index_at - e.offset - kChunkFraming) {
+      return CorruptError(name + ": GOF " + std::to_string(g) + " at byte " + std::to_string(e.offset) +
+                          " is not a GOF chunk inside the file");
+    }
+    prev_end = e.offset + kChunkFraming + length;
+  }
+  if (prev_end != index_at) {
+    return CorruptError(name + ": " + std::to_string(index_at - prev_end) + " bytes between the last GOF and the index");
   }
   return Status::Ok();
 }

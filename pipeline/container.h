@@ -47,6 +47,9 @@ constexpr size_t kFooterSize = 16;
 // Limits a reader accepts (hostile files must not size allocations freely).
 constexpr uint32_t kMaxVertices = 1u << 26;
 constexpr uint32_t kMaxGofSize = 256;
+// Lifting levels: 2^8 = 256 frames is the longest GOF, so more are never
+// effective (HEAD and GOF chunks with more are refused).
+constexpr uint32_t kMaxLevels = 8;
 
 struct FileHeader {
   uint16_t version = kMcwFormatVersion;

@@ -49,7 +49,16 @@ double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
 
 Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
   if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize)) return InvalidArgumentError("--gof must be in 4..256");
-  if (o.levels > 8) return InvalidArgumentError("--levels must be in 0..8");
+  if (o.levels > kMaxLevels) return InvalidArgumentError("--levels must be in 0..8");
+  // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
+  for (size_t i = 0; i < o.metadata.size(); ++i) {
+    const std::string& key = o.metadata[i].first;
+    if (key == "encoder" || key == "source.frame_rate" || key == "source.start_frame") {
+      return InvalidArgumentError("metadata key '" + key + "' is written by the encoder itself");
+    }
+    for (size_t j = 0; j < i; ++j)
+      if (o.metadata[j].first == key) return InvalidArgumentError("metadata key '" + key + "' is given twice");
+  }
   switch (o.target) {
     case TargetKind::kKg:
       if (!(o.target_value > 0) || o.target_value > 100) return InvalidArgumentError("--kg must be in (0, 100]");
@@ -187,14 +196,34 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
                 o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels, CompensationName(o.compensation),
                 PredictorName(o.predictor), o.cluster_eps, o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
   // Names last, quoted: they may hold spaces.
-  return std::string(buf) + " clip=\"" + open.clip + "\" mesh=\"" + open.mesh_path + "\"";
+  // The mesh by its name only: its bytes are in the source identity, and
+  // the same mesh reached by another path (./x.obj, /abs/x.obj, a daemon's
+  // working folder) is the same setting.
+  return std::string(buf) + " clip=\"" + open.clip + "\" mesh=\"" + BaseName(open.mesh_path) + "\"";
 }
 
 namespace {
 
-// The file's metadata: the encoder, then what the caller adds.
-Metadata FileMetadata(const EncodeOptions& options) {
+// Nine significant digits: these come from float fields.
+std::string Decimal(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+// The file's metadata: the encoder, the source's timing where it gives one
+// (HEAD has it too, in binary; here it reads without the spec), then what
+// the caller adds.
+Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source) {
   Metadata m = {{"encoder", std::string("mcw ") + Version()}};
+  // (A start frame of 0 is left out: it is what a reader assumes, and the
+  // chunk's size takes part in a --bpvf encode's budget, so every byte
+  // added here moves the bytes of such files.)
+  double start = 0;
+  if (source.format == SourceFormat::kPc2) start = source.pc2_start_frame;
+  if (source.format == SourceFormat::kMdd && !source.mdd_times.empty()) start = source.mdd_times[0] * source.frame_rate;
+  if (source.frame_rate > 0) m.emplace_back("source.frame_rate", Decimal(source.frame_rate));
+  if (start != 0) m.emplace_back("source.start_frame", Decimal(start));
   m.insert(m.end(), options.metadata.begin(), options.metadata.end());
   return m;
 }
@@ -258,7 +287,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
   // The metadata chunk counts with the header.
   const size_t before_metadata = plan->head_bytes.size();
-  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options)));
+  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options, input.info())));
   plan->header_size += plan->head_bytes.size() - before_metadata;
   // Per-coordinate error the key frames are sized for. Max-error: the key
   // frames, like the other frames, are corrected where they exceed the bound,

@@ -79,7 +79,8 @@ struct EncodeOptions {
 
 // The settings that shape a file's bytes, as one canonical line: target,
 // GOF, lifting, levels, compensation, predictor, clustering, and how the
-// source is opened (mesh, clip, fps, weld). Backend and threads are left out:
+// source is opened (fps, weld, clip, and the mesh by its file name: its
+// bytes are in the source identity, so the path it was reached by is not). Backend and threads are left out:
 // every backend and thread count gives the same bytes.
 std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
 
@@ -87,6 +88,8 @@ std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
 // "YYYY-MM-DDTHH:MM:SSZ"; SOURCE_DATE_EPOCH, where set, gives the time, for
 // reproducible files), source.name, source.kind, source.clip (only when
 // `clip` is given), source.bytes, source.mtime_ns, source.xxh3_128, settings.
+// (The encoder itself writes "encoder" and, where the source gives them,
+// source.frame_rate and source.start_frame, the latter when not 0.)
 std::vector<std::pair<std::string, std::string>> SourceMetadata(const SourceIdentity& source,
                                                                 const std::string& settings,
                                                                 const std::string& clip = std::string());

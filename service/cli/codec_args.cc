@@ -81,6 +81,8 @@ Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>*
       return InvalidArgumentError("--meta " + m + ": '" + key + "' is written by mcw itself");
     }
     if (value.size() > 4096) return InvalidArgumentError("--meta " + key + ": the value is longer than 4096 bytes");
+    for (const auto& [k, v] : *out)
+      if (k == key) return InvalidArgumentError("--meta " + key + ": given twice (a key has one value)");
     out->emplace_back(key, value);
   }
   return Status::Ok();

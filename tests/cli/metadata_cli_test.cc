@@ -38,7 +38,7 @@ TEST(CliMetadata, EncodeRecordsSourceSettingsTimeAndStudioPairs) {
   EXPECT_EQ(m["created"].size(), 20u) << m["created"];
   EXPECT_NE(m["settings"].find("target=kg:1 "), std::string::npos);
   r = RunCli("info " + ShellQuote(out));
-  EXPECT_NE(r.out.find("shot:            sq010_sh0200"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("shot:                sq010_sh0200"), std::string::npos) << r.out;
   // SOURCE_DATE_EPOCH fixes the time, so two encodes give the same bytes.
   const std::string a = dir / "a.mcw", b = dir / "b.mcw";
   for (const std::string& o : {a, b}) {
@@ -62,6 +62,11 @@ TEST(CliMetadata, ReservedOrMalformedMetaIsAUsageError) {
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("--meta"), std::string::npos) << r.err;
   }
+  // A key has one value.
+  CliResult twice = RunCli("encode --meta shot=a --meta shot=b " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                           ShellQuote(dir / "x.mcw") + " -q");
+  EXPECT_EQ(twice.exit_code, 2) << twice.err;
+  EXPECT_NE(twice.err.find("given twice"), std::string::npos) << twice.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.mcw"));
 }
 

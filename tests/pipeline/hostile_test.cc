@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstring>
 
+#include "pipeline/bytes.h"
 #include "pipeline/container.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
@@ -99,6 +100,24 @@ TEST(Hostile, HeaderSizesAreCheckedBeforeAllocating) {
   // A 100-byte file is never more than an error, whatever it says.
   std::vector<uint8_t> tiny(forged.begin(), forged.begin() + std::min<size_t>(100, forged.size()));
   EXPECT_FALSE(DecodeAll(tiny, &out).ok());
+}
+
+
+// A varint is at most 64 bits: its 10th byte holds bit 63 only (spec
+// section 1); anything above it is refused, not dropped.
+TEST(Hostile, VarintBeyondSixtyFourBitsIsRefused) {
+  std::vector<uint8_t> max(9, 0xff);
+  max.push_back(0x01);  // 2^64 - 1
+  ByteReader ok(max.data(), max.size());
+  EXPECT_EQ(ok.Var(), ~uint64_t(0));
+  EXPECT_TRUE(ok.ok());
+  for (uint8_t last : {0x02, 0x40, 0x7f}) {
+    std::vector<uint8_t> v(9, 0x80);
+    v.push_back(last);
+    ByteReader r(v.data(), v.size());
+    r.Var();
+    EXPECT_FALSE(r.ok()) << int(last);
+  }
 }
 
 }  // namespace

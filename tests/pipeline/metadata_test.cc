@@ -145,5 +145,91 @@ TEST(Metadata, NewerMajorIsRefusedNewerMinorIsRead) {
   EXPECT_EQ(plain->format_minor, 0u);
 }
 
+
+// The source's timing is repeated in the metadata, readable without the
+// spec: frame rate where the source gives one, the PC2 start frame.
+TEST(Metadata, FrameRateAndStartFrameAreRecorded) {
+  Sequence s = test::MakeWaveSequence(40, 12);
+  s.info.format = SourceFormat::kPc2;
+  s.info.frame_rate = 24;
+  s.info.pc2_start_frame = 101;
+  auto r = MakeMemoryReader(s);
+  EncodeOptions o;
+  o.gof = 4;
+  o.threads = 1;
+  auto f = EncodeToMemory(*r, o);
+  ASSERT_TRUE(f.ok());
+  auto info = ReadInfoBytes(*f);
+  ASSERT_TRUE(info.ok());
+  const Metadata want = {{"encoder", std::string("mcw ") + Version()},
+                         {"source.frame_rate", "24"},
+                         {"source.start_frame", "101"}};
+  EXPECT_EQ(info->metadata, want);
+}
+
+// A key has one value: the encoder refuses metadata that repeats one, or
+// that sets a key it writes itself.
+TEST(Metadata, RepeatedOrReservedKeysAreRefused) {
+  Sequence s = test::MakeWaveSequence(40, 12);
+  for (const Metadata& m : {Metadata{{"shot", "a"}, {"shot", "b"}}, Metadata{{"encoder", "other 1.0"}},
+                            Metadata{{"source.frame_rate", "25"}}}) {
+    auto r = MakeMemoryReader(s);
+    EncodeOptions o;
+    o.gof = 4;
+    o.threads = 1;
+    o.metadata = m;
+    auto f = EncodeToMemory(*r, o);
+    ASSERT_FALSE(f.ok()) << m[0].first;
+    EXPECT_EQ(f.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(f.status().message().find(m[0].first), std::string::npos) << f.status().ToString();
+  }
+}
+
+// Spec section 15, items 2 and 4: only other chunk types may sit between
+// CONN and the first GOF, and the GOFs and the index follow one another
+// with nothing between them, so that every byte is under some CRC.
+TEST(Metadata, EveryByteBelongsToAChunkInItsPlace) {
+  const auto f = WaveFile();
+  const auto chunks = Chunks(f);
+  ASSERT_TRUE(OpenMcwBytes(f).ok());
+  // The metadata chunk retyped as a GOF (CRC made right): refused.
+  {
+    auto g = f;
+    const uint32_t gof = kChunkGof;
+    std::memcpy(g.data() + chunks[2].offset, &gof, 4);
+    SetCrc(&g, chunks[2]);
+    auto r = OpenMcwBytes(g);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().code(), StatusCode::kCorrupt) << r.status().ToString();
+  }
+  // A byte slipped in after GOF `at` (index and footer rewritten to match):
+  // refused, between two GOFs and between the last GOF and the index.
+  size_t first_gof = 0, index = 0;
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    if (chunks[i].type == kChunkGof && !first_gof) first_gof = i;
+    if (chunks[i].type == kChunkIndex) index = i;
+  }
+  ASSERT_GT(index, first_gof + 1) << "the wave file has several GOFs";
+  for (size_t after : {first_gof, index - 1}) {
+    const size_t cut = chunks[after].offset + chunks[after].length;
+    std::vector<uint8_t> g(f.begin(), f.begin() + long(cut));
+    g.push_back(0);
+    std::vector<IndexEntry> entries;
+    const ChunkAt& ix = chunks[index];
+    ASSERT_TRUE(ParseIndex(f.data() + ix.offset + 12, ix.length - kChunkFraming, &entries).ok());
+    for (IndexEntry& e : entries)
+      if (e.offset >= cut) e.offset += 1;
+    // The GOFs after the cut, then a new index and footer.
+    g.insert(g.end(), f.begin() + long(cut), f.begin() + long(ix.offset));
+    const uint64_t index_at = g.size();
+    AppendChunk(&g, kChunkIndex, SerializeIndex(entries));
+    const auto foot = MakeFooter(index_at);
+    g.insert(g.end(), foot.begin(), foot.end());
+    auto r = OpenMcwBytes(g);
+    ASSERT_FALSE(r.ok()) << "a byte after chunk " << after;
+    EXPECT_EQ(r.status().code(), StatusCode::kCorrupt) << r.status().ToString();
+  }
+}
+
 }  // namespace
 }  // namespace mcw
