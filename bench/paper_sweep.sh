@@ -23,7 +23,7 @@ for seq in cow horse-gallop samba; do
           for comp in off on; do
             "$mcw" encode "$data/$seq.pc2" -o "$tmp/x.mcw" --force --json --kg "$kg" --predictor "$pred" \
               --lifting "$lift" --gof "$gof" --compensation "$comp" >"$tmp/j"
-            row+=("$(sed -E 's/.*"bpvf_total":([0-9.e+-]+).*/\1/' "$tmp/j")")
+            row+=("$(sed -E 's/.*"bpvf":([0-9.e+-]+).*/\1/' "$tmp/j")")
           done
           ratio=$(awk -v a="${row[0]}" -v b="${row[1]}" 'BEGIN { printf "%.3f", b / a }')
           printf "| %s | %s | %s | (%s) | %s | %.3f | %.3f | %s |\n" "$seq" "$kg" "$pred" "$lift" "$gof" "${row[0]}" "${row[1]}" "$ratio"

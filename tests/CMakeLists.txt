@@ -65,6 +65,12 @@ target_compile_definitions(service_config_test PRIVATE MCWD_BINARY="$<TARGET_FIL
   MCW_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/service/deploy")
 add_dependencies(service_config_test mcwd)
 
+# Every JSON output of mcw and mcwd against the names and types of docs/json.md.
+add_test(NAME cli.json_names
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/json_names_test.py $<TARGET_FILE:mcw> $<TARGET_FILE:mcwd>
+          ${PROJECT_SOURCE_DIR}/tests/data ${PROJECT_SOURCE_DIR}/docs/json.md)
+set_tests_properties(cli.json_names PROPERTIES TIMEOUT 300)
+
 # Release: the licence headers, and the installed tree (programs, libmcw.so.0,
 # headers, CMake and pkg-config packages, a program built against them).
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})

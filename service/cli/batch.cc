@@ -172,13 +172,12 @@ int RunBatch(BatchArgs a) {
                     const std::string& redo_reason = std::string()) {
     std::lock_guard<std::mutex> lock(mu);
     JsonObject j;
-    j.Str("input", it.input).Str("output", it.output).Str("status", outcome).Int("code", ExitCodeFor(s.code()));
-    if (!s.ok()) j.Str("message", s.ToString());
-    if (!redo_reason.empty()) j.Str("replaced", redo_reason);
-    if (st) {
-      j.Int("bytes", static_cast<long long>(st->sizes.total)).Num("bpvf", st->bpvf_total).Num("kg_percent", st->kg_percent);
-      j.Num("max_error", st->max_error).Num("seconds", st->seconds);
-    }
+    j.Str("schema", "mcw.batch/1").Str("input", it.input).Str("output", it.output).Str("status", outcome);
+    j.Int("exit_code", ExitCodeFor(s.code())).Str("code", StatusCodeName(s.code()), !s.ok());
+    j.Str("message", s.ToString(), !s.ok()).Str("replaced", redo_reason, !redo_reason.empty());
+    j.Int("bytes", st ? static_cast<long long>(st->sizes.total) : 0, st).Num("bpvf", st ? st->bpvf_total : 0, st);
+    j.Num("kg_percent", st ? st->kg_percent : 0, st).Num("max_error", st ? st->max_error : 0, st);
+    j.Num("encode_seconds", st ? st->seconds : 0, st);
     if (report) {
       const std::string line = j.str() + "\n";
       std::fwrite(line.data(), 1, line.size(), report);

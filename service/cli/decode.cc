@@ -226,8 +226,9 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   const double vf = double(range.vertex_count()) * range.frame_count();
   if (a.json) {
     JsonObject j;
-    j.Str("input", a.input).Str("output", a.output).Int("first_frame", first).Int("frames", end - first);
-    j.Int("vertices", range.vertex_count()).Num("seconds", secs).Num("vertex_frames_per_second", vf / secs);
+    j.Str("schema", "mcw.decode/1").Str("input", a.input).Str("output", a.output).Int("first_frame", first);
+    j.Int("frames", end - first).Int("vertices", range.vertex_count()).Num("decode_seconds", secs);
+    j.Num("vertex_frames_per_second", vf / secs);
     std::fprintf(report, "%s\n", j.str().c_str());
   } else if (!a.quiet) {
     std::fprintf(report, "decoded %s -> %s: frames %u:%u of %u x %u vertices in %.3f s (%.2f M vertex-frames/s)\n",

@@ -68,11 +68,12 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
     JsonObject j;
-    j.Str("input", a.input).Str("output", a.output).Int("vertices", s.vertices).Int("frames", s.frames);
-    j.Int("gofs", s.gofs).Int("bytes", static_cast<long long>(s.sizes.total)).Num("ratio", raw / s.sizes.total);
-    j.Num("bpvf_total", s.bpvf_total).Num("bpvf_geometry", s.bpvf_geometry).Num("kg_percent", s.kg_percent);
-    j.Num("max_error", s.max_error).Num("mean_clusters", s.mean_clusters).Num("seconds", s.seconds);
-    j.Num("refine_seconds", s.refine_seconds).Str("target", TargetKindName(o.target)).Num("target_value", o.target_value);
+    j.Str("schema", "mcw.encode/1").Str("input", a.input).Str("output", a.output).Int("vertices", s.vertices);
+    j.Int("frames", s.frames).Int("gofs", s.gofs).Int("bytes", static_cast<long long>(s.sizes.total));
+    j.Num("ratio", raw / s.sizes.total).Num("bpvf", s.bpvf_total).Num("bpvf_geometry", s.bpvf_geometry);
+    j.Num("kg_percent", s.kg_percent).Num("max_error", s.max_error).Num("mean_clusters", s.mean_clusters);
+    j.Num("encode_seconds", s.seconds).Num("refine_seconds", s.refine_seconds).Str("target", TargetKindName(o.target));
+    j.Num("target_value", o.target_value, o.target != TargetKind::kLossless);
     JsonObject parts;
     parts.Int("header", s.sizes.header).Int("connectivity", s.sizes.connectivity).Int("key_frames", s.sizes.key_frames);
     parts.Int("labels", s.sizes.labels);

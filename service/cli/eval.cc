@@ -26,7 +26,7 @@ int RunEval(const EvalArgs& a) {
   if (!m.ok()) return Fail(m.status());
   if (a.json) {
     JsonObject j;
-    j.Str("original", a.original).Str("decoded", a.decoded).Int("vertices", m->vertices).Int("frames", m->frames);
+    j.Str("schema", "mcw.eval/1").Str("original", a.original).Str("decoded", a.decoded).Int("vertices", m->vertices).Int("frames", m->frames);
     j.Num("kg_percent", m->kg_percent).Num("sted_s", m->sted_s).Num("sted_t", m->sted_t);
     j.Num("max_error", m->max_error).Num("max_error_relative", m->max_error_relative).Num("rmse", m->rmse);
     j.Num("psnr_db", m->psnr_db).Num("bbox_diagonal", m->bbox_diagonal);

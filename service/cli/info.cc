@@ -24,7 +24,9 @@ int RunBackends(bool json) {
       o.Str("backend", kernels::BackendName(list[i].backend)).Bool("available", list[i].available).Str("detail", list[i].detail);
       arr += (i ? "," : "") + o.str();
     }
-    std::printf("%s]\n", arr.c_str());
+    JsonObject j;
+    j.Str("schema", "mcw.backends/1").Raw("backends", arr + "]");
+    std::printf("%s\n", j.str().c_str());
     return 0;
   }
   for (const auto& b : list) {
@@ -56,25 +58,23 @@ int RunInfo(const InfoArgs& a) {
   if (a.json) {
     JsonObject j;
     // schema names this object's layout; a field's meaning never changes
-    // under one schema (new fields may appear).
+    // under one schema (new fields may appear). Names: docs/json.md.
     j.Str("schema", "mcw.info/1").Str("file", a.input).Int("format_version", f.format_version);
-    j.Int("format_minor", f.format_minor).Int("vertices", f.vertices).Int("frames", f.frames);
+    j.Int("format_minor", f.format_minor).Str("encoder", f.encoder, !f.encoder.empty());
+    j.Int("vertices", f.vertices).Int("frames", f.frames);
     j.Int("faces", f.faces).Int("gof_size", f.gof_size).Int("gofs", static_cast<long long>(f.gofs.size()));
-    j.Str("lifting", kernels::SchemeName(f.scheme)).Int("levels", f.levels).Str("compensation", CompensationName(f.compensation));
-    j.Str("predictor", PredictorName(f.predictor)).Str("target", TargetKindName(f.target)).Num("target_value", f.target_value);
+    j.Str("lifting", kernels::SchemeName(f.scheme)).Num("levels", f.levels, f.levels != 0);
+    j.Str("compensation", CompensationName(f.compensation)).Str("predictor", PredictorName(f.predictor));
+    j.Str("target", TargetKindName(f.target)).Num("target_value", f.target_value, f.target != TargetKind::kLossless);
     j.Num("grid_step", f.grid_step).Str("source_format", SourceFormatName(f.source.format));
-    j.Num("frame_rate", f.source.frame_rate).Num("bpvf_total", f.bpvf_total).Num("bpvf_geometry", f.bpvf_geometry);
+    j.Num("frame_rate", f.source.frame_rate, f.source.frame_rate > 0);
+    j.Int("bytes", static_cast<long long>(p.total)).Num("bpvf", f.bpvf_total).Num("bpvf_geometry", f.bpvf_geometry);
     JsonObject parts;
-    parts.Int("total", p.total).Int("header", p.header).Int("connectivity", p.connectivity).Int("key_frames", p.key_frames);
+    parts.Int("header", p.header).Int("connectivity", p.connectivity).Int("key_frames", p.key_frames);
     parts.Int("labels", p.labels);
     parts.Int("displacements", p.displacements).Int("coefficients", p.coefficients).Int("corrections", p.corrections);
     parts.Int("gof_overhead", p.gof_overhead).Int("index", p.index);
-    j.Raw("bytes", parts.str());
-    if (f.encoder.empty()) {
-      j.Raw("encoder", "null");
-    } else {
-      j.Str("encoder", f.encoder);
-    }
+    j.Raw("parts", parts.str());
     JsonObject meta;
     for (const auto& [key, value] : f.metadata) meta.Str(key, value);
     j.Raw("metadata", meta.str());
@@ -83,7 +83,7 @@ int RunInfo(const InfoArgs& a) {
       const GofInfo& g = f.gofs[i];
       JsonObject o;
       o.Int("first_frame", g.first_frame).Int("frames", g.frames).Int("clusters", g.clusters).Int("bytes", g.bytes);
-      o.Int("key", g.key).Int("labels", g.labels).Int("displacements", g.displacements).Int("coefficients", g.coefficients);
+      o.Int("key_frames", g.key).Int("labels", g.labels).Int("displacements", g.displacements).Int("coefficients", g.coefficients);
       o.Int("corrections", g.corrections);
       gofs += (i ? "," : "") + o.str();
     }
@@ -101,7 +101,7 @@ int RunInfo(const InfoArgs& a) {
               PredictorName(f.predictor));
   std::printf("  target %s, grid step %.6g\n", TargetText(f).c_str(), f.grid_step);
   for (const auto& [key, value] : f.metadata)
-    if (key != "encoder") std::printf("  %-16s %s\n", (key + ":").c_str(), value.c_str());
+    if (key != "encoder") std::printf("  %-20s %s\n", (key + ":").c_str(), value.c_str());
   auto row = [&](const char* name, uint64_t bytes) {
     std::printf("  %-14s %10llu bytes  %6.2f%%  %7.4f bpvf\n", name, static_cast<unsigned long long>(bytes),
                 100.0 * bytes / p.total, 8.0 * bytes / vf);

@@ -1,6 +1,9 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // A minimal JSON object writer for --json outputs (one object per line).
+// Field names, types and units follow docs/json.md (one name for one
+// quantity in every output of mcw and mcwd); a value that is not known or
+// does not apply is null, never a sentinel such as 0 or -1.
 #pragma once
 
 #include <cmath>
@@ -27,6 +30,14 @@ class JsonObject {
     s_ += std::to_string(v);
     return *this;
   }
+  // v, or null when !known.
+  JsonObject& Num(const std::string& key, double v, bool known) { return known ? Num(key, v) : Null(key); }
+  JsonObject& Null(const std::string& key) {
+    Key(key);
+    s_ += "null";
+    return *this;
+  }
+  JsonObject& Int(const std::string& key, long long v, bool known) { return known ? Int(key, v) : Null(key); }
   JsonObject& Bool(const std::string& key, bool v) {
     Key(key);
     s_ += v ? "true" : "false";
@@ -37,6 +48,8 @@ class JsonObject {
     Quote(v);
     return *this;
   }
+  // v, or null when !known.
+  JsonObject& Str(const std::string& key, const std::string& v, bool known) { return known ? Str(key, v) : Null(key); }
   // A pre-built JSON value (object or array).
   JsonObject& Raw(const std::string& key, const std::string& json) {
     Key(key);

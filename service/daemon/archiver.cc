@@ -796,7 +796,7 @@ void Archiver::RecoverOrphans() {
         }
         log_.Event("archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
                                 {"output", JoinPath(cfg_.out, journal.targets[0].stem + ".mcw")},
-                                {"recovered", "true"}});
+                                {"recovered", LogValue::Bool(true)}});
         Archive(in, dir, journal.targets,
                 in.kind == Input::kGltf && ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size());
         recovered = true;
@@ -995,14 +995,18 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
 Status Archiver::WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s,
                              double verify_s, bool reused) const {
   const std::string& stem = target.stem;
+  // Names: docs/json.md. A recovered report has no encode or verify time
+  // (another instance's): null.
   cli::JsonObject j;
-  j.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("output", ValidUtf8(JoinPath(cfg_.out, stem + ".mcw")));
-  if (in.kind == Input::kGltf && !target.clip.empty()) j.Str("clip", ValidUtf8(target.clip));
-  j.Str("archived_at", Now8601()).Int("input_bytes", static_cast<long long>(in.bytes));
-  j.Int("output_bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
-  j.Num("bpvf_total", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
-  j.Num("max_error", st.max_error).Num("encode_seconds", encode_s).Num("verify_seconds", verify_s);
-  j.Str("target", TargetKindName(cfg_.encode.target)).Num("target_value", cfg_.encode.target_value);
+  j.Str("schema", "mcwd.report/1").Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0])));
+  j.Str("output", ValidUtf8(JoinPath(cfg_.out, stem + ".mcw")));
+  j.Str("clip", ValidUtf8(target.clip), in.kind == Input::kGltf && !target.clip.empty());
+  j.Str("archived_at", Now8601()).Int("source_bytes", static_cast<long long>(in.bytes));
+  j.Int("bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
+  j.Num("bpvf", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
+  j.Num("max_error", st.max_error).Num("encode_seconds", encode_s, !reused).Num("verify_seconds", verify_s, !reused);
+  j.Str("target", TargetKindName(cfg_.encode.target));
+  j.Num("target_value", cfg_.encode.target_value, cfg_.encode.target != TargetKind::kLossless);
   j.Bool("recovered", reused);
   // Never replaces a report (the name was free when the archive's was chosen).
   const int fd = ::open(cfg_.out.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -1078,7 +1082,8 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
   j.dest = k == 1 ? std::string() : Fit(Numbered(in.name, k), 0);
   j.reason = reason(k);
   cli::JsonObject r;
-  r.Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0]))).Str("code", StatusCodeName(why.code()));
+  r.Str("schema", "mcwd.reason/1").Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0])));
+  r.Str("code", StatusCodeName(why.code()));
   r.Int("exit_code", ExitCodeFor(why.code())).Str("message", ValidUtf8(why.ToString())).Str("failed_at", Now8601());
   r.Str("moved_to", ValidUtf8(j.dest.empty() ? cfg_.failed : JoinPath(cfg_.failed, j.dest)));
   j.text = r.str() + "\n";
@@ -1244,17 +1249,13 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
     ReleaseReservations(BaseName(work));
     retry_.erase(in.parts[0]);
     metrics_.Done(in.bytes, st.sizes.total, MonotonicSeconds() - t0);
-    char bpvf[32], kg[32], secs[32];
-    std::snprintf(bpvf, sizeof bpvf, "%.3f", st.bpvf_total);
-    std::snprintf(kg, sizeof kg, "%.4f", st.kg_percent);
-    std::snprintf(secs, sizeof secs, "%.3f", MonotonicSeconds() - t0);
     log_.Event("archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
                             {"output", out},
-                            {"bytes", std::to_string(st.sizes.total)},
-                            {"bpvf", bpvf},
-                            {"kg", kg},
-                            {"seconds", secs},
-                            {"recovered", reused ? "true" : "false"}});
+                            {"bytes", st.sizes.total},
+                            {"bpvf", st.bpvf_total},
+                            {"kg_percent", st.kg_percent},
+                            {"total_seconds", MonotonicSeconds() - t0},
+                            {"recovered", LogValue::Bool(reused)}});
     return Outcome::kArchived;
   }
   ReleaseReservations(BaseName(work));
@@ -1273,7 +1274,7 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
       b.next = MonotonicSeconds() + delay;
       metrics_.Retried();
       log_.Event("retry-later", {{"input", JoinPath(cfg_.in, in.parts[0])},
-                                 {"in_seconds", std::to_string(int(delay))},
+                                 {"retry_in_seconds", delay},
                                  {"message", s.ToString()}});
     } else {
       log_.Event("returned", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"reason", "stopping"}});
@@ -1340,7 +1341,7 @@ bool Archiver::Process(const Input& in) {
     claimed.push_back({p, copy});
   }
   SyncDir(work_);
-  log_.Event("claimed", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"bytes", std::to_string(in.bytes)}});
+  log_.Event("claimed", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"source_bytes", in.bytes}});
   // What was claimed is checked again where nobody else writes: a part
   // swapped for a link or a FIFO after the scan is quarantined, unopened.
   Input mine = in;

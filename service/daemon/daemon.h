@@ -16,6 +16,7 @@
 #pragma once
 
 #include <atomic>
+#include <concepts>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -45,12 +46,32 @@ struct Config {
 // Loads mcwd.toml (see README.md for the keys).
 StatusOr<Config> LoadConfig(const std::string& path);
 
+// A log field's value: text, a number or a truth value. JSON lines give
+// numbers as numbers (docs/json.md); plain lines print all three bare.
+struct LogValue {
+  enum class Kind { kText, kInteger, kNumber, kBool } kind;
+  std::string text;
+  long long integer = 0;
+  double number = 0;
+  LogValue(std::string v) : kind(Kind::kText), text(std::move(v)) {}
+  LogValue(const char* v) : kind(Kind::kText), text(v) {}
+  template <std::integral T>
+    requires(!std::same_as<T, bool>)
+  LogValue(T v) : kind(Kind::kInteger), integer(static_cast<long long>(v)) {}
+  LogValue(double v) : kind(Kind::kNumber), number(v) {}
+  static LogValue Bool(bool v) {
+    LogValue l(v ? "true" : "false");
+    l.kind = Kind::kBool;
+    return l;
+  }
+};
+
 // One line per event, plain or JSON; thread-safe.
 class Log {
  public:
   explicit Log(bool json) : json_(json) {}
   // fields: key/value pairs printed after the event name.
-  void Event(const std::string& event, const std::vector<std::pair<std::string, std::string>>& fields);
+  void Event(const std::string& event, const std::vector<std::pair<std::string, LogValue>>& fields);
 
  private:
   bool json_;

@@ -81,7 +81,19 @@ std::string PlainValue(const std::string& v) {
 
 }  // namespace
 
-void Log::Event(const std::string& event, const std::vector<std::pair<std::string, std::string>>& fields) {
+namespace {
+
+// A number as JSON and plain lines print it (no exponent for a few
+// hundred seconds, 17 digits at most).
+std::string NumberText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+}  // namespace
+
+void Log::Event(const std::string& event, const std::vector<std::pair<std::string, LogValue>>& fields) {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
   const int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
@@ -94,11 +106,26 @@ void Log::Event(const std::string& event, const std::vector<std::pair<std::strin
   if (json_) {
     cli::JsonObject j;
     j.Str("time", stamp).Str("event", event);
-    for (const auto& [k, v] : fields) j.Str(k, ValidUtf8(v));
+    for (const auto& [k, v] : fields) {
+      switch (v.kind) {
+        case LogValue::Kind::kText: j.Str(k, ValidUtf8(v.text)); break;
+        case LogValue::Kind::kInteger: j.Int(k, v.integer); break;
+        case LogValue::Kind::kNumber: j.Num(k, v.number); break;
+        case LogValue::Kind::kBool: j.Bool(k, v.text == "true"); break;
+      }
+    }
     line = j.str();
   } else {
     line = std::string(stamp) + " mcwd " + event;
-    for (const auto& [k, v] : fields) line += " " + k + "=" + PlainValue(v);
+    for (const auto& [k, v] : fields) {
+      line += " " + k + "=";
+      switch (v.kind) {
+        case LogValue::Kind::kText: line += PlainValue(v.text); break;
+        case LogValue::Kind::kInteger: line += std::to_string(v.integer); break;
+        case LogValue::Kind::kNumber: line += NumberText(v.number); break;
+        case LogValue::Kind::kBool: line += v.text; break;
+      }
+    }
   }
   std::lock_guard<std::mutex> lock(mu_);
   std::fprintf(stderr, "%s\n", line.c_str());

@@ -74,9 +74,9 @@ int Run(const Config& config) {
   }
   sd_notify(0, "READY=1\nSTATUS=watching");
   if (metrics.Address().empty()) {
-    log.Event("ready", {{"watches", std::to_string(watches.size())}});
+    log.Event("ready", {{"watches", watches.size()}});
   } else {
-    log.Event("ready", {{"watches", std::to_string(watches.size())}, {"metrics", metrics.Address()}});
+    log.Event("ready", {{"watches", watches.size()}, {"metrics", metrics.Address()}});
   }
 
   char buf[64 * 1024] __attribute__((aligned(alignof(inotify_event))));

@@ -37,9 +37,9 @@ class CliCodec : public ::testing::Test {
 };
 
 TEST_F(CliCodec, EncodeReportsSizeBpvfKgAndTime) {
-  EXPECT_NEAR(JsonNumber(encode_json_, "bpvf_total") * 290 * 479 / 8, JsonNumber(encode_json_, "bytes"), 1.0);
+  EXPECT_NEAR(JsonNumber(encode_json_, "bpvf") * 290 * 479 / 8, JsonNumber(encode_json_, "bytes"), 1.0);
   EXPECT_LE(JsonNumber(encode_json_, "kg_percent"), 0.5);
-  EXPECT_GT(JsonNumber(encode_json_, "seconds"), 0);
+  EXPECT_GT(JsonNumber(encode_json_, "encode_seconds"), 0);
   CliResult r = RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "b.mcw") + " --bpvf 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("bpvf total"), std::string::npos) << r.out;
@@ -50,7 +50,7 @@ TEST_F(CliCodec, InfoShowsPartsAndGofs) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(JsonNumber(r.out, "frames"), 479);
   EXPECT_EQ(JsonNumber(r.out, "gof_size"), 64);
-  EXPECT_NEAR(JsonNumber(r.out, "bpvf_total"), JsonNumber(encode_json_, "bpvf_total"), 1e-9);
+  EXPECT_NEAR(JsonNumber(r.out, "bpvf"), JsonNumber(encode_json_, "bpvf"), 1e-9);
   r = RunCli("info --gofs " + mcw_);
   ASSERT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("coefficients"), std::string::npos);
