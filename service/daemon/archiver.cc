@@ -777,9 +777,20 @@ void Archiver::RecoverOrphans() {
         for (const Target& t : journal.targets) {
           const std::string out = JoinPath(cfg_.out, t.stem + ".mcw");
           if (!done) break;
-          auto r = OpenInput(in, dir, t.clip);
+          // Kept only when it records this input's bytes and this watch's
+          // settings (a restart with another config redoes it), and
+          // decodes within the target.
+          done = ReservedBy(t.stem) == dead && PathExists(out);
+          if (done) {
+            Status same = MadeFromThis(in, dir, t, out);
+            if (!same.ok()) log_.Event("redo", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"why", same.message()}});
+            done = same.ok();
+          }
           mcw::Metrics m;
-          done = ReservedBy(t.stem) == dead && PathExists(out) && r.ok() && Verify(**r, out, &m).ok();
+          if (done) {
+            auto r = OpenInput(in, dir, t.clip);
+            done = r.ok() && Verify(**r, out, &m).ok();
+          }
           measured.push_back(m);
         }
         if (!done) break;
@@ -892,14 +903,38 @@ double Archiver::RetryDelay(const std::string& name) const {
   return std::max(0.0, it->second.next - MonotonicSeconds());
 }
 
-StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, const std::string& dir,
-                                                           const std::string& clip) const {
+std::string Archiver::InputPath(const Input& in, const std::string& dir) const {
+  return JoinPath(dir, in.kind == Input::kObjFolder ? in.parts[1] : in.parts[0]);
+}
+
+OpenOptions Archiver::InputOptions(const Input& in, const std::string& dir, const std::string& clip) const {
   OpenOptions o;
   o.require_mesh = true;
   o.clip = clip;
   if (in.kind == Input::kCache) o.mesh_path = JoinPath(dir, in.parts[1]);
-  const std::string path = JoinPath(dir, in.kind == Input::kObjFolder ? in.parts[1] : in.parts[0]);
-  return OpenSequence(path, o);
+  return o;
+}
+
+StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, const std::string& dir,
+                                                           const std::string& clip) const {
+  return OpenSequence(InputPath(in, dir), InputOptions(in, dir, clip));
+}
+
+StatusOr<std::vector<std::pair<std::string, std::string>>> Archiver::ArchiveMetadata(const Input& in,
+                                                                                     const std::string& dir,
+                                                                                     const std::string& clip) const {
+  const OpenOptions open = InputOptions(in, dir, clip);
+  MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(InputPath(in, dir), open));
+  return SourceMetadata(id, SettingsText(cfg_.encode, open), clip);
+}
+
+Status Archiver::MadeFromThis(const Input& in, const std::string& dir, const Target& target,
+                              const std::string& mcw_path) const {
+  MCW_ASSIGN_OR_RETURN(FileInfo info, ReadInfo(mcw_path));
+  const OpenOptions open = InputOptions(in, dir, target.clip);
+  MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(InputPath(in, dir), open));
+  Status s = MatchesSource(info, id, SettingsText(cfg_.encode, open));
+  return s.ok() ? s : Status(s.code(), mcw_path + ": " + s.message());
 }
 
 // Decodes the written file and checks it against the input and the target.
@@ -939,6 +974,7 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
   const std::string out = JoinPath(cfg_.out, target.stem + ".mcw");
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<FrameReader> reader, OpenInput(in, work, target.clip));
   EncodeOptions o = cfg_.encode;
+  MCW_ASSIGN_OR_RETURN(o.metadata, ArchiveMetadata(in, work, target.clip));
   o.cancel = &stop_;
   o.progress = [this](const Progress&) { metrics_.Beat(); };
   // Written under a temporary that names this host (see TempName), synced,

@@ -118,6 +118,17 @@ class Archiver {
   void FinishReturn(const std::string& work);
   StatusOr<std::unique_ptr<FrameReader>> OpenInput(const Input& in, const std::string& dir,
                                                    const std::string& clip = "") const;
+  // How OpenInput opens `in` in `dir`: the path and the options.
+  std::string InputPath(const Input& in, const std::string& dir) const;
+  OpenOptions InputOptions(const Input& in, const std::string& dir, const std::string& clip) const;
+  // The metadata an archive of `in` records (source identity, settings), as
+  // mcw encode and mcw batch write it; reads every part once.
+  StatusOr<std::vector<std::pair<std::string, std::string>>> ArchiveMetadata(const Input& in, const std::string& dir,
+                                                                           const std::string& clip) const;
+  // Ok when the archive at mcw_path records `in`'s bytes and this
+  // watch's settings (see MatchesSource); else says what differs.
+  Status MadeFromThis(const Input& in, const std::string& dir, const Target& target,
+                      const std::string& mcw_path) const;
   Status WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s, double verify_s,
                      bool reused) const;
 

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include <cstring>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -48,6 +49,21 @@ size_t Lines(const std::string& text, const std::string& what) {
 bool IsLink(const std::string& p) {
   struct stat st;
   return ::lstat(p.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
+}
+
+// An archive of WORK/NAME.pc2 (+ NAME.obj) as mcwd makes it: with the
+// source identity and settings in its metadata.
+bool EncodeAsMcwd(const std::string& work, const std::string& name, const EncodeOptions& options,
+                  const std::string& out) {
+  OpenOptions open;
+  open.require_mesh = true;
+  open.mesh_path = work + "/" + name + ".obj";
+  auto src = OpenSequence(work + "/" + name + ".pc2", open);
+  auto id = IdentifySource(work + "/" + name + ".pc2", open);
+  if (!src.ok() || !id.ok()) return false;
+  EncodeOptions o = options;
+  o.metadata = SourceMetadata(*id, SettingsText(o, open));
+  return EncodeToFile(**src, out, o).ok();
 }
 
 // Item 1: a link is moved as a link (never read through), a FIFO is never
@@ -413,13 +429,11 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
   DropFox(work, "r");
   WriteBytes(work + "/.journal", R"({"phase":"encode","primary":"r.pc2","parts":["r.pc2","r.obj"],"targets":[{"stem":"r","clip":"","first":true}]})");
   WriteBytes(out_ + "/.r.reserved", id);
-  auto src = OpenSequence(work + "/r.pc2");
-  ASSERT_TRUE(src.ok());
   EncodeOptions o;
   o.target = TargetKind::kKg;
   o.target_value = 1;
   o.threads = 1;
-  ASSERT_TRUE(EncodeToFile(**src, out_ + "/r.mcw", o).ok());
+  ASSERT_TRUE(EncodeAsMcwd(work, "r", o, out_ + "/r.mcw"));
   ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
   ASSERT_TRUE(fs::exists(out_ + "/r.json")) << Log();
   const auto report = nlohmann::json::parse(ReadBytes(out_ + "/r.json"));
@@ -428,7 +442,8 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
   ASSERT_TRUE(orig.ok() && dec.ok());
   auto m = Evaluate(**orig, **dec);
   ASSERT_TRUE(m.ok());
-  EXPECT_EQ(report["recovered"], true);
+  EXPECT_EQ(report["recovered"], true) << Log();
+  EXPECT_TRUE(report["encode_seconds"].is_null()) << "another instance's time is not known";
   EXPECT_GT(m->kg_percent, 0);
   EXPECT_NEAR(report["kg_percent"].get<double>(), m->kg_percent, 1e-9);
   EXPECT_NEAR(report["max_error"].get<double>(), m->max_error, 1e-9);
@@ -476,6 +491,51 @@ TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
   EXPECT_EQ(Names(out_), (std::vector<std::string>{"x.json", "x.mcw", "y.json", "y.mcw"}));
   EXPECT_EQ(Names(in_ + "/done"), (std::vector<std::string>{"x.obj", "x.pc2", "y.obj", "y.pc2"}));
   EXPECT_EQ(Names(in_), (std::vector<std::string>{".mcwd", "done"}));
+}
+
+
+// Issue #18: mcwd records the source identity and its settings in every
+// archive, as mcw encode does, and recovery keeps a dead instance's archive
+// only when both match: one made with other settings (a restart with
+// another --kg) is made again, and the log says why.
+TEST_F(McwdSafety, ArchivesRecordTheSourceAndRecoveryRedoesOtherSettings) {
+  char host[64] = {};
+  ::gethostname(host, sizeof host - 1);
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  const std::string id = std::string(host) + "-" + std::to_string(child) + "-4";
+  const std::string work = in_ + "/.mcwd/" + id;
+  fs::create_directories(work);
+  WriteBytes(work + ".lock", "");
+  DropFox(work, "s");
+  WriteBytes(work + "/.journal", R"({"phase":"encode","primary":"s.pc2","parts":["s.pc2","s.obj"],"targets":[{"stem":"s","clip":"","first":true}]})");
+  WriteBytes(out_ + "/.s.reserved", id);
+  EncodeOptions other;
+  other.target_value = 2;  // mcwd runs with --kg 1
+  other.threads = 1;
+  ASSERT_TRUE(EncodeAsMcwd(work, "s", other, out_ + "/s.mcw"));
+  ASSERT_EQ(RunMcwd(Args({"--log-json"}), log_, 60), 0) << Log();
+  EXPECT_NE(Log().find("\"event\":\"redo\""), std::string::npos) << Log();
+  EXPECT_NE(Log().find("other settings"), std::string::npos) << Log();
+  const auto report = nlohmann::json::parse(ReadBytes(out_ + "/s.json"));
+  EXPECT_EQ(report["recovered"], false) << "made again, not kept";
+  auto info = ReadInfo(out_ + "/s.mcw");
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->target_value, 1);
+  // The archive names the bytes it was made of: those now in done/.
+  OpenOptions open;
+  open.mesh_path = in_ + "/done/s.obj";
+  auto now = IdentifySource(in_ + "/done/s.pc2", open);
+  ASSERT_TRUE(now.ok());
+  std::map<std::string, std::string> meta(info->metadata.begin(), info->metadata.end());
+  EXPECT_EQ(meta["source.xxh3_128"], now->xxh3_128);
+  EXPECT_EQ(meta["source.bytes"], std::to_string(now->bytes));
+  EXPECT_EQ(meta["source.name"], "s");
+  EXPECT_EQ(meta["source.kind"], "pc2");
+  EXPECT_NE(meta["settings"].find("target=kg:1 "), std::string::npos) << meta["settings"];
+  EXPECT_NE(meta["settings"].find("mesh=\"s.obj\""), std::string::npos) << "by name, not the working folder's path";
+  EXPECT_TRUE(MatchesSource(*info, *now, meta["settings"]).ok());
 }
 
 }  // namespace
