@@ -199,8 +199,14 @@ struct Metrics {
   double sted_t = 0;       // and its temporal part
   double max_error = 0;    // largest vertex distance
   double max_error_relative = 0;  // divided by the bounding-box diagonal
-  double rmse = 0;         // per coordinate
-  double psnr_db = 0;      // 20 log10(diagonal / rmse)
+  // PSNR under the two definitions in use, both against the bounding-box
+  // diagonal of the original: per coordinate (rmse over the 3 V F x, y, z
+  // errors) and per vertex (rmse_vertex over the V F vertex distances;
+  // sqrt(3) times rmse, so 4.77 dB lower).
+  double rmse = 0;            // per coordinate
+  double psnr_db = 0;         // 20 log10(diagonal / rmse)
+  double rmse_vertex = 0;     // per vertex distance
+  double psnr_vertex_db = 0;  // 20 log10(diagonal / rmse_vertex)
   double bbox_diagonal = 0;
 };
 // `mesh` gives the edges for STED (defaults to the original's mesh).

@@ -123,6 +123,8 @@ StatusOr<Metrics> Evaluate(FrameReader& original, FrameReader& decoded, const Me
   out.max_error_relative = out.bbox_diagonal > 0 ? out.max_error / out.bbox_diagonal : 0;
   out.rmse = std::sqrt(err2 / (3.0 * V * F));
   out.psnr_db = out.rmse > 0 ? 20.0 * std::log10(out.bbox_diagonal / out.rmse) : INFINITY;
+  out.rmse_vertex = std::sqrt(err2 / (double(V) * F));
+  out.psnr_vertex_db = out.rmse_vertex > 0 ? 20.0 * std::log10(out.bbox_diagonal / out.rmse_vertex) : INFINITY;
   out.sted_s = sted_s_n ? sted_s_sum / sted_s_n : 0;
   out.sted_t = sted_t_n ? std::sqrt(sted_t_sum / sted_t_n) : 0;
   return out;

@@ -29,7 +29,8 @@ int RunEval(const EvalArgs& a) {
     j.Str("schema", "mcw.eval/1").Str("original", a.original).Str("decoded", a.decoded).Int("vertices", m->vertices).Int("frames", m->frames);
     j.Num("kg_percent", m->kg_percent).Num("sted_s", m->sted_s).Num("sted_t", m->sted_t);
     j.Num("max_error", m->max_error).Num("max_error_relative", m->max_error_relative).Num("rmse", m->rmse);
-    j.Num("psnr_db", m->psnr_db).Num("bbox_diagonal", m->bbox_diagonal);
+    j.Num("psnr_db", m->psnr_db).Num("rmse_vertex", m->rmse_vertex).Num("psnr_vertex_db", m->psnr_vertex_db);
+    j.Num("bbox_diagonal", m->bbox_diagonal);
     std::printf("%s\n", j.str().c_str());
     return 0;
   }
@@ -38,7 +39,9 @@ int RunEval(const EvalArgs& a) {
   std::printf("  STED_s     %.6f\n  STED_t     %.6f\n", m->sted_s, m->sted_t);
   std::printf("  max error  %.6g (%.5f %% of the bbox diagonal %.6g)\n", m->max_error, 100 * m->max_error_relative,
               m->bbox_diagonal);
-  std::printf("  RMSE       %.6g\n  PSNR       %.2f dB\n", m->rmse, m->psnr_db);
+  std::printf("  RMSE       %.6g per coordinate, %.6g per vertex\n", m->rmse, m->rmse_vertex);
+  std::printf("  PSNR       %.2f dB per coordinate, %.2f dB per vertex (peak: the bbox diagonal)\n", m->psnr_db,
+              m->psnr_vertex_db);
   return 0;
 }
 

@@ -5,6 +5,8 @@
 // hostile containers.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <cstring>
 
 #include "pipeline/container.h"
@@ -327,6 +329,31 @@ INSTANTIATE_TEST_SUITE_P(Codec, RealSequences,
                              if (c == '-') c = '_';
                            return n;
                          });
+
+
+// Both PSNR definitions against the bounding-box diagonal (issue #19): an
+// error of d along x on every vertex is an RMSE of d per vertex distance and
+// d / sqrt(3) per coordinate.
+TEST(Metrics, PsnrPerCoordinateAndPerVertex) {
+  Sequence a = test::MakeWaveSequence(20, 6);
+  Sequence b = a;
+  const float d = 0.001f;
+  for (size_t i = 0; i < b.positions.size(); i += 3) b.positions[i] += d;
+  auto ra = MakeMemoryReader(a);
+  auto rb = MakeMemoryReader(b);
+  auto m = Evaluate(*ra, *rb);
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  double err2 = 0;  // the float error actually made, per vertex
+  for (size_t i = 0; i < b.positions.size(); i += 3) {
+    const double e = double(b.positions[i]) - a.positions[i];
+    err2 += e * e;
+  }
+  const double rv = std::sqrt(err2 / (double(a.vertex_count) * a.frame_count));
+  EXPECT_NEAR(m->rmse_vertex, rv, 1e-12);
+  EXPECT_NEAR(m->rmse, rv / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(m->psnr_vertex_db, 20 * std::log10(m->bbox_diagonal / rv), 1e-9);
+  EXPECT_NEAR(m->psnr_db - m->psnr_vertex_db, 10 * std::log10(3.0), 1e-9);
+}
 
 }  // namespace
 }  // namespace mcw
