@@ -3,6 +3,8 @@
 // Backend tables and names.
 #include "kernels/kernels.h"
 
+#include <cstring>
+
 #include "kernels/highway/highway.h"
 #include "kernels/opencl/opencl.h"
 #include "kernels/scalar/scalar.h"
@@ -35,32 +37,108 @@ std::vector<int32_t> LaneIndex(const uint32_t* label, size_t V) {
 }
 
 namespace {
+
+// Frame t's compensation values (t >= 1).
+const int32_t* DispOf(const GofArgs& a, size_t t) { return a.disp + (t - 1) * a.disp_stride; }
+
+LiftArgs LevelArgs(const GofArgs& a, uint32_t level, size_t count) {
+  return LiftArgs{a.scheme, a.data, a.lanes, count, size_t(1) << (level - 1), a.boundary, a.fixed_first, a.pitch};
+}
+
+}  // namespace
+
+void ForwardGofWith(const Kernels& k, const GofArgs& a) {
+  // Compensation, then the levels from the finest up.
+  if (a.lane_index)
+    for (size_t t = 1; t < a.n; ++t) k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, -1);
+  size_t count = a.n;
+  for (uint32_t l = 1; l <= a.levels; ++l) {
+    k.lift_forward(LevelArgs(a, l, count));
+    count = (count + 1) / 2;
+  }
+}
+
+void InverseGofWith(const Kernels& k, const GofArgs& a) {
+  // The source frames, then the levels from the coarsest down, then the compensation.
+  if (a.src)
+    for (size_t t = 0; t < a.n; ++t) std::memcpy(a.data + t * a.pitch, a.src + t * a.src_pitch, a.lanes * sizeof(int32_t));
+  std::vector<size_t> counts(a.levels + 1);
+  counts[0] = a.n;
+  for (uint32_t l = 1; l <= a.levels; ++l) counts[l] = (counts[l - 1] + 1) / 2;
+  for (uint32_t l = a.levels; l >= 1; --l) k.lift_inverse(LevelArgs(a, l, counts[l - 1]));
+  if (a.lane_index)
+    for (size_t t = 1; t < a.n; ++t) k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, +1);
+}
+
+void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a) {
+  for (size_t e = 0; e < a.count; ++e) {
+    const size_t at = size_t(a.frames[e]) * a.pitch;
+    if (a.c) k.quantize(a.c + at, a.q + at, a.lanes, a.steps[e], a.roundings[e]);
+    if (a.dq) k.dequantize(a.q + at, a.dq + at, a.lanes, a.steps[e]);
+  }
+}
+
+namespace {
+
 std::string NoError() { return {}; }
+
+// The batched calls of a per-call table, one by one.
+template <const Kernels& (*Table)()>
+void ForwardGofOf(const GofArgs& a) {
+  ForwardGofWith(Table(), a);
+}
+template <const Kernels& (*Table)()>
+void InverseGofOf(const GofArgs& a) {
+  InverseGofWith(Table(), a);
+}
+template <const Kernels& (*Table)()>
+void QuantizeFramesOf(const QuantizeFramesArgs& a) {
+  QuantizeFramesWith(Table(), a);
+}
+
 }  // namespace
 
 const Kernels& ScalarKernels() {
   static const Kernels k = {
-      Backend::kScalar,       scalar::LiftForward, scalar::LiftInverse,   scalar::ApplyDisplacement,
-      scalar::Quantize,       scalar::Dequantize,  scalar::AffineNormals, scalar::MeanResiduals,
+      Backend::kScalar,
+      scalar::LiftForward,
+      scalar::LiftInverse,
+      scalar::ApplyDisplacement,
+      scalar::Quantize,
+      scalar::Dequantize,
+      scalar::AffineNormals,
+      scalar::MeanResiduals,
       NoError,
+      ForwardGofOf<ScalarKernels>,
+      InverseGofOf<ScalarKernels>,
+      QuantizeFramesOf<ScalarKernels>,
   };
   return k;
 }
 
 const Kernels& HighwayKernels() {
   static const Kernels k = {
-      Backend::kHighway,       highway::LiftForward, highway::LiftInverse,   highway::ApplyDisplacement,
-      highway::Quantize,       highway::Dequantize,  highway::AffineNormals, highway::MeanResiduals,
+      Backend::kHighway,
+      highway::LiftForward,
+      highway::LiftInverse,
+      highway::ApplyDisplacement,
+      highway::Quantize,
+      highway::Dequantize,
+      highway::AffineNormals,
+      highway::MeanResiduals,
       NoError,
+      ForwardGofOf<HighwayKernels>,
+      InverseGofOf<HighwayKernels>,
+      QuantizeFramesOf<HighwayKernels>,
   };
   return k;
 }
 
-const Kernels* GetKernels(Backend b, std::string* why) {
+const Kernels* GetKernels(Backend b, std::string* why, int device) {
   switch (b) {
     case Backend::kScalar: return &ScalarKernels();
     case Backend::kHighway: return &HighwayKernels();
-    case Backend::kOpenCL: return opencl::Kernels(why);
+    case Backend::kOpenCL: return opencl::Kernels(why, device);
   }
   return nullptr;
 }
@@ -69,9 +147,15 @@ std::vector<BackendInfo> ListBackends() {
   std::vector<BackendInfo> out;
   out.push_back({Backend::kScalar, true, "reference C++"});
   out.push_back({Backend::kHighway, true, std::string("SIMD target ") + highway::ChosenTargetName()});
+  // Every device of every platform, usable or not (the detail says why not).
   std::string why;
-  const bool cl = opencl::Kernels(&why) != nullptr;
-  out.push_back({Backend::kOpenCL, cl, cl ? opencl::DeviceDescription() : why});
+  const std::vector<opencl::DeviceInfo> devices = opencl::Devices(&why);
+  if (devices.empty()) out.push_back({Backend::kOpenCL, false, why});
+  for (size_t i = 0; i < devices.size(); ++i) {
+    std::string unusable;
+    const bool ok = opencl::Kernels(&unusable, int(i)) != nullptr;
+    out.push_back({Backend::kOpenCL, ok, ok ? devices[i].description : unusable, int(i)});
+  }
   return out;
 }
 

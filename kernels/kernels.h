@@ -61,6 +61,55 @@ struct LiftArgs {
   size_t frame_pitch() const { return pitch ? pitch : lanes; }
 };
 
+// A GOF, or a range of its lanes, through its whole temporal transform in
+// one call: the compensation of frames 1 .. n-1 and every lifting level.
+// Frame t (0 <= t < n) starts at data + t * pitch and its first `lanes`
+// values are worked on. Level l (1 .. levels) lifts the samples at multiples
+// of 2^(l-1), ceil(n / 2^(l-1)) of them (each level must have 2 or more;
+// see pipeline EffectiveLevels), with `boundary` (null: mirror) and
+// `fixed_first` as in LiftArgs. With lane_index not null, frame t (t >= 1)
+// is compensated by disp + (t - 1) * disp_stride as in apply_displacement:
+//   forward_gof: frame t -= disp_t, then levels 1 .. levels forward;
+//   inverse_gof: levels levels .. 1 inverse, then frame t += disp_t.
+// inverse_gof with `src` not null first copies frames 0 .. n-1 from src
+// (src_pitch apart, the same lanes) into data; src is not modified.
+// Each backend gives the bits of the scalar reference's calls one by one;
+// OpenCL runs the whole call as one batch (one upload, one launch, one
+// download, one wait).
+struct GofArgs {
+  Scheme scheme;
+  uint32_t levels;
+  size_t n;
+  size_t lanes;
+  int32_t* data;
+  size_t pitch;
+  const int32_t* boundary = nullptr;
+  bool fixed_first = true;
+  const int32_t* lane_index = nullptr;  // lanes values, null: no compensation
+  const int32_t* disp = nullptr;        // (n - 1) * disp_stride values
+  size_t disp_stride = 0;
+  const int32_t* src = nullptr;  // inverse_gof only
+  size_t src_pitch = 0;
+};
+
+// Quantizing (and dequantizing) a list of a GOF's frames in one call. Entry
+// e is frame frames[e] (frames at c/q/dq + frame * pitch, `lanes` values
+// each) at steps[e], roundings[e] (as in quantize):
+//   c not null:  q = quantize(c), then dq = dequantize(q) if dq is not null;
+//   c null:      dq = dequantize(q) (roundings may be null).
+// Frames not listed are neither read nor written; a frame is listed once.
+struct QuantizeFramesArgs {
+  size_t lanes;
+  size_t pitch;
+  const int32_t* c;
+  int32_t* q;
+  int32_t* dq;
+  size_t count;
+  const uint32_t* frames;
+  const int32_t* steps;
+  const int32_t* roundings;
+};
+
 struct Kernels {
   Backend backend;
   void (*lift_forward)(const LiftArgs& a);
@@ -88,7 +137,18 @@ struct Kernels {
   // (only the OpenCL backend can fail: an API call did not succeed). A call
   // that failed may have left its outputs unwritten.
   std::string (*take_error)();
+  // The batched GOF calls (see GofArgs and QuantizeFramesArgs).
+  void (*forward_gof)(const GofArgs& a);
+  void (*inverse_gof)(const GofArgs& a);
+  void (*quantize_frames)(const QuantizeFramesArgs& a);
 };
+
+// The batched calls as the calls of a per-call table, one by one: how the
+// scalar and Highway backends implement them, and the reference the OpenCL
+// batches are tested against.
+void ForwardGofWith(const Kernels& k, const GofArgs& a);
+void InverseGofWith(const Kernels& k, const GofArgs& a);
+void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a);
 
 // Buffers the lifting runs over should start on a cache line (kAlignment
 // bytes): a SIMD load or store that straddles two lines costs about twice one
@@ -148,16 +208,21 @@ constexpr size_t FramePitch(size_t lanes) {
 std::vector<int32_t> LaneIndex(const uint32_t* label, size_t V);
 
 // The kernels of a backend, or null when it is not available here (OpenCL:
-// no platform or device; `why` then says what is missing).
-const Kernels* GetKernels(Backend b, std::string* why = nullptr);
+// no platform or device; `why` then says what is missing). `device` picks
+// the OpenCL device by its index in ListBackends (every platform's devices
+// in order); -1: the MCW_OPENCL_DEVICE environment variable, else 0. The
+// other backends ignore it.
+const Kernels* GetKernels(Backend b, std::string* why = nullptr, int device = -1);
 const Kernels& ScalarKernels();
 const Kernels& HighwayKernels();
 
-// What `mcw info --backends` shows: one line per backend.
+// What `mcw info --backends` shows: one line per backend, for OpenCL one
+// per device of every platform (or one saying why there is none).
 struct BackendInfo {
   Backend backend;
   bool available;
   std::string detail;  // Highway: the SIMD target chosen; OpenCL: platform and device
+  int device = -1;     // OpenCL: the index --device takes (-1: no device)
 };
 std::vector<BackendInfo> ListBackends();
 

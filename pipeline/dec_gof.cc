@@ -118,9 +118,16 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   ScopedBuffer q(ctx.buffers, size_t(g.n) * pitch);
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
   MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, q.data()));
+  // Every subband position dequantized in one batched call.
+  std::vector<uint32_t> frames;
+  std::vector<int32_t> frame_steps;
   for (size_t s = 0; s < g.layout.subbands.size(); ++s)
-    for (uint32_t p : g.layout.subbands[s].positions)
-      ctx.kernels.dequantize(&q[size_t(p) * pitch], &g.coeff[size_t(p) * pitch], lanes, g.steps[s]);
+    for (uint32_t p : g.layout.subbands[s].positions) {
+      frames.push_back(p);
+      frame_steps.push_back(g.steps[s]);
+    }
+  ctx.kernels.quantize_frames(
+      {lanes, pitch, nullptr, q.data(), g.coeff.data(), frames.size(), frames.data(), frame_steps.data(), nullptr});
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;

@@ -150,15 +150,16 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   // Compensation x_t -= d_t(C) of frames 1..n-1, then the temporal lifting
   // (the coefficients replace X in place; sample 0 stays the key frame), by
   // lane ranges in parallel, each through all frames while in cache.
-  const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
+  const std::vector<LaneRange> ranges = LaneRanges(cfg);
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
+    kernels::GofArgs a = TransformArgs(layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr);
     if (compensate) {
-      for (uint32_t t = 1; t < n; ++t)
-        k.apply_displacement(&X[size_t(t) * pitch + r.begin], lane_index.data() + r.begin,
-                             &v.disp[size_t(t - 1) * v.clusters * 3], r.size(), -1);
+      a.lane_index = lane_index.data() + r.begin;
+      a.disp = v.disp.data();
+      a.disp_stride = size_t(v.clusters) * 3;
     }
-    ForwardTransform(k, layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr);
+    k.forward_gof(a);
   });
   v.coeff = std::move(X);
   return v;
@@ -670,7 +671,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // needed. The error is the squared error (input units^2) of the decoded
   // GOF, exact, since both lifting ends are the decoder's own key frames;
   // partial sums are added in range order, the same whatever the threads.
-  const std::vector<LaneRange> ranges = LaneRanges(cfg, k);
+  const std::vector<LaneRange> ranges = LaneRanges(cfg);
   const ReconstructionPlan plan = PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
   Pool<Buffer> range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
   std::vector<double> lane_origin(ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
@@ -682,21 +683,26 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   // `steps`: quantize at them first (null: measure g.coeff as it is);
   // `rebuild`: rebuild and measure (else quantize only). Returns the error.
   auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool rebuild) {
+    // Every subband position with its step and rounding: one batched call per range.
+    std::vector<uint32_t> positions;
+    std::vector<int32_t> frame_steps, frame_roundings;
     if (steps) {
       g.steps = *steps;
       quantized = true;
+      for (size_t s = 0; s < S; ++s) {
+        const int32_t step = (*steps)[s], rounding = RoundingFor(subbands[s], step);
+        for (uint32_t p : subbands[s].positions) {
+          positions.push_back(p);
+          frame_steps.push_back(step);
+          frame_roundings.push_back(rounding);
+        }
+      }
     }
     tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
       const LaneRange r = ranges[i];
       if (steps) {
-        for (size_t s = 0; s < S; ++s) {
-          const int32_t step = (*steps)[s], rounding = RoundingFor(subbands[s], step);
-          for (uint32_t p : subbands[s].positions) {
-            const size_t at = size_t(p) * pitch + r.begin;
-            k.quantize(C.data() + at, q.data() + at, r.size(), step, rounding);
-            k.dequantize(q.data() + at, g.coeff.data() + at, r.size(), step);
-          }
-        }
+        k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin, g.coeff.data() + r.begin,
+                           positions.size(), positions.data(), frame_steps.data(), frame_roundings.data()});
       }
       if (!rebuild) return;
       const size_t rp = kernels::FramePitch(r.size());

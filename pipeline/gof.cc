@@ -9,9 +9,8 @@
 
 namespace mcw {
 
-std::vector<LaneRange> LaneRanges(const CodecConfig& cfg, const kernels::Kernels& k) {
+std::vector<LaneRange> LaneRanges(const CodecConfig& cfg) {
   const size_t lanes = cfg.lanes();
-  if (k.backend == kernels::Backend::kOpenCL) return {{0, lanes}};
   // 1536 lanes (512 vertices): a 64-frame range is 384 KiB, within a core's
   // L2 cache on the machines measured.
   constexpr size_t kRange = 1536;
@@ -37,20 +36,23 @@ ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& go
 
 void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
                       int32_t* out, size_t out_pitch) {
-  const size_t pitch = ctx.config.pitch(), n = gof.n, w = r.size();
-  for (size_t t = 0; t < n; ++t)
-    std::memcpy(out + t * out_pitch, gof.coeff.data() + t * pitch + r.begin, w * sizeof(int32_t));
-  InverseTransform(ctx.kernels, gof.layout, out, w, out_pitch,
-                   plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
-  for (size_t t = 1; t < n && plan.displaced; ++t) {
-    const int32_t* dt = gof.disp.data() + (t - 1) * gof.clusters * 3;
-    ctx.kernels.apply_displacement(out + t * out_pitch, plan.lane_index.data() + r.begin, dt, w, +1);
+  // One batched call: the range's coefficients in, every level inverse, the
+  // compensation, the frames out.
+  kernels::GofArgs a = TransformArgs(gof.layout, out, r.size(), out_pitch,
+                                     plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
+  a.src = gof.coeff.data() + r.begin;
+  a.src_pitch = ctx.config.pitch();
+  if (plan.displaced) {
+    a.lane_index = plan.lane_index.data() + r.begin;
+    a.disp = gof.disp.data();
+    a.disp_stride = size_t(gof.clusters) * 3;
   }
+  ctx.kernels.inverse_gof(a);
 }
 
 void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {
   const ReconstructionPlan plan = PlanReconstruction(ctx, gof, next_key);
-  const std::vector<LaneRange> ranges = LaneRanges(ctx.config, ctx.kernels);
+  const std::vector<LaneRange> ranges = LaneRanges(ctx.config);
   const size_t pitch = ctx.config.pitch();
   tbb::parallel_for(size_t(0), ranges.size(),
                     [&](size_t i) { ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch); });

@@ -93,9 +93,9 @@ struct LaneRange {
   size_t size() const { return end - begin; }
 };
 // Ranges of whole vertices and whole cache lines (multiples of 48 lanes)
-// covering the lanes; one range on OpenCL, where a launch per level over
-// every lane costs less than many small ones.
-std::vector<LaneRange> LaneRanges(const CodecConfig& cfg, const kernels::Kernels& k);
+// covering the lanes, the same for every backend: each range is one batched
+// call of the kernels (on OpenCL one upload, launch, download and wait).
+std::vector<LaneRange> LaneRanges(const CodecConfig& cfg);
 // What reconstruction needs besides the coefficients: the lane -> cluster
 // index and the next key frame compensated onto the GOF (empty for none).
 struct ReconstructionPlan {

@@ -74,27 +74,22 @@ double KeyFrameWeight(uint32_t n, uint32_t requested_levels, kernels::Scheme sch
   return ImpulseEnergy(L, 0, 0) + ImpulseEnergy(L, n, 1);
 }
 
+kernels::GofArgs TransformArgs(const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
+                               const int32_t* boundary) {
+  kernels::GofArgs a{layout.scheme, layout.levels, layout.n, lanes, data, pitch};
+  a.boundary = layout.boundary ? boundary : nullptr;
+  a.fixed_first = true;  // frame 0 is the key frame, coded on its own
+  return a;
+}
+
 void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary) {
-  uint32_t count = layout.n;
-  for (uint32_t l = 1; l <= layout.levels; ++l) {
-    kernels::LiftArgs a{layout.scheme, data, lanes, count, size_t(1) << (l - 1), layout.boundary ? boundary : nullptr,
-                        true, pitch};
-    k.lift_forward(a);
-    count = (count + 1) / 2;
-  }
+  k.forward_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 
 void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                       const int32_t* boundary) {
-  std::vector<uint32_t> counts(layout.levels + 1);
-  counts[0] = layout.n;
-  for (uint32_t l = 1; l <= layout.levels; ++l) counts[l] = (counts[l - 1] + 1) / 2;
-  for (uint32_t l = layout.levels; l >= 1; --l) {
-    kernels::LiftArgs a{layout.scheme, data, lanes, counts[l - 1], size_t(1) << (l - 1),
-                        layout.boundary ? boundary : nullptr, true, pitch};
-    k.lift_inverse(a);
-  }
+  k.inverse_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 
 }  // namespace mcw

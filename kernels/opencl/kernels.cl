@@ -54,12 +54,10 @@ void update_lanes(__global int* restrict s, __global const int* restrict dl, __g
 // left for balance: 30000 lanes give 118).
 #define LIFT_ITEM_LANES 256
 
-__kernel void lift_level(__global int* data, __global const int* boundary, __global const int* rows, uint lanes,
-                         uint pitch, uint step, uint n, uint h, uint first, uint updates, int scheme, int forward) {
-  const uint i0 = LIFT_ITEM_LANES * get_global_id(0);
-  if (i0 >= lanes) return;
-  const uint i1 = min(i0 + LIFT_ITEM_LANES, lanes);
-  const size_t stride = (size_t)step * pitch;
+// Both steps of one level over lanes i0 .. i1 of every sample (predict then
+// update forward, update then predict inverse). `rows` as in lift_level.
+void lift_block(__global int* data, __global const int* boundary, __global const int* rows, size_t stride, uint n,
+                uint h, uint first, uint updates, int scheme, int forward, uint i0, uint i1) {
   __global const int* ur = rows + 4 * h;
   const int sign = forward ? 1 : -1;
   for (int pass = 0; pass < 2; ++pass) {
@@ -82,6 +80,76 @@ __kernel void lift_level(__global int* data, __global const int* boundary, __glo
       }
     }
   }
+}
+
+__kernel void lift_level(__global int* data, __global const int* boundary, __global const int* rows, uint lanes,
+                         uint pitch, uint step, uint n, uint h, uint first, uint updates, int scheme, int forward) {
+  const uint i0 = LIFT_ITEM_LANES * get_global_id(0);
+  if (i0 >= lanes) return;
+  const uint i1 = min(i0 + LIFT_ITEM_LANES, lanes);
+  lift_block(data, boundary, rows, (size_t)step * pitch, n, h, first, updates, scheme, forward, i0, i1);
+}
+
+// frame t (1 <= t <= frames) of lanes i0 .. i1 += sign * its compensation.
+void compensate_block(__global int* data, uint pitch, __global const int* lane_index, __global const int* disp,
+                      uint disp_stride, uint frames, int sign, uint i0, uint i1) {
+  for (uint t = 1; t <= frames; ++t) {
+    __global int* f = data + (size_t)t * pitch;
+    __global const int* d = disp + (size_t)(t - 1) * disp_stride;
+    for (uint j = i0; j < i1; ++j) {
+      const uint x = as_uint(f[j]), v = as_uint(d[lane_index[j]]);
+      f[j] = as_int(sign > 0 ? x + v : x - v);
+    }
+  }
+}
+
+// A whole GOF's transform (GofArgs in kernels.h) in one launch: work-item i
+// owns a block of lanes of every frame and takes it through the
+// compensation and every level, so no level waits for another work-item.
+// params holds, per level l (0-based, finest first), six ints: the offset
+// of its row table in params, its sample step, sample count n, h, first
+// updated even and update count; the row tables; then the boundary, the
+// lane index and the compensation values at the offsets given.
+__kernel void lift_gof(__global int* data, __global const int* params, uint levels, uint lanes, uint pitch,
+                       int scheme, int forward, uint boundary_at, uint lane_index_at, uint disp_at, uint disp_stride,
+                       uint disp_frames) {
+  const uint i0 = LIFT_ITEM_LANES * get_global_id(0);
+  if (i0 >= lanes) return;
+  const uint i1 = min(i0 + LIFT_ITEM_LANES, lanes);
+  __global const int* boundary = params + boundary_at;
+  __global const int* lane_index = params + lane_index_at;
+  __global const int* disp = params + disp_at;
+  if (forward && disp_frames) compensate_block(data, pitch, lane_index, disp, disp_stride, disp_frames, -1, i0, i1);
+  for (uint s = 0; s < levels; ++s) {
+    __global const int* lv = params + 6 * (forward ? s : levels - 1 - s);
+    lift_block(data, boundary, params + lv[0], (size_t)lv[1] * pitch, (uint)lv[2], (uint)lv[3], (uint)lv[4],
+               (uint)lv[5], scheme, forward, i0, i1);
+  }
+  if (!forward && disp_frames) compensate_block(data, pitch, lane_index, disp, disp_stride, disp_frames, 1, i0, i1);
+}
+
+// Frames of a GOF quantized and/or dequantized (QuantizeFramesArgs in
+// kernels.h): work-item (i, e) is lane i of entry e, entries holding
+// (frame, step, rounding); mode bit 0: q = quantize(c), else q is read;
+// bit 1: dq = q * step.
+__kernel void quantize_frames(__global const int* c, __global int* q, __global int* dq, __global const int* entries,
+                              uint lanes, uint pitch, int mode) {
+  const uint i = get_global_id(0);
+  if (i >= lanes) return;
+  __global const int* en = entries + 3 * get_global_id(1);
+  const size_t at = (size_t)en[0] * pitch + i;
+  const uint step = (uint)en[1];
+  int k;
+  if (mode & 1) {
+    const int v = c[at];
+    const uint mag = v < 0 ? 0u - as_uint(v) : as_uint(v);
+    const uint m = (uint)(((ulong)mag + (uint)en[2]) / step);
+    k = as_int(v < 0 ? 0u - m : m);
+    q[at] = k;
+  } else {
+    k = q[at];
+  }
+  if (mode & 2) dq[at] = as_int(as_uint(k) * step);
 }
 
 __kernel void apply_displacement(__global int* frame, __global const int* lane_index, __global const int* disp,

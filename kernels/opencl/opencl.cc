@@ -2,19 +2,34 @@
 // SPDX-License-Identifier: Apache-2.0
 // The OpenCL runtime wrapper and the backend's kernel calls.
 //
-// One context and program per process (built on first use from the embedded
-// kernels.cl); one in-order command queue and one set of cl_kernel objects per
-// thread, since clSetKernelArg on a shared kernel is not thread-safe. Host
-// arrays are wrapped with CL_MEM_USE_HOST_PTR: on a CPU device (PoCL) the
-// kernels then work in place, and mapping the buffer after the kernel makes
-// the results visible to the host as the OpenCL memory model requires.
+// Every device of every platform is listed once per process; a device's
+// context and program are made on its first use (built from the embedded
+// kernels.cl). Per thread and device: one in-order command queue, one set
+// of cl_kernel objects (clSetKernelArg on a shared kernel is not
+// thread-safe) and the device buffers of the batched GOF calls, created on
+// the first batch and grown, never shrunk, so that a thread coding GOF after
+// GOF allocates them once. Handles are owned by RAII wrappers.
+//
+// Two kinds of call:
+//  - the batched ones (forward_gof, inverse_gof, quantize_frames): one write
+//    of the frames and one of the parameters, one launch (every level, or
+//    every frame, in it), one read, one wait;
+//  - the per-call table entries (lift_forward, quantize, ...): host arrays
+//    wrapped with CL_MEM_USE_HOST_PTR for the one call, mapped after the
+//    kernel so that its writes are visible to the host.
+// Profiling events are asked for only with MCW_OPENCL_PROFILE=1 (then
+// KernelSeconds adds up the kernels' time).
 #define CL_TARGET_OPENCL_VERSION 120
 #include "kernels/opencl/opencl.h"
 
 #include <CL/cl.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "kernels/lifting_plan.h"
@@ -93,6 +108,41 @@ const char* ErrorName(int code) {
 
 namespace {
 
+// An OpenCL handle released when it goes out of scope.
+template <typename T, cl_int (*Release)(T)>
+class Handle {
+ public:
+  Handle() = default;
+  explicit Handle(T h) : h_(h) {}
+  ~Handle() { Reset(); }
+  Handle(Handle&& o) noexcept : h_(std::exchange(o.h_, nullptr)) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      Reset();
+      h_ = std::exchange(o.h_, nullptr);
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  T get() const { return h_; }
+  const T* ptr() const { return &h_; }
+  explicit operator bool() const { return h_ != nullptr; }
+
+ private:
+  void Reset() {
+    if (h_) Release(h_);
+    h_ = nullptr;
+  }
+  T h_ = nullptr;
+};
+using Context = Handle<cl_context, clReleaseContext>;
+using Program = Handle<cl_program, clReleaseProgram>;
+using Queue = Handle<cl_command_queue, clReleaseCommandQueue>;
+using Kernel = Handle<cl_kernel, clReleaseKernel>;
+using Mem = Handle<cl_mem, clReleaseMemObject>;
+using Event = Handle<cl_event, clReleaseEvent>;
+
 std::string InfoString(cl_platform_id p, cl_platform_info what) {
   size_t n = 0;
   clGetPlatformInfo(p, what, 0, nullptr, &n);
@@ -110,114 +160,152 @@ std::string InfoString(cl_device_id d, cl_device_info what) {
   return s;
 }
 
-// The process-wide part: platform, device, context, built program.
-struct Runtime {
-  bool ok = false;
-  std::string why, description;
-  cl_device_id device = nullptr;
-  cl_context context = nullptr;
-  cl_program program = nullptr;
+// The devices of every platform, in platform order, found once per process.
+struct DeviceList {
+  struct Entry {
+    cl_platform_id platform;
+    cl_device_id device;
+    DeviceInfo info;
+  };
+  std::vector<Entry> all;
+  std::string why;  // when `all` is empty
 
-  static Runtime& Get() {
-    static Runtime rt;
-    static std::once_flag once;
-    std::call_once(once, [] { rt.Init(); });
-    return rt;
+  static const DeviceList& Get() {
+    static const DeviceList list = Find();
+    return list;
   }
 
-  void Init() {
+  static DeviceList Find() {
+    DeviceList l;
     cl_uint np = 0;
     cl_int err = clGetPlatformIDs(0, nullptr, &np);
     if (err != CL_SUCCESS || np == 0) {
-      why = std::string("no OpenCL platform (") + (err == CL_SUCCESS ? "none installed" : ErrorName(err)) +
-            "): install an OpenCL driver such as pocl-opencl-icd";
-      return;
+      l.why = std::string("no OpenCL platform (") + (err == CL_SUCCESS ? "none installed" : ErrorName(err)) +
+              "): install an OpenCL driver such as pocl-opencl-icd";
+      return l;
     }
     std::vector<cl_platform_id> platforms(np);
     clGetPlatformIDs(np, platforms.data(), nullptr);
-    // Every device of every platform, in order; MCW_OPENCL_DEVICE picks one.
-    std::vector<std::pair<cl_platform_id, cl_device_id>> all;
     for (cl_platform_id p : platforms) {
       cl_uint nd = 0;
       if (clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, nullptr, &nd) != CL_SUCCESS || nd == 0) continue;
       std::vector<cl_device_id> devs(nd);
       clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, nd, devs.data(), nullptr);
-      for (cl_device_id d : devs) all.emplace_back(p, d);
+      for (cl_device_id d : devs) {
+        DeviceInfo info;
+        info.platform = InfoString(p, CL_PLATFORM_NAME);
+        info.name = InfoString(d, CL_DEVICE_NAME);
+        info.description = info.platform + " / " + info.name + " (" + InfoString(d, CL_DEVICE_OPENCL_C_VERSION) + ")";
+        l.all.push_back({p, d, std::move(info)});
+      }
     }
-    if (all.empty()) {
-      why = "no OpenCL device on any of the " + std::to_string(np) + " platforms";
+    if (l.all.empty()) l.why = "no OpenCL device on any of the " + std::to_string(np) + " platforms";
+    return l;
+  }
+};
+
+// The per-device part: context and built program.
+struct Runtime {
+  bool ok = false;
+  std::string why, description;
+  cl_device_id device = nullptr;
+  Context context;
+  Program program;
+  bool profile = false;
+
+  static Runtime& Get(size_t index) {
+    static std::array<Runtime, kMaxDevices> rt;
+    static std::array<std::once_flag, kMaxDevices> once;
+    std::call_once(once[index], [index] { rt[index].Init(index); });
+    return rt[index];
+  }
+
+  void Init(size_t index) {
+    const DeviceList& list = DeviceList::Get();
+    if (list.all.empty()) {
+      why = list.why;
       return;
     }
-    size_t pick = 0;
-    if (const char* e = std::getenv("MCW_OPENCL_DEVICE")) pick = std::strtoul(e, nullptr, 10);
-    if (pick >= all.size()) {
-      why = "MCW_OPENCL_DEVICE=" + std::to_string(pick) + " but only " + std::to_string(all.size()) + " devices";
+    if (index >= list.all.size()) {
+      why = "OpenCL device " + std::to_string(index) + " does not exist: there " +
+            (list.all.size() == 1 ? "is 1 device (index 0)" : "are " + std::to_string(list.all.size()) +
+                                                                  " devices (0.." + std::to_string(list.all.size() - 1) + ")") +
+            ", see mcw info --backends";
       return;
     }
-    device = all[pick].second;
+    device = list.all[index].device;
+    description = list.all[index].info.description;
+    const char* prof = std::getenv("MCW_OPENCL_PROFILE");
+    profile = prof && std::string(prof) == "1";
     cl_device_fp_config fp64 = 0;
     clGetDeviceInfo(device, CL_DEVICE_DOUBLE_FP_CONFIG, sizeof fp64, &fp64, nullptr);
-    description = InfoString(all[pick].first, CL_PLATFORM_NAME) + " / " + InfoString(device, CL_DEVICE_NAME) + " (" +
-                  InfoString(device, CL_DEVICE_OPENCL_C_VERSION) + ")";
     if (!fp64) {
       why = description + ": no double precision (cl_khr_fp64), which the affine kernel needs";
       return;
     }
-    context = clCreateContext(nullptr, 1, &device, nullptr, nullptr, &err);
+    cl_int err = CL_SUCCESS;
+    context = Context(clCreateContext(nullptr, 1, &device, nullptr, nullptr, &err));
     if (err != CL_SUCCESS) {
-      why = std::string("clCreateContext: ") + ErrorName(err);
+      why = description + ": clCreateContext: " + ErrorName(err);
       return;
     }
     const char* src = kKernelsCl;
-    program = clCreateProgramWithSource(context, 1, &src, nullptr, &err);
+    program = Program(clCreateProgramWithSource(context.get(), 1, &src, nullptr, &err));
     if (err != CL_SUCCESS) {
-      why = std::string("clCreateProgramWithSource: ") + ErrorName(err);
+      why = description + ": clCreateProgramWithSource: " + ErrorName(err);
       return;
     }
-    err = clBuildProgram(program, 1, &device, "-cl-std=CL1.2", nullptr, nullptr);
+    err = clBuildProgram(program.get(), 1, &device, "-cl-std=CL1.2", nullptr, nullptr);
     if (err != CL_SUCCESS) {
       size_t n = 0;
-      clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
+      clGetProgramBuildInfo(program.get(), device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
       std::string log(n, '\0');
-      clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
-      why = std::string("building the kernels: ") + ErrorName(err) + ": " + log;
+      clGetProgramBuildInfo(program.get(), device, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
+      why = description + ": building the kernels: " + ErrorName(err) + ": " + log;
       return;
     }
     ok = true;
   }
 };
 
-// Per thread: queue, kernels, the first error not yet taken, kernel time.
+// A device buffer that grows to the largest size asked of it.
+struct DeviceBuffer {
+  Mem mem;
+  size_t bytes = 0;
+};
+
+// Per thread and device: queue, kernels, batch buffers, the first error not
+// yet taken, kernel time.
 struct ThreadState {
-  cl_command_queue queue = nullptr;
-  cl_kernel lift = nullptr, disp = nullptr, quant = nullptr, dequant = nullptr, mean = nullptr,
-            affine = nullptr;
+  size_t index = 0;
+  Queue queue;
+  Kernel lift, disp, quant, dequant, mean, affine, lift_gof, quant_frames;
+  DeviceBuffer frames, frames2, frames3, params;
+  std::vector<cl_int> host_params;
   std::string error;
   double kernel_seconds = 0;
   std::vector<cl_event> pending;
   bool ready = false;
 
   ~ThreadState() {
-    for (cl_kernel k : {lift, disp, quant, dequant, mean, affine})
-      if (k) clReleaseKernel(k);
-    if (queue) clReleaseCommandQueue(queue);
+    for (cl_event ev : pending) clReleaseEvent(ev);
   }
 
   bool Init() {
     if (ready) return true;
-    Runtime& rt = Runtime::Get();
+    Runtime& rt = Runtime::Get(index);
     if (!rt.ok) return Fail("OpenCL unavailable: " + rt.why);
     cl_int err = CL_SUCCESS;
-    queue = clCreateCommandQueue(rt.context, rt.device, CL_QUEUE_PROFILING_ENABLE, &err);
+    queue = Queue(clCreateCommandQueue(rt.context.get(), rt.device, rt.profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err));
     if (err != CL_SUCCESS) return Fail(std::string("clCreateCommandQueue: ") + ErrorName(err));
     struct {
-      cl_kernel* k;
+      Kernel* k;
       const char* name;
-    } list[] = {{&lift, "lift_level"}, {&disp, "apply_displacement"},
-                {&quant, "quantize"},       {&dequant, "dequantize"},  {&mean, "mean_residuals"},
-                {&affine, "affine_normals"}};
+    } list[] = {{&lift, "lift_level"},        {&disp, "apply_displacement"}, {&quant, "quantize"},
+                {&dequant, "dequantize"},     {&mean, "mean_residuals"},     {&affine, "affine_normals"},
+                {&lift_gof, "lift_gof"},      {&quant_frames, "quantize_frames"}};
     for (auto& e : list) {
-      *e.k = clCreateKernel(rt.program, e.name, &err);
+      *e.k = Kernel(clCreateKernel(rt.program.get(), e.name, &err));
       if (err != CL_SUCCESS) return Fail(std::string("clCreateKernel ") + e.name + ": " + ErrorName(err));
     }
     ready = true;
@@ -232,11 +320,34 @@ struct ThreadState {
     if (err == CL_SUCCESS) return true;
     return Fail(std::string("OpenCL ") + what + ": " + ErrorName(err));
   }
+  // The events of commands to time, when profiling (else none is asked for).
+  cl_event* EventFor() {
+    if (!Runtime::Get(index).profile) return nullptr;
+    pending.push_back(nullptr);
+    return &pending.back();
+  }
+  // Grows b to at least `bytes` (its contents are then lost).
+  bool Reserve(DeviceBuffer& b, size_t bytes) {
+    bytes = std::max<size_t>(bytes, sizeof(cl_int));
+    if (b.bytes >= bytes) return true;
+    b.mem = Mem();
+    b.bytes = 0;
+    cl_int err = CL_SUCCESS;
+    b.mem = Mem(clCreateBuffer(Runtime::Get(index).context.get(), CL_MEM_READ_WRITE, bytes, nullptr, &err));
+    if (!Check(err, "clCreateBuffer")) return false;
+    b.bytes = bytes;
+    return true;
+  }
 };
 
-ThreadState& State() {
-  thread_local ThreadState st;
-  return st;
+ThreadState& State(size_t index) {
+  thread_local std::array<std::unique_ptr<ThreadState>, kMaxDevices> states;
+  std::unique_ptr<ThreadState>& st = states[index];
+  if (!st) {
+    st = std::make_unique<ThreadState>();
+    st->index = index;
+  }
+  return *st;
 }
 
 // A host array wrapped as a buffer for one call.
@@ -246,56 +357,54 @@ class Buffer {
     if (bytes == 0) return;
     cl_int err = CL_SUCCESS;
     const cl_mem_flags flags = (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
-    mem_ = clCreateBuffer(Runtime::Get().context, flags, bytes, const_cast<void*>(host), &err);
+    mem_ = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes, const_cast<void*>(host), &err));
     st.Check(err, "clCreateBuffer");
   }
-  ~Buffer() {
-    if (mem_) clReleaseMemObject(mem_);
-  }
   Buffer(const Buffer&) = delete;
-  cl_mem* arg() { return &mem_; }
-  bool ok() const { return bytes_ == 0 || mem_ != nullptr; }
+  const cl_mem* arg() const { return mem_.ptr(); }
+  bool ok() const { return bytes_ == 0 || bool(mem_); }
   // Queues the map and unmap that make the device's writes visible in the
   // host array (after the kernels before them on the in-order queue); the
   // caller's Finish waits for them, so one call waits once.
   bool Sync() {
     if (!mem_) return true;
     cl_int err = CL_SUCCESS;
-    void* p = clEnqueueMapBuffer(st_.queue, mem_, CL_FALSE, CL_MAP_READ, 0, bytes_, 0, nullptr, nullptr, &err);
+    void* p = clEnqueueMapBuffer(st_.queue.get(), mem_.get(), CL_FALSE, CL_MAP_READ, 0, bytes_, 0, nullptr, nullptr,
+                                 &err);
     if (!st_.Check(err, "clEnqueueMapBuffer")) return false;
-    return st_.Check(clEnqueueUnmapMemObject(st_.queue, mem_, p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
+    return st_.Check(clEnqueueUnmapMemObject(st_.queue.get(), mem_.get(), p, 0, nullptr, nullptr),
+                     "clEnqueueUnmapMemObject");
   }
 
  private:
   ThreadState& st_;
   size_t bytes_;
-  cl_mem mem_ = nullptr;
+  Mem mem_;
 };
 
 template <typename T>
-bool Arg(ThreadState& st, cl_kernel k, cl_uint i, const T& v) {
-  return st.Check(clSetKernelArg(k, i, sizeof(T), &v), "clSetKernelArg");
+bool Arg(ThreadState& st, const Kernel& k, cl_uint i, const T& v) {
+  return st.Check(clSetKernelArg(k.get(), i, sizeof(T), &v), "clSetKernelArg");
 }
 
-// Enqueues a kernel over a 1-D range of g items in work-groups of `local`
-// (32 by default, which PoCL runs as SIMD loops over the items), without
-// waiting: calls on the in-order queue run one after the other, and Finish
-// waits for them all.
-bool Enqueue(ThreadState& st, cl_kernel k, size_t g, size_t local = 32) {
-  if (g == 0) return true;
-  size_t global = (g + local - 1) / local * local;
-  cl_event ev = nullptr;
-  if (!st.Check(clEnqueueNDRangeKernel(st.queue, k, 1, nullptr, &global, &local, 0, nullptr, &ev),
-                "clEnqueueNDRangeKernel"))
-    return false;
-  st.pending.push_back(ev);
-  return true;
+// Enqueues a kernel over a g0 x g1 range of items in work-groups of
+// local x 1 (32 by default, which PoCL runs as SIMD loops over the items),
+// without waiting: calls on the in-order queue run one after the other, and
+// Finish waits for them all.
+bool Enqueue(ThreadState& st, const Kernel& k, size_t g, size_t local = 32, size_t g1 = 1) {
+  if (g == 0 || g1 == 0) return true;
+  const size_t global[2] = {(g + local - 1) / local * local, g1};
+  const size_t locals[2] = {local, 1};
+  return st.Check(clEnqueueNDRangeKernel(st.queue.get(), k.get(), g1 > 1 ? 2 : 1, nullptr, global, locals, 0, nullptr,
+                                         st.EventFor()),
+                  "clEnqueueNDRangeKernel");
 }
 
-// Waits for everything queued and adds the kernels' run time (profiling events).
+// Waits for everything queued and, when profiling, adds the kernels' run time.
 bool Finish(ThreadState& st) {
-  bool ok = st.Check(clFinish(st.queue), "clFinish");
+  bool ok = st.Check(clFinish(st.queue.get()), "clFinish");
   for (cl_event ev : st.pending) {
+    if (!ev) continue;
     cl_ulong t0 = 0, t1 = 0;
     if (clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0, nullptr) == CL_SUCCESS &&
         clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, nullptr) == CL_SUCCESS && t1 > t0) {
@@ -310,29 +419,34 @@ bool Finish(ThreadState& st) {
 // LIFT_ITEM_LANES in kernels.cl.
 constexpr size_t kLiftItemLanes = 256;
 
-void Lift(const LiftArgs& a, bool forward) {
-  if (a.n < 2) return;
-  ThreadState& st = State();
-  if (!st.Init()) return;
-  const LevelPlan plan(a.n, a.boundary != nullptr);
-  // Row table (see lift_level): the predict neighbours, then the update's
-  // details; one spare entry so that the buffer is never empty.
-  const size_t first = plan.FirstUpdated(a.fixed_first);
-  const bool update = a.scheme != Scheme::k20 && plan.h > 0 && first < plan.m;
+// The row table of one level (see lift_level): per odd sample the predict
+// neighbours a, b, c, e, then per updated even sample its details; appended
+// to `rows`. Returns the number of updated evens.
+size_t AppendRows(const LevelPlan& plan, Scheme scheme, bool fixed_first, std::vector<cl_int>* rows) {
+  const size_t first = plan.FirstUpdated(fixed_first);
+  const bool update = scheme != Scheme::k20 && plan.h > 0 && first < plan.m;
   const size_t updates = update ? plan.m - first : 0;
-  std::vector<cl_int> rows(4 * plan.h + 2 * updates + 1);
   for (size_t k = 0; k < plan.h; ++k) {
     const ptrdiff_t sk = static_cast<ptrdiff_t>(k);
-    rows[4 * k] = cl_int(plan.Even(sk));
-    rows[4 * k + 1] = cl_int(plan.Even(sk + 1));
-    rows[4 * k + 2] = cl_int(plan.Even(sk - 1));
-    rows[4 * k + 3] = cl_int(plan.Even(sk + 2));
+    for (ptrdiff_t j : {sk, sk + 1, sk - 1, sk + 2}) rows->push_back(cl_int(plan.Even(j)));
   }
   for (size_t u = 0; u < updates; ++u) {
     const ptrdiff_t j = static_cast<ptrdiff_t>(first + u);
-    rows[4 * plan.h + 2 * u] = cl_int(plan.Detail(j - 1));
-    rows[4 * plan.h + 2 * u + 1] = cl_int(plan.Detail(j));
+    rows->push_back(cl_int(plan.Detail(j - 1)));
+    rows->push_back(cl_int(plan.Detail(j)));
   }
+  return updates;
+}
+
+void Lift(ThreadState& st, const LiftArgs& a, bool forward) {
+  if (a.n < 2) return;
+  if (!st.Init()) return;
+  const LevelPlan plan(a.n, a.boundary != nullptr);
+  // Row table, one spare entry so that the buffer is never empty.
+  std::vector<cl_int> rows;
+  const size_t updates = AppendRows(plan, a.scheme, a.fixed_first, &rows);
+  rows.push_back(0);
+  const size_t first = plan.FirstUpdated(a.fixed_first);
   const size_t span = (a.n - 1) * a.step * a.frame_pitch() + a.lanes;
   static const int32_t kNoBoundary = 0;
   Buffer data(st, a.base, span * sizeof(int32_t), true);
@@ -344,23 +458,22 @@ void Lift(const LiftArgs& a, bool forward) {
   const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step), n = cl_uint(a.n),
                 h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
-  cl_kernel k = st.lift;
+  const Kernel& k = st.lift;
   if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) && Arg(st, k, 3, lanes) &&
       Arg(st, k, 4, pitch) && Arg(st, k, 5, step) && Arg(st, k, 6, n) && Arg(st, k, 7, h) && Arg(st, k, 8, f) &&
-      Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) && Arg(st, k, 11, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+      Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) && Arg(st, k, 11, fwd) &&
+      Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
     data.Sync();
   Finish(st);
 }
 
-void LiftForward(const LiftArgs& a) { Lift(a, true); }
-void LiftInverse(const LiftArgs& a) { Lift(a, false); }
-
-void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
-  ThreadState& st = State();
+void ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes,
+                       int sign) {
   if (!st.Init() || lanes == 0) return;
   int32_t max_index = 0;
   for (size_t i = 0; i < lanes; ++i) max_index = std::max(max_index, lane_index[i]);
-  Buffer f(st, frame, lanes * 4, true), li(st, lane_index, lanes * 4, false), d(st, disp, size_t(max_index + 1) * 4, false);
+  Buffer f(st, frame, lanes * 4, true), li(st, lane_index, lanes * 4, false),
+      d(st, disp, size_t(max_index + 1) * 4, false);
   const cl_uint n = cl_uint(lanes);
   const cl_int s = sign;
   if (f.ok() && li.ok() && d.ok() && Arg(st, st.disp, 0, *f.arg()) && Arg(st, st.disp, 1, *li.arg()) &&
@@ -369,8 +482,7 @@ void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t*
   Finish(st);
 }
 
-void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
-  ThreadState& st = State();
+void Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
   if (!st.Init() || n == 0) return;
   Buffer in(st, c, n * 4, false), out(st, q, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step), r = cl_uint(rounding);
@@ -380,8 +492,7 @@ void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t roun
   Finish(st);
 }
 
-void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
-  ThreadState& st = State();
+void Dequantize(ThreadState& st, const int32_t* q, int32_t* c, size_t n, int32_t step) {
   if (!st.Init() || n == 0) return;
   Buffer in(st, q, n * 4, false), out(st, c, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step);
@@ -391,8 +502,8 @@ void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
   Finish(st);
 }
 
-void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
-  ThreadState& st = State();
+void MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                   size_t V) {
   if (!st.Init() || V == 0) return;
   static const uint32_t kNone = 0;
   const size_t npn = pn_offsets[V];
@@ -400,14 +511,14 @@ void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, con
       bp(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false);
   const cl_uint v = cl_uint(V);
   if (bq.ok() && br.ok() && bo.ok() && bp.ok() && Arg(st, st.mean, 0, *bq.arg()) && Arg(st, st.mean, 1, *br.arg()) &&
-      Arg(st, st.mean, 2, *bo.arg()) && Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) && Enqueue(st, st.mean, V))
+      Arg(st, st.mean, 2, *bo.arg()) && Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) &&
+      Enqueue(st, st.mean, V))
     br.Sync();
   Finish(st);
 }
 
-void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                   double* out) {
-  ThreadState& st = State();
+void AffineNormals(ThreadState& st, const double* p0, const double* p1, const uint32_t* ring_offsets,
+                   const uint32_t* ring, size_t V, double* out) {
   if (!st.Init() || V == 0) return;
   static const uint32_t kNone = 0;
   const size_t nr = ring_offsets[V];
@@ -422,27 +533,249 @@ void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offs
   Finish(st);
 }
 
-std::string TakeError() {
+// ---- The batched GOF calls ----
+
+// Device frames are `lanes` rounded up to 16 int32s (64 bytes) apart.
+size_t DevicePitch(size_t lanes) { return (lanes + 15) / 16 * 16; }
+
+// Queues the copy of `rows` host frames (host_pitch int32s apart, `lanes`
+// each, from frame `first`) to or from a device buffer (device_pitch apart).
+bool CopyFrames(ThreadState& st, bool to_device, const DeviceBuffer& b, const int32_t* host, size_t host_pitch,
+                size_t device_pitch, size_t first, size_t rows, size_t lanes) {
+  if (rows == 0 || lanes == 0) return true;
+  const size_t buffer_origin[3] = {0, first, 0}, host_origin[3] = {0, first, 0};
+  const size_t region[3] = {lanes * sizeof(int32_t), rows, 1};
+  int32_t* h = const_cast<int32_t*>(host);
+  if (to_device)
+    return st.Check(clEnqueueWriteBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin, host_origin, region,
+                                             device_pitch * 4, 0, host_pitch * 4, 0, h, 0, nullptr, nullptr),
+                    "clEnqueueWriteBufferRect");
+  return st.Check(clEnqueueReadBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin, host_origin, region,
+                                          device_pitch * 4, 0, host_pitch * 4, 0, h, 0, nullptr, nullptr),
+                  "clEnqueueReadBufferRect");
+}
+
+// The parameters of lift_gof (see there) for a GOF call, and where its parts are.
+struct GofParams {
+  cl_uint boundary_at = 0, lane_index_at = 0, disp_at = 0;
+};
+GofParams BuildGofParams(const GofArgs& a, std::vector<cl_int>* p) {
+  p->assign(6 * size_t(a.levels), 0);
+  size_t count = a.n;
+  for (uint32_t l = 0; l < a.levels; ++l) {
+    const LevelPlan plan(count, a.boundary != nullptr);
+    cl_int* lv = nullptr;
+    const size_t at = p->size();
+    const size_t updates = AppendRows(plan, a.scheme, a.fixed_first, p);
+    lv = p->data() + 6 * l;
+    lv[0] = cl_int(at);
+    lv[1] = cl_int(size_t(1) << l);
+    lv[2] = cl_int(count);
+    lv[3] = cl_int(plan.h);
+    lv[4] = cl_int(plan.FirstUpdated(a.fixed_first));
+    lv[5] = cl_int(updates);
+    count = (count + 1) / 2;
+  }
+  GofParams g;
+  g.boundary_at = cl_uint(p->size());
+  if (a.boundary) p->insert(p->end(), a.boundary, a.boundary + a.lanes);
+  g.lane_index_at = cl_uint(p->size());
+  if (a.lane_index) p->insert(p->end(), a.lane_index, a.lane_index + a.lanes);
+  g.disp_at = cl_uint(p->size());
+  if (a.lane_index && a.n > 1) p->insert(p->end(), a.disp, a.disp + (a.n - 1) * a.disp_stride);
+  p->push_back(0);  // never empty
+  return g;
+}
+
+void Gof(ThreadState& st, const GofArgs& a, bool forward) {
+  if (a.n == 0 || a.lanes == 0 || !st.Init()) return;
+  const size_t dp = DevicePitch(a.lanes);
+  const GofParams g = BuildGofParams(a, &st.host_params);
+  if (!st.Reserve(st.frames, a.n * dp * 4) || !st.Reserve(st.params, st.host_params.size() * 4)) return;
+  const int32_t* src = !forward && a.src ? a.src : a.data;
+  const size_t src_pitch = !forward && a.src ? a.src_pitch : a.pitch;
+  const cl_uint levels = a.levels, lanes = cl_uint(a.lanes), pitch = cl_uint(dp), stride = cl_uint(a.disp_stride),
+                frames = a.lane_index ? cl_uint(a.n - 1) : 0;
+  const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
+  const Kernel& k = st.lift_gof;
+  // Upload, one launch, download, one wait.
+  if (CopyFrames(st, true, st.frames, src, src_pitch, dp, 0, a.n, a.lanes) &&
+      st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0, st.host_params.size() * 4,
+                                    st.host_params.data(), 0, nullptr, nullptr),
+               "clEnqueueWriteBuffer") &&
+      Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.params.mem.get()) && Arg(st, k, 2, levels) &&
+      Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) && Arg(st, k, 5, scheme) && Arg(st, k, 6, fwd) &&
+      Arg(st, k, 7, g.boundary_at) && Arg(st, k, 8, g.lane_index_at) && Arg(st, k, 9, g.disp_at) &&
+      Arg(st, k, 10, stride) && Arg(st, k, 11, frames) &&
+      Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+    CopyFrames(st, false, st.frames, a.data, a.pitch, dp, 0, a.n, a.lanes);
+  Finish(st);
+}
+
+// Runs of consecutive frames among the entries' frames: (first, count).
+std::vector<std::pair<size_t, size_t>> FrameRuns(const QuantizeFramesArgs& a) {
+  std::vector<uint32_t> f(a.frames, a.frames + a.count);
+  std::sort(f.begin(), f.end());
+  std::vector<std::pair<size_t, size_t>> runs;
+  for (uint32_t x : f) {
+    if (!runs.empty() && runs.back().first + runs.back().second == x) ++runs.back().second;
+    else runs.emplace_back(x, 1);
+  }
+  return runs;
+}
+
+void QuantizeFrames(ThreadState& st, const QuantizeFramesArgs& a) {
+  if (a.count == 0 || a.lanes == 0 || !st.Init()) return;
+  const size_t dp = DevicePitch(a.lanes);
+  const size_t frames = *std::max_element(a.frames, a.frames + a.count) + size_t(1);
+  std::vector<cl_int>& p = st.host_params;
+  p.resize(3 * a.count);
+  for (size_t e = 0; e < a.count; ++e) {
+    p[3 * e] = cl_int(a.frames[e]);
+    p[3 * e + 1] = a.steps[e];
+    p[3 * e + 2] = a.c ? a.roundings[e] : 0;
+  }
+  const std::vector<std::pair<size_t, size_t>> runs = FrameRuns(a);
+  const size_t bytes = frames * dp * 4;
+  if (!st.Reserve(st.frames, bytes) || !st.Reserve(st.frames2, bytes) || !st.Reserve(st.frames3, bytes) ||
+      !st.Reserve(st.params, p.size() * 4))
+    return;
+  const cl_int mode = (a.c ? 1 : 0) | (a.dq ? 2 : 0);
+  const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(dp);
+  const Kernel& k = st.quant_frames;
+  // Upload the input frames and the entries, one launch, download, one wait.
+  bool ok = st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0, p.size() * 4, p.data(), 0,
+                                          nullptr, nullptr),
+                     "clEnqueueWriteBuffer");
+  for (const auto& [first, rows] : runs)
+    ok = ok && CopyFrames(st, true, a.c ? st.frames : st.frames2, a.c ? a.c : a.q, a.pitch, dp, first, rows, a.lanes);
+  ok = ok && Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.frames2.mem.get()) &&
+       Arg(st, k, 2, st.frames3.mem.get()) && Arg(st, k, 3, st.params.mem.get()) && Arg(st, k, 4, lanes) &&
+       Arg(st, k, 5, pitch) && Arg(st, k, 6, mode) && Enqueue(st, k, a.lanes, 64, a.count);
+  for (const auto& [first, rows] : runs) {
+    if (a.c) ok = ok && CopyFrames(st, false, st.frames2, a.q, a.pitch, dp, first, rows, a.lanes);
+    if (a.dq) ok = ok && CopyFrames(st, false, st.frames3, a.dq, a.pitch, dp, first, rows, a.lanes);
+  }
+  Finish(st);
+}
+
+// ---- The tables, one per device index ----
+
+template <size_t D>
+void LiftForwardOn(const LiftArgs& a) {
+  Lift(State(D), a, true);
+}
+template <size_t D>
+void LiftInverseOn(const LiftArgs& a) {
+  Lift(State(D), a, false);
+}
+template <size_t D>
+void ApplyDisplacementOn(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
+  ApplyDisplacement(State(D), frame, lane_index, disp, lanes, sign);
+}
+template <size_t D>
+void QuantizeOn(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
+  Quantize(State(D), c, q, n, step, rounding);
+}
+template <size_t D>
+void DequantizeOn(const int32_t* q, int32_t* c, size_t n, int32_t step) {
+  Dequantize(State(D), q, c, n, step);
+}
+template <size_t D>
+void AffineNormalsOn(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
+                     double* out) {
+  AffineNormals(State(D), p0, p1, ring_offsets, ring, V, out);
+}
+template <size_t D>
+void MeanResidualsOn(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
+  MeanResiduals(State(D), q, r, pn_offsets, pn, V);
+}
+template <size_t D>
+std::string TakeErrorOn() {
   std::string e;
-  e.swap(State().error);
+  e.swap(State(D).error);
   return e;
+}
+template <size_t D>
+void ForwardGofOn(const GofArgs& a) {
+  Gof(State(D), a, true);
+}
+template <size_t D>
+void InverseGofOn(const GofArgs& a) {
+  Gof(State(D), a, false);
+}
+template <size_t D>
+void QuantizeFramesOn(const QuantizeFramesArgs& a) {
+  QuantizeFrames(State(D), a);
+}
+
+template <size_t D>
+constexpr mcw::kernels::Kernels TableOn() {
+  return {Backend::kOpenCL,   LiftForwardOn<D>,  LiftInverseOn<D>, ApplyDisplacementOn<D>,
+          QuantizeOn<D>,      DequantizeOn<D>,   AffineNormalsOn<D>, MeanResidualsOn<D>,
+          TakeErrorOn<D>,     ForwardGofOn<D>,   InverseGofOn<D>,  QuantizeFramesOn<D>};
+}
+template <size_t... D>
+constexpr std::array<mcw::kernels::Kernels, sizeof...(D)> Tables(std::index_sequence<D...>) {
+  return {TableOn<D>()...};
+}
+constexpr std::array<mcw::kernels::Kernels, kMaxDevices> kTables = Tables(std::make_index_sequence<kMaxDevices>());
+
+// The device index asked for: `device`, else MCW_OPENCL_DEVICE, else 0.
+long PickDevice(int device, std::string* why) {
+  if (device >= 0) return device;
+  const char* e = std::getenv("MCW_OPENCL_DEVICE");
+  if (!e || !*e) return 0;
+  char* end = nullptr;
+  const long v = std::strtol(e, &end, 10);
+  if (*end != '\0' || v < 0) {
+    if (why) *why = std::string("MCW_OPENCL_DEVICE=") + e + " is not a device index (0, 1, ...)";
+    return -1;
+  }
+  return v;
 }
 
 }  // namespace
 
-const mcw::kernels::Kernels* Kernels(std::string* why) {
-  Runtime& rt = Runtime::Get();
+const mcw::kernels::Kernels* Kernels(std::string* why, int device) {
+  const long index = PickDevice(device, why);
+  if (index < 0) return nullptr;
+  if (size_t(index) >= kMaxDevices) {
+    const size_t count = DeviceList::Get().all.size();
+    if (why)
+      *why = "OpenCL device " + std::to_string(index) +
+             (size_t(index) < count ? ": mcw uses at most the first " + std::to_string(kMaxDevices) + " devices"
+                                    : " does not exist: there are " + std::to_string(count) +
+                                          " devices, see mcw info --backends");
+    return nullptr;
+  }
+  Runtime& rt = Runtime::Get(size_t(index));
   if (!rt.ok) {
     if (why) *why = rt.why;
     return nullptr;
   }
-  static const mcw::kernels::Kernels k = {Backend::kOpenCL, LiftForward, LiftInverse, ApplyDisplacement, Quantize,
-                                          Dequantize,       AffineNormals, MeanResiduals, TakeError};
-  return &k;
+  return &kTables[size_t(index)];
 }
 
-std::string DeviceDescription() { return Runtime::Get().description; }
+std::vector<DeviceInfo> Devices(std::string* why) {
+  const DeviceList& list = DeviceList::Get();
+  if (why) *why = list.why;
+  std::vector<DeviceInfo> out;
+  for (const auto& e : list.all) out.push_back(e.info);
+  return out;
+}
 
-double KernelSeconds() { return State().kernel_seconds; }
+std::string DeviceDescription(int device) {
+  std::string why;
+  const long index = PickDevice(device, &why);
+  if (index < 0 || size_t(index) >= kMaxDevices) return why;
+  return Runtime::Get(size_t(index)).description;
+}
+
+double KernelSeconds() {
+  double s = 0;
+  for (size_t d = 0; d < kMaxDevices; ++d) s += State(d).kernel_seconds;
+  return s;
+}
 
 }  // namespace mcw::kernels::opencl

@@ -1,22 +1,38 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // The OpenCL backend (internal to kernels/): the kernels of kernels.cl run
-// through the first OpenCL platform and device found (MCW_OPENCL_DEVICE=N
-// picks another), on PoCL here. Errors of the OpenCL API are kept per thread
+// on one OpenCL device, chosen by its index among every platform's devices
+// (Devices; GetKernels' `device`, else MCW_OPENCL_DEVICE=N, else 0): PoCL
+// on the CPU here. Errors of the OpenCL API are kept per thread and device
 // and returned by the table's take_error.
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "kernels/kernels.h"
 
 namespace mcw::kernels::opencl {
 
-// Null (and `why` set) when no OpenCL platform/device works here.
-const mcw::kernels::Kernels* Kernels(std::string* why);
-// "PLATFORM / DEVICE (OpenCL C version)".
-std::string DeviceDescription();
-// Seconds this thread's OpenCL kernels ran (profiling events), transfers excluded.
+// Devices with an index at or past this one are listed but not used.
+constexpr size_t kMaxDevices = 16;
+
+struct DeviceInfo {
+  std::string platform, name;
+  std::string description;  // "PLATFORM / DEVICE (OpenCL C version)"
+};
+// Every device of every platform, in the order the indices count them
+// (empty, and `why` set, when there is none).
+std::vector<DeviceInfo> Devices(std::string* why);
+
+// Null (and `why` set) when device `device` (-1: MCW_OPENCL_DEVICE or 0)
+// does not exist or cannot run the kernels.
+const mcw::kernels::Kernels* Kernels(std::string* why, int device = -1);
+// "PLATFORM / DEVICE (OpenCL C version)" of that device.
+std::string DeviceDescription(int device = -1);
+// Seconds this thread's OpenCL kernels ran, transfers excluded: counted only
+// with MCW_OPENCL_PROFILE=1 (command queues then ask for profiling events).
 double KernelSeconds();
 // The name of an OpenCL error code ("CL_OUT_OF_RESOURCES").
 const char* ErrorName(int code);

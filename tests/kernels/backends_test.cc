@@ -7,6 +7,7 @@
 #include <hwy/highway.h>
 #include <hwy/targets.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <functional>
 #include <random>
@@ -148,6 +149,167 @@ TEST(Backends, GatherKernelsMatchTheScalarReference) {
       ASSERT_EQ(0, std::memcmp(o.data(), orf.data(), o.size() * sizeof(double))) << name << " affine V=" << V;
     }
   });
+}
+
+// The batched GOF calls level by level through the scalar reference's
+// per-call kernels (written out here, apart from ForwardGofWith).
+void ReferenceForward(const GofArgs& a) {
+  const Kernels& ref = ScalarKernels();
+  if (a.lane_index)
+    for (size_t t = 1; t < a.n; ++t)
+      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride, a.lanes, -1);
+  size_t count = a.n;
+  for (uint32_t l = 1; l <= a.levels; ++l) {
+    ref.lift_forward({a.scheme, a.data, a.lanes, count, size_t(1) << (l - 1), a.boundary, a.fixed_first, a.pitch});
+    count = (count + 1) / 2;
+  }
+}
+void ReferenceInverse(const GofArgs& a) {
+  const Kernels& ref = ScalarKernels();
+  if (a.src)
+    for (size_t t = 0; t < a.n; ++t)
+      for (size_t i = 0; i < a.lanes; ++i) a.data[t * a.pitch + i] = a.src[t * a.src_pitch + i];
+  std::vector<size_t> counts = {a.n};
+  for (uint32_t l = 1; l <= a.levels; ++l) counts.push_back((counts.back() + 1) / 2);
+  for (uint32_t l = a.levels; l >= 1; --l)
+    ref.lift_inverse({a.scheme, a.data, a.lanes, counts[l - 1], size_t(1) << (l - 1), a.boundary, a.fixed_first, a.pitch});
+  if (a.lane_index)
+    for (size_t t = 1; t < a.n; ++t)
+      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride, a.lanes, +1);
+}
+
+// Levels whose sample counts are all 2 or more.
+uint32_t MaxLevels(size_t n) {
+  uint32_t l = 0;
+  for (size_t count = n; count >= 2; count = (count + 1) / 2) ++l;
+  return l;
+}
+
+// The scalar table itself, then every other backend.
+void ForEveryBackend(const std::function<void(const Kernels&, const std::string&)>& body) {
+  body(ScalarKernels(), "scalar");
+  ForEachBackend(body);
+}
+
+TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
+  ForEveryBackend([&](const Kernels& k, const std::string& name) {
+    for (Scheme s : {Scheme::k20, Scheme::k22, Scheme::k42}) {
+      for (size_t n : {1u, 2u, 3u, 5u, 8u, 9u, 17u, 33u, 64u}) {
+        // 2500 lanes: more than one Highway block and several OpenCL work-items.
+        for (size_t lanes : {1u, 37u, 2500u}) {
+          // Variants: boundary or mirror; fixed first sample or not;
+          // compensation or not; frames packed or padded; all levels or one.
+          for (int variant = 0; variant < 32; ++variant) {
+            const bool boundary = variant & 1, fixed_first = variant & 2, compensate = variant & 4;
+            const size_t pitch = (variant & 8) ? FramePitch(lanes) + 16 : lanes;
+            const uint32_t levels = (variant & 16) ? std::min<uint32_t>(1, MaxLevels(n)) : MaxLevels(n);
+            const uint32_t seed = uint32_t(n * 1000 + lanes * 10 + variant);
+            auto data = Random(n * pitch, seed);
+            const auto bnd = Random(lanes, seed + 1);
+            // Compensation: 5 clusters, lane index 3 * label + c.
+            std::vector<int32_t> lane_index(lanes), disp = Random(n * 15, seed + 2);
+            for (size_t i = 0; i < lanes; ++i) lane_index[i] = int32_t(3 * ((i / 3 * 7) % 5) + i % 3);
+            const auto orig = data;
+            auto expect = data;
+            GofArgs a{s, levels, n, lanes, data.data(), pitch};
+            a.boundary = boundary ? bnd.data() : nullptr;
+            a.fixed_first = fixed_first;
+            if (compensate) {
+              a.lane_index = lane_index.data();
+              a.disp = disp.data();
+              a.disp_stride = 15;
+            }
+            GofArgs e = a;
+            e.data = expect.data();
+            const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) +
+                                     " lanes=" + std::to_string(lanes) + " variant=" + std::to_string(variant);
+            k.forward_gof(a);
+            ReferenceForward(e);
+            ASSERT_EQ(data, expect) << "forward " << what;
+            for (size_t i = 0; i < data.size(); ++i)
+              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i]) << "padding at " << i << " written: " << what;
+            // Inverse in place, then from a separate source into other frames.
+            const auto coeff = data;
+            k.inverse_gof(a);
+            ReferenceInverse(e);
+            ASSERT_EQ(data, expect) << "inverse " << what;
+            ASSERT_EQ(data, orig) << "round trip " << what;
+            const size_t out_pitch = FramePitch(lanes);
+            std::vector<int32_t> out(n * out_pitch, 7), out_ref = out;
+            auto src = coeff;
+            a.src = src.data();
+            a.src_pitch = pitch;
+            a.data = out.data();
+            a.pitch = out_pitch;
+            e = a;
+            e.data = out_ref.data();
+            k.inverse_gof(a);
+            ReferenceInverse(e);
+            ASSERT_EQ(out, out_ref) << "inverse from src " << what;
+            ASSERT_EQ(src, coeff) << "src written: " << what;
+            for (size_t t = 0; t < n; ++t)
+              for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(out[t * out_pitch + i], orig[t * pitch + i]) << what;
+          }
+        }
+      }
+    }
+  });
+}
+
+TEST(Backends, BatchedQuantizeFramesMatchesTheReference) {
+  const Kernels& ref = ScalarKernels();
+  ForEveryBackend([&](const Kernels& k, const std::string& name) {
+    for (size_t lanes : {1u, 5u, 33u, 1000u, 3001u}) {
+      const size_t n = 17, pitch = FramePitch(lanes);
+      const auto c = Random(n * pitch, uint32_t(lanes));
+      // Frames out of order, with gaps (0, 4, 9 and 10 are not listed).
+      const std::vector<uint32_t> frames = {16, 1, 2, 3, 8, 7, 5, 6, 11, 12, 13, 14, 15};
+      std::vector<int32_t> steps, roundings;
+      for (size_t e = 0; e < frames.size(); ++e) {
+        const int32_t step = int32_t(1 + e * e * 37);
+        steps.push_back(step);
+        roundings.push_back(std::min<int32_t>(int32_t(e * 11), step - 1));
+      }
+      const std::vector<int32_t> fill(n * pitch, -3);
+      for (int mode = 0; mode < 3; ++mode) {  // quantize and dequantize; quantize only; dequantize only
+        auto q = fill, dq = fill, q_ref = fill, dq_ref = fill;
+        if (mode == 2) q = q_ref = Random(n * pitch, uint32_t(lanes + 5), false);
+        const QuantizeFramesArgs a{lanes, pitch, mode == 2 ? nullptr : c.data(), q.data(),
+                                   mode == 1 ? nullptr : dq.data(), frames.size(), frames.data(), steps.data(),
+                                   mode == 2 ? nullptr : roundings.data()};
+        QuantizeFramesArgs e = a;
+        e.q = q_ref.data();
+        e.dq = mode == 1 ? nullptr : dq_ref.data();
+        k.quantize_frames(a);
+        // The reference: per-call kernels, frame by frame.
+        for (size_t i = 0; i < frames.size(); ++i) {
+          const size_t at = size_t(frames[i]) * pitch;
+          if (e.c) ref.quantize(e.c + at, e.q + at, lanes, steps[i], roundings[i]);
+          if (e.dq) ref.dequantize(e.q + at, e.dq + at, lanes, steps[i]);
+        }
+        const std::string what = name + " lanes=" + std::to_string(lanes) + " mode=" + std::to_string(mode);
+        ASSERT_EQ(q, q_ref) << what;
+        ASSERT_EQ(dq, dq_ref) << what;
+        // Unlisted frames and the padding are untouched.
+        for (uint32_t t : {0u, 4u, 9u, 10u})
+          for (size_t i = 0; i < pitch; ++i) ASSERT_EQ(dq[t * pitch + i], -3) << what << " frame " << t;
+      }
+    }
+  });
+}
+
+TEST(Backends, OpenClDevicesAreListedAndAnUnknownOneIsAnError) {
+  std::string why;
+  EXPECT_EQ(GetKernels(Backend::kOpenCL, &why, 999), nullptr);
+  EXPECT_NE(why.find("999"), std::string::npos) << why;
+  // Every listed device, by its index, is what GetKernels gives for it.
+  int next = 0;
+  for (const BackendInfo& b : ListBackends()) {
+    if (b.backend != Backend::kOpenCL || b.device < 0) continue;
+    EXPECT_EQ(b.device, next++);
+    std::string w;
+    EXPECT_EQ(GetKernels(Backend::kOpenCL, &w, b.device) != nullptr, b.available) << b.detail << " " << w;
+  }
 }
 
 TEST(Backends, OpenClReportsWhatItIs) {

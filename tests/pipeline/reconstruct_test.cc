@@ -18,7 +18,7 @@ TEST(LaneRanges, CoverEveryLaneInWholeVerticesAndCacheLines) {
   for (uint32_t V : {1u, 16u, 512u, 513u, 9971u}) {
     CodecConfig cfg;
     cfg.vertices = V;
-    const std::vector<LaneRange> ranges = LaneRanges(cfg, kernels::HighwayKernels());
+    const std::vector<LaneRange> ranges = LaneRanges(cfg);
     ASSERT_FALSE(ranges.empty());
     size_t next = 0;
     for (const LaneRange& r : ranges) {
