@@ -30,7 +30,7 @@ class McwReader final : public FrameReader {
     path_ = src_->name();
     MCW_RETURN_IF_ERROR(OpenContainer(*src_, &c_));
     std::string why;
-    kernels_ = kernels::GetKernels(options.backend, &why);
+    kernels_ = kernels::GetKernels(options.backend, &why, options.device);
     if (!kernels_) {
       return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
     }

@@ -220,7 +220,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   if (!input.has_mesh()) return InvalidArgumentError(input.path() + ": encoding needs the mesh: give --mesh MESH.obj");
   MCW_RETURN_IF_ERROR(ValidateOptions(options, input.frame_count()));
   std::string why;
-  plan->kernels = kernels::GetKernels(options.backend, &why);
+  plan->kernels = kernels::GetKernels(options.backend, &why, options.device);
   if (!plan->kernels) {
     return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
   }

@@ -67,6 +67,7 @@ struct EncodeOptions {
   double cluster_eps = 0;       // clustering threshold (eq. 11) in squared grid units; 0 = scaled to the mesh
   bool refine_clusters = true;  // Ceres robust refinement of the cluster motions
   kernels::Backend backend = kernels::Backend::kHighway;
+  int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
   int threads = 0;                  // 0 = all cores
   uint32_t max_gofs_in_flight = 0;  // GOFs being coded or waiting to be written (the reader holds
                                     // one more, read ahead); 0 = 2 x threads
@@ -143,6 +144,7 @@ void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& optio
 
 struct DecodeOptions {
   kernels::Backend backend = kernels::Backend::kHighway;
+  int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
   int threads = 0;
 };
 

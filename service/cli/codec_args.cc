@@ -23,6 +23,8 @@ void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_option("--cluster-eps", cluster_eps, "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
+  cmd->add_option("--device", device, "OpenCL device index, as mcw info --backends lists them (default 0)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--meta", meta, "KEY=VALUE to record in the file's metadata (repeatable), e.g. shot=sq010_sh0200")
       ->allow_extra_args(false);  // one KEY=VALUE per --meta: what follows is not taken
@@ -56,6 +58,9 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   else if (compensation == "auto") o->compensation = Compensation::kAuto;
   else return InvalidArgumentError("--compensation must be auto, on or off");
   MCW_RETURN_IF_ERROR(ParseBackend(backend, &o->backend));
+  if (device >= 0 && o->backend != kernels::Backend::kOpenCL)
+    return InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl");
+  o->device = device;
   o->gof = gof;
   o->levels = levels;
   o->refine_clusters = !no_refine;

@@ -25,6 +25,7 @@ namespace {
 struct DecodeArgs {
   std::string input, output, frames, format, backend = "highway";
   int threads = 0;
+  int device = -1;  // --device N (OpenCL), -1: not given
   bool json = false, force = false, quiet = false;
 };
 
@@ -184,6 +185,9 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   Status bs = ParseBackend(a.backend, &o.backend);
   if (!bs.ok()) return Fail(bs);
   o.threads = a.threads;
+  if (a.device >= 0 && o.backend != kernels::Backend::kOpenCL)
+    return Fail(InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl"));
+  o.device = a.device;
   // "-o -": a PC2 (or, with --format mdd, an MDD) cache on stdout.
   const bool to_stdout = a.output == "-";
   OutputKind stream_kind = OutputKind::kPc2;
@@ -260,6 +264,8 @@ Runner AddDecodeCommand(CLI::App& app) {
   cmd->add_option("--format", a->format, "With -o -: pc2 (default) or mdd");
   cmd->add_option("--frames", a->frames, "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");
+  cmd->add_option("--device", a->device, "OpenCL device index, as mcw info --backends lists them (default 0)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
   cmd->add_flag("-f,--force", a->force,

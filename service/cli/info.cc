@@ -22,14 +22,17 @@ int RunBackends(bool json) {
     for (size_t i = 0; i < list.size(); ++i) {
       JsonObject o;
       o.Str("backend", kernels::BackendName(list[i].backend)).Bool("available", list[i].available).Str("detail", list[i].detail);
+      if (list[i].device >= 0) o.Int("device", list[i].device);
       arr += (i ? "," : "") + o.str();
     }
     std::printf("%s]\n", arr.c_str());
     return 0;
   }
+  // OpenCL: one line per device of every platform, with the index --device takes.
   for (const auto& b : list) {
-    std::printf("%-8s %-13s %s\n", kernels::BackendName(b.backend), b.available ? "available" : "not available",
-                b.detail.c_str());
+    const std::string name =
+        b.device >= 0 ? std::string(kernels::BackendName(b.backend)) + " " + std::to_string(b.device) : kernels::BackendName(b.backend);
+    std::printf("%-9s %-13s %s\n", name.c_str(), b.available ? "available" : "not available", b.detail.c_str());
   }
   return 0;
 }
