@@ -9,7 +9,10 @@
 //   spec_decoder FILE.mcw              prints "VERTICES FRAMES FNV1A64"
 //   spec_decoder --raw FILE.mcw OUT    writes the decoded float32 frames
 //
-// Section numbers in the comments refer to docs/format.md.
+// It refuses exactly what the spec says a reader must refuse (sections 2, 3,
+// 12, 13 and the decisions of section 15), so that mutations.py can compare
+// its accept/refuse answers with `mcw decode`. Section numbers in the
+// comments refer to docs/format.md.
 
 #include <algorithm>
 #include <array>
@@ -82,7 +85,9 @@ class Reader {
     uint64_t v = 0;
     for (int i = 0; i < 10; i++) {
       uint8_t b = U8(what);
-      v |= static_cast<uint64_t>(b & 0x7F) << (7 * i);  // bits beyond 63 drop
+      // A 10th byte may only hold bit 63 (and no continuation bit, below).
+      if (i == 9 && (b & 0x7E) != 0) Fail(std::string("corrupt: varint beyond 64 bits: ") + what);
+      v |= static_cast<uint64_t>(b & 0x7F) << (7 * i);
       if ((b & 0x80) == 0) return v;
     }
     Fail(std::string("corrupt: varint too long: ") + what);
@@ -570,7 +575,7 @@ Head ParseHead(Span payload) {
   uint8_t compensation = r.U8("compensation");
   h.predictor = r.U8("predictor");
   uint8_t target = r.U8("target");
-  r.F64("target_value");
+  double target_value = r.F64("target_value");
   h.step = r.F64("step");
   for (double& o : h.origin) o = r.F64("origin");
   h.faces = r.Var("faces");
@@ -578,21 +583,25 @@ Head ParseHead(Span payload) {
   if (h.V < 1 || h.V > (1u << 26)) Fail("corrupt: V out of range");
   if (h.F < 1 || h.F > (1ull << 31)) Fail("corrupt: F out of range");
   if (h.T < 1 || h.T > 256) Fail("corrupt: T out of range");
-  if (h.scheme > 2 || h.levels > 16 || compensation > 2 || h.predictor > 1 || target > 3)
+  if (h.scheme > 2 || h.levels > 8 || compensation > 2 || h.predictor > 1 || target > 3)
     Fail("corrupt: HEAD enum out of range");
+  if (!std::isfinite(target_value) || !(target_value >= 0)) Fail("corrupt: target_value");
   if (!(h.step > 0) || !std::isfinite(h.step)) Fail("corrupt: grid step");
   for (double o : h.origin)
     if (!std::isfinite(o)) Fail("corrupt: grid origin");
-  if (h.corners > (1ull << 32) || h.faces > h.corners / 3 + 1) Fail("corrupt: faces/corners");
+  if (h.corners >= (1ull << 32) || h.faces > h.corners / 3) Fail("corrupt: faces/corners");
   uint8_t format = r.U8("source.format");
   if (format > 4) Fail("corrupt: source format");
-  r.F64("frame_rate");
-  r.F32("pc2_start_frame");
-  r.F32("pc2_sample_rate");
+  double frame_rate = r.F64("frame_rate");
+  float pc2_start_frame = r.F32("pc2_start_frame");
+  float pc2_sample_rate = r.F32("pc2_sample_rate");
+  if (!std::isfinite(frame_rate) || !(frame_rate >= 0)) Fail("corrupt: frame_rate");
+  if (!std::isfinite(pc2_start_frame) || !std::isfinite(pc2_sample_rate)) Fail("corrupt: PC2 fields");
   uint64_t time_count = r.Var("time_count");
   if (time_count != 0 && time_count != h.F) Fail("corrupt: time count");
   if (time_count > r.Remaining() / 4) Fail("corrupt: frame times");
-  for (uint64_t i = 0; i < time_count; i++) r.F32("time");
+  for (uint64_t i = 0; i < time_count; i++)
+    if (!std::isfinite(r.F32("time"))) Fail("corrupt: frame time");
   uint64_t name_count = r.Var("name_count");
   if (name_count != 0 && name_count != h.F) Fail("corrupt: name count");
   if (name_count > r.Remaining()) Fail("corrupt: frame names");
@@ -728,17 +737,33 @@ void Decoder::Open() {  // 2.3
   while (at < stop) {
     Chunk c = ReadChunk(file_, at, 0, "extra");
     if (c.end > stop) Fail("corrupt: extra chunk overlaps the first GOF");
+    // 15 item 2: the known types belong elsewhere.
+    if (c.type == FourCC("HEAD") || c.type == FourCC("CONN") || c.type == FourCC("GOF ") || c.type == FourCC("INDX"))
+      Fail("corrupt: known chunk type in the extra region");
     if (c.type == FourCC("META")) ParseMeta(c.payload);
     at = c.end;
   }
+  // 12.1, and 15 item 4: the GOF chunks tile the file from the end of the
+  // extra region (= offset_0, where the loop above stopped) to INDX, each
+  // starting where the previous one ends by its length field.
   uint64_t prev_end = conn.end;
+  uint64_t next_at = at;
   for (uint64_t g = 0; g < G_; g++) {
     const IndexEntry& e = index_[g];
     if (e.first_frame != g * head_.T || e.frames != std::min(head_.T, head_.F - g * head_.T) ||
         e.offset < prev_end || e.offset >= index_offset)
       Fail("corrupt: INDX entry " + std::to_string(g));
     prev_end = e.offset + 16;
+    if (e.offset != next_at) Fail("corrupt: bytes between chunks before GOF " + std::to_string(g));
+    // The framing of GOF g (2.1 checks 1-3); its CRC is checked when it is read.
+    if (size - e.offset < 16) Fail("truncated: chunk GOF");
+    Reader fr(file_.data() + e.offset, 12);
+    if (fr.U32("type") != FourCC("GOF ")) Fail("corrupt: expected chunk GOF");
+    uint64_t length = fr.U64("length");
+    if (length > size - e.offset - 16) Fail("truncated: chunk GOF");
+    next_at = e.offset + 16 + length;
   }
+  if (next_at != index_offset) Fail("corrupt: bytes between the last GOF and the index");
   topo_ = BuildTopology(faces_, static_cast<uint32_t>(head_.V));
 }
 
