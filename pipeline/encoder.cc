@@ -81,8 +81,17 @@ Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
 // log-log interpolation between the two that bracket the target); the key
 // frames get the step of the level found, the details then share each GOF's
 // bit budget.
-StatusOr<double> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, const EncodeOptions& options,
-                               size_t fixed_bytes) {
+// What the calibration found: the error level, and whether the target lies
+// outside the rates this grid reaches (bits per vertex-frame of the coded
+// GOFs, framing included, at the finest and coarsest levels tried).
+struct BpvfCalibration {
+  double rms = 0;
+  bool above_reach = false, below_reach = false;
+  double highest_bits_vf = 0, lowest_bits_vf = 0;
+};
+
+StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, const EncodeOptions& options,
+                                        size_t fixed_bytes, int grid_bits) {
   const CodecConfig& cfg = ctx.config;
   const uint32_t V = cfg.vertices, G = cfg.gof_count();
   const size_t lanes = cfg.lanes();
@@ -118,8 +127,9 @@ StatusOr<double> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, cons
     }
     return bits / sample_vf;
   };
-  // The bpvf grid spans the bounding box in 2^18 steps (grid.cc).
-  const double extent = cfg.grid.step * double(1 << 18);
+  // The grid spans the bounding box in 2^grid_bits steps (grid.cc); the
+  // trial levels start at 2^-10 of the box.
+  const double extent = std::ldexp(cfg.grid.step, grid_bits);
   double lo = extent * std::exp2(-10), hi = lo;
   MCW_ASSIGN_OR_RETURN(double b_lo, bits_at(lo));
   double b_hi = b_lo;
@@ -136,6 +146,15 @@ StatusOr<double> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, cons
     hi *= 4;
     MCW_ASSIGN_OR_RETURN(b_hi, bits_at(hi));
   }
+  BpvfCalibration cal;
+  cal.above_reach = b_lo < target_bits_vf;  // the finest level tried is still under the target
+  cal.below_reach = b_hi > target_bits_vf;  // the coarsest is still over it
+  cal.highest_bits_vf = b_lo;
+  cal.lowest_bits_vf = b_hi;
+  if (cal.above_reach || cal.below_reach) {
+    cal.rms = cal.above_reach ? lo : hi;
+    return cal;
+  }
   for (int it = 0; it < 3 && b_lo > b_hi; ++it) {
     // log-log interpolation inside [lo, hi]
     const double t = (std::log(b_lo) - std::log(target_bits_vf)) / (std::log(b_lo) - std::log(b_hi));
@@ -149,7 +168,8 @@ StatusOr<double> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, cons
       b_hi = b_mid;
     }
   }
-  return std::sqrt(lo * hi);
+  cal.rms = std::sqrt(lo * hi);
+  return cal;
 }
 
 }  // namespace
@@ -238,6 +258,7 @@ struct FilePlan {
   std::vector<uint8_t> head_bytes;  // signature, header chunk, connectivity chunk
   uint64_t header_size = 0, connectivity_size = 0;
   SequenceStats stats;
+  std::vector<std::string> warnings;  // for EncodeStats::warnings
   double key_rms = 0, kg_aim = 0, bpvf_geometry_target = 0;
   int32_t key_step = 1;
   double t_start = 0;
@@ -275,27 +296,56 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   cfg.target = options.target;
   cfg.target_value = options.target_value;
   double rms = 0;
-  cfg.grid = ChooseGrid(plan->stats, options.target, options.target_value, &rms);
   header.source = input.info();
   header.faces = input.mesh().face_count();
   header.corners = input.mesh().face_vertices.size();
-  plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
-  plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
-  AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
-  plan->header_size = plan->head_bytes.size();
-  AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
-  plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
-  // The metadata chunk counts with the header.
-  const size_t before_metadata = plan->head_bytes.size();
-  AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options, input.info())));
-  plan->header_size += plan->head_bytes.size() - before_metadata;
+  // The grid, the context coding runs in, and the bytes before the GOFs
+  // (HEAD holds the grid): made again when a --bpvf target needs a finer grid.
+  auto make_head = [&](int bpvf_grid_bits) {
+    cfg.grid = ChooseGrid(plan->stats, options.target, options.target_value, &rms, bpvf_grid_bits);
+    plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
+    plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
+    AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
+    plan->header_size = plan->head_bytes.size();
+    AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
+    plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
+    // The metadata chunk counts with the header.
+    const size_t before_metadata = plan->head_bytes.size();
+    AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options, input.info())));
+    plan->header_size += plan->head_bytes.size() - before_metadata;
+  };
+  make_head(kBpvfGridBits);
   // Per-coordinate error the key frames are sized for. Max-error: the key
   // frames, like the other frames, are corrected where they exceed the bound,
   // so they aim at the same RMS as the main layer of the frames around them.
   plan->key_rms = rms;
   if (options.target == TargetKind::kMaxError) plan->key_rms = kMaxErrorRms[1] * options.target_value;
   if (options.target == TargetKind::kBpvf) {
-    MCW_ASSIGN_OR_RETURN(plan->key_rms, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size()));
+    // A rate above what the grid reaches (a sequence that travels far
+    // compared with its detail) takes a finer grid, up to float32's own
+    // resolution; one out of reach either way is coded at the nearest
+    // rate reached, and the result says so.
+    BpvfCalibration cal;
+    for (int bits = kBpvfGridBits;; bits += 3) {
+      MCW_ASSIGN_OR_RETURN(cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), bits));
+      if (!cal.above_reach || bits + 3 > kFinestGridBits) break;
+      make_head(bits + 3);
+    }
+    plan->key_rms = cal.rms;
+    const double vf = double(V) * F, fixed = 8.0 * plan->head_bytes.size() / vf;
+    char buf[256];
+    if (cal.below_reach) {
+      std::snprintf(buf, sizeof buf,
+                    "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): coded at that rate",
+                    options.target_value, cal.lowest_bits_vf + fixed);
+      plan->warnings.push_back(buf);
+    } else if (cal.above_reach) {
+      std::snprintf(buf, sizeof buf,
+                    "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): coded at that rate; "
+                    "--lossless keeps every bit",
+                    options.target_value, cal.highest_bits_vf + fixed);
+      plan->warnings.push_back(buf);
+    }
   }
   plan->key_step = KeyFrameStep(cfg, plan->key_rms / cfg.grid.step);
   // A hair under the target: the per-GOF errors are exact, this covers the
@@ -430,6 +480,7 @@ class FileWriter {
     st_.gofs = cfg.gof_count();
     st_.sizes.header = plan_.header_size;
     st_.sizes.connectivity = plan_.connectivity_size;
+    st_.warnings = plan_.warnings;
     return job_.sink->Write(plan_.head_bytes.data(), plan_.head_bytes.size());
   }
 

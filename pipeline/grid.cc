@@ -76,14 +76,15 @@ void Grid::ToInts(const float* x, int32_t* out, size_t lanes) const {
   }
 }
 
-Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms) {
+Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms,
+                int bpvf_grid_bits) {
   Grid g;
   for (int c = 0; c < 3; ++c) g.origin[c] = 0.5 * (stats.lo[c] + stats.hi[c]);
   double extent = 0;
   for (int c = 0; c < 3; ++c) extent = std::max(extent, stats.hi[c] - stats.lo[c]);
   if (!(extent > 0)) extent = std::max(1.0, stats.max_abs);
   // Finest useful grid: 2^24 steps across the box, float32's own resolution.
-  const double finest = extent / double(1 << 23) / 2;
+  const double finest = std::ldexp(extent, -kFinestGridBits);
   *per_coordinate_rms = 0;
   switch (target) {
     case TargetKind::kKg: {
@@ -100,7 +101,7 @@ Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, dou
       g.step = value / 8;
       break;
     case TargetKind::kBpvf:
-      g.step = extent / double(1 << 18);
+      g.step = std::ldexp(extent, -std::clamp(bpvf_grid_bits, 1, kFinestGridBits));
       break;
     case TargetKind::kLossless: {
       // The float grid: ulp of the largest magnitude, origin 0, so that every

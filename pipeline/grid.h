@@ -58,8 +58,16 @@ struct Grid {
   float ToFloat(int64_t q, int axis) const { return static_cast<float>(origin[axis] + double(q) * step); }
 };
 
+// A --bpvf grid spans the bounding box in 2^kBpvfGridBits steps, or finer
+// (up to 2^kFinestGridBits, float32's own resolution) where the rate asked
+// for is not reached on it.
+constexpr int kBpvfGridBits = 18;
+constexpr int kFinestGridBits = 24;
+
 // The grid for a target. `per_coordinate_rms` is the error budget it must stay
-// far below (0 when the target gives none, e.g. bpvf).
-Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms);
+// far below (0 when the target gives none, e.g. bpvf). `bpvf_grid_bits`: the
+// bpvf grid's 2^bits steps across the box.
+Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms,
+                int bpvf_grid_bits = kBpvfGridBits);
 
 }  // namespace mcw

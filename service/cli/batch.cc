@@ -188,6 +188,8 @@ int RunBatch(BatchArgs a) {
     } else if (!s.ok()) {
       std::fprintf(stderr, "mcw: %s: %s\n", outcome, s.ToString().c_str());
     } else if (!a.quiet) {
+      if (st)
+        for (const std::string& w : st->warnings) std::fprintf(stderr, "mcw: warning: %s: %s\n", it.input.c_str(), w.c_str());
       if (!redo_reason.empty()) std::printf("replacing %s\n", redo_reason.c_str());
       std::printf("%s: %s -> %s\n", outcome, it.input.c_str(), it.output.c_str());
       std::fflush(stdout);

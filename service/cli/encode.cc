@@ -65,6 +65,7 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());
   const EncodeStats& s = *st;
+  for (const std::string& w : s.warnings) Warn(a.input + ": " + w);
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
     JsonObject j;
@@ -74,6 +75,9 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
     j.Num("kg_percent", s.kg_percent).Num("max_error", s.max_error).Num("mean_clusters", s.mean_clusters);
     j.Num("encode_seconds", s.seconds).Num("refine_seconds", s.refine_seconds).Str("target", TargetKindName(o.target));
     j.Num("target_value", o.target_value, o.target != TargetKind::kLossless);
+    std::string warnings = "[";
+    for (size_t i = 0; i < s.warnings.size(); ++i) warnings += (i ? "," : "") + JsonQuoted(s.warnings[i]);
+    j.Raw("warnings", warnings + "]");
     JsonObject parts;
     parts.Int("header", s.sizes.header).Int("connectivity", s.sizes.connectivity).Int("key_frames", s.sizes.key_frames);
     parts.Int("labels", s.sizes.labels);

@@ -22,7 +22,7 @@ int RunBackends(bool json) {
     for (size_t i = 0; i < list.size(); ++i) {
       JsonObject o;
       o.Str("backend", kernels::BackendName(list[i].backend)).Bool("available", list[i].available).Str("detail", list[i].detail);
-      if (list[i].device >= 0) o.Int("device", list[i].device);
+      o.Int("device", list[i].device, list[i].device >= 0);
       arr += (i ? "," : "") + o.str();
     }
     JsonObject j;

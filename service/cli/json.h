@@ -12,6 +12,24 @@
 
 namespace mcw::cli {
 
+// v as a JSON string: quoted, with '"', '\\' and control characters escaped.
+inline std::string JsonQuoted(const std::string& v) {
+  std::string s = "\"";
+  for (unsigned char c : v) {
+    if (c == '"' || c == '\\') {
+      s += '\\';
+      s += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      s += buf;
+    } else {
+      s += static_cast<char>(c);
+    }
+  }
+  return s + "\"";
+}
+
 class JsonObject {
  public:
   JsonObject& Num(const std::string& key, double v) {
@@ -65,22 +83,7 @@ class JsonObject {
     Quote(k);
     s_ += ':';
   }
-  void Quote(const std::string& v) {
-    s_ += '"';
-    for (unsigned char c : v) {
-      if (c == '"' || c == '\\') {
-        s_ += '\\';
-        s_ += static_cast<char>(c);
-      } else if (c < 0x20) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "\\u%04x", c);
-        s_ += buf;
-      } else {
-        s_ += static_cast<char>(c);
-      }
-    }
-    s_ += '"';
-  }
+  void Quote(const std::string& v) { s_ += JsonQuoted(v); }
   std::string s_ = "{";
   bool first_ = true;
 };

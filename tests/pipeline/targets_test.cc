@@ -156,5 +156,71 @@ TEST(MaxError, BoundHoldsWhereFloatIsCoarserThanTheGrid) {
     }
 }
 
+
+// --bpvf over its whole range (issue #19): a sequence that travels far
+// compared with its detail needs a grid finer than the first choice (2^18
+// steps across the box) to reach a high rate; a rate out of reach either
+// way is coded at the nearest rate reached, and the result says so.
+// The fox running along x, 5 units a frame: 2,400 units in all, for a
+// body about 1.5 units long.
+Sequence Travelling() {
+  auto fox = OpenSequence(test::SamplePath("fox.pc2"));
+  EXPECT_TRUE(fox.ok());
+  Sequence s = *ReadAll(**fox);
+  for (uint32_t f = 0; f < s.frame_count; ++f)
+    for (uint32_t v = 0; v < s.vertex_count; ++v) s.frame(f)[3 * v] += 5.0f * f;
+  return s;
+}
+
+double BpvfOf(const Sequence& s, double target, EncodeStats* st, double* grid_step = nullptr) {
+  auto r = MakeMemoryReader(s);
+  EncodeOptions o;
+  o.target = TargetKind::kBpvf;
+  o.target_value = target;
+  o.threads = 2;
+  auto bytes = EncodeToMemory(*r, o, st);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+  if (grid_step && bytes.ok()) *grid_step = ReadInfoBytes(*bytes)->grid_step;
+  return st->bpvf_total;
+}
+
+// (The allocation lands within about 10 % here; the 5 % the option
+// promises is not met yet on every input: issue #19.)
+TEST(Bpvf, HighRatesOfATravellingSequenceAreReached) {
+  const Sequence s = Travelling();
+  double lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < s.positions.size(); i += 3) {
+    lo = std::min(lo, double(s.positions[i]));
+    hi = std::max(hi, double(s.positions[i]));
+  }
+  EncodeStats st;
+  double step = 0;
+  const double got = BpvfOf(s, 10, &st, &step);
+  EXPECT_GT(got, 8.5) << "asked 10";
+  EXPECT_LT(got, 10.5) << "asked 10";
+  EXPECT_TRUE(st.warnings.empty()) << st.warnings[0];
+  EXPECT_LT(step, 0.99 * std::ldexp(hi - lo, -18)) << "reached on a finer grid than the first";
+}
+
+TEST(Bpvf, ARateOutOfReachIsSaidNotSilent) {
+  const Sequence s = Travelling();
+  EncodeStats st;
+  const double got = BpvfOf(s, 0.001, &st);
+  ASSERT_EQ(st.warnings.size(), 1u) << "got " << got << " bpvf without a word";
+  EXPECT_NE(st.warnings[0].find("below the lowest rate"), std::string::npos) << st.warnings[0];
+  EXPECT_GT(got, 0.001);
+  EncodeStats lossless_st;
+  {
+    auto r = MakeMemoryReader(s);
+    EncodeOptions o;
+    o.target = TargetKind::kLossless;
+    ASSERT_TRUE(EncodeToMemory(*r, o, &lossless_st).ok());
+  }
+  EncodeStats high;
+  BpvfOf(s, 4 * lossless_st.bpvf_total, &high);
+  ASSERT_EQ(high.warnings.size(), 1u) << "4x the lossless rate cannot be reached";
+  EXPECT_NE(high.warnings[0].find("--lossless"), std::string::npos) << high.warnings[0];
+}
+
 }  // namespace
 }  // namespace mcw
