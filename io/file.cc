@@ -5,9 +5,11 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <stdio.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -135,6 +137,41 @@ StatusOr<std::string> ReadFileToString(const std::string& path) {
   return s;
 }
 
+// ---------------------------------------------------------------- PageBuffer
+
+PageBuffer::~PageBuffer() {
+  if (data_) ::munmap(data_, mapped_);
+}
+PageBuffer::PageBuffer(PageBuffer&& o) noexcept : data_(o.data_), size_(o.size_), mapped_(o.mapped_) {
+  o.data_ = nullptr;
+  o.size_ = o.mapped_ = 0;
+}
+PageBuffer& PageBuffer::operator=(PageBuffer&& o) noexcept {
+  if (this != &o) {
+    if (data_) ::munmap(data_, mapped_);
+    data_ = o.data_;
+    size_ = o.size_;
+    mapped_ = o.mapped_;
+    o.data_ = nullptr;
+    o.size_ = o.mapped_ = 0;
+  }
+  return *this;
+}
+
+StatusOr<PageBuffer> PageBuffer::Allocate(size_t bytes) {
+  PageBuffer b;
+  b.size_ = bytes;
+  b.mapped_ = std::max<size_t>(bytes, 1);
+  void* p = ::mmap(nullptr, b.mapped_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) return IoError("out of memory (a buffer of " + std::to_string(bytes) + " bytes)");
+  b.data_ = p;
+#ifdef MADV_HUGEPAGE
+  // Advice only: where huge pages are off or scarce, small pages serve.
+  ::madvise(p, b.mapped_, MADV_HUGEPAGE);
+#endif
+  return b;
+}
+
 // ---------------------------------------------------------------- temporaries
 
 std::string TemporaryPathFor(const std::string& final_path) {
@@ -219,8 +256,12 @@ StatusOr<AtomicFile> AtomicFile::Create(const std::string& final_path, bool over
 }
 
 Status AtomicFile::Flush() {
-  const char* p = buffer_.data();
-  size_t n = buffer_.size();
+  MCW_RETURN_IF_ERROR(WriteOut(buffer_.data(), buffer_.size()));
+  buffer_.clear();
+  return Status::Ok();
+}
+
+Status AtomicFile::WriteOut(const char* p, size_t n) {
   while (n > 0) {
     ssize_t r = ::write(fd_, p, n);
     if (r < 0) {
@@ -234,7 +275,6 @@ Status AtomicFile::Flush() {
     p += r;
     n -= static_cast<size_t>(r);
   }
-  buffer_.clear();
   return Status::Ok();
 }
 
@@ -243,10 +283,8 @@ Status AtomicFile::Write(const void* data, size_t n) {
   const char* p = static_cast<const char*>(data);
   if (buffer_.size() + n > buffer_.capacity()) {
     MCW_RETURN_IF_ERROR(Flush());
-    if (n >= buffer_.capacity()) {
-      buffer_.assign(p, p + n);
-      return Flush();
-    }
+    // As large as the buffer: written from the caller's memory (no copy).
+    if (n >= buffer_.capacity()) return WriteOut(p, n);
   }
   buffer_.insert(buffer_.end(), p, p + n);
   return Status::Ok();

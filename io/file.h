@@ -40,6 +40,29 @@ class InputFile {
   uint64_t size_ = 0;
 };
 
+// Memory for large frame buffers, straight from the kernel: mapped on
+// demand (no zero-filling pass before use, nothing copied) and asked to be
+// backed by transparent huge pages, so that filling it takes one page fault
+// per 2 MiB instead of one per 4 KiB. Contents start as zeros.
+class PageBuffer {
+ public:
+  PageBuffer() = default;
+  ~PageBuffer();
+  PageBuffer(PageBuffer&& o) noexcept;
+  PageBuffer& operator=(PageBuffer&& o) noexcept;
+  PageBuffer(const PageBuffer&) = delete;
+  PageBuffer& operator=(const PageBuffer&) = delete;
+
+  // Fails (kIo, "out of memory") when the mapping cannot be made.
+  static StatusOr<PageBuffer> Allocate(size_t bytes);
+  void* data() const { return data_; }
+  size_t size() const { return size_; }
+
+ private:
+  void* data_ = nullptr;
+  size_t size_ = 0, mapped_ = 0;
+};
+
 // Reads a whole (small) file.
 StatusOr<std::string> ReadFileToString(const std::string& path);
 
@@ -70,6 +93,7 @@ class AtomicFile {
  private:
   AtomicFile() = default;
   Status Flush();
+  Status WriteOut(const char* p, size_t n);  // all of p[0, n) to the file, now
   std::string final_path_, temp_path_;
   int fd_ = -1;
   bool overwrite_ = false;

@@ -78,6 +78,12 @@ class FrameReader {
   // Reads frames [first, first + count) into out, count * V * 3 floats, frame
   // after frame, vertex after vertex, x y z. Fails on NaN/Inf or a short file.
   virtual Status ReadFrames(uint32_t first, uint32_t count, float* out) = 0;
+  // How many frames one ReadFrames call should ask for, from a frame that is
+  // a multiple of it, to read fastest (an .mcw: a batch of whole GOFs,
+  // decoded in parallel straight into the caller's buffer); 0 = no
+  // preference. The reader bounds it by its own memory bound (its frames
+  // fit in that), so a streaming consumer may take it as its chunk.
+  virtual uint32_t preferred_frames_per_read() const { return 0; }
 };
 
 // Which bytes an input is: its parts (a .pc2/.mdd and the mesh it would be

@@ -78,14 +78,6 @@ class Pc2Reader final : public BasicReader {
   InputFile file_;
 };
 
-// Frames per write chunk: at most frames_per_read, at most 16 MiB of
-// floats (at least one frame).
-uint32_t ChunkFrames(uint32_t frames_per_read, uint32_t vertices) {
-  const uint64_t frame_bytes = uint64_t(vertices) * 12;
-  const uint64_t by_bytes = std::max<uint64_t>(1, (uint64_t(16) << 20) / std::max<uint64_t>(1, frame_bytes));
-  return uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(frames_per_read, by_bytes)));
-}
-
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const OpenOptions& options) {
@@ -94,7 +86,8 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const Op
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
-Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read) {
+Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read,
+                      std::vector<float>* first_frame) {
   const uint32_t V = reader.vertex_count(), F = reader.frame_count();
   unsigned char h[kPc2HeaderBytes];
   std::memcpy(h, kPc2Magic, 12);
@@ -106,18 +99,19 @@ Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
   StoreLEFloat(h + 24, info.format == SourceFormat::kPc2 ? info.pc2_sample_rate : 1.f);
   StoreLE32(h + 28, F);
   MCW_RETURN_IF_ERROR(out.Write(h, sizeof h));
-  // The chunk is bounded in bytes too: a (possibly crafted) huge vertex
-  // count must not size a buffer of frames_per_read frames up front.
-  const uint32_t chunk = ChunkFrames(frames_per_read, V);
-  std::vector<float> buf(size_t(chunk) * V * 3);
+  const uint32_t chunk = std::min(StreamChunkFrames(reader, frames_per_read), F);
+  auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
+  if (!page.ok()) return Status(page.status().code(), reader.path() + ": " + page.status().message());
+  float* buf = static_cast<float*>(page->data());
   for (uint32_t f = 0; f < F; f += chunk) {
     uint32_t n = std::min(chunk, F - f);
-    MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf.data()));
+    MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf));
+    if (f == 0 && first_frame) first_frame->assign(buf, buf + size_t(V) * 3);
     const size_t count = size_t(n) * V * 3;
     if constexpr (std::endian::native == std::endian::big) {
       for (size_t i = 0; i < count; ++i) StoreLEFloat(&buf[i], buf[i]);
     }
-    MCW_RETURN_IF_ERROR(out.Write(buf.data(), count * 4));
+    MCW_RETURN_IF_ERROR(out.Write(buf, count * 4));
   }
   return Status::Ok();
 }

@@ -48,9 +48,18 @@ Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const Op
 namespace mcw {
 class AtomicFile;
 class AtomicDir;
-// Format writers used by WriteSequence; they stream `reader` into the open output.
-Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read);
-Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read);
+// Frames per read of a writer streaming `reader`: the reader's preferred
+// read when it has one (bounded to 256 MiB of floats), else frames_per_read
+// bounded to 16 MiB of floats; at least one frame. The bound in bytes
+// keeps a (possibly crafted) huge vertex count from sizing a buffer of
+// many frames up front.
+uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read);
+// Format writers used by WriteSequence; they stream `reader` into the open
+// output, and copy frame 0 into `first_frame` (when given) as it passes.
+Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read,
+                      std::vector<float>* first_frame = nullptr);
+Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read,
+                      std::vector<float>* first_frame = nullptr);
 Status WriteObjFrames(FrameReader& reader, AtomicDir& out);
 // One OBJ file's text: `v` lines then `f` lines, floats in shortest round-trip form.
 std::string FormatObj(const Mesh& mesh, const float* positions, bool with_faces);

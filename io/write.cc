@@ -1,12 +1,21 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // WriteSequence: streams a reader into a .pc2, .mdd or OBJ frame folder.
+#include <algorithm>
 #include <vector>
 
 #include "io/file.h"
 #include "io/reader_base.h"
 
 namespace mcw {
+
+uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read) {
+  const uint64_t frame_bytes = std::max<uint64_t>(1, uint64_t(reader.vertex_count()) * 12);
+  const uint32_t preferred = reader.preferred_frames_per_read();
+  const uint64_t frames = preferred > 0 ? std::min<uint64_t>(preferred, (uint64_t(256) << 20) / frame_bytes)
+                                        : std::min<uint64_t>(frames_per_read, (uint64_t(16) << 20) / frame_bytes);
+  return uint32_t(std::max<uint64_t>(1, frames));
+}
 
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options) {
   MCW_ASSIGN_OR_RETURN(OutputKind kind, OutputKindForPath(path));
@@ -31,14 +40,19 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
     with_mesh = false;
   }
   MCW_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::Create(path, options.overwrite));
+  // Frame 0 is kept as it streams past: reading it again afterwards could
+  // cost a decode of its GOFs again (an .mcw keeps only the last ones).
+  std::vector<float> frame0;
   if (kind == OutputKind::kPc2) {
-    MCW_RETURN_IF_ERROR(WritePc2Frames(reader, out, chunk));
+    MCW_RETURN_IF_ERROR(WritePc2Frames(reader, out, chunk, with_mesh ? &frame0 : nullptr));
   } else {
-    MCW_RETURN_IF_ERROR(WriteMddFrames(reader, out, chunk));
+    MCW_RETURN_IF_ERROR(WriteMddFrames(reader, out, chunk, with_mesh ? &frame0 : nullptr));
   }
   if (with_mesh) {
-    std::vector<float> frame0(size_t(reader.vertex_count()) * 3);
-    MCW_RETURN_IF_ERROR(reader.ReadFrames(0, 1, frame0.data()));
+    if (frame0.size() != size_t(reader.vertex_count()) * 3) {
+      frame0.resize(size_t(reader.vertex_count()) * 3);
+      MCW_RETURN_IF_ERROR(reader.ReadFrames(0, 1, frame0.data()));
+    }
     MCW_ASSIGN_OR_RETURN(AtomicFile mesh_out, AtomicFile::Create(mesh_path, options.overwrite));
     std::string text = FormatObj(reader.mesh(), frame0.data(), true);
     MCW_RETURN_IF_ERROR(mesh_out.Write(text.data(), text.size()));

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <map>
 
 #include "io/file.h"
@@ -55,6 +56,9 @@ class McwReader final : public FrameReader {
   const Mesh& mesh() const override { return c_.mesh; }
   const SourceInfo& info() const override { return c_.header.source; }
   const std::vector<std::string>& warnings() const override { return warnings_; }
+  // A whole batch of GOFs: decoded in parallel straight into the caller's
+  // buffer (within the batch's memory bound, see Open).
+  uint32_t preferred_frames_per_read() const override { return uint32_t(batch_) * c_.header.config.gof_size; }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     const CodecConfig& cfg = c_.header.config;
@@ -66,13 +70,14 @@ class McwReader final : public FrameReader {
     const uint32_t end = first + count, G = uint32_t(c_.index.size());
     for (uint32_t f = first; f < end;) {
       const uint32_t g = f / cfg.gof_size;
-      // Whole GOFs from here on: decoded straight into `out` (no cache, no
-      // copy), in parallel, when there are several of them or one thread
-      // (a single GOF asked with threads to spare goes through the cache,
-      // whose read-ahead keeps the threads busy for a sequential reader).
+      // Whole GOFs from here on, not cached: decoded straight into `out` (no
+      // cache, no copy), in parallel, when there are several of them, one
+      // thread, or nothing after them to read ahead (a single GOF asked with
+      // threads to spare goes through the cache, whose read-ahead keeps the
+      // threads busy for a sequential reader).
       uint32_t h = g;
-      while (f == cfg.gof_first(g) && h < G && cfg.gof_first(h) + cfg.gof_frames(h) <= end) ++h;
-      if (h > g && (h - g >= 2 || batch_ == 1)) {
+      while (f == cfg.gof_first(g) && h < G && cfg.gof_first(h) + cfg.gof_frames(h) <= end && !Cached(h)) ++h;
+      if (h > g && (h - g >= 2 || batch_ == 1 || h == G)) {
         MCW_RETURN_IF_ERROR(DecodeInto(g, h, out + size_t(f - first) * lanes));
         f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
         continue;
@@ -151,15 +156,14 @@ class McwReader final : public FrameReader {
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
   // frames). Their key frames [b, e + 1) are each decoded once, in parallel
-  // (GOF x needs its own and x + 1's): those kept from the last call are
-  // taken, and the last right end is kept for the next.
+  // (GOF x needs its own and x + 1's): those kept from earlier calls are
+  // taken, and the new ones are kept for later calls (see KeepKeys).
   template <class Dest>
   Status DecodeBatch(uint32_t b, uint32_t e, Dest dest) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
       if (k >= b && k < key_end) keys[k] = std::move(key);
-    keys_.clear();
     std::vector<uint32_t> missing;
     for (uint32_t k = b; k < key_end; ++k)
       if (!keys.count(k)) missing.push_back(k), keys[k];
@@ -180,9 +184,25 @@ class McwReader final : public FrameReader {
         status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
       });
     });
+    KeepKeys(b, std::move(keys));
     for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
-    if (e < key_end) keys_[e] = std::move(keys[e]);
     return Status::Ok();
+  }
+
+  // Keeps decoded key frames for later reads (a seek to GOF g needs the key
+  // frames of g and g + 1, each a decode of its own): every one decoded, up
+  // to kKeyBytes of them; beyond that, those farthest from GOF `near` go.
+  void KeepKeys(uint32_t near, std::map<uint32_t, std::vector<int32_t>> keys) {
+    static constexpr uint64_t kKeyBytes = uint64_t(64) << 20;
+    for (auto& [k, key] : keys)
+      if (!key.empty()) keys_[k] = std::move(key);
+    const uint64_t key_bytes = uint64_t(c_.header.config.lanes()) * sizeof(int32_t);
+    while (keys_.size() > 1 && keys_.size() * key_bytes > kKeyBytes) {
+      auto first = keys_.begin(), last = std::prev(keys_.end());
+      const uint32_t below = near > first->first ? near - first->first : 0;
+      const uint32_t above = last->first > near ? last->first - near : 0;
+      keys_.erase(below >= above ? first : last);
+    }
   }
 
   // GOFs [g, h) decoded into dst (their frames back to back), batch_ GOFs
@@ -203,6 +223,12 @@ class McwReader final : public FrameReader {
   // GOFs of unequal cost still fill the threads) in parallel, and kept
   // until the next batch: sequential readers get parallel decoding, and
   // memory stays at batch_ GOFs.
+  bool Cached(uint32_t g) const {
+    for (const auto& [cached, frames] : decoded_)
+      if (cached == g) return true;
+    return false;
+  }
+
   StatusOr<const std::vector<float>*> Frames(uint32_t g, uint32_t last) {
     for (auto& [cached, frames] : decoded_)
       if (cached == g) return &frames;
@@ -247,7 +273,7 @@ class McwReader final : public FrameReader {
   std::unique_ptr<CodecContext> ctx_;
   std::vector<std::string> warnings_;
   std::vector<std::pair<uint32_t, std::vector<float>>> decoded_;
-  std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept for the next batch
+  std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
   tbb::task_arena arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };

@@ -20,7 +20,8 @@ mcw_test(io_test
   io/obj_test.cc
   io/gltf_test.cc
   io/bad_input_test.cc
-  io/file_test.cc)
+  io/file_test.cc
+  io/stream_test.cc)
 
 mcw_test(cli_test cli/batch_test.cc cli/codec_cli_test.cc cli/convert_test.cc cli/output_test.cc cli/damage_test.cc cli/input_test.cc
   cli/metadata_cli_test.cc)
@@ -42,7 +43,8 @@ mcw_test(pipeline_test
   pipeline/parallel_test.cc
   pipeline/reconstruct_test.cc
   pipeline/side_info_test.cc
-  pipeline/targets_test.cc)
+  pipeline/targets_test.cc
+  pipeline/random_access_test.cc)
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
 target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}"
   MCW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

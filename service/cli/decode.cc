@@ -47,6 +47,7 @@ class RangeReader final : public FrameReader {
   const Mesh& mesh() const override { return in_.mesh(); }
   const SourceInfo& info() const override { return info_; }
   const std::vector<std::string>& warnings() const override { return in_.warnings(); }
+  uint32_t preferred_frames_per_read() const override { return in_.preferred_frames_per_read(); }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     if (first > count_ || count > count_ - first) return InvalidArgumentError("frame range out of bounds");
     return in_.ReadFrames(first_ + first, count, out);
@@ -162,18 +163,25 @@ Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
     }
   }
   MCW_RETURN_IF_ERROR(WriteAll(fd, head.data(), head.size()));
-  // 64 frames, or fewer so that the buffer stays within 16 MiB.
-  const uint32_t chunk = uint32_t(std::clamp<uint64_t>((uint64_t(16) << 20) / (uint64_t(V) * 12 + 1), 1, 64));
-  std::vector<float> buf(size_t(chunk) * V * 3);
+  // The reader's preferred read (a batch of whole GOFs, decoded straight
+  // into the buffer) within 256 MiB, else 64 frames within 16 MiB.
+  const uint64_t frame_bytes = uint64_t(V) * 12 + 1;
+  const uint32_t preferred = reader.preferred_frames_per_read();
+  const uint32_t chunk = uint32_t(std::min<uint64_t>(
+      F, preferred > 0 ? std::clamp<uint64_t>((uint64_t(256) << 20) / frame_bytes, 1, preferred)
+                       : std::clamp<uint64_t>((uint64_t(16) << 20) / frame_bytes, 1, 64)));
+  auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
+  if (!page.ok()) return Status(page.status().code(), reader.path() + ": " + page.status().message());
+  float* buf = static_cast<float*>(page->data());
   for (uint32_t f = 0; f < F; f += chunk) {
     const uint32_t n = std::min(chunk, F - f);
-    MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf.data()));
+    MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf));
     const size_t count = size_t(n) * V * 3;
     for (size_t i = 0; i < count; ++i) {
       if (kind == OutputKind::kPc2) StoreLEFloat(&buf[i], buf[i]);
       else StoreBEFloat(&buf[i], buf[i]);
     }
-    MCW_RETURN_IF_ERROR(WriteAll(fd, buf.data(), count * 4));
+    MCW_RETURN_IF_ERROR(WriteAll(fd, buf, count * 4));
   }
   return Status::Ok();
 }

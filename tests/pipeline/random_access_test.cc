@@ -1,0 +1,106 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// Random access through one open reader: whatever the order of the reads
+// (the decoder's GOF cache, the key frames it keeps, its preferred batch
+// reads), every frame is the frame of a full decode; and an archive written
+// to a cache file through WriteSequence is byte for byte the full decode.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "pipeline/mcw.h"
+#include "tests/test_util.h"
+
+namespace mcw {
+namespace {
+
+struct Encoded {
+  std::unique_ptr<FrameReader> in;
+  std::vector<uint8_t> bytes;
+  Sequence all;  // the full decode, whole GOFs straight into the output
+};
+
+Encoded EncodeFox(uint32_t gof) {
+  Encoded e;
+  auto r = OpenSequence(test::SamplePath("fox.pc2"));
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  e.in = std::move(*r);
+  EncodeOptions o;
+  o.gof = gof;
+  auto bytes = EncodeToMemory(*e.in, o);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+  e.bytes = std::move(*bytes);
+  auto full = OpenMcwBytes(e.bytes);
+  EXPECT_TRUE(full.ok());
+  auto all = ReadAll(**full);
+  EXPECT_TRUE(all.ok());
+  e.all = std::move(*all);
+  return e;
+}
+
+TEST(RandomAccess, ReadsInAnyOrderOnOneReaderEqualTheFullDecode) {
+  const Encoded e = EncodeFox(16);
+  const uint32_t F = e.all.frame_count;
+  const size_t lanes = size_t(e.all.vertex_count) * 3;
+  for (int threads : {1, 2, 3}) {
+    DecodeOptions d;
+    d.threads = threads;
+    auto reader = OpenMcwBytes(e.bytes, d);
+    ASSERT_TRUE(reader.ok());
+    std::mt19937 rng(7 + threads);
+    std::vector<float> out;
+    for (int i = 0; i < 300; ++i) {
+      // Mostly single frames (a seek), some ranges of up to five GOFs.
+      const uint32_t a = rng() % F;
+      const uint32_t n = i % 4 == 3 ? 1 + rng() % std::min<uint32_t>(80, F - a) : 1;
+      out.assign(n * lanes, -1.f);
+      ASSERT_TRUE((*reader)->ReadFrames(a, n, out.data()).ok());
+      ASSERT_EQ(0, std::memcmp(out.data(), e.all.frame(a), out.size() * 4))
+          << "frames " << a << ":" << a + n << ", threads " << threads << ", read " << i;
+    }
+  }
+}
+
+TEST(RandomAccess, PreferredReadsAreWholeGofBatchesAndEqualTheFullDecode) {
+  const Encoded e = EncodeFox(16);
+  const uint32_t F = e.all.frame_count;
+  const size_t lanes = size_t(e.all.vertex_count) * 3;
+  for (int threads : {1, 2}) {
+    DecodeOptions d;
+    d.threads = threads;
+    auto reader = OpenMcwBytes(e.bytes, d);
+    ASSERT_TRUE(reader.ok());
+    const uint32_t chunk = (*reader)->preferred_frames_per_read();
+    ASSERT_GT(chunk, 0u);
+    EXPECT_EQ(chunk % 16, 0u) << chunk;
+    EXPECT_EQ(chunk, threads == 1 ? 16u : 16u * 2 * uint32_t(threads));
+    std::vector<float> out(size_t(chunk) * lanes);
+    for (uint32_t f = 0; f < F; f += chunk) {
+      const uint32_t n = std::min(chunk, F - f);
+      ASSERT_TRUE((*reader)->ReadFrames(f, n, out.data()).ok());
+      ASSERT_EQ(0, std::memcmp(out.data(), e.all.frame(f), size_t(n) * lanes * 4)) << f;
+    }
+  }
+}
+
+TEST(RandomAccess, WrittenCacheEqualsTheFullDecode) {
+  const Encoded e = EncodeFox(32);
+  test::TempDir dir;
+  for (const char* name : {"a.pc2", "a.mdd"}) {
+    DecodeOptions d;
+    d.threads = 2;
+    auto reader = OpenMcwBytes(e.bytes, d);
+    ASSERT_TRUE(reader.ok());
+    WriteOptions w;
+    w.overwrite = true;
+    ASSERT_TRUE(WriteSequence(**reader, dir / name, w).ok());
+    auto full = MakeMemoryReader(e.all);
+    ASSERT_TRUE(WriteSequence(*full, dir / (std::string("want-") + name), w).ok());
+    EXPECT_EQ(test::ReadBytes(dir / name), test::ReadBytes(dir / (std::string("want-") + name))) << name;
+    EXPECT_EQ(test::ReadBytes(dir / "a.obj"), test::ReadBytes(dir / "want-a.obj")) << name;
+  }
+}
+
+}  // namespace
+}  // namespace mcw
