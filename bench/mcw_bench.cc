@@ -10,7 +10,27 @@
 //   mcw_bench memory SEQ.pc2 [--lengths 1,4,8]
 //       peak RSS of an encode of the sequence played forward and back to
 //       k times its length (each in a fresh child process)
+//       and the peak RSS of `mcw decode` of that archive to a .pc2 (a fresh
+//       process; --mcw build/mcw, --dir /dev/shm)
+//   mcw_bench files SEQ.pc2 [--threads 2] [--repeats 5] [--kg 0.5] [--mcw build/mcw] [--dir /dev/shm]
+//       file to file through the CLI: `mcw encode SEQ -o DIR/x.mcw` and
+//       `mcw decode DIR/x.mcw -o DIR/x.pc2` timed as child processes (the
+//       input read once before, so it is in the page cache), beside the
+//       in-memory encode and decode of the same run, interleaved; medians
+//   mcw_bench seek SEQ.pc2 [--threads 1] [--repeats 100] [--kg 0.5] [--gof T] [--mcw build/mcw] [--dir /dev/shm]
+//       random access through an open reader (OpenMcw): single frames from
+//       a GOF not in the reader's cache (cold), from the GOF just decoded
+//       (warm), every frame played in order one at a time (sequential),
+//       against the whole-file decode; and the one-shot CLI
+//       `mcw decode --frames A:A+1` as a child process; medians
+//   mcw_bench subdivide SEQ.pc2 OUT.pc2
+//       a denser sequence made of a real one: every triangle split in four
+//       at its edge midpoints (other polygons fanned into triangles first),
+//       each midpoint moving as the mean of its edge's two ends; writes
+//       OUT.pc2 and OUT.obj
 // Output: CSV on stdout, one header line then one line per measurement.
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,12 +39,17 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <map>
+#include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/peak_rss.h"
 #include "io/io.h"
 #include "pipeline/mcw.h"
+
+extern char** environ;
 
 namespace {
 
@@ -137,8 +162,45 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
   return 0;
 }
 
-int Memory(const std::string& path, const std::vector<int>& lengths) {
-  std::printf("sequence,length_x,frames,peak_rss_mib,bytes\n");
+// Runs `args` (args[0] a path) as a child process, waits for it; its wall
+// seconds and peak RSS (MiB). False when it could not run or failed.
+bool RunChild(const std::vector<std::string>& args, double* seconds, double* peak_rss_mib) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  const double t0 = Now();
+  pid_t pid = 0;
+  const int e = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (e != 0) {
+    std::fprintf(stderr, "%s: cannot run: %s\n", argv[0], std::strerror(e));
+    return false;
+  }
+  int status = 0;
+  struct rusage ru;
+  if (wait4(pid, &status, 0, &ru) != pid) return false;
+  *seconds = Now() - t0;
+  if (peak_rss_mib) *peak_rss_mib = ru.ru_maxrss / 1024.0;
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::fprintf(stderr, "%s failed (status %d)\n", args[0].c_str(), status);
+    return false;
+  }
+  return true;
+}
+
+// Peak RSS (MiB) of `mcw decode MCW -o PC2` (a fresh process: nothing of
+// this one counted); negative when it failed.
+double DecodePeakRss(const std::string& mcw, const std::string& mcw_path, const std::string& pc2_path) {
+  double secs = 0, rss = 0;
+  if (!RunChild({mcw, "decode", mcw_path, "-o", pc2_path, "--force", "--quiet"}, &secs, &rss)) return -1;
+  return rss;
+}
+
+int Memory(const std::string& path, const std::vector<int>& lengths, const std::string& mcw, const std::string& dir) {
+  std::printf("sequence,length_x,frames,peak_rss_mib,bytes,decode_peak_rss_mib\n");
   for (int k : lengths) {
     int fds[2];
     if (pipe(fds) != 0) return 74;
@@ -150,16 +212,19 @@ int Memory(const std::string& path, const std::vector<int>& lengths) {
       PingPongReader pp(**in, uint32_t(k));
       EncodeOptions o;
       uint64_t bytes = 0;
-      auto st = EncodeToCallback(pp, o, [&](const uint8_t*, size_t n) {
+      // The archive goes to a file as it streams, for the decode below.
+      std::FILE* file = std::fopen((dir + "/mcw_bench_memory.mcw").c_str(), "wb");
+      if (!file) _exit(74);
+      auto st = EncodeToCallback(pp, o, [&](const uint8_t* p, size_t n) {
         bytes += n;
-        return Status::Ok();
+        return std::fwrite(p, 1, n, file) == n ? Status::Ok() : IoError("write failed");
       });
-      if (!st.ok()) _exit(70);
-      struct rusage ru;
-      getrusage(RUSAGE_SELF, &ru);
+      if (!st.ok() || std::fclose(file) != 0) _exit(70);
+      struct rusage ru0;
+      getrusage(RUSAGE_SELF, &ru0);
       char line[256];
-      const int n = std::snprintf(line, sizeof line, "%s,%d,%u,%.1f,%llu\n", path.c_str(), k, pp.frame_count(),
-                                  ru.ru_maxrss / 1024.0, static_cast<unsigned long long>(bytes));
+      const int n = std::snprintf(line, sizeof line, "%s,%d,%u,%.1f,%llu", path.c_str(), k, pp.frame_count(),
+                                  ru0.ru_maxrss / 1024.0, static_cast<unsigned long long>(bytes));
       if (write(fds[1], line, size_t(n)) < 0) _exit(74);
       _exit(0);
     }
@@ -170,9 +235,235 @@ int Memory(const std::string& path, const std::vector<int>& lengths) {
     int status = 0;
     waitpid(pid, &status, 0);
     if (n <= 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return 70;
-    std::fputs(buf, stdout);
+    // Spawned from this small process: a child's peak RSS counts the
+    // memory of the process it was spawned from.
+    const double dec_rss = DecodePeakRss(mcw, dir + "/mcw_bench_memory.mcw", dir + "/mcw_bench_memory.pc2");
+    if (dec_rss < 0) return 70;
+    std::printf("%s,%.1f\n", buf, dec_rss);
     std::fflush(stdout);
   }
+  ::unlink((dir + "/mcw_bench_memory.mcw").c_str());
+  ::unlink((dir + "/mcw_bench_memory.pc2").c_str());
+  ::unlink((dir + "/mcw_bench_memory.obj").c_str());
+  return 0;
+}
+
+struct Loaded {
+  Sequence seq;
+  std::unique_ptr<FrameReader> mem;
+};
+
+// The whole sequence in memory (which also leaves its file in the page cache).
+bool Load(const std::string& path, Loaded* out) {
+  auto in = OpenSequence(path);
+  if (!in.ok()) {
+    std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
+    return false;
+  }
+  auto seq = ReadAll(**in);
+  if (!seq.ok()) {
+    std::fprintf(stderr, "%s\n", seq.status().ToString().c_str());
+    return false;
+  }
+  out->seq = std::move(*seq);
+  out->mem = MakeMemoryReader(out->seq, path);
+  return true;
+}
+
+// Seconds of one in-memory decode of `bytes` (every frame into `out`).
+double DecodeFromMemory(const std::vector<uint8_t>& bytes, const DecodeOptions& d, std::vector<float>* out,
+                        uint32_t frames) {
+  const double t0 = Now();
+  auto dec = OpenMcwBytes(bytes, d);
+  if (!dec.ok() || !(*dec)->ReadFrames(0, frames, out->data()).ok()) return -1;
+  return Now() - t0;
+}
+
+int Files(const std::string& path, int threads, int repeats, double kg, const std::string& mcw, const std::string& dir) {
+  Loaded in;
+  if (!Load(path, &in)) return 65;
+  const Sequence& seq = in.seq;
+  const double vf = double(seq.vertex_count) * seq.frame_count;
+  const std::string archive = dir + "/mcw_bench_files.mcw", decoded = dir + "/mcw_bench_files.pc2";
+  char kg_text[32];
+  std::snprintf(kg_text, sizeof kg_text, "%g", kg);
+  const std::string t = std::to_string(threads);
+  const std::vector<std::string> enc_cmd = {mcw, "encode", path, "-o", archive, "--force", "--quiet", "--kg", kg_text,
+                                            "--threads", t};
+  const std::vector<std::string> dec_cmd = {mcw, "decode", archive, "-o", decoded, "--force", "--quiet", "--threads", t};
+  std::vector<double> mem_enc, mem_dec, file_enc, file_dec;
+  double enc_rss = 0, dec_rss = 0;
+  std::vector<float> out(size_t(seq.vertex_count) * 3 * seq.frame_count);
+  for (int r = 0; r < repeats; ++r) {
+    EncodeOptions o;
+    o.target_value = kg;
+    o.threads = threads;
+    double t0 = Now();
+    auto bytes = EncodeToMemory(*in.mem, o);
+    if (!bytes.ok()) return 70;
+    mem_enc.push_back(Now() - t0);
+    DecodeOptions d;
+    d.threads = threads;
+    const double ds = DecodeFromMemory(*bytes, d, &out, seq.frame_count);
+    if (ds < 0) return 70;
+    mem_dec.push_back(ds);
+    double secs = 0, rss = 0;
+    if (!RunChild(enc_cmd, &secs, &rss)) return 70;
+    file_enc.push_back(secs);
+    enc_rss = std::max(enc_rss, rss);
+    if (!RunChild(dec_cmd, &secs, &rss)) return 70;
+    file_dec.push_back(secs);
+    dec_rss = std::max(dec_rss, rss);
+  }
+  const double me = Median(mem_enc), md = Median(mem_dec), fe = Median(file_enc), fd = Median(file_dec);
+  std::printf(
+      "sequence,vertices,frames,threads,kg,memory_encode_mvfps,file_encode_mvfps,encode_ratio,memory_decode_mvfps,"
+      "file_decode_mvfps,decode_ratio,memory_encode_s,file_encode_s,memory_decode_s,file_decode_s,"
+      "file_encode_peak_rss_mib,file_decode_peak_rss_mib\n");
+  std::printf("%s,%u,%u,%d,%g,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
+              seq.vertex_count, seq.frame_count, threads, kg, vf / me / 1e6, vf / fe / 1e6, me / fe, vf / md / 1e6,
+              vf / fd / 1e6, md / fd, me, fe, md, fd, enc_rss, dec_rss);
+  ::unlink(archive.c_str());
+  ::unlink(decoded.c_str());
+  ::unlink((dir + "/mcw_bench_files.obj").c_str());
+  return 0;
+}
+
+int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t gof, const std::string& mcw,
+         const std::string& dir) {
+  Loaded in;
+  if (!Load(path, &in)) return 65;
+  const uint32_t V = in.seq.vertex_count, F = in.seq.frame_count;
+  const std::string archive = dir + "/mcw_bench_seek.mcw", one = dir + "/mcw_bench_seek.pc2";
+  EncodeOptions o;
+  o.target_value = kg;
+  o.threads = threads;
+  o.gof = gof;
+  if (!EncodeToFile(*in.mem, archive, o, true).ok()) return 70;
+  auto info = ReadInfo(archive);
+  if (!info.ok()) return 70;
+  const uint32_t T = info->gof_size;
+  DecodeOptions d;
+  d.threads = threads;
+  std::mt19937 rng(20);
+  std::uniform_int_distribution<uint32_t> pick(0, F - 1);
+  std::vector<float> frame(size_t(V) * 3), all(size_t(V) * 3 * F);
+  // Open, and the whole-file decode, on fresh readers.
+  std::vector<double> open_s, whole_s;
+  for (int r = 0; r < 5; ++r) {
+    const double t0 = Now();
+    auto dec = OpenMcw(archive, d);
+    if (!dec.ok()) return 70;
+    open_s.push_back(Now() - t0);
+    const double t1 = Now();
+    if (!(*dec)->ReadFrames(0, F, all.data()).ok()) return 70;
+    whole_s.push_back(Now() - t1);
+  }
+  // Cold and warm on one open reader: each random frame lies in another
+  // GOF than the one before (the reader holds the last GOFs it decoded: a
+  // batch, one GOF at one thread), then a second random frame of that
+  // same GOF is read from the cache.
+  auto reader = OpenMcw(archive, d);
+  if (!reader.ok()) return 70;
+  std::vector<double> cold_s, warm_s;
+  uint32_t last_gof = UINT32_MAX;
+  while (int(cold_s.size()) < repeats) {
+    const uint32_t f = pick(rng);
+    if (f / T == last_gof || (threads > 1 && f / T >= last_gof && f / T < last_gof + 2 * uint32_t(threads))) continue;
+    last_gof = f / T;
+    double t0 = Now();
+    if (!(*reader)->ReadFrames(f, 1, frame.data()).ok()) return 70;
+    cold_s.push_back(Now() - t0);
+    const uint32_t g0 = last_gof * T, w = g0 + pick(rng) % std::min(T, F - g0);
+    t0 = Now();
+    if (!(*reader)->ReadFrames(w, 1, frame.data()).ok()) return 70;
+    warm_s.push_back(Now() - t0);
+  }
+  // Every frame in order, one per call, on a fresh reader.
+  std::vector<double> seq_s;
+  for (int r = 0; r < 3; ++r) {
+    auto dec = OpenMcw(archive, d);
+    if (!dec.ok()) return 70;
+    const double t0 = Now();
+    for (uint32_t f = 0; f < F; ++f)
+      if (!(*dec)->ReadFrames(f, 1, frame.data()).ok()) return 70;
+    seq_s.push_back(Now() - t0);
+  }
+  // The one-shot CLI, a random frame each time.
+  std::vector<double> cli_s;
+  for (int r = 0; r < std::min(repeats, 20); ++r) {
+    const uint32_t f = pick(rng);
+    double secs = 0;
+    if (!RunChild({mcw, "decode", archive, "-o", one, "--force", "--quiet", "--threads", std::to_string(threads),
+                   "--frames", std::to_string(f) + ":" + std::to_string(f + 1)},
+                  &secs, nullptr))
+      return 70;
+    cli_s.push_back(secs);
+  }
+  const double vf = double(V) * F;
+  std::printf(
+      "sequence,vertices,frames,gof,bpvf,threads,open_ms,cold_frame_ms,warm_frame_ms,sequential_mvfps,whole_file_mvfps,"
+      "sequential_ratio,cli_one_frame_ms\n");
+  std::printf("%s,%u,%u,%u,%.4f,%d,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T, info->bpvf_total, threads,
+              1e3 * Median(open_s), 1e3 * Median(cold_s), 1e3 * Median(warm_s), vf / Median(seq_s) / 1e6,
+              vf / Median(whole_s) / 1e6, Median(whole_s) / Median(seq_s), 1e3 * Median(cli_s));
+  ::unlink(archive.c_str());
+  ::unlink(one.c_str());
+  ::unlink((dir + "/mcw_bench_seek.obj").c_str());
+  return 0;
+}
+
+int Subdivide(const std::string& path, const std::string& out_path) {
+  Loaded in;
+  if (!Load(path, &in)) return 65;
+  const Sequence& src = in.seq;
+  if (!src.has_mesh) {
+    std::fprintf(stderr, "%s: no mesh to subdivide\n", path.c_str());
+    return 65;
+  }
+  // New vertex per undirected edge, numbered after the old ones.
+  const uint32_t V = src.vertex_count;
+  std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+  std::vector<std::pair<uint32_t, uint32_t>> ends;
+  auto midpoint = [&](uint32_t a, uint32_t b) {
+    const auto key = std::minmax(a, b);
+    auto [it, added] = mid.emplace(key, V + uint32_t(ends.size()));
+    if (added) ends.push_back(key);
+    return it->second;
+  };
+  Sequence dst;
+  dst.has_mesh = true;
+  dst.info = src.info;
+  for (size_t f = 0; f < src.mesh.face_count(); ++f) {
+    const uint32_t* c = src.mesh.face(f);
+    for (uint32_t k = 1; k + 1 < src.mesh.face_size(f); ++k) {
+      const uint32_t a = c[0], b = c[k], e = c[k + 1];
+      const uint32_t ab = midpoint(a, b), be = midpoint(b, e), ea = midpoint(e, a);
+      const uint32_t tris[4][3] = {{a, ab, ea}, {ab, b, be}, {ea, be, e}, {ab, be, ea}};
+      for (const auto& t : tris) dst.mesh.AddFace(t, 3);
+    }
+  }
+  dst.vertex_count = dst.mesh.vertex_count = V + uint32_t(ends.size());
+  dst.frame_count = src.frame_count;
+  dst.positions.resize(size_t(dst.vertex_count) * 3 * dst.frame_count);
+  for (uint32_t t = 0; t < src.frame_count; ++t) {
+    const float* p = src.frame(t);
+    float* q = dst.frame(t);
+    std::copy(p, p + size_t(V) * 3, q);
+    for (size_t e = 0; e < ends.size(); ++e)
+      for (int x = 0; x < 3; ++x)
+        q[(V + e) * 3 + x] = 0.5f * (p[size_t(ends[e].first) * 3 + x] + p[size_t(ends[e].second) * 3 + x]);
+  }
+  auto reader = MakeMemoryReader(dst, out_path);
+  WriteOptions w;
+  w.overwrite = true;
+  Status s = WriteSequence(*reader, out_path, w);
+  if (!s.ok()) {
+    std::fprintf(stderr, "%s\n", s.ToString().c_str());
+    return 74;
+  }
+  std::printf("%s: %u vertices, %zu faces, %u frames\n", out_path.c_str(), dst.vertex_count, dst.mesh.face_count(),
+              dst.frame_count);
   return 0;
 }
 
@@ -181,12 +472,21 @@ int Memory(const std::string& path, const std::vector<int>& lengths) {
 int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();  // as mcw does
   if (argc < 3) {
-    std::fprintf(stderr, "usage: mcw_bench speed|memory SEQ.pc2 [--threads 1,2] [--repeats N] [--kg P] [--lengths 1,4,8]\n");
+    std::fprintf(stderr, "usage: mcw_bench speed|memory|files|seek SEQ.pc2 [--threads 1,2] [--repeats N] [--kg P] [--lengths 1,4,8]\n"
+                 "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide SEQ.pc2 OUT.pc2\n");
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
+  if (mode == "subdivide") {
+    if (argc != 4) return 2;
+    return Subdivide(path, argv[3]);
+  }
   std::vector<int> threads = {1, 2}, lengths = {1, 4, 8};
-  int repeats = 5;
+  if (mode == "files") threads = {2};
+  if (mode == "seek") threads = {1};
+  int repeats = mode == "seek" ? 100 : 5;
+  std::string mcw = "build/mcw", dir = "/dev/shm";
+  uint32_t gof = 0;  // seek: frames per GOF of the archive (0 = the encoder's default)
   double kg = 0.5;
   kernels::Backend backend = kernels::Backend::kHighway;
   for (int i = 3; i + 1 < argc; i += 2) {
@@ -195,6 +495,9 @@ int main(int argc, char** argv) {
     else if (k == "--lengths") lengths = ParseList(v);
     else if (k == "--repeats") repeats = std::max(1, std::atoi(v.c_str()));
     else if (k == "--kg") kg = std::atof(v.c_str());
+    else if (k == "--mcw") mcw = v;
+    else if (k == "--gof") gof = uint32_t(std::atoi(v.c_str()));
+    else if (k == "--dir") dir = v;
     else if (k == "--backend") {
       if (v == "scalar") backend = kernels::Backend::kScalar;
       else if (v == "opencl") backend = kernels::Backend::kOpenCL;
@@ -206,7 +509,9 @@ int main(int argc, char** argv) {
     }
   }
   if (mode == "speed") return Speed(path, threads, repeats, kg, backend);
-  if (mode == "memory") return Memory(path, lengths);
+  if (mode == "memory") return Memory(path, lengths, mcw, dir);
+  if (mode == "files") return Files(path, threads.front(), repeats, kg, mcw, dir);
+  if (mode == "seek") return Seek(path, threads.front(), repeats, kg, gof, mcw, dir);
   std::fprintf(stderr, "unknown mode %s\n", mode.c_str());
   return 2;
 }
