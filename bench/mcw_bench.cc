@@ -17,6 +17,7 @@
 //       `mcw decode DIR/x.mcw -o DIR/x.pc2` timed as child processes (the
 //       input read once before, so it is in the page cache), beside the
 //       in-memory encode and decode of the same run, interleaved; medians
+//       of wall and of CPU (user + system) seconds, and their ratios
 //   mcw_bench seek SEQ.pc2 [--threads 1] [--repeats 100] [--kg 0.5] [--gof T] [--mcw build/mcw] [--dir /dev/shm]
 //       random access through an open reader (OpenMcw): single frames from
 //       a GOF not in the reader's cache (cold), from the GOF just decoded
@@ -162,9 +163,21 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
   return 0;
 }
 
+double CpuSeconds(const struct rusage& ru) {
+  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// User + system seconds of this process so far (all its threads).
+double SelfCpuSeconds() {
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return CpuSeconds(ru);
+}
+
 // Runs `args` (args[0] a path) as a child process, waits for it; its wall
-// seconds and peak RSS (MiB). False when it could not run or failed.
-bool RunChild(const std::vector<std::string>& args, double* seconds, double* peak_rss_mib) {
+// seconds, peak RSS (MiB; spawned from a large process, it counts that
+// one's memory too) and CPU seconds. False when it could not run or failed.
+bool RunChild(const std::vector<std::string>& args, double* seconds, double* peak_rss_mib, double* cpu_seconds = nullptr) {
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -184,6 +197,7 @@ bool RunChild(const std::vector<std::string>& args, double* seconds, double* pea
   if (wait4(pid, &status, 0, &ru) != pid) return false;
   *seconds = Now() - t0;
   if (peak_rss_mib) *peak_rss_mib = ru.ru_maxrss / 1024.0;
+  if (cpu_seconds) *cpu_seconds = CpuSeconds(ru);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::fprintf(stderr, "%s failed (status %d)\n", args[0].c_str(), status);
     return false;
@@ -291,38 +305,45 @@ int Files(const std::string& path, int threads, int repeats, double kg, const st
   const std::vector<std::string> enc_cmd = {mcw, "encode", path, "-o", archive, "--force", "--quiet", "--kg", kg_text,
                                             "--threads", t};
   const std::vector<std::string> dec_cmd = {mcw, "decode", archive, "-o", decoded, "--force", "--quiet", "--threads", t};
-  std::vector<double> mem_enc, mem_dec, file_enc, file_dec;
-  double enc_rss = 0, dec_rss = 0;
+  // Wall seconds, and CPU seconds (user + system, every thread: steadier
+  // than wall time on a shared machine).
+  std::vector<double> mem_enc, mem_dec, file_enc, file_dec, mem_enc_cpu, mem_dec_cpu, file_enc_cpu, file_dec_cpu;
   std::vector<float> out(size_t(seq.vertex_count) * 3 * seq.frame_count);
   for (int r = 0; r < repeats; ++r) {
     EncodeOptions o;
     o.target_value = kg;
     o.threads = threads;
-    double t0 = Now();
+    double t0 = Now(), c0 = SelfCpuSeconds();
     auto bytes = EncodeToMemory(*in.mem, o);
     if (!bytes.ok()) return 70;
     mem_enc.push_back(Now() - t0);
+    mem_enc_cpu.push_back(SelfCpuSeconds() - c0);
     DecodeOptions d;
     d.threads = threads;
+    c0 = SelfCpuSeconds();
     const double ds = DecodeFromMemory(*bytes, d, &out, seq.frame_count);
     if (ds < 0) return 70;
     mem_dec.push_back(ds);
-    double secs = 0, rss = 0;
-    if (!RunChild(enc_cmd, &secs, &rss)) return 70;
+    mem_dec_cpu.push_back(SelfCpuSeconds() - c0);
+    double secs = 0, cpu = 0;
+    if (!RunChild(enc_cmd, &secs, nullptr, &cpu)) return 70;
     file_enc.push_back(secs);
-    enc_rss = std::max(enc_rss, rss);
-    if (!RunChild(dec_cmd, &secs, &rss)) return 70;
+    file_enc_cpu.push_back(cpu);
+    if (!RunChild(dec_cmd, &secs, nullptr, &cpu)) return 70;
     file_dec.push_back(secs);
-    dec_rss = std::max(dec_rss, rss);
+    file_dec_cpu.push_back(cpu);
   }
   const double me = Median(mem_enc), md = Median(mem_dec), fe = Median(file_enc), fd = Median(file_dec);
   std::printf(
       "sequence,vertices,frames,threads,kg,memory_encode_mvfps,file_encode_mvfps,encode_ratio,memory_decode_mvfps,"
       "file_decode_mvfps,decode_ratio,memory_encode_s,file_encode_s,memory_decode_s,file_decode_s,"
-      "file_encode_peak_rss_mib,file_decode_peak_rss_mib\n");
-  std::printf("%s,%u,%u,%d,%g,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
-              seq.vertex_count, seq.frame_count, threads, kg, vf / me / 1e6, vf / fe / 1e6, me / fe, vf / md / 1e6,
-              vf / fd / 1e6, md / fd, me, fe, md, fd, enc_rss, dec_rss);
+      "memory_encode_cpu_s,file_encode_cpu_s,encode_cpu_ratio,memory_decode_cpu_s,file_decode_cpu_s,"
+      "decode_cpu_ratio\n");
+  const double mec = Median(mem_enc_cpu), fec = Median(file_enc_cpu), mdc = Median(mem_dec_cpu),
+               fdc = Median(file_dec_cpu);
+  std::printf("%s,%u,%u,%d,%g,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%.3f\n",
+              path.c_str(), seq.vertex_count, seq.frame_count, threads, kg, vf / me / 1e6, vf / fe / 1e6, me / fe,
+              vf / md / 1e6, vf / fd / 1e6, md / fd, me, fe, md, fd, mec, fec, mec / fec, mdc, fdc, mdc / fdc);
   ::unlink(archive.c_str());
   ::unlink(decoded.c_str());
   ::unlink((dir + "/mcw_bench_files.obj").c_str());
