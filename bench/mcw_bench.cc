@@ -380,17 +380,26 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
     if (!(*dec)->ReadFrames(0, F, all.data()).ok()) return 70;
     whole_s.push_back(Now() - t1);
   }
-  // Cold and warm on one open reader: each random frame lies in another
-  // GOF than the one before (the reader holds the last GOFs it decoded: a
-  // batch, one GOF at one thread), then a second random frame of that
-  // same GOF is read from the cache.
+  // Cold and warm on one open reader: each random frame lies outside the
+  // batch of GOFs read before (the reader holds the last GOFs it decoded:
+  // a batch from the one asked, one GOF at one thread), then a second
+  // random frame of that same GOF is read from the cache.
+  // With too few GOFs for that, each cold read gets a fresh reader (its
+  // open not timed, no key frames kept): cold_reader says which.
+  const uint32_t G = (F + T - 1) / T, held = threads > 1 ? 2 * uint32_t(threads) : 1;
+  const bool fresh = G < held + 2;
   auto reader = OpenMcw(archive, d);
   if (!reader.ok()) return 70;
   std::vector<double> cold_s, warm_s;
   uint32_t last_gof = UINT32_MAX;
   while (int(cold_s.size()) < repeats) {
     const uint32_t f = pick(rng);
-    if (f / T == last_gof || (threads > 1 && f / T >= last_gof && f / T < last_gof + 2 * uint32_t(threads))) continue;
+    if (fresh) {
+      reader = OpenMcw(archive, d);
+      if (!reader.ok()) return 70;
+    } else if (last_gof != UINT32_MAX && f / T >= last_gof && f / T < last_gof + held) {
+      continue;  // in the batch the reader holds
+    }
     last_gof = f / T;
     double t0 = Now();
     if (!(*reader)->ReadFrames(f, 1, frame.data()).ok()) return 70;
@@ -423,9 +432,10 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
   }
   const double vf = double(V) * F;
   std::printf(
-      "sequence,vertices,frames,gof,bpvf,threads,open_ms,cold_frame_ms,warm_frame_ms,sequential_mvfps,whole_file_mvfps,"
-      "sequential_ratio,cli_one_frame_ms\n");
-  std::printf("%s,%u,%u,%u,%.4f,%d,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T, info->bpvf_total, threads,
+      "sequence,vertices,frames,gof,bpvf,threads,cold_reader,open_ms,cold_frame_ms,warm_frame_ms,sequential_mvfps,"
+      "whole_file_mvfps,sequential_ratio,cli_one_frame_ms\n");
+  std::printf("%s,%u,%u,%u,%.4f,%d,%s,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T, info->bpvf_total,
+              threads, fresh ? "fresh" : "same",
               1e3 * Median(open_s), 1e3 * Median(cold_s), 1e3 * Median(warm_s), vf / Median(seq_s) / 1e6,
               vf / Median(whole_s) / 1e6, Median(whole_s) / Median(seq_s), 1e3 * Median(cli_s));
   ::unlink(archive.c_str());
