@@ -468,6 +468,53 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   return out;
 }
 
+// --max-error E near float32's resolution: the bound's layer can cost more
+// than keeping every bit (issue #19 measured 31.0 bpvf against 30.3 for
+// --lossless). Where the bound's grid is within kNearLosslessSteps of the
+// lossless one, up to four GOFs spread over the sequence are coded both ways
+// and the smaller is taken for the whole file: a lossless file meets any
+// bound. `options` then becomes the lossless ones (the caller's metadata
+// kept) and the result says so.
+constexpr double kNearLosslessSteps = 16;
+
+StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input, EncodeOptions* options) {
+  MCW_ASSIGN_OR_RETURN(std::unique_ptr<FilePlan> bound, PlanFile(input, *options));
+  if (options->target != TargetKind::kMaxError) return bound;
+  double unused = 0;
+  const Grid exact_grid = ChooseGrid(bound->stats, TargetKind::kLossless, 0, &unused);
+  if (bound->header.config.grid.step > kNearLosslessSteps * exact_grid.step) return bound;
+  EncodeOptions exact_options = *options;
+  exact_options.target = TargetKind::kLossless;
+  exact_options.target_value = 0;
+  MCW_ASSIGN_OR_RETURN(std::unique_ptr<FilePlan> exact, PlanFile(input, exact_options));
+  const CodecConfig& cfg = bound->header.config;
+  const uint32_t G = cfg.gof_count(), count = std::min<uint32_t>(G, 4);
+  uint64_t bound_bytes = 0, exact_bytes = 0;
+  uint32_t last = UINT32_MAX;
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t g = uint32_t((uint64_t(2 * i + 1) * G) / (2 * count));
+    if (g == last) continue;
+    last = g;
+    const uint32_t n = cfg.gof_frames(g) + (g + 1 < G ? 1 : 0);
+    std::vector<float> frames(size_t(n) * cfg.lanes());
+    MCW_RETURN_IF_ERROR(input.ReadFrames(cfg.gof_first(g), n, frames.data()));
+    MCW_ASSIGN_OR_RETURN(GofOutput a, EncodeGofOf(*bound, g, frames, *options));
+    MCW_ASSIGN_OR_RETURN(GofOutput b, EncodeGofOf(*exact, g, frames, exact_options));
+    bound_bytes += a.chunk.size();
+    exact_bytes += b.chunk.size();
+  }
+  if (exact_bytes >= bound_bytes) return bound;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "--max-error %g is near float32's resolution: coded lossless (every bit kept), which is smaller here "
+                "(%llu against %llu bytes on sample GOFs)",
+                options->target_value, static_cast<unsigned long long>(exact_bytes),
+                static_cast<unsigned long long>(bound_bytes));
+  exact->warnings.push_back(buf);
+  *options = exact_options;
+  return exact;
+}
+
 // Writes one file's chunks in order and keeps its figures.
 class FileWriter {
  public:
@@ -597,7 +644,7 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
           if (!os.ok()) fail(cur_job, os);
         }
         if (!plans[cur_job] && !job.done) {
-          auto plan = PlanFile(*job.input, job.options);
+          auto plan = PlanFileWithinBound(*job.input, &job.options);
           if (!plan.ok()) {
             fail(cur_job, plan.status());
           } else {

@@ -222,5 +222,39 @@ TEST(Bpvf, ARateOutOfReachIsSaidNotSilent) {
   EXPECT_NE(high.warnings[0].find("--lossless"), std::string::npos) << high.warnings[0];
 }
 
+
+// --max-error is never larger than --lossless (issue #19): near float32's
+// resolution the encoder codes sample GOFs both ways and keeps the smaller.
+double MaxErrorBpvf(FrameReader& in, double e, EncodeStats* st) {
+  EncodeOptions o;
+  o.target = e > 0 ? TargetKind::kMaxError : TargetKind::kLossless;
+  o.target_value = e;
+  auto bytes = EncodeToMemory(in, o, st);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+  return st->bpvf_total;
+}
+
+void ExpectNoLargerThanLossless(FrameReader& in, const std::string& name) {
+  EncodeStats exact;
+  const double lossless = MaxErrorBpvf(in, 0, &exact);
+  for (double e : {1e-9, 1e-7, 1e-6}) {
+    EncodeStats st;
+    const double got = MaxErrorBpvf(in, e, &st);
+    EXPECT_LE(got, lossless) << name << " at --max-error " << e;
+    EXPECT_LE(st.max_error, e) << name;
+  }
+}
+
+TEST(MaxError, NeverLargerThanLosslessOnTheSample) {
+  auto in = Open(test::SamplePath("fox.pc2"));
+  ExpectNoLargerThanLossless(*in, "fox sample");
+}
+
+TEST(MaxError, NeverLargerThanLosslessOnCow) {
+  MCW_REQUIRE_DATA();
+  auto in = Open(test::DataPath("cow.pc2"));
+  ExpectNoLargerThanLossless(*in, "cow");
+}
+
 }  // namespace
 }  // namespace mcw
