@@ -5,13 +5,14 @@
 
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
+#include "service/cli/validators.h"
 
 namespace mcw::cli {
 
 void CodecArgs::Add(CLI::App* cmd) {
-  cmd->add_option("--kg", kg, "Target KG error in percent (default 0.5)")->check(CLI::PositiveNumber);
-  cmd->add_option("--bpvf", bpvf, "Target size in bits per vertex per frame (whole file)")->check(CLI::PositiveNumber);
-  cmd->add_option("--max-error", max_error, "Largest allowed vertex error (input units)")->check(CLI::PositiveNumber);
+  cmd->add_option("--kg", kg, "Target KG error in percent (default 0.5)")->check(PositiveFinite());
+  cmd->add_option("--bpvf", bpvf, "Target size in bits per vertex per frame (whole file)")->check(PositiveFinite());
+  cmd->add_option("--max-error", max_error, "Largest allowed vertex error (input units)")->check(PositiveFinite());
   cmd->add_flag("--lossless", lossless, "Decode bit-identical to the input");
   cmd->add_option("--gof", gof, "Frames per group of frames, 4..256 (default 64)");
   cmd->add_option("--lifting", lifting, "Lifting scheme: 2,0 | 2,2 | 4,2 (default 4,2)");

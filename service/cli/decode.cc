@@ -81,7 +81,10 @@ Status ParseRange(const std::string& s, uint32_t frames, uint32_t* first, uint32
     if (!a.empty() && !num(a, first)) return InvalidArgumentError("--frames: bad start '" + a + "'");
     if (!b.empty() && !num(b, end)) return InvalidArgumentError("--frames: bad end '" + b + "'");
   }
-  if (*first >= *end || *end > frames) {
+  if (*first >= *end) {
+    return InvalidArgumentError("--frames " + s + ": the range is empty or reversed (A:B is frames A to B-1)");
+  }
+  if (*end > frames) {
     return InvalidArgumentError("--frames " + s + ": the file has frames 0:" + std::to_string(frames));
   }
   return Status::Ok();

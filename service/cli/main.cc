@@ -9,6 +9,7 @@
 
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
+#include "service/cli/validators.h"
 
 namespace mcw::cli {
 
@@ -26,7 +27,7 @@ void PrintWarnings(const FrameReader& reader) {
 void InputOptions::Add(CLI::App* cmd) {
   cmd->add_option("--mesh", mesh, "OBJ mesh giving the faces of a .pc2/.mdd (default: NAME.obj beside it)");
   cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first)");
-  cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(PositiveFinite());
   cmd->add_flag("--weld", weld, "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
 }
 
@@ -64,6 +65,20 @@ int main(int argc, char** argv) {
   add(AddEvalCommand(app));
   add(AddBatchCommand(app));
   add(AddConvertCommand(app));
+  // A word where the command goes that names none: said so (CLI11 would
+  // say only that a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const auto& [sub, run] : commands) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "mcw: error: unknown command '%s' (the commands: %s; see mcw --help)\n", argv[1], names.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "io/file.h"
+#include "service/cli/validators.h"
 #include "service/daemon/daemon.h"
 
 namespace mcw::daemon {
@@ -22,14 +23,7 @@ std::string FolderKey(const std::string& path);
 
 namespace {
 
-// Positive and finite (CLI::PositiveNumber lets "inf" through).
-const CLI::Validator kPositiveFinite(
-    [](std::string& s) -> std::string {
-      double v = 0;
-      if (!CLI::detail::lexical_cast(s, v) || !std::isfinite(v) || !(v > 0)) return "must be a positive number, got " + s;
-      return {};
-    },
-    "POSITIVE");
+const CLI::Validator& kPositiveFinite = mcw::cli::PositiveFinite();
 
 // A folder --check makes sure of: it exists, is a folder, and mcwd may
 // create and rename files in it. Returns the exit code (0 when fine).

@@ -104,5 +104,26 @@ TEST_F(CliCodec, BadInputsGetTheDocumentedExitCodes) {
   EXPECT_EQ(RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "y.mcw") + " --gof 2").exit_code, 2);
 }
 
+
+// Common mistakes get a message that says what is wrong (issue #21).
+TEST_F(CliCodec, CommonMistakesAreNamed) {
+  CliResult r = RunCli("frobnicate " + sample_);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown command 'frobnicate'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("encode"), std::string::npos) << "the commands are listed: " << r.err;
+  for (const char* bad : {"--kg 0", "--kg -1", "--bpvf inf", "--max-error nan"}) {
+    r = RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "x.mcw") + " " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("must be a positive number"), std::string::npos) << bad << ": " << r.err;
+    EXPECT_LT(r.err.size(), 200u) << bad << ": " << r.err;
+  }
+  r = RunCli("decode " + mcw_ + " -o " + ShellQuote(dir_ / "y.pc2") + " --frames 10:5");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("empty or reversed"), std::string::npos) << r.err;
+  r = RunCli("decode " + mcw_ + " -o " + ShellQuote(dir_ / "y.pc2") + " --frames 10:900");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("the file has frames 0:479"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace mcw
