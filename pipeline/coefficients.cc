@@ -62,9 +62,22 @@ struct SubbandModels {
 
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
     : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
-  for (auto& r : r_) r.resize(size_t(topo.V) * 3);
-  activity_.resize(topo.V);
-  sctx_.resize(topo.V);
+}
+
+// The buffers are sized by the side that uses them, and left uninitialized
+// (each is written whole before it is read): a decoder, made per subband,
+// then allocates 9 bytes per vertex instead of zeroing 45.
+void CoefficientCoder::PrepareEncoder() {
+  const size_t V = topo_.V;
+  r_[1].resize(V * 3);
+  r_[2].resize(V * 3);
+  activity_.resize(V);
+  sctx_.resize(V);
+}
+
+void CoefficientCoder::PrepareDecoder() {
+  activity_.resize(topo_.V);
+  tctx_.resize(topo_.V);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -220,6 +233,7 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
 }
 
 std::vector<uint8_t> CoefficientCoder::EncodeSubband(const Subband& s, const int32_t* q) {
+  PrepareEncoder();
   RangeEncoder rc;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
@@ -247,6 +261,7 @@ std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subban
 }
 
 double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q) {
+  PrepareEncoder();
   CostCounter cc;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
@@ -258,46 +273,106 @@ double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, co
   return cc.bits();
 }
 
-Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {
-  RangeDecoder rd(data, size);
-  const bool spatial = predictor_ == Predictor::kSpatial;
+// Per-vertex temporal contexts of a sample, from the previous sample of the
+// subband (`prev_q`, nullptr for the first): one data-parallel pass before
+// the sequential decoding loop, which then loads one byte per vertex.
+void CoefficientCoder::TemporalContexts(const int32_t* prev_q, uint8_t* tctx) const {
+  if (!prev_q) {
+    std::fill(tctx, tctx + topo_.V, uint8_t(kTemporalCtx - 1));
+    return;
+  }
+  for (uint32_t v = 0; v < topo_.V; ++v) {
+    const int32_t* pq = prev_q + 3 * size_t(v);
+    tctx[v] = static_cast<uint8_t>(TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2])));
+  }
+}
+
+// One non-zero sample with predictor kMode (kSpatial: the spatial contexts
+// and predictors; without it kMode is 0 and every spatial context 0), in
+// traversal order. The mean predictor and the spatial context read the same
+// traversed neighbours: both come from one pass over them.
+template <int kMode, bool kSpatial>
+void CoefficientCoder::DecodeSample(RangeDecoder& rd, SubbandModels& m, const uint8_t* tctx_of, int32_t* q) {
+  const uint32_t* prior_offsets = topo_.prior_offsets.data();
+  const uint32_t* prior = topo_.prior.data();
   uint64_t* act = activity_.data();
-  {
-    auto m = std::make_unique<SubbandModels>();
-    const int32_t* prev = nullptr;
-    for (uint32_t p : s.positions) {
-      int32_t* qs = q + size_t(p) * pitch_;
-      if (!rd.Decode(m->sample)) {
-        std::memset(qs, 0, size_t(topo_.V) * 3 * sizeof(int32_t));
-        prev = qs;
-        continue;
-      }
-      int mode = 0;
-      if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
-      for (uint32_t v : topo_.order) {
-        const int sctx = spatial ? SpatialContext(act, v) : 0;
-        const int tctx = TemporalContext(prev, v);
-        // Predictions read only earlier vertices of this sample, all decoded.
-        int32_t pred[3];
-        Predict3(qs, v, mode, pred);
-        int32_t rv[3] = {0, 0, 0};
-        if (rd.Decode(m->vzero[sctx][tctx])) {
-          const int mctx = std::min(sctx, kMagCtx - 1);
-          for (int c = 0; c < 3; ++c) {
-            const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-            const bool nonzero = last_forced || rd.Decode(m->zero[c][sctx][tctx]);
-            if (!nonzero) continue;
-            const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
-            const bool neg = rd.Decode(m->sign[c][sc]);
-            const uint32_t mag = m->mag[c][mctx].Decode(rd) + 1u;
-            rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+  for (uint32_t v : topo_.order) {
+    // Step 1: the spatial context and the prediction, from the traversed
+    // neighbours (all decoded already).
+    int sctx = 0;
+    int32_t pred[3] = {0, 0, 0};
+    if constexpr (kSpatial) {
+      const uint32_t b = prior_offsets[v], e = prior_offsets[v + 1];
+      if (e == b) {
+        sctx = kSpatialCtx - 1;
+      } else {
+        uint64_t activity = 0;
+        int64_t sum[3] = {0, 0, 0};
+        for (uint32_t i = b; i < e; ++i) {
+          const uint32_t u = prior[i];
+          activity += act[u];
+          if constexpr (kMode == 1) {
+            const int32_t* qu = q + 3 * size_t(u);
+            sum[0] += qu[0];
+            sum[1] += qu[1];
+            sum[2] += qu[2];
           }
         }
-        act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
-        for (int c = 0; c < 3; ++c) qs[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
+        sctx = SpatialBucket(activity, e - b);
+        if constexpr (kMode == 1)
+          for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
       }
-      prev = qs;
+      if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
+    const int tctx = tctx_of[v];
+    int32_t* qv = q + 3 * size_t(v);
+    // Step 2: an all-zero residual (the usual case) is one flag.
+    if (!rd.Decode(m.vzero[sctx][tctx])) {
+      if constexpr (kSpatial) act[v] = 0;
+      qv[0] = pred[0];
+      qv[1] = pred[1];
+      qv[2] = pred[2];
+      continue;
+    }
+    // Step 3: the residuals, coordinate by coordinate.
+    int32_t rv[3] = {0, 0, 0};
+    const int mctx = std::min(sctx, kMagCtx - 1);
+    for (int c = 0; c < 3; ++c) {
+      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
+      const bool nonzero = last_forced || rd.Decode(m.zero[c][sctx][tctx]);
+      if (!nonzero) continue;
+      const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
+      const bool neg = rd.Decode(m.sign[c][sc]);
+      const uint32_t mag = m.mag[c][mctx].Decode(rd) + 1u;
+      rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+    }
+    if constexpr (kSpatial) act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
+    for (int c = 0; c < 3; ++c) qv[c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
+  }
+}
+
+Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {
+  PrepareDecoder();
+  RangeDecoder rd(data, size);
+  const bool spatial = predictor_ == Predictor::kSpatial;
+  auto m = std::make_unique<SubbandModels>();
+  uint8_t* tctx = tctx_.data();
+  const int32_t* prev = nullptr;
+  for (uint32_t p : s.positions) {
+    int32_t* qs = q + size_t(p) * pitch_;
+    if (!rd.Decode(m->sample)) {
+      std::memset(qs, 0, size_t(topo_.V) * 3 * sizeof(int32_t));
+      prev = qs;
+      continue;
+    }
+    int mode = 0;
+    if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
+    TemporalContexts(prev, tctx);
+    if (!spatial) DecodeSample<0, false>(rd, *m, tctx, qs);
+    else if (mode == 1) DecodeSample<1, true>(rd, *m, tctx, qs);
+    else if (mode == 2) DecodeSample<2, true>(rd, *m, tctx, qs);
+    else DecodeSample<0, true>(rd, *m, tctx, qs);
+    prev = qs;
   }
   if (rd.overrun() > 4) return CorruptError("coefficient stream ends early");
   return Status::Ok();

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "io/status.h"
+#include "kernels/kernels.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/mcw.h"
 #include "pipeline/topology.h"
@@ -61,6 +62,8 @@ class CoefficientCoder {
   double EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q);
 
  private:
+  void PrepareEncoder();
+  void PrepareDecoder();
   std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
   Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q);
   template <class Coder>
@@ -70,14 +73,18 @@ class CoefficientCoder {
   void Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const;
   int SpatialContext(const uint64_t* activity, uint32_t v) const;
   int TemporalContext(const int32_t* prev_q, uint32_t v) const;
+  void TemporalContexts(const int32_t* prev_q, uint8_t* tctx) const;
+  template <int kMode, bool kSpatial>
+  void DecodeSample(entropy::RangeDecoder& rd, SubbandModels& m, const uint8_t* tctx, int32_t* q);
 
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
   size_t pitch_;                  // between frames of q
-  std::vector<int32_t> r_[3];     // residuals per mode (encoder)
-  std::vector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
-  std::vector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<int32_t> r_[3];     // residuals per mode 1 and 2 (encoder)
+  kernels::AlignedVector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
+  kernels::AlignedVector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<uint8_t> tctx_;       // per vertex temporal context of the current sample (decoder)
 };
 
 }  // namespace mcw

@@ -49,24 +49,24 @@ inline uint32_t BitCost(uint32_t p0, int bit) {
 struct BitModel {
   uint16_t fast = kProbOne / 2;
   uint16_t slow = kProbOne / 2;
-  // Updates so far (saturating at 255): early updates move further. Not a
-  // char type: stores through one may alias anything, which made the
-  // compiler reload and store the coders' state around every update.
+  // Updates so far, saturating at 6: only the first six change the shifts
+  // below. Not a char type: stores through one may alias anything, which
+  // made the compiler reload and store the coders' state around every update.
   uint16_t count = 0;
   uint32_t p0() const { return (uint32_t(fast) + uint32_t(slow)) >> 1; }
   void Update(int bit) {
     // Shift 1 + count, up to 3 (fast) and 7 (slow): close to counting
     // frequencies while few bits were seen, then exponential forgetting.
-    const int sf = count < 2 ? 1 + count : 3;
-    const int ss = count < 6 ? 1 + count : 7;
-    if (count < 255) ++count;
-    if (bit) {
-      fast -= fast >> sf;
-      slow -= slow >> ss;
-    } else {
-      fast += (kProbOne - fast) >> sf;
-      slow += (kProbOne - slow) >> ss;
-    }
+    // Both outcomes are computed and one is selected (conditional moves):
+    // the bit is close to random, and a branch on it would mispredict.
+    const uint32_t sf = count < 2 ? 1u + count : 3u;
+    const uint32_t ss = 1u + count;
+    count = static_cast<uint16_t>(count + (count < 6 ? 1 : 0));
+    const uint32_t f = fast, s = slow;
+    const uint32_t f1 = f - (f >> sf), f0 = f + ((kProbOne - f) >> sf);
+    const uint32_t s1 = s - (s >> ss), s0 = s + ((kProbOne - s) >> ss);
+    fast = static_cast<uint16_t>(bit ? f1 : f0);
+    slow = static_cast<uint16_t>(bit ? s1 : s0);
   }
   uint32_t Cost(int bit) const { return BitCost(p0(), bit); }
 };
@@ -134,15 +134,10 @@ class RangeDecoder {
   }
   int Decode(BitModel& m) {
     const uint32_t bound = (range_ >> kProbBits) * m.p0();
-    int bit;
-    if (code_ < bound) {
-      range_ = bound;
-      bit = 0;
-    } else {
-      code_ -= bound;
-      range_ -= bound;
-      bit = 1;
-    }
+    // Selected rather than branched on (see BitModel::Update).
+    const int bit = code_ >= bound ? 1 : 0;
+    code_ = bit ? code_ - bound : code_;
+    range_ = bit ? range_ - bound : bound;
     m.Update(bit);
     Normalize();
     return bit;
