@@ -96,7 +96,7 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
         const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]), *qc = q + 3 * size_t(t[2]);
         for (int c = 0; c < 3; ++c) sum[c] += int64_t(qa[c]) + qb[c] - qc[c];
       }
-      for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
+      RoundedMean3(sum, e - b, pred);
       return;
     }
   }
@@ -107,7 +107,7 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
     const int32_t* qn = q + 3 * size_t(topo_.prior[i]);
     for (int c = 0; c < 3; ++c) sum[c] += qn[c];
   }
-  for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
+  RoundedMean3(sum, e - b, pred);
 }
 
 // Spatial context of vertex v: the activity of its traversed neighbours'
@@ -292,7 +292,12 @@ void CoefficientCoder::TemporalContexts(const int32_t* prev_q, uint8_t* tctx) co
 // traversal order. The mean predictor and the spatial context read the same
 // traversed neighbours: both come from one pass over them.
 template <int kMode, bool kSpatial>
-void CoefficientCoder::DecodeSample(RangeDecoder& rd, SubbandModels& m, const uint8_t* tctx_of, int32_t* q) {
+void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const uint8_t* tctx_of, int32_t* q) {
+  // A local copy of the decoder, written back at the end: the stores to q
+  // (int32_t) and act (uint64_t) may alias the members of a decoder behind a
+  // reference (uint32_t, size_t), and would make the compiler reload and
+  // store its state around each of them.
+  RangeDecoder rd = rd_out;
   const uint32_t* prior_offsets = topo_.prior_offsets.data();
   const uint32_t* prior = topo_.prior.data();
   uint64_t* act = activity_.data();
@@ -319,8 +324,7 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd, SubbandModels& m, const ui
           }
         }
         sctx = SpatialBucket(activity, e - b);
-        if constexpr (kMode == 1)
-          for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
+        if constexpr (kMode == 1) RoundedMean3(sum, e - b, pred);
       }
       if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
@@ -349,6 +353,7 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd, SubbandModels& m, const ui
     if constexpr (kSpatial) act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
     for (int c = 0; c < 3; ++c) qv[c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
   }
+  rd_out = rd;
 }
 
 Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {

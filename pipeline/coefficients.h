@@ -32,12 +32,38 @@
 #include "kernels/kernels.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/mcw.h"
+#include "pipeline/rounded_mean.h"
 #include "pipeline/topology.h"
 #include "pipeline/transform.h"
 
 namespace mcw {
 
 struct SubbandModels;
+
+// RoundedMean (rounded_mean.h) of three sums over the same count, each a
+// sum of `count` int32 values (as the predictors' are): the same values, without a branch on the sums' signs and sizes for the usual small
+// counts: the predictors' rounded means are the hottest arithmetic of the
+// decoder, and the sign of a sum is a coin flip.
+//
+// Why it is exact: for count <= kFastCounts, d = 2 count <= 128 and
+// num = 2 sum + count, |num| <= count (2^32 + 1) for sums of count int32s,
+// so x = num + d 2^32 lies in [0, 2^40), and floor(num / d) =
+// floor(x / d) - 2^32. The reciprocal R = ceil(2^64 / d) gives
+// floor(x R / 2^64) = floor(x / d) for every x < 2^64 / d (the product
+// exceeds x / d by less than x / 2^64 < 1 / d), which holds for x < 2^57.
+inline void RoundedMean3(const int64_t sum[3], uint32_t count, int32_t mean[3]) {
+  if (count > uint32_t(kFastCounts)) [[unlikely]] {
+    for (int c = 0; c < 3; ++c) mean[c] = RoundedMean(sum[c], count);
+    return;
+  }
+  const uint64_t d = 2 * uint64_t(count), r = kReciprocals.r[d];
+  const uint64_t bias = (d << 32) + count;
+  for (int c = 0; c < 3; ++c) {
+    const uint64_t x = 2 * uint64_t(sum[c]) + bias;
+    const uint64_t quotient = uint64_t((static_cast<unsigned __int128>(x) * r) >> 64);
+    mean[c] = static_cast<int32_t>(int64_t(quotient) - (int64_t(1) << 32));
+  }
+}
 
 // True when the n values are all zero.
 bool AllZero(const int32_t* q, size_t n);

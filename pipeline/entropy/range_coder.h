@@ -57,16 +57,26 @@ struct BitModel {
   void Update(int bit) {
     // Shift 1 + count, up to 3 (fast) and 7 (slow): close to counting
     // frequencies while few bits were seen, then exponential forgetting.
-    // Both outcomes are computed and one is selected (conditional moves):
-    // the bit is close to random, and a branch on it would mispredict.
+    // A model spends all but its first six updates at the final shifts,
+    // which are then constants. Both outcomes are computed and one is
+    // selected (conditional moves): the bit is close to random, and a branch
+    // on it would mispredict.
+    if (count < 6) [[unlikely]] {
+      Learn(bit);
+      return;
+    }
+    const uint32_t f = fast, s = slow;
+    fast = static_cast<uint16_t>(bit ? f - (f >> 3) : f + ((kProbOne - f) >> 3));
+    slow = static_cast<uint16_t>(bit ? s - (s >> 7) : s + ((kProbOne - s) >> 7));
+  }
+  // The first six updates (count < 6).
+  void Learn(int bit) {
     const uint32_t sf = count < 2 ? 1u + count : 3u;
     const uint32_t ss = 1u + count;
-    count = static_cast<uint16_t>(count + (count < 6 ? 1 : 0));
+    ++count;
     const uint32_t f = fast, s = slow;
-    const uint32_t f1 = f - (f >> sf), f0 = f + ((kProbOne - f) >> sf);
-    const uint32_t s1 = s - (s >> ss), s0 = s + ((kProbOne - s) >> ss);
-    fast = static_cast<uint16_t>(bit ? f1 : f0);
-    slow = static_cast<uint16_t>(bit ? s1 : s0);
+    fast = static_cast<uint16_t>(bit ? f - (f >> sf) : f + ((kProbOne - f) >> sf));
+    slow = static_cast<uint16_t>(bit ? s - (s >> ss) : s + ((kProbOne - s) >> ss));
   }
   uint32_t Cost(int bit) const { return BitCost(p0(), bit); }
 };

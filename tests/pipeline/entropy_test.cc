@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "pipeline/coefficients.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/rounded_mean.h"
 
@@ -100,6 +101,35 @@ TEST(RoundedMean, EqualsTheDivisionItReplaces) {
     }
   }
   EXPECT_GT(checked, 100000);
+}
+
+// The decoder's branch-free RoundedMean3 must equal RoundedMean for every
+// sum of `count` int32 values: small sums of either sign, sums near 2^32
+// (the edge of RoundedMean's own fast range) and the extremes count * INT32_MIN
+// and count * INT32_MAX, for counts in and past its fast range.
+TEST(RoundedMean, ThreeAtOnceEqualsOneByOne) {
+  std::mt19937_64 rng(11);
+  int64_t checked = 0;
+  for (uint32_t count = 1; count <= 2 * kFastCounts + 3; ++count) {
+    const int64_t lo = int64_t(count) * INT32_MIN, hi = int64_t(count) * INT32_MAX;
+    std::vector<int64_t> sums;
+    for (int64_t s = -300; s <= 300; ++s) sums.push_back(s);
+    for (int64_t d = 0; d <= 3 * int64_t(count); ++d) sums.push_back(lo + d), sums.push_back(hi - d);
+    for (int64_t edge : {int64_t(1) << 31, int64_t(1) << 32}) {
+      for (int64_t d = -3 * int64_t(count); d <= 3 * int64_t(count); ++d) sums.push_back(edge + d), sums.push_back(-edge + d);
+    }
+    for (int i = 0; i < 2000; ++i) sums.push_back(lo + int64_t(rng() % uint64_t(hi - lo + 1)));
+    for (size_t i = 0; i + 2 < sums.size(); i += 1) {
+      const int64_t sum[3] = {sums[i], sums[i + 1], sums[i + 2]};
+      int32_t mean[3];
+      RoundedMean3(sum, count, mean);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(mean[c], RoundedMean(sum[c], count)) << "sum " << sum[c] << " count " << count;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 300000);
 }
 
 }  // namespace
