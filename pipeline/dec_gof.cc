@@ -130,6 +130,18 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   return Status::Ok();
 }
 
+void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes) {
+  // Six lanes at a time (two vertices): a whole number of vertices and of
+  // 2- or 4-wide double vectors, so the origins form constant vectors. The
+  // same double operations as ToFloat (no contraction: -ffp-contract=off).
+  const double o[6] = {grid.origin[0], grid.origin[1], grid.origin[2], grid.origin[0], grid.origin[1], grid.origin[2]};
+  const double step = grid.step;
+  size_t i = 0;
+  for (; i + 6 <= lanes; i += 6)
+    for (size_t j = 0; j < 6; ++j) out[i + j] = static_cast<float>(o[j] + double(q[i + j]) * step);
+  for (; i < lanes; ++i) out[i] = grid.ToFloat(q[i], int(i % 3));
+}
+
 Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size, int32_t* out) {
   Header h;
   MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));

@@ -137,11 +137,8 @@ class McwReader final : public FrameReader {
     ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
     ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
     if (cur.corrections.empty()) {
-      for (uint32_t t = 0; t < cur.data.n; ++t) {
-        const int32_t* rt = &rec[size_t(t) * pitch];
-        float* ft = frames + size_t(t) * lanes;
-        for (size_t i = 0; i < lanes; ++i) ft[i] = cfg.grid.ToFloat(rt[i], int(i % 3));
-      }
+      for (uint32_t t = 0; t < cur.data.n; ++t)
+        GridToFloats(cfg.grid, &rec[size_t(t) * pitch], frames + size_t(t) * lanes, lanes);
       return Status::Ok();
     }
     PackFrames(rec.data(), cur.data.n, lanes, pitch);

@@ -167,6 +167,10 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
                  size_t size, const int32_t* decoded_key, ParsedGof* out);
 // Only the key frame of a GOF chunk (grid ints, lanes of them).
 Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size, int32_t* out);
+// Grid ints to floats, `lanes` of them (a multiple of 3, x y z per vertex):
+// out[i] = grid.ToFloat(q[i], i % 3), the same floats, in a loop the
+// compiler vectorizes.
+void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes);
 // Only the part sizes (for mcw info), without decoding the coefficients.
 Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters, uint32_t* levels);
 

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
+#include "pipeline/gof.h"
 #include "pipeline/grid.h"
 
 namespace mcw {
@@ -58,6 +60,30 @@ TEST(Grid, ToIntsIsToIntPerLane) {
     std::vector<int32_t> out(lanes);
     g.ToInts(in.data(), out.data(), lanes);
     for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(out[i], g.ToInt(in[i], int(i % 3))) << lanes << " lane " << i;
+  }
+}
+
+// The decoder's vectorized conversion: the floats of ToFloat, bit for bit,
+// for whole pairs of vertices and an odd one left over, at the grid's range.
+TEST(Grid, GridToFloatsIsToFloatPerLane) {
+  Grid g;
+  g.origin[0] = 0.25;
+  g.origin[1] = -3.0000001;
+  g.origin[2] = 1e3;
+  g.step = 1.0 / 1000;
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int32_t> q(-Grid::kMaxMagnitude, Grid::kMaxMagnitude);
+  for (size_t lanes : {size_t(3), size_t(6), size_t(9), size_t(51), size_t(3003)}) {
+    std::vector<int32_t> in(lanes);
+    for (int32_t& v : in) v = q(rng);
+    in[0] = Grid::kMaxMagnitude;
+    in[lanes - 1] = -Grid::kMaxMagnitude;
+    std::vector<float> out(lanes);
+    GridToFloats(g, in.data(), out.data(), lanes);
+    for (size_t i = 0; i < lanes; ++i) {
+      const float want = g.ToFloat(in[i], int(i % 3));
+      ASSERT_EQ(std::memcmp(&out[i], &want, sizeof want), 0) << lanes << " lane " << i;
+    }
   }
 }
 
