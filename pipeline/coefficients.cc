@@ -40,7 +40,20 @@ inline int SpatialBucket(uint64_t sum, uint64_t count) {
   if (twice < 17 * count) return 4;
   return 5;
 }
-inline int TemporalBucket(uint32_t sum) { return sum == 0 ? 0 : (sum <= 2 ? 1 : 2); }
+// SpatialBucket by the quotient itself, without a branch on the (coin-flip)
+// outcome, for the usual counts up to 2 kFastCounts: t is floor(2 x / count)
+// by the reciprocal (exact, see rounded_mean.h: 2 x <= 2^33 < 2^64 / count),
+// with x = min(sum, 2^32), which changes no bucket (either sum puts t far
+// past 16).
+constexpr uint8_t kBucketOfQuotient[18] = {0, 1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5};
+inline int SpatialBucketFast(uint64_t sum, uint32_t count) {
+  if (count > uint32_t(2 * kFastCounts)) [[unlikely]] return SpatialBucket(sum, count);
+  const uint64_t x = std::min<uint64_t>(sum, uint64_t(1) << 32);
+  const uint64_t by_reciprocal = uint64_t((static_cast<unsigned __int128>(2 * x) * kReciprocals.r[count]) >> 64);
+  const uint64_t t = count == 1 ? 2 * x : by_reciprocal;  // no reciprocal of 1 in 64 bits
+  return kBucketOfQuotient[std::min<uint64_t>(t, 17)];
+}
+inline int TemporalBucket(uint32_t sum) { return int(sum != 0) + int(sum > 2); }  // no branch
 
 }  // namespace
 
@@ -66,7 +79,7 @@ CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, co
 
 // The buffers are sized by the side that uses them, and left uninitialized
 // (each is written whole before it is read): a decoder, made per subband,
-// then allocates 9 bytes per vertex instead of zeroing 45.
+// then allocates 8 bytes per vertex instead of zeroing 44.
 void CoefficientCoder::PrepareEncoder() {
   const size_t V = topo_.V;
   r_[1].resize(V * 3);
@@ -77,7 +90,6 @@ void CoefficientCoder::PrepareEncoder() {
 
 void CoefficientCoder::PrepareDecoder() {
   activity_.resize(topo_.V);
-  tctx_.resize(topo_.V);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -273,26 +285,12 @@ double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, co
   return cc.bits();
 }
 
-// Per-vertex temporal contexts of a sample, from the previous sample of the
-// subband (`prev_q`, nullptr for the first): one data-parallel pass before
-// the sequential decoding loop, which then loads one byte per vertex.
-void CoefficientCoder::TemporalContexts(const int32_t* prev_q, uint8_t* tctx) const {
-  if (!prev_q) {
-    std::fill(tctx, tctx + topo_.V, uint8_t(kTemporalCtx - 1));
-    return;
-  }
-  for (uint32_t v = 0; v < topo_.V; ++v) {
-    const int32_t* pq = prev_q + 3 * size_t(v);
-    tctx[v] = static_cast<uint8_t>(TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2])));
-  }
-}
-
 // One non-zero sample with predictor kMode (kSpatial: the spatial contexts
 // and predictors; without it kMode is 0 and every spatial context 0), in
 // traversal order. The mean predictor and the spatial context read the same
 // traversed neighbours: both come from one pass over them.
 template <int kMode, bool kSpatial>
-void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const uint8_t* tctx_of, int32_t* q) {
+void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const int32_t* prev_q, int32_t* q) {
   // A local copy of the decoder, written back at the end: the stores to q
   // (int32_t) and act (uint64_t) may alias the members of a decoder behind a
   // reference (uint32_t, size_t), and would make the compiler reload and
@@ -323,12 +321,14 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
             sum[2] += qu[2];
           }
         }
-        sctx = SpatialBucket(activity, e - b);
+        sctx = SpatialBucketFast(activity, e - b);
         if constexpr (kMode == 1) RoundedMean3(sum, e - b, pred);
       }
       if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
-    const int tctx = tctx_of[v];
+    // The temporal context here rather than in a pass of its own: the loop
+    // waits on the range decoder's chain, and has cycles to spare for it.
+    const int tctx = TemporalContext(prev_q, v);
     int32_t* qv = q + 3 * size_t(v);
     // Step 2: an all-zero residual (the usual case) is one flag.
     if (!rd.Decode(m.vzero[sctx][tctx])) {
@@ -361,7 +361,6 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
   RangeDecoder rd(data, size);
   const bool spatial = predictor_ == Predictor::kSpatial;
   auto m = std::make_unique<SubbandModels>();
-  uint8_t* tctx = tctx_.data();
   const int32_t* prev = nullptr;
   for (uint32_t p : s.positions) {
     int32_t* qs = q + size_t(p) * pitch_;
@@ -372,11 +371,10 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
     }
     int mode = 0;
     if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
-    TemporalContexts(prev, tctx);
-    if (!spatial) DecodeSample<0, false>(rd, *m, tctx, qs);
-    else if (mode == 1) DecodeSample<1, true>(rd, *m, tctx, qs);
-    else if (mode == 2) DecodeSample<2, true>(rd, *m, tctx, qs);
-    else DecodeSample<0, true>(rd, *m, tctx, qs);
+    if (!spatial) DecodeSample<0, false>(rd, *m, prev, qs);
+    else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
+    else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);
+    else DecodeSample<0, true>(rd, *m, prev, qs);
     prev = qs;
   }
   if (rd.overrun() > 4) return CorruptError("coefficient stream ends early");
