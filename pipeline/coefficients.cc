@@ -88,8 +88,10 @@ void CoefficientCoder::PrepareEncoder() {
   sctx_.resize(V);
 }
 
-void CoefficientCoder::PrepareDecoder() {
+void CoefficientCoder::PrepareDecoder(bool dequantize) {
   activity_.resize(topo_.V);
+  if (dequantize)
+    for (auto& sample : sample_) sample.resize(size_t(topo_.V) * 3);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -356,16 +358,26 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
   rd_out = rd;
 }
 
-Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {
-  PrepareDecoder();
+Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step) {
+  PrepareDecoder(step != 0);
   RangeDecoder rd(data, size);
   const bool spatial = predictor_ == Predictor::kSpatial;
+  const size_t lanes = size_t(topo_.V) * 3;
+  // With a step, samples are decoded into two buffers in turn (the current
+  // one and the previous one, which the temporal contexts read) and
+  // dequantized into q from there: the quantized GOF never exists whole.
+  // The OpenCL backend's dequantize would cost a device round trip per
+  // sample; the host's scalar one gives the same values (every backend is
+  // bit-identical to it) on data the caches still hold.
+  const auto dequantize = k_.backend == kernels::Backend::kOpenCL ? kernels::ScalarKernels().dequantize : k_.dequantize;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
-  for (uint32_t p : s.positions) {
-    int32_t* qs = q + size_t(p) * pitch_;
+  for (size_t i = 0; i < s.positions.size(); ++i) {
+    int32_t* out = q + size_t(s.positions[i]) * pitch_;
+    int32_t* qs = step != 0 ? sample_[i % 2].data() : out;
     if (!rd.Decode(m->sample)) {
-      std::memset(qs, 0, size_t(topo_.V) * 3 * sizeof(int32_t));
+      std::memset(qs, 0, lanes * sizeof(int32_t));
+      if (step != 0) std::memset(out, 0, lanes * sizeof(int32_t));
       prev = qs;
       continue;
     }
@@ -375,17 +387,19 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
     else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
     else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);
     else DecodeSample<0, true>(rd, *m, prev, qs);
+    if (step != 0) dequantize(qs, out, lanes, step);
     prev = qs;
   }
   if (rd.overrun() > 4) return CorruptError("coefficient stream ends early");
   return Status::Ok();
 }
 
-Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q) {
+Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
+                                const int32_t* steps) {
   if (subbands.empty()) {  // a one-frame GOF: nothing but its key frame
     return size == 0 ? Status::Ok() : CorruptError("coefficient bytes in a GOF without subbands");
   }
-  if (subbands.size() == 1) return DecodeSubband(subbands[0], data, size, q);
+  if (subbands.size() == 1) return DecodeSubband(subbands[0], data, size, q, steps ? steps[0] : 0);
   // Stream sizes (all but the last, which takes the rest), each checked
   // against what is left before it is used.
   ByteReader r(data, size);
@@ -405,7 +419,7 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   std::vector<Status> status(subbands.size());
   tbb::parallel_for(size_t(0), subbands.size(), [&](size_t i) {
     CoefficientCoder coder(topo_, predictor_, k_);
-    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q);
+    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q, steps ? steps[i] : 0);
   });
   for (const Status& st : status) MCW_RETURN_IF_ERROR(st);
   return Status::Ok();

@@ -80,8 +80,11 @@ class CoefficientCoder {
   // the last (varints), then one range-coder stream per subband (a single
   // subband: its stream alone).
   std::vector<uint8_t> Encode(const std::vector<Subband>& subbands, const int32_t* q);
-  // Decodes into q, overwriting the subbands' positions.
-  Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q);
+  // Decodes into q, overwriting the subbands' positions. With `steps` (one
+  // per subband, each >= 1) q receives the dequantized values, q * step (the
+  // dequantize kernel's), instead of the quantized ones.
+  Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
+                const int32_t* steps = nullptr);
 
   // Cost in bits of coding the samples `positions` of one subband from fresh
   // models, as Encode would (used by the bit allocation).
@@ -89,9 +92,10 @@ class CoefficientCoder {
 
  private:
   void PrepareEncoder();
-  void PrepareDecoder();
+  void PrepareDecoder(bool dequantize);
   std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
-  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q);
+  // step 0: no dequantization.
+  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step);
   template <class Coder>
   void CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q);
   // Picks the sample's predictor; returns its residuals (q itself for mode 0).
@@ -109,6 +113,7 @@ class CoefficientCoder {
   kernels::AlignedVector<int32_t> r_[3];     // residuals per mode 1 and 2 (encoder)
   kernels::AlignedVector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
   kernels::AlignedVector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<int32_t> sample_[2];  // the current and the previous sample (decoder, dequantizing)
 };
 
 }  // namespace mcw

@@ -113,14 +113,10 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
     if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
     g.disp[i] = static_cast<int32_t>(d);
   }
-  // From the reader's pool: decoding many GOFs reuses it instead of
-  // allocating (and page-faulting) a GOF buffer each time.
-  ScopedBuffer q(ctx.buffers, size_t(g.n) * pitch);
+  // Dequantized as each sample is decoded, straight into the coefficients:
+  // no GOF-sized buffer of quantized values to write and read back.
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
-  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, q.data()));
-  for (size_t s = 0; s < g.layout.subbands.size(); ++s)
-    for (uint32_t p : g.layout.subbands[s].positions)
-      ctx.kernels.dequantize(&q[size_t(p) * pitch], &g.coeff[size_t(p) * pitch], lanes, g.steps[s]);
+  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(), g.steps.data()));
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;
