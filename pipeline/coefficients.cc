@@ -40,7 +40,20 @@ inline int SpatialBucket(uint64_t sum, uint64_t count) {
   if (twice < 17 * count) return 4;
   return 5;
 }
-inline int TemporalBucket(uint32_t sum) { return sum == 0 ? 0 : (sum <= 2 ? 1 : 2); }
+// SpatialBucket by the quotient itself, without a branch on the (coin-flip)
+// outcome, for the usual counts up to 2 kFastCounts: t is floor(2 x / count)
+// by the reciprocal (exact, see rounded_mean.h: 2 x <= 2^33 < 2^64 / count),
+// with x = min(sum, 2^32), which changes no bucket (either sum puts t far
+// past 16).
+constexpr uint8_t kBucketOfQuotient[18] = {0, 1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5};
+inline int SpatialBucketFast(uint64_t sum, uint32_t count) {
+  if (count > uint32_t(2 * kFastCounts)) [[unlikely]] return SpatialBucket(sum, count);
+  const uint64_t x = std::min<uint64_t>(sum, uint64_t(1) << 32);
+  const uint64_t by_reciprocal = uint64_t((static_cast<unsigned __int128>(2 * x) * kReciprocals.r[count]) >> 64);
+  const uint64_t t = count == 1 ? 2 * x : by_reciprocal;  // no reciprocal of 1 in 64 bits
+  return kBucketOfQuotient[std::min<uint64_t>(t, 17)];
+}
+inline int TemporalBucket(uint32_t sum) { return int(sum != 0) + int(sum > 2); }  // no branch
 
 }  // namespace
 
@@ -62,9 +75,23 @@ struct SubbandModels {
 
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
     : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
-  for (auto& r : r_) r.resize(size_t(topo.V) * 3);
-  activity_.resize(topo.V);
-  sctx_.resize(topo.V);
+}
+
+// The buffers are sized by the side that uses them, and left uninitialized
+// (each is written whole before it is read): a decoder, made per subband,
+// then allocates 8 bytes per vertex instead of zeroing 44.
+void CoefficientCoder::PrepareEncoder() {
+  const size_t V = topo_.V;
+  r_[1].resize(V * 3);
+  r_[2].resize(V * 3);
+  activity_.resize(V);
+  sctx_.resize(V);
+}
+
+void CoefficientCoder::PrepareDecoder(bool dequantize) {
+  activity_.resize(topo_.V);
+  if (dequantize)
+    for (auto& sample : sample_) sample.resize(size_t(topo_.V) * 3);
 }
 
 CoefficientCoder::~CoefficientCoder() = default;
@@ -83,7 +110,7 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
         const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]), *qc = q + 3 * size_t(t[2]);
         for (int c = 0; c < 3; ++c) sum[c] += int64_t(qa[c]) + qb[c] - qc[c];
       }
-      for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
+      RoundedMean3(sum, e - b, pred);
       return;
     }
   }
@@ -94,7 +121,7 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
     const int32_t* qn = q + 3 * size_t(topo_.prior[i]);
     for (int c = 0; c < 3; ++c) sum[c] += qn[c];
   }
-  for (int c = 0; c < 3; ++c) pred[c] = RoundedMean(sum[c], e - b);
+  RoundedMean3(sum, e - b, pred);
 }
 
 // Spatial context of vertex v: the activity of its traversed neighbours'
@@ -220,6 +247,7 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
 }
 
 std::vector<uint8_t> CoefficientCoder::EncodeSubband(const Subband& s, const int32_t* q) {
+  PrepareEncoder();
   RangeEncoder rc;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
@@ -247,6 +275,7 @@ std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subban
 }
 
 double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q) {
+  PrepareEncoder();
   CostCounter cc;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
@@ -258,56 +287,119 @@ double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, co
   return cc.bits();
 }
 
-Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q) {
-  RangeDecoder rd(data, size);
-  const bool spatial = predictor_ == Predictor::kSpatial;
+// One non-zero sample with predictor kMode (kSpatial: the spatial contexts
+// and predictors; without it kMode is 0 and every spatial context 0), in
+// traversal order. The mean predictor and the spatial context read the same
+// traversed neighbours: both come from one pass over them.
+template <int kMode, bool kSpatial>
+void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const int32_t* prev_q, int32_t* q) {
+  // A local copy of the decoder, written back at the end: the stores to q
+  // (int32_t) and act (uint64_t) may alias the members of a decoder behind a
+  // reference (uint32_t, size_t), and would make the compiler reload and
+  // store its state around each of them.
+  RangeDecoder rd = rd_out;
+  const uint32_t* prior_offsets = topo_.prior_offsets.data();
+  const uint32_t* prior = topo_.prior.data();
   uint64_t* act = activity_.data();
-  {
-    auto m = std::make_unique<SubbandModels>();
-    const int32_t* prev = nullptr;
-    for (uint32_t p : s.positions) {
-      int32_t* qs = q + size_t(p) * pitch_;
-      if (!rd.Decode(m->sample)) {
-        std::memset(qs, 0, size_t(topo_.V) * 3 * sizeof(int32_t));
-        prev = qs;
-        continue;
-      }
-      int mode = 0;
-      if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
-      for (uint32_t v : topo_.order) {
-        const int sctx = spatial ? SpatialContext(act, v) : 0;
-        const int tctx = TemporalContext(prev, v);
-        // Predictions read only earlier vertices of this sample, all decoded.
-        int32_t pred[3];
-        Predict3(qs, v, mode, pred);
-        int32_t rv[3] = {0, 0, 0};
-        if (rd.Decode(m->vzero[sctx][tctx])) {
-          const int mctx = std::min(sctx, kMagCtx - 1);
-          for (int c = 0; c < 3; ++c) {
-            const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-            const bool nonzero = last_forced || rd.Decode(m->zero[c][sctx][tctx]);
-            if (!nonzero) continue;
-            const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
-            const bool neg = rd.Decode(m->sign[c][sc]);
-            const uint32_t mag = m->mag[c][mctx].Decode(rd) + 1u;
-            rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+  for (uint32_t v : topo_.order) {
+    // Step 1: the spatial context and the prediction, from the traversed
+    // neighbours (all decoded already).
+    int sctx = 0;
+    int32_t pred[3] = {0, 0, 0};
+    if constexpr (kSpatial) {
+      const uint32_t b = prior_offsets[v], e = prior_offsets[v + 1];
+      if (e == b) {
+        sctx = kSpatialCtx - 1;
+      } else {
+        uint64_t activity = 0;
+        int64_t sum[3] = {0, 0, 0};
+        for (uint32_t i = b; i < e; ++i) {
+          const uint32_t u = prior[i];
+          activity += act[u];
+          if constexpr (kMode == 1) {
+            const int32_t* qu = q + 3 * size_t(u);
+            sum[0] += qu[0];
+            sum[1] += qu[1];
+            sum[2] += qu[2];
           }
         }
-        act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
-        for (int c = 0; c < 3; ++c) qs[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
+        sctx = SpatialBucketFast(activity, e - b);
+        if constexpr (kMode == 1) RoundedMean3(sum, e - b, pred);
       }
-      prev = qs;
+      if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
+    // The temporal context here rather than in a pass of its own: the loop
+    // waits on the range decoder's chain, and has cycles to spare for it.
+    const int tctx = TemporalContext(prev_q, v);
+    int32_t* qv = q + 3 * size_t(v);
+    // Step 2: an all-zero residual (the usual case) is one flag.
+    if (!rd.Decode(m.vzero[sctx][tctx])) {
+      if constexpr (kSpatial) act[v] = 0;
+      qv[0] = pred[0];
+      qv[1] = pred[1];
+      qv[2] = pred[2];
+      continue;
+    }
+    // Step 3: the residuals, coordinate by coordinate.
+    int32_t rv[3] = {0, 0, 0};
+    const int mctx = std::min(sctx, kMagCtx - 1);
+    for (int c = 0; c < 3; ++c) {
+      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
+      const bool nonzero = last_forced || rd.Decode(m.zero[c][sctx][tctx]);
+      if (!nonzero) continue;
+      const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
+      const bool neg = rd.Decode(m.sign[c][sc]);
+      const uint32_t mag = m.mag[c][mctx].Decode(rd) + 1u;
+      rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+    }
+    if constexpr (kSpatial) act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
+    for (int c = 0; c < 3; ++c) qv[c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
+  }
+  rd_out = rd;
+}
+
+Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step) {
+  PrepareDecoder(step != 0);
+  RangeDecoder rd(data, size);
+  const bool spatial = predictor_ == Predictor::kSpatial;
+  const size_t lanes = size_t(topo_.V) * 3;
+  // With a step, samples are decoded into two buffers in turn (the current
+  // one and the previous one, which the temporal contexts read) and
+  // dequantized into q from there: the quantized GOF never exists whole.
+  // The OpenCL backend's dequantize would cost a device round trip per
+  // sample; the host's scalar one gives the same values (every backend is
+  // bit-identical to it) on data the caches still hold.
+  const auto dequantize = k_.backend == kernels::Backend::kOpenCL ? kernels::ScalarKernels().dequantize : k_.dequantize;
+  auto m = std::make_unique<SubbandModels>();
+  const int32_t* prev = nullptr;
+  for (size_t i = 0; i < s.positions.size(); ++i) {
+    int32_t* out = q + size_t(s.positions[i]) * pitch_;
+    int32_t* qs = step != 0 ? sample_[i % 2].data() : out;
+    if (!rd.Decode(m->sample)) {
+      std::memset(qs, 0, lanes * sizeof(int32_t));
+      if (step != 0) std::memset(out, 0, lanes * sizeof(int32_t));
+      prev = qs;
+      continue;
+    }
+    int mode = 0;
+    if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
+    if (!spatial) DecodeSample<0, false>(rd, *m, prev, qs);
+    else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
+    else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);
+    else DecodeSample<0, true>(rd, *m, prev, qs);
+    if (step != 0) dequantize(qs, out, lanes, step);
+    prev = qs;
   }
   if (rd.overrun() > 4) return CorruptError("coefficient stream ends early");
   return Status::Ok();
 }
 
-Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q) {
+Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
+                                const int32_t* steps) {
   if (subbands.empty()) {  // a one-frame GOF: nothing but its key frame
     return size == 0 ? Status::Ok() : CorruptError("coefficient bytes in a GOF without subbands");
   }
-  if (subbands.size() == 1) return DecodeSubband(subbands[0], data, size, q);
+  if (subbands.size() == 1) return DecodeSubband(subbands[0], data, size, q, steps ? steps[0] : 0);
   // Stream sizes (all but the last, which takes the rest), each checked
   // against what is left before it is used.
   ByteReader r(data, size);
@@ -327,7 +419,7 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   std::vector<Status> status(subbands.size());
   tbb::parallel_for(size_t(0), subbands.size(), [&](size_t i) {
     CoefficientCoder coder(topo_, predictor_, k_);
-    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q);
+    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q, steps ? steps[i] : 0);
   });
   for (const Status& st : status) MCW_RETURN_IF_ERROR(st);
   return Status::Ok();

@@ -29,14 +29,41 @@
 #include <vector>
 
 #include "io/status.h"
+#include "kernels/kernels.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/mcw.h"
+#include "pipeline/rounded_mean.h"
 #include "pipeline/topology.h"
 #include "pipeline/transform.h"
 
 namespace mcw {
 
 struct SubbandModels;
+
+// RoundedMean (rounded_mean.h) of three sums over the same count, each a
+// sum of `count` int32 values (as the predictors' are): the same values, without a branch on the sums' signs and sizes for the usual small
+// counts: the predictors' rounded means are the hottest arithmetic of the
+// decoder, and the sign of a sum is a coin flip.
+//
+// Why it is exact: for count <= kFastCounts, d = 2 count <= 128 and
+// num = 2 sum + count, |num| <= count (2^32 + 1) for sums of count int32s,
+// so x = num + d 2^32 lies in [0, 2^40), and floor(num / d) =
+// floor(x / d) - 2^32. The reciprocal R = ceil(2^64 / d) gives
+// floor(x R / 2^64) = floor(x / d) for every x < 2^64 / d (the product
+// exceeds x / d by less than x / 2^64 < 1 / d), which holds for x < 2^57.
+inline void RoundedMean3(const int64_t sum[3], uint32_t count, int32_t mean[3]) {
+  if (count > uint32_t(kFastCounts)) [[unlikely]] {
+    for (int c = 0; c < 3; ++c) mean[c] = RoundedMean(sum[c], count);
+    return;
+  }
+  const uint64_t d = 2 * uint64_t(count), r = kReciprocals.r[d];
+  const uint64_t bias = (d << 32) + count;
+  for (int c = 0; c < 3; ++c) {
+    const uint64_t x = 2 * uint64_t(sum[c]) + bias;
+    const uint64_t quotient = uint64_t((static_cast<unsigned __int128>(x) * r) >> 64);
+    mean[c] = static_cast<int32_t>(int64_t(quotient) - (int64_t(1) << 32));
+  }
+}
 
 // True when the n values are all zero.
 bool AllZero(const int32_t* q, size_t n);
@@ -53,16 +80,22 @@ class CoefficientCoder {
   // the last (varints), then one range-coder stream per subband (a single
   // subband: its stream alone).
   std::vector<uint8_t> Encode(const std::vector<Subband>& subbands, const int32_t* q);
-  // Decodes into q, overwriting the subbands' positions.
-  Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q);
+  // Decodes into q, overwriting the subbands' positions. With `steps` (one
+  // per subband, each >= 1) q receives the dequantized values, q * step (the
+  // dequantize kernel's), instead of the quantized ones.
+  Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
+                const int32_t* steps = nullptr);
 
   // Cost in bits of coding the samples `positions` of one subband from fresh
   // models, as Encode would (used by the bit allocation).
   double EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q);
 
  private:
+  void PrepareEncoder();
+  void PrepareDecoder(bool dequantize);
   std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
-  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q);
+  // step 0: no dequantization.
+  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step);
   template <class Coder>
   void CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q);
   // Picks the sample's predictor; returns its residuals (q itself for mode 0).
@@ -70,14 +103,17 @@ class CoefficientCoder {
   void Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const;
   int SpatialContext(const uint64_t* activity, uint32_t v) const;
   int TemporalContext(const int32_t* prev_q, uint32_t v) const;
+  template <int kMode, bool kSpatial>
+  void DecodeSample(entropy::RangeDecoder& rd, SubbandModels& m, const int32_t* prev_q, int32_t* q);
 
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
   size_t pitch_;                  // between frames of q
-  std::vector<int32_t> r_[3];     // residuals per mode (encoder)
-  std::vector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
-  std::vector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<int32_t> r_[3];     // residuals per mode 1 and 2 (encoder)
+  kernels::AlignedVector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
+  kernels::AlignedVector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<int32_t> sample_[2];  // the current and the previous sample (decoder, dequantizing)
 };
 
 }  // namespace mcw

@@ -113,21 +113,10 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
     if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
     g.disp[i] = static_cast<int32_t>(d);
   }
-  // From the reader's pool: decoding many GOFs reuses it instead of
-  // allocating (and page-faulting) a GOF buffer each time.
-  ScopedBuffer q(ctx.buffers, size_t(g.n) * pitch);
+  // Dequantized as each sample is decoded, straight into the coefficients:
+  // no GOF-sized buffer of quantized values to write and read back.
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
-  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, q.data()));
-  // Every subband position dequantized in one batched call.
-  std::vector<uint32_t> frames;
-  std::vector<int32_t> frame_steps;
-  for (size_t s = 0; s < g.layout.subbands.size(); ++s)
-    for (uint32_t p : g.layout.subbands[s].positions) {
-      frames.push_back(p);
-      frame_steps.push_back(g.steps[s]);
-    }
-  ctx.kernels.quantize_frames(
-      {lanes, pitch, nullptr, q.data(), g.coeff.data(), frames.size(), frames.data(), frame_steps.data(), nullptr});
+  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(), g.steps.data()));
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;
@@ -135,6 +124,18 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   out->disp_bytes = h.disp_size;
   out->coef_bytes = h.coef_size;
   return Status::Ok();
+}
+
+void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes) {
+  // Six lanes at a time (two vertices): a whole number of vertices and of
+  // 2- or 4-wide double vectors, so the origins form constant vectors. The
+  // same double operations as ToFloat (no contraction: -ffp-contract=off).
+  const double o[6] = {grid.origin[0], grid.origin[1], grid.origin[2], grid.origin[0], grid.origin[1], grid.origin[2]};
+  const double step = grid.step;
+  size_t i = 0;
+  for (; i + 6 <= lanes; i += 6)
+    for (size_t j = 0; j < 6; ++j) out[i + j] = static_cast<float>(o[j] + double(q[i + j]) * step);
+  for (; i < lanes; ++i) out[i] = grid.ToFloat(q[i], int(i % 3));
 }
 
 Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size, int32_t* out) {
