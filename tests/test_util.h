@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -104,5 +105,25 @@ inline Sequence MakeWaveSequence(uint32_t n, uint32_t frames) {
   }
   return s;
 }
+
+// A memory reader of `s` that a test reader wraps to change one behaviour
+// (a read that fails, reads recorded): everything else is passed through.
+class WrappedMemoryReader : public FrameReader {
+ public:
+  explicit WrappedMemoryReader(const Sequence& s) : inner_(MakeMemoryReader(s)) {}
+  const std::string& path() const override { return inner_->path(); }
+  uint32_t vertex_count() const override { return inner_->vertex_count(); }
+  uint32_t frame_count() const override { return inner_->frame_count(); }
+  bool has_mesh() const override { return inner_->has_mesh(); }
+  const Mesh& mesh() const override { return inner_->mesh(); }
+  const SourceInfo& info() const override { return inner_->info(); }
+  const std::vector<std::string>& warnings() const override { return inner_->warnings(); }
+  Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
+    return inner_->ReadFrames(first, count, out);
+  }
+
+ private:
+  std::unique_ptr<FrameReader> inner_;
+};
 
 }  // namespace mcw::test

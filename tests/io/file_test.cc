@@ -13,23 +13,13 @@ namespace {
 using test::TempDir;
 
 // A reader that fails after a few frames, like a cache cut off mid-read.
-class FailingReader : public FrameReader {
+class FailingReader : public test::WrappedMemoryReader {
  public:
-  explicit FailingReader(const Sequence& s) : inner_(MakeMemoryReader(s)) {}
-  const std::string& path() const override { return inner_->path(); }
-  uint32_t vertex_count() const override { return inner_->vertex_count(); }
-  uint32_t frame_count() const override { return inner_->frame_count(); }
-  bool has_mesh() const override { return inner_->has_mesh(); }
-  const Mesh& mesh() const override { return inner_->mesh(); }
-  const SourceInfo& info() const override { return inner_->info(); }
-  const std::vector<std::string>& warnings() const override { return inner_->warnings(); }
+  using WrappedMemoryReader::WrappedMemoryReader;
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     if (first + count > 3) return BadInputError("input broke at frame 3");
-    return inner_->ReadFrames(first, count, out);
+    return WrappedMemoryReader::ReadFrames(first, count, out);
   }
-
- private:
-  std::unique_ptr<FrameReader> inner_;
 };
 
 TEST(AtomicOutput, FailureLeavesNothingBehind) {

@@ -20,25 +20,17 @@ namespace {
 using test::TempDir;
 
 // A memory reader that records its reads and states a preferred read.
-class RecordingReader : public FrameReader {
+class RecordingReader : public test::WrappedMemoryReader {
  public:
-  RecordingReader(const Sequence& s, uint32_t preferred) : inner_(MakeMemoryReader(s)), preferred_(preferred) {}
-  const std::string& path() const override { return inner_->path(); }
-  uint32_t vertex_count() const override { return inner_->vertex_count(); }
-  uint32_t frame_count() const override { return inner_->frame_count(); }
-  bool has_mesh() const override { return inner_->has_mesh(); }
-  const Mesh& mesh() const override { return inner_->mesh(); }
-  const SourceInfo& info() const override { return inner_->info(); }
-  const std::vector<std::string>& warnings() const override { return inner_->warnings(); }
+  RecordingReader(const Sequence& s, uint32_t preferred) : WrappedMemoryReader(s), preferred_(preferred) {}
   uint32_t preferred_frames_per_read() const override { return preferred_; }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     reads.emplace_back(first, count);
-    return inner_->ReadFrames(first, count, out);
+    return WrappedMemoryReader::ReadFrames(first, count, out);
   }
   std::vector<std::pair<uint32_t, uint32_t>> reads;
 
  private:
-  std::unique_ptr<FrameReader> inner_;
   uint32_t preferred_;
 };
 

@@ -36,6 +36,30 @@ class McwdSafety : public ::testing::Test {
     return a;
   }
   std::string Log() { return ReadBytes(log_); }
+  // "HOST-PID": this host and a pid that has surely exited, as a dead
+  // instance names its working folders (HOST-PID-N) and temporaries.
+  static std::string DeadInstance() {
+    char host[64] = {};
+    ::gethostname(host, sizeof host - 1);
+    const pid_t child = fork();
+    if (child == 0) _exit(0);
+    waitpid(child, nullptr, 0);
+    return std::string(host) + "-" + std::to_string(child);
+  }
+  // The working folder IN/.mcwd/ID of a dead instance `id` (unlocked), with
+  // NAME.pc2 + NAME.obj in it and killed while encoding them into
+  // OUT/NAME.mcw (its journal, its reservation of the name).
+  std::string DeadWhileEncoding(const std::string& id, const std::string& name) {
+    const std::string work = in_ + "/.mcwd/" + id;
+    fs::create_directories(work);
+    WriteBytes(work + ".lock", "");
+    DropFox(work, name);
+    WriteBytes(work + "/.journal", R"({"phase":"encode","primary":")" + name + R"(.pc2","parts":[")" + name +
+                                       R"(.pc2",")" + name + R"(.obj"],"targets":[{"stem":")" + name +
+                                       R"(","clip":"","first":true}]})");
+    WriteBytes(out_ + "/." + name + ".reserved", id);
+    return work;
+  }
   TempDir dir_;
   std::string in_, out_, log_;
 };
@@ -348,22 +372,18 @@ TEST_F(McwdSafety, LongNamesAreArchivedOrFailedNeverRetriedForever) {
 // as soon as it sees the instance is dead, and a temporary of another host
 // (its name says which) is never removed.
 TEST_F(McwdSafety, DeadInstancesTemporariesAreRemovedOtherHostsAreKept) {
-  char host[64] = {};
-  ::gethostname(host, sizeof host - 1);
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);  // a pid that is surely dead now
-  const std::string dead = std::to_string(child);
+  const std::string dead_instance = DeadInstance();                           // HOST-PID
+  const std::string dead = dead_instance.substr(dead_instance.rfind('-') + 1);  // PID
   const std::string other = out_ + "/.x.mcw.tmp-some-other-host-" + dead + "-0";
   WriteBytes(other, "being written on another host");
   const pid_t pid = StartMcwd({"watch", in_, "--out", out_, "--stable-seconds", "0.2", "--rescan-seconds", "0.3"}, log_);
   ASSERT_TRUE(WaitUntil([&] { return Lines(Log(), " ready ") == 1; }, 10)) << Log();
   // An instance of this host dies: its working folder, its free lock, a
   // temporary it left in OUT.
-  const std::string id = std::string(host) + "-" + dead + "-7";
+  const std::string id = dead_instance + "-7";
   fs::create_directories(in_ + "/.mcwd/" + id);
   WriteBytes(in_ + "/.mcwd/" + id + ".lock", "");
-  const std::string mine = out_ + "/.y.mcw.tmp-" + std::string(host) + "-" + dead + "-0";
+  const std::string mine = out_ + "/.y.mcw.tmp-" + dead_instance + "-0";
   WriteBytes(mine, "left by a killed instance");
   const bool removed = WaitUntil([&] { return !fs::exists(mine); }, 10);
   kill(pid, SIGTERM);
@@ -417,18 +437,7 @@ TEST_F(McwdSafety, LogsEscapeNames) {
 // Item 5: the report written when recovery finds a dead instance's
 // finished archive gives the archive's true KG and max error (were 0, 0).
 TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
-  char host[64] = {};
-  ::gethostname(host, sizeof host - 1);
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);
-  const std::string id = std::string(host) + "-" + std::to_string(child) + "-3";
-  const std::string work = in_ + "/.mcwd/" + id;
-  fs::create_directories(work);
-  WriteBytes(work + ".lock", "");
-  DropFox(work, "r");
-  WriteBytes(work + "/.journal", R"({"phase":"encode","primary":"r.pc2","parts":["r.pc2","r.obj"],"targets":[{"stem":"r","clip":"","first":true}]})");
-  WriteBytes(out_ + "/.r.reserved", id);
+  const std::string work = DeadWhileEncoding(DeadInstance() + "-3", "r");
   EncodeOptions o;
   o.target = TargetKind::kKg;
   o.target_value = 1;
@@ -455,13 +464,9 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
 // undone from its journal: nothing stays in IN/.mcwd, nothing is lost or
 // made twice. (tests/service/kill_trials.sh kills at every such rename.)
 TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
-  char host[64] = {};
-  ::gethostname(host, sizeof host - 1);
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);
+  const std::string dead = DeadInstance();
   // Killed between the two renames of its claim: x.pc2 taken, x.obj in IN.
-  const std::string a = in_ + "/.mcwd/" + std::string(host) + "-" + std::to_string(child) + "-1";
+  const std::string a = in_ + "/.mcwd/" + dead + "-1";
   fs::create_directories(a);
   WriteBytes(a + ".lock", "");
   DropFox(in_, "x");
@@ -469,7 +474,7 @@ TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
   WriteBytes(a + "/.journal", R"({"phase":"claim","primary":"x.pc2","parts":["x.pc2","x.obj"]})");
   // Killed between the two renames of its move to done/: y archived,
   // y.pc2 in done/, y.obj still in its folder.
-  const std::string b = in_ + "/.mcwd/" + std::string(host) + "-" + std::to_string(child) + "-2";
+  const std::string b = in_ + "/.mcwd/" + dead + "-2";
   fs::create_directories(b);
   WriteBytes(b + ".lock", "");
   DropFox(b, "y");
@@ -499,18 +504,7 @@ TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
 // only when both match: one made with other settings (a restart with
 // another --kg) is made again, and the log says why.
 TEST_F(McwdSafety, ArchivesRecordTheSourceAndRecoveryRedoesOtherSettings) {
-  char host[64] = {};
-  ::gethostname(host, sizeof host - 1);
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  waitpid(child, nullptr, 0);
-  const std::string id = std::string(host) + "-" + std::to_string(child) + "-4";
-  const std::string work = in_ + "/.mcwd/" + id;
-  fs::create_directories(work);
-  WriteBytes(work + ".lock", "");
-  DropFox(work, "s");
-  WriteBytes(work + "/.journal", R"({"phase":"encode","primary":"s.pc2","parts":["s.pc2","s.obj"],"targets":[{"stem":"s","clip":"","first":true}]})");
-  WriteBytes(out_ + "/.s.reserved", id);
+  const std::string work = DeadWhileEncoding(DeadInstance() + "-4", "s");
   EncodeOptions other;
   other.target_value = 2;  // mcwd runs with --kg 1
   other.threads = 1;
