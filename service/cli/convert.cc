@@ -21,7 +21,7 @@ int RunConvert(const ConvertArgs& a) {
   auto reader = OpenSequence(a.input, a.in.ToOpenOptions(false));
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
-  PrintWarnings(r);
+  if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
   if (!a.quiet) {
     std::printf("read %s: %s, %u frames x %u vertices, %zu faces%s\n", a.input.c_str(),
                 SourceFormatName(r.info().format), r.frame_count(), r.vertex_count(),

@@ -52,7 +52,7 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   auto reader = OpenInput(a.input, a.in, true);
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
-  PrintWarnings(r);
+  if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
   // The archive records the bytes it is made of and how (mcw info shows it;
   // mcw batch and mcwd keep an archive only when both still match).
   const OpenOptions open = a.in.ToOpenOptions(true);
@@ -65,7 +65,8 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());
   const EncodeStats& s = *st;
-  for (const std::string& w : s.warnings) Warn(a.input + ": " + w);
+  if (!a.quiet)
+    for (const std::string& w : s.warnings) Warn(a.input + ": " + w);
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
     JsonObject j;

@@ -125,5 +125,18 @@ TEST_F(CliCodec, CommonMistakesAreNamed) {
   EXPECT_NE(r.err.find("the file has frames 0:479"), std::string::npos) << r.err;
 }
 
+
+// -q prints nothing but errors: warnings too (issue #21).
+TEST_F(CliCodec, QuietSilencesWarnings) {
+  const std::string args = "encode " + sample_ + " -o " + ShellQuote(dir_ / "w.mcw") + " --force --bpvf 0.001";
+  CliResult loud = RunCli(args);
+  ASSERT_EQ(loud.exit_code, 0) << loud.err;
+  EXPECT_NE(loud.err.find("warning"), std::string::npos) << "a rate out of reach is warned about";
+  CliResult quiet = RunCli(args + " -q");
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err, "");
+  EXPECT_EQ(quiet.out, "");
+}
+
 }  // namespace
 }  // namespace mcw
