@@ -76,6 +76,28 @@ Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
   return Status::Ok();
 }
 
+// Up to four GOFs spread evenly over the file (each the middle of its
+// quarter), with the frames each codes: its own and the next GOF's key
+// frame, unless it is the last. The trial encodes that choose a plan
+// (CalibrateBpvf, PlanFileWithinBound) code these.
+struct SampleGof {
+  uint32_t g;
+  std::vector<float> frames;
+};
+StatusOr<std::vector<SampleGof>> ReadSampleGofs(FrameReader& input, const CodecConfig& cfg) {
+  const uint32_t G = cfg.gof_count(), count = std::min<uint32_t>(G, 4);
+  std::vector<SampleGof> out;
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t g = uint32_t((uint64_t(2 * i + 1) * G) / (2 * count));
+    if (!out.empty() && out.back().g == g) continue;
+    const uint32_t n = cfg.gof_frames(g) + (g + 1 < G ? 1 : 0);
+    SampleGof s{g, std::vector<float>(size_t(n) * cfg.lanes())};
+    MCW_RETURN_IF_ERROR(input.ReadFrames(cfg.gof_first(g), n, s.frames.data()));
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 // bpvf target: the error level whose rate matches. A few GOFs spread over
 // the sequence are coded at trial error levels (geometric steps, then
 // log-log interpolation between the two that bracket the target); the key
@@ -97,32 +119,23 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
   const size_t lanes = cfg.lanes();
   const double vf = double(V) * cfg.frames;
   const double target_bits_vf = std::max(1e-3, options.target_value - 8.0 * fixed_bytes / vf);
-  std::vector<uint32_t> sample;
-  const uint32_t count = std::min<uint32_t>(G, 4);
-  for (uint32_t i = 0; i < count; ++i) sample.push_back(uint32_t((uint64_t(2 * i + 1) * G) / (2 * count)));
-  sample.erase(std::unique(sample.begin(), sample.end()), sample.end());
-  std::vector<std::vector<float>> data;
+  MCW_ASSIGN_OR_RETURN(std::vector<SampleGof> sample, ReadSampleGofs(input, cfg));
   uint64_t sample_vf = 0;
-  for (uint32_t g : sample) {
-    const uint32_t n = cfg.gof_frames(g) + (g + 1 < G ? 1 : 0);
-    data.emplace_back(size_t(n) * lanes);
-    MCW_RETURN_IF_ERROR(input.ReadFrames(cfg.gof_first(g), n, data.back().data()));
-    sample_vf += uint64_t(cfg.gof_frames(g)) * V;
-  }
+  for (const SampleGof& s : sample) sample_vf += uint64_t(cfg.gof_frames(s.g)) * V;
   auto bits_at = [&](double rms) -> StatusOr<double> {
     const int32_t key_step = KeyFrameStep(cfg, rms / cfg.grid.step);
     double bits = 0;
-    for (size_t i = 0; i < sample.size(); ++i) {
-      const uint32_t g = sample[i], n = cfg.gof_frames(g);
+    for (const SampleGof& s : sample) {
+      const uint32_t g = s.g, n = cfg.gof_frames(g);
       const bool has_next = g + 1 < G;
-      EncodedKey key = EncodeKeyFrame(ctx, data[i].data(), key_step);
+      EncodedKey key = EncodeKeyFrame(ctx, s.frames.data(), key_step);
       EncodedKey next;
-      if (has_next) next = EncodeKeyFrame(ctx, &data[i][size_t(n) * lanes], key_step);
+      if (has_next) next = EncodeKeyFrame(ctx, &s.frames[size_t(n) * lanes], key_step);
       GofBudget b;
       b.rms_hint = rms;
       b.kind = GofBudget::kDistortion;
       b.value = rms * rms * 3.0 * V * n;
-      MCW_ASSIGN_OR_RETURN(EncodedGof e, EncodeGof(ctx, data[i].data(), n, std::move(key), has_next ? &next : nullptr, b, options));
+      MCW_ASSIGN_OR_RETURN(EncodedGof e, EncodeGof(ctx, s.frames.data(), n, std::move(key), has_next ? &next : nullptr, b, options));
       bits += 8.0 * (e.Serialize().size() + kChunkFraming);
     }
     return bits / sample_vf;
@@ -487,19 +500,11 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input, Enco
   exact_options.target = TargetKind::kLossless;
   exact_options.target_value = 0;
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<FilePlan> exact, PlanFile(input, exact_options));
-  const CodecConfig& cfg = bound->header.config;
-  const uint32_t G = cfg.gof_count(), count = std::min<uint32_t>(G, 4);
+  MCW_ASSIGN_OR_RETURN(std::vector<SampleGof> sample, ReadSampleGofs(input, bound->header.config));
   uint64_t bound_bytes = 0, exact_bytes = 0;
-  uint32_t last = UINT32_MAX;
-  for (uint32_t i = 0; i < count; ++i) {
-    const uint32_t g = uint32_t((uint64_t(2 * i + 1) * G) / (2 * count));
-    if (g == last) continue;
-    last = g;
-    const uint32_t n = cfg.gof_frames(g) + (g + 1 < G ? 1 : 0);
-    std::vector<float> frames(size_t(n) * cfg.lanes());
-    MCW_RETURN_IF_ERROR(input.ReadFrames(cfg.gof_first(g), n, frames.data()));
-    MCW_ASSIGN_OR_RETURN(GofOutput a, EncodeGofOf(*bound, g, frames, *options));
-    MCW_ASSIGN_OR_RETURN(GofOutput b, EncodeGofOf(*exact, g, frames, exact_options));
+  for (const SampleGof& s : sample) {
+    MCW_ASSIGN_OR_RETURN(GofOutput a, EncodeGofOf(*bound, s.g, s.frames, *options));
+    MCW_ASSIGN_OR_RETURN(GofOutput b, EncodeGofOf(*exact, s.g, s.frames, exact_options));
     bound_bytes += a.chunk.size();
     exact_bytes += b.chunk.size();
   }

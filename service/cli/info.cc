@@ -66,7 +66,7 @@ int RunInfo(const InfoArgs& a) {
     j.Int("format_minor", f.format_minor).Str("encoder", f.encoder, !f.encoder.empty());
     j.Int("vertices", f.vertices).Int("frames", f.frames);
     j.Int("faces", f.faces).Int("gof_size", f.gof_size).Int("gofs", static_cast<long long>(f.gofs.size()));
-    j.Str("lifting", kernels::SchemeName(f.scheme)).Num("levels", f.levels, f.levels != 0);
+    j.Str("lifting", kernels::SchemeName(f.scheme)).Int("levels", f.levels, f.levels != 0);
     j.Str("compensation", CompensationName(f.compensation)).Str("predictor", PredictorName(f.predictor));
     j.Str("target", TargetKindName(f.target)).Num("target_value", f.target_value, f.target != TargetKind::kLossless);
     j.Num("grid_step", f.grid_step).Str("source_format", SourceFormatName(f.source.format));
