@@ -38,6 +38,34 @@ struct Mesh {
   bool operator==(const Mesh& o) const = default;
 };
 
+// Static attributes of a mesh that the animation does not move, kept once per
+// sequence so that a decode can write the asset back as the source had it.
+// Per-corner arrays follow Mesh::face_vertices (corner c of face f is
+// face_offsets[f] + c). Every part is optional: an empty table means the
+// source had none of it.
+struct MeshAttributes {
+  static constexpr uint32_t kNone = 0xFFFFFFFFu;  // a corner without a value
+  std::vector<float> uvs;                // u v per value (OBJ `vt`, glTF TEXCOORD_0)
+  std::vector<uint32_t> uv_corners;      // per corner: index into uvs / 2, or kNone
+  std::vector<float> normals;            // x y z per value (OBJ `vn`, glTF NORMAL)
+  std::vector<uint32_t> normal_corners;  // per corner: index into normals / 3, or kNone
+
+  // Named statements between faces, in source order: OBJ `mtllib`, `o`, `g`,
+  // `usemtl`, `s` (value = the rest of the line, as written); a glTF
+  // primitive's material name. `before_face` = how many faces precede it.
+  enum class Kind : uint8_t { kMaterialLibrary = 0, kObject = 1, kGroup = 2, kMaterial = 3, kSmoothing = 4 };
+  struct Statement {
+    uint32_t before_face = 0;
+    Kind kind = Kind::kGroup;
+    std::string value;
+    bool operator==(const Statement& o) const = default;
+  };
+  std::vector<Statement> statements;
+
+  bool empty() const { return uvs.empty() && normals.empty() && statements.empty(); }
+  bool operator==(const MeshAttributes& o) const = default;
+};
+
 // Checks that every face has at least 3 corners and indexes a vertex < vertex_count.
 Status ValidateMesh(const Mesh& mesh, const std::string& file);
 
@@ -72,6 +100,12 @@ class FrameReader {
   // Connectivity; has_mesh() is false for a bare PC2/MDD opened without a mesh.
   virtual bool has_mesh() const = 0;
   virtual const Mesh& mesh() const = 0;
+  // The mesh's static attributes (UVs, normals, groups, materials); empty
+  // when the source has none or the reader does not keep them.
+  virtual const MeshAttributes& attributes() const {
+    static const MeshAttributes kEmpty;
+    return kEmpty;
+  }
   virtual const SourceInfo& info() const = 0;
   // Warnings found while opening (e.g. an old Blender MDD), one line each.
   virtual const std::vector<std::string>& warnings() const = 0;
@@ -133,6 +167,7 @@ StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const O
 struct ObjMesh {
   Mesh mesh;
   std::vector<float> positions;  // vertex_count * 3
+  MeshAttributes attributes;     // not filled yet by ReadObj (issue #21)
 };
 StatusOr<ObjMesh> ReadObj(const std::string& path);
 
@@ -140,6 +175,7 @@ StatusOr<ObjMesh> ReadObj(const std::string& path);
 struct Sequence {
   Mesh mesh;
   bool has_mesh = false;
+  MeshAttributes attributes;
   SourceInfo info;
   uint32_t vertex_count = 0;
   uint32_t frame_count = 0;

@@ -18,6 +18,7 @@ class BasicReader : public FrameReader {
   uint32_t frame_count() const override { return frame_count_; }
   bool has_mesh() const override { return has_mesh_; }
   const Mesh& mesh() const override { return mesh_; }
+  const MeshAttributes& attributes() const override { return attributes_; }
   const SourceInfo& info() const override { return info_; }
   const std::vector<std::string>& warnings() const override { return warnings_; }
 
@@ -30,6 +31,7 @@ class BasicReader : public FrameReader {
   uint32_t frame_count_ = 0;
   bool has_mesh_ = false;
   Mesh mesh_;
+  MeshAttributes attributes_;
   SourceInfo info_;
   std::vector<std::string> warnings_;
 };

@@ -92,6 +92,7 @@ StatusOr<Sequence> ReadAll(FrameReader& reader) {
   Sequence s;
   s.mesh = reader.mesh();
   s.has_mesh = reader.has_mesh();
+  s.attributes = reader.attributes();
   s.info = reader.info();
   s.vertex_count = reader.vertex_count();
   s.frame_count = reader.frame_count();
@@ -110,6 +111,7 @@ class MemoryReader final : public BasicReader {
     frame_count_ = s.frame_count;
     has_mesh_ = s.has_mesh;
     mesh_ = s.mesh;
+    attributes_ = s.attributes;
     info_ = s.info;
   }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
