@@ -9,7 +9,8 @@ add_executable(mcw
   cli/encode.cc
   cli/eval.cc
   cli/info.cc
-  cli/main.cc)
+  cli/main.cc
+  cli/progress.cc)
 # The programs use the codec as installed: libmcw.so.0 (release/CMakeLists.txt).
 target_link_libraries(mcw PRIVATE mcw_shared CLI11::CLI11)
 

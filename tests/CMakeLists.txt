@@ -73,6 +73,11 @@ add_test(NAME cli.json_names
           ${PROJECT_SOURCE_DIR}/tests/data ${PROJECT_SOURCE_DIR}/docs/json.md)
 set_tests_properties(cli.json_names PROPERTIES TIMEOUT 300)
 
+# The progress lines of encode, decode and batch, on a pseudo-terminal.
+add_test(NAME cli.progress
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/progress_test.py $<TARGET_FILE:mcw> ${PROJECT_SOURCE_DIR}/tests/data)
+set_tests_properties(cli.progress PROPERTIES TIMEOUT 300)
+
 # Release: the licence headers, and the installed tree (programs, libmcw.so.0,
 # headers, CMake and pkg-config packages, a program built against them).
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})

@@ -18,6 +18,7 @@
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
+#include "service/cli/progress.h"
 
 namespace mcw::cli {
 namespace {
@@ -168,9 +169,13 @@ int RunBatch(BatchArgs a) {
   }
   std::mutex mu;
   size_t done = 0, skipped = 0, bad = 0, failed = 0;  // done counts the redone too
+  // Files of this shard finished (kept, done, bad or failed) on one line.
+  ProgressLine progress(!a.quiet && StderrIsTerminal());
+  size_t finished = 0;
   auto record = [&](const BatchItem& it, const char* outcome, const Status& s, const EncodeStats* st,
                     const std::string& redo_reason = std::string()) {
     std::lock_guard<std::mutex> lock(mu);
+    progress.Clear();
     JsonObject j;
     j.Str("schema", "mcw.batch/1").Str("input", it.input).Str("output", it.output).Str("status", outcome);
     j.Int("exit_code", ExitCodeFor(s.code())).Str("code", StatusCodeName(s.code()), !s.ok());
@@ -194,6 +199,8 @@ int RunBatch(BatchArgs a) {
       std::printf("%s: %s -> %s\n", outcome, it.input.c_str(), it.output.c_str());
       std::fflush(stdout);
     }
+    ++finished;
+    progress.Show("file", finished, items.size(), double(finished), "files/s");
   };
 
   // Idempotence: an output is kept only when it verifies (every chunk's
@@ -250,6 +257,7 @@ int RunBatch(BatchArgs a) {
            r.status.ok() ? &r.stats : nullptr, why_redo[i]);
   });
   if (report) std::fclose(report);
+  progress.Clear();
   if (!a.quiet) {
     std::printf("batch shard %u/%u: %zu inputs, %zu done, %zu skipped (already done), %zu bad, %zu failed%s\n", shard,
                 shards, items.size(), done, skipped, bad, failed, g_stop.load() ? " (stopped by a signal)" : "");

@@ -18,6 +18,7 @@
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
+#include "service/cli/progress.h"
 
 namespace mcw::cli {
 namespace {
@@ -30,10 +31,12 @@ struct DecodeArgs {
 };
 
 // Frames [first, first + count) of another reader, with the source metadata
-// cut to match (PC2 start frame, MDD times, OBJ names).
+// cut to match (PC2 start frame, MDD times, OBJ names). Every read moves the
+// progress line (frames read of the range), whichever writer asks.
 class RangeReader final : public FrameReader {
  public:
-  RangeReader(FrameReader& in, uint32_t first, uint32_t count) : in_(in), first_(first), count_(count) {
+  RangeReader(FrameReader& in, uint32_t first, uint32_t count, ProgressLine* progress)
+      : in_(in), first_(first), count_(count), progress_(progress) {
     info_ = in.info();
     info_.pc2_start_frame = in.info().pc2_start_frame + float(first) * in.info().pc2_sample_rate;
     if (info_.mdd_times.size() == in.frame_count())
@@ -46,17 +49,26 @@ class RangeReader final : public FrameReader {
   uint32_t frame_count() const override { return count_; }
   bool has_mesh() const override { return in_.has_mesh(); }
   const Mesh& mesh() const override { return in_.mesh(); }
+  const MeshAttributes& attributes() const override { return in_.attributes(); }
   const SourceInfo& info() const override { return info_; }
   const std::vector<std::string>& warnings() const override { return in_.warnings(); }
   uint32_t preferred_frames_per_read() const override { return in_.preferred_frames_per_read(); }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     if (first > count_ || count > count_ - first) return InvalidArgumentError("frame range out of bounds");
-    return in_.ReadFrames(first_ + first, count, out);
+    MCW_RETURN_IF_ERROR(in_.ReadFrames(first_ + first, count, out));
+    frames_read_ += count;
+    if (progress_) {
+      progress_->Show("frame", std::min<uint64_t>(frames_read_, count_), count_,
+                      double(frames_read_) * in_.vertex_count(), "M vertex-frames/s", 1e6);
+    }
+    return Status::Ok();
   }
 
  private:
   FrameReader& in_;
   uint32_t first_, count_;
+  ProgressLine* progress_;
+  uint64_t frames_read_ = 0;
   SourceInfo info_;
 };
 
@@ -222,7 +234,8 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   uint32_t first = 0, end = 0;
   Status rs = ParseRange(a.frames, (*reader)->frame_count(), &first, &end);
   if (!rs.ok()) return Fail(rs);
-  RangeReader range(**reader, first, end - first);
+  ProgressLine progress(!a.quiet && !a.json && StderrIsTerminal());
+  RangeReader range(**reader, first, end - first, &progress);
   WriteOptions w;
   w.overwrite = a.force;
   Status s;
@@ -234,6 +247,7 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
     s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output) ? WriteFramesIntoFolder(range, a.output)
                                                                            : WriteSequence(range, a.output, w);
   }
+  progress.Clear();
   if (!s.ok()) return Fail(s);
   // With the cache on stdout, the summary goes to stderr.
   FILE* report = to_stdout ? stderr : stdout;

@@ -10,6 +10,7 @@
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
+#include "service/cli/progress.h"
 
 namespace mcw::cli {
 namespace {
@@ -40,13 +41,10 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   EncodeOptions o;
   Status os = a.codec.ToOptions(&o);
   if (!os.ok()) return Fail(os);
-  const bool progress = !a.quiet && !a.json && StderrIsTerminal();
-  if (progress) {
-    o.progress = [](const Progress& p) {
-      const double rate = p.seconds > 0 ? p.vertex_frames_done / p.seconds : 0;
-      const double eta = p.gofs_done ? p.seconds * (p.gofs_total - p.gofs_done) / p.gofs_done : 0;
-      std::fprintf(stderr, "\rGOF %u/%u  %.2f M vertex-frames/s  ETA %.0f s   ", p.gofs_done, p.gofs_total, rate / 1e6, eta);
-      std::fflush(stderr);
+  auto progress = std::make_shared<ProgressLine>(!a.quiet && !a.json && StderrIsTerminal());
+  if (progress->enabled()) {
+    o.progress = [progress](const Progress& p) {
+      progress->Show("GOF", p.gofs_done, p.gofs_total, double(p.vertex_frames_done), "M vertex-frames/s", 1e6);
     };
   }
   auto reader = OpenInput(a.input, a.in, true);
@@ -62,7 +60,7 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   Status ms = a.codec.UserMetadata(&o.metadata);
   if (!ms.ok()) return Fail(ms);
   auto st = EncodeToFile(r, a.output, o, a.force);
-  if (progress) std::fprintf(stderr, "\r%60s\r", "");
+  progress->Clear();
   if (!st.ok()) return Fail(st.status());
   const EncodeStats& s = *st;
   if (!a.quiet)
