@@ -55,6 +55,28 @@ std::string StripExtension(const std::string& path) {
   return path.substr(0, path.size() - ext.size());
 }
 
+std::string FindSibling(const std::string& stem, const std::string& ext) {
+  const std::string exact = stem + ext;
+  if (PathExists(exact)) return exact;
+  const std::string dir = DirName(stem), base = BaseName(stem);
+  DIR* d = ::opendir(dir.c_str());
+  if (!d) return "";
+  std::string found;
+  int matches = 0;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.size() != base.size() + ext.size() || name.compare(0, base.size(), base) != 0) continue;
+    if (Extension(name) != ext) continue;
+    struct stat st;
+    const std::string path = stem.find('/') == std::string::npos ? name : JoinPath(dir, name);
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
+    found = path;
+    ++matches;
+  }
+  ::closedir(d);
+  return matches == 1 ? found : "";
+}
+
 bool PathExists(const std::string& path) {
   struct stat st;
   return ::lstat(path.c_str(), &st) == 0;

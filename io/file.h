@@ -130,6 +130,13 @@ std::string DirName(const std::string& path);
 // Lower-case extension with the dot (".pc2"), "" if none.
 std::string Extension(const std::string& path);
 std::string StripExtension(const std::string& path);
+// The file STEM + EXT (EXT lower-case with its dot, e.g. ".obj") where the
+// extension is matched without regard to case, so that Fox.PC2's mesh is
+// found as Fox.obj, Fox.OBJ or Fox.Obj: the lower-case spelling when that
+// exists, else the one regular file of STEM's folder whose name is STEM's
+// base name and an extension differing only in case. "" when there is none,
+// or more than one (ambiguous: the caller says no sibling was found).
+std::string FindSibling(const std::string& stem, const std::string& ext);
 std::string ErrnoMessage(int err);
 
 }  // namespace mcw

@@ -67,8 +67,7 @@ Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const Op
                   bool* has_mesh) {
   std::string mesh_path = options.mesh_path;
   if (mesh_path.empty()) {
-    std::string sibling = StripExtension(cache_path) + ".obj";
-    if (PathExists(sibling)) mesh_path = sibling;
+    mesh_path = FindSibling(StripExtension(cache_path), ".obj");
   }
   if (mesh_path.empty()) {
     *has_mesh = false;

@@ -104,7 +104,7 @@ StatusOr<SourceIdentity> IdentifySource(const std::string& input, const OpenOpti
     if (ext == ".pc2" || ext == ".mdd") {
       id.kind = ext.substr(1);
       std::string mesh = options.mesh_path;
-      if (mesh.empty() && PathExists(StripExtension(input) + ".obj")) mesh = StripExtension(input) + ".obj";
+      if (mesh.empty()) mesh = FindSibling(StripExtension(input), ".obj");
       if (!mesh.empty()) parts.push_back(mesh);
     } else if (ext == ".glb") {
       id.kind = "glb";

@@ -574,6 +574,20 @@ std::vector<Input> ScanFolder(const std::string& dir) {
     auto it = names.find(n);
     return it != names.end() && S_ISDIR(it->second);
   };
+  // The mesh beside a cache: BASE.obj, or the one BASE.OBJ / BASE.Obj ... (the
+  // extension's case does not matter, as in FindSibling).
+  auto mesh_of = [&](const std::string& base) -> std::string {
+    if (is_file(base + ".obj")) return base + ".obj";
+    std::string found;
+    int matches = 0;
+    for (auto it = names.lower_bound(base); it != names.end() && it->first.compare(0, base.size(), base) == 0; ++it) {
+      if (it->first.size() == base.size() + 4 && Extension(it->first) == ".obj" && S_ISREG(it->second)) {
+        found = it->first;
+        ++matches;
+      }
+    }
+    return matches == 1 ? found : std::string();
+  };
   std::vector<Input> out;
   for (const auto& [n, mode] : names) {
     const std::string ext = Extension(n), base = n.substr(0, n.size() - ext.size());
@@ -594,9 +608,9 @@ std::vector<Input> ScanFolder(const std::string& dir) {
       continue;
     }
     if (!S_ISREG(mode) && !(S_ISDIR(mode) && ext.empty())) continue;
-    if ((ext == ".pc2" || ext == ".mdd") && is_file(base + ".obj")) {
+    if ((ext == ".pc2" || ext == ".mdd") && !mesh_of(base).empty()) {
       in.kind = Input::kCache;
-      in.parts = {n, base + ".obj"};
+      in.parts = {n, mesh_of(base)};
     } else if (ext == ".glb" || ext == ".gltf") {
       in.kind = Input::kGltf;
       in.parts = {n};

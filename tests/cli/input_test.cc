@@ -188,5 +188,18 @@ TEST(CliInput, AGltfChainOfNestedNodesIsReadInLinearTime) {
   EXPECT_EQ(test::ReadBytes(dir / "chain.pc2").size(), 32u + 4 * 3 * 12);
 }
 
+// Upper-case extensions, as Windows tools write them: Fox.PC2 is encoded
+// with Fox.OBJ beside it (encode needs a mesh: without it, exit 65).
+TEST(CliInput, UpperCaseExtensionsFindTheMeshBeside) {
+  TempDir dir;
+  std::filesystem::copy_file(test::SamplePath("fox.pc2"), dir / "Fox.PC2");
+  std::filesystem::copy_file(test::SamplePath("fox.obj"), dir / "Fox.OBJ");
+  CliResult r = RunCli("encode " + ShellQuote(dir / "Fox.PC2") + " -o " + ShellQuote(dir / "Fox.mcw") + " --kg 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  CliResult dec = RunCli("decode " + ShellQuote(dir / "Fox.mcw") + " -o " + ShellQuote(dir / "back.pc2") + " -q");
+  ASSERT_EQ(dec.exit_code, 0) << dec.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "back.obj")) << "the decode has the mesh to write beside";
+}
+
 }  // namespace
 }  // namespace mcw

@@ -86,5 +86,24 @@ TEST(Paths, ExtensionsAndNames) {
   EXPECT_FALSE(OutputKindForPath("out.txt").ok());
 }
 
+// Fox.PC2's mesh is Fox.OBJ: the extension's case does not matter, the
+// lower-case spelling wins, two spellings are ambiguous, and the stem's own
+// case does (fox.obj is not Fox's mesh).
+TEST(Paths, SiblingsAreFoundWhateverTheExtensionsCase) {
+  TempDir dir;
+  const std::string stem = dir / "Fox";
+  EXPECT_EQ(FindSibling(stem, ".obj"), "");
+  test::WriteBytes(dir / "fox.obj", "v 0 0 0\n");
+  EXPECT_EQ(FindSibling(stem, ".obj"), "") << "the stem is matched exactly";
+  test::WriteBytes(dir / "Fox.OBJ", "v 0 0 0\n");
+  EXPECT_EQ(FindSibling(stem, ".obj"), dir / "Fox.OBJ");
+  test::WriteBytes(dir / "Fox.Obj", "v 0 0 0\n");
+  EXPECT_EQ(FindSibling(stem, ".obj"), "") << "two spellings: ambiguous";
+  test::WriteBytes(dir / "Fox.obj", "v 0 0 0\n");
+  EXPECT_EQ(FindSibling(stem, ".obj"), dir / "Fox.obj");
+  std::filesystem::create_directory(dir / "Cow.OBJ");
+  EXPECT_EQ(FindSibling(dir / "Cow", ".obj"), "") << "a folder is not a mesh";
+}
+
 }  // namespace
 }  // namespace mcw

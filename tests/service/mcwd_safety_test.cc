@@ -242,6 +242,17 @@ TEST_F(McwdSafety, PcTwoAndGlbOfOneNameAreBothArchived) {
   EXPECT_TRUE(Names(in_) == (std::vector<std::string>{".mcwd", "done"})) << Joined(Names(in_));
 }
 
+// Fox.PC2 with Fox.OBJ, as Windows tools name them, is one input: archived,
+// and both parts moved to done/ (issue #21: extensions in any case).
+TEST_F(McwdSafety, UpperCaseExtensionsAreOneInput) {
+  fs::copy_file(SamplePath("fox.pc2"), in_ + "/Fox.PC2");
+  fs::copy_file(SamplePath("fox.obj"), in_ + "/Fox.OBJ");
+  ASSERT_EQ(RunMcwd(Args(), log_, 60), 0) << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/Fox.mcw")) << Joined(Names(out_)) << Log();
+  EXPECT_TRUE(fs::exists(in_ + "/done/Fox.PC2") && fs::exists(in_ + "/done/Fox.OBJ")) << Joined(Names(in_ + "/done"));
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
+}
+
 // Fox.glb split into a .gltf (JSON, buffer URI `uri`) and its buffer bytes.
 std::pair<std::string, std::string> SplitGlb(const std::string& uri) {
   const std::string glb = ReadBytes(DataPath("gltf/Fox.glb"));
