@@ -256,5 +256,33 @@ TEST(MaxError, NeverLargerThanLosslessOnCow) {
   ExpectNoLargerThanLossless(*in, "cow");
 }
 
+// Issue #19: a set of one to three frames meets --kg near the target
+// instead of far under it (one frame of the sample asked KG 0.5 got 0.140:
+// its key frame was held to a quarter of the budget meant for long GOFs).
+TEST(Kg, OneToThreeFramesLandNearTheTarget) {
+  auto in = OpenSequence(test::SamplePath("fox.pc2"));
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  const Sequence all = *ReadAll(**in);
+  for (uint32_t frames : {1u, 2u}) {
+    for (double kg : {0.5, 0.1}) {
+      Sequence s = all;
+      s.frame_count = frames;
+      s.positions.resize(size_t(frames) * s.vertex_count * 3);
+      EncodeOptions o;
+      o.target_value = kg;
+      auto r = MakeMemoryReader(s);
+      auto bytes = EncodeToMemory(*r, o);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
+      auto dec = OpenMcwBytes(*bytes);
+      ASSERT_TRUE(dec.ok()) << dec.status().ToString();
+      auto orig = MakeMemoryReader(s);
+      auto m = Evaluate(*orig, **dec);
+      ASSERT_TRUE(m.ok());
+      EXPECT_LE(m->kg_percent, kg) << frames << " frames at KG " << kg;
+      EXPECT_GE(m->kg_percent, 0.85 * kg) << frames << " frames at KG " << kg << ": far under the target";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mcw
