@@ -20,6 +20,7 @@ option(MCW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(MCW_WERROR "Treat warnings as errors" OFF)
 option(MCW_BUILD_TESTS "Build the tests" ON)
 option(MCW_FUZZ "Build the libFuzzer targets (needs clang; see scripts/fuzz)" OFF)
+option(MCW_PYTHON "Build the Python module (python/) when pybind11, the Python headers and numpy are found" ON)
 
 add_compile_options(-Wall -Wextra)
 # Floating point must not depend on the compiler's contraction choices.
@@ -71,6 +72,9 @@ add_subdirectory(kernels)
 add_subdirectory(pipeline)
 add_subdirectory(service)
 add_subdirectory(bench)
+# The `mcw` Python module, over libmcw.so (configure says whether it is
+# built); before release/, whose .deb recommends what the module needs.
+add_subdirectory(python)
 # libmcw.so, headers, CMake and pkg-config packages, man pages, systemd
 # files, and the .deb (cpack).
 add_subdirectory(release)

@@ -15,6 +15,7 @@ MCW_PACKAGES=(
   libtomlplusplus-dev prometheus-cpp-dev libsystemd-dev curl
   libdraco-dev libmeshoptimizer-dev libxxhash-dev
   slurm-wlm munge python3 python3-yaml
+  pybind11-dev python3-dev python3-numpy
   systemd groff-base man-db mandoc strace file
 )
 
