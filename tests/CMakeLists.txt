@@ -76,9 +76,15 @@ set_tests_properties(cli.json_names PROPERTIES TIMEOUT 300)
 # Release: the licence headers, and the installed tree (programs, libmcw.so.0,
 # headers, CMake and pkg-config packages, a program built against them).
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})
+# (With the Python module built, the installed module is imported from P too.)
+if(MCW_PYTHON_MODULE)
+  set(_installed_python ${MCW_PYTHON_INSTALL_DIR} ${MCW_PYTHON_EXECUTABLE})
+else()
+  set(_installed_python - -)
+endif()
 add_test(NAME release.install_tree
   COMMAND ${PROJECT_SOURCE_DIR}/tests/release/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION}
-          ${MCW_SANITIZE})
+          ${MCW_SANITIZE} ${_installed_python})
 set_tests_properties(release.install_tree PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # Deploy files: the Kubernetes Job checked against its rules, and the Slurm
@@ -88,6 +94,16 @@ add_test(NAME deploy.k8s_indexed_job
 add_test(NAME deploy.slurm_array
   COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/slurm_test.sh $<TARGET_FILE:mcw> ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy.k8s_indexed_job deploy.slurm_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The `mcw` Python module (python/) run by the Python it was built for, with
+# its numpy; when pybind11, the headers or numpy are missing, configure says
+# the module is skipped and there is no such test.
+if(MCW_PYTHON_MODULE)
+  add_test(NAME python.module
+    COMMAND ${MCW_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/mcw_test.py ${PROJECT_SOURCE_DIR}/tests/data
+            ${PROJECT_SOURCE_DIR}/docs/json.md)
+  set_tests_properties(python.module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
+endif()
 
 # A second decoder written from docs/format.md alone, checked against tests/golden.
 add_subdirectory(spec_decoder)

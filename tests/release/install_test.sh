@@ -6,8 +6,11 @@
 # CMake and pkg-config packages, man pages and the systemd files; the
 # programs run from P and report the project's version; a small program built
 # against P (once with find_package, once with pkg-config) decodes an .mcw
-# through the public API to the same frames as `mcw decode`.
-#   install_test.sh BUILD_DIR SOURCE_DIR VERSION [SANITIZE]
+# through the public API to the same frames as `mcw decode`; where the Python
+# module is built, `import mcw` from P does the same.
+#   install_test.sh BUILD_DIR SOURCE_DIR VERSION [SANITIZE [PYTHON_DIR PYTHON]]
+# PYTHON_DIR: where the module is installed under P (- or absent: not built);
+# PYTHON: the interpreter it is built for.
 # SANITIZE (ON for an ASan+UBSan build): the consumer is built with the same
 # sanitizers, since an instrumented libmcw.so needs their runtime first.
 set -euo pipefail
@@ -18,6 +21,8 @@ consumer_flags=""
 case "${4:-OFF}" in
   ON|1|TRUE|YES|on|true|yes) consumer_flags="-fsanitize=address,undefined -fno-sanitize=vptr" ;;
 esac
+python_dir=${5:--}
+python=${6:--}
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/mcw-install-XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 p=$tmp/prefix
@@ -76,6 +81,25 @@ c++ -std=c++20 $consumer_flags "$src/tests/release/consumer/consumer.cc" -o "$tm
 out=$("$tmp/consumer-pc" "$tmp/fox.mcw" "$tmp/fox-decoded.pc2") || fail "pkg-config consumer: $out"
 echo "$out"
 [ "$out" = "mcw $version: 290 vertices, 479 frames, identical" ] || fail "pkg-config consumer printed: $out"
+
+if [ "$python_dir" != - ]; then
+  echo "== the installed Python module ($python_dir)"
+  module=$(ls "$p/$python_dir"/mcw.*.so 2>/dev/null) || fail "no mcw module in $p/$python_dir"
+  libs=$(ldd "$module")
+  loaded=$(awk '$1 == "libmcw.so.0" {print $3}' <<<"$libs")
+  [ -n "$loaded" ] && [ "$(realpath "$loaded")" = "$(realpath "$p/lib/libmcw.so.0")" ] ||
+    { echo "$libs"; fail "the module does not load the installed libmcw.so.0"; }
+  echo "$(basename "$module") loads $loaded"
+  out=$(PYTHONPATH="$p/$python_dir" "$python" -c '
+import sys, numpy as np, mcw
+assert mcw.__file__.startswith(sys.argv[3]), mcw.__file__
+a, b = mcw.open(sys.argv[1]), mcw.open(sys.argv[2])
+same = "identical" if np.array_equal(a[:], b[:]) else "different"
+print(f"mcw {mcw.__version__}: {a.vertices} vertices, {len(a)} frames, {same}")
+' "$tmp/fox.mcw" "$tmp/fox-decoded.pc2" "$p/$python_dir/") || fail "python: $out"
+  echo "$out"
+  [ "$out" = "mcw $version: 290 vertices, 479 frames, identical" ] || fail "python printed: $out"
+fi
 
 echo "== systemd unit, sysusers entry and man pages"
 rc=0
