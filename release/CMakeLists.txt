@@ -8,6 +8,7 @@
 #   include/mcw/mcw.h (+ io/, kernels/) its public header and what it includes
 #   lib/cmake/mcw/                    find_package(mcw) -> mcw::mcw
 #   lib/pkgconfig/mcw.pc              pkg-config --cflags --libs mcw
+#   lib/python3/dist-packages/mcw.*.so  the Python module (python/; when built)
 #   share/man/man1/mcw.1, man8/mcwd.8
 #   lib/systemd/system/mcwd.service   ExecStart= names the prefix's bin/mcwd
 #   lib/sysusers.d/mcwd.conf          the mcwd system user
@@ -104,6 +105,16 @@ set(CPACK_DEBIAN_PACKAGE_SECTION utils)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # The OpenCL backend needs an ICD (PoCL on a CPU); the unit needs systemd.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "pocl-opencl-icd, systemd")
+if(MCW_PYTHON_MODULE)
+  # The Python module (lib/python3/dist-packages) is built for one Python
+  # minor version and takes numpy arrays.
+  string(REPLACE "." ";" _py "${MCW_PYTHON_VERSION}")
+  list(GET _py 0 _py_major)
+  list(GET _py 1 _py_minor)
+  math(EXPR _py_next "${_py_minor} + 1")
+  string(APPEND CPACK_DEBIAN_PACKAGE_RECOMMENDS
+    ", python3 (>= ${MCW_PYTHON_VERSION}), python3 (<< ${_py_major}.${_py_next}), python3-numpy")
+endif()
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
   ${CMAKE_CURRENT_SOURCE_DIR}/deb/postinst ${CMAKE_CURRENT_SOURCE_DIR}/deb/conffiles)
