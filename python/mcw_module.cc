@@ -416,7 +416,7 @@ class Reader {
 
   py::object faces() {
     std::lock_guard<std::mutex> lock(mu_);
-    FrameReader& r = Open();
+    FrameReader& r = Current();
     return r.has_mesh() ? FacesOf(r.mesh()) : py::object(py::none());
   }
 
@@ -450,8 +450,10 @@ class Reader {
       throw py::type_error("a Reader is indexed by a frame number or a slice, not " +
                            py::str(key.get_type().attr("__name__")).cast<std::string>());
     }
-    const int64_t asked = key.cast<int64_t>();
-    const int64_t i = asked < 0 ? asked + frames_ : asked;
+    // (An index beyond the platform's range is an IndexError too.)
+    const py::ssize_t asked = PyNumber_AsSsize_t(key.ptr(), PyExc_IndexError);
+    if (asked == -1 && PyErr_Occurred()) throw py::error_already_set();
+    const int64_t i = asked < 0 ? int64_t{asked} + frames_ : int64_t{asked};
     if (i < 0 || i >= int64_t{frames_}) {
       throw py::index_error("frame " + std::to_string(asked) + " out of range of " + std::to_string(frames_) + " frames");
     }
@@ -466,8 +468,8 @@ class Reader {
   }
 
   // Runs f on the reader with the GIL released and the mutex held; a closed
-  // reader is a ValueError. For Evaluate, which needs two of them at once,
-  // see LockedPair.
+  // reader is a ValueError. (Eval, which may need two readers at once, locks
+  // their mutexes itself.)
   template <typename F>
   Status WithReader(F&& f) {
     Status s;
@@ -483,11 +485,12 @@ class Reader {
   }
 
   std::mutex& mutex() { return mu_; }
-  // The reader, with the mutex held by the caller.
-  FrameReader& Open() {
+  // The reader, with the mutex held by the caller; closed: a ValueError.
+  FrameReader& Current() {
     if (!reader_) throw py::value_error(name_ + ": the reader is closed");
     return *reader_;
   }
+  // The reader, with the mutex held by the caller; closed: null.
   FrameReader* OpenOrNull() { return reader_.get(); }
 
  private:

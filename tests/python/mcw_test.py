@@ -132,7 +132,7 @@ class RandomAccess(unittest.TestCase):
 
     def test_out_of_range(self):
         r = mcw.open(self.data)
-        for i in (479, -480, 10**12):
+        for i in (479, -480, 10**12, -10**30):
             with self.assertRaises(IndexError):
                 r[i]
         with self.assertRaises(IndexError):
