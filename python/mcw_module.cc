@@ -643,7 +643,7 @@ PYBIND11_MODULE(mcw, m) {
   using namespace mcw::python;
   using mcw::python::Reader;
   m.doc() =
-      "mcw: compression of animated meshes with fixed connectivity (the codec of libmcw).\n\n"
+      "Compression of animated meshes with fixed connectivity (the codec of libmcw).\n\n"
       "  data = mcw.encode(frames, faces, kg=0.5)      # frames: float32 (F, V, 3); bytes of an .mcw\n"
       "  stats = mcw.encode(frames, faces, path='x.mcw')  # writes x.mcw; a dict (docs/json.md names)\n"
       "  r = mcw.open('x.mcw')  # or mcw.open(data), or any input: .pc2/.mdd, OBJ folder, .glb\n"
@@ -674,8 +674,6 @@ PYBIND11_MODULE(mcw, m) {
       py::arg("max_error") = py::none(), py::arg("lossless") = false, py::arg("gof") = py::none(),
       py::arg("threads") = py::none(), py::arg("backend") = "highway", py::arg("metadata") = py::none(),
       py::arg("path") = py::none(), py::arg("overwrite") = false,
-      "encode(frames, faces, *, kg=None, bpvf=None, max_error=None, lossless=False, gof=None, threads=None,\n"
-      "       backend='highway', metadata=None, path=None, overwrite=False)\n\n"
       "Compresses an animation into an .mcw.\n"
       "frames: (F, V, 3) float32 positions (other float types are converted; a wrong shape is a ValueError).\n"
       "faces: an (T, k) integer array (k >= 3) or a sequence of polygons (sequences of vertex indices).\n"
@@ -707,7 +705,7 @@ PYBIND11_MODULE(mcw, m) {
       .def_property_readonly("name", &Reader::name, "The path opened, or <memory> for bytes.")
       .def_property_readonly("closed", &Reader::closed)
       .def("read", &Reader::Read, py::arg("first"), py::arg("count"),
-           "read(first, count): frames [first, first + count) as an (count, V, 3) float32 array.")
+           "Frames [first, first + count) as an (count, V, 3) float32 array (r[first:first + count]).")
       .def("close", &Reader::Close, "Frees the reader (its GOF cache); later reads raise ValueError.")
       .def("__len__", &Reader::frames)
       .def("__getitem__", &Reader::GetItem)
@@ -720,13 +718,16 @@ PYBIND11_MODULE(mcw, m) {
 
   m.def("open", &Open, py::arg("source"), py::kw_only(), py::arg("mesh") = py::none(),
         py::arg("backend") = "highway", py::arg("threads") = py::none(),
-        "open(source, *, mesh=None, backend='highway', threads=None) -> Reader\n\n"
         "source: the bytes of an .mcw (bytes, bytearray, memoryview), an .mcw path, or an input path\n"
         "(.pc2/.mdd with the OBJ `mesh` or NAME.obj beside it, a folder of OBJ frames, .glb/.gltf).\n"
         "Raises mcw.Error when the file is missing, truncated or corrupt (the message names it).");
 
+  m.def("keep_buffers_allocated", &mcw::KeepBuffersAllocated,
+        "Opt-in, for programs (it sets process-wide malloc options, as the mcw program does): freed\n"
+        "buffers of up to 64 MiB stay in the heap instead of going back to the kernel, so the encoder's\n"
+        "per-GOF buffers are not faulted in and zeroed again each time. Not called on import.");
+
   m.def("eval", &Eval, py::arg("original"), py::arg("decoded"), py::kw_only(), py::arg("faces") = py::none(),
-        "eval(original, decoded, *, faces=None) -> dict\n\n"
         "Distortion of `decoded` against `original`; each an (F, V, 3) array, a Reader or a path.\n"
         "faces gives the edges for STED (default: the original's mesh, else the decoded's).\n"
         "Returns the mcw.eval/1 figures of docs/json.md: vertices, frames, kg_percent, sted_s, sted_t,\n"

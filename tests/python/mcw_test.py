@@ -106,6 +106,13 @@ class RoundTrip(unittest.TestCase):
             self.assertEqual(lossless["max_error"], 0)
 
 
+    def test_kept_buffers_change_no_byte(self):
+        frames, faces = Fox.load()
+        before = mcw.encode(frames[:64], faces, kg=1)
+        self.assertIsNone(mcw.keep_buffers_allocated())
+        self.assertEqual(mcw.encode(frames[:64], faces, kg=1), before)
+
+
 class RandomAccess(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
