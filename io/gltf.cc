@@ -3,7 +3,8 @@
 // glTF 2.0 (.glb / .gltf) baked into a vertex sequence.
 //
 // One animation clip is sampled at a fixed frame rate: frame k is the pose at
-// t = k / fps, for k = 0 .. floor(t_end * fps), t_end the clip's last key.
+// t = k / fps, for k = 0 .. floor(t_end * fps), t_end the clip's last key
+// (within one float32 step: the last key's pose is always a frame).
 // At each time the evaluation follows the glTF 2.0 specification:
 //   - every animated node gets its translation / rotation / scale / morph
 //     weights from its channels (LINEAR: lerp, rotations slerp; STEP: the
@@ -131,6 +132,17 @@ double LoadComponent(const unsigned char* p, int ct, bool normalized) {
     }
   }
   return 0;
+}
+
+// Frames of a clip whose last key is at t_end seconds, sampled at fps from 0:
+// floor(t_end * fps) + 1, where t_end, a float32, stands for any time within
+// one float32 step of it. A key meant to fall on a frame (284 / 30 s stored
+// as 9.4666662 s) thus still gets that frame: its last pose is always baked
+// (the sample after the last key clamps to it).
+double FramesForClip(double t_end, double fps) {
+  const float stored = static_cast<float>(t_end);
+  const double step = double(std::nextafter(stored, INFINITY)) - double(stored);
+  return std::floor(t_end * fps + step * fps + 1e-9) + 1;
 }
 
 class GltfReader final : public BasicReader {
@@ -613,7 +625,7 @@ class GltfReader final : public BasicReader {
     // Clips are sampled from time 0 (as players do), not from their first key.
     (void)t0;
     t_start_ = 0;
-    const double frames = std::floor(t1 * fps_ + 1e-9) + 1;
+    const double frames = FramesForClip(t1, fps_);
     if (frames > max_frames_) {
       char why[160];
       std::snprintf(why, sizeof why, "animation too long to bake: %.0f frames at %g fps (the limit is %u)",

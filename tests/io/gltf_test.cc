@@ -16,15 +16,17 @@ namespace {
 struct Bake {
   const char* glb;
   const char* clip;
-  uint32_t frames;       // floor(duration * 30) + 1 of the clip
+  uint32_t frames;       // floor(duration * 30) + 1 of the clip (the duration within a float32 step)
   uint32_t raw_vertices;  // the GLB's vertices
   const char* reference;  // the welded bake in ../shared/data
+  uint32_t reference_frames;  // its frames: RobotExpressive's was baked without its last key's frame
 };
 
 const Bake kBakes[] = {
-    {"gltf/Fox.glb", "", 479, 1728, "fox.pc2"},
-    {"gltf/Soldier.glb", "Walk", 31, 7434, "soldier-walk.pc2"},
-    {"gltf/RobotExpressive.glb", "Dance", 100, 7214, "robot-dance.pc2"},
+    {"gltf/Fox.glb", "", 479, 1728, "fox.pc2", 479},
+    {"gltf/Soldier.glb", "Walk", 31, 7434, "soldier-walk.pc2", 31},
+    // Dance's last key is at 3.33333325 s (100 / 30 as a float32): frame 100.
+    {"gltf/RobotExpressive.glb", "Dance", 101, 7214, "robot-dance.pc2", 100},
 };
 
 TEST(RealData, GltfBakesHaveThirtyFpsFrameCountsAndFinitePositions) {
@@ -56,11 +58,13 @@ TEST(RealData, WeldedGltfBakesMatchTheReferenceCaches) {
     auto want = ReadAll(**ref);
     ASSERT_TRUE(got.ok() && want.ok());
     ASSERT_EQ(got->vertex_count, want->vertex_count) << b.glb;
-    ASSERT_EQ(got->frame_count, want->frame_count) << b.glb;
+    ASSERT_EQ(want->frame_count, b.reference_frames) << b.glb;
+    ASSERT_EQ(got->frame_count, b.frames) << b.glb;
     EXPECT_EQ(got->mesh, want->mesh) << b.glb;
-    // Same poses up to float rounding of a different evaluation order.
+    // Same poses up to float rounding of a different evaluation order, over
+    // the frames the reference has.
     float scale = 0, maxdiff = 0;
-    for (size_t i = 0; i < got->positions.size(); ++i) {
+    for (size_t i = 0; i < want->positions.size(); ++i) {
       scale = std::max(scale, std::abs(want->positions[i]));
       maxdiff = std::max(maxdiff, std::abs(got->positions[i] - want->positions[i]));
     }
@@ -225,6 +229,35 @@ TEST_F(SyntheticGltf, ClipsLongerThanTheBakeLimitAreRejected) {
   EXPECT_TRUE(OpenSequence(dir_ / "t.gltf", o).ok());
   o.max_bake_frames = 4;
   EXPECT_FALSE(OpenSequence(dir_ / "t.gltf", o).ok());
+}
+
+// A clip whose last key is 284 / 30 s, stored as the float32 9.4666662:
+// its end pose is frame 284 at 30 fps (285 frames), not lost to rounding
+// (9.4666662 * 30 = 283.99999).
+TEST_F(SyntheticGltf, TheLastKeyIsBakedDespiteFloat32Rounding) {
+  std::string bin = test::ReadBytes(dir_ / "buf.bin");
+  const float times[2] = {0.f, 9.4666662f};
+  ASSERT_LT(double(times[1]) * 30, 284.0);  // the rounding the bake must see through
+  std::memcpy(bin.data() + 72, times, sizeof times);
+  test::WriteBytes(dir_ / "buf.bin", bin);
+  OpenOptions o;
+  o.clip = "step";
+  o.fps = 30;
+  auto r = OpenSequence(dir_ / "t.gltf", o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ((*r)->frame_count(), 285u);
+  auto s = ReadAll(**r);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_FLOAT_EQ(s->frame(284)[0], 10.f);  // the last STEP key's translation
+  EXPECT_FLOAT_EQ(s->frame(283)[0], 0.f);
+  // A key just short of a frame time by more than float32 rounding does not
+  // gain a frame: 9.46 s -> floor(283.8) + 1 = 284 frames.
+  const float early[2] = {0.f, 9.46f};
+  std::memcpy(bin.data() + 72, early, sizeof early);
+  test::WriteBytes(dir_ / "buf.bin", bin);
+  auto r2 = OpenSequence(dir_ / "t.gltf", o);
+  ASSERT_TRUE(r2.ok()) << r2.status().ToString();
+  EXPECT_EQ((*r2)->frame_count(), 284u);
 }
 
 // An animation output with no values (found by the glTF fuzzer: sampling it
