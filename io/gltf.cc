@@ -28,6 +28,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -154,13 +155,39 @@ class GltfReader final : public BasicReader {
     MCW_RETURN_IF_ERROR(Load(path));
     MCW_RETURN_IF_ERROR(PrepareScene());
     max_frames_ = options.max_bake_frames;
-    MCW_RETURN_IF_ERROR(PrepareClip(options.clip));
+    MCW_RETURN_IF_ERROR(PrepareClip(options.clip, options.clip_index));
     info_.format = SourceFormat::kGltf;
     info_.frame_rate = fps_;
     raw_vertices_ = vertex_count_;
     has_mesh_ = true;
     if (options.weld) MCW_RETURN_IF_ERROR(Weld());
     return ValidateMesh(mesh_, path);
+  }
+
+  // Lists what the file holds (no scene is prepared, nothing baked).
+  Status Inspect(const std::string& path, double fps, GltfContents* out) {
+    path_ = path;
+    if (!(fps > 0) || fps > 10000) return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
+    MCW_RETURN_IF_ERROR(Load(path));
+    out->binary = Extension(path) == ".glb";
+    out->generator = model_.asset.generator;
+    out->default_scene = model_.defaultScene;
+    out->fps = fps;
+    out->extensions_used = model_.extensionsUsed;
+    out->extensions_required = model_.extensionsRequired;
+    for (const tinygltf::Scene& sc : model_.scenes) out->scenes.push_back({sc.name, uint32_t(sc.nodes.size())});
+    for (const tinygltf::Mesh& m : model_.meshes) out->meshes.push_back(DescribeMesh(m));
+    for (const tinygltf::Skin& sk : model_.skins) out->skins.push_back({sk.name, uint32_t(sk.joints.size())});
+    for (const tinygltf::Animation& anim : model_.animations) {
+      GltfContents::Clip c;
+      c.name = anim.name;
+      double t1 = 0;
+      MCW_RETURN_IF_ERROR(ClipEnd(anim, &t1, &c.channels));
+      c.duration_seconds = t1;
+      c.frames = c.channels ? static_cast<uint32_t>(std::min<double>(FramesForClip(t1, fps), 0xFFFFFFFFu)) : 1;
+      out->clips.push_back(std::move(c));
+    }
+    return Status::Ok();
   }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
@@ -558,15 +585,20 @@ class GltfReader final : public BasicReader {
     return Status::Ok();
   }
 
-  Status PrepareClip(const std::string& clip) {
+  Status PrepareClip(const std::string& clip, int clip_index) {
     if (model_.animations.empty()) {
-      if (!clip.empty()) return Bad("no animation named '" + clip + "' (the file has no animations)");
+      if (!clip.empty() || clip_index >= 0) return Bad("no animation named '" + clip + "' (the file has no animations)");
       warnings_.push_back(path_ + ": has no animation: baked as one frame");
       frame_count_ = 1;
       return Status::Ok();
     }
     int ai = 0;
-    if (!clip.empty()) {
+    if (clip_index >= 0) {
+      if (size_t(clip_index) >= model_.animations.size())
+        return Bad("no animation #" + std::to_string(clip_index) + " (the file has " +
+                   std::to_string(model_.animations.size()) + ")");
+      ai = clip_index;
+    } else if (!clip.empty()) {
       ai = -1;
       std::string names;
       for (size_t i = 0; i < model_.animations.size(); ++i) {
@@ -643,6 +675,64 @@ class GltfReader final : public BasicReader {
       return Bad(why);
     }
     frame_count_ = static_cast<uint32_t>(frames);
+    return Status::Ok();
+  }
+
+  // A mesh's entry in GltfContents: element counts from its accessors.
+  GltfContents::MeshEntry DescribeMesh(const tinygltf::Mesh& m) const {
+    GltfContents::MeshEntry e;
+    e.name = m.name;
+    e.primitives = static_cast<uint32_t>(m.primitives.size());
+    for (const tinygltf::Primitive& p : m.primitives) {
+      auto it = p.attributes.find("POSITION");
+      if (it != p.attributes.end() && it->second >= 0 && size_t(it->second) < model_.accessors.size())
+        e.vertices += static_cast<uint32_t>(std::min<size_t>(model_.accessors[it->second].count, 1u << 30));
+      e.morph_targets = std::max(e.morph_targets, static_cast<uint32_t>(p.targets.size()));
+      for (const char* ext : {"KHR_draco_mesh_compression"})
+        if (p.extensions.count(ext)) e.compression = ext;
+    }
+    if (e.compression.empty()) {
+      for (int a : PrimitiveAccessors(m)) {
+        const int v = a >= 0 && size_t(a) < model_.accessors.size() ? model_.accessors[a].bufferView : -1;
+        if (v >= 0 && size_t(v) < model_.bufferViews.size() &&
+            model_.bufferViews[v].extensions.count("EXT_meshopt_compression"))
+          e.compression = "EXT_meshopt_compression";
+      }
+    }
+    return e;
+  }
+
+  // Every accessor a mesh's primitives use (attributes, indices, targets).
+  static std::vector<int> PrimitiveAccessors(const tinygltf::Mesh& m) {
+    std::vector<int> out;
+    for (const tinygltf::Primitive& p : m.primitives) {
+      for (const auto& [name, a] : p.attributes) out.push_back(a);
+      if (p.indices >= 0) out.push_back(p.indices);
+      for (const auto& t : p.targets)
+        for (const auto& [name, a] : t) out.push_back(a);
+    }
+    return out;
+  }
+
+  // The last key time of a clip's node channels, and how many there are
+  // (channels that target no node or an unknown path are not counted).
+  Status ClipEnd(const tinygltf::Animation& anim, double* t_end, uint32_t* channels) const {
+    *t_end = 0;
+    *channels = 0;
+    for (const tinygltf::AnimationChannel& ch : anim.channels) {
+      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size()) return Bad("channel names a missing sampler");
+      if (ch.target_node < 0) continue;
+      if (ch.target_path != "translation" && ch.target_path != "rotation" && ch.target_path != "scale" &&
+          ch.target_path != "weights")
+        continue;
+      std::vector<double> times;
+      size_t n = 0;
+      MCW_RETURN_IF_ERROR(ReadAccessor(anim.samplers[ch.sampler].input, 1, &times, &n));
+      if (n == 0) return Bad("animation sampler without keys");
+      if (!(times.front() >= 0) || !std::isfinite(times.back())) return Bad("animation key times are negative or not finite");
+      *t_end = std::max(*t_end, times.back());
+      ++*channels;
+    }
     return Status::Ok();
   }
 
@@ -844,6 +934,24 @@ class GltfReader final : public BasicReader {
 };
 
 }  // namespace
+
+std::string ClipFileName(const std::string& clip, size_t index) {
+  std::string out;
+  for (char c : clip) {
+    const bool ok = std::isalnum(uint8_t(c)) || c == '-' || c == '_' || (c == '.' && !out.empty());
+    out += ok ? c : '_';
+    if (out.size() >= 64) break;
+  }
+  if (out.empty() || out.find_first_not_of('_') == std::string::npos) out = "clip" + std::to_string(index);
+  return out;
+}
+
+StatusOr<GltfContents> InspectGltf(const std::string& path, double fps) {
+  GltfReader r;
+  GltfContents out;
+  MCW_RETURN_IF_ERROR(r.Inspect(path, fps, &out));
+  return out;
+}
 
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options) {
   auto r = std::make_unique<GltfReader>();

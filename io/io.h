@@ -140,6 +140,7 @@ struct OpenOptions {
   bool require_mesh = false;
   // glTF bake
   std::string clip;        // animation name; "" = the first
+  int clip_index = -1;     // the animation at this position (0-based); when >= 0 it is used and `clip` ignored
   double fps = 30;
   bool weld = false;       // merge vertices whose whole trajectory is bit-identical
   // A clip longer than this is refused as bad input: its length comes from
@@ -161,6 +162,47 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const Op
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
+
+// What a glTF holds, read without baking anything (mcw info X.glb): its
+// scenes, meshes, skins and animation clips, each in file order.
+struct GltfContents {
+  struct Scene {
+    std::string name;
+    uint32_t nodes = 0;  // root nodes
+  };
+  struct MeshEntry {
+    std::string name;
+    uint32_t primitives = 0;
+    uint32_t vertices = 0;       // POSITION elements over its primitives
+    uint32_t morph_targets = 0;  // the most of any primitive
+    std::string compression;     // "" or the extension its primitives use
+  };
+  struct Skin {
+    std::string name;
+    uint32_t joints = 0;
+  };
+  struct Clip {
+    std::string name;
+    double duration_seconds = 0;  // its last key time (clips play from 0)
+    uint32_t frames = 0;          // frames a bake at `fps` makes (as OpenGltf)
+    uint32_t channels = 0;        // channels that move a node
+  };
+  bool binary = false;  // .glb
+  std::string generator;
+  int default_scene = -1;  // -1: the file names none
+  double fps = 30;
+  std::vector<Scene> scenes;
+  std::vector<MeshEntry> meshes;
+  std::vector<Skin> skins;
+  std::vector<Clip> clips;
+  std::vector<std::string> extensions_used, extensions_required;
+};
+// Reads PATH (.glb/.gltf) and lists what it holds; frame counts at `fps`.
+StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
+// A clip's name as part of a file name (NAME.CLIP.mcw): letters, digits,
+// '-', '_' and '.' kept ('.' not leading), anything else '_', at most 64
+// bytes; "clipINDEX" when nothing of the name is left.
+std::string ClipFileName(const std::string& clip, size_t index);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept). Other statements ignored.

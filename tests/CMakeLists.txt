@@ -24,7 +24,7 @@ mcw_test(io_test
   io/stream_test.cc)
 
 mcw_test(cli_test cli/batch_test.cc cli/codec_cli_test.cc cli/convert_test.cc cli/output_test.cc cli/damage_test.cc cli/input_test.cc
-  cli/metadata_cli_test.cc)
+  cli/metadata_cli_test.cc cli/gltf_cli_test.cc)
 target_link_libraries(cli_test PRIVATE mcw_pipeline)
 add_dependencies(cli_test mcw)
 

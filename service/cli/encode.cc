@@ -1,6 +1,8 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // mcw encode INPUT -o OUT.mcw [target] [codec options]
+// mcw encode IN.glb --clip all -o OUT.mcw: OUT.CLIP.mcw for every clip.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <new>
@@ -30,13 +32,16 @@ std::string HumanBytes(double b) {
   return buf;
 }
 
-int RunEncodeOrThrow(const EncodeArgs& a) {
-  // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
-  // a cache it is not: only with --force.
-  if (Extension(a.output) != ".mcw" && !a.force) {
-    return Fail(InvalidArgumentError(a.output + ": the output is an .mcw file but its name does not end in .mcw "
-                                     "(pass --force to write it under this name)"));
-  }
+// One clip of a glTF to encode: its position, its name and the .mcw it goes to.
+struct ClipTarget {
+  int index = 0;
+  std::string name;
+  std::string output;
+  bool named = true;  // asked for by name (--clip NAME or all): recorded as source.clip
+};
+
+// One encode of `in` (the clip `clip` of a glTF, when given) to `output`.
+int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& output, const ClipTarget* clip) {
   EncodeOptions o;
   Status os = a.codec.ToOptions(&o);
   if (!os.ok()) return Fail(os);
@@ -49,19 +54,23 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
       std::fflush(stderr);
     };
   }
-  auto reader = OpenInput(a.input, a.in, true);
+  OpenOptions open = in.ToOpenOptions(true);
+  if (clip) {
+    open.clip_index = clip->index;
+    if (clip->named) open.clip = clip->name;  // settings and source.clip name the clip baked
+  }
+  auto reader = clip ? OpenSequence(a.input, open) : OpenInput(a.input, in, true);
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
   if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
   // The archive records the bytes it is made of and how (mcw info shows it;
   // mcw batch and mcwd keep an archive only when both still match).
-  const OpenOptions open = a.in.ToOpenOptions(true);
   auto id = IdentifySource(a.input, open);
   if (!id.ok()) return Fail(id.status());
   o.metadata = SourceMetadata(*id, SettingsText(o, open), open.clip);
   Status ms = a.codec.UserMetadata(&o.metadata);
   if (!ms.ok()) return Fail(ms);
-  auto st = EncodeToFile(r, a.output, o, a.force);
+  auto st = EncodeToFile(r, output, o, a.force);
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());
   const EncodeStats& s = *st;
@@ -70,8 +79,9 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
     JsonObject j;
-    j.Str("schema", "mcw.encode/1").Str("input", a.input).Str("output", a.output).Int("vertices", s.vertices);
-    j.Int("frames", s.frames).Int("gofs", s.gofs).Int("bytes", static_cast<long long>(s.sizes.total));
+    j.Str("schema", "mcw.encode/1").Str("input", a.input).Str("output", output);
+    j.Str("clip", clip ? clip->name : std::string(), clip != nullptr).Int("vertices", s.vertices);
+    j.Str("clip", clip ? clip->name : std::string(), clip != nullptr).Int("frames", s.frames).Int("gofs", s.gofs).Int("bytes", static_cast<long long>(s.sizes.total));
     j.Num("ratio", raw / s.sizes.total).Num("bpvf", s.bpvf_total).Num("bpvf_geometry", s.bpvf_geometry);
     j.Num("kg_percent", s.kg_percent).Num("max_error", s.max_error).Num("mean_clusters", s.mean_clusters);
     j.Num("encode_seconds", s.seconds).Num("refine_seconds", s.refine_seconds).Str("target", TargetKindName(o.target));
@@ -87,7 +97,8 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
     j.Raw("parts", parts.str());
     std::printf("%s\n", j.str().c_str());
   } else if (!a.quiet) {
-    std::printf("encoded %s -> %s\n", a.input.c_str(), a.output.c_str());
+    if (clip) std::printf("encoded %s (clip '%s') -> %s\n", a.input.c_str(), clip->name.c_str(), output.c_str());
+    else std::printf("encoded %s -> %s\n", a.input.c_str(), output.c_str());
     std::printf("  %u frames x %u vertices, %u GOFs, %.1f clusters per GOF\n", s.frames, s.vertices, s.gofs, s.mean_clusters);
     std::printf("  size %s (raw %s, %.1fx): %.3f bpvf total, %.3f geometry\n", HumanBytes(s.sizes.total).c_str(),
                 HumanBytes(raw).c_str(), raw / s.sizes.total, s.bpvf_total, s.bpvf_geometry);
@@ -95,6 +106,59 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
     std::printf("  time %.3f s (%.2f M vertex-frames/s)\n", s.seconds, s.vertices * double(s.frames) / s.seconds / 1e6);
   }
   return 0;
+}
+
+// The clips of a glTF input to encode and where each goes: with --clip all,
+// every clip, the clip at position i into OUT.CLIP.mcw (OUT = the -o name
+// without .mcw; CLIP = ClipFileName, with ".i" added where two clips would
+// share a name); with --clip NAME or none, the one clip asked for (the
+// first by default) into the -o name. Not a glTF, or no clip: empty.
+StatusOr<std::vector<ClipTarget>> ClipTargets(const EncodeArgs& a) {
+  const std::string ext = Extension(a.input);
+  std::vector<ClipTarget> out;
+  if (ext != ".glb" && ext != ".gltf") {
+    if (a.in.clip == "all") return InvalidArgumentError(a.input + ": --clip all is for a .glb/.gltf input");
+    return out;
+  }
+  MCW_ASSIGN_OR_RETURN(GltfContents g, InspectGltf(a.input, a.in.fps));
+  if (a.in.clip != "all") {
+    for (size_t i = 0; i < g.clips.size(); ++i) {
+      if (a.in.clip.empty() || g.clips[i].name == a.in.clip) {
+        out.push_back({int(i), g.clips[i].name, a.output, !a.in.clip.empty()});
+        break;
+      }
+    }
+    return out;  // a name not there: the open says so, listing the clips
+  }
+  if (g.clips.empty()) return BadInputError(a.input + ": --clip all: the file has no animations");
+  const std::string stem = Extension(a.output) == ".mcw" ? StripExtension(a.output) : a.output;
+  std::vector<std::string> names;
+  for (size_t i = 0; i < g.clips.size(); ++i) {
+    std::string name = ClipFileName(g.clips[i].name, i);
+    if (std::find(names.begin(), names.end(), name) != names.end()) name += "." + std::to_string(i);
+    names.push_back(name);
+    out.push_back({int(i), g.clips[i].name, stem + "." + name + ".mcw", true});
+  }
+  return out;
+}
+
+int RunEncodeOrThrow(const EncodeArgs& a) {
+  // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
+  // a cache it is not: only with --force.
+  if (Extension(a.output) != ".mcw" && !a.force) {
+    return Fail(InvalidArgumentError(a.output + ": the output is an .mcw file but its name does not end in .mcw "
+                                     "(pass --force to write it under this name)"));
+  }
+  auto targets = ClipTargets(a);
+  if (!targets.ok()) return Fail(targets.status());
+  if (targets->empty()) return EncodeOne(a, a.in, a.output, nullptr);
+  // Every clip is encoded even after one fails; the exit code is the first failure's.
+  int rc = 0;
+  for (const ClipTarget& t : *targets) {
+    const int r = EncodeOne(a, a.in, t.output, &t);
+    if (rc == 0) rc = r;
+  }
+  return rc;
 }
 
 // Out of memory is an error like any other: one line, and the stack unwound

@@ -1,11 +1,14 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // mcw info IN.mcw: what is in a file and where its bytes go.
+// mcw info IN.glb / IN.gltf: the scenes, meshes, skins and clips it holds.
 #include <cstdio>
 
+#include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
+#include "service/cli/validators.h"
 
 namespace mcw::cli {
 namespace {
@@ -13,7 +16,87 @@ namespace {
 struct InfoArgs {
   std::string input;
   bool json = false, gofs = false, backends = false;
+  double fps = 30;
 };
+
+// A JSON array of strings.
+std::string JsonStrings(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + JsonQuoted(v[i]);
+  return out + "]";
+}
+
+// A JSON array of one object per item, each written by `fill`.
+template <typename T, typename F>
+std::string JsonList(const std::vector<T>& items, F fill) {
+  std::string out = "[";
+  for (size_t i = 0; i < items.size(); ++i) {
+    JsonObject o;
+    fill(items[i], o);
+    out += (i ? "," : "") + o.str();
+  }
+  return out + "]";
+}
+
+void PrintGltfJson(const std::string& file, const GltfContents& g) {
+  JsonObject j;
+  j.Str("schema", "mcw.gltf/1").Str("file", file).Str("generator", g.generator, !g.generator.empty());
+  j.Num("frame_rate", g.fps).Int("scene", g.default_scene, g.default_scene >= 0);
+  j.Raw("extensions_used", JsonStrings(g.extensions_used)).Raw("extensions_required", JsonStrings(g.extensions_required));
+  j.Raw("scene_list", JsonList(g.scenes, [](const GltfContents::Scene& x, JsonObject& o) {
+    o.Str("name", x.name).Int("nodes", x.nodes);
+  }));
+  j.Raw("mesh_list", JsonList(g.meshes, [](const GltfContents::MeshEntry& x, JsonObject& o) {
+    o.Str("name", x.name).Int("primitives", x.primitives).Int("vertices", x.vertices).Int("morph_targets", x.morph_targets);
+    o.Str("compression", x.compression, !x.compression.empty());
+  }));
+  j.Raw("skin_list", JsonList(g.skins, [](const GltfContents::Skin& x, JsonObject& o) {
+    o.Str("name", x.name).Int("joints", x.joints);
+  }));
+  j.Raw("clip_list", JsonList(g.clips, [](const GltfContents::Clip& x, JsonObject& o) {
+    o.Str("name", x.name).Num("duration_seconds", x.duration_seconds).Int("frames", x.frames).Int("channels", x.channels);
+  }));
+  std::printf("%s\n", j.str().c_str());
+}
+
+void PrintGltfText(const std::string& file, const GltfContents& g) {
+  std::printf("%s: glTF 2.0 (%s)%s%s\n", file.c_str(), g.binary ? "binary .glb" : ".gltf",
+              g.generator.empty() ? "" : ", generator ", g.generator.c_str());
+  auto list = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+    return s.empty() ? std::string("none") : s;
+  };
+  std::printf("  extensions used: %s; required: %s\n", list(g.extensions_used).c_str(), list(g.extensions_required).c_str());
+  std::printf("  %zu scene(s)", g.scenes.size());
+  if (g.default_scene >= 0) std::printf(", default %d", g.default_scene);
+  std::printf("\n");
+  for (size_t i = 0; i < g.scenes.size(); ++i)
+    std::printf("    %zu '%s': %u root node(s)\n", i, g.scenes[i].name.c_str(), g.scenes[i].nodes);
+  std::printf("  %zu mesh(es)\n", g.meshes.size());
+  for (size_t i = 0; i < g.meshes.size(); ++i) {
+    const GltfContents::MeshEntry& m = g.meshes[i];
+    std::printf("    %zu '%s': %u primitive(s), %u vertices, %u morph target(s)%s%s\n", i, m.name.c_str(), m.primitives,
+                m.vertices, m.morph_targets, m.compression.empty() ? "" : ", ", m.compression.c_str());
+  }
+  std::printf("  %zu skin(s)\n", g.skins.size());
+  for (size_t i = 0; i < g.skins.size(); ++i)
+    std::printf("    %zu '%s': %u joints\n", i, g.skins[i].name.c_str(), g.skins[i].joints);
+  std::printf("  %zu clip(s), frames at %g fps\n", g.clips.size(), g.fps);
+  for (size_t i = 0; i < g.clips.size(); ++i) {
+    const GltfContents::Clip& c = g.clips[i];
+    std::printf("    %zu '%s': %.6g s, %u frames, %u channel(s)\n", i, c.name.c_str(), c.duration_seconds, c.frames,
+                c.channels);
+  }
+}
+
+int RunGltfInfo(const InfoArgs& a) {
+  auto g = InspectGltf(a.input, a.fps);
+  if (!g.ok()) return Fail(g.status());
+  if (a.json) PrintGltfJson(a.input, *g);
+  else PrintGltfText(a.input, *g);
+  return 0;
+}
 
 int RunBackends(bool json) {
   const auto list = kernels::ListBackends();
@@ -53,6 +136,8 @@ std::string TargetText(const FileInfo& f) {
 int RunInfo(const InfoArgs& a) {
   if (a.backends && a.input.empty()) return RunBackends(a.json);
   if (a.input.empty()) return Fail(InvalidArgumentError("info needs an .mcw file (or --backends)"));
+  const std::string ext = Extension(a.input);
+  if (ext == ".glb" || ext == ".gltf") return RunGltfInfo(a);
   auto info = ReadInfo(a.input);
   if (!info.ok()) return Fail(info.status());
   const FileInfo& f = *info;
@@ -135,8 +220,12 @@ int RunInfo(const InfoArgs& a) {
 
 Runner AddInfoCommand(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
-  CLI::App* cmd = app.add_subcommand("info", "Show the header, GOFs and bytes per part of an .mcw file");
-  cmd->add_option("INPUT", a->input, "The .mcw file");
+  CLI::App* cmd = app.add_subcommand(
+      "info", "Show the header, GOFs and bytes per part of an .mcw file, or what a .glb/.gltf holds");
+  cmd->add_option("INPUT", a->input, "The .mcw file, or a .glb/.gltf (its scenes, meshes, skins and clips)");
+  cmd->add_option("--fps", a->fps, "glTF: frames per second the clips' frame counts are given at")
+      ->default_val(30)
+      ->check(PositiveFinite());
   cmd->add_flag("--gofs", a->gofs, "Also list every GOF");
   cmd->add_flag("--backends", a->backends, "List the kernel backends available here (OpenCL platform and device)");
   cmd->add_flag("--json", a->json, "Print everything as one JSON object");

@@ -26,7 +26,7 @@ void PrintWarnings(const FrameReader& reader) {
 
 void InputOptions::Add(CLI::App* cmd) {
   cmd->add_option("--mesh", mesh, "OBJ mesh giving the faces of a .pc2/.mdd (default: NAME.obj beside it)");
-  cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first)");
+  cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first); encode: 'all' = every clip, one OUT.CLIP.mcw each");
   cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(PositiveFinite());
   cmd->add_flag("--weld", weld, "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
 }

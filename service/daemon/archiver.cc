@@ -383,18 +383,8 @@ std::vector<std::string> ClipNames(const std::string& path) {
   return names;
 }
 
-// A clip name as part of a file name: letters, digits, '-', '_' and '.'
-// kept (not leading), anything else '_', at most 64 bytes.
-std::string FileSafe(const std::string& clip, size_t index) {
-  std::string out;
-  for (char c : clip) {
-    const bool ok = std::isalnum(uint8_t(c)) || c == '-' || c == '_' || (c == '.' && !out.empty());
-    out += ok ? c : '_';
-    if (out.size() >= 64) break;
-  }
-  if (out.empty() || out.find_first_not_of('_') == std::string::npos) out = "clip" + std::to_string(index);
-  return out;
-}
+// A clip name as part of a file name (io: ClipFileName).
+std::string FileSafe(const std::string& clip, size_t index) { return ClipFileName(clip, index); }
 
 void RemoveTree(const std::string& path) {
   struct stat st;

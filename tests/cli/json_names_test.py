@@ -94,6 +94,9 @@ class Checker:
             self.object(f"{where}.gof_list[{i}]", "gof_list", g)
         for i, b in enumerate(obj.get("backends") or []):
             self.object(f"{where}.backends[{i}]", "backends", b)
+        for nested in ("scene_list", "mesh_list", "skin_list", "clip_list"):
+            for i, x in enumerate(obj.get(nested) or []):
+                self.object(f"{where}.{nested}[{i}]", nested, x)
         if isinstance(obj.get("metadata"), dict):
             for k, v in obj["metadata"].items():
                 if not isinstance(v, str):
@@ -118,6 +121,44 @@ class Checker:
 def run(args, **kw):
     r = subprocess.run(args, capture_output=True, text=True, **kw)
     return r
+
+
+def tiny_gltf(path):
+    """A 4-vertex glTF (one quad, its buffer a data URI) with two clips that
+    slide it along x: "walk" (1 s) and "run" (0.5 s), and an unused skin."""
+    import base64
+    import struct
+    pos = struct.pack("<12f", 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0)
+    idx = struct.pack("<6H", 0, 1, 2, 0, 2, 3)
+    times = struct.pack("<2f", 0, 1) + struct.pack("<2f", 0, 0.5)
+    moves = struct.pack("<6f", 0, 0, 0, 2, 0, 0)
+    data = pos + idx + times + moves
+    uri = "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+    views = [(0, 48), (48, 12), (60, 8), (68, 8), (76, 24)]
+    doc = {
+        "asset": {"version": "2.0", "generator": "json_names_test"},
+        "buffers": [{"uri": uri, "byteLength": len(data)}],
+        "bufferViews": [{"buffer": 0, "byteOffset": o, "byteLength": n} for o, n in views],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"},
+            {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]},
+            {"bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [0.5]},
+            {"bufferView": 4, "componentType": 5126, "count": 2, "type": "VEC3"},
+        ],
+        "meshes": [{"name": "quad", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "nodes": [{"mesh": 0, "name": "q"}],
+        "skins": [{"name": "rig", "joints": [0]}],  # listed by info (no node uses it)
+        "scenes": [{"name": "main", "nodes": [0]}],
+        "scene": 0,
+        "animations": [
+            {"name": name, "samplers": [{"input": inp, "output": 4}],
+             "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}
+            for name, inp in (("walk", 2), ("run", 3))
+        ],
+    }
+    with open(path, "w") as f:
+        json.dump(doc, f)
 
 
 def one_json(where, r):
@@ -154,6 +195,24 @@ def main():
         c.document("decode", one_json("decode", run([mcw, "decode", a, "-o", dec, "--json"])))
         c.document("eval", one_json("eval", run([mcw, "eval", pc2, a, "--mesh", obj, "--json"])))
         c.document("info --backends", one_json("backends", run([mcw, "info", "--backends", "--json"])))
+
+        # a glTF: info lists it (mcw.gltf/1); encode --clip all makes one .mcw per clip
+        gl = os.path.join(tmp, "quad.gltf")
+        tiny_gltf(gl)
+        gi = one_json("info glTF", run([mcw, "info", gl, "--json"]))
+        c.document("info glTF", gi)
+        clips = [(x.get("name"), x.get("frames")) for x in gi.get("clip_list", [])]
+        if clips != [("walk", 31), ("run", 16)]:
+            c.errors.append(f"info glTF: clips {clips}, expected walk 31 frames and run 16")
+        r = run([mcw, "encode", gl, "--clip", "all", "-o", os.path.join(tmp, "quad.mcw"), "--gof", "16", "--json"])
+        if r.returncode != 0:
+            raise SystemExit(f"encode --clip all: exit {r.returncode}: {r.stderr}")
+        lines = [json.loads(l) for l in r.stdout.splitlines() if l.strip()]
+        for i, o in enumerate(lines):
+            c.document(f"encode --clip all line {i + 1}", o)
+        got = [(o.get("clip"), os.path.basename(o.get("output", "")), o.get("frames")) for o in lines]
+        if got != [("walk", "quad.walk.mcw", 31), ("run", "quad.run.mcw", 16)]:
+            c.errors.append(f"encode --clip all: {got}")
 
         # batch: one input done, then skipped; a bad one
         src = os.path.join(tmp, "src")
