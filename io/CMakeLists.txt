@@ -4,6 +4,7 @@
 add_library(mcw_io
   file.cc
   gltf.cc
+  gltf_compressed.cc
   mdd.cc
   obj.cc
   pc2.cc
@@ -14,4 +15,10 @@ add_library(mcw_io
 target_include_directories(mcw_io PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
-target_link_libraries(mcw_io PRIVATE TinyGLTF::TinyGLTF Eigen3::Eigen PkgConfig::XXHASH)
+# glTF geometry compressed with KHR_draco_mesh_compression / EXT_meshopt_compression.
+# TinyGLTF comes before draco: libdraco.so exports a tinygltf of its own
+# (other struct layouts), and the first in the link order is the one bound.
+find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
+target_link_libraries(mcw_io PRIVATE TinyGLTF::TinyGLTF Eigen3::Eigen PkgConfig::XXHASH draco::draco
+                      meshoptimizer::meshoptimizer)

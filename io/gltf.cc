@@ -35,6 +35,7 @@
 #include <unordered_map>
 
 #include "io/file.h"
+#include "io/gltf_compressed.h"
 #include "io/reader_base.h"
 
 namespace mcw {
@@ -217,11 +218,13 @@ class GltfReader final : public BasicReader {
     // tinygltf loads neither; a 3 GB texture beside a small mesh costs nothing).
     std::string json_text = glb ? GlbJson(bytes) : bytes;
     bool changed = false;
+    CompressedParts compressed;
     if (!json_text.empty()) {
       try {
         nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
         if (!doc.is_discarded() && doc.is_object()) {
-          changed = SkipUnneededFiles(&doc);
+          changed = StashCompressed(&doc, &compressed);
+          changed = SkipUnneededFiles(&doc, compressed) || changed;
           if (changed) json_text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
         }
       } catch (const std::exception&) {
@@ -261,7 +264,8 @@ class GltfReader final : public BasicReader {
       std::replace(err.begin(), err.end(), '\n', ' ');
       return Bad(err.empty() ? "cannot parse" : err);
     }
-    return Status::Ok();
+    // Draco primitives and meshopt views become plain accessors and views.
+    return DecodeCompressed(compressed, path_, &model_);
   }
 
   // The JSON chunk of a .glb ("" when the container is malformed: tinygltf
@@ -290,9 +294,9 @@ class GltfReader final : public BasicReader {
   }
 
   // Points every image at a one-byte data URI (no file read, no buffer
-  // slice) and every external buffer that no accessor uses at a one-byte
-  // data URI. Returns whether anything changed.
-  static bool SkipUnneededFiles(nlohmann::json* doc) {
+  // slice) and every external buffer that no accessor (nor compressed
+  // geometry) uses at a one-byte data URI. Returns whether anything changed.
+  static bool SkipUnneededFiles(nlohmann::json* doc, const CompressedParts& compressed) {
     static const char* kTinyImage = "data:image/png;base64,AA==";
     static const char* kTinyBuffer = "data:application/octet-stream;base64,AA==";
     auto external = [](const nlohmann::json& o) {
@@ -334,6 +338,10 @@ class GltfReader final : public BasicReader {
         }
       }
     }
+    // Compressed geometry: the views Draco reads, the buffers meshopt reads.
+    for (int v : CompressedSourceViews(compressed)) use_view(nlohmann::json(v));
+    for (int b : CompressedSourceBuffers(compressed))
+      if (b >= 0 && size_t(b) < used.size()) used[size_t(b)] = 1;
     for (size_t b = 0; b < buffers->size(); ++b) {
       nlohmann::json& buf = (*buffers)[b];
       if (used[b] || !buf.is_object() || !external(buf)) continue;

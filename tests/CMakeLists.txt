@@ -21,7 +21,14 @@ mcw_test(io_test
   io/gltf_test.cc
   io/bad_input_test.cc
   io/file_test.cc
-  io/stream_test.cc)
+  io/stream_test.cc
+  io/gltf_compressed_test.cc)
+find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
+# libdraco.so carries a tinygltf of its own (its glTF tools), with other
+# struct layouts: tinygltf must come first in the link so that its symbols
+# are libtinygltf's (io/CMakeLists.txt links them in that order too).
+target_link_libraries(io_test PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
 
 mcw_test(cli_test cli/batch_test.cc cli/codec_cli_test.cc cli/convert_test.cc cli/output_test.cc cli/damage_test.cc cli/input_test.cc
   cli/metadata_cli_test.cc cli/gltf_cli_test.cc)
