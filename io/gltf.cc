@@ -162,6 +162,7 @@ class GltfReader final : public BasicReader {
     raw_vertices_ = vertex_count_;
     has_mesh_ = true;
     if (options.weld) MCW_RETURN_IF_ERROR(Weld());
+    BuildAttributes();
     return ValidateMesh(mesh_, path);
   }
 
@@ -503,6 +504,7 @@ class GltfReader final : public BasicReader {
         P.morphs.push_back(std::move(d));
       }
       if (P.skin >= 0) MCW_RETURN_IF_ERROR(ReadSkinAttributes(prim, where, &P));
+      MCW_RETURN_IF_ERROR(ReadStaticAttributes(prim, where, P.count));
       // Faces: the index accessor, or 0..count-1; strips and fans become triangles.
       std::vector<uint32_t> idx;
       if (prim.indices >= 0) {
@@ -537,6 +539,70 @@ class GltfReader final : public BasicReader {
     }
     mesh_.vertex_count = vertex_count_;
     return Status::Ok();
+  }
+
+  // TEXCOORD_0 and NORMAL (of the bind pose) of a primitive's `count`
+  // vertices, its material's name (from the face it starts at), and the
+  // names of what is not kept.
+  Status ReadStaticAttributes(const tinygltf::Primitive& prim, const std::string& where, uint32_t count) {
+    auto read = [&](const char* name, int comps, std::vector<float>* values, std::vector<char>* has) -> Status {
+      auto it = prim.attributes.find(name);
+      std::vector<double> tmp;
+      size_t n = 0;
+      if (it != prim.attributes.end()) {
+        MCW_RETURN_IF_ERROR(ReadAccessor(it->second, comps, &tmp, &n));
+        if (n != count) return Bad(where + ": " + name + " has a different count than POSITION");
+      }
+      tmp.resize(size_t(count) * comps, 0.0);
+      values->insert(values->end(), tmp.begin(), tmp.end());
+      has->insert(has->end(), count, it != prim.attributes.end() ? 1 : 0);
+      return Status::Ok();
+    };
+    MCW_RETURN_IF_ERROR(read("TEXCOORD_0", 2, &uv_raw_, &has_uv_));
+    MCW_RETURN_IF_ERROR(read("NORMAL", 3, &normal_raw_, &has_normal_));
+    if (prim.material >= 0 && size_t(prim.material) < model_.materials.size()) {
+      const std::string& name = model_.materials[prim.material].name;
+      materials_.push_back({static_cast<uint32_t>(mesh_.face_count()),
+                            name.empty() ? "material" + std::to_string(prim.material) : name});
+    }
+    for (const auto& [name, accessor] : prim.attributes) {
+      const bool kept = name == "POSITION" || name == "TEXCOORD_0" || name == "NORMAL" ||
+                        name.rfind("JOINTS_", 0) == 0 || name.rfind("WEIGHTS_", 0) == 0;
+      if (!kept) NotKept(name);
+    }
+    for (const auto& target : prim.targets)
+      for (const auto& [name, accessor] : target)
+        if (name != "POSITION") NotKept("morph target " + name);
+    return Status::Ok();
+  }
+
+  void NotKept(const std::string& what) {
+    if (std::find(not_kept_.begin(), not_kept_.end(), what) == not_kept_.end()) not_kept_.push_back(what);
+  }
+
+  // The MeshAttributes of the final mesh (after any weld): per corner the
+  // UV and normal of its raw vertex; one material statement per primitive
+  // that names one. Also the one warning naming what is not kept.
+  void BuildAttributes() {
+    const std::vector<uint32_t>& corners = faces_before_.empty() ? mesh_.face_vertices : corner_raw_;
+    auto faces_before = [&](uint32_t raw_face) { return faces_before_.empty() ? raw_face : faces_before_[raw_face]; };
+    auto table = [&](const std::vector<float>& raw, const std::vector<char>& has, std::vector<float>* values,
+                     std::vector<uint32_t>* per_corner) {
+      if (std::find(has.begin(), has.end(), 1) == has.end()) return;
+      *values = raw;
+      per_corner->resize(corners.size());
+      for (size_t c = 0; c < corners.size(); ++c) (*per_corner)[c] = has[corners[c]] ? corners[c] : MeshAttributes::kNone;
+    };
+    table(uv_raw_, has_uv_, &attributes_.uvs, &attributes_.uv_corners);
+    table(normal_raw_, has_normal_, &attributes_.normals, &attributes_.normal_corners);
+    for (const MaterialStart& m : materials_)
+      attributes_.statements.push_back({faces_before(m.raw_face), MeshAttributes::Kind::kMaterial, m.name});
+    if (!model_.skins.empty()) not_kept_.insert(not_kept_.begin(), "skins (baked into the positions)");
+    if (!model_.textures.empty()) not_kept_.push_back("textures and material parameters (only material names)");
+    if (not_kept_.empty()) return;
+    std::string list;
+    for (const std::string& w : not_kept_) list += (list.empty() ? "" : ", ") + w;
+    warnings_.push_back(path_ + ": not kept: " + list);
   }
 
   Status ReadSkinAttributes(const tinygltf::Primitive& prim, const std::string& where, Primitive* P) {
@@ -910,16 +976,23 @@ class GltfReader final : public BasicReader {
     for (uint32_t v = 0; v < V; ++v) new_index[v] = new_index[rep[v]];
     // Renumber the faces; a triangle whose corners collapsed onto each other
     // is degenerate in every frame and is dropped.
+    // The corners kept remember their raw vertex (its UV and normal).
     Mesh welded;
     size_t dropped = 0;
+    std::vector<uint32_t> raw_corners;
+    faces_before_.assign(mesh_.face_count() + 1, 0);
     for (size_t f = 0; f < mesh_.face_count(); ++f) {
+      faces_before_[f] = static_cast<uint32_t>(welded.face_count());
       uint32_t c[3] = {new_index[mesh_.face(f)[0]], new_index[mesh_.face(f)[1]], new_index[mesh_.face(f)[2]]};
       if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) {
         ++dropped;
         continue;
       }
       welded.AddFace(c, 3);
+      raw_corners.insert(raw_corners.end(), mesh_.face(f), mesh_.face(f) + 3);
     }
+    faces_before_.back() = static_cast<uint32_t>(welded.face_count());
+    corner_raw_ = std::move(raw_corners);
     if (dropped) warnings_.push_back(path_ + ": --weld dropped " + std::to_string(dropped) + " degenerate triangles");
     mesh_ = std::move(welded);
     vertex_count_ = static_cast<uint32_t>(keep_.size());
@@ -939,6 +1012,19 @@ class GltfReader final : public BasicReader {
   std::vector<Channel> channels_;
   uint32_t raw_vertices_ = 0;
   std::vector<uint32_t> keep_;  // welded: raw index of each kept vertex
+  // Static attributes, per raw vertex (zeros where has_* is 0), and the
+  // material of each primitive from the (raw) face it starts at.
+  std::vector<float> uv_raw_, normal_raw_;
+  std::vector<char> has_uv_, has_normal_;
+  struct MaterialStart {
+    uint32_t raw_face = 0;
+    std::string name;
+  };
+  std::vector<MaterialStart> materials_;
+  std::vector<std::string> not_kept_;  // what the file has that the sequence does not keep, for one warning
+  // After a weld: each corner's raw vertex, and faces kept before raw face f.
+  std::vector<uint32_t> corner_raw_;
+  std::vector<uint32_t> faces_before_;
 };
 
 }  // namespace

@@ -278,3 +278,52 @@ TEST_F(SyntheticGltf, EmptyAnimationOutputIsRejected) {
 
 }  // namespace
 }  // namespace mcw
+
+namespace mcw {
+namespace {
+
+// UVs (TEXCOORD_0), bind-pose normals and material names are kept as the
+// mesh's static attributes, per corner of the faces the reader produces
+// (welded or not); what is not kept is named in a warning.
+TEST(RealData, GltfStaticAttributesFollowTheFacesWeldedOrNot) {
+  MCW_REQUIRE_DATA();
+  for (bool weld : {false, true}) {
+    OpenOptions o;
+    o.clip = "Walk";
+    o.weld = weld;
+    auto r = OpenSequence(test::DataPath("gltf/Soldier.glb"), o);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    const Mesh& m = (*r)->mesh();
+    const MeshAttributes& a = (*r)->attributes();
+    ASSERT_EQ(a.uv_corners.size(), m.face_vertices.size()) << weld;
+    ASSERT_EQ(a.normal_corners.size(), m.face_vertices.size()) << weld;
+    EXPECT_EQ(a.uvs.size(), size_t(7434) * 2);  // one per vertex of the file
+    EXPECT_EQ(a.normals.size(), size_t(7434) * 3);
+    for (size_t c = 0; c < a.uv_corners.size(); ++c) {
+      ASSERT_LT(a.uv_corners[c], a.uvs.size() / 2);
+      ASSERT_LT(a.normal_corners[c], a.normals.size() / 3);
+    }
+    // Two primitives, two materials; the second starts where the first mesh's faces end.
+    ASSERT_EQ(a.statements.size(), 2u);
+    EXPECT_EQ(a.statements[0].value, "VanguardBodyMat");
+    EXPECT_EQ(a.statements[0].before_face, 0u);
+    EXPECT_EQ(a.statements[1].value, "Vanguard_VisorMat");
+    EXPECT_EQ(a.statements[1].kind, MeshAttributes::Kind::kMaterial);
+    EXPECT_GT(a.statements[1].before_face, 0u);
+    EXPECT_LT(a.statements[1].before_face, m.face_count());
+    // A normal is unit length, and a corner's normal is that of its vertex
+    // in the unwelded file (the weld keeps the corner's own).
+    const float* n = &a.normals[3 * size_t(a.normal_corners[0])];
+    EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-3);
+    if (!weld) {
+      for (size_t c = 0; c < m.face_vertices.size(); ++c) ASSERT_EQ(a.uv_corners[c], m.face_vertices[c]);
+    }
+    std::string warnings;
+    for (const std::string& w : (*r)->warnings()) warnings += w + "\n";
+    EXPECT_NE(warnings.find("TEXCOORD_1"), std::string::npos) << warnings;
+    EXPECT_NE(warnings.find("skins"), std::string::npos) << warnings;
+  }
+}
+
+}  // namespace
+}  // namespace mcw
