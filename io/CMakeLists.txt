@@ -5,6 +5,7 @@ add_library(mcw_io
   file.cc
   gltf.cc
   gltf_compressed.cc
+  gltf_write.cc
   mdd.cc
   obj.cc
   pc2.cc

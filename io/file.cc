@@ -299,6 +299,26 @@ Status AtomicFile::Truncate() {
   return Status::Ok();
 }
 
+Status AtomicFile::Overwrite(uint64_t offset, const void* data, size_t n) {
+  if (fd_ < 0) return InternalError(final_path_ + ": overwrite after commit");
+  MCW_RETURN_IF_ERROR(Flush());
+  struct stat st;
+  if (::fstat(fd_, &st) != 0 || offset > uint64_t(st.st_size) || n > uint64_t(st.st_size) - offset)
+    return InternalError(final_path_ + ": overwrite past the end of what was written");
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t r = ::pwrite(fd_, p, n, static_cast<off_t>(offset));
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return IoError(final_path_ + ": write failed: " + ErrnoMessage(errno));
+    }
+    p += r;
+    n -= static_cast<size_t>(r);
+    offset += static_cast<uint64_t>(r);
+  }
+  return Status::Ok();
+}
+
 Status AtomicFile::Commit() {
   if (fd_ < 0) return InternalError(final_path_ + ": committed twice");
   MCW_RETURN_IF_ERROR(Flush());

@@ -86,6 +86,9 @@ class AtomicFile {
   Status Write(const void* data, size_t n);
   // Discards everything written so far (the temporary becomes empty).
   Status Truncate();
+  // Replaces n bytes at `offset` of what was written so far (a header whose
+  // fields are known only at the end); offset + n must not pass the end.
+  Status Overwrite(uint64_t offset, const void* data, size_t n);
   // Flushes, fsyncs, renames into place, fsyncs the folder.
   Status Commit();
   const std::string& final_path() const { return final_path_; }

@@ -231,18 +231,23 @@ StatusOr<Sequence> ReadAll(FrameReader& reader);
 // A FrameReader over a Sequence held elsewhere (it must outlive the reader).
 std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::string name = "<memory>");
 
-// Output kinds, chosen from the path: .pc2, .mdd, or a folder (trailing '/',
-// an existing directory, or no extension) of OBJ frames.
-enum class OutputKind { kPc2, kMdd, kObjFrames };
+// Output kinds, chosen from the path: .pc2, .mdd, .glb, .gltf (+ .bin beside
+// it), or a folder (trailing '/', an existing directory, or no extension) of
+// OBJ frames.
+enum class OutputKind { kPc2, kMdd, kObjFrames, kGlb, kGltf };
 StatusOr<OutputKind> OutputKindForPath(const std::string& path);
 
 struct WriteOptions {
   bool overwrite = false;   // replace an existing output (never done unless asked)
   bool write_mesh = true;   // .pc2/.mdd: also write OUT.obj (needs a mesh)
   uint32_t frames_per_read = 64;  // streaming chunk
+  bool meshopt = false;     // .glb/.gltf: compress the geometry with EXT_meshopt_compression
 };
 
-// Streams every frame of `reader` to `path`. The output appears atomically:
+// Streams every frame of `reader` to `path`. A .glb/.gltf holds the mesh with
+// the reader's static attributes (UVs, normals, material names) and the
+// frames as morph targets driven by a weights animation (io/gltf_write.cc
+// says how). The output appears atomically:
 // written under a temporary name in the same folder, synced, then renamed; on
 // any failure nothing is left behind.
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});

@@ -63,6 +63,8 @@ Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
 Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read,
                       std::vector<float>* first_frame = nullptr);
 Status WriteObjFrames(FrameReader& reader, AtomicDir& out);
+// A .glb, or a .gltf with PATH-without-extension.bin beside it (io/gltf_write.cc).
+Status WriteGltf(FrameReader& reader, const std::string& path, const WriteOptions& options);
 // One OBJ file's text: `v` lines then `f` lines, floats in shortest round-trip form.
 std::string FormatObj(const Mesh& mesh, const float* positions, bool with_faces);
 }  // namespace mcw

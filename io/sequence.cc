@@ -147,8 +147,10 @@ StatusOr<OutputKind> OutputKindForPath(const std::string& path) {
   std::string ext = Extension(path);
   if (ext == ".pc2") return OutputKind::kPc2;
   if (ext == ".mdd") return OutputKind::kMdd;
+  if (ext == ".glb") return OutputKind::kGlb;
+  if (ext == ".gltf") return OutputKind::kGltf;
   if (ext.empty()) return OutputKind::kObjFrames;
-  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd or a folder/)");
+  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd, .glb, .gltf or a folder/)");
 }
 
 }  // namespace mcw

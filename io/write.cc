@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// WriteSequence: streams a reader into a .pc2, .mdd or OBJ frame folder.
+// WriteSequence: streams a reader into a .pc2, .mdd, OBJ frame folder or glTF.
 #include <algorithm>
 #include <vector>
 
@@ -20,6 +20,7 @@ uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read) 
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options) {
   MCW_ASSIGN_OR_RETURN(OutputKind kind, OutputKindForPath(path));
   const uint32_t chunk = std::max<uint32_t>(1, options.frames_per_read);
+  if (kind == OutputKind::kGlb || kind == OutputKind::kGltf) return WriteGltf(reader, path, options);
   if (kind == OutputKind::kObjFrames) {
     MCW_ASSIGN_OR_RETURN(AtomicDir dir, AtomicDir::Create(path, options.overwrite));
     MCW_RETURN_IF_ERROR(WriteObjFrames(reader, dir));

@@ -22,7 +22,8 @@ mcw_test(io_test
   io/bad_input_test.cc
   io/file_test.cc
   io/stream_test.cc
-  io/gltf_compressed_test.cc)
+  io/gltf_compressed_test.cc
+  io/gltf_write_test.cc)
 find_package(draco REQUIRED)
 find_package(meshoptimizer REQUIRED)
 # libdraco.so carries a tinygltf of its own (its glTF tools), with other

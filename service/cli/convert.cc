@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "io/file.h"
 #include "service/cli/commands.h"
 
 namespace mcw::cli {
@@ -14,6 +15,7 @@ struct ConvertArgs {
   InputOptions in;
   bool force = false;
   bool quiet = false;
+  bool meshopt = false;
 };
 
 int RunConvert(const ConvertArgs& a) {
@@ -29,6 +31,9 @@ int RunConvert(const ConvertArgs& a) {
   }
   WriteOptions w;
   w.overwrite = a.force;
+  w.meshopt = a.meshopt;
+  if (a.meshopt && Extension(a.output) != ".glb" && Extension(a.output) != ".gltf")
+    return Fail(InvalidArgumentError("--meshopt is for a .glb/.gltf output"));
   Status s = WriteSequence(r, a.output, w);
   if (!s.ok()) return Fail(s);
   if (!a.quiet) {
@@ -44,8 +49,10 @@ Runner AddConvertCommand(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert between .pc2, .mdd, OBJ frame folders and glTF bakes");
   cmd->add_option("INPUT", args->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, or a .glb/.gltf")->required();
-  cmd->add_option("-o,--output", args->output, "OUT.pc2, OUT.mdd (both also write OUT.obj) or OUTDIR/ for OBJ frames")->required();
+  cmd->add_option("-o,--output", args->output, "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.glb, OUT.gltf (+ OUT.bin) or OUTDIR/ for OBJ frames")
+      ->required();
   args->in.Add(cmd);
+  cmd->add_flag("--meshopt", args->meshopt, "glTF output: compress the geometry with EXT_meshopt_compression");
   cmd->add_flag("-f,--force", args->force, "Overwrite existing outputs");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
   return [args] { return RunConvert(*args); };

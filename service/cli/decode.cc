@@ -27,6 +27,7 @@ struct DecodeArgs {
   int threads = 0;
   int device = -1;  // --device N (OpenCL), -1: not given
   bool json = false, force = false, quiet = false;
+  bool meshopt = false;
 };
 
 // Frames [first, first + count) of another reader, with the source metadata
@@ -225,6 +226,9 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   RangeReader range(**reader, first, end - first);
   WriteOptions w;
   w.overwrite = a.force;
+  w.meshopt = a.meshopt;
+  if (a.meshopt && (to_stdout || (Extension(a.output) != ".glb" && Extension(a.output) != ".gltf")))
+    return Fail(InvalidArgumentError("--meshopt is for a .glb/.gltf output"));
   Status s;
   if (to_stdout) {
     s = StreamCache(range, stream_kind, 1);
@@ -269,16 +273,19 @@ int RunDecode(const DecodeArgs& a) {
 
 Runner AddDecodeCommand(CLI::App& app) {
   auto a = std::make_shared<DecodeArgs>();
-  CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd or OBJ frames");
+  CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd, OBJ frames or glTF (.glb/.gltf)");
   cmd->add_option("INPUT", a->input, "The .mcw file")->required();
   cmd->add_option("-o,--output", a->output,
-                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUTDIR/, or - for a PC2 on stdout")->required();
+                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.glb, OUT.gltf (+ OUT.bin), OUTDIR/, or - for a "
+                  "PC2 on stdout")
+      ->required();
   cmd->add_option("--format", a->format, "With -o -: pc2 (default) or mdd");
   cmd->add_option("--frames", a->frames, "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--device", a->device, "OpenCL device index, as mcw info --backends lists them (default 0)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
+  cmd->add_flag("--meshopt", a->meshopt, "glTF output: compress the geometry with EXT_meshopt_compression");
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
   cmd->add_flag("-f,--force", a->force,
                 "Overwrite existing outputs (into an existing OUTDIR/: only the frame files written)");
