@@ -3,7 +3,8 @@
 // glTF 2.0 (.glb / .gltf) baked into a vertex sequence.
 //
 // One animation clip is sampled at a fixed frame rate: frame k is the pose at
-// t = k / fps, for k = 0 .. floor(t_end * fps), t_end the clip's last key.
+// t = k / fps, for k = 0 .. floor(t_end * fps), t_end the clip's last key
+// (within one float32 step: the last key's pose is always a frame).
 // At each time the evaluation follows the glTF 2.0 specification:
 //   - every animated node gets its translation / rotation / scale / morph
 //     weights from its channels (LINEAR: lerp, rotations slerp; STEP: the
@@ -27,12 +28,14 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <unordered_map>
 
 #include "io/file.h"
+#include "io/gltf_compressed.h"
 #include "io/reader_base.h"
 
 namespace mcw {
@@ -133,6 +136,17 @@ double LoadComponent(const unsigned char* p, int ct, bool normalized) {
   return 0;
 }
 
+// Frames of a clip whose last key is at t_end seconds, sampled at fps from 0:
+// floor(t_end * fps) + 1, where t_end, a float32, stands for any time within
+// one float32 step of it. A key meant to fall on a frame (284 / 30 s stored
+// as 9.4666662 s) thus still gets that frame: its last pose is always baked
+// (the sample after the last key clamps to it).
+double FramesForClip(double t_end, double fps) {
+  const float stored = static_cast<float>(t_end);
+  const double step = double(std::nextafter(stored, INFINITY)) - double(stored);
+  return std::floor(t_end * fps + step * fps + 1e-9) + 1;
+}
+
 class GltfReader final : public BasicReader {
  public:
   Status Open(const std::string& path, const OpenOptions& options) {
@@ -142,13 +156,40 @@ class GltfReader final : public BasicReader {
     MCW_RETURN_IF_ERROR(Load(path));
     MCW_RETURN_IF_ERROR(PrepareScene());
     max_frames_ = options.max_bake_frames;
-    MCW_RETURN_IF_ERROR(PrepareClip(options.clip));
+    MCW_RETURN_IF_ERROR(PrepareClip(options.clip, options.clip_index));
     info_.format = SourceFormat::kGltf;
     info_.frame_rate = fps_;
     raw_vertices_ = vertex_count_;
     has_mesh_ = true;
     if (options.weld) MCW_RETURN_IF_ERROR(Weld());
+    BuildAttributes();
     return ValidateMesh(mesh_, path);
+  }
+
+  // Lists what the file holds (no scene is prepared, nothing baked).
+  Status Inspect(const std::string& path, double fps, GltfContents* out) {
+    path_ = path;
+    if (!(fps > 0) || fps > 10000) return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
+    MCW_RETURN_IF_ERROR(Load(path));
+    out->binary = Extension(path) == ".glb";
+    out->generator = model_.asset.generator;
+    out->default_scene = model_.defaultScene;
+    out->fps = fps;
+    out->extensions_used = model_.extensionsUsed;
+    out->extensions_required = model_.extensionsRequired;
+    for (const tinygltf::Scene& sc : model_.scenes) out->scenes.push_back({sc.name, uint32_t(sc.nodes.size())});
+    for (const tinygltf::Mesh& m : model_.meshes) out->meshes.push_back(DescribeMesh(m));
+    for (const tinygltf::Skin& sk : model_.skins) out->skins.push_back({sk.name, uint32_t(sk.joints.size())});
+    for (const tinygltf::Animation& anim : model_.animations) {
+      GltfContents::Clip c;
+      c.name = anim.name;
+      double t1 = 0;
+      MCW_RETURN_IF_ERROR(ClipEnd(anim, &t1, &c.channels));
+      c.duration_seconds = t1;
+      c.frames = c.channels ? static_cast<uint32_t>(std::min<double>(FramesForClip(t1, fps), 0xFFFFFFFFu)) : 1;
+      out->clips.push_back(std::move(c));
+    }
+    return Status::Ok();
   }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
@@ -178,11 +219,13 @@ class GltfReader final : public BasicReader {
     // tinygltf loads neither; a 3 GB texture beside a small mesh costs nothing).
     std::string json_text = glb ? GlbJson(bytes) : bytes;
     bool changed = false;
+    CompressedParts compressed;
     if (!json_text.empty()) {
       try {
         nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
         if (!doc.is_discarded() && doc.is_object()) {
-          changed = SkipUnneededFiles(&doc);
+          changed = StashCompressed(&doc, &compressed);
+          changed = SkipUnneededFiles(&doc, compressed) || changed;
           if (changed) json_text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
         }
       } catch (const std::exception&) {
@@ -222,7 +265,8 @@ class GltfReader final : public BasicReader {
       std::replace(err.begin(), err.end(), '\n', ' ');
       return Bad(err.empty() ? "cannot parse" : err);
     }
-    return Status::Ok();
+    // Draco primitives and meshopt views become plain accessors and views.
+    return DecodeCompressed(compressed, path_, &model_);
   }
 
   // The JSON chunk of a .glb ("" when the container is malformed: tinygltf
@@ -251,9 +295,9 @@ class GltfReader final : public BasicReader {
   }
 
   // Points every image at a one-byte data URI (no file read, no buffer
-  // slice) and every external buffer that no accessor uses at a one-byte
-  // data URI. Returns whether anything changed.
-  static bool SkipUnneededFiles(nlohmann::json* doc) {
+  // slice) and every external buffer that no accessor (nor compressed
+  // geometry) uses at a one-byte data URI. Returns whether anything changed.
+  static bool SkipUnneededFiles(nlohmann::json* doc, const CompressedParts& compressed) {
     static const char* kTinyImage = "data:image/png;base64,AA==";
     static const char* kTinyBuffer = "data:application/octet-stream;base64,AA==";
     auto external = [](const nlohmann::json& o) {
@@ -295,6 +339,10 @@ class GltfReader final : public BasicReader {
         }
       }
     }
+    // Compressed geometry: the views Draco reads, the buffers meshopt reads.
+    for (int v : CompressedSourceViews(compressed)) use_view(nlohmann::json(v));
+    for (int b : CompressedSourceBuffers(compressed))
+      if (b >= 0 && size_t(b) < used.size()) used[size_t(b)] = 1;
     for (size_t b = 0; b < buffers->size(); ++b) {
       nlohmann::json& buf = (*buffers)[b];
       if (used[b] || !buf.is_object() || !external(buf)) continue;
@@ -456,6 +504,7 @@ class GltfReader final : public BasicReader {
         P.morphs.push_back(std::move(d));
       }
       if (P.skin >= 0) MCW_RETURN_IF_ERROR(ReadSkinAttributes(prim, where, &P));
+      MCW_RETURN_IF_ERROR(ReadStaticAttributes(prim, where, P.count));
       // Faces: the index accessor, or 0..count-1; strips and fans become triangles.
       std::vector<uint32_t> idx;
       if (prim.indices >= 0) {
@@ -490,6 +539,70 @@ class GltfReader final : public BasicReader {
     }
     mesh_.vertex_count = vertex_count_;
     return Status::Ok();
+  }
+
+  // TEXCOORD_0 and NORMAL (of the bind pose) of a primitive's `count`
+  // vertices, its material's name (from the face it starts at), and the
+  // names of what is not kept.
+  Status ReadStaticAttributes(const tinygltf::Primitive& prim, const std::string& where, uint32_t count) {
+    auto read = [&](const char* name, int comps, std::vector<float>* values, std::vector<char>* has) -> Status {
+      auto it = prim.attributes.find(name);
+      std::vector<double> tmp;
+      size_t n = 0;
+      if (it != prim.attributes.end()) {
+        MCW_RETURN_IF_ERROR(ReadAccessor(it->second, comps, &tmp, &n));
+        if (n != count) return Bad(where + ": " + name + " has a different count than POSITION");
+      }
+      tmp.resize(size_t(count) * comps, 0.0);
+      values->insert(values->end(), tmp.begin(), tmp.end());
+      has->insert(has->end(), count, it != prim.attributes.end() ? 1 : 0);
+      return Status::Ok();
+    };
+    MCW_RETURN_IF_ERROR(read("TEXCOORD_0", 2, &uv_raw_, &has_uv_));
+    MCW_RETURN_IF_ERROR(read("NORMAL", 3, &normal_raw_, &has_normal_));
+    if (prim.material >= 0 && size_t(prim.material) < model_.materials.size()) {
+      const std::string& name = model_.materials[prim.material].name;
+      materials_.push_back({static_cast<uint32_t>(mesh_.face_count()),
+                            name.empty() ? "material" + std::to_string(prim.material) : name});
+    }
+    for (const auto& [name, accessor] : prim.attributes) {
+      const bool kept = name == "POSITION" || name == "TEXCOORD_0" || name == "NORMAL" ||
+                        name.rfind("JOINTS_", 0) == 0 || name.rfind("WEIGHTS_", 0) == 0;
+      if (!kept) NotKept(name);
+    }
+    for (const auto& target : prim.targets)
+      for (const auto& [name, accessor] : target)
+        if (name != "POSITION") NotKept("morph target " + name);
+    return Status::Ok();
+  }
+
+  void NotKept(const std::string& what) {
+    if (std::find(not_kept_.begin(), not_kept_.end(), what) == not_kept_.end()) not_kept_.push_back(what);
+  }
+
+  // The MeshAttributes of the final mesh (after any weld): per corner the
+  // UV and normal of its raw vertex; one material statement per primitive
+  // that names one. Also the one warning naming what is not kept.
+  void BuildAttributes() {
+    const std::vector<uint32_t>& corners = faces_before_.empty() ? mesh_.face_vertices : corner_raw_;
+    auto faces_before = [&](uint32_t raw_face) { return faces_before_.empty() ? raw_face : faces_before_[raw_face]; };
+    auto table = [&](const std::vector<float>& raw, const std::vector<char>& has, std::vector<float>* values,
+                     std::vector<uint32_t>* per_corner) {
+      if (std::find(has.begin(), has.end(), 1) == has.end()) return;
+      *values = raw;
+      per_corner->resize(corners.size());
+      for (size_t c = 0; c < corners.size(); ++c) (*per_corner)[c] = has[corners[c]] ? corners[c] : MeshAttributes::kNone;
+    };
+    table(uv_raw_, has_uv_, &attributes_.uvs, &attributes_.uv_corners);
+    table(normal_raw_, has_normal_, &attributes_.normals, &attributes_.normal_corners);
+    for (const MaterialStart& m : materials_)
+      attributes_.statements.push_back({faces_before(m.raw_face), MeshAttributes::Kind::kMaterial, m.name});
+    if (!model_.skins.empty()) not_kept_.insert(not_kept_.begin(), "skins (baked into the positions)");
+    if (!model_.textures.empty()) not_kept_.push_back("textures and material parameters (only material names)");
+    if (not_kept_.empty()) return;
+    std::string list;
+    for (const std::string& w : not_kept_) list += (list.empty() ? "" : ", ") + w;
+    warnings_.push_back(path_ + ": not kept: " + list);
   }
 
   Status ReadSkinAttributes(const tinygltf::Primitive& prim, const std::string& where, Primitive* P) {
@@ -546,15 +659,20 @@ class GltfReader final : public BasicReader {
     return Status::Ok();
   }
 
-  Status PrepareClip(const std::string& clip) {
+  Status PrepareClip(const std::string& clip, int clip_index) {
     if (model_.animations.empty()) {
-      if (!clip.empty()) return Bad("no animation named '" + clip + "' (the file has no animations)");
+      if (!clip.empty() || clip_index >= 0) return Bad("no animation named '" + clip + "' (the file has no animations)");
       warnings_.push_back(path_ + ": has no animation: baked as one frame");
       frame_count_ = 1;
       return Status::Ok();
     }
     int ai = 0;
-    if (!clip.empty()) {
+    if (clip_index >= 0) {
+      if (size_t(clip_index) >= model_.animations.size())
+        return Bad("no animation #" + std::to_string(clip_index) + " (the file has " +
+                   std::to_string(model_.animations.size()) + ")");
+      ai = clip_index;
+    } else if (!clip.empty()) {
       ai = -1;
       std::string names;
       for (size_t i = 0; i < model_.animations.size(); ++i) {
@@ -613,7 +731,7 @@ class GltfReader final : public BasicReader {
     // Clips are sampled from time 0 (as players do), not from their first key.
     (void)t0;
     t_start_ = 0;
-    const double frames = std::floor(t1 * fps_ + 1e-9) + 1;
+    const double frames = FramesForClip(t1, fps_);
     if (frames > max_frames_) {
       char why[160];
       std::snprintf(why, sizeof why, "animation too long to bake: %.0f frames at %g fps (the limit is %u)",
@@ -631,6 +749,64 @@ class GltfReader final : public BasicReader {
       return Bad(why);
     }
     frame_count_ = static_cast<uint32_t>(frames);
+    return Status::Ok();
+  }
+
+  // A mesh's entry in GltfContents: element counts from its accessors.
+  GltfContents::MeshEntry DescribeMesh(const tinygltf::Mesh& m) const {
+    GltfContents::MeshEntry e;
+    e.name = m.name;
+    e.primitives = static_cast<uint32_t>(m.primitives.size());
+    for (const tinygltf::Primitive& p : m.primitives) {
+      auto it = p.attributes.find("POSITION");
+      if (it != p.attributes.end() && it->second >= 0 && size_t(it->second) < model_.accessors.size())
+        e.vertices += static_cast<uint32_t>(std::min<size_t>(model_.accessors[it->second].count, 1u << 30));
+      e.morph_targets = std::max(e.morph_targets, static_cast<uint32_t>(p.targets.size()));
+      for (const char* ext : {"KHR_draco_mesh_compression"})
+        if (p.extensions.count(ext)) e.compression = ext;
+    }
+    if (e.compression.empty()) {
+      for (int a : PrimitiveAccessors(m)) {
+        const int v = a >= 0 && size_t(a) < model_.accessors.size() ? model_.accessors[a].bufferView : -1;
+        if (v >= 0 && size_t(v) < model_.bufferViews.size() &&
+            model_.bufferViews[v].extensions.count("EXT_meshopt_compression"))
+          e.compression = "EXT_meshopt_compression";
+      }
+    }
+    return e;
+  }
+
+  // Every accessor a mesh's primitives use (attributes, indices, targets).
+  static std::vector<int> PrimitiveAccessors(const tinygltf::Mesh& m) {
+    std::vector<int> out;
+    for (const tinygltf::Primitive& p : m.primitives) {
+      for (const auto& [name, a] : p.attributes) out.push_back(a);
+      if (p.indices >= 0) out.push_back(p.indices);
+      for (const auto& t : p.targets)
+        for (const auto& [name, a] : t) out.push_back(a);
+    }
+    return out;
+  }
+
+  // The last key time of a clip's node channels, and how many there are
+  // (channels that target no node or an unknown path are not counted).
+  Status ClipEnd(const tinygltf::Animation& anim, double* t_end, uint32_t* channels) const {
+    *t_end = 0;
+    *channels = 0;
+    for (const tinygltf::AnimationChannel& ch : anim.channels) {
+      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size()) return Bad("channel names a missing sampler");
+      if (ch.target_node < 0) continue;
+      if (ch.target_path != "translation" && ch.target_path != "rotation" && ch.target_path != "scale" &&
+          ch.target_path != "weights")
+        continue;
+      std::vector<double> times;
+      size_t n = 0;
+      MCW_RETURN_IF_ERROR(ReadAccessor(anim.samplers[ch.sampler].input, 1, &times, &n));
+      if (n == 0) return Bad("animation sampler without keys");
+      if (!(times.front() >= 0) || !std::isfinite(times.back())) return Bad("animation key times are negative or not finite");
+      *t_end = std::max(*t_end, times.back());
+      ++*channels;
+    }
     return Status::Ok();
   }
 
@@ -800,16 +976,23 @@ class GltfReader final : public BasicReader {
     for (uint32_t v = 0; v < V; ++v) new_index[v] = new_index[rep[v]];
     // Renumber the faces; a triangle whose corners collapsed onto each other
     // is degenerate in every frame and is dropped.
+    // The corners kept remember their raw vertex (its UV and normal).
     Mesh welded;
     size_t dropped = 0;
+    std::vector<uint32_t> raw_corners;
+    faces_before_.assign(mesh_.face_count() + 1, 0);
     for (size_t f = 0; f < mesh_.face_count(); ++f) {
+      faces_before_[f] = static_cast<uint32_t>(welded.face_count());
       uint32_t c[3] = {new_index[mesh_.face(f)[0]], new_index[mesh_.face(f)[1]], new_index[mesh_.face(f)[2]]};
       if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) {
         ++dropped;
         continue;
       }
       welded.AddFace(c, 3);
+      raw_corners.insert(raw_corners.end(), mesh_.face(f), mesh_.face(f) + 3);
     }
+    faces_before_.back() = static_cast<uint32_t>(welded.face_count());
+    corner_raw_ = std::move(raw_corners);
     if (dropped) warnings_.push_back(path_ + ": --weld dropped " + std::to_string(dropped) + " degenerate triangles");
     mesh_ = std::move(welded);
     vertex_count_ = static_cast<uint32_t>(keep_.size());
@@ -829,9 +1012,40 @@ class GltfReader final : public BasicReader {
   std::vector<Channel> channels_;
   uint32_t raw_vertices_ = 0;
   std::vector<uint32_t> keep_;  // welded: raw index of each kept vertex
+  // Static attributes, per raw vertex (zeros where has_* is 0), and the
+  // material of each primitive from the (raw) face it starts at.
+  std::vector<float> uv_raw_, normal_raw_;
+  std::vector<char> has_uv_, has_normal_;
+  struct MaterialStart {
+    uint32_t raw_face = 0;
+    std::string name;
+  };
+  std::vector<MaterialStart> materials_;
+  std::vector<std::string> not_kept_;  // what the file has that the sequence does not keep, for one warning
+  // After a weld: each corner's raw vertex, and faces kept before raw face f.
+  std::vector<uint32_t> corner_raw_;
+  std::vector<uint32_t> faces_before_;
 };
 
 }  // namespace
+
+std::string ClipFileName(const std::string& clip, size_t index) {
+  std::string out;
+  for (char c : clip) {
+    const bool ok = std::isalnum(uint8_t(c)) || c == '-' || c == '_' || (c == '.' && !out.empty());
+    out += ok ? c : '_';
+    if (out.size() >= 64) break;
+  }
+  if (out.empty() || out.find_first_not_of('_') == std::string::npos) out = "clip" + std::to_string(index);
+  return out;
+}
+
+StatusOr<GltfContents> InspectGltf(const std::string& path, double fps) {
+  GltfReader r;
+  GltfContents out;
+  MCW_RETURN_IF_ERROR(r.Inspect(path, fps, &out));
+  return out;
+}
 
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options) {
   auto r = std::make_unique<GltfReader>();

@@ -140,6 +140,7 @@ struct OpenOptions {
   bool require_mesh = false;
   // glTF bake
   std::string clip;        // animation name; "" = the first
+  int clip_index = -1;     // the animation at this position (0-based); when >= 0 it is used and `clip` ignored
   double fps = 30;
   bool weld = false;       // merge vertices whose whole trajectory is bit-identical
   // A clip longer than this is refused as bad input: its length comes from
@@ -161,6 +162,47 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const Op
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
+
+// What a glTF holds, read without baking anything (mcw info X.glb): its
+// scenes, meshes, skins and animation clips, each in file order.
+struct GltfContents {
+  struct Scene {
+    std::string name;
+    uint32_t nodes = 0;  // root nodes
+  };
+  struct MeshEntry {
+    std::string name;
+    uint32_t primitives = 0;
+    uint32_t vertices = 0;       // POSITION elements over its primitives
+    uint32_t morph_targets = 0;  // the most of any primitive
+    std::string compression;     // "" or the extension its primitives use
+  };
+  struct Skin {
+    std::string name;
+    uint32_t joints = 0;
+  };
+  struct Clip {
+    std::string name;
+    double duration_seconds = 0;  // its last key time (clips play from 0)
+    uint32_t frames = 0;          // frames a bake at `fps` makes (as OpenGltf)
+    uint32_t channels = 0;        // channels that move a node
+  };
+  bool binary = false;  // .glb
+  std::string generator;
+  int default_scene = -1;  // -1: the file names none
+  double fps = 30;
+  std::vector<Scene> scenes;
+  std::vector<MeshEntry> meshes;
+  std::vector<Skin> skins;
+  std::vector<Clip> clips;
+  std::vector<std::string> extensions_used, extensions_required;
+};
+// Reads PATH (.glb/.gltf) and lists what it holds; frame counts at `fps`.
+StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
+// A clip's name as part of a file name (NAME.CLIP.mcw): letters, digits,
+// '-', '_' and '.' kept ('.' not leading), anything else '_', at most 64
+// bytes; "clipINDEX" when nothing of the name is left.
+std::string ClipFileName(const std::string& clip, size_t index);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept). Other statements ignored.
@@ -189,18 +231,23 @@ StatusOr<Sequence> ReadAll(FrameReader& reader);
 // A FrameReader over a Sequence held elsewhere (it must outlive the reader).
 std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::string name = "<memory>");
 
-// Output kinds, chosen from the path: .pc2, .mdd, or a folder (trailing '/',
-// an existing directory, or no extension) of OBJ frames.
-enum class OutputKind { kPc2, kMdd, kObjFrames };
+// Output kinds, chosen from the path: .pc2, .mdd, .glb, .gltf (+ .bin beside
+// it), or a folder (trailing '/', an existing directory, or no extension) of
+// OBJ frames.
+enum class OutputKind { kPc2, kMdd, kObjFrames, kGlb, kGltf };
 StatusOr<OutputKind> OutputKindForPath(const std::string& path);
 
 struct WriteOptions {
   bool overwrite = false;   // replace an existing output (never done unless asked)
   bool write_mesh = true;   // .pc2/.mdd: also write OUT.obj (needs a mesh)
   uint32_t frames_per_read = 64;  // streaming chunk
+  bool meshopt = false;     // .glb/.gltf: compress the geometry with EXT_meshopt_compression
 };
 
-// Streams every frame of `reader` to `path`. The output appears atomically:
+// Streams every frame of `reader` to `path`. A .glb/.gltf holds the mesh with
+// the reader's static attributes (UVs, normals, material names) and the
+// frames as morph targets driven by a weights animation (io/gltf_write.cc
+// says how). The output appears atomically:
 // written under a temporary name in the same folder, synced, then renamed; on
 // any failure nothing is left behind.
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
