@@ -3,6 +3,7 @@
 # pipeline: the codec (clustering, compensation, lifting, allocation, entropy
 # coding, container) over io and kernels.
 add_library(mcw_pipeline
+  affine.cc
   allocate.cc
   cluster.cc
   coefficients.cc

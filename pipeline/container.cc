@@ -121,7 +121,7 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   if (V == 0 || V > kMaxVertices) return CorruptError("vertex count " + std::to_string(V) + " out of range");
   if (F == 0 || F > (1u << 31)) return CorruptError("frame count " + std::to_string(F) + " out of range");
   if (gof == 0 || gof > kMaxGofSize) return CorruptError("GOF size " + std::to_string(gof) + " out of range");
-  if (scheme > 2 || levels > kMaxLevels || comp > 2 || pred > 1 || target > 3) {
+  if (scheme > 2 || levels > kMaxLevels || comp > (h->version >= 2 ? 3 : 2) || pred > 1 || target > 3) {
     return CorruptError("unknown codec settings");
   }
   if (!std::isfinite(c.target_value) || c.target_value < 0) return CorruptError("invalid target value");
@@ -136,6 +136,7 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   c.scheme = static_cast<kernels::Scheme>(scheme);
   c.levels = static_cast<uint32_t>(levels);
   c.compensation = static_cast<Compensation>(comp);
+  c.format_version = h->version;
   c.predictor = static_cast<Predictor>(pred);
   c.target = static_cast<TargetKind>(target);
   SourceInfo& s = h->source;

@@ -32,7 +32,11 @@
 namespace mcw {
 
 constexpr uint8_t kMcwSignature[8] = {0x89, 'M', 'C', 'W', 0x0D, 0x0A, 0x1A, 0x0A};
-constexpr uint16_t kMcwFormatVersion = 1;
+// The newest major version this code reads (and writes, for files with
+// affine GOFs); files without them are written as version 1, byte for byte
+// as before (docs/format.md 5.3).
+constexpr uint16_t kMcwFormatVersion = 2;
+constexpr uint16_t kMcwBaseFormatVersion = 1;
 constexpr uint32_t FourCC(char a, char b, char c, char d) {
   return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 | uint32_t(uint8_t(d)) << 24;
 }
@@ -52,7 +56,7 @@ constexpr uint32_t kMaxGofSize = 256;
 constexpr uint32_t kMaxLevels = 8;
 
 struct FileHeader {
-  uint16_t version = kMcwFormatVersion;
+  uint16_t version = kMcwBaseFormatVersion;
   CodecConfig config;
   SourceInfo source;
   uint64_t faces = 0, corners = 0;

@@ -5,6 +5,7 @@
 // before it sizes anything.
 #include <cstring>
 
+#include "pipeline/affine.h"
 #include "pipeline/bytes.h"
 #include "pipeline/coefficients.h"
 #include "pipeline/gof.h"
@@ -15,7 +16,7 @@ namespace {
 
 struct Header {
   uint8_t flags = 0;
-  uint64_t n = 0, levels = 0, clusters = 0, disp_step = 0, key_step = 0;
+  uint64_t n = 0, levels = 0, clusters = 0, disp_step = 0, key_step = 0, blend_radius = 0, affine_shift = 0;
   std::vector<int32_t> steps;
   const uint8_t *key = nullptr, *labels = nullptr, *disp = nullptr, *coef = nullptr, *corr = nullptr;
   size_t key_size = 0, labels_size = 0, disp_size = 0, coef_size = 0, corr_size = 0;
@@ -29,10 +30,14 @@ Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
   h->clusters = r.Var();
   h->disp_step = r.Var();
   h->key_step = r.Var();
+  if (h->flags & 4) {
+    h->blend_radius = r.Var();
+    h->affine_shift = r.Var();
+  }
   const uint64_t S = r.Var();
   if (!r.ok() || h->n == 0 || h->n > 65536 || h->levels > 16 || S > h->levels + 1 || h->clusters == 0 ||
       h->disp_step == 0 || h->disp_step > (1u << 30) || h->key_step == 0 || h->key_step > (1u << 30) ||
-      (h->flags & ~3u)) {
+      (h->flags & ~7u) || h->blend_radius > kMaxBlendRadius || h->affine_shift > kMaxAffineShift) {
     return CorruptError("GOF header fields out of range");
   }
   for (uint64_t s = 0; s < S; ++s) {
@@ -46,6 +51,19 @@ Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
   if ((h->flags & 2) && !r.Blob(&h->corr, &h->corr_size)) return CorruptError("GOF corrections run past the chunk");
   if (!r.ok() || r.remaining() != 0) return CorruptError("GOF chunk has trailing bytes");
   return Status::Ok();
+}
+
+// The affine section (6.8): the parameters, each translation within
+// -2^30 .. 2^30 grid units once scaled, and the per-lane displacements they
+// give (g's labels, clusters and steps already set, g->coeff[0] the key frame).
+Status DecodeAffineDisplacements(const CodecContext& ctx, const uint8_t* data, size_t size, uint32_t nd, GofData* g) {
+  MCW_RETURN_IF_ERROR(DecodeAffineParams(data, size, nd, g->clusters, &g->affine_params));
+  for (size_t i = 0; i < g->affine_params.size(); ++i) {
+    if (i % kAffineParams < 9) continue;
+    const int64_t b = int64_t(g->affine_params[i]) * g->disp_step;
+    if (b < -(int64_t(1) << 30) || b > (int64_t(1) << 30)) return CorruptError("affine translation out of range");
+  }
+  return AffineLaneDisplacements(ctx, g->coeff.data(), g);
 }
 
 // The key frame: one sample of quantized values, dequantized with its step.
@@ -62,6 +80,20 @@ Status DecodeKey(const CodecContext& ctx, const Header& h, int32_t* out) {
 }
 
 }  // namespace
+
+Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofData* g) {
+  const size_t lanes = ctx.config.lanes();
+  const uint32_t nd = g->n - 1 + (g->boundary ? 1 : 0);
+  const BlendSetup setup = MakeBlendSetup(ctx.topo, g->label, g->clusters, g->blend_radius, key);
+  g->lane_disp.resize(size_t(nd) * lanes);
+  for (uint32_t t = 0; t < nd; ++t) {
+    if (!BlendedDisplacement(setup, key, &g->affine_params[size_t(t) * g->clusters * kAffineParams],
+                             g->disp_step, g->affine_shift, &g->lane_disp[size_t(t) * lanes])) {
+      return CorruptError("affine displacement out of range");
+    }
+  }
+  return Status::Ok();
+}
 
 Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters, uint32_t* levels) {
   Header h;
@@ -85,6 +117,7 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   if (bool(h.flags & 1) != expected_boundary) return CorruptError("GOF boundary flag disagrees with its position");
   if (h.levels != EffectiveLevels(expected_n, cfg.levels)) return CorruptError("GOF level count disagrees with the header");
   if (h.clusters > cfg.vertices) return CorruptError("more clusters than vertices");
+  if ((h.flags & 4) && cfg.format_version < 2) return CorruptError("affine GOF in a format version 1 file");
   GofData& g = out->data;
   g.n = expected_n;
   g.boundary = expected_boundary;
@@ -105,13 +138,23 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   }
   MCW_RETURN_IF_ERROR(DecodeLabels(ctx.topo, h.labels, h.labels_size, g.clusters, &g.label));
   const uint32_t nd = g.n - 1 + (g.boundary ? 1 : 0);
-  std::vector<int32_t> units;
-  MCW_RETURN_IF_ERROR(DecodeDisplacements(h.disp, h.disp_size, nd, g.clusters, &units));
-  g.disp.resize(units.size());
-  for (size_t i = 0; i < units.size(); ++i) {
-    const int64_t d = int64_t(units[i]) * g.disp_step;
-    if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
-    g.disp[i] = static_cast<int32_t>(d);
+  g.affine = (h.flags & 4) != 0;
+  g.blend_radius = static_cast<uint32_t>(h.blend_radius);
+  g.affine_shift = static_cast<uint32_t>(h.affine_shift);
+  if (g.affine) {
+    g.disp.clear();
+    MCW_RETURN_IF_ERROR(DecodeAffineDisplacements(ctx, h.disp, h.disp_size, nd, &g));
+  } else {
+    std::vector<int32_t> units;
+    MCW_RETURN_IF_ERROR(DecodeDisplacements(h.disp, h.disp_size, nd, g.clusters, &units));
+    g.disp.resize(units.size());
+    for (size_t i = 0; i < units.size(); ++i) {
+      const int64_t d = int64_t(units[i]) * g.disp_step;
+      if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
+      g.disp[i] = static_cast<int32_t>(d);
+    }
+    g.affine_params.clear();
+    g.lane_disp.clear();
   }
   // Dequantized as each sample is decoded, straight into the coefficients:
   // no GOF-sized buffer of quantized values to write and read back.

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "pipeline/affine.h"
 #include "pipeline/allocate.h"
 #include "pipeline/bytes.h"
 #include "pipeline/cluster.h"
@@ -64,7 +65,17 @@ struct Variant {
   std::vector<int32_t> disp;
   Buffer coeff;
   std::vector<uint8_t> labels_bytes, disp_bytes;
+  // Blended affine compensation (then disp is empty; see affine.h).
+  bool affine = false;
+  uint32_t blend_radius = 0, affine_shift = 0;
+  std::vector<int32_t> affine_params, lane_disp;
 };
+
+// Hops over which neighbouring clusters' motions blend (affine.h). Fixed a
+// priori, not tuned: a few rings on each side of a border are enough to
+// remove the seam the 1-ring predictor sees, few enough to keep the joints
+// of an articulated mesh apart.
+constexpr uint32_t kBlendRadius = 3;
 
 // The clusters of a GOF from its first two frames (eq. 9-13), by least
 // squares and region growing; the Ceres refinement (RefineClusters) is a
@@ -96,6 +107,10 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
 // X: the GOF's grid ints (n frames, pitch() apart), lifted in place into the
 // variant's coefficients; B: the next key frame's grid ints (or empty);
 // clusters: null for the plain variant.
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
+                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
+                             int32_t disp_step);
+
 Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
                        int32_t disp_step) {
@@ -163,6 +178,116 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   });
   v.coeff = std::move(X);
   return v;
+}
+
+// The affine variant (affine.h): the clusters' blended affine motions
+// fitted jointly to frames 1 .. n-1 and the next key frame, quantized; the
+// per-lane displacements they give, exactly as the decoder computes them,
+// subtracted from the frames before the lifting.
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
+                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
+                             int32_t disp_step) {
+  const CodecConfig& cfg = ctx.config;
+  const kernels::Kernels& k = ctx.kernels;
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+  const uint32_t n = static_cast<uint32_t>(X.size() / pitch);
+  const bool boundary = next_key != nullptr;
+  const GofLayout layout = MakeLayout(n, boundary, cfg.levels, cfg.scheme);
+  const uint32_t nd = n - 1 + (boundary ? 1 : 0);
+  Variant v;
+  v.affine = true;
+  v.label = clusters.label;
+  v.clusters = clusters.count;
+  v.disp_step = disp_step;
+  v.blend_radius = kBlendRadius;
+  // Step 1: fit and quantize the parameters against the decoded key frame.
+  const BlendSetup setup = MakeBlendSetup(ctx.topo, v.label, v.clusters, v.blend_radius, key.decoded.data());
+  std::vector<const int32_t*> targets;
+  for (uint32_t t = 1; t <= nd; ++t) targets.push_back(t < n ? &X[size_t(t) * pitch] : B_in.data());
+  AffineFit fit = FitBlendedAffine(setup, key.decoded.data(), targets, disp_step);
+  v.affine_shift = fit.shift;
+  v.affine_params = std::move(fit.params);
+  // Step 2: the per-lane displacements, as the decoder derives them (all
+  // zero parameters if some fell out of range: a fit gone wrong).
+  v.lane_disp.assign(size_t(nd) * lanes, 0);
+  for (uint32_t t = 0; t < nd; ++t) {
+    if (!BlendedDisplacement(setup, key.decoded.data(), &v.affine_params[size_t(t) * v.clusters * kAffineParams],
+                             disp_step, v.affine_shift, &v.lane_disp[size_t(t) * lanes])) {
+      std::fill(v.affine_params.begin(), v.affine_params.end(), 0);
+      std::fill(v.lane_disp.begin(), v.lane_disp.end(), 0);
+      break;
+    }
+  }
+  v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
+  v.disp_bytes = EncodeAffineParams(v.affine_params, nd, v.clusters);
+  // Step 3: both lifting ends are the decoded key frames, the next one
+  // compensated onto this GOF; frames 1 .. n-1 compensated, then lifted by
+  // lane ranges in parallel.
+  std::copy(key.decoded.begin(), key.decoded.end(), X.begin());
+  std::vector<int32_t> B;
+  if (boundary) {
+    B = next_key->decoded;
+    SubtractLanes(B.data(), &v.lane_disp[size_t(n - 1) * lanes], lanes);
+  }
+  const std::vector<LaneRange> ranges = LaneRanges(cfg);
+  tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+    const LaneRange r = ranges[i];
+    for (uint32_t t = 1; t < n; ++t)
+      SubtractLanes(&X[size_t(t) * pitch + r.begin], &v.lane_disp[size_t(t - 1) * lanes + r.begin], r.size());
+    k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr));
+  });
+  v.coeff = std::move(X);
+  return v;
+}
+
+double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
+                    double rms_grid, size_t lanes, size_t pitch);
+
+// The affine variant of least estimated cost over clusterings of several
+// granularities: eq. 11's threshold (the given one, else the mesh's
+// default) times 1, 4, 16, 64 and 256. An affine motion follows a whole
+// limb where a translation follows a patch, and its 12 parameters per
+// cluster and frame cost four times a translation's, so the best clusters
+// are coarser, by how much depends on the sequence and the rate: measured
+// per GOF, not fixed. With --cluster-eps given, only that threshold.
+Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B,
+                          const EncodedKey& key, const EncodedKey* next_key, int32_t disp_step,
+                          const EncodeOptions& options, const GofLayout& layout, double rms_grid) {
+  const CodecConfig& cfg = ctx.config;
+  const GofClusters base = ClusterGof(ctx, X, options);
+  std::vector<double> scales = {1};
+  if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
+  std::vector<Variant> v(scales.size());
+  std::vector<double> cost(scales.size());
+  tbb::parallel_for(size_t(0), scales.size(), [&](size_t i) {
+    GofClusters c = base;
+    if (scales[i] != 1) {
+      EncodeOptions o = options;
+      o.cluster_eps = base.eps * scales[i];
+      c = ClusterGof(ctx, X, o);
+    }
+    // The Ceres refinement (robust per-cluster motions, border vertices
+    // reassigned): measured on horse-gallop at KG 0.5, 16x threshold, it
+    // took the file from 1.73 to 1.49 bpvf.
+    if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
+    const Clustering& cl = c.cl;
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    v[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, cl, disp_step);
+    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
+    cost[i] = EstimateCost(ctx.kernels, probe, layout, v[i], rms_grid, cfg.lanes(), cfg.pitch());
+  });
+  size_t best = 0;
+  for (size_t i = 1; i < scales.size(); ++i)
+    if (cost[i] < cost[best]) best = i;
+  if (std::getenv("MCW_DEBUG")) {
+    for (size_t i = 0; i < scales.size(); ++i)
+      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits%s\n", scales[i], v[i].clusters, cost[i],
+                   i == best ? " (chosen)" : "");
+  }
+  for (size_t i = 0; i < scales.size(); ++i)
+    if (i != best) PutBuffer(ctx.buffers, std::move(v[i].coeff));
+  return std::move(v[best]);
 }
 
 // Estimated bits of a variant: its side information plus its subbands
@@ -525,12 +650,17 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
   uint8_t flags = 0;
   if (data.boundary) flags |= 1;
   if (!corrections.empty()) flags |= 2;
+  if (data.affine) flags |= 4;
   w.U8(flags);
   w.Var(data.n);
   w.Var(data.layout.levels);
   w.Var(data.clusters);
   w.Var(uint32_t(data.disp_step));
   w.Var(uint32_t(data.key_step));
+  if (data.affine) {
+    w.Var(data.blend_radius);
+    w.Var(data.affine_shift);
+  }
   w.Var(data.steps.size());
   for (int32_t s : data.steps) w.Var(uint32_t(s));
   w.Blob(key);
@@ -597,6 +727,9 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     clusters = ClusterGof(ctx, X, options);
     refine();
     comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
+  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
+    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
+    PutBuffer(ctx.buffers, std::move(X));
   } else if (try_comp) {
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
     std::copy(X.begin(), X.end(), Xc.begin());
@@ -610,7 +743,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   }
   if (!try_comp) {
     chosen = std::move(plain);
-  } else if (cfg.compensation == Compensation::kOn || comp.clusters <= 1) {
+  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
+             comp.clusters <= 1) {
     chosen = std::move(comp);
   } else {
     // Auto: keep compensation only if its estimated cost, side information
@@ -633,11 +767,30 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
     }
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
+    // Version 2 files: the affine variant too, kept if its estimate is lower still.
+    if (cfg.format_version >= 2) {
+      Variant affine = BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid);
+      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
+      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
+      if (std::getenv("MCW_DEBUG"))
+        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
+      if (a < std::min(with, without)) {
+        PutBuffer(ctx.buffers, std::move(chosen.coeff));
+        chosen = std::move(affine);
+      } else {
+        PutBuffer(ctx.buffers, std::move(affine.coeff));
+      }
+    }
   }
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
   g.disp_step = chosen.disp_step;
   g.disp = std::move(chosen.disp);
+  g.affine = chosen.affine;
+  g.blend_radius = chosen.blend_radius;
+  g.affine_shift = chosen.affine_shift;
+  g.affine_params = std::move(chosen.affine_params);
+  g.lane_disp = std::move(chosen.lane_disp);
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
   PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)

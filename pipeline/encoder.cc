@@ -50,6 +50,9 @@ double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
 Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
   if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize)) return InvalidArgumentError("--gof must be in 4..256");
   if (o.levels > kMaxLevels) return InvalidArgumentError("--levels must be in 0..8");
+  if (o.format_version > kMcwFormatVersion) return InvalidArgumentError("--format-version must be 1 or 2");
+  if (o.format_version == 1 && o.compensation == Compensation::kAffine)
+    return InvalidArgumentError("--compensation affine needs format version 2");
   // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
   for (size_t i = 0; i < o.metadata.size(); ++i) {
     const std::string& key = o.metadata[i].first;
@@ -202,6 +205,7 @@ const char* CompensationName(Compensation c) {
     case Compensation::kOff: return "off";
     case Compensation::kOn: return "on";
     case Compensation::kAuto: return "auto";
+    case Compensation::kAffine: return "affine";
   }
   return "?";
 }
@@ -305,6 +309,10 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   cfg.scheme = options.scheme;
   cfg.levels = options.levels;
   cfg.compensation = options.compensation;
+  // Affine GOFs need format version 2; every other file stays version 1.
+  header.version = options.compensation == Compensation::kAffine || options.format_version == 2 ? kMcwFormatVersion
+                                                                                                : kMcwBaseFormatVersion;
+  cfg.format_version = header.version;
   cfg.predictor = options.predictor;
   cfg.target = options.target;
   cfg.target_value = options.target_value;

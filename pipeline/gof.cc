@@ -9,6 +9,14 @@
 
 namespace mcw {
 
+// x[i] += d[i] and x[i] -= d[i], wrapping (int32 modulo 2^32, as the kernels' displacements).
+void AddLanes(int32_t* x, const int32_t* d, size_t lanes) {
+  for (size_t i = 0; i < lanes; ++i) x[i] = static_cast<int32_t>(uint32_t(x[i]) + uint32_t(d[i]));
+}
+void SubtractLanes(int32_t* x, const int32_t* d, size_t lanes) {
+  for (size_t i = 0; i < lanes; ++i) x[i] = static_cast<int32_t>(uint32_t(x[i]) - uint32_t(d[i]));
+}
+
 std::vector<LaneRange> LaneRanges(const CodecConfig& cfg) {
   const size_t lanes = cfg.lanes();
   // 1536 lanes (512 vertices): a 64-frame range is 384 KiB, within a core's
@@ -22,6 +30,15 @@ std::vector<LaneRange> LaneRanges(const CodecConfig& cfg) {
 
 ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key) {
   ReconstructionPlan plan;
+  if (gof.affine) {
+    // Per-lane displacements, added outside the kernels (ReconstructLanes).
+    if (gof.boundary && next_key) {
+      plan.boundary.assign(next_key, next_key + ctx.config.lanes());
+      SubtractLanes(plan.boundary.data(), gof.lane_disp.data() + size_t(gof.n - 1) * ctx.config.lanes(),
+                    ctx.config.lanes());
+    }
+    return plan;
+  }
   plan.lane_index = kernels::LaneIndex(gof.label.data(), ctx.config.vertices);
   plan.displaced = std::any_of(gof.disp.begin(), gof.disp.end(), [](int32_t d) { return d != 0; });
   if (gof.boundary && next_key) {
@@ -48,6 +65,11 @@ void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const Reconst
     a.disp_stride = size_t(gof.clusters) * 3;
   }
   ctx.kernels.inverse_gof(a);
+  if (gof.affine) {
+    const size_t lanes = ctx.config.lanes();
+    for (uint32_t t = 1; t < gof.n; ++t)
+      AddLanes(out + size_t(t) * out_pitch, gof.lane_disp.data() + size_t(t - 1) * lanes + r.begin, r.size());
+  }
 }
 
 void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {

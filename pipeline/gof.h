@@ -40,6 +40,7 @@ struct CodecConfig {
   kernels::Scheme scheme = kernels::Scheme::k42;
   uint32_t levels = 0;
   Compensation compensation = Compensation::kAuto;
+  uint16_t format_version = 1;  // HEAD's major version: 2 allows affine GOFs
   Predictor predictor = Predictor::kSpatial;
   TargetKind target = TargetKind::kKg;
   double target_value = 0;
@@ -72,10 +73,22 @@ struct GofData {
   int32_t disp_step = 1;
   int32_t key_step = 1;
   std::vector<uint32_t> label;   // per vertex
-  std::vector<int32_t> disp;     // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t - 1
+  std::vector<int32_t> disp;     // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t - 1 (empty: affine)
+  // Blended affine compensation (format version 2): the blend radius, the
+  // linear parts' shift, the parameters ((n - 1 + boundary) x clusters x 12)
+  // and what they give, per-lane displacements ((n - 1 + boundary) x lanes).
+  bool affine = false;
+  uint32_t blend_radius = 0, affine_shift = 0;
+  std::vector<int32_t> affine_params;
+  std::vector<int32_t> lane_disp;
   std::vector<int32_t> steps;    // per subband of layout.subbands
   Buffer coeff;                  // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key frame
 };
+
+// The per-lane displacements of an affine GOF (g->lane_disp, section 6.8 of
+// docs/format.md) from its labels, clusters, parameters, steps and decoded
+// key frame `key` (3V grid ints). Integer arithmetic: every platform agrees.
+Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofData* g);
 
 // Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them,
 // into `out` (n frames pitch() apart). `next_key` is the next GOF's decoded
@@ -109,6 +122,9 @@ ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& go
 // pitch(); a buffer for the range alone: FramePitch(r.size())).
 void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
                       int32_t* out, size_t out_pitch);
+// x[i] += d[i] and x[i] -= d[i] for i < lanes, wrapping modulo 2^32.
+void AddLanes(int32_t* x, const int32_t* d, size_t lanes);
+void SubtractLanes(int32_t* x, const int32_t* d, size_t lanes);
 // Moves n frames `pitch` apart together to `lanes` apart, in place (for the
 // code that works on packed frames: the correction layer).
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch);

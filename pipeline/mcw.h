@@ -40,6 +40,7 @@ enum class Compensation : uint8_t {
   kOff = 0,
   kOn = 1,    // every GOF, as in the paper
   kAuto = 2,  // per GOF, when the encoder's estimate says it saves bits
+  kAffine = 3,  // every GOF, blended affine motion per cluster (format version 2)
 };
 const char* CompensationName(Compensation c);
 
@@ -63,6 +64,10 @@ struct EncodeOptions {
   kernels::Scheme scheme = kernels::Scheme::k42;
   uint32_t levels = 0;  // lifting levels; 0 = as many as the GOF allows
   Compensation compensation = Compensation::kAuto;
+  // Format version written: 0 = the lowest the settings need (1; 2 for
+  // kAffine). 2 also lets kAuto pick affine GOFs (docs/format.md 5.3): a
+  // version-1 reader refuses such files, so it is asked for, not assumed.
+  uint16_t format_version = 0;
   Predictor predictor = Predictor::kSpatial;
   double cluster_eps = 0;       // clustering threshold (eq. 11) in squared grid units; 0 = scaled to the mesh
   bool refine_clusters = true;  // Ceres robust refinement of the cluster motions

@@ -19,8 +19,12 @@ void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_option("--levels", levels, "Lifting levels (default: as many as the GOF allows)");
   cmd->add_option("--predictor", predictor, "Coefficient coding: spatial (default) | none (the paper's)");
   cmd->add_option("--compensation", compensation,
-                  "Geometry compensation: auto (default: per GOF, where it saves bits) | on (every GOF, the paper) | off");
+                  "Geometry compensation: auto (default: per GOF, where it saves bits) | translation (alias on: every GOF, the paper) | "
+                  "affine (every GOF, blended affine motion; format version 2) | off");
   cmd->add_flag("--no-compensation", no_compensation, "Same as --compensation off");
+  cmd->add_option("--format-version", format_version,
+                  "Format version to write: 1 (readers of version 1 read it) | 2 (also lets --compensation auto pick "
+                  "affine GOFs); default: the lowest the settings need");
   cmd->add_option("--cluster-eps", cluster_eps, "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
@@ -55,15 +59,18 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   else if (predictor == "spatial") o->predictor = Predictor::kSpatial;
   else return InvalidArgumentError("--predictor must be none or spatial");
   if (no_compensation || compensation == "off") o->compensation = Compensation::kOff;
-  else if (compensation == "on") o->compensation = Compensation::kOn;
+  else if (compensation == "on" || compensation == "translation") o->compensation = Compensation::kOn;
   else if (compensation == "auto") o->compensation = Compensation::kAuto;
-  else return InvalidArgumentError("--compensation must be auto, on or off");
+  else if (compensation == "affine") o->compensation = Compensation::kAffine;
+  else return InvalidArgumentError("--compensation must be auto, translation (or on), affine or off");
   MCW_RETURN_IF_ERROR(ParseBackend(backend, &o->backend));
   if (device >= 0 && o->backend != kernels::Backend::kOpenCL)
     return InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl");
   o->device = device;
   o->gof = gof;
   o->levels = levels;
+  if (format_version > 2) return InvalidArgumentError("--format-version must be 1 or 2");
+  o->format_version = static_cast<uint16_t>(format_version);
   o->refine_clusters = !no_refine;
   o->cluster_eps = cluster_eps;
   o->threads = threads;
