@@ -7,6 +7,7 @@
 // needs a version bump and a note in docs/format.md, and the files and pins
 // are regenerated on purpose, never silently:
 //   MCW_WRITE_GOLDEN=1 build/pipeline_test --gtest_filter='Golden.*'   writes tests/golden/ first
+//   MCW_WRITE_GOLDEN=NAME ...   writes only case NAME (a new file), its line appended to checksums.txt
 //   MCW_PRINT_PINS=1  build/pipeline_test --gtest_filter='Pinned.*'    prints the pin table
 // The pins hash the codec's chunks (CoreBytes): not the metadata chunk (it
 // names the encoder's version, which changes with every release without
@@ -102,6 +103,12 @@ std::vector<GoldenCase> Cases() {
        [](EncodeOptions* o) { o->gof = 8; o->target_value = 1.0; }},
       {"objframes12", "an OBJ frame folder source (frame names restored)", [] { return Fox(12); },
        [](EncodeOptions*) {}, true},
+      {"fox20-affine", "format version 2: blended affine compensation, GOF 8 (3 GOFs, one boundary-free)",
+       [] { return Fox(20); },
+       [](EncodeOptions* o) {
+         o->compensation = Compensation::kAffine;
+         o->gof = 8;
+       }},
   };
 }
 
@@ -156,12 +163,14 @@ std::map<std::string, std::string> Checksums() {
 }
 
 // Writes tests/golden/ anew (only with MCW_WRITE_GOLDEN set).
-void WriteGolden() {
+void WriteGolden(const std::string& only) {
   std::string table =
-      "# Golden .mcw files (format version 1) and their decoded frames: NAME VERTICES FRAMES FNV1A64\n"
+      "# Golden .mcw files (format versions 1 and 2) and their decoded frames: NAME VERTICES FRAMES FNV1A64\n"
       "# FNV-1a 64 over the decoded float32 frames (little-endian, frame after frame, x y z),\n"
       "# then the OBJ frame names, if any. Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
+  if (only != "1") table = test::ReadBytes(GoldenDir() + "/checksums.txt");
   for (const GoldenCase& c : Cases()) {
+    if (only != "1" && only != c.name) continue;
     Sequence s = c.source();
     EncodeOptions o;
     o.threads = 1;
@@ -190,7 +199,7 @@ void WriteGolden() {
 
 TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) {
   if (std::getenv("MCW_WRITE_GOLDEN")) {
-    WriteGolden();
+    WriteGolden(std::getenv("MCW_WRITE_GOLDEN"));
     if (HasFatalFailure()) return;
   }
   const auto sums = Checksums();

@@ -183,12 +183,15 @@ class Head:
 
 class Gof:
     NAMES = ["n", "levels", "clusters", "disp_step", "key_step", "S"]
+    # An affine GOF (flags bit 2, format version 2) has two more fields before S.
+    AFFINE_NAMES = ["n", "levels", "clusters", "disp_step", "key_step", "blend_radius", "affine_shift", "S"]
 
     def __init__(self, payload):
         self.flags = payload[0]
+        self.names = Gof.AFFINE_NAMES if self.flags & 4 else Gof.NAMES
         pos = 1
         self.v = {}
-        for name in Gof.NAMES:
+        for name in self.names:
             self.v[name], pos = read_var(payload, pos)
         self.steps = []
         for _ in range(self.v["S"]):
@@ -205,7 +208,7 @@ class Gof:
 
     def payload(self):
         out = bytearray(u8(self.flags))
-        for name in Gof.NAMES:
+        for name in self.names:
             out += self.enc.get(name, var(self.v[name]))
         for i, s in enumerate(self.steps):
             out += self.enc.get("step%d" % i, var(s))
@@ -571,8 +574,11 @@ def mutations(goldens):
                                  ("levels", 17), ("clusters", 0), ("clusters", V + 1),
                                  ("disp_step", 0), ("disp_step", (1 << 30) + 1), ("disp_step", 1 << 30),
                                  ("key_step", 0), ("key_step", (1 << 30) + 1), ("key_step", G0.v["key_step"] + 1),
-                                 ("S", G0.v["S"] + 1)):
+                                 ("S", G0.v["S"] + 1), ("blend_radius", 8), ("blend_radius", 0),
+                                 ("affine_shift", 25), ("affine_shift", 0)):
                 x = gcopy()
+                if field not in x.v:
+                    continue
                 x.v[field] = value
                 if field == "S" and value > len(x.steps):
                     x.steps.append(1)

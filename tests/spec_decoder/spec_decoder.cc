@@ -1,7 +1,7 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 //
-// A second, independent decoder of the .mcw format (version 1), written from
+// A second, independent decoder of the .mcw format (versions 1 and 2), written from
 // docs/format.md alone, to check that the specification is complete. It
 // shares no code with the reference decoder and is deliberately simple:
 // scalar, single-threaded, standard library only.
@@ -361,6 +361,7 @@ struct Topology {
   std::vector<uint32_t> rank;                 // position in order
   std::vector<std::vector<uint32_t>> prior;   // traversed neighbours, increasing index
   std::vector<std::vector<Para>> para;        // at most 4 per vertex
+  std::vector<std::vector<uint32_t>> ring;    // all neighbours, increasing index (9.1)
 };
 
 Topology BuildTopology(const Faces& faces, uint32_t V) {
@@ -376,6 +377,7 @@ Topology BuildTopology(const Faces& faces, uint32_t V) {
   for (uint32_t v = 0; v < V; v++) ring[v].assign(ring_set[v].begin(), ring_set[v].end());
 
   Topology t;
+  t.ring = ring;
   const uint32_t kNone = 0xFFFFFFFFu;
   t.rank.assign(V, kNone);
   for (uint32_t s = 0; s < V; s++) {
@@ -529,6 +531,7 @@ struct Head {
   uint64_t levels = 0;
   double step = 0, origin[3] = {0, 0, 0};
   uint64_t faces = 0, corners = 0;
+  uint16_t version = 1;
   std::vector<std::string> frame_names;
 };
 
@@ -566,7 +569,8 @@ Head ParseHead(Span payload) {
   Head h;
   uint16_t version = r.U16("HEAD version");
   if (version == 0) Fail("corrupt: version 0");
-  if (version > 1) Fail("refused: format version newer than this reader");
+  if (version > 2) Fail("refused: format version newer than this reader");
+  h.version = version;
   h.V = r.Var("V");
   h.F = r.Var("F");
   h.T = r.Var("T");
@@ -583,7 +587,7 @@ Head ParseHead(Span payload) {
   if (h.V < 1 || h.V > (1u << 26)) Fail("corrupt: V out of range");
   if (h.F < 1 || h.F > (1ull << 31)) Fail("corrupt: F out of range");
   if (h.T < 1 || h.T > 256) Fail("corrupt: T out of range");
-  if (h.scheme > 2 || h.levels > 8 || compensation > 2 || h.predictor > 1 || target > 3)
+  if (h.scheme > 2 || h.levels > 8 || compensation > (version >= 2 ? 3 : 2) || h.predictor > 1 || target > 3)
     Fail("corrupt: HEAD enum out of range");
   if (!std::isfinite(target_value) || !(target_value >= 0)) Fail("corrupt: target_value");
   if (!(h.step > 0) || !std::isfinite(h.step)) Fail("corrupt: grid step");
@@ -662,6 +666,8 @@ struct Gof {
   bool boundary = false;
   size_t n = 0;
   uint64_t levels = 0, clusters = 0, disp_step = 0, key_step = 0;
+  bool affine = false;                        // 6.8 (version 2)
+  uint64_t blend_radius = 0, affine_shift = 0;
   std::vector<uint64_t> steps;
   Span key_section, labels_section, disp_section, coeff_section, corr_section;
   Frame key;  // decoded key frame, grid integers (6.3)
@@ -682,6 +688,8 @@ class Decoder {
   Gof ReadGof(size_t g);
   std::vector<uint32_t> DecodeLabels(const Gof& gof);
   std::vector<int32_t> DecodeDisplacements(const Gof& gof, size_t nd);  // [t][c][a] flattened
+  // 6.8: the per-lane displacements D[t][3v+c] of an affine GOF, flattened [t][lane].
+  std::vector<int32_t> AffineDisplacements(const Gof& gof, size_t nd, const std::vector<uint32_t>& label);
   std::vector<Frame> Reconstruct(const Gof& gof, const Frame* k_next, std::vector<uint32_t>& label);
   float ToFloat(int64_t q, int c) const {
     double t = static_cast<double>(q) * head_.step;
@@ -773,7 +781,9 @@ Gof Decoder::ReadGof(size_t g) {  // 6.1
   Gof gof;
   uint8_t flags = r.U8("GOF flags");
   gof.boundary = g + 1 < G_;
-  if ((flags & 0xFC) != 0 || ((flags & 1) != 0) != gof.boundary) Fail("corrupt: GOF flags");
+  if ((flags & 0xF8) != 0 || ((flags & 1) != 0) != gof.boundary) Fail("corrupt: GOF flags");
+  if ((flags & 4) && head_.version < 2) Fail("corrupt: affine GOF in a version 1 file");
+  gof.affine = (flags & 4) != 0;
   uint64_t n = r.Var("GOF n");
   if (n < 1 || n > 65536 || n != index_[g].frames) Fail("corrupt: GOF frame count");
   gof.n = static_cast<size_t>(n);
@@ -786,6 +796,11 @@ Gof Decoder::ReadGof(size_t g) {  // 6.1
   gof.key_step = r.Var("key_step");
   if (gof.disp_step < 1 || gof.disp_step > kMaxStep || gof.key_step < 1 || gof.key_step > kMaxStep)
     Fail("corrupt: GOF step");
+  if (gof.affine) {
+    gof.blend_radius = r.Var("blend_radius");
+    gof.affine_shift = r.Var("affine_shift");
+    if (gof.blend_radius > 7 || gof.affine_shift > 24) Fail("corrupt: affine GOF fields");
+  }
   uint64_t S = r.Var("GOF S");
   if (S > gof.levels + 1 || S != Layout(gof.n, gof.levels).size()) Fail("corrupt: GOF subband count");
   for (uint64_t s = 0; s < S; s++) {
@@ -878,6 +893,88 @@ std::vector<int32_t> Decoder::DecodeDisplacements(const Gof& gof, size_t nd) {  
   return disp;
 }
 
+std::vector<int32_t> Decoder::AffineDisplacements(const Gof& gof, size_t nd, const std::vector<uint32_t>& label) {
+  const size_t K = gof.clusters, V = head_.V;
+  // The parameters P[t][k][j].
+  std::vector<int64_t> P(nd * K * 12, 0);
+  SIntModel first[12], rest[12];
+  RangeDecoder rd(gof.disp_section);
+  for (size_t k = 0; k < K; k++)
+    for (int j = 0; j < 12; j++) {
+      int64_t d1 = 0, d2 = 0;
+      for (size_t t = 0; t < nd; t++) {
+        int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
+        int64_t d = pred + (t == 0 ? first[j].Decode(rd) : rest[j].Decode(rd));
+        int64_t limit = j < 9 ? (int64_t{1} << 22) : (int64_t{1} << 30);
+        if (d < -limit || d > limit) Fail("corrupt: affine parameter");
+        P[(t * K + k) * 12 + j] = d;
+        d2 = d1;
+        d1 = d;
+      }
+    }
+  rd.CheckOverrun("affine parameters");
+  const int64_t ds = static_cast<int64_t>(gof.disp_step);
+  for (size_t i = 0; i < P.size(); i++) {
+    if (i % 12 < 9) continue;
+    int64_t b = P[i] * ds;
+    if (b < -(int64_t{1} << 30) || b > (int64_t{1} << 30)) Fail("corrupt: affine translation");
+  }
+  // Centres.
+  std::vector<int64_t> sum(K * 3, 0), cnt(K, 0), centre(K * 3, 0);
+  for (size_t v = 0; v < V; v++) {
+    cnt[label[v]]++;
+    for (int c = 0; c < 3; c++) sum[label[v] * 3 + c] += gof.key[3 * v + c];
+  }
+  auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+  for (size_t k = 0; k < K; k++)
+    for (int c = 0; c < 3; c++) centre[k * 3 + c] = floor_div(2 * sum[k * 3 + c] + cnt[k], 2 * cnt[k]);
+  // Near clusters: R rounds over the 1-ring.
+  const uint64_t R = gof.blend_radius;
+  using HK = std::pair<uint64_t, uint64_t>;  // (hops, cluster)
+  std::vector<std::vector<HK>> list(V);
+  for (size_t v = 0; v < V; v++) list[v] = {{0, label[v]}};
+  for (uint64_t round = 0; round < R; round++) {
+    std::vector<std::vector<HK>> next(V);
+    for (size_t v = 0; v < V; v++) {
+      std::vector<HK> cand{{0, label[v]}};
+      for (uint32_t u : topo_.ring[v])
+        for (const HK& e : list[u]) cand.push_back({e.first + 1, e.second});
+      std::sort(cand.begin(), cand.end());
+      for (const HK& e : cand) {
+        if (next[v].size() == 4) break;
+        bool taken = false;
+        for (const HK& x : next[v]) taken = taken || x.second == e.second;
+        if (!taken) next[v].push_back(e);
+      }
+    }
+    list = std::move(next);
+  }
+  // Displacements.
+  const uint64_t shift = gof.affine_shift;
+  auto round_shift = [&](int64_t x) { return shift == 0 ? x : (x + (int64_t{1} << (shift - 1))) >> shift; };
+  std::vector<int32_t> D(nd * 3 * V, 0);
+  for (size_t t = 0; t < nd; t++)
+    for (size_t v = 0; v < V; v++) {
+      int64_t W = 0;
+      for (const HK& e : list[v]) W += static_cast<int64_t>(R + 1 - e.first);
+      for (int c = 0; c < 3; c++) {
+        int64_t acc = 0;
+        for (const HK& e : list[v]) {
+          const size_t k = e.second;
+          const int64_t* p = &P[(t * K + k) * 12];
+          int64_t u[3];
+          for (int a = 0; a < 3; a++) u[a] = int64_t{gof.key[3 * v + a]} - centre[k * 3 + a];
+          int64_t lin = p[3 * c] * u[0] + p[3 * c + 1] * u[1] + p[3 * c + 2] * u[2];
+          acc += static_cast<int64_t>(R + 1 - e.first) * (p[9 + c] * ds + round_shift(lin));
+        }
+        int64_t d = floor_div(2 * acc + W, 2 * W);
+        if (d < -(int64_t{1} << 30) || d > (int64_t{1} << 30)) Fail("corrupt: affine displacement");
+        D[t * 3 * V + 3 * v + c] = static_cast<int32_t>(d);
+      }
+    }
+  return D;
+}
+
 // 7: inverse lifting of one level, on the frames at multiples of `stride`.
 void InverseLevel(std::vector<Frame>& X, size_t N, size_t stride, int scheme, const Frame* B) {
   if (N < 2) return;
@@ -926,8 +1023,10 @@ std::vector<Frame> Decoder::Reconstruct(const Gof& gof, const Frame* k_next, std
   const size_t n = gof.n, lanes = 3 * head_.V;
   label = DecodeLabels(gof);
   const size_t nd = n - 1 + (gof.boundary ? 1 : 0);
-  std::vector<int32_t> disp = DecodeDisplacements(gof, nd);
-  auto D = [&](size_t t_minus_1, size_t i) { return disp[(t_minus_1 * gof.clusters + label[i / 3]) * 3 + i % 3]; };
+  std::vector<int32_t> disp = gof.affine ? AffineDisplacements(gof, nd, label) : DecodeDisplacements(gof, nd);
+  auto D = [&](size_t t_minus_1, size_t i) {
+    return gof.affine ? disp[t_minus_1 * lanes + i] : disp[(t_minus_1 * gof.clusters + label[i / 3]) * 3 + i % 3];
+  };
 
   // 6.6: coefficients.
   std::vector<Frame> X(n);
