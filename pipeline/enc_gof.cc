@@ -259,6 +259,7 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
   std::vector<double> cost(scales.size());
+  std::vector<Clustering> clusterings(scales.size());
   tbb::parallel_for(size_t(0), scales.size(), [&](size_t i) {
     GofClusters c = base;
     if (scales[i] != 1) {
@@ -270,6 +271,7 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     // reassigned): measured on horse-gallop at KG 0.5, 16x threshold, it
     // took the file from 1.73 to 1.49 bpvf.
     if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
+    clusterings[i] = c.cl;
     const Clustering& cl = c.cl;
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
     std::copy(X.begin(), X.end(), Xc.begin());
@@ -287,7 +289,39 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   }
   for (size_t i = 0; i < scales.size(); ++i)
     if (i != best) PutBuffer(ctx.buffers, std::move(v[i].coeff));
-  return std::move(v[best]);
+  // Then the parameters' precision, on the chosen clusters: the
+  // displacement step (which also sizes the linear parts' units) times 1,
+  // 2, 4 or 8. Where the motion model predicts nearly everything (many
+  // small clusters, rigid parts), the parameters are the file, and the
+  // finest precision spends bits the error target does not need.
+  const std::vector<int32_t> coarser = {2, 4, 8};
+  std::vector<Variant> w(coarser.size());
+  std::vector<double> wcost(coarser.size());
+  tbb::parallel_for(size_t(0), coarser.size(), [&](size_t i) {
+    const int64_t step = int64_t(disp_step) * coarser[i];
+    if (step > (int64_t(1) << 30)) {
+      wcost[i] = INFINITY;
+      return;
+    }
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    w[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, clusterings[best], int32_t(step));
+    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
+    wcost[i] = EstimateCost(ctx.kernels, probe, layout, w[i], rms_grid, cfg.lanes(), cfg.pitch());
+  });
+  size_t pick = coarser.size();
+  double pick_cost = cost[best];
+  for (size_t i = 0; i < coarser.size(); ++i)
+    if (wcost[i] < pick_cost) pick = i, pick_cost = wcost[i];
+  if (std::getenv("MCW_DEBUG")) {
+    for (size_t i = 0; i < coarser.size(); ++i)
+      std::fprintf(stderr, "  affine step x%d: %.0f bits%s\n", coarser[i], wcost[i], i == pick ? " (chosen)" : "");
+  }
+  for (size_t i = 0; i < coarser.size(); ++i)
+    if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
+  if (pick == coarser.size()) return std::move(v[best]);
+  PutBuffer(ctx.buffers, std::move(v[best].coeff));
+  return std::move(w[pick]);
 }
 
 // Estimated bits of a variant: its side information plus its subbands
