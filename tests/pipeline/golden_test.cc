@@ -7,7 +7,7 @@
 // needs a version bump and a note in docs/format.md, and the files and pins
 // are regenerated on purpose, never silently:
 //   MCW_WRITE_GOLDEN=1 build/pipeline_test --gtest_filter='Golden.*'   writes tests/golden/ first
-//   MCW_WRITE_GOLDEN=NAME ...   writes only case NAME (a new file), its line appended to checksums.txt
+//   MCW_WRITE_GOLDEN=NAME ...   writes only case NAME (a new file), its line (re)placed at the end of checksums.txt
 //   MCW_PRINT_PINS=1  build/pipeline_test --gtest_filter='Pinned.*'    prints the pin table
 // The pins hash the codec's chunks (CoreBytes): not the metadata chunk (it
 // names the encoder's version, which changes with every release without
@@ -168,7 +168,13 @@ void WriteGolden(const std::string& only) {
       "# Golden .mcw files (format versions 1 and 2) and their decoded frames: NAME VERTICES FRAMES FNV1A64\n"
       "# FNV-1a 64 over the decoded float32 frames (little-endian, frame after frame, x y z),\n"
       "# then the OBJ frame names, if any. Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
-  if (only != "1") table = test::ReadBytes(GoldenDir() + "/checksums.txt");
+  if (only != "1") {
+    // The other cases' lines as they are; the case's own line, if any, replaced.
+    std::istringstream in(test::ReadBytes(GoldenDir() + "/checksums.txt"));
+    table.clear();
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind(only + " ", 0) != 0) table += line + "\n";
+  }
   for (const GoldenCase& c : Cases()) {
     if (only != "1" && only != c.name) continue;
     Sequence s = c.source();

@@ -128,17 +128,18 @@ TEST(Metadata, NewerMajorIsRefusedNewerMinorIsRead) {
   EXPECT_EQ(info->format_version, 1u);
   EXPECT_EQ(info->format_minor, 7u);
   EXPECT_TRUE(OpenMcwBytes(*f).ok());
-  // Major 2: HEAD's first two bytes, the CRC made right again.
+  // Major 3 (this reader reads 1 and 2): HEAD's first two bytes, the CRC
+  // made right again.
   auto g = *f;
   const ChunkAt head = Chunks(g)[0];
   ASSERT_EQ(head.type, kChunkHeader);
-  g[head.offset + kChunkFraming - 4] = 2;
+  g[head.offset + kChunkFraming - 4] = 3;
   g[head.offset + kChunkFraming - 4 + 1] = 0;
   SetCrc(&g, head);
   auto bad = OpenMcwBytes(g);
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), StatusCode::kBadInput);
-  EXPECT_NE(bad.status().message().find("format version 2 is newer"), std::string::npos) << bad.status().ToString();
+  EXPECT_NE(bad.status().message().find("format version 3 is newer"), std::string::npos) << bad.status().ToString();
   // A file without the key is minor 0.
   auto plain = ReadInfoBytes(WaveFile());
   ASSERT_TRUE(plain.ok());
