@@ -163,11 +163,16 @@ StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
-// v/vt/vn, negative indices relative, polygons kept). Other statements ignored.
+// v/vt/vn, negative indices relative, polygons kept), with its attributes:
+// `vt` (u v; a w other than 0 is warned about and not kept), `vn`, each
+// corner's vt/vn, and `mtllib`/`o`/`g`/`usemtl`/`s` as written, at their face
+// positions. Any other statement is counted into a warning per keyword; a
+// corner's vt/vn beyond its table is an error.
 struct ObjMesh {
   Mesh mesh;
   std::vector<float> positions;  // vertex_count * 3
-  MeshAttributes attributes;     // not filled yet by ReadObj (issue #21)
+  MeshAttributes attributes;
+  std::vector<std::string> warnings;  // one line per kind of statement not kept
 };
 StatusOr<ObjMesh> ReadObj(const std::string& path);
 
@@ -205,7 +210,9 @@ struct WriteOptions {
 // any failure nothing is left behind.
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
 
-// Writes an OBJ mesh (positions + faces) atomically.
-Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite);
+// Writes an OBJ mesh (positions + faces, and the attributes when given:
+// `mtllib`, `vt`, `vn`, corners v/vt/vn, statements at their face positions) atomically.
+Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite,
+                const MeshAttributes* attributes = nullptr);
 
 }  // namespace mcw

@@ -68,7 +68,7 @@ class MddReader final : public BasicReader {
       double dt = double(info_.mdd_times[1]) - double(info_.mdd_times[0]);
       if (dt > 0) info_.frame_rate = 1.0 / dt;
     }
-    return AttachMesh(path, vertex_count_, options, &mesh_, &has_mesh_);
+    return AttachMesh(path, vertex_count_, options, &mesh_, &has_mesh_, &attributes_, &warnings_);
   }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {

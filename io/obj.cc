@@ -2,9 +2,12 @@
 // SPDX-License-Identifier: Apache-2.0
 // OBJ meshes and folders of OBJ frames.
 //
-// A mesh is read from `v` and `f` statements only: positions in file order
+// A mesh is read from `v` and `f` statements: positions in file order
 // (vertex order is the animation's identity, so it is never changed) and faces
-// as given, polygons included. An OBJ frame folder is one OBJ per frame, ordered
+// as given, polygons included. Its static attributes come with it
+// (MeshAttributes: `vt`, `vn`, each corner's indices into them, and the
+// `mtllib`, `o`, `g`, `usemtl`, `s` statements at their face positions);
+// every other statement is named in a warning, never dropped silently. An OBJ frame folder is one OBJ per frame, ordered
 // by a natural sort of the file names (frame_2.obj before frame_10.obj); every
 // frame must have the same faces as the first, else the error names the first
 // file and line that differ.
@@ -15,6 +18,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <string_view>
 
 #include "io/file.h"
 #include "io/reader_base.h"
@@ -29,14 +33,119 @@ const char* SkipSpace(const char* p, const char* end) {
   return p;
 }
 
-// Parses one OBJ text. With `reference` set, faces are not stored but checked
-// against it (the first frame of a folder), so a changed face is reported at
-// its own line.
-Status ParseObjText(const std::string& text, const std::string& path, const Mesh* reference, ObjMesh* out) {
+// The keyword of an OBJ statement: the first word of the line.
+std::string_view Keyword(const char* q, const char* eol) {
+  const char* k = q;
+  while (k < eol && !IsSpace(*k)) ++k;
+  return std::string_view(q, size_t(k - q));
+}
+
+// The rest of a statement's line after its keyword, without the spaces
+// around it (a `\r` of a CRLF file included).
+std::string StatementValue(const char* q, const char* eol) {
+  q = SkipSpace(q, eol);
+  const char* e = eol;
+  while (e > q && IsSpace(e[-1])) --e;
+  return std::string(q, size_t(e - q));
+}
+
+// The named statements a mesh keeps (MeshAttributes::Statement), by keyword.
+bool StatementKind(std::string_view keyword, MeshAttributes::Kind* kind) {
+  using K = MeshAttributes::Kind;
+  if (keyword == "mtllib") *kind = K::kMaterialLibrary;
+  else if (keyword == "o") *kind = K::kObject;
+  else if (keyword == "g") *kind = K::kGroup;
+  else if (keyword == "usemtl") *kind = K::kMaterial;
+  else if (keyword == "s") *kind = K::kSmoothing;
+  else return false;
+  return true;
+}
+
+// Reads up to `count` floats of a `vt`/`vn` line into out, at least
+// `required` of them (the missing ones are 0). Returns how many were there,
+// or -1 for too few or a number that is not finite.
+int ParseFloats(const char*& q, const char* eol, float* out, int count, int required) {
+  int got = 0;
+  for (; got < count; ++got) {
+    q = SkipSpace(q, eol);
+    if (q >= eol || *q == '#') break;
+    if (*q == '+') ++q;
+    std::from_chars_result r = std::from_chars(q, eol, out[got]);
+    if (r.ec != std::errc() || !std::isfinite(out[got])) return -1;
+    q = r.ptr;
+  }
+  for (int k = got; k < count; ++k) out[k] = 0;
+  return got >= required ? got : -1;
+}
+
+// One index of a face corner's `vt` or `vn` part: 1-based, or negative
+// (relative to the `count` values read so far); kNone when empty.
+Status CornerIndex(std::string_view field, int64_t count, const std::string& where, const char* what,
+                   uint32_t* out) {
+  *out = MeshAttributes::kNone;
+  if (field.empty()) return Status::Ok();
+  int64_t idx = 0;
+  auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), idx);
+  if (ec != std::errc() || ptr != field.data() + field.size()) return BadInputError(where + ": bad " + what + " index");
+  if (idx < 0) idx = count + idx + 1;
+  if (idx <= 0 || idx > 0xfffffffeLL) {
+    return BadInputError(where + ": " + what + " index " + std::to_string(idx) + " out of range");
+  }
+  *out = static_cast<uint32_t>(idx - 1);
+  return Status::Ok();
+}
+
+// Statements an OBJ may hold that a mesh does not keep: counted per keyword
+// for one warning each (ParseObjText).
+struct Unkept {
+  std::string keyword;
+  size_t count = 0, first_line = 0;
+};
+
+void CountUnkept(std::string_view keyword, size_t line, std::vector<Unkept>* unkept) {
+  for (Unkept& u : *unkept) {
+    if (u.keyword == keyword) {
+      ++u.count;
+      return;
+    }
+  }
+  unkept->push_back({std::string(keyword), 1, line});
+}
+
+// Checks the corners' `vt`/`vn` indices against the tables (an absolute
+// index may name a value written after the face), and drops a per-corner
+// array that names nothing.
+Status FinishCorners(const std::string& path, size_t values, const char* what, std::vector<uint32_t>* corners) {
+  bool any = false;
+  for (size_t c = 0; c < corners->size(); ++c) {
+    const uint32_t i = (*corners)[c];
+    if (i == MeshAttributes::kNone) continue;
+    if (i >= values) {
+      return BadInputError(path + ": a face corner uses " + what + " " + std::to_string(i + 1) + ", the file has " +
+                           std::to_string(values));
+    }
+    any = true;
+  }
+  if (!any) corners->clear();
+  return Status::Ok();
+}
+
+// Parses one OBJ text: positions, faces and the static attributes (`vt`,
+// `vn`, the corners' indices into them, `mtllib`/`o`/`g`/`usemtl`/`s`). With
+// `reference` set, faces are not stored but checked against it (the first
+// frame of a folder), so a changed face is reported at its own line. Every
+// other statement is counted into one warning per keyword (`warnings`, when
+// given); comments and blank lines are not data and are not reported.
+Status ParseObjText(const std::string& text, const std::string& path, const Mesh* reference, ObjMesh* out,
+                    std::vector<std::string>* warnings) {
   out->positions.clear();
   out->mesh = Mesh();
+  out->attributes = MeshAttributes();
+  MeshAttributes& attr = out->attributes;
   std::vector<uint32_t> corners;
-  size_t face_index = 0;
+  std::vector<Unkept> unkept;
+  size_t face_index = 0, nonzero_w = 0, nonzero_w_line = 0;
+  bool has_uv_corners = false, has_normal_corners = false;
   const char* p = text.data();
   const char* const end = p + text.size();
   size_t line = 0;
@@ -46,8 +155,10 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
     const char* eol = static_cast<const char*>(std::memchr(p, '\n', size_t(end - p)));
     if (!eol) eol = end;
     const char* q = SkipSpace(p, eol);
-    if (q + 1 < eol && q[0] == 'v' && IsSpace(q[1])) {
-      q += 2;
+    const std::string_view keyword = Keyword(q, eol);
+    q += keyword.size();
+    MeshAttributes::Kind kind;
+    if (keyword == "v") {
       float xyz[3];
       for (int k = 0; k < 3; ++k) {
         q = SkipSpace(q, eol);
@@ -60,23 +171,58 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
         q = r.ptr;
       }
       out->positions.insert(out->positions.end(), xyz, xyz + 3);
-    } else if (q + 1 < eol && q[0] == 'f' && IsSpace(q[1])) {
-      q += 2;
+    } else if (keyword == "vt") {
+      float uvw[3];
+      if (ParseFloats(q, eol, uvw, 3, 1) < 0) return BadInputError(where() + ": `vt` needs one to three finite numbers");
+      if (uvw[2] != 0 && nonzero_w++ == 0) nonzero_w_line = line;
+      attr.uvs.insert(attr.uvs.end(), uvw, uvw + 2);
+    } else if (keyword == "vn") {
+      float xyz[3];
+      if (ParseFloats(q, eol, xyz, 3, 3) < 0) return BadInputError(where() + ": `vn` needs three finite numbers");
+      attr.normals.insert(attr.normals.end(), xyz, xyz + 3);
+    } else if (keyword == "f") {
       corners.clear();
       const int64_t vcount = static_cast<int64_t>(out->positions.size() / 3);
+      const int64_t uv_count = static_cast<int64_t>(attr.uvs.size() / 2);
+      const int64_t normal_count = static_cast<int64_t>(attr.normals.size() / 3);
       while (true) {
         q = SkipSpace(q, eol);
         if (q >= eol || *q == '#') break;
+        const char* token_end = q;
+        while (token_end < eol && !IsSpace(*token_end)) ++token_end;
+        // A corner is v, v/vt, v//vn or v/vt/vn.
+        const std::string_view token(q, size_t(token_end - q));
+        const size_t s1 = token.find('/');
+        const size_t s2 = s1 == std::string_view::npos ? s1 : token.find('/', s1 + 1);
         int64_t idx = 0;
-        auto [ptr, ec] = std::from_chars(q, eol, idx);
-        if (ec != std::errc()) return BadInputError(where() + ": bad face index");
-        // Skip the /vt/vn part of this corner; only the position index matters.
-        while (ptr < eol && !IsSpace(*ptr)) ++ptr;
-        q = ptr;
+        auto [ptr, ec] = std::from_chars(q, q + std::min(token.size(), s1), idx);
+        if (ec != std::errc() || ptr != q + std::min(token.size(), s1)) return BadInputError(where() + ": bad face index");
+        uint32_t uv = MeshAttributes::kNone, normal = MeshAttributes::kNone;
+        if (s1 != std::string_view::npos) {
+          const std::string_view vt_field = token.substr(s1 + 1, s2 == std::string_view::npos ? token.npos : s2 - s1 - 1);
+          MCW_RETURN_IF_ERROR(CornerIndex(vt_field, uv_count, where(), "`vt`", &uv));
+          if (s2 != std::string_view::npos) {
+            MCW_RETURN_IF_ERROR(CornerIndex(token.substr(s2 + 1), normal_count, where(), "`vn`", &normal));
+          }
+        }
+        q = token_end;
         if (idx < 0) idx = vcount + idx + 1;  // relative: -1 is the last vertex so far
         if (idx <= 0) return BadInputError(where() + ": face index " + std::to_string(idx) + " out of range");
         if (idx > 0xffffffffLL) return BadInputError(where() + ": face index too large");
         corners.push_back(static_cast<uint32_t>(idx - 1));
+        // Per-corner arrays start at the first corner with a value (the
+        // corners before it get kNone).
+        const size_t corner = out->mesh.face_vertices.size() + corners.size() - 1;
+        if (uv != MeshAttributes::kNone && !has_uv_corners) {
+          has_uv_corners = true;
+          attr.uv_corners.assign(corner, MeshAttributes::kNone);
+        }
+        if (normal != MeshAttributes::kNone && !has_normal_corners) {
+          has_normal_corners = true;
+          attr.normal_corners.assign(corner, MeshAttributes::kNone);
+        }
+        if (has_uv_corners) attr.uv_corners.push_back(uv);
+        if (has_normal_corners) attr.normal_corners.push_back(normal);
       }
       if (corners.size() < 3) return BadInputError(where() + ": face with fewer than 3 corners");
       if (reference) {
@@ -89,10 +235,15 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
           return BadInputError(where() + ": face " + std::to_string(face_index + 1) +
                                " differs from the first frame's (frames must share their faces)");
         }
-      } else {
-        out->mesh.AddFace(corners.data(), static_cast<uint32_t>(corners.size()));
       }
+      // (Stored for a frame checked against a reference too: its count of
+      // corners positions the per-corner arrays.)
+      out->mesh.AddFace(corners.data(), static_cast<uint32_t>(corners.size()));
       ++face_index;
+    } else if (StatementKind(keyword, &kind)) {
+      attr.statements.push_back({static_cast<uint32_t>(face_index), kind, StatementValue(q, eol)});
+    } else if (!keyword.empty() && keyword[0] != '#') {
+      CountUnkept(keyword, line, &unkept);
     }
     p = eol + (eol < end ? 1 : 0);
   }
@@ -102,10 +253,25 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
       return BadInputError(where() + ": has " + std::to_string(face_index) + " faces, the first frame has " +
                            std::to_string(reference->face_count()) + " (frames must share their faces)");
     }
-    out->mesh.face_offsets = reference->face_offsets;
-    out->mesh.face_vertices = reference->face_vertices;
   }
   if (out->mesh.vertex_count == 0) return BadInputError(path + ": no vertices (`v` lines)");
+  // Per-corner arrays cover every corner (corners after the last valued one get kNone).
+  const size_t corner_count = out->mesh.face_vertices.size();
+  if (!attr.uv_corners.empty()) attr.uv_corners.resize(corner_count, MeshAttributes::kNone);
+  if (!attr.normal_corners.empty()) attr.normal_corners.resize(corner_count, MeshAttributes::kNone);
+  MCW_RETURN_IF_ERROR(FinishCorners(path, attr.uvs.size() / 2, "`vt`", &attr.uv_corners));
+  MCW_RETURN_IF_ERROR(FinishCorners(path, attr.normals.size() / 3, "`vn`", &attr.normal_corners));
+  if (warnings) {
+    if (nonzero_w > 0) {
+      warnings->push_back(path + ": " + std::to_string(nonzero_w) + " `vt` with a third coordinate w other than 0 " +
+                          "(first at line " + std::to_string(nonzero_w_line) + "): w is not kept");
+    }
+    for (const Unkept& u : unkept) {
+      warnings->push_back(path + ": " + std::to_string(u.count) + " `" + u.keyword + "` statement" +
+                          (u.count == 1 ? "" : "s") + " (first at line " + std::to_string(u.first_line) +
+                          ") not kept: only v, vt, vn, f, mtllib, o, g, usemtl and s are");
+    }
+  }
   return ValidateMesh(out->mesh, path);
 }
 
@@ -156,8 +322,9 @@ class ObjFramesReader final : public BasicReader {
     files_ = names;
     ObjMesh first;
     MCW_ASSIGN_OR_RETURN(std::string text, ReadFileToString(JoinPath(dir, files_[0])));
-    MCW_RETURN_IF_ERROR(ParseObjText(text, JoinPath(dir, files_[0]), nullptr, &first));
+    MCW_RETURN_IF_ERROR(ParseObjText(text, JoinPath(dir, files_[0]), nullptr, &first, &warnings_));
     mesh_ = std::move(first.mesh);
+    attributes_ = std::move(first.attributes);
     has_mesh_ = true;
     vertex_count_ = mesh_.vertex_count;
     frame_count_ = static_cast<uint32_t>(files_.size());
@@ -172,18 +339,38 @@ class ObjFramesReader final : public BasicReader {
     for (uint32_t f = first; f < first + count; ++f) {
       const std::string file = JoinPath(path_, files_[f]);
       MCW_ASSIGN_OR_RETURN(std::string text, ReadFileToString(file));
-      MCW_RETURN_IF_ERROR(ParseObjText(text, file, &mesh_, &frame));
+      MCW_RETURN_IF_ERROR(ParseObjText(text, file, &mesh_, &frame, nullptr));
       if (frame.mesh.vertex_count != vertex_count_) {
         return BadInputError(file + ": has " + std::to_string(frame.mesh.vertex_count) + " vertices, " + files_[0] +
                              " has " + std::to_string(vertex_count_));
       }
+      CheckSameAttributes(f, frame.attributes);
       std::copy(frame.positions.begin(), frame.positions.end(), out + size_t(f - first) * vertex_count_ * 3);
     }
     return Status::Ok();
   }
 
  private:
+  // The first frame's attributes are the sequence's: a later frame whose
+  // tables or statements differ in count is named in a warning, once.
+  void CheckSameAttributes(uint32_t f, const MeshAttributes& a) {
+    if (attributes_differ_warned_) return;
+    const MeshAttributes& k = attributes_;
+    if (a.uvs.size() == k.uvs.size() && a.normals.size() == k.normals.size() &&
+        a.uv_corners.size() == k.uv_corners.size() && a.normal_corners.size() == k.normal_corners.size() &&
+        a.statements.size() == k.statements.size()) {
+      return;
+    }
+    attributes_differ_warned_ = true;
+    warnings_.push_back(JoinPath(path_, files_[f]) + ": its vt/vn/statement counts (" + std::to_string(a.uvs.size() / 2) +
+                        "/" + std::to_string(a.normals.size() / 3) + "/" + std::to_string(a.statements.size()) +
+                        ") differ from " + files_[0] + "'s (" + std::to_string(k.uvs.size() / 2) + "/" +
+                        std::to_string(k.normals.size() / 3) + "/" + std::to_string(k.statements.size()) +
+                        "): only the first frame's attributes are kept");
+  }
+
   std::vector<std::string> files_;
+  bool attributes_differ_warned_ = false;
 };
 
 void AppendFloat(std::string* s, float v) {
@@ -197,7 +384,7 @@ void AppendFloat(std::string* s, float v) {
 StatusOr<ObjMesh> ReadObj(const std::string& path) {
   MCW_ASSIGN_OR_RETURN(std::string text, ReadFileToString(path));
   ObjMesh m;
-  MCW_RETURN_IF_ERROR(ParseObjText(text, path, nullptr, &m));
+  MCW_RETURN_IF_ERROR(ParseObjText(text, path, nullptr, &m, &m.warnings));
   return m;
 }
 
@@ -207,10 +394,46 @@ StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir) {
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
-std::string FormatObj(const Mesh& mesh, const float* positions, bool with_faces) {
+void AppendIndex(std::string* s, uint32_t i) {
+  char buf[16];
+  auto [ptr, ec] = std::to_chars(buf, buf + sizeof buf, i + 1);
+  s->append(buf, ptr);
+}
+
+void AppendTable(std::string* s, const char* keyword, const std::vector<float>& values, size_t width) {
+  for (size_t i = 0; i + width <= values.size(); i += width) {
+    *s += keyword;
+    for (size_t k = 0; k < width; ++k) {
+      *s += ' ';
+      AppendFloat(s, values[i + k]);
+    }
+    *s += '\n';
+  }
+}
+
+void AppendStatement(std::string* s, const MeshAttributes::Statement& st) {
+  static constexpr const char* kKeyword[] = {"mtllib", "o", "g", "usemtl", "s"};
+  const size_t k = static_cast<size_t>(st.kind);
+  *s += k < 5 ? kKeyword[k] : "#";
+  if (!st.value.empty()) *s += ' ' + st.value;
+  *s += '\n';
+}
+
+std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions, bool with_faces) {
+  static const MeshAttributes kNone;
+  const MeshAttributes& a = attributes ? *attributes : kNone;
   std::string s;
-  s.reserve(size_t(mesh.vertex_count) * 36 + mesh.face_vertices.size() * 8);
+  s.reserve(size_t(mesh.vertex_count) * 36 + mesh.face_vertices.size() * 8 + a.uvs.size() * 12 + a.normals.size() * 12);
   s += "# written by mcw\n";
+  // The statements before the first face that lead the file as exporters
+  // write them (`mtllib`, `o`) come before the tables; the rest at their
+  // face positions. Either way they keep their order.
+  size_t next = 0;
+  while (next < a.statements.size() && a.statements[next].before_face == 0 &&
+         (a.statements[next].kind == MeshAttributes::Kind::kMaterialLibrary ||
+          a.statements[next].kind == MeshAttributes::Kind::kObject)) {
+    AppendStatement(&s, a.statements[next++]);
+  }
   for (uint32_t v = 0; v < mesh.vertex_count; ++v) {
     s += "v ";
     AppendFloat(&s, positions[3 * v]);
@@ -220,25 +443,39 @@ std::string FormatObj(const Mesh& mesh, const float* positions, bool with_faces)
     AppendFloat(&s, positions[3 * v + 2]);
     s += '\n';
   }
+  AppendTable(&s, "vt", a.uvs, 2);
+  AppendTable(&s, "vn", a.normals, 3);
   if (with_faces) {
-    char buf[16];
+    const bool uvs = a.uv_corners.size() == mesh.face_vertices.size();
+    const bool normals = a.normal_corners.size() == mesh.face_vertices.size();
     for (size_t f = 0; f < mesh.face_count(); ++f) {
+      while (next < a.statements.size() && a.statements[next].before_face <= f) AppendStatement(&s, a.statements[next++]);
       s += 'f';
       const uint32_t* c = mesh.face(f);
       for (uint32_t k = 0; k < mesh.face_size(f); ++k) {
+        const size_t corner = mesh.face_offsets[f] + k;
+        const uint32_t uv = uvs ? a.uv_corners[corner] : MeshAttributes::kNone;
+        const uint32_t normal = normals ? a.normal_corners[corner] : MeshAttributes::kNone;
         s += ' ';
-        auto [ptr, ec] = std::to_chars(buf, buf + sizeof buf, c[k] + 1);
-        s.append(buf, ptr);
+        AppendIndex(&s, c[k]);
+        if (uv != MeshAttributes::kNone || normal != MeshAttributes::kNone) s += '/';
+        if (uv != MeshAttributes::kNone) AppendIndex(&s, uv);
+        if (normal != MeshAttributes::kNone) {
+          s += '/';
+          AppendIndex(&s, normal);
+        }
       }
       s += '\n';
     }
   }
+  while (next < a.statements.size()) AppendStatement(&s, a.statements[next++]);
   return s;
 }
 
-Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite) {
+Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite,
+                const MeshAttributes* attributes) {
   MCW_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::Create(path, overwrite));
-  std::string text = FormatObj(mesh, positions, true);
+  std::string text = FormatObj(mesh, attributes, positions, true);
   MCW_RETURN_IF_ERROR(out.Write(text.data(), text.size()));
   return out.Commit();
 }
@@ -262,7 +499,7 @@ Status WriteObjFrames(FrameReader& reader, AtomicDir& out) {
       std::string num = std::to_string(f + 1);
       name = std::string(width - std::min<int>(width, num.size()), '0') + num + ".obj";
     }
-    MCW_RETURN_IF_ERROR(out.WriteFile(name, FormatObj(reader.mesh(), frame.data(), true)));
+    MCW_RETURN_IF_ERROR(out.WriteFile(name, FormatObj(reader.mesh(), &reader.attributes(), frame.data(), true)));
   }
   return Status::Ok();
 }

@@ -60,7 +60,7 @@ class Pc2Reader final : public BasicReader {
     info_.format = SourceFormat::kPc2;
     info_.pc2_start_frame = start;
     info_.pc2_sample_rate = rate;
-    return AttachMesh(path, vertex_count_, options, &mesh_, &has_mesh_);
+    return AttachMesh(path, vertex_count_, options, &mesh_, &has_mesh_, &attributes_, &warnings_);
   }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {

@@ -41,9 +41,10 @@ Status CheckFinite(const std::string& file, uint32_t first_frame, uint32_t verte
                    const float* xyz, size_t frames);
 
 // For a bare vertex cache (PC2/MDD): loads options.mesh_path, or NAME.obj beside
-// the cache when no mesh is named, and checks its vertex count.
+// the cache when no mesh is named, and checks its vertex count. The mesh's
+// attributes and the OBJ's warnings come with it.
 Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const OpenOptions& options,
-                  Mesh* mesh, bool* has_mesh);
+                  Mesh* mesh, bool* has_mesh, MeshAttributes* attributes, std::vector<std::string>* warnings);
 
 }  // namespace mcw
 
@@ -63,6 +64,9 @@ Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
 Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_read,
                       std::vector<float>* first_frame = nullptr);
 Status WriteObjFrames(FrameReader& reader, AtomicDir& out);
-// One OBJ file's text: `v` lines then `f` lines, floats in shortest round-trip form.
-std::string FormatObj(const Mesh& mesh, const float* positions, bool with_faces);
+// One OBJ file's text: the leading `mtllib`/`o` statements, the `v`, `vt`
+// and `vn` tables, then the `f` lines (v, v/vt, v//vn or v/vt/vn by what the
+// corner has) with the other statements at their face positions; floats in
+// shortest round-trip form (float32 exact). `attributes` may be null.
+std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions, bool with_faces);
 }  // namespace mcw

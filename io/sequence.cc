@@ -64,7 +64,7 @@ Status CheckFinite(const std::string& file, uint32_t first_frame, uint32_t verte
 }
 
 Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const OpenOptions& options, Mesh* mesh,
-                  bool* has_mesh) {
+                  bool* has_mesh, MeshAttributes* attributes, std::vector<std::string>* warnings) {
   std::string mesh_path = options.mesh_path;
   if (mesh_path.empty()) {
     std::string sibling = StripExtension(cache_path) + ".obj";
@@ -85,6 +85,8 @@ Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const Op
   }
   *mesh = std::move(obj.mesh);
   *has_mesh = true;
+  *attributes = std::move(obj.attributes);
+  warnings->insert(warnings->end(), obj.warnings.begin(), obj.warnings.end());
   return Status::Ok();
 }
 

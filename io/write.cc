@@ -31,10 +31,10 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
   bool with_mesh = options.write_mesh && reader.has_mesh();
   const std::string mesh_path = StripExtension(path) + ".obj";
   if (with_mesh && !options.overwrite && PathExists(mesh_path)) {
-    // An OBJ with exactly this topology is already there (typically the mesh
-    // the input was read with): it serves as it is.
+    // An OBJ with exactly this topology and these attributes is already
+    // there (typically the mesh the input was read with): it serves as it is.
     auto existing = ReadObj(mesh_path);
-    if (!existing.ok() || existing->mesh != reader.mesh()) {
+    if (!existing.ok() || existing->mesh != reader.mesh() || existing->attributes != reader.attributes()) {
       return InvalidArgumentError(mesh_path + ": exists with another mesh (pass --force to overwrite)");
     }
     with_mesh = false;
@@ -54,7 +54,7 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
       MCW_RETURN_IF_ERROR(reader.ReadFrames(0, 1, frame0.data()));
     }
     MCW_ASSIGN_OR_RETURN(AtomicFile mesh_out, AtomicFile::Create(mesh_path, options.overwrite));
-    std::string text = FormatObj(reader.mesh(), frame0.data(), true);
+    std::string text = FormatObj(reader.mesh(), &reader.attributes(), frame0.data(), true);
     MCW_RETURN_IF_ERROR(mesh_out.Write(text.data(), text.size()));
     MCW_RETURN_IF_ERROR(out.Commit());
     return mesh_out.Commit();
