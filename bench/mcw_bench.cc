@@ -86,6 +86,7 @@ class PingPongReader final : public FrameReader {
   uint32_t frame_count() const override { return in_.frame_count() * times_; }
   bool has_mesh() const override { return in_.has_mesh(); }
   const Mesh& mesh() const override { return in_.mesh(); }
+  const MeshAttributes& attributes() const override { return in_.attributes(); }
   const SourceInfo& info() const override { return info_; }
   const std::vector<std::string>& warnings() const override { return in_.warnings(); }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {

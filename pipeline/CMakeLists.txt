@@ -4,6 +4,7 @@
 # coding, container) over io and kernels.
 add_library(mcw_pipeline
   allocate.cc
+  attributes.cc
   cluster.cc
   coefficients.cc
   connectivity.cc

@@ -350,6 +350,15 @@ Status OpenContainer(const ByteSource& src, Container* c) {
       Status ms = ParseMetadata(payload.data(), payload.size(), &c->metadata);
       if (!ms.ok()) return ms.WithContext(name);
     }
+    if (type == kChunkAttributes) {
+      if (c->has_attributes) return CorruptError(name + ": a second ATTR chunk at byte " + std::to_string(at));
+      Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes, &c->attributes_layout);
+      if (!as.ok()) return as.WithContext(name + ": ATTR chunk at byte " + std::to_string(at));
+      c->has_attributes = true;
+      c->attributes_bytes = next - at;
+      at = next;
+      continue;
+    }
     c->header_bytes += next - at;
     at = next;
   }

@@ -13,7 +13,8 @@
 // against the file size and every chunk against its CRC before use.
 // Between the connectivity and the first GOF come optional chunks: the
 // metadata chunk (META: var count, then count x (str key, str value), each str
-// a var length and its bytes), and chunks of types a reader does not know,
+// a var length and its bytes), the mesh's static attributes (ATTR, format
+// 1.1, attributes.h), and chunks of types a reader does not know,
 // which it checks (framing, CRC) and skips, so later versions can add some.
 // Versions: HEAD's u16 is the major version (a reader refuses a newer one);
 // the minor version is META's "format.minor" (absent: 0), raised by a change
@@ -27,6 +28,7 @@
 #include <vector>
 
 #include "io/io.h"
+#include "pipeline/attributes.h"
 #include "pipeline/gof.h"
 
 namespace mcw {
@@ -41,6 +43,11 @@ constexpr uint32_t kChunkConnectivity = FourCC('C', 'O', 'N', 'N');
 constexpr uint32_t kChunkGof = FourCC('G', 'O', 'F', ' ');
 constexpr uint32_t kChunkIndex = FourCC('I', 'N', 'D', 'X');
 constexpr uint32_t kChunkMetadata = FourCC('M', 'E', 'T', 'A');
+// The mesh's static attributes (attributes.h), format 1.1; older readers skip it.
+constexpr uint32_t kChunkAttributes = FourCC('A', 'T', 'T', 'R');
+// The minor version (META "format.minor") of a file with an ATTR chunk;
+// files without one stay 1.0, byte for byte.
+constexpr uint32_t kAttributesFormatMinor = 1;
 constexpr uint32_t kFooterMagic = FourCC('M', 'C', 'W', 'E');
 constexpr size_t kChunkFraming = 4 + 8 + 4;
 constexpr size_t kFooterSize = 16;
@@ -102,7 +109,11 @@ struct Container {
   Mesh mesh;
   std::vector<IndexEntry> index;
   Metadata metadata;
-  uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0;  // header_bytes includes the extra chunks
+  MeshAttributes attributes;     // from the ATTR chunk; empty without one
+  AttributesLayout attributes_layout;
+  bool has_attributes = false;   // an ATTR chunk was read
+  // header_bytes includes the extra chunks but ATTR, whose chunk is attributes_bytes.
+  uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0, attributes_bytes = 0;
 };
 Status OpenContainer(const ByteSource& src, Container* c);
 

@@ -54,6 +54,7 @@ class McwReader final : public FrameReader {
   uint32_t frame_count() const override { return c_.header.config.frames; }
   bool has_mesh() const override { return true; }
   const Mesh& mesh() const override { return c_.mesh; }
+  const MeshAttributes& attributes() const override { return c_.attributes; }
   const SourceInfo& info() const override { return c_.header.source; }
   const std::vector<std::string>& warnings() const override { return warnings_; }
   // A whole batch of GOFs: decoded in parallel straight into the caller's
@@ -325,7 +326,21 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.sizes.header = c.header_bytes;
   info.sizes.connectivity = c.connectivity_bytes;
   info.sizes.index = c.index_bytes;
+  info.sizes.attributes = c.attributes_bytes;
   info.sizes.total = src.size();
+  info.has_attributes = c.has_attributes;
+  auto table = [](const AttributeTableInfo& t) {
+    FileInfo::AttributeTable out;
+    out.values = t.values;
+    out.corners = t.corners;
+    out.bits = t.bits;
+    std::copy(t.step, t.step + 3, out.step);
+    return out;
+  };
+  info.uvs = table(c.attributes_layout.uvs);
+  info.normals = table(c.attributes_layout.normals);
+  info.statements = c.attributes_layout.statements;
+  for (const MeshAttributes::Statement& st : c.attributes.statements) ++info.statement_counts[size_t(st.kind)];
   for (size_t g = 0; g < c.index.size(); ++g) {
     std::vector<uint8_t> payload;
     uint64_t next = 0;

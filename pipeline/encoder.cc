@@ -50,6 +50,7 @@ double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
 Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
   if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize)) return InvalidArgumentError("--gof must be in 4..256");
   if (o.levels > kMaxLevels) return InvalidArgumentError("--levels must be in 0..8");
+  if (o.attributes_bits > kMaxAttributeBits) return InvalidArgumentError("--attributes-bits must be in 0..24");
   // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
   for (size_t i = 0; i < o.metadata.size(); ++i) {
     const std::string& key = o.metadata[i].first;
@@ -228,11 +229,15 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
                 TargetKindName(o.target), o.target == TargetKind::kLossless ? 0.0 : o.target_value,
                 o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels, CompensationName(o.compensation),
                 PredictorName(o.predictor), o.cluster_eps, o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
+  // Quantized attributes only: the default (lossless) leaves the line as it
+  // was before attributes were stored, so archives made then still match.
+  std::string attributes;
+  if (o.attributes_bits != 0) attributes = " attributes_bits=" + std::to_string(o.attributes_bits);
   // Names last, quoted: they may hold spaces.
   // The mesh by its name only: its bytes are in the source identity, and
   // the same mesh reached by another path (./x.obj, /abs/x.obj, a daemon's
   // working folder) is the same setting.
-  return std::string(buf) + " clip=\"" + open.clip + "\" mesh=\"" + BaseName(open.mesh_path) + "\"";
+  return std::string(buf) + attributes + " clip=\"" + open.clip + "\" mesh=\"" + BaseName(open.mesh_path) + "\"";
 }
 
 namespace {
@@ -247,8 +252,13 @@ std::string Decimal(double v) {
 // The file's metadata: the encoder, the source's timing where it gives one
 // (HEAD has it too, in binary; here it reads without the spec), then what
 // the caller adds.
-Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source) {
+Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source, bool with_attributes) {
   Metadata m = {{"encoder", std::string("mcw ") + Version()}};
+  // An ATTR chunk makes the file format 1.1; without one it stays 1.0 (no
+  // key). A caller's own "format.minor" (a test of a later minor) stands.
+  const bool minor_given = std::any_of(options.metadata.begin(), options.metadata.end(),
+                                       [](const auto& kv) { return kv.first == "format.minor"; });
+  if (with_attributes && !minor_given) m.emplace_back("format.minor", std::to_string(kAttributesFormatMinor));
   // (A start frame of 0 is left out: it is what a reader assumes, and the
   // chunk's size takes part in a --bpvf encode's budget, so every byte
   // added here moves the bytes of such files.)
@@ -268,8 +278,8 @@ struct FilePlan {
   const kernels::Kernels* kernels = nullptr;
   BufferPool buffers;  // the GOF buffers of this file's GOFs, reused from one to the next
   std::unique_ptr<CodecContext> ctx;
-  std::vector<uint8_t> head_bytes;  // signature, header chunk, connectivity chunk
-  uint64_t header_size = 0, connectivity_size = 0;
+  std::vector<uint8_t> head_bytes;  // signature, header chunk, connectivity chunk, metadata, ATTR
+  uint64_t header_size = 0, connectivity_size = 0, attributes_size = 0;
   SequenceStats stats;
   std::vector<std::string> warnings;  // for EncodeStats::warnings
   double key_rms = 0, kg_aim = 0, bpvf_geometry_target = 0;
@@ -288,6 +298,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
   }
   if (input.vertex_count() > kMaxVertices) return InvalidArgumentError(input.path() + ": too many vertices for mcw");
+  MCW_RETURN_IF_ERROR(ValidateAttributes(input.mesh(), input.attributes(), input.path()));
   // The scan of the frames, the topology and the connectivity bytes need
   // only the input: at once (serial, they delayed the first GOF).
   Status scanned;
@@ -324,7 +335,8 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
     // The metadata chunk counts with the header.
     const size_t before_metadata = plan->head_bytes.size();
-    AppendChunk(&plan->head_bytes, kChunkMetadata, SerializeMetadata(FileMetadata(options, input.info())));
+    AppendChunk(&plan->head_bytes, kChunkMetadata,
+                SerializeMetadata(FileMetadata(options, input.info(), !input.attributes().empty())));
     plan->header_size += plan->head_bytes.size() - before_metadata;
   };
   make_head(kBpvfGridBits);
@@ -370,6 +382,14 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
       8.0 * (plan->head_bytes.size() + kFooterSize + kChunkFraming + 4 + 14.0 * G + kChunkFraming * G);
   if (options.target == TargetKind::kBpvf)
     plan->bpvf_geometry_target = std::max(0.0, options.target_value - overhead_bits / (double(V) * F));
+  // The static attributes come last before the GOFs, outside the --bpvf
+  // budget (which is per frame; they are coded once whatever the rate).
+  if (!input.attributes().empty()) {
+    const size_t before = plan->head_bytes.size();
+    AppendChunk(&plan->head_bytes, kChunkAttributes,
+                SerializeAttributes(input.mesh(), input.attributes(), options.attributes_bits));
+    plan->attributes_size = plan->head_bytes.size() - before;
+  }
   return plan;
 }
 
@@ -532,6 +552,7 @@ class FileWriter {
     st_.gofs = cfg.gof_count();
     st_.sizes.header = plan_.header_size;
     st_.sizes.connectivity = plan_.connectivity_size;
+    st_.sizes.attributes = plan_.attributes_size;
     st_.warnings = plan_.warnings;
     return job_.sink->Write(plan_.head_bytes.data(), plan_.head_bytes.size());
   }

@@ -73,6 +73,11 @@ struct EncodeOptions {
                                     // one more, read ahead); 0 = 2 x threads
   std::function<void(const Progress&)> progress;  // called after each GOF (from one thread)
   const std::atomic<bool>* cancel = nullptr;      // set to stop: no further GOF is started
+  // The mesh's static attributes (the reader's attributes(), when not
+  // empty) are stored once, in an ATTR chunk: every float bit (0), or each
+  // table quantized to this many bits per coordinate (1..24) on a uniform
+  // grid over its bounding box. They are outside a --bpvf budget.
+  uint32_t attributes_bits = 0;
   // Pairs written to the file's metadata chunk after "encoder" (see
   // SourceMetadata: the source's identity and the settings).
   std::vector<std::pair<std::string, std::string>> metadata;
@@ -100,6 +105,7 @@ struct PartSizes {
   uint64_t header = 0, connectivity = 0, index = 0;
   uint64_t key_frames = 0, labels = 0, displacements = 0, coefficients = 0, corrections = 0;
   uint64_t gof_overhead = 0;  // chunk framing, per-GOF fields
+  uint64_t attributes = 0;    // the ATTR chunk (static UVs, normals, groups), framing included; 0 without one
   uint64_t total = 0;
   uint64_t geometry() const { return key_frames + labels + displacements + coefficients + corrections; }
 };
@@ -187,6 +193,16 @@ struct FileInfo {
   PartSizes sizes;      // sizes.header includes the metadata chunk
   double bpvf_total = 0, bpvf_geometry = 0;
   std::vector<GofInfo> gofs;
+  // The ATTR chunk's content (has_attributes false: none stored).
+  struct AttributeTable {
+    uint32_t values = 0, corners = 0;  // entries, and corners that use one
+    uint32_t bits = 0;                 // 0 lossless (float32 bits); else bits per coordinate
+    double step[3] = {0, 0, 0};        // quantized: grid step per coordinate (error <= step / 2)
+  };
+  bool has_attributes = false;
+  AttributeTable uvs, normals;  // normals use step[0..2], UVs step[0..1]
+  uint32_t statements = 0;      // mtllib / o / g / usemtl / s (glTF: material names)
+  uint32_t statement_counts[5] = {0, 0, 0, 0, 0};  // by MeshAttributes::Kind
 };
 StatusOr<FileInfo> ReadInfo(const std::string& path);
 // Ok when `archive`'s metadata says it was made from these bytes

@@ -32,6 +32,7 @@ mcw_test(kernels_test kernels/kernels_test.cc kernels/backends_test.cc)
 target_link_libraries(kernels_test PRIVATE mcw_kernels)
 
 mcw_test(pipeline_test
+  pipeline/attributes_test.cc
   pipeline/backends_codec_test.cc
   pipeline/cluster_test.cc
   pipeline/codec_test.cc

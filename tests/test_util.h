@@ -116,6 +116,7 @@ class WrappedMemoryReader : public FrameReader {
   uint32_t frame_count() const override { return inner_->frame_count(); }
   bool has_mesh() const override { return inner_->has_mesh(); }
   const Mesh& mesh() const override { return inner_->mesh(); }
+  const MeshAttributes& attributes() const override { return inner_->attributes(); }
   const SourceInfo& info() const override { return inner_->info(); }
   const std::vector<std::string>& warnings() const override { return inner_->warnings(); }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
@@ -125,5 +126,37 @@ class WrappedMemoryReader : public FrameReader {
  private:
   std::unique_ptr<FrameReader> inner_;
 };
+
+// Static attributes for `s` as an exporter would give them: a UV per vertex
+// (its frame-0 x, y), a flat normal per face (corners of a face share it),
+// and a material library, an object and two groups with their materials
+// and smoothing groups, the second group from the middle face on.
+inline void AddTestAttributes(Sequence* s) {
+  MeshAttributes& a = s->attributes;
+  a = MeshAttributes();
+  const float* p = s->frame(0);
+  for (uint32_t v = 0; v < s->vertex_count; ++v) a.uvs.insert(a.uvs.end(), {p[3 * v], p[3 * v + 1]});
+  for (size_t f = 0; f < s->mesh.face_count(); ++f) {
+    const uint32_t* c = s->mesh.face(f);
+    const float* p0 = p + 3 * c[0];
+    const float* p1 = p + 3 * c[1];
+    const float* p2 = p + 3 * c[2];
+    const float u[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+    const float w[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+    float n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (float& x : n) x = len > 0 ? x / len : 0;
+    a.normals.insert(a.normals.end(), n, n + 3);
+    for (uint32_t k = 0; k < s->mesh.face_size(f); ++k) {
+      a.uv_corners.push_back(c[k]);
+      a.normal_corners.push_back(static_cast<uint32_t>(f));
+    }
+  }
+  using K = MeshAttributes::Kind;
+  const uint32_t half = static_cast<uint32_t>(s->mesh.face_count() / 2);
+  a.statements = {{0, K::kMaterialLibrary, "test.mtl"}, {0, K::kObject, "Body"},  {0, K::kGroup, "front"},
+                  {0, K::kMaterial, "fur"},             {0, K::kSmoothing, "1"},  {half, K::kGroup, "back legs"},
+                  {half, K::kMaterial, "dark fur"},     {half, K::kSmoothing, "off"}};
+}
 
 }  // namespace mcw::test

@@ -102,6 +102,13 @@ std::vector<GoldenCase> Cases() {
        [](EncodeOptions* o) { o->gof = 8; o->target_value = 1.0; }},
       {"objframes12", "an OBJ frame folder source (frame names restored)", [] { return Fox(12); },
        [](EncodeOptions*) {}, true},
+      {"objframes-attributes12", "OBJ frames with UVs, normals, groups (format 1.1 ATTR chunk, lossless)",
+       [] {
+         Sequence s = Fox(12);
+         test::AddTestAttributes(&s);
+         return s;
+       },
+       [](EncodeOptions*) {}, true},
   };
 }
 
@@ -132,6 +139,19 @@ Decoded DecodeHash(const std::vector<uint8_t>& bytes, kernels::Backend backend, 
   d.frames = s->frame_count;
   d.hash = Fnv1a(s->positions.data(), s->positions.size() * sizeof(float));
   for (const std::string& name : s->info.frame_names) d.hash = Fnv1a(name.data(), name.size(), d.hash);
+  // Then the static attributes, when the file has them (format 1.1).
+  const MeshAttributes& a = s->attributes;
+  if (!a.empty()) {
+    d.hash = Fnv1a(a.uvs.data(), a.uvs.size() * sizeof(float), d.hash);
+    d.hash = Fnv1a(a.uv_corners.data(), a.uv_corners.size() * sizeof(uint32_t), d.hash);
+    d.hash = Fnv1a(a.normals.data(), a.normals.size() * sizeof(float), d.hash);
+    d.hash = Fnv1a(a.normal_corners.data(), a.normal_corners.size() * sizeof(uint32_t), d.hash);
+    for (const MeshAttributes::Statement& st : a.statements) {
+      const uint32_t head[2] = {st.before_face, uint32_t(st.kind)};
+      d.hash = Fnv1a(head, sizeof head, d.hash);
+      d.hash = Fnv1a(st.value.data(), st.value.size(), d.hash);
+    }
+  }
   return d;
 }
 
@@ -160,7 +180,9 @@ void WriteGolden() {
   std::string table =
       "# Golden .mcw files (format version 1) and their decoded frames: NAME VERTICES FRAMES FNV1A64\n"
       "# FNV-1a 64 over the decoded float32 frames (little-endian, frame after frame, x y z),\n"
-      "# then the OBJ frame names, if any. Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
+      "# then the OBJ frame names, if any, then the static attributes, if any (uvs, uv_corners, normals,\n"
+      "# normal_corners, each statement's u32 before_face, u32 kind and value bytes).\n"
+      "# Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
   for (const GoldenCase& c : Cases()) {
     Sequence s = c.source();
     EncodeOptions o;
@@ -201,6 +223,8 @@ TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) 
     const auto bytes = ReadFile(path);
     auto info = ReadInfoBytes(bytes);
     ASSERT_TRUE(info.ok()) << c.name << ": " << info.status().ToString();
+    EXPECT_EQ(info->has_attributes, std::string(c.name).find("attributes") != std::string::npos) << c.name;
+    EXPECT_EQ(info->format_minor, info->has_attributes ? 1u : 0u) << c.name;
     if (info->target == TargetKind::kMaxError || info->target == TargetKind::kLossless) {
       EXPECT_GT(info->sizes.corrections, 0u) << c.name << " does not exercise the corrections layer";
     }

@@ -1,0 +1,47 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// The ATTR chunk: a mesh's static attributes (io's MeshAttributes: UVs,
+// normals, their per-corner indices, the named statements between faces),
+// stored once per file in the extra-chunk region. Lossless (float32 bits) by
+// default, or each table quantized to a uniform grid of 2^bits - 1 steps over
+// its bounding box. docs/format.md, section 5.4, gives its bytes.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "io/io.h"
+
+namespace mcw {
+
+// How one value table (UVs or normals) is stored.
+struct AttributeTableInfo {
+  uint32_t values = 0;   // entries (pairs for UVs, triples for normals)
+  uint32_t corners = 0;  // corners with a value (not kNone)
+  uint32_t bits = 0;     // 0: lossless float32; else quantized with this many bits per coordinate
+  double step[3] = {0, 0, 0};    // quantized: grid step per coordinate (largest error is step / 2)
+  double origin[3] = {0, 0, 0};  // quantized: the box's low corner
+};
+
+// What an ATTR chunk holds.
+struct AttributesLayout {
+  AttributeTableInfo uvs, normals;
+  uint32_t statements = 0;
+};
+
+// The ATTR payload of `a` for `mesh`; bits = 0 keeps every float bit,
+// 1..24 quantizes each table to that many bits per coordinate. `a` must fit
+// the mesh (per-corner arrays empty or one per corner, indices in range).
+std::vector<uint8_t> SerializeAttributes(const Mesh& mesh, const MeshAttributes& a, uint32_t bits,
+                                         AttributesLayout* layout = nullptr);
+// Parses an ATTR payload against the decoded mesh; a corrupt, cut off or
+// out-of-range payload fails with kCorrupt saying what is wrong.
+Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshAttributes* a,
+                       AttributesLayout* layout);
+// Checks that `a` fits `mesh` (what SerializeAttributes needs).
+Status ValidateAttributes(const Mesh& mesh, const MeshAttributes& a, const std::string& name);
+
+constexpr uint32_t kMaxAttributeBits = 24;
+
+}  // namespace mcw

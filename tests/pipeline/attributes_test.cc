@@ -1,0 +1,285 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// The static attributes (issue #21): stored in the ATTR chunk, returned by
+// the decoder, written back to OBJ; files without them keep their bytes.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "pipeline/attributes.h"
+#include "pipeline/container.h"
+#include "pipeline/crc32c.h"
+#include "pipeline/mcw.h"
+#include "tests/test_util.h"
+
+namespace mcw {
+namespace {
+
+// The first 12 frames of the bundled fox with test attributes.
+Sequence FoxWithAttributes() {
+  auto in = OpenSequence(test::SamplePath("fox.pc2"));
+  EXPECT_TRUE(in.ok());
+  Sequence s = *ReadAll(**in);
+  s.frame_count = 12;
+  s.positions.resize(size_t(s.frame_count) * s.vertex_count * 3);
+  test::AddTestAttributes(&s);
+  return s;
+}
+
+std::vector<uint8_t> Encode(const Sequence& s, uint32_t attributes_bits = 0) {
+  EncodeOptions o;
+  o.threads = 1;
+  o.attributes_bits = attributes_bits;
+  auto r = MakeMemoryReader(s);
+  auto bytes = EncodeToMemory(*r, o);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+  return bytes.ok() ? *bytes : std::vector<uint8_t>();
+}
+
+struct Chunk {
+  uint32_t type = 0;
+  size_t offset = 0, length = 0;  // of the chunk, and its payload
+};
+
+std::vector<Chunk> Chunks(const std::vector<uint8_t>& f) {
+  std::vector<Chunk> out;
+  size_t at = 8;
+  while (at + kChunkFraming <= f.size()) {
+    Chunk c;
+    std::memcpy(&c.type, f.data() + at, 4);
+    uint64_t len;
+    std::memcpy(&len, f.data() + at + 4, 8);
+    if (len > f.size() - at - kChunkFraming) break;
+    c.offset = at;
+    c.length = size_t(len);
+    out.push_back(c);
+    if (c.type == kChunkIndex) break;
+    at += kChunkFraming + len;
+  }
+  return out;
+}
+
+// Every chunk's bytes but META, ATTR, INDX (and so the offsets they move).
+std::vector<uint8_t> CodecChunks(const std::vector<uint8_t>& f) {
+  std::vector<uint8_t> out;
+  for (const Chunk& c : Chunks(f)) {
+    if (c.type == kChunkMetadata || c.type == kChunkAttributes || c.type == kChunkIndex) continue;
+    out.insert(out.end(), f.begin() + c.offset, f.begin() + c.offset + kChunkFraming + c.length);
+  }
+  return out;
+}
+
+TEST(Attributes, LosslessRoundTripThroughTheArchiveIsBitExact) {
+  const Sequence s = FoxWithAttributes();
+  const auto bytes = Encode(s);
+  auto r = OpenMcwBytes(bytes);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const MeshAttributes& a = (*r)->attributes();
+  EXPECT_EQ(a.uv_corners, s.attributes.uv_corners);
+  EXPECT_EQ(a.normal_corners, s.attributes.normal_corners);
+  EXPECT_EQ(a.statements, s.attributes.statements);
+  ASSERT_EQ(a.uvs.size(), s.attributes.uvs.size());
+  ASSERT_EQ(a.normals.size(), s.attributes.normals.size());
+  EXPECT_EQ(0, std::memcmp(a.uvs.data(), s.attributes.uvs.data(), a.uvs.size() * 4));
+  EXPECT_EQ(0, std::memcmp(a.normals.data(), s.attributes.normals.data(), a.normals.size() * 4));
+  // What info says about it.
+  auto info = ReadInfoBytes(bytes);
+  ASSERT_TRUE(info.ok()) << info.status().ToString();
+  EXPECT_EQ(info->format_minor, 1u);
+  EXPECT_TRUE(info->has_attributes);
+  EXPECT_EQ(info->uvs.values, s.vertex_count);
+  EXPECT_EQ(info->uvs.corners, s.mesh.face_vertices.size());
+  EXPECT_EQ(info->uvs.bits, 0u);
+  EXPECT_EQ(info->normals.values, s.mesh.face_count());
+  EXPECT_EQ(info->statements, 8u);
+  EXPECT_EQ(info->statement_counts[size_t(MeshAttributes::Kind::kGroup)], 2u);
+  EXPECT_GT(info->sizes.attributes, 0u);
+  std::vector<Chunk> chunks = Chunks(bytes);
+  uint64_t attr = 0;
+  for (const Chunk& c : chunks)
+    if (c.type == kChunkAttributes) attr = kChunkFraming + c.length;
+  EXPECT_EQ(info->sizes.attributes, attr);
+}
+
+TEST(Attributes, QuantizedTablesStayWithinHalfTheirStatedStep) {
+  const Sequence s = FoxWithAttributes();
+  for (uint32_t bits : {8u, 12u, 16u}) {
+    const auto bytes = Encode(s, bits);
+    auto r = OpenMcwBytes(bytes);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    auto info = ReadInfoBytes(bytes);
+    ASSERT_TRUE(info.ok());
+    ASSERT_EQ(info->uvs.bits, bits);
+    ASSERT_EQ(info->normals.bits, bits);
+    const MeshAttributes& a = (*r)->attributes();
+    EXPECT_EQ(a.uv_corners, s.attributes.uv_corners);
+    EXPECT_EQ(a.normal_corners, s.attributes.normal_corners);
+    EXPECT_EQ(a.statements, s.attributes.statements);
+    auto check = [&](const std::vector<float>& got, const std::vector<float>& want, size_t dims, const double* step) {
+      ASSERT_EQ(got.size(), want.size());
+      for (size_t i = 0; i < got.size(); ++i) {
+        // Half a step, and the rounding of the result to float32.
+        const double bound = step[i % dims] / 2 + std::abs(double(want[i])) * 0x1p-24 + 1e-30;
+        ASSERT_LE(std::abs(double(got[i]) - double(want[i])), bound) << bits << " bits, value " << i;
+      }
+    };
+    check(a.uvs, s.attributes.uvs, 2, info->uvs.step);
+    check(a.normals, s.attributes.normals, 3, info->normals.step);
+    // Fewer bits, fewer bytes than lossless.
+    EXPECT_LT(info->sizes.attributes, ReadInfoBytes(Encode(s))->sizes.attributes) << bits;
+  }
+}
+
+TEST(Attributes, AFileWithoutAttributesKeepsItsBytesAndOneWithThemOnlyAddsTheChunk) {
+  Sequence s = FoxWithAttributes();
+  const auto with = Encode(s);
+  s.attributes = MeshAttributes();
+  const auto without = Encode(s);
+  // No ATTR chunk, no format.minor: format 1.0 as before.
+  for (const Chunk& c : Chunks(without)) EXPECT_NE(c.type, kChunkAttributes);
+  auto info = ReadInfoBytes(without);
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->format_minor, 0u);
+  EXPECT_FALSE(info->has_attributes);
+  EXPECT_EQ(info->sizes.attributes, 0u);
+  // The codec's chunks are the same bytes with and without.
+  EXPECT_TRUE(CodecChunks(with) == CodecChunks(without));
+  auto r = OpenMcwBytes(without);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE((*r)->attributes().empty());
+}
+
+TEST(Attributes, ObjFramesRoundTripThroughEncodeAndDecodeGiveTheSameFiles) {
+  test::TempDir dir;
+  const Sequence s = FoxWithAttributes();
+  auto mem = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*mem, dir / "src/").ok());
+  auto src = OpenSequence(dir / "src");
+  ASSERT_TRUE(src.ok()) << src.status().ToString();
+  ASSERT_EQ((*src)->attributes(), s.attributes);
+  EncodeOptions o;
+  o.target = TargetKind::kLossless;
+  ASSERT_TRUE(EncodeToFile(**src, dir / "a.mcw", o).ok());
+  auto dec = OpenMcw(dir / "a.mcw");
+  ASSERT_TRUE(dec.ok()) << dec.status().ToString();
+  ASSERT_TRUE(WriteSequence(**dec, dir / "out/").ok());
+  // Lossless positions and attributes: the decoded files are the source's, byte for byte.
+  for (const std::string& name : s.info.frame_names.empty() ? std::vector<std::string>{"0001.obj", "0012.obj"}
+                                                             : s.info.frame_names) {
+    EXPECT_EQ(test::ReadBytes(dir / ("out/" + name)), test::ReadBytes(dir / ("src/" + name))) << name;
+  }
+  // The mesh beside a decoded PC2 has them too.
+  ASSERT_TRUE(WriteSequence(**dec, dir / "out.pc2").ok());
+  auto mesh = ReadObj(dir / "out.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_EQ(mesh->attributes, s.attributes);
+}
+
+// The ATTR payload of an encode of s.
+std::vector<uint8_t> AttrPayload(const std::vector<uint8_t>& f) {
+  for (const Chunk& c : Chunks(f)) {
+    if (c.type == kChunkAttributes) {
+      return std::vector<uint8_t>(f.begin() + c.offset + 12, f.begin() + c.offset + 12 + c.length);
+    }
+  }
+  return {};
+}
+
+TEST(Attributes, EveryCutOffOrDamagedPayloadIsRefused) {
+  const Sequence s = FoxWithAttributes();
+  const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, s.attributes, 0);
+  MeshAttributes a;
+  AttributesLayout layout;
+  ASSERT_TRUE(ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout).ok());
+  EXPECT_EQ(a, s.attributes);
+  // Cut off anywhere: refused as corrupt, never read past its end.
+  for (size_t n = 0; n < payload.size(); ++n) {
+    std::vector<uint8_t> cut(payload.begin(), payload.begin() + n);
+    Status st = ParseAttributes(cut.data(), cut.size(), s.mesh, &a, &layout);
+    ASSERT_FALSE(st.ok()) << "cut at " << n;
+    ASSERT_EQ(st.code(), StatusCode::kCorrupt) << st.ToString();
+  }
+  // A byte after the last table; unknown flags.
+  std::vector<uint8_t> longer = payload;
+  longer.push_back(0);
+  EXPECT_NE(ParseAttributes(longer.data(), longer.size(), s.mesh, &a, &layout).message().find("bytes after"),
+            std::string::npos);
+  std::vector<uint8_t> flags = payload;
+  flags[0] |= 0x80;
+  EXPECT_NE(ParseAttributes(flags.data(), flags.size(), s.mesh, &a, &layout).message().find("unknown flags"),
+            std::string::npos);
+}
+
+TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
+  Sequence s = FoxWithAttributes();
+  MeshAttributes bad = s.attributes;
+  bad.uv_corners[7] = uint32_t(bad.uvs.size() / 2);  // one past the table (SerializeAttributes does not check)
+  const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, bad, 0);
+  MeshAttributes a;
+  AttributesLayout layout;
+  Status st = ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout);
+  EXPECT_EQ(st.code(), StatusCode::kCorrupt);
+  EXPECT_NE(st.message().find("UV: corner 7 uses value 290 of 290 (index out of range)"), std::string::npos)
+      << st.message();
+  // The encoder refuses such attributes before writing anything.
+  s.attributes = bad;
+  auto r = MakeMemoryReader(s, "bad-source");
+  auto bytes = EncodeToMemory(*r, EncodeOptions());
+  ASSERT_FALSE(bytes.ok());
+  EXPECT_NE(bytes.status().message().find("bad-source: a corner uses UV 290 of 290"), std::string::npos)
+      << bytes.status().message();
+}
+
+// The file with its ATTR payload's byte `at` replaced (the CRC made again,
+// so that the reader's own checks of the payload are what refuse it).
+std::vector<uint8_t> DamageAttr(std::vector<uint8_t> f, size_t at, uint8_t value) {
+  for (const Chunk& c : Chunks(f)) {
+    if (c.type != kChunkAttributes) continue;
+    f[c.offset + 12 + at] = value;
+    const uint32_t crc = Crc32c(f.data() + c.offset, 12 + c.length);
+    std::memcpy(f.data() + c.offset + 12 + c.length, &crc, 4);
+  }
+  return f;
+}
+
+TEST(Attributes, TheReaderNamesTheFileAndTheChunkOfADamagedPayload) {
+  const auto bytes = Encode(FoxWithAttributes());
+  const auto payload = AttrPayload(bytes);
+  ASSERT_FALSE(payload.empty());
+  // Flags with an unknown bit; the first statement of kind 9.
+  for (auto [at, value, what] : {std::tuple<size_t, uint8_t, const char*>{0, 0x83, "unknown flags"},
+                                 std::tuple<size_t, uint8_t, const char*>{3, 9, "of unknown kind"}}) {
+    auto r = OpenMcwBytes(DamageAttr(bytes, at, value), {}, "shot.mcw");
+    ASSERT_FALSE(r.ok()) << what;
+    EXPECT_EQ(r.status().code(), StatusCode::kCorrupt);
+    EXPECT_NE(r.status().message().find("shot.mcw: ATTR chunk at byte "), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find(what), std::string::npos) << r.status().message();
+  }
+  // A damaged byte without a new CRC: the CRC check refuses it first.
+  std::vector<uint8_t> crc = bytes;
+  for (const Chunk& c : Chunks(crc))
+    if (c.type == kChunkAttributes) crc[c.offset + 12 + c.length / 2] ^= 0x40;
+  auto r = OpenMcwBytes(crc, {}, "shot.mcw");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kCorrupt);
+}
+
+TEST(Attributes, AttributeBitsAreRangeCheckedAndNamedInTheSettings) {
+  const Sequence s = FoxWithAttributes();
+  EncodeOptions o;
+  o.attributes_bits = 25;
+  auto r = MakeMemoryReader(s);
+  auto bytes = EncodeToMemory(*r, o);
+  ASSERT_FALSE(bytes.ok());
+  EXPECT_NE(bytes.status().message().find("--attributes-bits must be in 0..24"), std::string::npos);
+  EncodeOptions d;
+  EXPECT_EQ(SettingsText(d, OpenOptions()).find("attributes_bits"), std::string::npos);
+  d.attributes_bits = 12;
+  EXPECT_NE(SettingsText(d, OpenOptions()).find(" attributes_bits=12 "), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mcw
