@@ -23,6 +23,9 @@ void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_flag("--no-compensation", no_compensation, "Same as --compensation off");
   cmd->add_option("--cluster-eps", cluster_eps, "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
+  cmd->add_option("--attributes-bits", attributes_bits,
+                  "Store the mesh's UVs and normals quantized to N bits per coordinate, 1..24 (default 0: lossless)")
+      ->check(CLI::Range(0, 24));
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--device", device, "OpenCL device index, as mcw info --backends lists them (default 0)")
       ->check(CLI::NonNegativeNumber);
@@ -64,6 +67,7 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   o->device = device;
   o->gof = gof;
   o->levels = levels;
+  o->attributes_bits = attributes_bits;
   o->refine_clusters = !no_refine;
   o->cluster_eps = cluster_eps;
   o->threads = threads;

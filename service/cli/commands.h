@@ -42,7 +42,7 @@ struct InputOptions {
 struct CodecArgs {
   double kg = 0, bpvf = 0, max_error = 0;
   bool lossless = false;
-  uint32_t gof = 0, levels = 0;
+  uint32_t gof = 0, levels = 0, attributes_bits = 0;
   std::string lifting = "4,2", backend = "highway", predictor = "spatial", compensation = "auto";
   bool no_compensation = false, no_refine = false;
   double cluster_eps = 0;

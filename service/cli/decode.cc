@@ -46,6 +46,7 @@ class RangeReader final : public FrameReader {
   uint32_t frame_count() const override { return count_; }
   bool has_mesh() const override { return in_.has_mesh(); }
   const Mesh& mesh() const override { return in_.mesh(); }
+  const MeshAttributes& attributes() const override { return in_.attributes(); }
   const SourceInfo& info() const override { return info_; }
   const std::vector<std::string>& warnings() const override { return in_.warnings(); }
   uint32_t preferred_frames_per_read() const override { return in_.preferred_frames_per_read(); }

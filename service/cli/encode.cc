@@ -53,6 +53,7 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
   if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
+  const size_t warned = r.warnings().size();
   // The archive records the bytes it is made of and how (mcw info shows it;
   // mcw batch and mcwd keep an archive only when both still match).
   const OpenOptions open = a.in.ToOpenOptions(true);
@@ -65,8 +66,12 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   if (progress) std::fprintf(stderr, "\r%60s\r", "");
   if (!st.ok()) return Fail(st.status());
   const EncodeStats& s = *st;
-  if (!a.quiet)
+  if (!a.quiet) {
+    // What the reader found while the frames streamed (e.g. an OBJ frame
+    // whose attributes differ from the first's), then the encoder's own.
+    for (size_t i = warned; i < r.warnings().size(); ++i) Warn(r.warnings()[i]);
     for (const std::string& w : s.warnings) Warn(a.input + ": " + w);
+  }
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
     JsonObject j;
@@ -84,6 +89,7 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
     parts.Int("labels", s.sizes.labels);
     parts.Int("displacements", s.sizes.displacements).Int("coefficients", s.sizes.coefficients);
     parts.Int("corrections", s.sizes.corrections).Int("gof_overhead", s.sizes.gof_overhead).Int("index", s.sizes.index);
+    parts.Int("attributes", s.sizes.attributes);
     j.Raw("parts", parts.str());
     std::printf("%s\n", j.str().c_str());
   } else if (!a.quiet) {

@@ -1,6 +1,7 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // mcw info IN.mcw: what is in a file and where its bytes go.
+#include <algorithm>
 #include <cstdio>
 
 #include "pipeline/mcw.h"
@@ -50,6 +51,52 @@ std::string TargetText(const FileInfo& f) {
   return buf;
 }
 
+// The largest grid step of a quantized table (the precision it was stored at).
+double LargestStep(const FileInfo::AttributeTable& t, int dims) {
+  double step = 0;
+  for (int d = 0; d < dims; ++d) step = std::max(step, t.step[d]);
+  return step;
+}
+
+std::string StoredAttributesJson(const FileInfo& f) {
+  JsonObject o;
+  const bool uv_q = f.uvs.values > 0 && f.uvs.bits > 0, n_q = f.normals.values > 0 && f.normals.bits > 0;
+  o.Int("uvs", f.uvs.values).Int("uv_corners", f.uvs.corners);
+  o.Int("uv_bits", f.uvs.bits, uv_q).Num("uv_step", LargestStep(f.uvs, 2), uv_q);
+  o.Int("normals", f.normals.values).Int("normal_corners", f.normals.corners);
+  o.Int("normal_bits", f.normals.bits, n_q).Num("normal_step", LargestStep(f.normals, 3), n_q);
+  o.Int("statements", f.statements).Int("material_libraries", f.statement_counts[0]);
+  o.Int("objects", f.statement_counts[1]).Int("groups", f.statement_counts[2]);
+  o.Int("materials", f.statement_counts[3]).Int("smoothing_groups", f.statement_counts[4]);
+  return o.str();
+}
+
+// "lossless" or "N bits (step S, error <= S/2)" of a stored table.
+std::string PrecisionText(const FileInfo::AttributeTable& t, int dims) {
+  if (t.bits == 0) return "lossless (float32 bits)";
+  char buf[96];
+  const double step = LargestStep(t, dims);
+  std::snprintf(buf, sizeof buf, "%u bits per coordinate (step <= %.3g, error <= %.3g)", t.bits, step, step / 2);
+  return buf;
+}
+
+void PrintStoredAttributes(const FileInfo& f) {
+  if (!f.has_attributes) {
+    std::printf("  attributes: none stored\n");
+    return;
+  }
+  std::printf("  attributes (%llu bytes):\n", static_cast<unsigned long long>(f.sizes.attributes));
+  if (f.uvs.values > 0) {
+    std::printf("    UVs      %u values, %u corners, %s\n", f.uvs.values, f.uvs.corners, PrecisionText(f.uvs, 2).c_str());
+  }
+  if (f.normals.values > 0) {
+    std::printf("    normals  %u values, %u corners, %s\n", f.normals.values, f.normals.corners,
+                PrecisionText(f.normals, 3).c_str());
+  }
+  const uint32_t* n = f.statement_counts;
+  std::printf("    statements %u: %u mtllib, %u o, %u g, %u usemtl, %u s\n", f.statements, n[0], n[1], n[2], n[3], n[4]);
+}
+
 int RunInfo(const InfoArgs& a) {
   if (a.backends && a.input.empty()) return RunBackends(a.json);
   if (a.input.empty()) return Fail(InvalidArgumentError("info needs an .mcw file (or --backends)"));
@@ -76,8 +123,9 @@ int RunInfo(const InfoArgs& a) {
     parts.Int("header", p.header).Int("connectivity", p.connectivity).Int("key_frames", p.key_frames);
     parts.Int("labels", p.labels);
     parts.Int("displacements", p.displacements).Int("coefficients", p.coefficients).Int("corrections", p.corrections);
-    parts.Int("gof_overhead", p.gof_overhead).Int("index", p.index);
+    parts.Int("gof_overhead", p.gof_overhead).Int("index", p.index).Int("attributes", p.attributes);
     j.Raw("parts", parts.str());
+    j.Raw("stored_attributes", f.has_attributes ? StoredAttributesJson(f) : "null");
     JsonObject meta;
     for (const auto& [key, value] : f.metadata) meta.Str(key, value);
     j.Raw("metadata", meta.str());
@@ -118,8 +166,10 @@ int RunInfo(const InfoArgs& a) {
   if (p.corrections) row("corrections", p.corrections);
   row("GOF framing", p.gof_overhead);
   row("index", p.index);
+  if (p.attributes) row("attributes", p.attributes);
   std::printf("  total          %10llu bytes           %7.4f bpvf (geometry %.4f)\n",
               static_cast<unsigned long long>(p.total), f.bpvf_total, f.bpvf_geometry);
+  PrintStoredAttributes(f);
   if (a.gofs) {
     std::printf("  GOF  frames      clusters    bytes  coefficients\n");
     for (size_t i = 0; i < f.gofs.size(); ++i) {

@@ -138,5 +138,56 @@ TEST_F(CliCodec, QuietSilencesWarnings) {
   EXPECT_EQ(quiet.out, "");
 }
 
+
+// The lines of an OBJ text but comments.
+std::string WithoutComments(const std::string& text) {
+  std::string out;
+  size_t at = 0;
+  while (at < text.size()) {
+    size_t eol = text.find('\n', at);
+    if (eol == std::string::npos) eol = text.size();
+    if (text[at] != '#') out += text.substr(at, eol - at) + "\n";
+    at = eol + 1;
+  }
+  return out;
+}
+
+TEST(CliAttributes, ObjFramesKeepUvsNormalsAndGroupsThroughEncodeAndDecode) {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "src");
+  const std::string tail =
+      "vt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\nvn 0 1 0\ng front\nusemtl red\ns 1\nf 1/1/1 2/2/1 3/3/1\n"
+      "g back\nusemtl blue\ns off\nf 1/1/2 3/3/2 4//2\n";
+  const std::string f1 = "mtllib m.mtl\no Card\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n" + tail;
+  const std::string f2 = "mtllib m.mtl\no Card\nv 0 0 0.5\nv 1 0 0.25\nv 1 1 0\nv 0 1 0\n" + tail;
+  test::WriteBytes(dir / "src/0001.obj", f1 + "l 1 2\n");
+  test::WriteBytes(dir / "src/0002.obj", f2 + "l 1 2\n");
+  CliResult r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "a.mcw") + " --lossless");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + (dir / "src/0001.obj") + ": 1 `l` statement (first at line 20) not kept"),
+            std::string::npos)
+      << r.err;
+  r = RunCli("info " + ShellQuote(dir / "a.mcw"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("mcw format 1.1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, lossless (float32 bits)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("normals  2 values, 6 corners, lossless"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("statements 8: 1 mtllib, 1 o, 2 g, 2 usemtl, 2 s"), std::string::npos) << r.out;
+  // Decoded: the same files but for the comment and the line not kept.
+  r = RunCli("decode " + ShellQuote(dir / "a.mcw") + " -o " + ShellQuote(dir / "out/"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(WithoutComments(test::ReadBytes(dir / "out/0001.obj")), f1);
+  EXPECT_EQ(WithoutComments(test::ReadBytes(dir / "out/0002.obj")), f2);
+  // Quantized: the precision is stated.
+  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "q.mcw") + " --attributes-bits 12 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("info " + ShellQuote(dir / "q.mcw"));
+  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, 12 bits per coordinate (step <= 0.000244, error <= 0.000122)"),
+            std::string::npos)
+      << r.out;
+  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "x.mcw") + " --attributes-bits 25");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
 }  // namespace
 }  // namespace mcw

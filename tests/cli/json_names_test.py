@@ -90,6 +90,8 @@ class Checker:
             self.value(where, k, v)
         if "parts" in obj and isinstance(obj["parts"], dict):
             self.object(where + ".parts", "parts", obj["parts"])
+        if isinstance(obj.get("stored_attributes"), dict):
+            self.object(where + ".stored_attributes", "stored_attributes", obj["stored_attributes"])
         for i, g in enumerate(obj.get("gof_list") or []):
             self.object(f"{where}.gof_list[{i}]", "gof_list", g)
         for i, b in enumerate(obj.get("backends") or []):
@@ -154,6 +156,26 @@ def main():
         c.document("decode", one_json("decode", run([mcw, "decode", a, "-o", dec, "--json"])))
         c.document("eval", one_json("eval", run([mcw, "eval", pc2, a, "--mesh", obj, "--json"])))
         c.document("info --backends", one_json("backends", run([mcw, "info", "--backends", "--json"])))
+
+        # an OBJ frame folder with UVs, normals and groups: info lists what is stored
+        frames = os.path.join(tmp, "frames")
+        os.makedirs(frames)
+        for i, z in enumerate(("0", "0.5")):
+            with open(os.path.join(frames, f"{i + 1:04d}.obj"), "w") as f:
+                f.write(f"mtllib m.mtl\nv 0 0 {z}\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n"
+                        "g a\nusemtl red\ns 1\nf 1/1/1 2/2/1 3/3/1\ng b\nf 1/1/1 3/3/1 4//1\n")
+        attr = os.path.join(tmp, "attr.mcw")
+        ea = one_json("encode", run([mcw, "encode", frames, "-o", attr, "--attributes-bits", "12", "--json"]))
+        c.document("encode of OBJ frames with attributes", ea)
+        ic = one_json("info", run([mcw, "info", attr, "--json"]))
+        c.document("info with attributes", ic)
+        sa = ic.get("stored_attributes") or {}
+        if (sa.get("uvs"), sa.get("uv_corners"), sa.get("uv_bits"), sa.get("normals"), sa.get("groups")) != (3, 5, 12, 1, 2):
+            c.errors.append(f"info: stored_attributes wrong: {sa}")
+        if ic.get("format_minor") != 1 or not ea["parts"].get("attributes"):
+            c.errors.append(f"a file with attributes is format 1.1 and counts their bytes: {ic}")
+        if ia.get("stored_attributes") is not None:
+            c.errors.append("info of a file without attributes: stored_attributes must be null")
 
         # batch: one input done, then skipped; a bad one
         src = os.path.join(tmp, "src")
