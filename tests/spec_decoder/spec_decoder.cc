@@ -4,7 +4,9 @@
 // A second, independent decoder of the .mcw format (version 1), written from
 // docs/format.md alone, to check that the specification is complete. It
 // shares no code with the reference decoder and is deliberately simple:
-// scalar, single-threaded, standard library only.
+// scalar, single-threaded, standard library only. It reads the ATTR chunk
+// of format 1.1 (section 5.4) too, and hashes its content after the frames
+// as tests/golden/checksums.txt describes.
 //
 //   spec_decoder FILE.mcw              prints "VERTICES FRAMES FNV1A64"
 //   spec_decoder --raw FILE.mcw OUT    writes the decoded float32 frames
@@ -28,6 +30,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -628,6 +631,110 @@ void ParseMeta(Span payload) {  // 5.2: only validated; metadata never affects d
   r.ExpectEnd("META");
 }
 
+// 5.4: the ATTR chunk (format 1.1): the mesh's static attributes.
+struct AttrTable {
+  uint64_t N = 0;
+  std::vector<float> values;     // N x D
+  std::vector<uint32_t> corner;  // C entries, or empty
+};
+struct Attributes {
+  bool present = false;
+  std::vector<std::tuple<uint64_t, uint8_t, std::string>> statements;
+  AttrTable uv, normal;
+};
+constexpr uint32_t kNoValue = 0xFFFFFFFFu;
+
+AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
+  AttrTable t;
+  t.N = r.Var("ATTR N");
+  const uint8_t bits = r.U8("ATTR bits");
+  if (t.N < 1 || t.N > (1ull << 26)) Fail("corrupt: ATTR N");
+  if (bits > 24) Fail("corrupt: ATTR bits");
+  double origin[3] = {0, 0, 0}, step[3] = {0, 0, 0};
+  if (bits > 0) {
+    for (int d = 0; d < D; d++) origin[d] = r.F64("ATTR origin");
+    for (int d = 0; d < D; d++) step[d] = r.F64("ATTR step");
+    for (int d = 0; d < D; d++)
+      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0)) Fail("corrupt: ATTR grid");
+  }
+  Span vblob = r.Blob("ATTR values");
+  Span cblob = r.Blob("ATTR corners");
+  if (t.N > 2048 * static_cast<uint64_t>(vblob.size)) Fail("corrupt: ATTR N for its values stream");
+  {
+    RangeDecoder rd(vblob);
+    SIntModel m[3];
+    uint32_t prev[3] = {0, 0, 0};
+    for (uint64_t i = 0; i < t.N; i++) {
+      for (int d = 0; d < D; d++) {
+        prev[d] = static_cast<uint32_t>(prev[d] + static_cast<uint32_t>(m[d].Decode(rd)));
+        float x;
+        if (bits == 0) {
+          const uint32_t b = prev[d] >= 0x80000000u ? prev[d] ^ 0x7FFFFFFFu : prev[d];
+          std::memcpy(&x, &b, 4);
+        } else {
+          if (prev[d] > (1u << bits) - 1) Fail("corrupt: ATTR value off its grid");
+          const double prod = static_cast<double>(prev[d]) * step[d];
+          const double sum = origin[d] + prod;
+          x = static_cast<float>(sum);
+        }
+        t.values.push_back(x);
+      }
+      rd.CheckOverrun("ATTR values");
+    }
+  }
+  if (cblob.size > 0) {
+    RangeDecoder rd(cblob);
+    BitModel none, same;
+    SIntModel delta;
+    std::vector<uint32_t> last(V, kNoValue);
+    int64_t next_new = 0;
+    for (const auto& face : faces) {
+      for (uint32_t v : face) {
+        if (rd.Bit(none) == 1) {
+          t.corner.push_back(kNoValue);
+        } else {
+          int64_t idx;
+          if (last[v] != kNoValue && rd.Bit(same) == 1) {
+            idx = last[v];
+          } else {
+            idx = next_new + delta.Decode(rd);
+            if (idx < 0 || static_cast<uint64_t>(idx) >= t.N) Fail("corrupt: ATTR index out of range");
+          }
+          t.corner.push_back(static_cast<uint32_t>(idx));
+          last[v] = static_cast<uint32_t>(idx);
+          next_new = std::max(next_new, idx + 1);
+        }
+        rd.CheckOverrun("ATTR corners");
+      }
+    }
+  }
+  return t;
+}
+
+Attributes ParseAttributes(Span payload, const Faces& faces, uint64_t V) {
+  Attributes a;
+  a.present = true;
+  Reader r(payload);
+  const uint8_t flags = r.U8("ATTR flags");
+  if (flags & 0xFC) Fail("corrupt: ATTR flags");
+  const uint64_t S = r.Var("ATTR S");
+  if (S > r.Remaining() / 3) Fail("corrupt: ATTR statement count");
+  uint64_t before = 0;
+  for (uint64_t i = 0; i < S; i++) {
+    const uint64_t face = r.Var("ATTR before_face");
+    const uint8_t kind = r.U8("ATTR kind");
+    Span value = r.Blob("ATTR value");
+    if (kind > 4) Fail("corrupt: ATTR kind");
+    if (face < before || face > faces.size()) Fail("corrupt: ATTR before_face");
+    before = face;
+    a.statements.emplace_back(face, kind, std::string(reinterpret_cast<const char*>(value.data), value.size));
+  }
+  if (flags & 1) a.uv = ParseAttrTable(r, 2, faces, V);
+  if (flags & 2) a.normal = ParseAttrTable(r, 3, faces, V);
+  r.ExpectEnd("ATTR");
+  return a;
+}
+
 struct IndexEntry {
   uint64_t offset, first_frame, frames;
 };
@@ -677,6 +784,7 @@ class Decoder {
   void DecodeAll(Sink&& sink);
 
   const Head& head() const { return head_; }
+  const Attributes& attributes() const { return attributes_; }
 
  private:
   Gof ReadGof(size_t g);
@@ -692,6 +800,7 @@ class Decoder {
 
   Bytes file_;
   Head head_;
+  Attributes attributes_;
   Faces faces_;
   Topology topo_;
   uint64_t G_ = 0;
@@ -741,6 +850,10 @@ void Decoder::Open() {  // 2.3
     if (c.type == FourCC("HEAD") || c.type == FourCC("CONN") || c.type == FourCC("GOF ") || c.type == FourCC("INDX"))
       Fail("corrupt: known chunk type in the extra region");
     if (c.type == FourCC("META")) ParseMeta(c.payload);
+    if (c.type == FourCC("ATTR")) {
+      if (attributes_.present) Fail("corrupt: a second ATTR chunk");
+      attributes_ = ParseAttributes(c.payload, faces_, head_.V);
+    }
     at = c.end;
   }
   // 12.1, and 15 item 4: the GOF chunks tile the file from the end of the
@@ -1111,6 +1224,27 @@ int Main(int argc, char** argv) {
   if (frames != dec.head().F) Fail("internal: frame count");
   for (const std::string& name : dec.head().frame_names)
     fnv.Add(reinterpret_cast<const uint8_t*>(name.data()), name.size());
+  // Then the static attributes, as tests/golden/checksums.txt says (5.4).
+  const Attributes& a = dec.attributes();
+  if (a.present) {
+    auto add_u32 = [&](uint32_t x) {
+      const uint8_t b[4] = {uint8_t(x), uint8_t(x >> 8), uint8_t(x >> 16), uint8_t(x >> 24)};
+      fnv.Add(b, 4);
+    };
+    auto add_floats = [&](const std::vector<float>& f) {
+      FloatBytes(f, bytes);
+      fnv.Add(bytes.data(), bytes.size());
+    };
+    add_floats(a.uv.values);
+    for (uint32_t c : a.uv.corner) add_u32(c);
+    add_floats(a.normal.values);
+    for (uint32_t c : a.normal.corner) add_u32(c);
+    for (const auto& [face, kind, value] : a.statements) {
+      add_u32(static_cast<uint32_t>(face));
+      add_u32(kind);
+      fnv.Add(reinterpret_cast<const uint8_t*>(value.data()), value.size());
+    }
+  }
   if (raw) {
     out.close();
     if (!out) Fail(std::string("cannot write ") + argv[3]);
