@@ -411,11 +411,16 @@ void AppendTable(std::string* s, const char* keyword, const std::vector<float>& 
   }
 }
 
+// `KEYWORD VALUE`, on one line: a line break inside a value (a glTF
+// material name may hold one) is written as a space.
 void AppendStatement(std::string* s, const MeshAttributes::Statement& st) {
   static constexpr const char* kKeyword[] = {"mtllib", "o", "g", "usemtl", "s"};
   const size_t k = static_cast<size_t>(st.kind);
   *s += k < 5 ? kKeyword[k] : "#";
-  if (!st.value.empty()) *s += ' ' + st.value;
+  if (!st.value.empty()) {
+    *s += ' ';
+    for (char c : st.value) *s += (c == '\n' || c == '\r') ? ' ' : c;
+  }
   *s += '\n';
 }
 

@@ -183,6 +183,18 @@ TEST(ObjAttributes, WriteReadRoundTripGivesTheSameStatementsAndCorners) {
   EXPECT_EQ(AttributeLines(test::ReadBytes(dir / "out.obj")), AttributeLines(kAttributedObj));
 }
 
+TEST(ObjAttributes, AStatementValueIsWrittenOnOneLine) {
+  TempDir dir;
+  Sequence s = test::MakeWaveSequence(3, 1);
+  s.attributes.statements = {{0, MeshAttributes::Kind::kMaterial, "two\nlines\r"}};
+  ASSERT_TRUE(WriteObj(dir / "m.obj", s.mesh, s.frame(0), false, &s.attributes).ok());
+  auto m = ReadObj(dir / "m.obj");
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  ASSERT_EQ(m->attributes.statements.size(), 1u);
+  EXPECT_EQ(m->attributes.statements[0].value, "two lines");
+  EXPECT_TRUE(m->warnings.empty());
+}
+
 TEST(ObjAttributes, StatementsItCannotKeepAreNamedInWarnings) {
   TempDir dir;
   test::WriteBytes(dir / "m.obj",
