@@ -146,6 +146,7 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
   std::vector<Unkept> unkept;
   size_t face_index = 0, nonzero_w = 0, nonzero_w_line = 0;
   bool has_uv_corners = false, has_normal_corners = false;
+  size_t corners_before = 0;  // corners of the faces before this one
   const char* p = text.data();
   const char* const end = p + text.size();
   size_t line = 0;
@@ -212,7 +213,7 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
         corners.push_back(static_cast<uint32_t>(idx - 1));
         // Per-corner arrays start at the first corner with a value (the
         // corners before it get kNone).
-        const size_t corner = out->mesh.face_vertices.size() + corners.size() - 1;
+        const size_t corner = corners_before + corners.size() - 1;
         if (uv != MeshAttributes::kNone && !has_uv_corners) {
           has_uv_corners = true;
           attr.uv_corners.assign(corner, MeshAttributes::kNone);
@@ -235,10 +236,10 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
           return BadInputError(where() + ": face " + std::to_string(face_index + 1) +
                                " differs from the first frame's (frames must share their faces)");
         }
+      } else {
+        out->mesh.AddFace(corners.data(), static_cast<uint32_t>(corners.size()));
       }
-      // (Stored for a frame checked against a reference too: its count of
-      // corners positions the per-corner arrays.)
-      out->mesh.AddFace(corners.data(), static_cast<uint32_t>(corners.size()));
+      corners_before += corners.size();
       ++face_index;
     } else if (StatementKind(keyword, &kind)) {
       attr.statements.push_back({static_cast<uint32_t>(face_index), kind, StatementValue(q, eol)});
@@ -256,7 +257,7 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
   }
   if (out->mesh.vertex_count == 0) return BadInputError(path + ": no vertices (`v` lines)");
   // Per-corner arrays cover every corner (corners after the last valued one get kNone).
-  const size_t corner_count = out->mesh.face_vertices.size();
+  const size_t corner_count = corners_before;
   if (!attr.uv_corners.empty()) attr.uv_corners.resize(corner_count, MeshAttributes::kNone);
   if (!attr.normal_corners.empty()) attr.normal_corners.resize(corner_count, MeshAttributes::kNone);
   MCW_RETURN_IF_ERROR(FinishCorners(path, attr.uvs.size() / 2, "`vt`", &attr.uv_corners));
@@ -271,6 +272,10 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
                           (u.count == 1 ? "" : "s") + " (first at line " + std::to_string(u.first_line) +
                           ") not kept: only v, vt, vn, f, mtllib, o, g, usemtl and s are");
     }
+  }
+  if (reference) {
+    out->mesh.face_offsets = reference->face_offsets;
+    out->mesh.face_vertices = reference->face_vertices;
   }
   return ValidateMesh(out->mesh, path);
 }
