@@ -5,6 +5,7 @@
 add_library(mcw_pipeline
   affine.cc
   allocate.cc
+  attributes.cc
   cluster.cc
   coefficients.cc
   connectivity.cc

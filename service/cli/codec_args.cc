@@ -27,6 +27,9 @@ void CodecArgs::Add(CLI::App* cmd) {
                   "affine GOFs); default: the lowest the settings need");
   cmd->add_option("--cluster-eps", cluster_eps, "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
+  cmd->add_option("--attributes-bits", attributes_bits,
+                  "Store the mesh's UVs and normals quantized to N bits per coordinate, 1..24 (default 0: lossless)")
+      ->check(CLI::Range(0, 24));
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
   cmd->add_option("--device", device, "OpenCL device index, as mcw info --backends lists them (default 0)")
       ->check(CLI::NonNegativeNumber);
@@ -71,6 +74,7 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   o->levels = levels;
   if (format_version > 2) return InvalidArgumentError("--format-version must be 1 or 2");
   o->format_version = static_cast<uint16_t>(format_version);
+  o->attributes_bits = attributes_bits;
   o->refine_clusters = !no_refine;
   o->cluster_eps = cluster_eps;
   o->threads = threads;
