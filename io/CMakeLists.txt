@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 # io: the sequence model, readers and writers of animation caches, Status.
 add_library(mcw_io
+  alembic_archive.cc
+  alembic_geom.cc
   file.cc
   gltf.cc
   mdd.cc

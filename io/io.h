@@ -147,13 +147,19 @@ struct OpenOptions {
   // baking (the default is over 9 hours at 30 fps). Its frames x vertices
   // are bounded as well, to 2^31 vertex-frames.
   uint32_t max_bake_frames = 1'000'000;
+  // Alembic: the full path of the mesh to read ("" = the only deforming one),
+  // and whether to keep positions object-local instead of applying the
+  // parent Xforms (world space, the default). max_bake_frames bounds its
+  // sample count too.
+  std::string object;
+  bool local = false;
 };
 
 // The identity of INPUT as OpenSequence(INPUT, options) would read it (reads
 // every part once; fails when a part cannot be read or changes size).
 StatusOr<SourceIdentity> IdentifySource(const std::string& input, const OpenOptions& options);
 
-// Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf.
+// Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf, NAME.abc.
 StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path,
                                                     const OpenOptions& options = {});
 
@@ -161,6 +167,11 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const Op
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
+// An Alembic archive (Ogawa only): one PolyMesh or SubD whose connectivity is
+// fixed, P per sample as frames (see io/alembic_geom.cc for the conventions).
+StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options);
+// The object tree, meshes, samples and time samplings of an Alembic archive, as text.
+StatusOr<std::string> DescribeAlembic(const std::string& path);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept). Other statements ignored.

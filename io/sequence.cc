@@ -136,9 +136,10 @@ StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path, con
   if (ext == ".pc2") return OpenPc2(path, options);
   if (ext == ".mdd") return OpenMdd(path, options);
   if (ext == ".glb" || ext == ".gltf") return OpenGltf(path, options);
+  if (ext == ".abc") return OpenAlembic(path, options);
   if (!PathExists(path)) return BadInputError(path + ": no such file or folder");
   return InvalidArgumentError(path + ": unknown input kind '" + ext +
-                              "' (expected .pc2, .mdd, .glb, .gltf or a folder of OBJ frames)");
+                              "' (expected .pc2, .mdd, .glb, .gltf, .abc or a folder of OBJ frames)");
 }
 
 StatusOr<OutputKind> OutputKindForPath(const std::string& path) {

@@ -21,7 +21,8 @@ mcw_test(io_test
   io/gltf_test.cc
   io/bad_input_test.cc
   io/file_test.cc
-  io/stream_test.cc)
+  io/stream_test.cc
+  io/alembic_test.cc)
 
 mcw_test(cli_test cli/batch_test.cc cli/codec_cli_test.cc cli/convert_test.cc cli/output_test.cc cli/damage_test.cc cli/input_test.cc
   cli/metadata_cli_test.cc)

@@ -34,6 +34,8 @@ struct InputOptions {
   std::string clip;
   double fps = 30;
   bool weld = false;
+  std::string object;  // Alembic --object PATH
+  bool local = false;  // Alembic --local
   void Add(CLI::App* cmd);
   OpenOptions ToOpenOptions(bool require_mesh) const;
 };

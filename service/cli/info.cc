@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "pipeline/mcw.h"
+#include "io/file.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
 
@@ -50,9 +51,18 @@ std::string TargetText(const FileInfo& f) {
   return buf;
 }
 
+// An Alembic archive: its tree, meshes, samples and time samplings.
+int RunAlembicInfo(const std::string& path) {
+  auto text = DescribeAlembic(path);
+  if (!text.ok()) return Fail(text.status());
+  std::fputs(text->c_str(), stdout);
+  return 0;
+}
+
 int RunInfo(const InfoArgs& a) {
   if (a.backends && a.input.empty()) return RunBackends(a.json);
   if (a.input.empty()) return Fail(InvalidArgumentError("info needs an .mcw file (or --backends)"));
+  if (Extension(a.input) == ".abc") return RunAlembicInfo(a.input);
   auto info = ReadInfo(a.input);
   if (!info.ok()) return Fail(info.status());
   const FileInfo& f = *info;
@@ -135,8 +145,8 @@ int RunInfo(const InfoArgs& a) {
 
 Runner AddInfoCommand(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
-  CLI::App* cmd = app.add_subcommand("info", "Show the header, GOFs and bytes per part of an .mcw file");
-  cmd->add_option("INPUT", a->input, "The .mcw file");
+  CLI::App* cmd = app.add_subcommand("info", "Show the header, GOFs and bytes per part of an .mcw file (or the tree of an .abc)");
+  cmd->add_option("INPUT", a->input, "The .mcw file (or an Alembic .abc)");
   cmd->add_flag("--gofs", a->gofs, "Also list every GOF");
   cmd->add_flag("--backends", a->backends, "List the kernel backends available here (OpenCL platform and device)");
   cmd->add_flag("--json", a->json, "Print everything as one JSON object");

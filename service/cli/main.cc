@@ -29,6 +29,8 @@ void InputOptions::Add(CLI::App* cmd) {
   cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first)");
   cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(PositiveFinite());
   cmd->add_flag("--weld", weld, "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
+  cmd->add_option("--object", object, "Alembic: full path of the mesh to read (default: the only deforming mesh)");
+  cmd->add_flag("--local", local, "Alembic: keep positions object-local (default: world space, parent Xforms applied)");
 }
 
 OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
@@ -38,6 +40,8 @@ OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
   o.clip = clip;
   o.fps = fps;
   o.weld = weld;
+  o.object = object;
+  o.local = local;
   return o;
 }
 

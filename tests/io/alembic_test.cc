@@ -1,0 +1,163 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// Alembic: the exporter files of ../shared/data/abc against the values they
+// store themselves (sample counts, .selfBnds, the MurmurHash3 keys of every
+// sample), the refusals (HDF5, changing topology), and the 44 malformed files
+// of the reference library's regression tests (each a clean bad-input error).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "io/alembic.h"
+#include "io/endian.h"
+#include "io/io.h"
+#include "tests/test_util.h"
+
+namespace mcw {
+namespace {
+
+std::string AbcDir() { return test::DataDir() + "/abc"; }
+
+#define MCW_REQUIRE_ABC()                                                                  \
+  do {                                                                                     \
+    if (!std::filesystem::is_directory(AbcDir()))                                          \
+      GTEST_SKIP() << "Alembic data folder " << AbcDir() << " is missing: skipped";       \
+  } while (0)
+
+bool IsBadInput(const Status& s) { return s.code() == StatusCode::kBadInput || s.code() == StatusCode::kTruncated; }
+
+const char* kGoodFiles[] = {"abctest_houdini.abc", "animatedcube_maya.abc", "cloth300_unity.abc",
+                            "deformingsubd_houdini.abc", "mvpcloth_maya.abc"};
+
+TEST(Murmur3, KnownValues) {
+  // The empty input hashes to zero; one changed byte changes the digest.
+  const std::array<uint8_t, 16> zero{};
+  EXPECT_EQ(abc::Murmur3x64_128("", 0), zero);
+  const std::string a(37, 'a');
+  std::string b = a;
+  b[36] = 'b';
+  EXPECT_NE(abc::Murmur3x64_128(a.data(), a.size()), abc::Murmur3x64_128(b.data(), b.size()));
+}
+
+TEST(Alembic, NotOgawaIsRefused) {
+  test::TempDir dir;
+  test::WriteBytes(dir / "x.abc", std::string("not an alembic file at all"));
+  auto r = OpenSequence(dir / "x.abc");
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(IsBadInput(r.status())) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("x.abc"), std::string::npos);
+}
+
+TEST(Alembic, Hdf5IsRefused) {
+  MCW_REQUIRE_ABC();
+  auto r = OpenSequence(AbcDir() + "/hdf5_cube_negative.abc");
+  ASSERT_FALSE(r.ok());
+  EXPECT_TRUE(IsBadInput(r.status()));
+  EXPECT_NE(r.status().message().find("HDF5 Alembic, only Ogawa is supported"), std::string::npos)
+      << r.status().message();
+}
+
+TEST(Alembic, ChangingTopologyIsRefusedNamingTheSample) {
+  MCW_REQUIRE_ABC();
+  const std::string path = AbcDir() + "/vartopo_velocity.abc";
+  auto a = abc::Archive::Open(path);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  std::vector<abc::MeshEntry> meshes;
+  std::vector<std::string> skipped;
+  abc::ListMeshes(*a, &meshes, &skipped);
+  ASSERT_FALSE(meshes.empty());
+  OpenOptions o;
+  o.object = meshes[0].object->full_name;
+  auto r = OpenSequence(path, o);
+  Status s = r.ok() ? ReadAll(**r).status() : r.status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_TRUE(IsBadInput(s));
+  EXPECT_NE(s.message().find("changes at sample "), std::string::npos) << s.message();
+}
+
+// Every malformed file gives a bad-input error (exit 65) on open, on read and
+// on describe, and none crashes or hangs (ctest's timeout would say).
+TEST(Alembic, MalformedFilesGiveCleanErrors) {
+  MCW_REQUIRE_ABC();
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(AbcDir() + "/malformed")) {
+    const std::string path = e.path().string();
+    ++files;
+    auto d = DescribeAlembic(path);
+    auto r = OpenSequence(path);
+    Status s = r.ok() ? ReadAll(**r).status() : r.status();
+    if (!r.ok() || !s.ok()) {
+      EXPECT_TRUE(IsBadInput(s) || s.code() == StatusCode::kInvalidArgument) << s.ToString();
+      EXPECT_NE(s.message().find(e.path().filename().string()), std::string::npos) << s.message();
+    }
+    EXPECT_TRUE(!r.ok() || !s.ok() || d.ok()) << path << ": read but not described";
+    if (!d.ok()) {
+      EXPECT_TRUE(IsBadInput(d.status())) << d.status().ToString();
+    }
+    EXPECT_FALSE(d.ok() && r.ok() && s.ok()) << path << ": a malformed file was read as valid";
+  }
+  EXPECT_EQ(files, 44);
+}
+
+// Bounding box of the stored (local) positions of one sample.
+void Bounds(const float* p, uint32_t v, double lo[3], double hi[3]) {
+  for (int k = 0; k < 3; ++k) lo[k] = INFINITY, hi[k] = -INFINITY;
+  for (uint32_t i = 0; i < v; ++i)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min<double>(lo[k], p[3 * i + k]), hi[k] = std::max<double>(hi[k], p[3 * i + k]);
+}
+
+// Every mesh of every exporter file: P's keys are the hashes of its samples,
+// each sample's bounding box is .selfBnds, counts agree with the file.
+TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
+  MCW_REQUIRE_ABC();
+  for (const char* name : kGoodFiles) {
+    const std::string path = AbcDir() + "/" + name;
+    SCOPED_TRACE(path);
+    auto a = abc::Archive::Open(path);
+    ASSERT_TRUE(a.ok()) << a.status().ToString();
+    std::vector<abc::MeshEntry> meshes;
+    std::vector<std::string> skipped;
+    abc::ListMeshes(*a, &meshes, &skipped);
+    ASSERT_FALSE(meshes.empty());
+    for (const abc::MeshEntry& m : meshes) {
+      SCOPED_TRACE(m.object->full_name);
+      const abc::Property* p = m.geom->Find("P");
+      const abc::Property* bnds = m.geom->Find(".selfBnds");
+      ASSERT_NE(p, nullptr);
+      OpenOptions o;
+      o.object = m.object->full_name;
+      o.local = true;
+      auto r = OpenSequence(path, o);
+      ASSERT_TRUE(r.ok()) << r.status().ToString();
+      ASSERT_EQ((*r)->frame_count(), p->num_samples);
+      auto all = ReadAll(**r);
+      ASSERT_TRUE(all.ok()) << all.status().ToString();
+      auto counts = a->ReadSample(*m.geom->Find(".faceCounts"), 0);
+      ASSERT_TRUE(counts.ok());
+      EXPECT_EQ(all->mesh.face_count(), counts->bytes.size() / 4);
+      for (uint32_t f = 0; f < p->num_samples; ++f) {
+        auto s = a->ReadSample(*p, f);
+        ASSERT_TRUE(s.ok()) << s.status().ToString();
+        ASSERT_EQ(s->bytes.size(), size_t(all->vertex_count) * 12);
+        EXPECT_EQ(s->key, abc::Murmur3x64_128(s->bytes.data(), s->bytes.size())) << "sample " << f;
+        EXPECT_EQ(std::memcmp(s->bytes.data(), all->frame(f), s->bytes.size()), 0) << "sample " << f;
+        if (!bnds) continue;
+        auto b = a->ReadSample(*bnds, std::min(f, bnds->num_samples - 1));
+        ASSERT_TRUE(b.ok());
+        ASSERT_EQ(b->bytes.size(), 48u);
+        EXPECT_EQ(b->key, abc::Murmur3x64_128(b->bytes.data(), b->bytes.size()));
+        double lo[3], hi[3];
+        Bounds(all->frame(f), all->vertex_count, lo, hi);
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_EQ(lo[k], std::bit_cast<double>(LoadLE64(b->bytes.data() + 8 * k))) << "sample " << f;
+          EXPECT_EQ(hi[k], std::bit_cast<double>(LoadLE64(b->bytes.data() + 24 + 8 * k))) << "sample " << f;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mcw
