@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// Fuzz targets: the animation-cache readers (PC2, MDD, OBJ, glTF) on
+// Fuzz targets: the animation-cache readers (PC2, MDD, OBJ, glTF, Alembic) on
 // arbitrary bytes; which one is chosen at build time (MCW_FUZZ_FORMAT).
 #include "io/io.h"
 #include "tests/fuzz/fuzz_util.h"
@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     (void)mcw::ReadObj(in.path());
     return 0;
   }
+  if (suffix == ".abc") (void)mcw::DescribeAlembic(in.path());  // the whole object/property tree
   mcw::OpenOptions o;
   o.weld = size % 2 == 1;  // both glTF paths
   // A clip's length comes from its key times: without a cap, a tiny input
