@@ -4,6 +4,7 @@
 add_library(mcw_io
   alembic_archive.cc
   alembic_geom.cc
+  alembic_write.cc
   file.cc
   gltf.cc
   mdd.cc

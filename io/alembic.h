@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -154,5 +155,29 @@ struct MeshEntry {
 // Every PolyMesh and SubD below the top object; other schemas (curves,
 // points, NURBS, cameras, lights...) go to `skipped` as "PATH (schema)".
 void ListMeshes(const Archive& archive, std::vector<MeshEntry>* meshes, std::vector<std::string>* skipped);
+
+// The writer's tree: a property header (Property's fields, children aside)
+// with its stored samples, either held or produced on demand in order
+// (stored sample i; the key is computed from the bytes).
+struct WProperty {
+  Property header;
+  std::vector<Sample> samples;
+  std::function<Status(uint32_t stored, Sample* out)> produce;
+  std::vector<WProperty> children;  // compound only
+};
+struct WObject {
+  std::string name, metadata;
+  std::vector<WProperty> properties;  // the object's top compound
+  std::vector<WObject> children;
+};
+// The whole tree of an archive with every stored sample read (for re-emitting).
+StatusOr<WObject> CopyTree(const Archive& archive);
+// Writes an Ogawa Alembic file atomically: archive metadata, time samplings
+// (index 0 first), the top object's tree.
+Status WriteArchive(const std::string& path, bool overwrite, const std::string& metadata,
+                    const std::vector<TimeSampling>& samplings, const WObject& top);
+
+// The digest as 32 lower-case hex digits.
+std::string KeyHex(const std::array<uint8_t, 16>& key);
 
 }  // namespace mcw::abc

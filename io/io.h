@@ -200,9 +200,9 @@ StatusOr<Sequence> ReadAll(FrameReader& reader);
 // A FrameReader over a Sequence held elsewhere (it must outlive the reader).
 std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::string name = "<memory>");
 
-// Output kinds, chosen from the path: .pc2, .mdd, or a folder (trailing '/',
-// an existing directory, or no extension) of OBJ frames.
-enum class OutputKind { kPc2, kMdd, kObjFrames };
+// Output kinds, chosen from the path: .pc2, .mdd, .abc, or a folder (trailing
+// '/', an existing directory, or no extension) of OBJ frames.
+enum class OutputKind { kPc2, kMdd, kObjFrames, kAlembic };
 StatusOr<OutputKind> OutputKindForPath(const std::string& path);
 
 struct WriteOptions {
@@ -215,6 +215,12 @@ struct WriteOptions {
 // written under a temporary name in the same folder, synced, then renamed; on
 // any failure nothing is left behind.
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
+
+// Writes an Ogawa Alembic file: one PolyMesh named after the output, P and
+// .selfBnds per frame, the faces (clockwise, as Alembic keeps them), a
+// uniform time sampling at the source's frame rate (30 fps when it has
+// none), archive metadata naming mcw as the writer. Needs a mesh.
+Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
 
 // Writes an OBJ mesh (positions + faces) atomically.
 Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite);

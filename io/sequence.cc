@@ -148,8 +148,9 @@ StatusOr<OutputKind> OutputKindForPath(const std::string& path) {
   std::string ext = Extension(path);
   if (ext == ".pc2") return OutputKind::kPc2;
   if (ext == ".mdd") return OutputKind::kMdd;
+  if (ext == ".abc") return OutputKind::kAlembic;
   if (ext.empty()) return OutputKind::kObjFrames;
-  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd or a folder/)");
+  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd, .abc or a folder/)");
 }
 
 }  // namespace mcw

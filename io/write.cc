@@ -25,6 +25,7 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
     MCW_RETURN_IF_ERROR(WriteObjFrames(reader, dir));
     return dir.Commit();
   }
+  if (kind == OutputKind::kAlembic) return WriteAlembic(reader, path, options);
   // A vertex cache carries no faces: the mesh goes beside it as OUT.obj,
   // holding frame 0 as positions. Both are checked for clobbering first so a
   // refusal leaves nothing half-written.

@@ -159,5 +159,130 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
   }
 }
 
+// Compares two trees node by node: headers, every stored sample's key,
+// bytes and dimensions.
+void ExpectSameProperty(const abc::Archive& a, const abc::Property& p, const abc::Archive& b, const abc::Property& q,
+                        const std::string& where) {
+  SCOPED_TRACE(where);
+  ASSERT_EQ(p.name, q.name);
+  EXPECT_EQ(p.metadata, q.metadata);
+  ASSERT_EQ(p.type, q.type);
+  if (p.type == abc::Property::Type::kCompound) {
+    ASSERT_EQ(p.children.size(), q.children.size());
+    for (size_t i = 0; i < p.children.size(); ++i)
+      ExpectSameProperty(a, p.children[i], b, q.children[i], where + "/" + p.children[i].name);
+    return;
+  }
+  EXPECT_EQ(p.pod, q.pod);
+  EXPECT_EQ(p.extent, q.extent);
+  EXPECT_EQ(p.homogenous, q.homogenous);
+  ASSERT_EQ(p.num_samples, q.num_samples);
+  EXPECT_EQ(p.StoredSamples(), q.StoredSamples());
+  EXPECT_EQ(p.time_sampling, q.time_sampling);
+  for (uint32_t i = 0; i < p.num_samples; ++i) {
+    auto x = a.ReadSample(p, i), y = b.ReadSample(q, i);
+    ASSERT_TRUE(x.ok() && y.ok());
+    EXPECT_EQ(x->stored_index, y->stored_index);
+    EXPECT_EQ(x->key, y->key) << "sample " << i;
+    EXPECT_EQ(x->bytes, y->bytes) << "sample " << i;
+    EXPECT_EQ(x->dims, y->dims) << "sample " << i;
+  }
+}
+
+void ExpectSameObject(const abc::Archive& a, const abc::Object& o, const abc::Archive& b, const abc::Object& p) {
+  SCOPED_TRACE(o.full_name);
+  ASSERT_EQ(o.full_name, p.full_name);
+  EXPECT_EQ(o.metadata, p.metadata);
+  ExpectSameProperty(a, o.properties, b, p.properties, o.full_name);
+  ASSERT_EQ(o.children.size(), p.children.size());
+  for (size_t i = 0; i < o.children.size(); ++i) ExpectSameObject(a, o.children[i], b, p.children[i]);
+}
+
+// Every shared .abc (the topology-changing one included) written back from
+// its tree reads back the same, node by node and sample by sample.
+TEST(AlembicWriter, ReEmitsEveryExporterFile) {
+  MCW_REQUIRE_ABC();
+  test::TempDir dir;
+  std::vector<std::string> files(std::begin(kGoodFiles), std::end(kGoodFiles));
+  files.push_back("vartopo_velocity.abc");
+  for (const std::string& name : files) {
+    SCOPED_TRACE(name);
+    auto a = abc::Archive::Open(AbcDir() + "/" + name);
+    ASSERT_TRUE(a.ok()) << a.status().ToString();
+    auto tree = abc::CopyTree(*a);
+    ASSERT_TRUE(tree.ok()) << tree.status().ToString();
+    const std::string out = dir / name;
+    ASSERT_TRUE(abc::WriteArchive(out, false, a->metadata(), a->time_samplings(), *tree).ok());
+    auto b = abc::Archive::Open(out);
+    ASSERT_TRUE(b.ok()) << b.status().ToString();
+    EXPECT_EQ(a->metadata(), b->metadata());
+    ASSERT_EQ(a->time_samplings().size(), b->time_samplings().size());
+    for (size_t i = 0; i < a->time_samplings().size(); ++i) {
+      EXPECT_EQ(a->time_samplings()[i].times, b->time_samplings()[i].times);
+      EXPECT_EQ(a->time_samplings()[i].time_per_cycle, b->time_samplings()[i].time_per_cycle);
+      EXPECT_EQ(a->time_samplings()[i].max_samples, b->time_samplings()[i].max_samples);
+    }
+    ExpectSameObject(*a, a->top(), *b, b->top());
+  }
+}
+
+// A sequence written as .abc reads back with the same faces and every
+// position bit for bit, and its stored bounds and keys agree with it.
+TEST(AlembicWriter, SequenceRoundTripIsExact) {
+  test::TempDir dir;
+  Sequence s = test::MakeWaveSequence(7, 5);
+  s.info.frame_rate = 25;
+  auto r = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*r, dir / "wave.abc").ok());
+  auto back = OpenSequence(dir / "wave.abc");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  auto all = ReadAll(**back);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->mesh, s.mesh);
+  EXPECT_EQ(all->frame_count, s.frame_count);
+  EXPECT_EQ(all->info.frame_rate, 25);
+  ASSERT_EQ(all->positions.size(), s.positions.size());
+  EXPECT_EQ(std::memcmp(all->positions.data(), s.positions.data(), s.positions.size() * 4), 0);
+  auto a = abc::Archive::Open(dir / "wave.abc");
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(abc::MetaGet(a->metadata(), "_ai_Application"), "mcw");
+  ASSERT_EQ(a->top().children.size(), 1u);
+  EXPECT_EQ(a->top().children[0].full_name, "/wave");
+  const abc::Property* geom = a->top().children[0].properties.Find(".geom");
+  ASSERT_NE(geom, nullptr);
+  const abc::Property* p = geom->Find("P");
+  ASSERT_NE(p, nullptr);
+  for (uint32_t f = 0; f < s.frame_count; ++f) {
+    auto x = a->ReadSample(*p, f);
+    ASSERT_TRUE(x.ok());
+    EXPECT_EQ(x->key, abc::Murmur3x64_128(x->bytes.data(), x->bytes.size()));
+  }
+  // An existing output is not replaced unless asked.
+  EXPECT_FALSE(WriteSequence(*r, dir / "wave.abc").ok());
+}
+
+// Dev sequences: PC2 -> .abc -> PC2 gives the same bytes.
+TEST(AlembicWriter, DevSequencesRoundTripThroughAbc) {
+  MCW_REQUIRE_DATA();
+  test::TempDir dir;
+  for (const char* name : {"cow", "horse-gallop"}) {
+    SCOPED_TRACE(name);
+    auto in = OpenSequence(test::DataPath(std::string(name) + ".pc2"));
+    ASSERT_TRUE(in.ok()) << in.status().ToString();
+    ASSERT_TRUE(WriteSequence(**in, dir / (std::string(name) + ".abc")).ok());
+    auto abc = OpenSequence(dir / (std::string(name) + ".abc"));
+    ASSERT_TRUE(abc.ok()) << abc.status().ToString();
+    EXPECT_EQ((*abc)->mesh(), (*in)->mesh());
+    WriteOptions w;
+    w.write_mesh = false;
+    ASSERT_TRUE(WriteSequence(**abc, dir / (std::string(name) + ".pc2"), w).ok());
+    const std::string original = test::ReadBytes(test::DataPath(std::string(name) + ".pc2"));
+    const std::string again = test::ReadBytes(dir / (std::string(name) + ".pc2"));
+    // The header's start frame and rate are PC2's own; the frames must match.
+    ASSERT_EQ(original.size(), again.size());
+    EXPECT_EQ(original.compare(32, std::string::npos, again, 32, std::string::npos), 0);
+  }
+}
+
 }  // namespace
 }  // namespace mcw
