@@ -441,7 +441,8 @@ std::string PercentDecode(const std::string& s) {
 }
 
 bool IsInputExtension(const std::string& ext) {
-  return ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" || ext == ".done";
+  return ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" || ext == ".abc" ||
+         ext == ".done";
 }
 
 // The files a .gltf refers to (buffers and images outside the JSON), as
@@ -486,7 +487,7 @@ GltfRefs GltfResources(const std::string& path, const std::string& signature) {
         } else if (Ignored(uri)) {
           why = "names a hidden or temporary file";
         } else if (IsInputExtension(Extension(uri))) {
-          why = "names a file of another input (.pc2 .mdd .obj .glb .gltf .done)";
+          why = "names a file of another input (.pc2 .mdd .obj .glb .gltf .abc .done)";
         }
         if (why) {
           if (refs.bad.empty()) {
@@ -578,7 +579,7 @@ std::vector<Input> ScanFolder(const std::string& dir) {
   for (const auto& [n, mode] : names) {
     const std::string ext = Extension(n), base = n.substr(0, n.size() - ext.size());
     const bool input_ext = ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" ||
-                           ext == ".done";
+                           ext == ".abc" || ext == ".done";
     Input in;
     in.name = base;
     if ((input_ext && !S_ISREG(mode) && !S_ISDIR(mode)) || (!S_ISREG(mode) && !S_ISDIR(mode) && is_file(n + ".done"))) {
@@ -617,6 +618,10 @@ std::vector<Input> ScanFolder(const std::string& dir) {
           for (const std::string& r : refs.parts) in.parts.push_back(r);
         }
       }
+    } else if (ext == ".abc") {
+      // An Alembic archive: one part, its only deforming mesh (see OpenAlembic).
+      in.kind = Input::kAlembic;
+      in.parts = {n};
     } else if (ext == ".done" && is_dir(base)) {
       in.kind = Input::kObjFolder;
       in.parts = {n, base};

@@ -5,7 +5,7 @@
 //
 // Links and special files: mcwd never follows a link and never opens what
 // is not a regular file. Entries are typed with lstat; a link, FIFO,
-// device or socket named like an input part (.pc2 .mdd .obj .glb .gltf
+// device or socket named like an input part (.pc2 .mdd .obj .glb .gltf .abc
 // .done, or the folder of a NAME.done) is moved, as itself, to the failed
 // folder with NAME.EXT.reason.json saying what it is; a link or special
 // file inside an OBJ frame folder (or named by a .gltf) quarantines that
@@ -46,7 +46,7 @@ namespace mcw::daemon {
 
 // An input found in a watched folder: the files (or folder) it is made of.
 struct Input {
-  enum Kind { kCache, kGltf, kObjFolder } kind = kCache;
+  enum Kind { kCache, kGltf, kObjFolder, kAlembic } kind = kCache;
   std::string name;                // NAME
   std::vector<std::string> parts;  // names in the folder, primary first
   std::string signature;           // sizes and mtimes of every part
