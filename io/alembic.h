@@ -27,13 +27,50 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "io/endian.h"
 #include "io/file.h"
 #include "io/io.h"
 
+namespace mcw {
+
+// Alembic reading options beyond OpenOptions (whose `clip` names the mesh
+// when OpenSequence opens an .abc).
+struct AlembicOptions {
+  std::string object;  // full path of the mesh ("" = the only deforming one, else the only one)
+  bool local = false;  // positions object-local instead of world space (parent Xforms applied)
+};
+// An Alembic archive (Ogawa only): one PolyMesh or SubD whose connectivity is
+// fixed, P per sample as frames (conventions in io/alembic_geom.cc).
+// options.max_bake_frames bounds its sample count.
+StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options,
+                                                   const AlembicOptions& alembic);
+// The object tree, meshes, samples and time samplings of an Alembic archive, as text.
+StatusOr<std::string> DescribeAlembic(const std::string& path);
+// Writes an Ogawa Alembic file: one PolyMesh named after the output, P and
+// .selfBnds per frame, the faces (clockwise, as Alembic keeps them), UVs and
+// normals when every corner has one, a uniform time sampling at the
+// source's frame rate (30 fps when it has none) from time 0, archive
+// metadata naming mcw as the writer. Needs a mesh. WriteSequence calls it
+// for an OUT.abc.
+Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
+
+}  // namespace mcw
+
 namespace mcw::abc {
+
+inline uint64_t LoadLE64(const void* p) {
+  const unsigned char* b = static_cast<const unsigned char*>(p);
+  return uint64_t(LoadLE32(b)) | uint64_t(LoadLE32(b + 4)) << 32;
+}
+inline void StoreLE64(void* p, uint64_t v) {
+  unsigned char* b = static_cast<unsigned char*>(p);
+  StoreLE32(b, static_cast<uint32_t>(v));
+  StoreLE32(b + 4, static_cast<uint32_t>(v >> 32));
+}
 
 // MurmurHash3 x64 128, seed 0, as the Alembic keys use it: h1 then h2, each
 // little-endian.
@@ -133,6 +170,10 @@ class Archive {
   std::vector<std::string> indexed_metadata_;
   Object top_;
   uint64_t nodes_ = 0, node_budget_ = 0;
+  // The last sampled property's group entries: reading frame after frame
+  // of P must not reread its 2F entries each time.
+  mutable uint64_t cached_group_ = 0;
+  mutable std::vector<uint64_t> cached_children_;
 };
 
 // A 4x4 double matrix in Alembic's (Imath's) row-vector convention: p' = p * M.
@@ -163,6 +204,7 @@ struct WProperty {
   Property header;
   std::vector<Sample> samples;
   std::function<Status(uint32_t stored, Sample* out)> produce;
+  uint64_t produce_bytes = 0;  // the size of every produced sample (their dims are empty)
   std::vector<WProperty> children;  // compound only
 };
 struct WObject {

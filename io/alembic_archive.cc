@@ -395,8 +395,12 @@ StatusOr<Sample> Archive::ReadSample(const Property& p, uint32_t i) const {
   if (i >= p.num_samples) {
     return Bad(p.name + ": sample " + std::to_string(i) + " asked, the property has " + std::to_string(p.num_samples));
   }
-  std::vector<uint64_t> kids;
-  MCW_RETURN_IF_ERROR(ReadGroup(p.group, &kids));
+  if (p.group != cached_group_ || p.group == 0) {
+    cached_group_ = 0;
+    MCW_RETURN_IF_ERROR(ReadGroup(p.group, &cached_children_));
+    cached_group_ = p.group;
+  }
+  const std::vector<uint64_t>& kids = cached_children_;
   Sample s;
   s.stored_index = p.StoredIndex(i);
   const uint64_t per = p.type == Property::Type::kArray ? 2 : 1;

@@ -5,7 +5,7 @@
 //
 // Conventions kept here: Alembic stores faces clockwise, mcw counter-clockwise,
 // so every face is read in reverse corner order (and written back reversed).
-// Positions are in world space unless OpenOptions::local: the ancestors'
+// Positions are in world space unless AlembicOptions::local: the ancestors'
 // Xforms are evaluated at each P sample's time (the Xform sample at or before
 // it) and applied in double precision, then rounded to float32.
 #include <algorithm>
@@ -238,13 +238,15 @@ Status Int32Array(const Archive& a, const Property& p, uint32_t i, std::vector<u
 
 class AlembicReader final : public BasicReader {
  public:
-  Status Open(const std::string& path, const OpenOptions& options) {
+  Status Open(const std::string& path, const OpenOptions& options, const AlembicOptions& alembic) {
     path_ = path;
     MCW_ASSIGN_OR_RETURN(archive_, Archive::Open(path));
-    MCW_RETURN_IF_ERROR(PickMesh(options));
+    MCW_RETURN_IF_ERROR(PickMesh(alembic));
     MCW_RETURN_IF_ERROR(ReadTopology());
     MCW_RETURN_IF_ERROR(CheckBounds(options));
-    local_ = options.local;
+    MCW_RETURN_IF_ERROR(ReadAttribute("uv", 2, &attributes_.uvs, &attributes_.uv_corners));
+    MCW_RETURN_IF_ERROR(ReadAttribute("N", 3, &attributes_.normals, &attributes_.normal_corners));
+    local_ = alembic.local;
     const TimeSampling& ts = archive_.SamplingOf(*p_);
     if (ts.uniform() && ts.time_per_cycle > 0) info_.frame_rate = 1.0 / ts.time_per_cycle;
     info_.format = SourceFormat::kUnknown;  // HEAD keeps format <= 4; META source.kind says "abc"
@@ -263,7 +265,7 @@ class AlembicReader final : public BasicReader {
   Status Bad(const std::string& what) const { return BadInputError(path_ + ": Alembic: " + what); }
 
   // --object PATH, else the only deforming mesh, else the only mesh.
-  Status PickMesh(const OpenOptions& options) {
+  Status PickMesh(const AlembicOptions& options) {
     std::vector<MeshEntry> meshes;
     std::vector<std::string> skipped;
     ListMeshes(archive_, &meshes, &skipped);
@@ -331,6 +333,61 @@ class AlembicReader final : public BasicReader {
     }
     has_mesh_ = true;
     return ValidateMesh(mesh_, path_);
+  }
+
+  // A geometry parameter (uv, N), plain or indexed, of any scope, as values
+  // and one value index per mcw corner. Only sample 0 is kept (mcw's
+  // attributes are static): an animated one is kept at sample 0 with a
+  // warning; a form mcw cannot use is skipped with a warning.
+  Status ReadAttribute(const char* name, uint32_t extent, std::vector<float>* values, std::vector<uint32_t>* corners) {
+    const Property* param = entry_.geom->Find(name);
+    if (!param) return Status::Ok();
+    const std::string what = entry_.object->full_name + "/" + name;
+    const Property* vals = param->type == Property::Type::kCompound ? param->Find(".vals") : param;
+    const Property* idx = param->type == Property::Type::kCompound ? param->Find(".indices") : nullptr;
+    if (!vals || vals->type != Property::Type::kArray || vals->pod != Pod::kFloat32 || vals->extent != extent ||
+        vals->num_samples == 0 || (idx && (idx->type != Property::Type::kArray || idx->num_samples == 0))) {
+      warnings_.push_back(path_ + ": " + what + ": not a float32[" + std::to_string(extent) + "] parameter, skipped");
+      return Status::Ok();
+    }
+    if (vals->StoredSamples() > 1 || (idx && idx->StoredSamples() > 1)) {
+      warnings_.push_back(path_ + ": " + what + " changes over time; sample 0 is kept");
+    }
+    MCW_ASSIGN_OR_RETURN(Sample v, archive_.ReadSample(*vals, 0));
+    std::vector<uint32_t> index;
+    if (idx) MCW_RETURN_IF_ERROR(Int32Array(archive_, *idx, 0, &index));
+    const size_t value_count = v.bytes.size() / (4 * extent);
+    const size_t elements = idx ? index.size() : value_count;
+    // The scope: as the metadata says, else from the element count.
+    std::string scope = MetaGet(param->metadata, "geoScope");
+    if (scope.empty()) scope = MetaGet(vals->metadata, "geoScope");
+    const size_t corner_total = mesh_.face_vertices.size();
+    if (scope.empty()) {
+      scope = elements == corner_total ? "fvr" : elements == vertex_count_ ? "vtx" : elements == mesh_.face_count() ? "uni" : "con";
+    }
+    const size_t need = scope == "fvr" ? corner_total : (scope == "vtx" || scope == "var") ? vertex_count_
+                        : scope == "uni" ? mesh_.face_count() : 1;
+    if (elements < need) {
+      return Bad(what + ": " + std::to_string(elements) + " elements for scope " + scope + " (" + std::to_string(need) + " needed)");
+    }
+    values->resize(value_count * extent);
+    for (size_t i = 0; i < values->size(); ++i) (*values)[i] = LoadLEFloat(v.bytes.data() + 4 * i);
+    corners->assign(corner_total, MeshAttributes::kNone);
+    for (size_t f = 0; f < mesh_.face_count(); ++f) {
+      const uint32_t n = mesh_.face_size(f), base = mesh_.face_offsets[f];
+      for (uint32_t k = 0; k < n; ++k) {
+        // mcw corner k is Alembic corner n-1-k of the face (the winding is reversed).
+        const size_t abc_corner = base + (n - 1 - k);
+        const size_t e = scope == "fvr" ? abc_corner : (scope == "vtx" || scope == "var") ? mesh_.face(f)[k]
+                         : scope == "uni" ? f : 0;
+        const size_t value = idx ? index[e] : e;
+        if (value >= value_count) {
+          return Bad(what + ": index " + std::to_string(value) + " of " + std::to_string(value_count) + " values");
+        }
+        (*corners)[base + k] = uint32_t(value);
+      }
+    }
+    return Status::Ok();
   }
 
   Status CheckBounds(const OpenOptions& options) {
@@ -425,9 +482,10 @@ std::string KeyHex(const std::array<uint8_t, 16>& key) { return Hex(key); }
 
 namespace mcw {
 
-StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options,
+                                                   const AlembicOptions& alembic) {
   auto r = std::make_unique<abc::AlembicReader>();
-  MCW_RETURN_IF_ERROR(r->Open(path, options));
+  MCW_RETURN_IF_ERROR(r->Open(path, options, alembic));
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 

@@ -5,8 +5,10 @@
 //
 // Ogawa is written bottom-up: a group lists the positions of its children, so
 // every child (a sample, a header block, a child group) is written before the
-// group that holds it; the root group comes last, and its position and the
-// "frozen" byte are patched into the 16-byte header at the end. Property
+// group that holds it, and the root group comes last. The 16-byte header at
+// the front names the root's position: a first pass over the tree that only
+// counts bytes (produced samples declare their size) finds it, so the file
+// streams out in one pass with nothing patched afterwards. Property
 // headers always use 32-bit sizes and inline metadata (the reader also takes
 // the compact forms of other writers).
 #include <algorithm>
@@ -35,45 +37,45 @@ void PutU64(std::string* s, uint64_t v) {
 }
 void PutF64(std::string* s, double v) { PutU64(s, std::bit_cast<uint64_t>(v)); }
 
+// Writes to `out`, or (out == nullptr) only counts the bytes it would write.
 class OgawaWriter {
  public:
   explicit OgawaWriter(AtomicFile* out) : out_(out) {}
+  bool counting() const { return out_ == nullptr; }
+  uint64_t pos() const { return pos_; }
 
-  Status Begin() {
-    const unsigned char h[16] = {'O', 'g', 'a', 'w', 'a', 0x00, 0x00, 0x01};  // frozen at Finish
+  // The header: magic, frozen (0xff), version 1, the root group's position.
+  Status Begin(uint64_t root) {
+    unsigned char h[16] = {'O', 'g', 'a', 'w', 'a', 0xff, 0x00, 0x01};
+    StoreLE64(h + 8, root);
     pos_ = 16;
-    return out_->Write(h, 16);
+    return counting() ? Status::Ok() : out_->Write(h, 16);
   }
   // Writes one data block; returns its entry (empty data: the flag alone).
   StatusOr<uint64_t> Data(const void* a, size_t na, const void* b = nullptr, size_t nb = 0) {
     if (na + nb == 0) return kDataFlag;
     const uint64_t at = pos_;
+    pos_ += 8 + na + nb;
+    if (counting()) return at | kDataFlag;
     char size[8];
     StoreLE64(size, na + nb);
     MCW_RETURN_IF_ERROR(out_->Write(size, 8));
     if (na) MCW_RETURN_IF_ERROR(out_->Write(a, na));
     if (nb) MCW_RETURN_IF_ERROR(out_->Write(b, nb));
-    pos_ += 8 + na + nb;
     return at | kDataFlag;
   }
   StatusOr<uint64_t> Data(const std::string& s) { return Data(s.data(), s.size()); }
   // Writes one group of entries; returns its position (empty group: 0).
   StatusOr<uint64_t> Group(const std::vector<uint64_t>& children) {
     if (children.empty()) return uint64_t(0);
+    const uint64_t at = pos_;
+    pos_ += 8 + 8 * children.size();
+    if (counting()) return at;
     std::string g;
     PutU64(&g, children.size());
     for (uint64_t c : children) PutU64(&g, c);
-    const uint64_t at = pos_;
     MCW_RETURN_IF_ERROR(out_->Write(g.data(), g.size()));
-    pos_ += g.size();
     return at;
-  }
-  Status Finish(uint64_t root) {
-    char p[8];
-    StoreLE64(p, root);
-    MCW_RETURN_IF_ERROR(out_->WriteAt(8, p, 8));
-    const unsigned char frozen = 0xff;
-    return out_->WriteAt(5, &frozen, 1);
   }
 
  private:
@@ -132,8 +134,17 @@ Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry) {
   Sample s;
   for (uint32_t i = 0; i < stored; ++i) {
     const Sample* in = nullptr;
+    if (p.produce && w.counting()) {
+      MCW_ASSIGN_OR_RETURN(uint64_t d, w.Data(nullptr, 16 + p.produce_bytes));
+      kids.push_back(d);
+      if (p.header.type == Property::Type::kArray) kids.push_back(kDataFlag);
+      continue;
+    }
     if (p.produce) {
       MCW_RETURN_IF_ERROR(p.produce(i, &s));
+      if (s.bytes.size() != p.produce_bytes || !s.dims.empty()) {
+        return InternalError("Alembic writer: " + p.header.name + ": a produced sample of another size than declared");
+      }
       in = &s;
     } else if (i < p.samples.size()) {
       in = &p.samples[i];
@@ -186,16 +197,15 @@ WProperty CopyProperty(const Archive& a, const Property& p, Status* status) {
     for (const Property& c : p.children) w.children.push_back(CopyProperty(a, c, status));
     return w;
   }
-  // One sample per stored one: the first sample index that reads it.
-  for (uint32_t i = 0, next = 0; i < p.num_samples && status->ok(); ++i) {
-    if (p.StoredIndex(i) != next) continue;
-    auto s = a.ReadSample(p, i);
+  // One sample per stored one: stored j > 0 is read by sample first_changed + j - 1.
+  const uint32_t stored = p.StoredSamples();
+  for (uint32_t j = 0; j < stored && status->ok(); ++j) {
+    auto s = a.ReadSample(p, j == 0 ? 0 : p.first_changed + j - 1);
     if (!s.ok()) {
       *status = s.status();
       break;
     }
     w.samples.push_back(std::move(*s));
-    ++next;
   }
   return w;
 }
@@ -218,11 +228,13 @@ StatusOr<WObject> CopyTree(const Archive& archive) {
   return top;
 }
 
-Status WriteArchive(const std::string& path, bool overwrite, const std::string& metadata,
-                    const std::vector<TimeSampling>& samplings, const WObject& top) {
-  MCW_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::Create(path, overwrite));
-  OgawaWriter w(&out);
-  MCW_RETURN_IF_ERROR(w.Begin());
+namespace {
+
+// The whole file through `w`; *root is the root group's position. The
+// header names `root_hint` (the position a counting pass found).
+Status WriteAll(OgawaWriter& w, uint64_t root_hint, const std::string& metadata,
+                const std::vector<TimeSampling>& samplings, const WObject& top, uint64_t* root_at) {
+  MCW_RETURN_IF_ERROR(w.Begin(root_hint));
   std::vector<uint64_t> root(6);
   char v[4];
   StoreLE32(v, 0);
@@ -240,8 +252,23 @@ Status WriteArchive(const std::string& path, bool overwrite, const std::string& 
   }
   MCW_ASSIGN_OR_RETURN(root[4], w.Data(ts));
   MCW_ASSIGN_OR_RETURN(root[5], w.Data(std::string()));
-  MCW_ASSIGN_OR_RETURN(uint64_t r, w.Group(root));
-  MCW_RETURN_IF_ERROR(w.Finish(r));
+  MCW_ASSIGN_OR_RETURN(*root_at, w.Group(root));
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status WriteArchive(const std::string& path, bool overwrite, const std::string& metadata,
+                    const std::vector<TimeSampling>& samplings, const WObject& top) {
+  OgawaWriter count(nullptr);
+  uint64_t root = 0, written = 0;
+  MCW_RETURN_IF_ERROR(WriteAll(count, 0, metadata, samplings, top, &root));
+  MCW_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::Create(path, overwrite));
+  OgawaWriter w(&out);
+  MCW_RETURN_IF_ERROR(WriteAll(w, root, metadata, samplings, top, &written));
+  if (written != root || w.pos() != count.pos()) {
+    return InternalError(path + ": Alembic writer: the layout differs from its count");
+  }
   return out.Commit();
 }
 
@@ -270,6 +297,35 @@ Sample Int32Sample(const std::vector<uint32_t>& v) {
   s.bytes.resize(v.size() * 4);
   for (size_t i = 0; i < v.size(); ++i) StoreLE32(s.bytes.data() + 4 * i, v[i]);
   return s;
+}
+
+// An indexed, face-varying geometry parameter (uv, N) from per-corner value
+// indices in mcw's winding; absent (false) when a corner has no value.
+bool IndexedParam(const std::string& name, const std::vector<float>& values, const std::vector<uint32_t>& corners,
+                  uint32_t extent, const Mesh& mesh, uint32_t frames, WProperty* out) {
+  if (values.empty() || corners.size() != mesh.face_vertices.size()) return false;
+  std::vector<uint32_t> index;
+  for (size_t f = 0; f < mesh.face_count(); ++f) {
+    const uint32_t n = mesh.face_size(f), base = mesh.face_offsets[f];
+    for (uint32_t k = n; k-- > 0;) {
+      const uint32_t c = corners[base + k];
+      if (c == MeshAttributes::kNone || size_t(c) * extent >= values.size()) return false;
+      index.push_back(c);
+    }
+  }
+  const std::string pod = "podName=float32_t;podExtent=" + std::to_string(extent);
+  out->header.type = Property::Type::kCompound;
+  out->header.name = name;
+  out->header.metadata = "isGeomParam=true;" + pod + ";geoScope=fvr";
+  WProperty vals = Leaf(Property::Type::kArray, ".vals", Pod::kFloat32, uint8_t(extent), frames, 1, 1, "");
+  Sample v;
+  v.bytes.resize(values.size() * 4);
+  for (size_t i = 0; i < values.size(); ++i) StoreLEFloat(v.bytes.data() + 4 * i, values[i]);
+  vals.samples.push_back(std::move(v));
+  WProperty idx = Leaf(Property::Type::kArray, ".indices", Pod::kUint32, 1, frames, 1, 1, "");
+  idx.samples.push_back(Int32Sample(index));
+  out->children = {std::move(vals), std::move(idx)};
+  return true;
 }
 
 }  // namespace
@@ -309,6 +365,7 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     return Status::Ok();
   };
   WProperty p = Leaf(Property::Type::kArray, "P", Pod::kFloat32, 3, F, F, 1, "geoScope=vtx;interpretation=point");
+  p.produce_bytes = uint64_t(V) * 12;
   p.produce = [&](uint32_t i, Sample* s) -> Status {
     const float* xyz = nullptr;
     MCW_RETURN_IF_ERROR(frame(i, &xyz));
@@ -324,6 +381,7 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     return Status::Ok();
   };
   WProperty bnds = Leaf(Property::Type::kScalar, ".selfBnds", Pod::kFloat64, 6, F, F, 1, "interpretation=box");
+  bnds.produce_bytes = 48;
   bnds.produce = [&](uint32_t i, Sample* s) -> Status {
     s->bytes.clear();
     for (int k = 0; k < 6; ++k) PutF64(&s->bytes, bounds[size_t(i) * 6 + k]);
@@ -338,6 +396,11 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
   geom.header.name = ".geom";
   geom.header.metadata = "schema=AbcGeom_PolyMesh_v1;schemaBaseType=AbcGeom_GeomBase_v1;schemaObjTitle=AbcGeom_PolyMesh_v1:.geom";
   geom.children = {std::move(p), std::move(bnds), std::move(fi), std::move(fc)};
+  // UVs and normals, when every corner has one (kept once, as sample 0 of F).
+  const MeshAttributes& at = reader.attributes();
+  WProperty uv, n;
+  if (IndexedParam("uv", at.uvs, at.uv_corners, 2, mesh, F, &uv)) geom.children.push_back(std::move(uv));
+  if (IndexedParam("N", at.normals, at.normal_corners, 3, mesh, F, &n)) geom.children.push_back(std::move(n));
   WObject object;
   object.name = BaseName(StripExtension(path));
   if (object.name.empty()) object.name = "mesh";

@@ -33,15 +33,6 @@ inline void StoreBE32(void* p, uint32_t v) {
   if constexpr (std::endian::native == std::endian::little) v = ByteSwap32(v);
   std::memcpy(p, &v, 4);
 }
-inline uint64_t LoadLE64(const void* p) {
-  const unsigned char* b = static_cast<const unsigned char*>(p);
-  return uint64_t(LoadLE32(b)) | uint64_t(LoadLE32(b + 4)) << 32;
-}
-inline void StoreLE64(void* p, uint64_t v) {
-  unsigned char* b = static_cast<unsigned char*>(p);
-  StoreLE32(b, static_cast<uint32_t>(v));
-  StoreLE32(b + 4, static_cast<uint32_t>(v >> 32));
-}
 inline float LoadLEFloat(const void* p) { return std::bit_cast<float>(LoadLE32(p)); }
 inline float LoadBEFloat(const void* p) { return std::bit_cast<float>(LoadBE32(p)); }
 inline void StoreLEFloat(void* p, float f) { StoreLE32(p, std::bit_cast<uint32_t>(f)); }

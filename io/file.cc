@@ -290,21 +290,6 @@ Status AtomicFile::Write(const void* data, size_t n) {
   return Status::Ok();
 }
 
-Status AtomicFile::WriteAt(uint64_t offset, const void* data, size_t n) {
-  if (fd_ < 0) return InternalError(final_path_ + ": write after commit");
-  MCW_RETURN_IF_ERROR(Flush());
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::pwrite(fd_, p, n, static_cast<off_t>(offset));
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return IoError(final_path_ + ": write failed: " + ErrnoMessage(errno));
-    p += w;
-    n -= size_t(w);
-    offset += uint64_t(w);
-  }
-  return Status::Ok();
-}
-
 Status AtomicFile::Truncate() {
   if (fd_ < 0) return InternalError(final_path_ + ": truncate after commit");
   buffer_.clear();

@@ -84,9 +84,6 @@ class AtomicFile {
   // Fails (kInvalidArgument) if final_path exists and !overwrite.
   static StatusOr<AtomicFile> Create(const std::string& final_path, bool overwrite);
   Status Write(const void* data, size_t n);
-  // Overwrites n bytes already written at offset (e.g. a header whose fields
-  // are known only at the end); the next Write still appends.
-  Status WriteAt(uint64_t offset, const void* data, size_t n);
   // Discards everything written so far (the temporary becomes empty).
   Status Truncate();
   // Flushes, fsyncs, renames into place, fsyncs the folder.

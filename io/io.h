@@ -147,19 +147,13 @@ struct OpenOptions {
   // baking (the default is over 9 hours at 30 fps). Its frames x vertices
   // are bounded as well, to 2^31 vertex-frames.
   uint32_t max_bake_frames = 1'000'000;
-  // Alembic: the full path of the mesh to read ("" = the only deforming one),
-  // and whether to keep positions object-local instead of applying the
-  // parent Xforms (world space, the default). max_bake_frames bounds its
-  // sample count too.
-  std::string object;
-  bool local = false;
 };
 
 // The identity of INPUT as OpenSequence(INPUT, options) would read it (reads
 // every part once; fails when a part cannot be read or changes size).
 StatusOr<SourceIdentity> IdentifySource(const std::string& input, const OpenOptions& options);
 
-// Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf, NAME.abc.
+// Opens INPUT by its kind: NAME.pc2, NAME.mdd, a folder of OBJ frames, NAME.glb/.gltf.
 StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path,
                                                     const OpenOptions& options = {});
 
@@ -167,11 +161,6 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const Op
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
 StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
-// An Alembic archive (Ogawa only): one PolyMesh or SubD whose connectivity is
-// fixed, P per sample as frames (see io/alembic_geom.cc for the conventions).
-StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options);
-// The object tree, meshes, samples and time samplings of an Alembic archive, as text.
-StatusOr<std::string> DescribeAlembic(const std::string& path);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept). Other statements ignored.
@@ -200,9 +189,9 @@ StatusOr<Sequence> ReadAll(FrameReader& reader);
 // A FrameReader over a Sequence held elsewhere (it must outlive the reader).
 std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::string name = "<memory>");
 
-// Output kinds, chosen from the path: .pc2, .mdd, .abc, or a folder (trailing
-// '/', an existing directory, or no extension) of OBJ frames.
-enum class OutputKind { kPc2, kMdd, kObjFrames, kAlembic };
+// Output kinds, chosen from the path: .pc2, .mdd, or a folder (trailing '/',
+// an existing directory, or no extension) of OBJ frames.
+enum class OutputKind { kPc2, kMdd, kObjFrames };
 StatusOr<OutputKind> OutputKindForPath(const std::string& path);
 
 struct WriteOptions {
@@ -215,12 +204,6 @@ struct WriteOptions {
 // written under a temporary name in the same folder, synced, then renamed; on
 // any failure nothing is left behind.
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
-
-// Writes an Ogawa Alembic file: one PolyMesh named after the output, P and
-// .selfBnds per frame, the faces (clockwise, as Alembic keeps them), a
-// uniform time sampling at the source's frame rate (30 fps when it has
-// none), archive metadata naming mcw as the writer. Needs a mesh.
-Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
 
 // Writes an OBJ mesh (positions + faces) atomically.
 Status WriteObj(const std::string& path, const Mesh& mesh, const float* positions, bool overwrite);

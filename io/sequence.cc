@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/alembic.h"
 #include "io/file.h"
 #include "io/io.h"
 #include "io/reader_base.h"
@@ -136,7 +137,7 @@ StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path, con
   if (ext == ".pc2") return OpenPc2(path, options);
   if (ext == ".mdd") return OpenMdd(path, options);
   if (ext == ".glb" || ext == ".gltf") return OpenGltf(path, options);
-  if (ext == ".abc") return OpenAlembic(path, options);
+  if (ext == ".abc") return OpenAlembic(path, options, AlembicOptions{options.clip, false});
   if (!PathExists(path)) return BadInputError(path + ": no such file or folder");
   return InvalidArgumentError(path + ": unknown input kind '" + ext +
                               "' (expected .pc2, .mdd, .glb, .gltf, .abc or a folder of OBJ frames)");
@@ -148,9 +149,8 @@ StatusOr<OutputKind> OutputKindForPath(const std::string& path) {
   std::string ext = Extension(path);
   if (ext == ".pc2") return OutputKind::kPc2;
   if (ext == ".mdd") return OutputKind::kMdd;
-  if (ext == ".abc") return OutputKind::kAlembic;
   if (ext.empty()) return OutputKind::kObjFrames;
-  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd, .abc or a folder/)");
+  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd or a folder/)");
 }
 
 }  // namespace mcw

@@ -1,9 +1,10 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// WriteSequence: streams a reader into a .pc2, .mdd or OBJ frame folder.
+// WriteSequence: streams a reader into a .pc2, .mdd, .abc or OBJ frame folder.
 #include <algorithm>
 #include <vector>
 
+#include "io/alembic.h"
 #include "io/file.h"
 #include "io/reader_base.h"
 
@@ -18,6 +19,7 @@ uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read) 
 }
 
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options) {
+  if (Extension(path) == ".abc") return WriteAlembic(reader, path, options);
   MCW_ASSIGN_OR_RETURN(OutputKind kind, OutputKindForPath(path));
   const uint32_t chunk = std::max<uint32_t>(1, options.frames_per_read);
   if (kind == OutputKind::kObjFrames) {
@@ -25,7 +27,6 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
     MCW_RETURN_IF_ERROR(WriteObjFrames(reader, dir));
     return dir.Commit();
   }
-  if (kind == OutputKind::kAlembic) return WriteAlembic(reader, path, options);
   // A vertex cache carries no faces: the mesh goes beside it as OUT.obj,
   // holding frame 0 as positions. Both are checked for clobbering first so a
   // refusal leaves nothing half-written.

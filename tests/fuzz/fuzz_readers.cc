@@ -2,6 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzz targets: the animation-cache readers (PC2, MDD, OBJ, glTF, Alembic) on
 // arbitrary bytes; which one is chosen at build time (MCW_FUZZ_FORMAT).
+#include "io/alembic.h"
 #include "io/io.h"
 #include "tests/fuzz/fuzz_util.h"
 

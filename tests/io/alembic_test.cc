@@ -69,7 +69,7 @@ TEST(Alembic, ChangingTopologyIsRefusedNamingTheSample) {
   abc::ListMeshes(*a, &meshes, &skipped);
   ASSERT_FALSE(meshes.empty());
   OpenOptions o;
-  o.object = meshes[0].object->full_name;
+  o.clip = meshes[0].object->full_name;  // OpenSequence: the clip names the mesh
   auto r = OpenSequence(path, o);
   Status s = r.ok() ? ReadAll(**r).status() : r.status();
   ASSERT_FALSE(s.ok());
@@ -126,10 +126,7 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
       const abc::Property* p = m.geom->Find("P");
       const abc::Property* bnds = m.geom->Find(".selfBnds");
       ASSERT_NE(p, nullptr);
-      OpenOptions o;
-      o.object = m.object->full_name;
-      o.local = true;
-      auto r = OpenSequence(path, o);
+      auto r = OpenAlembic(path, {}, AlembicOptions{m.object->full_name, true});
       ASSERT_TRUE(r.ok()) << r.status().ToString();
       ASSERT_EQ((*r)->frame_count(), p->num_samples);
       auto all = ReadAll(**r);
@@ -151,8 +148,8 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
         double lo[3], hi[3];
         Bounds(all->frame(f), all->vertex_count, lo, hi);
         for (int k = 0; k < 3; ++k) {
-          EXPECT_EQ(lo[k], std::bit_cast<double>(LoadLE64(b->bytes.data() + 8 * k))) << "sample " << f;
-          EXPECT_EQ(hi[k], std::bit_cast<double>(LoadLE64(b->bytes.data() + 24 + 8 * k))) << "sample " << f;
+          EXPECT_EQ(lo[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 8 * k))) << "sample " << f;
+          EXPECT_EQ(hi[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 24 + 8 * k))) << "sample " << f;
         }
       }
     }
@@ -259,6 +256,50 @@ TEST(AlembicWriter, SequenceRoundTripIsExact) {
   }
   // An existing output is not replaced unless asked.
   EXPECT_FALSE(WriteSequence(*r, dir / "wave.abc").ok());
+}
+
+// UVs and normals per corner go out as indexed face-varying parameters and
+// come back the same (the winding reversal undone).
+TEST(AlembicWriter, AttributesRoundTrip) {
+  test::TempDir dir;
+  Sequence s = test::MakeWaveSequence(4, 3);
+  const size_t corners = s.mesh.face_vertices.size();
+  for (size_t c = 0; c < corners; ++c) {
+    s.attributes.uv_corners.push_back(uint32_t(c % 5));
+    s.attributes.normal_corners.push_back(uint32_t(c % 2));
+  }
+  for (int i = 0; i < 10; ++i) s.attributes.uvs.push_back(0.1f * float(i));
+  s.attributes.normals = {0, 0, 1, 0, 1, 0};
+  auto r = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*r, dir / "wave.abc").ok());
+  auto back = OpenSequence(dir / "wave.abc");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ((*back)->attributes(), s.attributes);
+}
+
+// The exporters' UVs (indexed, face-varying) and normals (indexed, plain) are read.
+TEST(Alembic, ExporterAttributesAreRead) {
+  MCW_REQUIRE_ABC();
+  struct Case { const char* file; const char* object; bool uvs, normals; };
+  for (const Case& c : {Case{"abctest_houdini.abc", "/sphere1/OUT", true, true},
+                        Case{"cloth300_unity.abc", "/Sphere (000033D0)/Sphere", true, true},
+                        Case{"mvpcloth_maya.abc", "/pCube1/pCubeShape1", true, true}}) {  // N plain there
+    SCOPED_TRACE(c.file);
+    auto r = OpenAlembic(AbcDir() + "/" + c.file, {}, AlembicOptions{c.object, false});
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    const MeshAttributes& a = (*r)->attributes();
+    const size_t corners = (*r)->mesh().face_vertices.size();
+    EXPECT_EQ(!a.uvs.empty(), c.uvs);
+    EXPECT_EQ(!a.normals.empty(), c.normals);
+    if (c.uvs) {
+      ASSERT_EQ(a.uv_corners.size(), corners);
+      for (uint32_t i : a.uv_corners) EXPECT_LT(size_t(i) * 2, a.uvs.size());
+    }
+    if (c.normals) {
+      ASSERT_EQ(a.normal_corners.size(), corners);
+      for (uint32_t i : a.normal_corners) EXPECT_LT(size_t(i) * 3, a.normals.size());
+    }
+  }
 }
 
 // Dev sequences: PC2 -> .abc -> PC2 gives the same bytes.
