@@ -60,6 +60,9 @@ struct CodecArgs {
 };
 Status ParseBackend(const std::string& name, kernels::Backend* out);
 
+// Opens an animation cache (an .abc with --object and --local).
+StatusOr<std::unique_ptr<FrameReader>> OpenSource(const std::string& path, const InputOptions& in,
+                                                  bool require_mesh);
 // Opens any input: an .mcw (decoded on demand) or an animation cache.
 StatusOr<std::unique_ptr<FrameReader>> OpenInput(const std::string& path, const InputOptions& in,
                                                  bool require_mesh);

@@ -18,7 +18,7 @@ struct ConvertArgs {
 
 int RunConvert(const ConvertArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto reader = OpenSequence(a.input, a.in.ToOpenOptions(false));
+  auto reader = OpenSource(a.input, a.in, false);
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
   if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
@@ -43,8 +43,8 @@ int RunConvert(const ConvertArgs& a) {
 Runner AddConvertCommand(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert between .pc2, .mdd, OBJ frame folders and glTF bakes");
-  cmd->add_option("INPUT", args->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, or a .glb/.gltf")->required();
-  cmd->add_option("-o,--output", args->output, "OUT.pc2, OUT.mdd (both also write OUT.obj) or OUTDIR/ for OBJ frames")->required();
+  cmd->add_option("INPUT", args->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")->required();
+  cmd->add_option("-o,--output", args->output, "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc or OUTDIR/ for OBJ frames")->required();
   args->in.Add(cmd);
   cmd->add_flag("-f,--force", args->force, "Overwrite existing outputs");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");

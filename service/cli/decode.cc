@@ -228,6 +228,8 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   Status s;
   if (to_stdout) {
     s = StreamCache(range, stream_kind, 1);
+  } else if (Extension(a.output) == ".abc") {
+    s = WriteSequence(range, a.output, w);  // an Alembic file (WriteAlembic)
   } else {
     auto kind = OutputKindForPath(a.output);
     if (!kind.ok()) return Fail(kind.status());
@@ -269,10 +271,10 @@ int RunDecode(const DecodeArgs& a) {
 
 Runner AddDecodeCommand(CLI::App& app) {
   auto a = std::make_shared<DecodeArgs>();
-  CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd or OBJ frames");
+  CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd, .abc or OBJ frames");
   cmd->add_option("INPUT", a->input, "The .mcw file")->required();
   cmd->add_option("-o,--output", a->output,
-                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUTDIR/, or - for a PC2 on stdout")->required();
+                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc, OUTDIR/, or - for a PC2 on stdout")->required();
   cmd->add_option("--format", a->format, "With -o -: pc2 (default) or mdd");
   cmd->add_option("--frames", a->frames, "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");

@@ -6,6 +6,7 @@
 #include <new>
 #include <stdexcept>
 
+#include "io/alembic.h"
 #include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -30,7 +31,42 @@ std::string HumanBytes(double b) {
   return buf;
 }
 
+int RunEncodeOrThrow(const EncodeArgs& a);
+
+// An Alembic archive with several deforming meshes and no --object: one
+// .mcw per mesh, OUT_STEM.PATH.mcw (the object path with '/' as '_'), in
+// the archive's order; the first failure stops. 0 when it does not apply
+// (one deforming mesh at most: the ordinary path reads it).
+int EncodeEachAlembicMesh(const EncodeArgs& a, bool* handled) {
+  *handled = false;
+  if (Extension(a.input) != ".abc" || !a.in.object.empty()) return 0;
+  auto archive = abc::Archive::Open(a.input);
+  if (!archive.ok()) return 0;  // the ordinary path reports it
+  std::vector<abc::MeshEntry> meshes;
+  std::vector<std::string> skipped;
+  abc::ListMeshes(*archive, &meshes, &skipped);
+  std::vector<std::string> deforming;
+  for (const abc::MeshEntry& m : meshes)
+    if (m.deforming) deforming.push_back(m.object->full_name);
+  if (deforming.size() < 2) return 0;
+  *handled = true;
+  for (const std::string& object : deforming) {
+    EncodeArgs one = a;
+    one.in.object = object;
+    std::string safe = object.substr(1);
+    for (char& c : safe)
+      if (c == '/' || c == ' ') c = '_';
+    one.output = StripExtension(a.output) + "." + safe + ".mcw";
+    const int rc = RunEncodeOrThrow(one);
+    if (rc != 0) return rc;
+  }
+  return 0;
+}
+
 int RunEncodeOrThrow(const EncodeArgs& a) {
+  bool each = false;
+  const int each_rc = EncodeEachAlembicMesh(a, &each);
+  if (each) return each_rc;
   // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
   // a cache it is not: only with --force.
   if (Extension(a.output) != ".mcw" && !a.force) {
@@ -114,7 +150,7 @@ int RunEncode(const EncodeArgs& a) {
 Runner AddEncodeCommand(CLI::App& app) {
   auto a = std::make_shared<EncodeArgs>();
   CLI::App* cmd = app.add_subcommand("encode", "Compress a sequence into an .mcw file");
-  cmd->add_option("INPUT", a->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, or a .glb/.gltf")->required();
+  cmd->add_option("INPUT", a->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")->required();
   cmd->add_option("-o,--output", a->output, "The .mcw to write")->required();
   a->in.Add(cmd);
   a->codec.Add(cmd);

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "pipeline/mcw.h"
+#include "io/alembic.h"
 #include "io/file.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"

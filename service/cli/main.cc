@@ -7,6 +7,8 @@
 
 #include <unistd.h>
 
+#include "io/alembic.h"
+#include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/validators.h"
@@ -40,15 +42,21 @@ OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
   o.clip = clip;
   o.fps = fps;
   o.weld = weld;
-  o.object = object;
-  o.local = local;
+  if (!object.empty()) o.clip = object;  // an Alembic mesh's path is its clip name
   return o;
+}
+
+StatusOr<std::unique_ptr<FrameReader>> OpenSource(const std::string& path, const InputOptions& in,
+                                                  bool require_mesh) {
+  const OpenOptions o = in.ToOpenOptions(require_mesh);
+  if (Extension(path) == ".abc") return OpenAlembic(path, o, AlembicOptions{in.object, in.local});
+  return OpenSequence(path, o);
 }
 
 StatusOr<std::unique_ptr<FrameReader>> OpenInput(const std::string& path, const InputOptions& in,
                                                  bool require_mesh) {
   if (LooksLikeMcw(path)) return OpenMcw(path);
-  return OpenSequence(path, in.ToOpenOptions(require_mesh));
+  return OpenSource(path, in, require_mesh);
 }
 
 bool StderrIsTerminal() { return ::isatty(2) == 1; }

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "io/alembic.h"
 #include "tests/cli/run_cli.h"
 
 namespace mcw {
@@ -186,6 +187,84 @@ TEST(CliInput, AGltfChainOfNestedNodesIsReadInLinearTime) {
   EXPECT_EQ(m.exit_code, 0) << m.err;
   EXPECT_LT(m.seconds, 20) << "a chain of 200,000 nodes";
   EXPECT_EQ(test::ReadBytes(dir / "chain.pc2").size(), 32u + 4 * 3 * 12);
+}
+
+std::string AbcDir() { return test::DataDir() + "/abc"; }
+
+// Each of the reference library's 44 malformed Alembic files: exit 65 from
+// info, convert and encode, a message naming the file, no output, no hang,
+// and memory bounded by the file's size (a fixed base plus 16 times it).
+TEST(CliInput, MalformedAlembicFilesExit65WithBoundedMemory) {
+  if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
+  TempDir dir;
+  Measured base = RunMeasured({"info", dir / "none.mcw"}, dir / "err");
+  for (const auto& e : fs::directory_iterator(AbcDir() + "/malformed")) {
+    const std::string in = e.path().string(), name = e.path().filename().string();
+    SCOPED_TRACE(name);
+    const long limit_kb = base.max_rss_kb + 16 * long(fs::file_size(in) / 1024) + 16 * 1024;
+    for (const std::vector<std::string>& args : {std::vector<std::string>{"info", in},
+                                                  std::vector<std::string>{"convert", in, "-o", dir / "o.pc2", "-q"},
+                                                  std::vector<std::string>{"encode", in, "-o", dir / "o.mcw", "-q"}}) {
+      Measured m = RunMeasured(args, dir / "err");
+      if (args[0] == "info" && m.exit_code == 0) continue;  // a tree that parses; its damage is in a sample
+      EXPECT_EQ(m.exit_code, 65) << args[0] << ": " << m.err;
+      EXPECT_NE(m.err.find(name), std::string::npos) << m.err;
+      EXPECT_LT(m.seconds, 20) << args[0];
+      EXPECT_LT(m.max_rss_kb, limit_kb) << args[0];
+    }
+    EXPECT_FALSE(fs::exists(dir / "o.pc2"));
+    EXPECT_FALSE(fs::exists(dir / "o.mcw"));
+  }
+}
+
+// An Alembic mesh encoded --lossless decodes to its (world-space) positions
+// bit for bit, the ones convert reads; decode writes .abc too.
+TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
+  if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
+  TempDir dir;
+  for (const char* name : {"animatedcube_maya", "deformingsubd_houdini", "cloth300_unity"}) {
+    SCOPED_TRACE(name);
+    const std::string in = AbcDir() + "/" + name + ".abc";
+    CliResult r = RunCli("convert " + ShellQuote(in) + " -o " + ShellQuote(dir / "ref.pc2") + " -q --force");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "x.mcw") + " --lossless -q --force");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.pc2") + " -q --force");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string ref = test::ReadBytes(dir / "ref.pc2"), dec = test::ReadBytes(dir / "x.pc2");
+    ASSERT_EQ(ref.size(), dec.size());
+    EXPECT_EQ(ref.compare(32, std::string::npos, dec, 32, std::string::npos), 0);
+    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.abc") + " -q --force");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunCli("convert " + ShellQuote(dir / "x.abc") + " -o " + ShellQuote(dir / "y.pc2") + " -q --force");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string again = test::ReadBytes(dir / "y.pc2");
+    ASSERT_EQ(again.size(), ref.size());
+    EXPECT_EQ(ref.compare(32, std::string::npos, again, 32, std::string::npos), 0);
+  }
+  // Two deforming meshes (the Houdini sphere twice): one .mcw each, named
+  // after the object path; --object picks one; convert needs --object.
+  auto a = abc::Archive::Open(AbcDir() + "/abctest_houdini.abc");
+  ASSERT_TRUE(a.ok());
+  auto tree = abc::CopyTree(*a);
+  ASSERT_TRUE(tree.ok());
+  tree->children.push_back(tree->children[0]);
+  tree->children[1].name = "sphere2";
+  ASSERT_TRUE(abc::WriteArchive(dir / "two.abc", false, a->metadata(), a->time_samplings(), *tree).ok());
+  CliResult two = RunCli("encode " + ShellQuote(dir / "two.abc") + " -o " + ShellQuote(dir / "two.mcw") + " -q");
+  EXPECT_EQ(two.exit_code, 0) << two.err;
+  EXPECT_TRUE(fs::exists(dir / "two.sphere1_OUT.mcw"));
+  EXPECT_TRUE(fs::exists(dir / "two.sphere2_OUT.mcw"));
+  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " -o " + ShellQuote(dir / "two.pc2") + " -q");
+  EXPECT_EQ(two.exit_code, 2) << two.err;
+  EXPECT_NE(two.err.find("--object"), std::string::npos) << two.err;
+  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " --object /sphere2/OUT -o " + ShellQuote(dir / "two.pc2") + " -q");
+  EXPECT_EQ(two.exit_code, 0) << two.err;
+
+  CliResult info = RunCli("info " + ShellQuote(AbcDir() + "/mvpcloth_maya.abc"));
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("/pPlane1/outputCloth1  PolyMesh, 110 samples, deforming"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("skipped: /nCloth1/nClothShape1 (AbcGeom_Points_v1)"), std::string::npos) << info.out;
 }
 
 }  // namespace
