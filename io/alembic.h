@@ -18,8 +18,9 @@
 // 16-byte key, the MurmurHash3 x64 128 of the rest.
 //
 // Every offset and size read is checked against the file size before use; the
-// tree is walked at most kMaxDepth levels deep and its total node count is
-// bounded by the file size, so a crafted file can make neither a cycle nor an
+// tree is walked at most kMaxDepth levels deep, and its node count and the
+// header bytes parsed for it are bounded by the file size (a shared subtree
+// counts once per use), so a crafted file can make neither a cycle nor an
 // exponential DAG nor a huge allocation.
 #pragma once
 
@@ -160,7 +161,9 @@ class Archive {
   Status ParseObjectHeaders(const std::string& data, std::vector<Object>* out, const std::string& parent);
   Status ReadGroup(uint64_t entry, std::vector<uint64_t>* children) const;
   Status ReadData(uint64_t entry, std::string* out, uint64_t max_bytes) const;
-  Status Charge(uint64_t nodes);
+  // Counts tree nodes and the header bytes parsed for them against budgets
+  // linear in the file size (a shared subtree is parsed once per use).
+  Status Charge(uint64_t nodes, uint64_t bytes = 0);
   Status Bad(const std::string& what) const;
 
   InputFile file_;
@@ -169,7 +172,7 @@ class Archive {
   std::vector<TimeSampling> time_samplings_;
   std::vector<std::string> indexed_metadata_;
   Object top_;
-  uint64_t nodes_ = 0, node_budget_ = 0;
+  uint64_t nodes_ = 0, node_budget_ = 0, bytes_ = 0, byte_budget_ = 0;
   // The last sampled property's group entries: reading frame after frame
   // of P must not reread its 2F entries each time.
   mutable uint64_t cached_group_ = 0;

@@ -134,11 +134,12 @@ Status Archive::Bad(const std::string& what) const {
   return BadInputError(file_.path() + ": Alembic: " + what);
 }
 
-Status Archive::Charge(uint64_t nodes) {
+Status Archive::Charge(uint64_t nodes, uint64_t bytes) {
   nodes_ += nodes;
-  if (nodes_ > node_budget_) {
-    return Bad("the object/property tree has more nodes than a file of " + std::to_string(file_.size()) +
-               " bytes can hold (a loop or a shared subtree)");
+  bytes_ += bytes;
+  if (nodes_ > node_budget_ || bytes_ > byte_budget_) {
+    return Bad("the object/property tree is larger than a file of " + std::to_string(file_.size()) +
+               " bytes can hold (a loop or a subtree shared too often)");
   }
   return Status::Ok();
 }
@@ -198,6 +199,7 @@ StatusOr<Archive> Archive::Open(const std::string& path) {
   // Each node costs at least a few bytes of header; shared subtrees may reuse
   // bytes, so the bound is generous but linear in the file size.
   a.node_budget_ = a.file_.size() / 2 + 256;
+  a.byte_budget_ = 8 * a.file_.size() + (uint64_t(16) << 20);
   MCW_RETURN_IF_ERROR(a.ParseRoot());
   return a;
 }
@@ -259,11 +261,13 @@ Status Archive::ParseObject(uint64_t group, Object* o, int depth) {
   MCW_RETURN_IF_ERROR(Charge(1));
   std::vector<uint64_t> kids;
   MCW_RETURN_IF_ERROR(ReadGroup(group, &kids));
+  MCW_RETURN_IF_ERROR(Charge(0, 8 * kids.size()));
   if (kids.empty()) return Status::Ok();
   if (kids.size() < 2) return Bad(o->full_name + ": object group has 1 child (properties and headers expected)");
   // Child headers: the last child, ending in 32 bytes of hashes.
   std::string headers;
   MCW_RETURN_IF_ERROR(ReadData(kids.back(), &headers, file_.size()));
+  MCW_RETURN_IF_ERROR(Charge(0, headers.size()));
   MCW_RETURN_IF_ERROR(ParseObjectHeaders(headers, &o->children, o->full_name));
   if (o->children.size() != kids.size() - 2) {
     return Bad(o->full_name + ": " + std::to_string(o->children.size()) + " child headers for " +
@@ -310,9 +314,11 @@ Status Archive::ParseCompound(uint64_t group, Property* p, const std::string& wh
   p->group = group;
   std::vector<uint64_t> kids;
   MCW_RETURN_IF_ERROR(ReadGroup(group, &kids));
+  MCW_RETURN_IF_ERROR(Charge(0, 8 * kids.size()));
   if (kids.empty()) return Status::Ok();
   std::string headers;
   MCW_RETURN_IF_ERROR(ReadData(kids.back(), &headers, file_.size()));
+  MCW_RETURN_IF_ERROR(Charge(0, headers.size()));
   MCW_RETURN_IF_ERROR(ParsePropertyHeaders(headers, &p->children, where));
   if (p->children.size() != kids.size() - 1) {
     return Bad(where + ": " + std::to_string(p->children.size()) + " property headers for " +

@@ -77,6 +77,43 @@ TEST(Alembic, ChangingTopologyIsRefusedNamingTheSample) {
   EXPECT_NE(s.message().find("changes at sample "), std::string::npos) << s.message();
 }
 
+// A crafted file whose compound properties each hold the one below twice,
+// 40 levels deep (2^40 nodes if walked): refused at once by the node budget.
+TEST(Alembic, SharedSubtreesAreBounded) {
+  std::string f("Ogawa\xff\x00\x01", 8);
+  f.append(8, '\0');  // root position, patched below
+  auto u64 = [](std::string* s, uint64_t v) {
+    for (int i = 0; i < 8; ++i) s->push_back(char(v >> (8 * i)));
+  };
+  auto data = [&](const std::string& bytes) {
+    const uint64_t at = f.size();
+    u64(&f, bytes.size());
+    f += bytes;
+    return at | 0x8000000000000000ull;
+  };
+  auto group = [&](const std::vector<uint64_t>& kids) {
+    const uint64_t at = f.size();
+    u64(&f, kids.size());
+    for (uint64_t k : kids) u64(&f, k);
+    return at;
+  };
+  // Two compound headers named "a": info 0 (compound, 8-bit sizes), size 1, "a".
+  const std::string two_headers = std::string("\0\0\0\0\1a", 6) + std::string("\0\0\0\0\1a", 6);
+  const uint64_t headers = data(two_headers);
+  uint64_t level = 0;  // an empty compound
+  for (int k = 0; k < 40; ++k) level = group({level, level, headers});
+  const uint64_t top = group({level, data(std::string(32, '\0'))});
+  const uint64_t v = data(std::string(4, '\0'));
+  const uint64_t root = group({v, v, top, 0x8000000000000000ull, 0x8000000000000000ull, 0x8000000000000000ull});
+  for (int i = 0; i < 8; ++i) f[8 + i] = char(root >> (8 * i));
+  test::TempDir dir;
+  test::WriteBytes(dir / "dag.abc", f);
+  auto a = abc::Archive::Open(dir / "dag.abc");
+  ASSERT_FALSE(a.ok());
+  EXPECT_TRUE(IsBadInput(a.status()));
+  EXPECT_NE(a.status().message().find("shared too often"), std::string::npos) << a.status().message();
+}
+
 // Every malformed file gives a bad-input error (exit 65) on open, on read and
 // on describe, and none crashes or hangs (ctest's timeout would say).
 TEST(Alembic, MalformedFilesGiveCleanErrors) {
