@@ -2,6 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 # io: the sequence model, readers and writers of animation caches, Status.
 add_library(mcw_io
+  alembic_archive.cc
+  alembic_geom.cc
+  alembic_write.cc
   file.cc
   gltf.cc
   gltf_compressed.cc

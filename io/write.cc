@@ -1,9 +1,10 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// WriteSequence: streams a reader into a .pc2, .mdd, OBJ frame folder or glTF.
+// WriteSequence: streams a reader into a .pc2, .mdd, .abc, OBJ frame folder or glTF.
 #include <algorithm>
 #include <vector>
 
+#include "io/alembic.h"
 #include "io/file.h"
 #include "io/reader_base.h"
 
@@ -18,6 +19,7 @@ uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read) 
 }
 
 Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options) {
+  if (Extension(path) == ".abc") return WriteAlembic(reader, path, options);
   MCW_ASSIGN_OR_RETURN(OutputKind kind, OutputKindForPath(path));
   const uint32_t chunk = std::max<uint32_t>(1, options.frames_per_read);
   if (kind == OutputKind::kGlb || kind == OutputKind::kGltf) return WriteGltf(reader, path, options);

@@ -7,6 +7,8 @@
 
 #include "io/file.h"
 #include "pipeline/mcw.h"
+#include "io/alembic.h"
+#include "io/file.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
 #include "service/cli/validators.h"
@@ -180,11 +182,20 @@ void PrintStoredAttributes(const FileInfo& f) {
   std::printf("    statements %u: %u mtllib, %u o, %u g, %u usemtl, %u s\n", f.statements, n[0], n[1], n[2], n[3], n[4]);
 }
 
+// An Alembic archive: its tree, meshes, samples and time samplings.
+int RunAlembicInfo(const std::string& path) {
+  auto text = DescribeAlembic(path);
+  if (!text.ok()) return Fail(text.status());
+  std::fputs(text->c_str(), stdout);
+  return 0;
+}
+
 int RunInfo(const InfoArgs& a) {
   if (a.backends && a.input.empty()) return RunBackends(a.json);
   if (a.input.empty()) return Fail(InvalidArgumentError("info needs an .mcw file (or --backends)"));
   const std::string ext = Extension(a.input);
   if (ext == ".glb" || ext == ".gltf") return RunGltfInfo(a);
+  if (Extension(a.input) == ".abc") return RunAlembicInfo(a.input);
   auto info = ReadInfo(a.input);
   if (!info.ok()) return Fail(info.status());
   const FileInfo& f = *info;
@@ -271,8 +282,9 @@ int RunInfo(const InfoArgs& a) {
 Runner AddInfoCommand(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "info", "Show the header, GOFs and bytes per part of an .mcw file, or what a .glb/.gltf holds");
-  cmd->add_option("INPUT", a->input, "The .mcw file, or a .glb/.gltf (its scenes, meshes, skins and clips)");
+      "info", "Show the header, GOFs and bytes per part of an .mcw file, or what a .glb/.gltf or an .abc holds");
+  cmd->add_option("INPUT", a->input,
+                  "The .mcw file, a .glb/.gltf (its scenes, meshes, skins and clips) or an Alembic .abc (its tree)");
   cmd->add_option("--fps", a->fps, "glTF: frames per second the clips' frame counts are given at")
       ->default_val(30)
       ->check(PositiveFinite());

@@ -7,6 +7,8 @@
 
 #include <unistd.h>
 
+#include "io/alembic.h"
+#include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/validators.h"
@@ -29,6 +31,8 @@ void InputOptions::Add(CLI::App* cmd) {
   cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first); encode: 'all' = every clip, one OUT.CLIP.mcw each");
   cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(PositiveFinite());
   cmd->add_flag("--weld", weld, "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
+  cmd->add_option("--object", object, "Alembic: full path of the mesh to read (default: the only deforming mesh)");
+  cmd->add_flag("--local", local, "Alembic: keep positions object-local (default: world space, parent Xforms applied)");
 }
 
 OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
@@ -38,13 +42,21 @@ OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
   o.clip = clip;
   o.fps = fps;
   o.weld = weld;
+  if (!object.empty()) o.clip = object;  // an Alembic mesh's path is its clip name
   return o;
+}
+
+StatusOr<std::unique_ptr<FrameReader>> OpenSource(const std::string& path, const InputOptions& in,
+                                                  bool require_mesh) {
+  const OpenOptions o = in.ToOpenOptions(require_mesh);
+  if (Extension(path) == ".abc") return OpenAlembic(path, o, AlembicOptions{in.object, in.local});
+  return OpenSequence(path, o);
 }
 
 StatusOr<std::unique_ptr<FrameReader>> OpenInput(const std::string& path, const InputOptions& in,
                                                  bool require_mesh) {
   if (LooksLikeMcw(path)) return OpenMcw(path);
-  return OpenSequence(path, in.ToOpenOptions(require_mesh));
+  return OpenSource(path, in, require_mesh);
 }
 
 bool StderrIsTerminal() { return ::isatty(2) == 1; }
