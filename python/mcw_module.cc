@@ -220,6 +220,35 @@ py::dict PartsDict(const PartSizes& p) {
   d["corrections"] = p.corrections;
   d["gof_overhead"] = p.gof_overhead;
   d["index"] = p.index;
+  d["attributes"] = p.attributes;
+  return d;
+}
+
+// mcw.info/1's stored_attributes (docs/json.md): what the ATTR chunk holds,
+// None when the file stores no attributes.
+py::object StoredAttributes(const FileInfo& f) {
+  if (!f.has_attributes) return py::none();
+  auto largest_step = [](const FileInfo::AttributeTable& t, int dims) {
+    double step = 0;
+    for (int d = 0; d < dims; ++d) step = std::max(step, t.step[d]);
+    return step;
+  };
+  const bool uv_q = f.uvs.values > 0 && f.uvs.bits > 0, n_q = f.normals.values > 0 && f.normals.bits > 0;
+  py::dict d;
+  d["uvs"] = f.uvs.values;
+  d["uv_corners"] = f.uvs.corners;
+  d["uv_bits"] = uv_q ? py::object(py::int_(f.uvs.bits)) : py::object(py::none());
+  d["uv_step"] = uv_q ? Number(largest_step(f.uvs, 2)) : py::object(py::none());
+  d["normals"] = f.normals.values;
+  d["normal_corners"] = f.normals.corners;
+  d["normal_bits"] = n_q ? py::object(py::int_(f.normals.bits)) : py::object(py::none());
+  d["normal_step"] = n_q ? Number(largest_step(f.normals, 3)) : py::object(py::none());
+  d["statements"] = f.statements;
+  d["material_libraries"] = f.statement_counts[0];
+  d["objects"] = f.statement_counts[1];
+  d["groups"] = f.statement_counts[2];
+  d["materials"] = f.statement_counts[3];
+  d["smoothing_groups"] = f.statement_counts[4];
   return d;
 }
 
@@ -231,6 +260,7 @@ py::object TargetValue(TargetKind target, double value) {
 py::dict StatsDict(const EncodeStats& s, const EncodeOptions& o, const std::string& output) {
   py::dict d;
   d["output"] = output;
+  d["clip"] = py::none();  // arrays in: no glTF clip
   d["vertices"] = s.vertices;
   d["frames"] = s.frames;
   d["gofs"] = s.gofs;
@@ -274,6 +304,7 @@ py::dict InfoDict(const FileInfo& f) {
   d["bpvf"] = Number(f.bpvf_total);
   d["bpvf_geometry"] = Number(f.bpvf_geometry);
   d["parts"] = PartsDict(f.sizes);
+  d["stored_attributes"] = StoredAttributes(f);
   return d;
 }
 

@@ -31,6 +31,14 @@ def json_fields(schema):
     return [f.strip("` ") for f in line.split(",")]
 
 
+def object_fields(name):
+    """The field list of the nested object *name* in docs/json.md."""
+    with open(JSON_MD, encoding="utf-8") as f:
+        text = f.read()
+    line = re.search(r"^\*" + name + r"\* .*Fields: (.*)$", text, re.M).group(1)
+    return [f.strip("` ") for f in line.split(",")]
+
+
 class Fox:
     """The sample (290 vertices, 479 frames), read once through mcw.open."""
     frames = None
@@ -90,9 +98,7 @@ class RoundTrip(unittest.TestCase):
             stats = mcw.encode(frames, faces, max_error=0.01, gof=16, threads=1, path=path)
             self.assertEqual(list(stats), ["output"] + [f for f in json_fields("mcw.encode/1")
                                                         if f not in ("schema", "input", "output")])
-            self.assertEqual(list(stats["parts"]), ["header", "connectivity", "key_frames", "labels",
-                                                    "displacements", "coefficients", "corrections",
-                                                    "gof_overhead", "index"])
+            self.assertEqual(list(stats["parts"]), object_fields("parts"))
             self.assertEqual(stats["bytes"], os.path.getsize(path))
             self.assertEqual((stats["target"], stats["target_value"]), ("max-error", 0.01))
             self.assertEqual((stats["frames"], stats["vertices"], stats["gofs"]), (479, 290, 30))
