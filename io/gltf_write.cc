@@ -34,6 +34,7 @@
 #include <cstring>
 
 #include "io/file.h"
+#include "io/json_text.h"
 #include "io/reader_base.h"
 
 namespace mcw {
@@ -127,23 +128,6 @@ std::string LateInt(uint64_t v) {
   char b[32];
   std::snprintf(b, sizeof b, "%14llu", static_cast<unsigned long long>(v));
   return b;
-}
-
-std::string Quoted(const std::string& v) {
-  std::string s = "\"";
-  for (unsigned char c : v) {
-    if (c == '"' || c == '\\') {
-      s += '\\';
-      s += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      s += b;
-    } else {
-      s += static_cast<char>(c);
-    }
-  }
-  return s + "\"";
 }
 
 // One buffer view as written: where its bytes are in the BIN data and, for
@@ -240,10 +224,10 @@ class GltfWriter {
     std::string j = "{\"asset\":{\"version\":\"2.0\",\"generator\":\"mcw\"}";
     if (mo) j += ",\"extensionsUsed\":[\"EXT_meshopt_compression\"],\"extensionsRequired\":[\"EXT_meshopt_compression\"]";
     j += ",\"scene\":0,\"scenes\":[{\"nodes\":[0]}]";
-    j += ",\"nodes\":[{\"name\":" + Quoted(StripExtension(BaseName(reader_.path()))) + ",\"mesh\":0}]";
+    j += ",\"nodes\":[{\"name\":" + JsonQuoted(StripExtension(BaseName(reader_.path()))) + ",\"mesh\":0}]";
     // Buffers: 0 the BIN data (the .glb's chunk or the .bin), 1 the meshopt fallback.
     j += ",\"buffers\":[{\"byteLength\":" + LateInt(bin_bytes_);
-    if (!binary_) j += ",\"uri\":" + Quoted(bin_uri_);
+    if (!binary_) j += ",\"uri\":" + JsonQuoted(bin_uri_);
     j += "}";
     if (mo) {
       j += ",{\"byteLength\":" + std::to_string(std::max<uint64_t>(1, fallback_bytes_)) +
@@ -305,7 +289,7 @@ class GltfWriter {
     j += "]";
     if (!layout_.materials.empty()) {
       j += ",\"materials\":[";
-      for (size_t i = 0; i < layout_.materials.size(); ++i) j += std::string(i ? "," : "") + "{\"name\":" + Quoted(layout_.materials[i]) + "}";
+      for (size_t i = 0; i < layout_.materials.size(); ++i) j += std::string(i ? "," : "") + "{\"name\":" + JsonQuoted(layout_.materials[i]) + "}";
       j += "]";
     }
     // The mesh: one primitive per part, each with every target.

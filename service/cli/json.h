@@ -10,25 +10,9 @@
 #include <cstdio>
 #include <string>
 
-namespace mcw::cli {
+#include "io/json_text.h"
 
-// v as a JSON string: quoted, with '"', '\\' and control characters escaped.
-inline std::string JsonQuoted(const std::string& v) {
-  std::string s = "\"";
-  for (unsigned char c : v) {
-    if (c == '"' || c == '\\') {
-      s += '\\';
-      s += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      s += buf;
-    } else {
-      s += static_cast<char>(c);
-    }
-  }
-  return s + "\"";
-}
+namespace mcw::cli {
 
 class JsonObject {
  public:
