@@ -203,6 +203,14 @@ struct FileInfo {
     uint32_t values = 0, corners = 0;  // entries, and corners that use one
     uint32_t bits = 0;                 // 0 lossless (float32 bits); else bits per coordinate
     double step[3] = {0, 0, 0};        // quantized: grid step per coordinate (error <= step / 2)
+    // Stored on a grid (values present and bits > 0), and that grid's
+    // largest step, the precision it was stored at (unused steps are 0).
+    bool quantized() const { return values > 0 && bits > 0; }
+    double largest_step() const {
+      double s = 0;
+      for (double d : step) s = d > s ? d : s;
+      return s;
+    }
   };
   bool has_attributes = false;
   AttributeTable uvs, normals;  // normals use step[0..2], UVs step[0..1]

@@ -228,21 +228,16 @@ py::dict PartsDict(const PartSizes& p) {
 // None when the file stores no attributes.
 py::object StoredAttributes(const FileInfo& f) {
   if (!f.has_attributes) return py::none();
-  auto largest_step = [](const FileInfo::AttributeTable& t, int dims) {
-    double step = 0;
-    for (int d = 0; d < dims; ++d) step = std::max(step, t.step[d]);
-    return step;
-  };
-  const bool uv_q = f.uvs.values > 0 && f.uvs.bits > 0, n_q = f.normals.values > 0 && f.normals.bits > 0;
+  const bool uv_q = f.uvs.quantized(), n_q = f.normals.quantized();
   py::dict d;
   d["uvs"] = f.uvs.values;
   d["uv_corners"] = f.uvs.corners;
   d["uv_bits"] = uv_q ? py::object(py::int_(f.uvs.bits)) : py::object(py::none());
-  d["uv_step"] = uv_q ? Number(largest_step(f.uvs, 2)) : py::object(py::none());
+  d["uv_step"] = uv_q ? Number(f.uvs.largest_step()) : py::object(py::none());
   d["normals"] = f.normals.values;
   d["normal_corners"] = f.normals.corners;
   d["normal_bits"] = n_q ? py::object(py::int_(f.normals.bits)) : py::object(py::none());
-  d["normal_step"] = n_q ? Number(largest_step(f.normals, 3)) : py::object(py::none());
+  d["normal_step"] = n_q ? Number(f.normals.largest_step()) : py::object(py::none());
   d["statements"] = f.statements;
   d["material_libraries"] = f.statement_counts[0];
   d["objects"] = f.statement_counts[1];

@@ -136,20 +136,13 @@ std::string TargetText(const FileInfo& f) {
   return buf;
 }
 
-// The largest grid step of a quantized table (the precision it was stored at).
-double LargestStep(const FileInfo::AttributeTable& t, int dims) {
-  double step = 0;
-  for (int d = 0; d < dims; ++d) step = std::max(step, t.step[d]);
-  return step;
-}
-
 std::string StoredAttributesJson(const FileInfo& f) {
   JsonObject o;
-  const bool uv_q = f.uvs.values > 0 && f.uvs.bits > 0, n_q = f.normals.values > 0 && f.normals.bits > 0;
+  const bool uv_q = f.uvs.quantized(), n_q = f.normals.quantized();
   o.Int("uvs", f.uvs.values).Int("uv_corners", f.uvs.corners);
-  o.Int("uv_bits", f.uvs.bits, uv_q).Num("uv_step", LargestStep(f.uvs, 2), uv_q);
+  o.Int("uv_bits", f.uvs.bits, uv_q).Num("uv_step", f.uvs.largest_step(), uv_q);
   o.Int("normals", f.normals.values).Int("normal_corners", f.normals.corners);
-  o.Int("normal_bits", f.normals.bits, n_q).Num("normal_step", LargestStep(f.normals, 3), n_q);
+  o.Int("normal_bits", f.normals.bits, n_q).Num("normal_step", f.normals.largest_step(), n_q);
   o.Int("statements", f.statements).Int("material_libraries", f.statement_counts[0]);
   o.Int("objects", f.statement_counts[1]).Int("groups", f.statement_counts[2]);
   o.Int("materials", f.statement_counts[3]).Int("smoothing_groups", f.statement_counts[4]);
@@ -157,10 +150,10 @@ std::string StoredAttributesJson(const FileInfo& f) {
 }
 
 // "lossless" or "N bits (step S, error <= S/2)" of a stored table.
-std::string PrecisionText(const FileInfo::AttributeTable& t, int dims) {
+std::string PrecisionText(const FileInfo::AttributeTable& t) {
   if (t.bits == 0) return "lossless (float32 bits)";
   char buf[96];
-  const double step = LargestStep(t, dims);
+  const double step = t.largest_step();
   std::snprintf(buf, sizeof buf, "%u bits per coordinate (step <= %.3g, error <= %.3g)", t.bits, step, step / 2);
   return buf;
 }
@@ -172,11 +165,11 @@ void PrintStoredAttributes(const FileInfo& f) {
   }
   std::printf("  attributes (%llu bytes):\n", static_cast<unsigned long long>(f.sizes.attributes));
   if (f.uvs.values > 0) {
-    std::printf("    UVs      %u values, %u corners, %s\n", f.uvs.values, f.uvs.corners, PrecisionText(f.uvs, 2).c_str());
+    std::printf("    UVs      %u values, %u corners, %s\n", f.uvs.values, f.uvs.corners, PrecisionText(f.uvs).c_str());
   }
   if (f.normals.values > 0) {
     std::printf("    normals  %u values, %u corners, %s\n", f.normals.values, f.normals.corners,
-                PrecisionText(f.normals, 3).c_str());
+                PrecisionText(f.normals).c_str());
   }
   const uint32_t* n = f.statement_counts;
   std::printf("    statements %u: %u mtllib, %u o, %u g, %u usemtl, %u s\n", f.statements, n[0], n[1], n[2], n[3], n[4]);
