@@ -55,6 +55,10 @@ std::string StripExtension(const std::string& path) {
   return path.substr(0, path.size() - ext.size());
 }
 
+bool IsSiblingName(const std::string& name, const std::string& base, const std::string& ext) {
+  return name.size() == base.size() + ext.size() && name.compare(0, base.size(), base) == 0 && Extension(name) == ext;
+}
+
 std::string FindSibling(const std::string& stem, const std::string& ext) {
   const std::string exact = stem + ext;
   if (PathExists(exact)) return exact;
@@ -65,8 +69,7 @@ std::string FindSibling(const std::string& stem, const std::string& ext) {
   int matches = 0;
   while (const dirent* e = ::readdir(d)) {
     const std::string name = e->d_name;
-    if (name.size() != base.size() + ext.size() || name.compare(0, base.size(), base) != 0) continue;
-    if (Extension(name) != ext) continue;
+    if (!IsSiblingName(name, base, ext)) continue;
     struct stat st;
     const std::string path = stem.find('/') == std::string::npos ? name : JoinPath(dir, name);
     if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;

@@ -140,6 +140,9 @@ std::string StripExtension(const std::string& path);
 // base name and an extension differing only in case. "" when there is none,
 // or more than one (ambiguous: the caller says no sibling was found).
 std::string FindSibling(const std::string& stem, const std::string& ext);
+// True when NAME is BASE followed by EXT, the extension's case aside (the
+// rule FindSibling applies; mcwd's folder scan uses it on its own listing).
+bool IsSiblingName(const std::string& name, const std::string& base, const std::string& ext);
 std::string ErrnoMessage(int err);
 
 }  // namespace mcw

@@ -572,7 +572,7 @@ std::vector<Input> ScanFolder(const std::string& dir) {
     std::string found;
     int matches = 0;
     for (auto it = names.lower_bound(base); it != names.end() && it->first.compare(0, base.size(), base) == 0; ++it) {
-      if (it->first.size() == base.size() + 4 && Extension(it->first) == ".obj" && S_ISREG(it->second)) {
+      if (IsSiblingName(it->first, base, ".obj") && S_ISREG(it->second)) {
         found = it->first;
         ++matches;
       }
@@ -599,9 +599,10 @@ std::vector<Input> ScanFolder(const std::string& dir) {
       continue;
     }
     if (!S_ISREG(mode) && !(S_ISDIR(mode) && ext.empty())) continue;
-    if ((ext == ".pc2" || ext == ".mdd") && !mesh_of(base).empty()) {
+    const std::string mesh = ext == ".pc2" || ext == ".mdd" ? mesh_of(base) : std::string();
+    if (!mesh.empty()) {
       in.kind = Input::kCache;
-      in.parts = {n, mesh_of(base)};
+      in.parts = {n, mesh};
     } else if (ext == ".glb" || ext == ".gltf") {
       in.kind = Input::kGltf;
       in.parts = {n};
