@@ -3,6 +3,8 @@
 // Backend tables and names.
 #include "kernels/kernels.h"
 
+#include <sys/mman.h>
+
 #include <cstring>
 
 #include "kernels/highway/highway.h"
@@ -27,6 +29,18 @@ const char* BackendName(Backend b) {
     case Backend::kOpenCL: return "opencl";
   }
   return "?";
+}
+
+void AdviseHugePages(void* p, size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) / kHugePageBytes * kHugePageBytes;
+  // Advice only: where it fails (no THP, an old kernel), pages stay 4 KiB.
+  if (end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
 }
 
 std::vector<int32_t> LaneIndex(const uint32_t* label, size_t V) {

@@ -159,6 +159,16 @@ void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a);
 // value-initialized): a GOF buffer is always written whole before it is
 // read, and zeroing 8 MB per GOF first was a tenth of the encoder's time.
 constexpr size_t kAlignment = 128;
+// A block of kHugeBlockBytes or more starts on a 2 MiB boundary and is marked
+// for transparent huge pages (AdviseHugePages): a fresh process (the CLI)
+// faults each new GOF buffer in one fault per 2 MiB instead of one per 4 KiB,
+// and those faults were about a third of a one-frame `mcw decode`.
+constexpr size_t kHugePageBytes = size_t(2) << 20;
+constexpr size_t kHugeBlockBytes = 2 * kHugePageBytes;
+// Asks the kernel to back the whole 2 MiB pages inside [p, p + bytes) with
+// huge pages (madvise MADV_HUGEPAGE; a no-op where the kernel has none). The
+// contents are unchanged; only how untouched pages are faulted in.
+void AdviseHugePages(void* p, size_t bytes);
 template <typename T>
 struct AlignedAllocator {
   using value_type = T;
@@ -170,9 +180,12 @@ struct AlignedAllocator {
   // fragmented the heap, and the encoder's peak RSS grew with the sequence.
   T* allocate(size_t count) {
     static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= sizeof(void*) && kAlignment % sizeof(void*) == 0);
-    char* raw = static_cast<char*>(::operator new(count * sizeof(T) + kAlignment));
-    char* aligned = raw + (kAlignment - reinterpret_cast<uintptr_t>(raw) % kAlignment);  // 1 .. kAlignment on
+    const size_t bytes = count * sizeof(T);
+    const size_t align = bytes >= kHugeBlockBytes ? kHugePageBytes : kAlignment;
+    char* raw = static_cast<char*>(::operator new(bytes + align));
+    char* aligned = raw + (align - reinterpret_cast<uintptr_t>(raw) % align);  // 1 .. align on
     reinterpret_cast<void**>(aligned)[-1] = raw;  // room: raw is at least pointer-aligned, so the gap is too
+    if (align == kHugePageBytes) AdviseHugePages(aligned, bytes);
     return reinterpret_cast<T*>(aligned);
   }
   void deallocate(T* p, size_t) { ::operator delete(reinterpret_cast<void**>(p)[-1]); }

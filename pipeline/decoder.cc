@@ -25,6 +25,10 @@ namespace mcw {
 namespace {
 
 class McwReader final : public FrameReader {
+  // A cached GOF's frames: sized without zeroing (each is decoded whole
+  // into it) and, being GOF-sized, on huge pages (kernels::AlignedAllocator).
+  using GofFrames = kernels::AlignedVector<float>;
+
  public:
   Status Open(std::unique_ptr<ByteSource> src, const DecodeOptions& options) {
     src_ = std::move(src);
@@ -83,7 +87,7 @@ class McwReader final : public FrameReader {
         f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
         continue;
       }
-      MCW_ASSIGN_OR_RETURN(const std::vector<float>* frames, Frames(g, (end - 1) / cfg.gof_size));
+      MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
       std::memcpy(out + size_t(f - first) * lanes, frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
                   size_t(stop - f) * lanes * sizeof(float));
@@ -217,7 +221,9 @@ class McwReader final : public FrameReader {
 
   // Decoded frames of GOF g. A GOF not yet decoded is decoded together with
   // the next ones the caller will want (up to `last`, or a whole batch when
-  // the reads go front to back; at most batch_ = 2 x threads GOFs, so that
+  // the reads go front to back or start at frame 0, `from_start`: a read
+  // elsewhere, as a one-frame `mcw decode --frames 5:6`, decodes only the
+  // GOFs it asks for; at most batch_ = 2 x threads GOFs, so that
   // GOFs of unequal cost still fill the threads) in parallel, and kept
   // until the next batch: sequential readers get parallel decoding, and
   // memory stays at batch_ GOFs.
@@ -227,7 +233,7 @@ class McwReader final : public FrameReader {
     return false;
   }
 
-  StatusOr<const std::vector<float>*> Frames(uint32_t g, uint32_t last) {
+  StatusOr<const GofFrames*> Frames(uint32_t g, uint32_t last, bool from_start) {
     for (auto& [cached, frames] : decoded_)
       if (cached == g) return &frames;
     const uint32_t G = uint32_t(c_.index.size());
@@ -235,11 +241,11 @@ class McwReader final : public FrameReader {
     const uint32_t asked_end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), G});
     // Reading on from the last batch: read ahead a whole batch.
     const bool sequential = !decoded_.empty() && decoded_.back().first + 1 == g;
-    if (sequential || g == 0) last = std::max<uint32_t>(last, g + uint32_t(batch_) - 1);
+    if (sequential || from_start) last = std::max<uint32_t>(last, g + uint32_t(batch_) - 1);
     const uint32_t end = std::min<uint32_t>({last + 1, g + uint32_t(batch_), G});
     const CodecConfig& cfg = c_.header.config;
     // Reuse the previous batch's buffers (no new allocation per GOF).
-    std::vector<std::pair<uint32_t, std::vector<float>>> batch = std::move(decoded_);
+    std::vector<std::pair<uint32_t, GofFrames>> batch = std::move(decoded_);
     auto decode = [&](uint32_t e) {
       batch.resize(e - g);
       return DecodeBatch(g, e, [&](uint32_t x) {
@@ -270,7 +276,7 @@ class McwReader final : public FrameReader {
   mutable Pool<ParsedGof> parsed_;
   std::unique_ptr<CodecContext> ctx_;
   std::vector<std::string> warnings_;
-  std::vector<std::pair<uint32_t, std::vector<float>>> decoded_;
+  std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
   tbb::task_arena arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
