@@ -2,14 +2,46 @@
 // SPDX-License-Identifier: Apache-2.0
 // Process-wide allocator settings for the programs (see mcw.h).
 #include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
 
 #include "pipeline/mcw.h"
 
 namespace mcw {
+namespace {
+
+// Grows the heap by `bytes` at once and marks the whole 2 MiB pages of the
+// new part for transparent huge pages (THP in madvise mode): a short process
+// (one `mcw decode`) faults its first buffers (connectivity, topology,
+// coefficient coder, payloads) in one fault per 2 MiB instead of one per
+// 4 KiB, as glibc's glibc.malloc.hugetlb=1 tunable would. The memory stays
+// untouched until used (RSS grows only with use); where brk cannot grow or
+// the kernel has no THP, nothing changes.
+void GrowHeapOnHugePages(size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t before = reinterpret_cast<uintptr_t>(::sbrk(0));
+  mallopt(M_TOP_PAD, int(bytes));     // the next heap growth takes `bytes` more...
+  void* volatile p = std::malloc(1 << 20);  // ...which this one forces (volatile: not optimized away)
+  mallopt(M_TOP_PAD, 128 << 10);      // glibc's default again
+  std::free(p);                       // back to the top chunk, below the trim threshold: kept
+  const uintptr_t after = reinterpret_cast<uintptr_t>(::sbrk(0));
+  const uintptr_t begin = (before + kHuge - 1) / kHuge * kHuge, end = after / kHuge * kHuge;
+  if (before != uintptr_t(-1) && end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)bytes;
+#endif
+}
+
+}  // namespace
 
 void KeepBuffersAllocated() {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);   // allocations below this come from the heap...
   mallopt(M_TRIM_THRESHOLD, 256 << 20);  // ...which keeps this much free memory at its top
+  GrowHeapOnHugePages(size_t(128) << 20);
 }
 
 }  // namespace mcw
