@@ -41,6 +41,12 @@ void GrowHeapOnHugePages(size_t bytes) {
 void KeepBuffersAllocated() {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);   // allocations below this come from the heap...
   mallopt(M_TRIM_THRESHOLD, 256 << 20);  // ...which keeps this much free memory at its top
+  // One heap for every thread: the worker threads' buffers come from the
+  // huge pages below too (each thread's own arena would be a fresh mmap on
+  // 4 KiB pages). The codec mallocs little (buffers are pooled: a samba
+  // encode makes 16,600 mallocs in 0.68 s of CPU), so one lock costs nothing
+  // measurable.
+  mallopt(M_ARENA_MAX, 1);
   GrowHeapOnHugePages(size_t(128) << 20);
 }
 
