@@ -33,6 +33,26 @@ TEST(AlignedVector, StartsOnACacheLineAndKeepsItsValues) {
   }
 }
 
+// A GOF-sized block (kHugeBlockBytes or more) starts on a huge-page
+// boundary, so that the pages AdviseHugePages marks cover all of it but its
+// tail; a smaller one only on a cache line (no 2 MiB of slack for it).
+TEST(AlignedVector, ABlockOfHugePagesStartsOnOne) {
+  const size_t big = kHugeBlockBytes / sizeof(int32_t);
+  for (size_t n : {big, big + 12345, 3 * big}) {
+    AlignedVector<int32_t> v(n);
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(v.data()) % kHugePageBytes, 0u) << n;
+    for (size_t i = 0; i < n; ++i) v[i] = int32_t(i * 7);
+    AlignedVector<int32_t> w = v;  // a copy: allocated the same way
+    EXPECT_EQ(reinterpret_cast<uintptr_t>(w.data()) % kHugePageBytes, 0u) << n;
+    EXPECT_EQ(w[n - 1], int32_t((n - 1) * 7));
+    EXPECT_EQ(w[n / 2], int32_t((n / 2) * 7));
+  }
+  // Just below the bound: cache-line aligned, values kept.
+  AlignedVector<int32_t> small(big - 1, 5);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(small.data()) % kAlignment, 0u);
+  EXPECT_EQ(small.back(), 5);
+}
+
 TEST(Lifting, EverySchemeIsExactlyInvertible) {
   const Kernels& k = ScalarKernels();
   const size_t lanes = 7;

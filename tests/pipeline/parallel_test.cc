@@ -5,7 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -21,6 +28,56 @@ std::unique_ptr<FrameReader> Sample() {
   auto r = OpenSequence(test::SamplePath("fox.pc2"));
   EXPECT_TRUE(r.ok());
   return std::move(*r);
+}
+
+// The heap's mappings from /proc/self/smaps: [begin, end) and whether the
+// kernel was asked for huge pages there (VmFlags "hg").
+struct HeapMapping {
+  uintptr_t begin = 0, end = 0;
+  bool huge = false;
+};
+std::vector<HeapMapping> HeapMappings() {
+  std::vector<HeapMapping> out;
+  std::ifstream smaps("/proc/self/smaps");
+  std::string line;
+  bool in_heap = false;
+  while (std::getline(smaps, line)) {
+    if (line.rfind("VmFlags:", 0) == 0) {
+      if (in_heap) out.back().huge = (line + " ").find(" hg ") != std::string::npos;
+      continue;
+    }
+    const size_t dash = line.find('-'), space = line.find(' ');
+    if (dash == std::string::npos || space == std::string::npos || dash > space) continue;  // a "Key: value" line
+    in_heap = line.size() >= 6 && line.compare(line.size() - 6, 6, "[heap]") == 0;
+    if (in_heap) {
+      HeapMapping m;
+      m.begin = std::stoull(line.substr(0, dash), nullptr, 16);
+      m.end = std::stoull(line.substr(dash + 1, space - dash - 1), nullptr, 16);
+      out.push_back(m);
+    }
+  }
+  return out;
+}
+
+// KeepBuffersAllocated (what mcw and mcwd run first): at least 100 MiB of
+// the heap marked for huge pages, and a worker thread's allocation served
+// from that one heap (not from an arena of its own, on 4 KiB pages).
+TEST(Parallel, ProgramsBuffersComeFromOneHeapOnHugePages) {
+  if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled")) GTEST_SKIP() << "no THP in this kernel";
+  KeepBuffersAllocated();
+  uint64_t huge_bytes = 0;
+  for (const HeapMapping& m : HeapMappings())
+    if (m.huge) huge_bytes += m.end - m.begin;
+  EXPECT_GE(huge_bytes, uint64_t(100) << 20);
+  uintptr_t from_thread = 0;
+  std::thread([&] {
+    void* volatile p = std::malloc(1000);
+    from_thread = reinterpret_cast<uintptr_t>(p);
+    std::free(p);
+  }).join();
+  bool in_heap = false;
+  for (const HeapMapping& m : HeapMappings()) in_heap = in_heap || (from_thread >= m.begin && from_thread < m.end);
+  EXPECT_TRUE(in_heap) << std::hex << from_thread;
 }
 
 TEST(Parallel, SameBytesWhateverTheThreadCount) {
