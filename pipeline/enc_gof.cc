@@ -1070,19 +1070,31 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     // Closed loop on the actual coded size: keep the allocation that lands
     // nearest the budget.
     const double target = budget.value - side_bits;
-    double allowed = target, best_gap = INFINITY;
+    // The sizes of the allocations coded so far: a search that comes back to
+    // one (two allocations either side of the budget, alternating) takes
+    // its size from here instead of coding it again. It still counts as a
+    // try, so the search and its result are what they were without this.
+    double allowed = target, best_gap = INFINITY, last_actual = 0;
     std::vector<int32_t> best_steps, last_steps;
+    std::vector<std::pair<std::vector<int32_t>, double>> sizes;
     for (int iter = 0, coded = 0; iter < 24 && coded < 8 && target > 0; ++iter) {
       std::vector<int32_t> steps = steps_of(AllocateMinDistortion(rd, std::max(0.0, allowed)));
-      const double direction = last_steps.empty() ? 1.0 : (8.0 * enc.coefficients.size() < target ? 1.1 : 0.9);
+      const double direction = last_steps.empty() ? 1.0 : (last_actual < target ? 1.1 : 0.9);
       if (steps == last_steps) {
         allowed *= direction;
         continue;
       }
       last_steps = steps;
-      code_with_steps(steps);
+      double actual = -1;
+      for (const auto& [st, size] : sizes)
+        if (st == steps) actual = size;
+      if (actual < 0) {
+        code_with_steps(steps);
+        actual = 8.0 * enc.coefficients.size();
+        sizes.push_back({steps, actual});
+      }
       ++coded;
-      const double actual = 8.0 * enc.coefficients.size();
+      last_actual = actual;
       if (std::abs(actual - target) < best_gap) {
         best_gap = std::abs(actual - target);
         best_steps = steps;

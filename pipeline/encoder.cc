@@ -102,11 +102,16 @@ StatusOr<std::vector<SampleGof>> ReadSampleGofs(FrameReader& input, const CodecC
   return out;
 }
 
-// bpvf target: the error level whose rate matches. A few GOFs spread over
-// the sequence are coded at trial error levels (geometric steps, then
-// log-log interpolation between the two that bracket the target); the key
-// frames get the step of the level found, the details then share each GOF's
-// bit budget.
+// bpvf target: the error level whose rate matches. Sample GOFs (a few
+// spread over the sequence, at most about a quarter of its frames unless it
+// has only one GOF) are coded at trial error levels; the search is a secant
+// on the measured log-rate against log-error curve, bracketed once the
+// target lies between two levels, and ends when a level lands within
+// kCalibrationTolerance of the target or after kCalibrationTrials codings
+// (each one costs about a --kg encode of the sample, so their count bounds
+// the time a --bpvf encode adds: issue #19 asks for at most twice a --kg
+// encode). The key frames get the step of the level found, the details then
+// share each GOF's bit budget, which a closed loop on the coded size meets.
 // What the calibration found: the error level, and whether the target lies
 // outside the rates this grid reaches (bits per vertex-frame of the coded
 // GOFs, framing included, at the finest and coarsest levels tried).
@@ -116,14 +121,50 @@ struct BpvfCalibration {
   double highest_bits_vf = 0, lowest_bits_vf = 0;
 };
 
+constexpr int kCalibrationTrials = 6;
+// How far a --bpvf result may land from its target without a warning.
+constexpr double kBpvfTolerance = 0.05;
+constexpr double kCalibrationTolerance = 0.04;
+// d bits / d log(rms) at high rate: 3 coordinates, one bit each per halving.
+constexpr double kHighRateBitsPerLog = 3.0 / 0.6931471805599453;
+
+// The sample GOFs a calibration codes: ReadSampleGofs' spread, less one at
+// a time (the last, then the first, ...) while they hold more than a
+// quarter of the frames; one at least.
+std::vector<SampleGof> CalibrationSample(std::vector<SampleGof> all, const CodecConfig& cfg) {
+  auto frames_of = [&](const std::vector<SampleGof>& v) {
+    uint64_t n = 0;
+    for (const SampleGof& s : v) n += cfg.gof_frames(s.g);
+    return n;
+  };
+  while (all.size() > 1 && 4 * frames_of(all) > cfg.frames) {
+    // Drop the sample nearest the ends first: the middle ones stay spread.
+    all.erase(all.size() % 2 ? all.end() - 1 : all.begin());
+  }
+  return all;
+}
+
+// Where the search starts: the error level a rough model of the dev
+// sequences gives for `bpvf` (about 5 bpvf at KG 0.1 %; above that, 3 bits
+// more per halving of the error; below it, the rate going with the square
+// root of the error), relative to the sequence's spread around each frame's
+// centroid, so that a sequence travelling far starts where its shape is.
+double BpvfStartRms(const SequenceStats& stats, double bpvf) {
+  const double spread = std::sqrt(stats.kg_denominator / std::max(1.0, 3.0 * stats.vertices * stats.frames));
+  const double at_kg01 = 1e-3 * (spread > 0 ? spread : std::max(1.0, stats.max_abs));
+  if (bpvf >= 5) return at_kg01 * std::exp2((5 - bpvf) / 3);
+  return at_kg01 * (5 / bpvf) * (5 / bpvf);
+}
+
 StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, const EncodeOptions& options,
-                                        size_t fixed_bytes, int grid_bits) {
+                                        size_t fixed_bytes, double extent, double start_rms) {
   const CodecConfig& cfg = ctx.config;
   const uint32_t V = cfg.vertices, G = cfg.gof_count();
   const size_t lanes = cfg.lanes();
   const double vf = double(V) * cfg.frames;
   const double target_bits_vf = std::max(1e-3, options.target_value - 8.0 * fixed_bytes / vf);
-  MCW_ASSIGN_OR_RETURN(std::vector<SampleGof> sample, ReadSampleGofs(input, cfg));
+  MCW_ASSIGN_OR_RETURN(std::vector<SampleGof> read, ReadSampleGofs(input, cfg));
+  const std::vector<SampleGof> sample = CalibrationSample(std::move(read), cfg);
   uint64_t sample_vf = 0;
   for (const SampleGof& s : sample) sample_vf += uint64_t(cfg.gof_frames(s.g)) * V;
   auto bits_at = [&](double rms) -> StatusOr<double> {
@@ -142,50 +183,78 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
       MCW_ASSIGN_OR_RETURN(EncodedGof e, EncodeGof(ctx, s.frames.data(), n, std::move(key), has_next ? &next : nullptr, b, options));
       bits += 8.0 * (e.Serialize().size() + kChunkFraming);
     }
+    if (std::getenv("MCW_DEBUG")) std::fprintf(stderr, "  calibration rms %.4g: %.4g bits/vf (target %.4g)\n", rms, bits / sample_vf, target_bits_vf);
     return bits / sample_vf;
   };
-  // The grid spans the bounding box in 2^grid_bits steps (grid.cc); the
-  // trial levels start at 2^-10 of the box.
-  const double extent = std::ldexp(cfg.grid.step, grid_bits);
-  double lo = extent * std::exp2(-10), hi = lo;
-  MCW_ASSIGN_OR_RETURN(double b_lo, bits_at(lo));
-  double b_hi = b_lo;
-  // Bracket: bits fall as the error level rises.
-  for (int i = 0; i < 12 && b_lo < target_bits_vf; ++i) {
-    hi = lo;
-    b_hi = b_lo;
-    lo /= 4;
-    MCW_ASSIGN_OR_RETURN(b_lo, bits_at(lo));
-  }
-  for (int i = 0; i < 12 && b_hi > target_bits_vf; ++i) {
-    lo = hi;
-    b_lo = b_hi;
-    hi *= 4;
-    MCW_ASSIGN_OR_RETURN(b_hi, bits_at(hi));
-  }
+  // The levels searched: from an eighth of the grid's step (where the key
+  // frames' and the details' steps are all 1: nothing finer is coded on
+  // this grid) to the whole box (everything zero; `extent`: the box's
+  // largest side). Searched in logs: u = log(rms), y = log(bits).
+  const double u_min = std::log(cfg.grid.step / 8);
+  const double u_max = std::max(u_min, std::log(extent));
+  const double y_target = std::log(target_bits_vf);
   BpvfCalibration cal;
-  cal.above_reach = b_lo < target_bits_vf;  // the finest level tried is still under the target
-  cal.below_reach = b_hi > target_bits_vf;  // the coarsest is still over it
-  cal.highest_bits_vf = b_lo;
-  cal.lowest_bits_vf = b_hi;
-  if (cal.above_reach || cal.below_reach) {
-    cal.rms = cal.above_reach ? lo : hi;
-    return cal;
-  }
-  for (int it = 0; it < 3 && b_lo > b_hi; ++it) {
-    // log-log interpolation inside [lo, hi]
-    const double t = (std::log(b_lo) - std::log(target_bits_vf)) / (std::log(b_lo) - std::log(b_hi));
-    const double mid = std::exp(std::log(lo) + std::clamp(t, 0.05, 0.95) * (std::log(hi) - std::log(lo)));
-    MCW_ASSIGN_OR_RETURN(double b_mid, bits_at(mid));
-    if (b_mid > target_bits_vf) {
-      lo = mid;
-      b_lo = b_mid;
-    } else {
-      hi = mid;
-      b_hi = b_mid;
+  // Points measured; lo: the largest error level over the target, hi: the
+  // smallest under it (bits fall as the level rises).
+  double u_lo = NAN, y_lo = NAN, u_hi = NAN, y_hi = NAN, u_prev = NAN, y_prev = NAN;
+  double u = std::clamp(std::log(start_rms), u_min, u_max);
+  for (int trial = 0; trial < kCalibrationTrials; ++trial) {
+    MCW_ASSIGN_OR_RETURN(const double b, bits_at(std::exp(u)));
+    const double y = std::log(std::max(b, 1e-9));
+    if (y > y_target && (std::isnan(u_lo) || u > u_lo)) {
+      u_lo = u;
+      y_lo = y;
     }
+    if (y <= y_target && (std::isnan(u_hi) || u < u_hi)) {
+      u_hi = u;
+      y_hi = y;
+    }
+    if (std::abs(y - y_target) < std::log1p(kCalibrationTolerance)) {
+      cal.rms = std::exp(u);
+      return cal;
+    }
+    // Out of reach: the finest level is still under the target, or the
+    // coarsest still over it.
+    if (y < y_target && u <= u_min) {
+      cal.above_reach = true;
+      cal.highest_bits_vf = b;
+      cal.rms = std::exp(u);
+      return cal;
+    }
+    if (y > y_target && u >= u_max) {
+      cal.below_reach = true;
+      cal.lowest_bits_vf = b;
+      cal.rms = std::exp(u);
+      return cal;
+    }
+    // Next level: the secant through the last two points (before there are
+    // two, the slope of the high-rate rule, 3 bits per vertex for each
+    // halving of the error, at the rate measured, held to 0.15..0.5, the
+    // slopes measured on cow over 0.25..28 bpvf; kept between -8 and -0.1
+    // after, so a flat stretch of the
+    // curve does not throw the level out of range), at most a factor 64
+    // away, and inside the bracket once there is one.
+    double slope = -std::clamp(kHighRateBitsPerLog / b, 0.15, 0.5);
+    if (!std::isnan(u_prev) && u != u_prev) slope = std::clamp((y - y_prev) / (u - u_prev), -8.0, -0.1);
+    double next = u + std::clamp((y_target - y) / slope, -std::log(64.0), std::log(64.0));
+    if (!std::isnan(u_lo) && !std::isnan(u_hi)) {
+      // Bracketed: the log-log interpolation between its ends, kept off them.
+      const double t = std::clamp((y_lo - y_target) / (y_lo - y_hi), 0.1, 0.9);
+      const double inside = u_lo + t * (u_hi - u_lo);
+      if (!(next > std::min(u_lo, u_hi) && next < std::max(u_lo, u_hi))) next = inside;
+    }
+    u_prev = u;
+    y_prev = y;
+    u = std::clamp(next, u_min, u_max);
   }
-  cal.rms = std::sqrt(lo * hi);
+  // Out of trials: the level interpolated between the bracket's ends, or the
+  // end nearest the target.
+  if (!std::isnan(u_lo) && !std::isnan(u_hi)) {
+    const double t = std::clamp((y_lo - y_target) / (y_lo - y_hi), 0.0, 1.0);
+    cal.rms = std::exp(u_lo + t * (u_hi - u_lo));
+  } else {
+    cal.rms = std::exp(std::isnan(u_lo) ? u_hi : u_lo);
+  }
   return cal;
 }
 
@@ -358,11 +427,22 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     // compared with its detail) takes a finer grid, up to float32's own
     // resolution; one out of reach either way is coded at the nearest
     // rate reached, and the result says so.
-    BpvfCalibration cal;
-    for (int bits = kBpvfGridBits;; bits += 3) {
-      MCW_ASSIGN_OR_RETURN(cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), bits));
-      if (!cal.above_reach || bits + 3 > kFinestGridBits) break;
-      make_head(bits + 3);
+    // The grid: 2^kBpvfGridBits steps across the box, or finer where the
+    // search's first level is under 32 such steps (a sequence that travels
+    // far compared with its shape; a high rate). A second search, on the
+    // finest grid, starts where the first ended.
+    double extent = 0;
+    for (int c = 0; c < 3; ++c) extent = std::max(extent, plan->stats.hi[c] - plan->stats.lo[c]);
+    if (!(extent > 0)) extent = std::ldexp(cfg.grid.step, kBpvfGridBits);
+    const double start_rms = BpvfStartRms(plan->stats, options.target_value);
+    const int grid_bits =
+        std::clamp(int(std::ceil(std::log2(32 * extent / start_rms))), kBpvfGridBits, kFinestGridBits);
+    if (grid_bits != kBpvfGridBits) make_head(grid_bits);
+    MCW_ASSIGN_OR_RETURN(BpvfCalibration cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent,
+                                                            start_rms));
+    if (cal.above_reach && grid_bits < kFinestGridBits) {
+      make_head(kFinestGridBits);
+      MCW_ASSIGN_OR_RETURN(cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, cal.rms));
     }
     plan->key_rms = cal.rms;
     const double vf = double(V) * F, fixed = 8.0 * plan->head_bytes.size() / vf;
@@ -653,6 +733,7 @@ class FileWriter {
     const double vf = double(st_.vertices) * st_.frames;
     st_.bpvf_total = 8.0 * st_.sizes.total / vf;
     st_.bpvf_geometry = 8.0 * st_.sizes.geometry() / vf;
+    WarnOfAMissedRate();
     st_.kg_percent =
         plan_.stats.kg_denominator > 0 ? 100.0 * std::sqrt(exact_error_ / plan_.stats.kg_denominator) : 0;
     st_.max_error = std::sqrt(max_err2_);
@@ -663,6 +744,26 @@ class FileWriter {
   }
 
  private:
+  // A --bpvf file more than kBpvfTolerance off its target says so, with the
+  // rate it got, unless the plan has already said the target is out of reach
+  // (issue #19: a rate is met or the result says it is not). The calibration
+  // samples a few GOFs; another can stop short of its share at the grid's
+  // finest steps (a sequence travelling far) or exceed it at its coarsest.
+  void WarnOfAMissedRate() {
+    const CodecConfig& c = plan_.header.config;
+    if (c.target != TargetKind::kBpvf || !(c.target_value > 0)) return;
+    for (const std::string& w : st_.warnings)
+      if (w.rfind("--bpvf", 0) == 0) return;
+    const double off = st_.bpvf_total / c.target_value - 1;
+    if (std::abs(off) <= kBpvfTolerance) return;
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  off < 0 ? "--bpvf %g reached %.3g bpvf (%.0f %% under the target)"
+                          : "--bpvf %g reached %.3g bpvf (%.0f %% over the target)",
+                  c.target_value, st_.bpvf_total, 100 * std::abs(off));
+    st_.warnings.push_back(buf);
+  }
+
   const FilePlan& plan_;
   EncodeJob& job_;
   EncodeStats st_;

@@ -324,7 +324,7 @@ std::vector<Pin> Pins() {
       {"fox-lossless", "fox", 64, [](EncodeOptions* o) { o->target = TargetKind::kLossless; }, "f2c5455c1270e991-91642"},
       {"robot-bpvf3-comp-on", "robot-dance", 48,
        [](EncodeOptions* o) { o->target = TargetKind::kBpvf; o->target_value = 3; o->compensation = Compensation::kOn; },
-       "55a02a614d95dfc8-32728"},
+       "04ecdd0cb4f91e87-32709"},
   };
 }
 
