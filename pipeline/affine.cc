@@ -5,6 +5,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include "pipeline/entropy/range_coder.h"
 
@@ -166,15 +167,14 @@ Status DecodeAffineParams(const uint8_t* data, size_t size, uint32_t frames, uin
   return Status::Ok();
 }
 
-AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::vector<const int32_t*>& targets,
-                           int32_t disp_step) {
+AffineSolution SolveBlendedAffine(const BlendSetup& s, const int32_t* key, const std::vector<const int32_t*>& targets) {
   const uint32_t V = uint32_t(s.offsets.size() - 1), K = s.clusters;
-  const size_t nd = targets.size(), N = size_t(K) * 4;
-  AffineFit fit;
-  // Step 1: the scale of the linear parts. Positions relative to the
-  // centres are divided by their rms (conditioning), and the linear parts
-  // are quantized in units of 2^-shift, so that a unit moves a vertex at
-  // the rms distance from its centre by about one displacement step.
+  const size_t nd = targets.size(), N = size_t(K) * 4, R = 3 * nd;
+  AffineSolution sol;
+  sol.clusters = K;
+  sol.frames = uint32_t(nd);
+  // Step 1: the scale. Positions relative to the centres are divided by
+  // their rms (conditioning).
   double r2 = 0;
   for (uint32_t v = 0; v < V; ++v) {
     const uint32_t k = s.cluster[s.offsets[v]];
@@ -184,14 +184,20 @@ AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::v
     }
   }
   const double rms = std::max(1.0, std::sqrt(r2 / std::max<uint32_t>(1, V)));
-  fit.shift = uint32_t(std::clamp(std::lround(std::log2(rms / disp_step)), 0L, long(kMaxAffineShift)));
+  sol.rms = rms;
   // Step 2: the normal equations. Unknowns per axis: per cluster the row of
   // L (scaled by rms) and b; vertex v's features are w_vk / W_v times
   // (u / rms, 1) for each of its clusters. One matrix for all axes and
   // frames; a small ridge on the linear parts keeps tiny or flat clusters
-  // determined (they fall back towards a translation).
-  std::vector<Eigen::Triplet<double>> trip;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(Eigen::Index(N), Eigen::Index(3 * nd));
+  // determined (they fall back towards a translation). The right-hand
+  // sides are summed row by row (a row per unknown, contiguous over the
+  // frames), each entry in vertex order.
+  // The matrix is summed in 4 x 4 blocks, one per pair of clusters that
+  // share a vertex, each entry in vertex order (as triplets would be).
+  std::unordered_map<uint64_t, uint32_t> block_of;
+  std::vector<uint32_t> block_row, block_col;
+  std::vector<double> block_sum;
+  std::vector<double> rhs_rows(N * R, 0.0), y(R);
   std::vector<double> phi;
   std::vector<uint32_t> col;
   double diag_sum = 0;
@@ -209,17 +215,36 @@ AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::v
       phi.push_back(w);
       col.push_back(4 * k + 3);
     }
-    for (size_t a = 0; a < phi.size(); ++a) {
-      for (size_t b = 0; b < phi.size(); ++b) trip.emplace_back(col[a], col[b], phi[a] * phi[b]);
-      diag_sum += phi[a] * phi[a];
-      for (size_t t = 0; t < nd; ++t) {
-        for (int c = 0; c < 3; ++c) {
-          const double y = double(targets[t][3 * size_t(v) + c]) - double(key[3 * size_t(v) + c]);
-          rhs(col[a], Eigen::Index(3 * t + c)) += phi[a] * y;
+    for (size_t t = 0; t < nd; ++t)
+      for (int c = 0; c < 3; ++c)
+        y[3 * t + c] = double(targets[t][3 * size_t(v) + c]) - double(key[3 * size_t(v) + c]);
+    const size_t nk = phi.size() / 4;
+    for (size_t ka = 0; ka < nk; ++ka) {
+      for (size_t kb = 0; kb < nk; ++kb) {
+        const uint64_t pair = uint64_t(col[4 * ka] / 4) * K + col[4 * kb] / 4;
+        auto [it, fresh] = block_of.try_emplace(pair, uint32_t(block_row.size()));
+        if (fresh) {
+          block_row.push_back(col[4 * ka]);
+          block_col.push_back(col[4 * kb]);
+          block_sum.resize(block_sum.size() + 16, 0.0);
         }
+        double* blk = &block_sum[size_t(it->second) * 16];
+        for (int i = 0; i < 4; ++i)
+          for (int j = 0; j < 4; ++j) blk[4 * i + j] += phi[4 * ka + i] * phi[4 * kb + j];
       }
     }
+    for (size_t a = 0; a < phi.size(); ++a) {
+      diag_sum += phi[a] * phi[a];
+      double* row = &rhs_rows[size_t(col[a]) * R];
+      const double pa = phi[a];
+      for (size_t r = 0; r < R; ++r) row[r] += pa * y[r];
+    }
   }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(block_sum.size() + N);
+  for (size_t b = 0; b < block_row.size(); ++b)
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) trip.emplace_back(block_row[b] + i, block_col[b] + j, block_sum[16 * b + 4 * i + j]);
   const double ridge = 1e-3 * diag_sum / double(N);
   for (uint32_t k = 0; k < K; ++k) {
     for (int j = 0; j < 3; ++j) trip.emplace_back(4 * k + j, 4 * k + j, ridge);
@@ -228,17 +253,34 @@ AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::v
   const Eigen::Index dim = Eigen::Index(N);
   Eigen::SparseMatrix<double> A(dim, dim);
   A.setFromTriplets(trip.begin(), trip.end());
-  // Step 3: solve (sparse Cholesky) and quantize.
+  // Step 3: solve (sparse Cholesky); all zero if the system is singular.
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> rhs_map(
+      rhs_rows.data(), dim, Eigen::Index(R));
+  const Eigen::MatrixXd rhs = rhs_map;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
-  Eigen::MatrixXd theta = solver.info() == Eigen::Success ? Eigen::MatrixXd(solver.solve(rhs))
-                                                          : Eigen::MatrixXd::Zero(Eigen::Index(N), Eigen::Index(3 * nd));
+  sol.theta.assign(N * R, 0.0);
+  if (solver.info() == Eigen::Success) {
+    Eigen::Map<Eigen::MatrixXd>(sol.theta.data(), dim, Eigen::Index(R)) = solver.solve(rhs);
+  }
+  return sol;
+}
+
+AffineFit QuantizeBlendedAffine(const AffineSolution& sol, int32_t disp_step) {
+  const uint32_t K = sol.clusters;
+  const size_t nd = sol.frames, N = size_t(K) * 4;
+  AffineFit fit;
+  // The linear parts are quantized in units of 2^-shift, so that a unit
+  // moves a vertex at the rms distance from its centre by about one
+  // displacement step; the translations in displacement steps.
+  fit.shift = uint32_t(std::clamp(std::lround(std::log2(sol.rms / disp_step)), 0L, long(kMaxAffineShift)));
   fit.params.assign(nd * K * kAffineParams, 0);
-  const double lin_unit = std::ldexp(1.0, int(fit.shift)) / rms;
+  const double lin_unit = std::ldexp(1.0, int(fit.shift)) / sol.rms;
+  auto theta = [&](size_t row, size_t column) { return sol.theta[column * N + row]; };
   for (size_t t = 0; t < nd; ++t) {
     for (uint32_t k = 0; k < K; ++k) {
       int32_t* p = &fit.params[(t * K + k) * kAffineParams];
       for (int c = 0; c < 3; ++c) {
-        const Eigen::Index colc = Eigen::Index(3 * t + c);
+        const size_t colc = 3 * t + c;
         for (int j = 0; j < 3; ++j) {
           const double a = theta(4 * k + j, colc) * lin_unit;
           p[3 * c + j] = std::isfinite(a) ? int32_t(std::clamp(std::round(a), -double(kMaxAffineLinear), double(kMaxAffineLinear))) : 0;
@@ -250,6 +292,11 @@ AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::v
     }
   }
   return fit;
+}
+
+AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::vector<const int32_t*>& targets,
+                           int32_t disp_step) {
+  return QuantizeBlendedAffine(SolveBlendedAffine(s, key, targets), disp_step);
 }
 
 }  // namespace mcw

@@ -69,4 +69,17 @@ struct AffineFit {
 AffineFit FitBlendedAffine(const BlendSetup& setup, const int32_t* key, const std::vector<const int32_t*>& targets,
                            int32_t disp_step);
 
+// The same fit in two steps, so that one least-squares solution serves
+// several precisions: SolveBlendedAffine does not depend on the
+// displacement step, and QuantizeBlendedAffine(SolveBlendedAffine(...),
+// step) equals FitBlendedAffine(..., step) exactly.
+struct AffineSolution {
+  uint32_t clusters = 0, frames = 0;
+  double rms = 1;              // of the key positions about their centres, grid units
+  std::vector<double> theta;   // clusters x 4 rows, 3 x frames columns, column-major
+};
+AffineSolution SolveBlendedAffine(const BlendSetup& setup, const int32_t* key,
+                                  const std::vector<const int32_t*>& targets);
+AffineFit QuantizeBlendedAffine(const AffineSolution& solution, int32_t disp_step);
+
 }  // namespace mcw

@@ -107,9 +107,17 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
 // X: the GOF's grid ints (n frames, pitch() apart), lifted in place into the
 // variant's coefficients; B: the next key frame's grid ints (or empty);
 // clusters: null for the plain variant.
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
-                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
-                             int32_t disp_step);
+// The least-squares blended affine motion of one clustering (affine.h):
+// what does not depend on the parameters' precision, so that one model
+// serves every precision tried.
+struct AffineModel {
+  BlendSetup setup;
+  AffineSolution solution;
+};
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
+                           const EncodedKey& key, const Clustering& clusters);
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
+                             const Clustering& clusters, const AffineModel& model, int32_t disp_step);
 
 Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
@@ -180,13 +188,27 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   return v;
 }
 
-// The affine variant (affine.h): the clusters' blended affine motions
-// fitted jointly to frames 1 .. n-1 and the next key frame, quantized; the
-// per-lane displacements they give, exactly as the decoder computes them,
-// subtracted from the frames before the lifting.
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
-                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
-                             int32_t disp_step) {
+// X: the GOF's grid ints (n frames, pitch() apart); B_in: the next key
+// frame's (or empty). The fit is against the decoded key frame, of frames
+// 1 .. n-1 and the next key frame.
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
+                           const EncodedKey& key, const Clustering& clusters) {
+  const size_t pitch = ctx.config.pitch();
+  const uint32_t n = static_cast<uint32_t>(X.size() / pitch);
+  AffineModel m;
+  m.setup = MakeBlendSetup(ctx.topo, clusters.label, clusters.count, kBlendRadius, key.decoded.data());
+  std::vector<const int32_t*> targets;
+  for (uint32_t t = 1; t < n; ++t) targets.push_back(&X[size_t(t) * pitch]);
+  if (!B_in.empty()) targets.push_back(B_in.data());
+  m.solution = SolveBlendedAffine(m.setup, key.decoded.data(), targets);
+  return m;
+}
+
+// The affine variant (affine.h): the model's parameters quantized at
+// disp_step; the per-lane displacements they give, exactly as the decoder
+// computes them, subtracted from the frames before the lifting.
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
+                             const Clustering& clusters, const AffineModel& model, int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
@@ -200,11 +222,9 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vecto
   v.clusters = clusters.count;
   v.disp_step = disp_step;
   v.blend_radius = kBlendRadius;
-  // Step 1: fit and quantize the parameters against the decoded key frame.
-  const BlendSetup setup = MakeBlendSetup(ctx.topo, v.label, v.clusters, v.blend_radius, key.decoded.data());
-  std::vector<const int32_t*> targets;
-  for (uint32_t t = 1; t <= nd; ++t) targets.push_back(t < n ? &X[size_t(t) * pitch] : B_in.data());
-  AffineFit fit = FitBlendedAffine(setup, key.decoded.data(), targets, disp_step);
+  // Step 1: the parameters, quantized.
+  const BlendSetup& setup = model.setup;
+  AffineFit fit = QuantizeBlendedAffine(model.solution, disp_step);
   v.affine_shift = fit.shift;
   v.affine_params = std::move(fit.params);
   // Step 2: the per-lane displacements, as the decoder derives them (all
@@ -260,6 +280,7 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   std::vector<Variant> v(scales.size());
   std::vector<double> cost(scales.size());
   std::vector<Clustering> clusterings(scales.size());
+  std::vector<AffineModel> models(scales.size());
   tbb::parallel_for(size_t(0), scales.size(), [&](size_t i) {
     GofClusters c = base;
     if (scales[i] != 1) {
@@ -273,9 +294,10 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
     clusterings[i] = c.cl;
     const Clustering& cl = c.cl;
+    models[i] = FitAffineModel(ctx, X, B, key, cl);
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
     std::copy(X.begin(), X.end(), Xc.begin());
-    v[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, cl, disp_step);
+    v[i] = PrepareAffineVariant(ctx, std::move(Xc), key, next_key, cl, models[i], disp_step);
     CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
     cost[i] = EstimateCost(ctx.kernels, probe, layout, v[i], rms_grid, cfg.lanes(), cfg.pitch());
   });
@@ -305,7 +327,7 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     }
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
     std::copy(X.begin(), X.end(), Xc.begin());
-    w[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, clusterings[best], int32_t(step));
+    w[i] = PrepareAffineVariant(ctx, std::move(Xc), key, next_key, clusterings[best], models[best], int32_t(step));
     CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
     wcost[i] = EstimateCost(ctx.kernels, probe, layout, w[i], rms_grid, cfg.lanes(), cfg.pitch());
   });
