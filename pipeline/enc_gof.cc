@@ -263,13 +263,44 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
                     double rms_grid, size_t lanes, size_t pitch);
 
+// The index of least cost along an axis of `count` candidates, by local
+// search: from `start` (default the middle) and its two neighbours, then
+// on towards the cheaper side while the cost keeps falling. cost(i) is
+// called at most once per index; the candidates of one round run in
+// parallel. Exhaustive where the costs are unimodal along the axis, it
+// tries 3 of 5 candidates where the middle one is best.
+template <typename Cost>
+size_t SearchAxis(size_t count, Cost&& cost, size_t start = SIZE_MAX) {
+  std::vector<double> c(count, INFINITY);
+  std::vector<bool> done(count, false);
+  auto evaluate = [&](std::vector<size_t> idx) {
+    std::sort(idx.begin(), idx.end());
+    idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+    std::erase_if(idx, [&](size_t i) { return i >= count || done[i]; });
+    tbb::parallel_for(size_t(0), idx.size(), [&](size_t j) { c[idx[j]] = cost(idx[j]); });
+    for (size_t i : idx) done[i] = true;
+  };
+  size_t at = start == SIZE_MAX ? count / 2 : start;
+  evaluate({at == 0 ? 0 : at - 1, at, at + 1});
+  for (;;) {
+    size_t next = at;
+    for (size_t i = (at == 0 ? 0 : at - 1); i <= at + 1 && i < count; ++i)
+      if (done[i] && c[i] < c[next]) next = i;
+    if (next == at) return at;
+    at = next;
+    evaluate({at == 0 ? 0 : at - 1, at + 1});
+  }
+}
+
 // The affine variant of least estimated cost over clusterings of several
 // granularities: eq. 11's threshold (the given one, else the mesh's
-// default) times 1, 4, 16, 64 and 256. An affine motion follows a whole
-// limb where a translation follows a patch, and its 12 parameters per
-// cluster and frame cost four times a translation's, so the best clusters
-// are coarser, by how much depends on the sequence and the rate: measured
-// per GOF, not fixed. With --cluster-eps given, only that threshold.
+// default) times 1, 4, 16, 64 and 256, then over the parameters'
+// precision: the displacement step times 1, 2, 4 or 8. An affine motion
+// follows a whole limb where a translation follows a patch, and its 12
+// parameters per cluster and frame cost four times a translation's, so the
+// best clusters are coarser, by how much depends on the sequence and the
+// rate: measured per GOF, not fixed. With --cluster-eps given, only that
+// threshold. Each axis is searched locally (SearchAxis), not exhaustively.
 Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B,
                           const EncodedKey& key, const EncodedKey* next_key, int32_t disp_step,
                           const EncodeOptions& options, const GofLayout& layout, double rms_grid) {
@@ -278,10 +309,19 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
-  std::vector<double> cost(scales.size());
   std::vector<Clustering> clusterings(scales.size());
   std::vector<AffineModel> models(scales.size());
-  tbb::parallel_for(size_t(0), scales.size(), [&](size_t i) {
+  auto estimate = [&](const Variant& x) {
+    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
+    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch());
+  };
+  auto copy_of_x = [&] {
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    return Xc;
+  };
+  // Step 1: the granularity, at the displacement step.
+  const size_t best = SearchAxis(scales.size(), [&](size_t i) {
     GofClusters c = base;
     if (scales[i] != 1) {
       EncodeOptions o = options;
@@ -293,56 +333,38 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     // took the file from 1.73 to 1.49 bpvf.
     if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
     clusterings[i] = c.cl;
-    const Clustering& cl = c.cl;
-    models[i] = FitAffineModel(ctx, X, B, key, cl);
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    v[i] = PrepareAffineVariant(ctx, std::move(Xc), key, next_key, cl, models[i], disp_step);
-    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    cost[i] = EstimateCost(ctx.kernels, probe, layout, v[i], rms_grid, cfg.lanes(), cfg.pitch());
+    models[i] = FitAffineModel(ctx, X, B, key, clusterings[i]);
+    v[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
+    const double cost = estimate(v[i]);
+    if (std::getenv("MCW_DEBUG"))
+      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters, cost);
+    return cost;
   });
-  size_t best = 0;
-  for (size_t i = 1; i < scales.size(); ++i)
-    if (cost[i] < cost[best]) best = i;
-  if (std::getenv("MCW_DEBUG")) {
-    for (size_t i = 0; i < scales.size(); ++i)
-      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits%s\n", scales[i], v[i].clusters, cost[i],
-                   i == best ? " (chosen)" : "");
-  }
   for (size_t i = 0; i < scales.size(); ++i)
     if (i != best) PutBuffer(ctx.buffers, std::move(v[i].coeff));
-  // Then the parameters' precision, on the chosen clusters: the
-  // displacement step (which also sizes the linear parts' units) times 1,
-  // 2, 4 or 8. Where the motion model predicts nearly everything (many
-  // small clusters, rigid parts), the parameters are the file, and the
-  // finest precision spends bits the error target does not need.
-  const std::vector<int32_t> coarser = {2, 4, 8};
-  std::vector<Variant> w(coarser.size());
-  std::vector<double> wcost(coarser.size());
-  tbb::parallel_for(size_t(0), coarser.size(), [&](size_t i) {
-    const int64_t step = int64_t(disp_step) * coarser[i];
-    if (step > (int64_t(1) << 30)) {
-      wcost[i] = INFINITY;
-      return;
+  // Step 2: the parameters' precision on the chosen clusters, the same
+  // least-squares model quantized more coarsely. Where the motion model
+  // predicts nearly everything (many small clusters, rigid parts), the
+  // parameters are the file, and the finest precision spends bits the
+  // error target does not need.
+  const std::vector<int32_t> factor = {1, 2, 4, 8};
+  std::vector<Variant> w(factor.size());
+  const size_t pick = SearchAxis(factor.size(), [&](size_t i) {
+    if (i == 0) {
+      w[0] = std::move(v[best]);
+      return estimate(w[0]);
     }
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    w[i] = PrepareAffineVariant(ctx, std::move(Xc), key, next_key, clusterings[best], models[best], int32_t(step));
-    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    wcost[i] = EstimateCost(ctx.kernels, probe, layout, w[i], rms_grid, cfg.lanes(), cfg.pitch());
-  });
-  size_t pick = coarser.size();
-  double pick_cost = cost[best];
-  for (size_t i = 0; i < coarser.size(); ++i)
-    if (wcost[i] < pick_cost) pick = i, pick_cost = wcost[i];
-  if (std::getenv("MCW_DEBUG")) {
-    for (size_t i = 0; i < coarser.size(); ++i)
-      std::fprintf(stderr, "  affine step x%d: %.0f bits%s\n", coarser[i], wcost[i], i == pick ? " (chosen)" : "");
-  }
-  for (size_t i = 0; i < coarser.size(); ++i)
+    const int64_t step = int64_t(disp_step) * factor[i];
+    if (step > (int64_t(1) << 30)) return double(INFINITY);
+    w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best], models[best], int32_t(step));
+    const double cost = estimate(w[i]);
+    if (std::getenv("MCW_DEBUG")) std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], cost);
+    return cost;
+  }, 0);
+  if (std::getenv("MCW_DEBUG"))
+    std::fprintf(stderr, "  affine chosen: eps x%g, step x%d\n", scales[best], factor[pick]);
+  for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
-  if (pick == coarser.size()) return std::move(v[best]);
-  PutBuffer(ctx.buffers, std::move(v[best].coeff));
   return std::move(w[pick]);
 }
 
