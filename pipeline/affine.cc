@@ -106,6 +106,21 @@ bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t*
   bool ok = true;
   for (uint32_t v = 0; v < V; ++v) {
     const int32_t* x = key + 3 * size_t(v);
+    if (s.offsets[v + 1] == s.offsets[v] + 1) {
+      // One cluster: the blend of a single motion is that motion, exactly
+      // (w d rounded over w is d), so neither weight nor division.
+      const uint32_t k = s.cluster[s.offsets[v]];
+      const int32_t* p = params + size_t(k) * kAffineParams;
+      const int64_t u[3] = {int64_t(x[0]) - s.center[3 * k], int64_t(x[1]) - s.center[3 * k + 1],
+                            int64_t(x[2]) - s.center[3 * k + 2]};
+      for (int c = 0; c < 3; ++c) {
+        const int64_t lin = p[3 * c] * u[0] + p[3 * c + 1] * u[1] + p[3 * c + 2] * u[2];
+        const int64_t d = int64_t(p[9 + c]) * disp_step + RoundShift(lin, shift);
+        ok = ok && d >= -(int64_t(1) << 30) && d <= (int64_t(1) << 30);
+        out[3 * size_t(v) + c] = ok ? static_cast<int32_t>(d) : 0;
+      }
+      continue;
+    }
     int64_t acc[3] = {0, 0, 0};
     for (uint32_t e = s.offsets[v]; e < s.offsets[v + 1]; ++e) {
       const uint32_t k = s.cluster[e];
