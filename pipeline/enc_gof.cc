@@ -301,11 +301,14 @@ size_t SearchAxis(size_t count, Cost&& cost, size_t start = SIZE_MAX) {
 // best clusters are coarser, by how much depends on the sequence and the
 // rate: measured per GOF, not fixed. With --cluster-eps given, only that
 // threshold. Each axis is searched locally (SearchAxis), not exhaustively.
+// known: the GOF's least-squares clusters at the given threshold
+// (ClusterGof of X), where the caller has them already.
 Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B,
                           const EncodedKey& key, const EncodedKey* next_key, int32_t disp_step,
-                          const EncodeOptions& options, const GofLayout& layout, double rms_grid) {
+                          const EncodeOptions& options, const GofLayout& layout, double rms_grid,
+                          const GofClusters* known = nullptr) {
   const CodecConfig& cfg = ctx.config;
-  const GofClusters base = ClusterGof(ctx, X, options);
+  const GofClusters base = known ? *known : ClusterGof(ctx, X, options);
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
@@ -838,6 +841,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     double without = 0, with = 0;
     tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
                          [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
+    const GofClusters unrefined = clusters;
     if (options.refine_clusters && with < kWorthRefining * without) {
       refine();
       PutBuffer(ctx.buffers, std::move(comp.coeff));
@@ -847,7 +851,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
     // Version 2 files: the affine variant too, kept if its estimate is lower still.
     if (cfg.format_version >= 2) {
-      Variant affine = BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid);
+      Variant affine =
+          BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid, &unrefined);
       CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
       const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
       if (std::getenv("MCW_DEBUG"))
