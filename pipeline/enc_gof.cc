@@ -755,116 +755,18 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
 // Single-subband coarsenings tried after the closed loop (see there).
 constexpr int kFillTries = 6;
 
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
-                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
+// The GOF coded with one prepared variant: the steps chosen for the
+// budget, the coefficients coded. enc: the GOF's key frame and layout
+// (enc.data's n, boundary, layout and key_step) set.
+StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
+                                    const EncodedKey* next_key, EncodedGof enc, Variant chosen,
+                                    const GofBudget& budget, double rms_grid) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const kernels::Kernels& k = ctx.kernels;
-  EncodedGof enc;
   GofData& g = enc.data;
-  g.n = n;
-  g.boundary = next_key != nullptr;
-  g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
-  g.key_step = key.step;
-  enc.key = std::move(key.bytes);
-
-  // Grid ints of the GOF's frames (a variant takes them over and lifts
-  // them in place) and of the next key frame.
-  auto grid_ints = [&] {
-    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
-    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
-      int32_t* xt = &X[size_t(t) * pitch];
-      const float* ft = frames + size_t(t) * lanes;
-      cfg.grid.ToInts(ft, xt, lanes);
-      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-    });
-    return X;
-  };
-  Buffer X = grid_ints();
-  std::vector<int32_t> B;
-  if (g.boundary) {
-    B.resize(lanes);
-    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
-  }
-
   const double step2 = cfg.grid.step * cfg.grid.step;
-  double rms_grid = budget.rms_hint / cfg.grid.step;
-  if (budget.kind == GofBudget::kDistortion) rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
-  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
-
-  // The GOF with and (where asked or worth trying) without compensation.
-  // Both are prepared at once: a file with fewer GOFs than threads still
-  // keeps the cores busy.
-  Variant plain, comp, chosen;
-  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
-  GofClusters clusters;
-  auto refine = [&] {
-    if (!options.refine_clusters) return;
-    ClusterReport report;
-    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
-    enc.refine_seconds = report.refine_seconds;
-  };
-  if (try_comp && cfg.compensation == Compensation::kOn) {
-    clusters = ClusterGof(ctx, X, options);
-    refine();
-    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
-  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
-    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
-    PutBuffer(ctx.buffers, std::move(X));
-  } else if (try_comp) {
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
-                         [&] {
-                           clusters = ClusterGof(ctx, Xc, options);
-                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
-                         });
-  } else {
-    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
-  }
-  if (!try_comp) {
-    chosen = std::move(plain);
-  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
-             comp.clusters <= 1) {
-    chosen = std::move(comp);
-  } else {
-    // Auto: keep compensation only if its estimated cost, side information
-    // included, is lower at the steps the target suggests. It is first
-    // judged with the least-squares clusters; only when that comes within
-    // kWorthRefining of the plain GOF are they refined (Ceres, about a
-    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
-    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
-    // clusters won 69 times, each time with least-squares ones at most
-    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
-    constexpr double kWorthRefining = 1.2;
-    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
-    double without = 0, with = 0;
-    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
-    const GofClusters unrefined = clusters;
-    if (options.refine_clusters && with < kWorthRefining * without) {
-      refine();
-      PutBuffer(ctx.buffers, std::move(comp.coeff));
-      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
-      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
-    }
-    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
-    // Version 2 files: the affine variant too, kept if its estimate is lower still.
-    if (cfg.format_version >= 2) {
-      Variant affine =
-          BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid, &unrefined);
-      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
-      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
-      if (std::getenv("MCW_DEBUG"))
-        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
-      if (a < std::min(with, without)) {
-        PutBuffer(ctx.buffers, std::move(chosen.coeff));
-        chosen = std::move(affine);
-      } else {
-        PutBuffer(ctx.buffers, std::move(affine.coeff));
-      }
-    }
-  }
+  Buffer X;
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
   g.disp_step = chosen.disp_step;
@@ -876,8 +778,6 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   g.lane_disp = std::move(chosen.lane_disp);
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
-  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
-  PutBuffer(ctx.buffers, std::move(comp.coeff));
   X = std::move(chosen.coeff);
   const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() + 10 +
                                   2 * g.layout.subbands.size());
@@ -1150,6 +1050,169 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   MCW_RETURN_IF_ERROR(KernelStatus(k));
   release();
   return enc;
+}
+
+// Where the estimate is least reliable, on small meshes (measured on fox,
+// 290 vertices: the estimate's choices cost 1.03x of version 1's), and
+// coding is cheap, every candidate variant of a GOF with a distortion
+// target is coded and the smallest kept: a GOF of at most kTrialSamples
+// coordinates (n x 3V) is coded in a few milliseconds, less than the
+// affine search of the meshes above it costs.
+constexpr size_t kTrialSamples = size_t(1) << 17;
+bool TrialCoded(const CodecConfig& cfg, uint32_t n, const GofBudget& budget) {
+  return budget.kind == GofBudget::kDistortion && size_t(n) * cfg.lanes() <= kTrialSamples;
+}
+
+size_t CodedSize(const EncodedGof& e) {
+  return e.labels.size() + e.displacements.size() + e.coefficients.size() + e.corrections.size();
+}
+
+// Each candidate coded (CodeGofVariant), in parallel; the smallest, the
+// first of equal sizes.
+StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
+                                   const EncodedKey* next_key, EncodedGof enc, std::vector<Variant> candidates,
+                                   const GofBudget& budget, double rms_grid) {
+  std::vector<StatusOr<EncodedGof>> coded(candidates.size(), StatusOr<EncodedGof>(EncodedGof()));
+  tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) {
+    coded[i] = CodeGofVariant(ctx, frames, n, key, next_key, enc, std::move(candidates[i]), budget, rms_grid);
+  });
+  size_t best = 0;
+  for (size_t i = 0; i < coded.size(); ++i) {
+    MCW_RETURN_IF_ERROR(coded[i].status());
+    if (CodedSize(*coded[i]) < CodedSize(*coded[best])) best = i;
+  }
+  if (std::getenv("MCW_DEBUG")) {
+    for (size_t i = 0; i < coded.size(); ++i) {
+      const GofData& d = coded[i]->data;
+      std::fprintf(stderr, "  trial: %s %zu bytes%s\n", d.affine ? "affine" : d.clusters > 1 ? "translation" : "off",
+                   CodedSize(*coded[i]), i == best ? " (chosen)" : "");
+    }
+  }
+  return std::move(coded[best]);
+}
+
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
+                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
+  const CodecConfig& cfg = ctx.config;
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+  const kernels::Kernels& k = ctx.kernels;
+  EncodedGof enc;
+  GofData& g = enc.data;
+  g.n = n;
+  g.boundary = next_key != nullptr;
+  g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
+  g.key_step = key.step;
+  enc.key = std::move(key.bytes);
+
+  // Grid ints of the GOF's frames (a variant takes them over and lifts
+  // them in place) and of the next key frame.
+  auto grid_ints = [&] {
+    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
+      int32_t* xt = &X[size_t(t) * pitch];
+      const float* ft = frames + size_t(t) * lanes;
+      cfg.grid.ToInts(ft, xt, lanes);
+      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+    });
+    return X;
+  };
+  Buffer X = grid_ints();
+  std::vector<int32_t> B;
+  if (g.boundary) {
+    B.resize(lanes);
+    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
+  }
+
+  const double step2 = cfg.grid.step * cfg.grid.step;
+  double rms_grid = budget.rms_hint / cfg.grid.step;
+  if (budget.kind == GofBudget::kDistortion) rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
+  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
+
+  // The GOF with and (where asked or worth trying) without compensation.
+  // Both are prepared at once: a file with fewer GOFs than threads still
+  // keeps the cores busy.
+  Variant plain, comp, chosen;
+  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
+  // Version 2, auto, a small GOF: every candidate is coded (TrialCoded).
+  const bool trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  GofClusters clusters;
+  auto refine = [&] {
+    if (!options.refine_clusters) return;
+    ClusterReport report;
+    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
+    enc.refine_seconds = report.refine_seconds;
+  };
+  if (try_comp && cfg.compensation == Compensation::kOn) {
+    clusters = ClusterGof(ctx, X, options);
+    refine();
+    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
+  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
+    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
+    PutBuffer(ctx.buffers, std::move(X));
+  } else if (try_comp) {
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
+                         [&] {
+                           clusters = ClusterGof(ctx, Xc, options);
+                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
+                         });
+  } else {
+    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
+  }
+  if (!try_comp) {
+    chosen = std::move(plain);
+  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
+             (comp.clusters <= 1 && !trial)) {
+    chosen = std::move(comp);
+  } else {
+    // Auto: keep compensation only if its estimated cost, side information
+    // included, is lower at the steps the target suggests. It is first
+    // judged with the least-squares clusters; only when that comes within
+    // kWorthRefining of the plain GOF are they refined (Ceres, about a
+    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
+    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
+    // clusters won 69 times, each time with least-squares ones at most
+    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
+    constexpr double kWorthRefining = 1.2;
+    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
+    double without = 0, with = 0;
+    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
+                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
+    const GofClusters unrefined = clusters;
+    if (options.refine_clusters && with < kWorthRefining * without) {
+      refine();
+      PutBuffer(ctx.buffers, std::move(comp.coeff));
+      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
+      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    }
+    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
+    // Version 2 files: the affine variant too, kept if its estimate is lower still.
+    if (cfg.format_version >= 2) {
+      Variant affine =
+          BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid, &unrefined);
+      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
+      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
+      if (std::getenv("MCW_DEBUG"))
+        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
+      if (trial) {
+        std::vector<Variant> candidates;
+        candidates.push_back(std::move(chosen));
+        for (Variant* other : {&plain, &comp, &affine})
+          if (!other->coeff.empty()) candidates.push_back(std::move(*other));
+        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates), budget, rms_grid);
+      }
+      if (a < std::min(with, without)) {
+        PutBuffer(ctx.buffers, std::move(chosen.coeff));
+        chosen = std::move(affine);
+      } else {
+        PutBuffer(ctx.buffers, std::move(affine.coeff));
+      }
+    }
+  }
+  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
+  PutBuffer(ctx.buffers, std::move(comp.coeff));
+  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget, rms_grid);
 }
 
 }  // namespace mcw

@@ -208,6 +208,34 @@ TEST(Affine, RoundTripIsExactOnEveryBackendAndMeetsTheTarget) {
   }
 }
 
+// A small mesh's GOFs are coded with every candidate (off, translation,
+// affine) and the smallest kept, so the file is no larger than forcing
+// off or affine everywhere, and it still meets the target.
+TEST(Affine, AutoOnASmallMeshIsNoLargerThanOffOrAffine) {
+  Sequence seq;
+  auto in = Fox(40, &seq);
+  for (double kg : {0.5, 0.1}) {
+    auto encode = [&](Compensation c, EncodeStats* st) {
+      EncodeOptions o;
+      o.compensation = c;
+      o.format_version = 2;
+      o.target_value = kg;
+      o.gof = 16;
+      auto bytes = EncodeToMemory(*in, o, st);
+      EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
+      return bytes.ok() ? bytes->size() : size_t(0);
+    };
+    EncodeStats st_auto, st_off, st_affine;
+    const size_t a = encode(Compensation::kAuto, &st_auto);
+    const size_t off = encode(Compensation::kOff, &st_off);
+    const size_t affine = encode(Compensation::kAffine, &st_affine);
+    ASSERT_GT(a, 0u);
+    EXPECT_LE(a, off) << "KG " << kg;
+    EXPECT_LE(a, affine) << "KG " << kg;
+    EXPECT_LE(st_auto.kg_percent, kg);
+  }
+}
+
 TEST(Affine, FilesWithoutAffineGofsStayVersionOne) {
   Sequence seq;
   auto in = Fox(20, &seq);
