@@ -107,9 +107,17 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
 // X: the GOF's grid ints (n frames, pitch() apart), lifted in place into the
 // variant's coefficients; B: the next key frame's grid ints (or empty);
 // clusters: null for the plain variant.
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
-                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
-                             int32_t disp_step);
+// The least-squares blended affine motion of one clustering (affine.h):
+// what does not depend on the parameters' precision, so that one model
+// serves every precision tried.
+struct AffineModel {
+  BlendSetup setup;
+  AffineSolution solution;
+};
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
+                           const EncodedKey& key, const Clustering& clusters);
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
+                             const Clustering& clusters, const AffineModel& model, int32_t disp_step);
 
 Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
                        const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
@@ -180,13 +188,27 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   return v;
 }
 
-// The affine variant (affine.h): the clusters' blended affine motions
-// fitted jointly to frames 1 .. n-1 and the next key frame, quantized; the
-// per-lane displacements they give, exactly as the decoder computes them,
-// subtracted from the frames before the lifting.
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
-                             const EncodedKey& key, const EncodedKey* next_key, const Clustering& clusters,
-                             int32_t disp_step) {
+// X: the GOF's grid ints (n frames, pitch() apart); B_in: the next key
+// frame's (or empty). The fit is against the decoded key frame, of frames
+// 1 .. n-1 and the next key frame.
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
+                           const EncodedKey& key, const Clustering& clusters) {
+  const size_t pitch = ctx.config.pitch();
+  const uint32_t n = static_cast<uint32_t>(X.size() / pitch);
+  AffineModel m;
+  m.setup = MakeBlendSetup(ctx.topo, clusters.label, clusters.count, kBlendRadius, key.decoded.data());
+  std::vector<const int32_t*> targets;
+  for (uint32_t t = 1; t < n; ++t) targets.push_back(&X[size_t(t) * pitch]);
+  if (!B_in.empty()) targets.push_back(B_in.data());
+  m.solution = SolveBlendedAffine(m.setup, key.decoded.data(), targets);
+  return m;
+}
+
+// The affine variant (affine.h): the model's parameters quantized at
+// disp_step; the per-lane displacements they give, exactly as the decoder
+// computes them, subtracted from the frames before the lifting.
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
+                             const Clustering& clusters, const AffineModel& model, int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
@@ -200,11 +222,9 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vecto
   v.clusters = clusters.count;
   v.disp_step = disp_step;
   v.blend_radius = kBlendRadius;
-  // Step 1: fit and quantize the parameters against the decoded key frame.
-  const BlendSetup setup = MakeBlendSetup(ctx.topo, v.label, v.clusters, v.blend_radius, key.decoded.data());
-  std::vector<const int32_t*> targets;
-  for (uint32_t t = 1; t <= nd; ++t) targets.push_back(t < n ? &X[size_t(t) * pitch] : B_in.data());
-  AffineFit fit = FitBlendedAffine(setup, key.decoded.data(), targets, disp_step);
+  // Step 1: the parameters, quantized.
+  const BlendSetup& setup = model.setup;
+  AffineFit fit = QuantizeBlendedAffine(model.solution, disp_step);
   v.affine_shift = fit.shift;
   v.affine_params = std::move(fit.params);
   // Step 2: the per-lane displacements, as the decoder derives them (all
@@ -243,24 +263,68 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const std::vecto
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
                     double rms_grid, size_t lanes, size_t pitch);
 
+// The index of least cost along an axis of `count` candidates, by local
+// search: from `start` (default the middle) and its two neighbours, then
+// on towards the cheaper side while the cost keeps falling. cost(i) is
+// called at most once per index; the candidates of one round run in
+// parallel. Exhaustive where the costs are unimodal along the axis, it
+// tries 3 of 5 candidates where the middle one is best.
+template <typename Cost>
+size_t SearchAxis(size_t count, Cost&& cost, size_t start = SIZE_MAX) {
+  std::vector<double> c(count, INFINITY);
+  std::vector<bool> done(count, false);
+  auto evaluate = [&](std::vector<size_t> idx) {
+    std::sort(idx.begin(), idx.end());
+    idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+    std::erase_if(idx, [&](size_t i) { return i >= count || done[i]; });
+    tbb::parallel_for(size_t(0), idx.size(), [&](size_t j) { c[idx[j]] = cost(idx[j]); });
+    for (size_t i : idx) done[i] = true;
+  };
+  size_t at = start == SIZE_MAX ? count / 2 : start;
+  evaluate({at == 0 ? 0 : at - 1, at, at + 1});
+  for (;;) {
+    size_t next = at;
+    for (size_t i = (at == 0 ? 0 : at - 1); i <= at + 1 && i < count; ++i)
+      if (done[i] && c[i] < c[next]) next = i;
+    if (next == at) return at;
+    at = next;
+    evaluate({at == 0 ? 0 : at - 1, at + 1});
+  }
+}
+
 // The affine variant of least estimated cost over clusterings of several
 // granularities: eq. 11's threshold (the given one, else the mesh's
-// default) times 1, 4, 16, 64 and 256. An affine motion follows a whole
-// limb where a translation follows a patch, and its 12 parameters per
-// cluster and frame cost four times a translation's, so the best clusters
-// are coarser, by how much depends on the sequence and the rate: measured
-// per GOF, not fixed. With --cluster-eps given, only that threshold.
+// default) times 1, 4, 16, 64 and 256, then over the parameters'
+// precision: the displacement step times 1, 2, 4 or 8. An affine motion
+// follows a whole limb where a translation follows a patch, and its 12
+// parameters per cluster and frame cost four times a translation's, so the
+// best clusters are coarser, by how much depends on the sequence and the
+// rate: measured per GOF, not fixed. With --cluster-eps given, only that
+// threshold. Each axis is searched locally (SearchAxis), not exhaustively.
+// known: the GOF's least-squares clusters at the given threshold
+// (ClusterGof of X), where the caller has them already.
 Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B,
                           const EncodedKey& key, const EncodedKey* next_key, int32_t disp_step,
-                          const EncodeOptions& options, const GofLayout& layout, double rms_grid) {
+                          const EncodeOptions& options, const GofLayout& layout, double rms_grid,
+                          const GofClusters* known = nullptr) {
   const CodecConfig& cfg = ctx.config;
-  const GofClusters base = ClusterGof(ctx, X, options);
+  const GofClusters base = known ? *known : ClusterGof(ctx, X, options);
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
-  std::vector<double> cost(scales.size());
   std::vector<Clustering> clusterings(scales.size());
-  tbb::parallel_for(size_t(0), scales.size(), [&](size_t i) {
+  std::vector<AffineModel> models(scales.size());
+  auto estimate = [&](const Variant& x) {
+    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
+    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch());
+  };
+  auto copy_of_x = [&] {
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    return Xc;
+  };
+  // Step 1: the granularity, at the displacement step.
+  const size_t best = SearchAxis(scales.size(), [&](size_t i) {
     GofClusters c = base;
     if (scales[i] != 1) {
       EncodeOptions o = options;
@@ -272,55 +336,38 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     // took the file from 1.73 to 1.49 bpvf.
     if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
     clusterings[i] = c.cl;
-    const Clustering& cl = c.cl;
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    v[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, cl, disp_step);
-    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    cost[i] = EstimateCost(ctx.kernels, probe, layout, v[i], rms_grid, cfg.lanes(), cfg.pitch());
+    models[i] = FitAffineModel(ctx, X, B, key, clusterings[i]);
+    v[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
+    const double cost = estimate(v[i]);
+    if (std::getenv("MCW_DEBUG"))
+      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters, cost);
+    return cost;
   });
-  size_t best = 0;
-  for (size_t i = 1; i < scales.size(); ++i)
-    if (cost[i] < cost[best]) best = i;
-  if (std::getenv("MCW_DEBUG")) {
-    for (size_t i = 0; i < scales.size(); ++i)
-      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits%s\n", scales[i], v[i].clusters, cost[i],
-                   i == best ? " (chosen)" : "");
-  }
   for (size_t i = 0; i < scales.size(); ++i)
     if (i != best) PutBuffer(ctx.buffers, std::move(v[i].coeff));
-  // Then the parameters' precision, on the chosen clusters: the
-  // displacement step (which also sizes the linear parts' units) times 1,
-  // 2, 4 or 8. Where the motion model predicts nearly everything (many
-  // small clusters, rigid parts), the parameters are the file, and the
-  // finest precision spends bits the error target does not need.
-  const std::vector<int32_t> coarser = {2, 4, 8};
-  std::vector<Variant> w(coarser.size());
-  std::vector<double> wcost(coarser.size());
-  tbb::parallel_for(size_t(0), coarser.size(), [&](size_t i) {
-    const int64_t step = int64_t(disp_step) * coarser[i];
-    if (step > (int64_t(1) << 30)) {
-      wcost[i] = INFINITY;
-      return;
+  // Step 2: the parameters' precision on the chosen clusters, the same
+  // least-squares model quantized more coarsely. Where the motion model
+  // predicts nearly everything (many small clusters, rigid parts), the
+  // parameters are the file, and the finest precision spends bits the
+  // error target does not need.
+  const std::vector<int32_t> factor = {1, 2, 4, 8};
+  std::vector<Variant> w(factor.size());
+  const size_t pick = SearchAxis(factor.size(), [&](size_t i) {
+    if (i == 0) {
+      w[0] = std::move(v[best]);
+      return estimate(w[0]);
     }
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    w[i] = PrepareAffineVariant(ctx, std::move(Xc), B, key, next_key, clusterings[best], int32_t(step));
-    CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    wcost[i] = EstimateCost(ctx.kernels, probe, layout, w[i], rms_grid, cfg.lanes(), cfg.pitch());
-  });
-  size_t pick = coarser.size();
-  double pick_cost = cost[best];
-  for (size_t i = 0; i < coarser.size(); ++i)
-    if (wcost[i] < pick_cost) pick = i, pick_cost = wcost[i];
-  if (std::getenv("MCW_DEBUG")) {
-    for (size_t i = 0; i < coarser.size(); ++i)
-      std::fprintf(stderr, "  affine step x%d: %.0f bits%s\n", coarser[i], wcost[i], i == pick ? " (chosen)" : "");
-  }
-  for (size_t i = 0; i < coarser.size(); ++i)
+    const int64_t step = int64_t(disp_step) * factor[i];
+    if (step > (int64_t(1) << 30)) return double(INFINITY);
+    w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best], models[best], int32_t(step));
+    const double cost = estimate(w[i]);
+    if (std::getenv("MCW_DEBUG")) std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], cost);
+    return cost;
+  }, 0);
+  if (std::getenv("MCW_DEBUG"))
+    std::fprintf(stderr, "  affine chosen: eps x%g, step x%d\n", scales[best], factor[pick]);
+  for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
-  if (pick == coarser.size()) return std::move(v[best]);
-  PutBuffer(ctx.buffers, std::move(v[best].coeff));
   return std::move(w[pick]);
 }
 
@@ -708,114 +755,18 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
 // Single-subband coarsenings tried after the closed loop (see there).
 constexpr int kFillTries = 6;
 
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
-                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
+// The GOF coded with one prepared variant: the steps chosen for the
+// budget, the coefficients coded. enc: the GOF's key frame and layout
+// (enc.data's n, boundary, layout and key_step) set.
+StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
+                                    const EncodedKey* next_key, EncodedGof enc, Variant chosen,
+                                    const GofBudget& budget, double rms_grid) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const kernels::Kernels& k = ctx.kernels;
-  EncodedGof enc;
   GofData& g = enc.data;
-  g.n = n;
-  g.boundary = next_key != nullptr;
-  g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
-  g.key_step = key.step;
-  enc.key = std::move(key.bytes);
-
-  // Grid ints of the GOF's frames (a variant takes them over and lifts
-  // them in place) and of the next key frame.
-  auto grid_ints = [&] {
-    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
-    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
-      int32_t* xt = &X[size_t(t) * pitch];
-      const float* ft = frames + size_t(t) * lanes;
-      cfg.grid.ToInts(ft, xt, lanes);
-      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-    });
-    return X;
-  };
-  Buffer X = grid_ints();
-  std::vector<int32_t> B;
-  if (g.boundary) {
-    B.resize(lanes);
-    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
-  }
-
   const double step2 = cfg.grid.step * cfg.grid.step;
-  double rms_grid = budget.rms_hint / cfg.grid.step;
-  if (budget.kind == GofBudget::kDistortion) rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
-  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
-
-  // The GOF with and (where asked or worth trying) without compensation.
-  // Both are prepared at once: a file with fewer GOFs than threads still
-  // keeps the cores busy.
-  Variant plain, comp, chosen;
-  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
-  GofClusters clusters;
-  auto refine = [&] {
-    if (!options.refine_clusters) return;
-    ClusterReport report;
-    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
-    enc.refine_seconds = report.refine_seconds;
-  };
-  if (try_comp && cfg.compensation == Compensation::kOn) {
-    clusters = ClusterGof(ctx, X, options);
-    refine();
-    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
-  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
-    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
-    PutBuffer(ctx.buffers, std::move(X));
-  } else if (try_comp) {
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
-                         [&] {
-                           clusters = ClusterGof(ctx, Xc, options);
-                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
-                         });
-  } else {
-    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
-  }
-  if (!try_comp) {
-    chosen = std::move(plain);
-  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
-             comp.clusters <= 1) {
-    chosen = std::move(comp);
-  } else {
-    // Auto: keep compensation only if its estimated cost, side information
-    // included, is lower at the steps the target suggests. It is first
-    // judged with the least-squares clusters; only when that comes within
-    // kWorthRefining of the plain GOF are they refined (Ceres, about a
-    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
-    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
-    // clusters won 69 times, each time with least-squares ones at most
-    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
-    constexpr double kWorthRefining = 1.2;
-    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
-    double without = 0, with = 0;
-    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
-    if (options.refine_clusters && with < kWorthRefining * without) {
-      refine();
-      PutBuffer(ctx.buffers, std::move(comp.coeff));
-      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
-      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
-    }
-    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
-    // Version 2 files: the affine variant too, kept if its estimate is lower still.
-    if (cfg.format_version >= 2) {
-      Variant affine = BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid);
-      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
-      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
-      if (std::getenv("MCW_DEBUG"))
-        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
-      if (a < std::min(with, without)) {
-        PutBuffer(ctx.buffers, std::move(chosen.coeff));
-        chosen = std::move(affine);
-      } else {
-        PutBuffer(ctx.buffers, std::move(affine.coeff));
-      }
-    }
-  }
+  Buffer X;
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
   g.disp_step = chosen.disp_step;
@@ -827,8 +778,6 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   g.lane_disp = std::move(chosen.lane_disp);
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
-  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
-  PutBuffer(ctx.buffers, std::move(comp.coeff));
   X = std::move(chosen.coeff);
   const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() + 10 +
                                   2 * g.layout.subbands.size());
@@ -1113,6 +1062,169 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   MCW_RETURN_IF_ERROR(KernelStatus(k));
   release();
   return enc;
+}
+
+// Where the estimate is least reliable, on small meshes (measured on fox,
+// 290 vertices: the estimate's choices cost 1.03x of version 1's), and
+// coding is cheap, every candidate variant of a GOF with a distortion
+// target is coded and the smallest kept: a GOF of at most kTrialSamples
+// coordinates (n x 3V) is coded in a few milliseconds, less than the
+// affine search of the meshes above it costs.
+constexpr size_t kTrialSamples = size_t(1) << 17;
+bool TrialCoded(const CodecConfig& cfg, uint32_t n, const GofBudget& budget) {
+  return budget.kind == GofBudget::kDistortion && size_t(n) * cfg.lanes() <= kTrialSamples;
+}
+
+size_t CodedSize(const EncodedGof& e) {
+  return e.labels.size() + e.displacements.size() + e.coefficients.size() + e.corrections.size();
+}
+
+// Each candidate coded (CodeGofVariant), in parallel; the smallest, the
+// first of equal sizes.
+StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
+                                   const EncodedKey* next_key, EncodedGof enc, std::vector<Variant> candidates,
+                                   const GofBudget& budget, double rms_grid) {
+  std::vector<StatusOr<EncodedGof>> coded(candidates.size(), StatusOr<EncodedGof>(EncodedGof()));
+  tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) {
+    coded[i] = CodeGofVariant(ctx, frames, n, key, next_key, enc, std::move(candidates[i]), budget, rms_grid);
+  });
+  size_t best = 0;
+  for (size_t i = 0; i < coded.size(); ++i) {
+    MCW_RETURN_IF_ERROR(coded[i].status());
+    if (CodedSize(*coded[i]) < CodedSize(*coded[best])) best = i;
+  }
+  if (std::getenv("MCW_DEBUG")) {
+    for (size_t i = 0; i < coded.size(); ++i) {
+      const GofData& d = coded[i]->data;
+      std::fprintf(stderr, "  trial: %s %zu bytes%s\n", d.affine ? "affine" : d.clusters > 1 ? "translation" : "off",
+                   CodedSize(*coded[i]), i == best ? " (chosen)" : "");
+    }
+  }
+  return std::move(coded[best]);
+}
+
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
+                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
+  const CodecConfig& cfg = ctx.config;
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+  const kernels::Kernels& k = ctx.kernels;
+  EncodedGof enc;
+  GofData& g = enc.data;
+  g.n = n;
+  g.boundary = next_key != nullptr;
+  g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
+  g.key_step = key.step;
+  enc.key = std::move(key.bytes);
+
+  // Grid ints of the GOF's frames (a variant takes them over and lifts
+  // them in place) and of the next key frame.
+  auto grid_ints = [&] {
+    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
+      int32_t* xt = &X[size_t(t) * pitch];
+      const float* ft = frames + size_t(t) * lanes;
+      cfg.grid.ToInts(ft, xt, lanes);
+      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+    });
+    return X;
+  };
+  Buffer X = grid_ints();
+  std::vector<int32_t> B;
+  if (g.boundary) {
+    B.resize(lanes);
+    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
+  }
+
+  const double step2 = cfg.grid.step * cfg.grid.step;
+  double rms_grid = budget.rms_hint / cfg.grid.step;
+  if (budget.kind == GofBudget::kDistortion) rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
+  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
+
+  // The GOF with and (where asked or worth trying) without compensation.
+  // Both are prepared at once: a file with fewer GOFs than threads still
+  // keeps the cores busy.
+  Variant plain, comp, chosen;
+  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
+  // Version 2, auto, a small GOF: every candidate is coded (TrialCoded).
+  const bool trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  GofClusters clusters;
+  auto refine = [&] {
+    if (!options.refine_clusters) return;
+    ClusterReport report;
+    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
+    enc.refine_seconds = report.refine_seconds;
+  };
+  if (try_comp && cfg.compensation == Compensation::kOn) {
+    clusters = ClusterGof(ctx, X, options);
+    refine();
+    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
+  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
+    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
+    PutBuffer(ctx.buffers, std::move(X));
+  } else if (try_comp) {
+    Buffer Xc = GetBuffer(ctx.buffers, X.size());
+    std::copy(X.begin(), X.end(), Xc.begin());
+    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
+                         [&] {
+                           clusters = ClusterGof(ctx, Xc, options);
+                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
+                         });
+  } else {
+    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
+  }
+  if (!try_comp) {
+    chosen = std::move(plain);
+  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
+             (comp.clusters <= 1 && !trial)) {
+    chosen = std::move(comp);
+  } else {
+    // Auto: keep compensation only if its estimated cost, side information
+    // included, is lower at the steps the target suggests. It is first
+    // judged with the least-squares clusters; only when that comes within
+    // kWorthRefining of the plain GOF are they refined (Ceres, about a
+    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
+    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
+    // clusters won 69 times, each time with least-squares ones at most
+    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
+    constexpr double kWorthRefining = 1.2;
+    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
+    double without = 0, with = 0;
+    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
+                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
+    const GofClusters unrefined = clusters;
+    if (options.refine_clusters && with < kWorthRefining * without) {
+      refine();
+      PutBuffer(ctx.buffers, std::move(comp.coeff));
+      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
+      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    }
+    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
+    // Version 2 files: the affine variant too, kept if its estimate is lower still.
+    if (cfg.format_version >= 2) {
+      Variant affine =
+          BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid, &unrefined);
+      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
+      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
+      if (std::getenv("MCW_DEBUG"))
+        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
+      if (trial) {
+        std::vector<Variant> candidates;
+        candidates.push_back(std::move(chosen));
+        for (Variant* other : {&plain, &comp, &affine})
+          if (!other->coeff.empty()) candidates.push_back(std::move(*other));
+        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates), budget, rms_grid);
+      }
+      if (a < std::min(with, without)) {
+        PutBuffer(ctx.buffers, std::move(chosen.coeff));
+        chosen = std::move(affine);
+      } else {
+        PutBuffer(ctx.buffers, std::move(affine.coeff));
+      }
+    }
+  }
+  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
+  PutBuffer(ctx.buffers, std::move(comp.coeff));
+  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget, rms_grid);
 }
 
 }  // namespace mcw
