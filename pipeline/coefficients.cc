@@ -86,10 +86,12 @@ void CoefficientCoder::PrepareEncoder() {
   r_[2].resize(V * 3);
   activity_.resize(V);
   sctx_.resize(V);
+  tctx_.resize(V);
 }
 
 void CoefficientCoder::PrepareDecoder(bool dequantize) {
   activity_.resize(topo_.V);
+  tctx_.resize(topo_.V);
   if (dequantize)
     for (auto& sample : sample_) sample.resize(size_t(topo_.V) * 3);
 }
@@ -136,12 +138,21 @@ int CoefficientCoder::SpatialContext(const uint64_t* activity, uint32_t v) const
   return SpatialBucket(sum, e - b);
 }
 
-// Temporal context of vertex v: its magnitude in the previous sample of the
-// subband, or "first sample".
-int CoefficientCoder::TemporalContext(const int32_t* prev_q, uint32_t v) const {
-  if (!prev_q) return kTemporalCtx - 1;
-  const int32_t* pq = prev_q + 3 * size_t(v);
-  return TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2]));
+// Temporal contexts of every vertex, into tctx: its magnitude in the
+// previous sample of the subband, or "first sample" (prev_q null). One pass
+// of its own, before the sample's coding loop: without a dependence between
+// vertices it vectorizes, where the same arithmetic per vertex inside the
+// coding loop cost a dozen instructions and a branch each.
+void CoefficientCoder::TemporalContexts(const int32_t* __restrict prev_q, uint8_t* __restrict tctx) const {
+  const size_t V = topo_.V;
+  if (!prev_q) {
+    std::memset(tctx, kTemporalCtx - 1, V);
+    return;
+  }
+  for (size_t v = 0; v < V; ++v) {  // size_t: a 32-bit index that may wrap keeps gcc from vectorizing
+    const int32_t* pq = prev_q + 3 * v;
+    tctx[v] = static_cast<uint8_t>(TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2])));
+  }
 }
 
 // The predictor whose residuals look cheapest, judged on every 4th vertex of
@@ -225,9 +236,11 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
   } else {
     std::fill(sctx_.begin(), sctx_.end(), uint8_t(0));
   }
+  uint8_t* tctx_of = tctx_.data();
+  TemporalContexts(prev_q, tctx_of);
   for (uint32_t v : topo_.order) {
     const int sctx = sctx_of[v];
-    const int tctx = TemporalContext(prev_q, v);
+    const int tctx = tctx_of[v];
     const int32_t* rv = r + 3 * size_t(v);
     const bool all_zero = rv[0] == 0 && rv[1] == 0 && rv[2] == 0;
     rc.Encode(m.vzero[sctx][tctx], !all_zero);
@@ -301,6 +314,8 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
   const uint32_t* prior_offsets = topo_.prior_offsets.data();
   const uint32_t* prior = topo_.prior.data();
   uint64_t* act = activity_.data();
+  uint8_t* tctx_of = tctx_.data();
+  TemporalContexts(prev_q, tctx_of);
   for (uint32_t v : topo_.order) {
     // Step 1: the spatial context and the prediction, from the traversed
     // neighbours (all decoded already).
@@ -328,9 +343,7 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
       }
       if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
-    // The temporal context here rather than in a pass of its own: the loop
-    // waits on the range decoder's chain, and has cycles to spare for it.
-    const int tctx = TemporalContext(prev_q, v);
+    const int tctx = tctx_of[v];
     int32_t* qv = q + 3 * size_t(v);
     // Step 2: an all-zero residual (the usual case) is one flag.
     if (!rd.Decode(m.vzero[sctx][tctx])) {
@@ -376,9 +389,10 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
     int32_t* out = q + size_t(s.positions[i]) * pitch_;
     int32_t* qs = step != 0 ? sample_[i % 2].data() : out;
     if (!rd.Decode(m->sample)) {
-      std::memset(qs, 0, lanes * sizeof(int32_t));
-      if (step != 0) std::memset(out, 0, lanes * sizeof(int32_t));
-      prev = qs;
+      // Zero dequantizes to zero: the output is the quantized sample too,
+      // and the next sample's temporal contexts read it there.
+      std::memset(out, 0, lanes * sizeof(int32_t));
+      prev = out;
       continue;
     }
     int mode = 0;

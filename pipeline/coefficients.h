@@ -102,7 +102,7 @@ class CoefficientCoder {
   const int32_t* ChooseMode(const int32_t* q, int* mode);
   void Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const;
   int SpatialContext(const uint64_t* activity, uint32_t v) const;
-  int TemporalContext(const int32_t* prev_q, uint32_t v) const;
+  void TemporalContexts(const int32_t* prev_q, uint8_t* tctx) const;
   template <int kMode, bool kSpatial>
   void DecodeSample(entropy::RangeDecoder& rd, SubbandModels& m, const int32_t* prev_q, int32_t* q);
 
@@ -113,6 +113,7 @@ class CoefficientCoder {
   kernels::AlignedVector<int32_t> r_[3];     // residuals per mode 1 and 2 (encoder)
   kernels::AlignedVector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
   kernels::AlignedVector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<uint8_t> tctx_;       // per vertex temporal context of the current sample
   kernels::AlignedVector<int32_t> sample_[2];  // the current and the previous sample (decoder, dequantizing)
 };
 
