@@ -12,6 +12,12 @@
 //       k times its length (each in a fresh child process)
 //       and the peak RSS of `mcw decode` of that archive to a .pc2 (a fresh
 //       process; --mcw build/mcw, --dir /dev/shm)
+//   mcw_bench decode SEQ.pc2 [--threads 1,2] [--repeats 5] [--kg 0.5] [--backend highway,opencl]
+//       decode throughput alone: one encode (highway), then per thread
+//       count the in-memory decode of its bytes by each backend, the
+//       backends alternating within each repeat (their ratio then comes
+//       from one stretch of a noisy machine); medians, and each backend's
+//       decode time over the first's
 //   mcw_bench files SEQ.pc2 [--threads 2] [--repeats 5] [--kg 0.5] [--mcw build/mcw] [--dir /dev/shm]
 //       file to file through the CLI: `mcw encode SEQ -o DIR/x.mcw` and
 //       `mcw decode DIR/x.mcw -o DIR/x.pc2` timed as child processes (the
@@ -159,6 +165,56 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
     std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
                 kernels::BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d, bytes.size(),
                 st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+kernels::Backend ParseBackend(const std::string& v) {
+  if (v == "scalar") return kernels::Backend::kScalar;
+  if (v == "opencl") return kernels::Backend::kOpenCL;
+  return kernels::Backend::kHighway;
+}
+
+int DecodeOnly(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
+               const std::vector<kernels::Backend>& backends) {
+  auto in = OpenSequence(path);
+  if (!in.ok()) {
+    std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
+    return 65;
+  }
+  auto seq = ReadAll(**in);
+  if (!seq.ok()) return 65;
+  auto mem = MakeMemoryReader(*seq, path);
+  const double vf = double(seq->vertex_count) * seq->frame_count;
+  EncodeOptions o;
+  o.target_value = kg;
+  auto bytes = EncodeToMemory(*mem, o, nullptr);
+  if (!bytes.ok()) {
+    std::fprintf(stderr, "%s\n", bytes.status().ToString().c_str());
+    return 70;
+  }
+  std::printf("sequence,backend,threads,decode_mvfps,decode_s,vs_first\n");
+  std::vector<float> out(size_t(seq->vertex_count) * 3 * seq->frame_count);
+  for (int t : threads) {
+    std::vector<std::vector<double>> dec_s(backends.size());
+    for (int r = 0; r < repeats; ++r) {
+      for (size_t b = 0; b < backends.size(); ++b) {
+        DecodeOptions d;
+        d.threads = t;
+        d.backend = backends[b];
+        const double t0 = Now();
+        auto dec = OpenMcwBytes(*bytes, d);
+        if (!dec.ok() || !(*dec)->ReadFrames(0, seq->frame_count, out.data()).ok()) return 70;
+        dec_s[b].push_back(Now() - t0);
+      }
+    }
+    const double first = Median(dec_s[0]);
+    for (size_t b = 0; b < backends.size(); ++b) {
+      const double d = Median(dec_s[b]);
+      std::printf("%s,%s,%d,%.3f,%.4f,%.3f\n", path.c_str(), kernels::BackendName(backends[b]), t, vf / d / 1e6, d,
+                  d / first);
+    }
     std::fflush(stdout);
   }
   return 0;
@@ -504,7 +560,7 @@ int Subdivide(const std::string& path, const std::string& out_path) {
 int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();  // as mcw does
   if (argc < 3) {
-    std::fprintf(stderr, "usage: mcw_bench speed|memory|files|seek SEQ.pc2 [--threads 1,2] [--repeats N] [--kg P] [--lengths 1,4,8]\n"
+    std::fprintf(stderr, "usage: mcw_bench speed|decode|memory|files|seek SEQ.pc2 [--threads 1,2] [--repeats N] [--kg P] [--lengths 1,4,8]\n"
                  "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide SEQ.pc2 OUT.pc2\n");
     return 2;
   }
@@ -521,6 +577,7 @@ int main(int argc, char** argv) {
   uint32_t gof = 0;  // seek: frames per GOF of the archive (0 = the encoder's default)
   double kg = 0.5;
   kernels::Backend backend = kernels::Backend::kHighway;
+  std::vector<kernels::Backend> backends = {backend};
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--threads") threads = ParseList(v);
@@ -531,9 +588,13 @@ int main(int argc, char** argv) {
     else if (k == "--gof") gof = uint32_t(std::atoi(v.c_str()));
     else if (k == "--dir") dir = v;
     else if (k == "--backend") {
-      if (v == "scalar") backend = kernels::Backend::kScalar;
-      else if (v == "opencl") backend = kernels::Backend::kOpenCL;
-      else backend = kernels::Backend::kHighway;
+      backends.clear();
+      for (size_t b = 0; b <= v.size();) {
+        const size_t e = std::min(v.find(',', b), v.size());
+        backends.push_back(ParseBackend(v.substr(b, e - b)));
+        b = e + 1;
+      }
+      backend = backends.front();
     }
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
@@ -541,6 +602,7 @@ int main(int argc, char** argv) {
     }
   }
   if (mode == "speed") return Speed(path, threads, repeats, kg, backend);
+  if (mode == "decode") return DecodeOnly(path, threads, repeats, kg, backends);
   if (mode == "memory") return Memory(path, lengths, mcw, dir);
   if (mode == "files") return Files(path, threads.front(), repeats, kg, mcw, dir);
   if (mode == "seek") return Seek(path, threads.front(), repeats, kg, gof, mcw, dir);
