@@ -73,6 +73,41 @@ struct SubbandModels {
   UIntModel mag[3][kMagCtx];
 };
 
+namespace {
+
+// The syntax of a sample and of a vertex, one definition for both
+// directions (range_coder.h: Coder encodes what it is given, or decodes and
+// ignores it).
+
+// The sample's predictor (kSpatial only): mode != 0, then mode == 2.
+template <class Coder>
+int CodeMode(Coder& rc, SubbandModels& m, int mode) {
+  if (!rc.Code(m.mode[0], mode != 0)) return 0;
+  return rc.Code(m.mode[1], mode == 2) ? 2 : 1;
+}
+
+// One vertex's residuals rv (encoding: coded from rv; decoding: written to
+// rv, which must hold zeros) with its contexts and prediction: "not all
+// zero", then per coordinate a zero flag (implied for the last when the
+// first two were zero), the sign (context: the sign of the prediction) and
+// the magnitude - 1. Returns whether any residual is non-zero.
+template <class Coder>
+inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, const int32_t pred[3], int32_t rv[3]) {
+  if (!rc.Code(m.vzero[sctx][tctx], rv[0] != 0 || rv[1] != 0 || rv[2] != 0)) return false;
+  const int mctx = std::min(sctx, kMagCtx - 1);
+  for (int c = 0; c < 3; ++c) {
+    const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
+    if (!last_forced && !rc.Code(m.zero[c][sctx][tctx], rv[c] != 0)) continue;
+    const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
+    const bool neg = rc.Code(m.sign[c][sc], rv[c] < 0);
+    const uint32_t mag = m.mag[c][mctx].Code(rc, Abs(rv[c]) - 1) + 1u;
+    rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+  }
+  return true;
+}
+
+}  // namespace
+
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
     : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
 }
@@ -218,10 +253,7 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
   int mode = 0;
   const int32_t* r = ChooseMode(q, &mode);
   const bool spatial = predictor_ == Predictor::kSpatial;
-  if (spatial) {
-    rc.Encode(m.mode[0], mode != 0);
-    if (mode != 0) rc.Encode(m.mode[1], mode == 2);
-  }
+  if (spatial) CodeMode(rc, m, mode);
   // Every vertex's spatial context first (the encoder has all residuals):
   // the coding loop below then calls nothing, and the coder's state stays
   // in registers.
@@ -241,21 +273,12 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
   for (uint32_t v : topo_.order) {
     const int sctx = sctx_of[v];
     const int tctx = tctx_of[v];
-    const int32_t* rv = r + 3 * size_t(v);
-    const bool all_zero = rv[0] == 0 && rv[1] == 0 && rv[2] == 0;
-    rc.Encode(m.vzero[sctx][tctx], !all_zero);
-    if (all_zero) continue;
-    const int mctx = std::min(sctx, kMagCtx - 1);
-    for (int c = 0; c < 3; ++c) {
-      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-      if (!last_forced) rc.Encode(m.zero[c][sctx][tctx], rv[c] != 0);
-      if (rv[c] == 0) continue;
-      // Sign context: the sign of the prediction (residuals tend to pull back towards 0).
-      const int32_t pred = static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(rv[c]));
-      const int sc = pred == 0 ? 0 : (pred > 0 ? 1 : 2);
-      rc.Encode(m.sign[c][sc], rv[c] < 0);
-      m.mag[c][mctx].Encode(rc, Abs(rv[c]) - 1);
-    }
+    int32_t rv[3];
+    std::memcpy(rv, r + 3 * size_t(v), sizeof rv);
+    const int32_t* qv = q + 3 * size_t(v);
+    int32_t pred[3];
+    for (int c = 0; c < 3; ++c) pred[c] = static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(rv[c]));
+    CodeResiduals(rc, m, sctx, tctx, pred, rv);
   }
 }
 
@@ -345,25 +368,14 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
     }
     const int tctx = tctx_of[v];
     int32_t* qv = q + 3 * size_t(v);
-    // Step 2: an all-zero residual (the usual case) is one flag.
-    if (!rd.Decode(m.vzero[sctx][tctx])) {
+    // Step 2: the residuals; all zero (the usual case) is one flag.
+    int32_t rv[3] = {0, 0, 0};
+    if (!CodeResiduals(rd, m, sctx, tctx, pred, rv)) {
       if constexpr (kSpatial) act[v] = 0;
       qv[0] = pred[0];
       qv[1] = pred[1];
       qv[2] = pred[2];
       continue;
-    }
-    // Step 3: the residuals, coordinate by coordinate.
-    int32_t rv[3] = {0, 0, 0};
-    const int mctx = std::min(sctx, kMagCtx - 1);
-    for (int c = 0; c < 3; ++c) {
-      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-      const bool nonzero = last_forced || rd.Decode(m.zero[c][sctx][tctx]);
-      if (!nonzero) continue;
-      const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
-      const bool neg = rd.Decode(m.sign[c][sc]);
-      const uint32_t mag = m.mag[c][mctx].Decode(rd) + 1u;
-      rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
     }
     if constexpr (kSpatial) act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
     for (int c = 0; c < 3; ++c) qv[c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
@@ -395,8 +407,7 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
       prev = out;
       continue;
     }
-    int mode = 0;
-    if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
+    const int mode = spatial ? CodeMode(rd, *m, 0) : 0;
     if (!spatial) DecodeSample<0, false>(rd, *m, prev, qs);
     else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
     else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);

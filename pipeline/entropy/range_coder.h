@@ -6,6 +6,12 @@
 // mixes a fast-adapting and a slow-adapting estimate, which follows changing
 // statistics quickly without losing precision on stationary ones.
 //
+// Each syntax is written once for both directions, as a template over the
+// coder: Code(model, bit) codes `bit` and returns it when encoding (a
+// RangeEncoder, or a CostCounter pricing it), and ignores it and returns the
+// bit read when decoding (a RangeDecoder); CodeBits likewise for
+// equiprobable bits. Inlined, the decoder's unused arguments cost nothing.
+//
 // The decoder treats its input as hostile: reading past the end yields zero
 // bytes and is counted, so a truncated or corrupt stream decodes to garbage
 // that the caller rejects (overrun(), then CRCs and range checks), never to
@@ -108,6 +114,14 @@ class RangeEncoder {
       }
     }
   }
+  int Code(BitModel& m, int bit) {
+    Encode(m, bit);
+    return bit;
+  }
+  uint32_t CodeBits(uint32_t value, int nbits) {
+    EncodeBits(value, nbits);
+    return value;
+  }
   // Ends the stream and returns its bytes.
   std::vector<uint8_t> Finish() {
     for (int i = 0; i < 5; ++i) ShiftLow();
@@ -152,6 +166,8 @@ class RangeDecoder {
     Normalize();
     return bit;
   }
+  int Code(BitModel& m, int /*bit*/) { return Decode(m); }
+  uint32_t CodeBits(uint32_t /*value*/, int nbits) { return DecodeBits(nbits); }
   uint32_t DecodeBits(int nbits) {
     uint32_t v = 0;
     for (int i = 0; i < nbits; ++i) {
@@ -194,24 +210,26 @@ class RangeDecoder {
 class UIntModel {
  public:
   static constexpr int kMaxBits = 32;
+  // Encodes v (returning it) or decodes a value (v ignored).
   template <class Coder>
-  void Encode(Coder& rc, uint32_t v) {
-    const uint64_t w = uint64_t(v) + 1;
-    const int b = 63 - __builtin_clzll(w);  // 0 .. 32
-    for (int i = 0; i < b; ++i) rc.Encode(prefix_[i], 1);
-    if (b < kMaxBits) rc.Encode(prefix_[b], 0);
-    EncodeSuffix(rc, w, b);
-  }
-  uint32_t Decode(RangeDecoder& rd) {
+  uint32_t Code(Coder& rc, uint32_t v) {
+    const uint64_t w_in = uint64_t(v) + 1;
+    const int b_in = 63 - __builtin_clzll(w_in);  // 0 .. 32
     int b = 0;
-    while (b < kMaxBits && rd.Decode(prefix_[b])) ++b;
+    while (b < kMaxBits && rc.Code(prefix_[b], b < b_in)) ++b;
     uint64_t w = 1;
     for (int i = b - 1, k = 0; i >= 0; --i, ++k) {
-      int bit = k < 2 ? rd.Decode(suffix_[b][k == 0 ? 0 : 1 + int(w & 1)]) : int(rd.DecodeBits(1));
+      const int in = int((w_in >> i) & 1);
+      const int bit = k < 2 ? rc.Code(suffix_[b][k == 0 ? 0 : 1 + int(w & 1)], in) : int(rc.CodeBits(uint32_t(in), 1));
       w = (w << 1) | uint64_t(bit);
     }
     return static_cast<uint32_t>(w - 1);
   }
+  template <class Coder>
+  void Encode(Coder& rc, uint32_t v) {
+    Code(rc, v);
+  }
+  uint32_t Decode(RangeDecoder& rd) { return Code(rd, 0); }
   // Cost in 1/256 bit, without changing the models.
   uint32_t Cost(uint32_t v) const {
     const uint64_t w = uint64_t(v) + 1;
@@ -229,16 +247,6 @@ class UIntModel {
   }
 
  private:
-  template <class Coder>
-  void EncodeSuffix(Coder& rc, uint64_t w, int b) {
-    uint64_t acc = 1;
-    for (int i = b - 1, k = 0; i >= 0; --i, ++k) {
-      const int bit = int((w >> i) & 1);
-      if (k < 2) rc.Encode(suffix_[b][k == 0 ? 0 : 1 + int(acc & 1)], bit);
-      else rc.EncodeBits(uint32_t(bit), 1);
-      acc = (acc << 1) | uint64_t(bit);
-    }
-  }
   BitModel prefix_[kMaxBits + 1];
   BitModel suffix_[kMaxBits + 1][3];
 };
@@ -246,19 +254,19 @@ class UIntModel {
 // Signed integers: zero flag, sign, magnitude - 1.
 class SIntModel {
  public:
+  // Encodes v (returning it) or decodes a value (v ignored).
   template <class Coder>
-  void Encode(Coder& rc, int32_t v) {
-    rc.Encode(zero_, v != 0);
-    if (v == 0) return;
-    rc.Encode(sign_, v < 0);
-    mag_.Encode(rc, (v < 0 ? 0u - uint32_t(v) : uint32_t(v)) - 1);
-  }
-  int32_t Decode(RangeDecoder& rd) {
-    if (!rd.Decode(zero_)) return 0;
-    const bool neg = rd.Decode(sign_);
-    const uint32_t m = mag_.Decode(rd) + 1u;
+  int32_t Code(Coder& rc, int32_t v) {
+    if (!rc.Code(zero_, v != 0)) return 0;
+    const bool neg = rc.Code(sign_, v < 0);
+    const uint32_t m = mag_.Code(rc, (v < 0 ? 0u - uint32_t(v) : uint32_t(v)) - 1) + 1u;
     return static_cast<int32_t>(neg ? 0u - m : m);
   }
+  template <class Coder>
+  void Encode(Coder& rc, int32_t v) {
+    Code(rc, v);
+  }
+  int32_t Decode(RangeDecoder& rd) { return Code(rd, 0); }
 
  private:
   BitModel zero_, sign_;
@@ -278,6 +286,14 @@ class CostCounter {
     m.Update(bit);
   }
   void EncodeBits(uint32_t, int nbits) { cost_ += 256u * uint32_t(nbits); }
+  int Code(BitModel& m, int bit) {
+    Encode(m, bit);
+    return bit;
+  }
+  uint32_t CodeBits(uint32_t value, int nbits) {
+    EncodeBits(value, nbits);
+    return value;
+  }
   uint64_t cost() const { return cost_; }  // 1/256 bit
   double bits() const { return cost_ / 256.0; }
 

@@ -3,11 +3,14 @@
 // The range coder and its integer models: exact round trips and honest costs.
 #include <gtest/gtest.h>
 
+#include <climits>
+#include <cmath>
 #include <random>
 
 #include "pipeline/coefficients.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/rounded_mean.h"
+#include "tests/test_util.h"
 
 namespace mcw::entropy {
 namespace {
@@ -130,6 +133,68 @@ TEST(RoundedMean, ThreeAtOnceEqualsOneByOne) {
     }
   }
   EXPECT_GT(checked, 300000);
+}
+
+
+// Random subbands of every kind the coder meets (all-zero samples, sparse
+// small residuals, smooth fields that the spatial predictors pick up, the
+// full int32 range) coded and decoded back, with both predictors, as one
+// subband and as several streams, quantized and dequantized.
+TEST(CoefficientCoder, DecodeInvertsEncode) {
+  const Sequence seq = test::MakeWaveSequence(12, 2);
+  const Topology topo = BuildTopology(seq.mesh);
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  const uint32_t frames = 10;
+  std::mt19937 rng(20);
+  std::vector<int32_t> q(frames * pitch, 0);
+  for (uint32_t t = 1; t < frames; ++t) {
+    int32_t* f = q.data() + t * pitch;
+    std::uniform_int_distribution<int32_t> small(-3, 3), any(INT32_MIN, INT32_MAX);
+    std::uniform_int_distribution<int> pick(0, 9);
+    for (size_t i = 0; i < lanes; ++i) {
+      switch (t % 4) {
+        case 0: f[i] = 0; break;                                    // an all-zero sample
+        case 1: f[i] = pick(rng) == 0 ? small(rng) : 0; break;      // sparse
+        case 2: f[i] = int32_t(std::lround(400 * std::sin(0.05 * double(i / 3) + double(i % 3)))) + small(rng); break;
+        default: f[i] = pick(rng) < 3 ? any(rng) : small(rng); break;  // extremes
+      }
+    }
+  }
+  q[3 * pitch] = INT32_MIN;
+  q[3 * pitch + 1] = INT32_MAX;
+  std::vector<std::vector<Subband>> layouts(2);
+  layouts[0].resize(1);
+  layouts[0][0].positions = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  layouts[1].resize(3);
+  layouts[1][0].positions = {1, 5, 9};
+  layouts[1][1].positions = {2, 3, 4};
+  layouts[1][2].positions = {6, 7, 8};
+  const kernels::Kernels& k = kernels::HighwayKernels();
+  for (Predictor predictor : {Predictor::kSpatial, Predictor::kNone}) {
+    for (const std::vector<Subband>& subbands : layouts) {
+      CoefficientCoder enc(topo, predictor, k);
+      const std::vector<uint8_t> bytes = enc.Encode(subbands, q.data());
+      std::vector<int32_t> back(frames * pitch, 77);
+      CoefficientCoder dec(topo, predictor, k);
+      ASSERT_TRUE(dec.Decode(subbands, bytes.data(), bytes.size(), back.data()).ok());
+      const std::vector<int32_t> steps = {3, 5, 7};
+      std::vector<int32_t> dq(frames * pitch, 77), expected(lanes);
+      ASSERT_TRUE(dec.Decode(subbands, bytes.data(), bytes.size(), dq.data(), steps.data()).ok());
+      for (size_t b = 0; b < subbands.size(); ++b) {
+        for (uint32_t t : subbands[b].positions) {
+          const int32_t* want = q.data() + t * pitch;
+          for (size_t i = 0; i < lanes; ++i)
+            ASSERT_EQ(back[t * pitch + i], want[i]) << "frame " << t << " lane " << i;
+          k.dequantize(want, expected.data(), lanes, steps[b]);
+          for (size_t i = 0; i < lanes; ++i)
+            ASSERT_EQ(dq[t * pitch + i], expected[i]) << "dequantized frame " << t << " lane " << i;
+        }
+      }
+      // A stream cut short is an error, not a crash.
+      CoefficientCoder cut(topo, predictor, k);
+      EXPECT_FALSE(cut.Decode(subbands, bytes.data(), bytes.size() / 2, back.data()).ok());
+    }
+  }
 }
 
 }  // namespace
