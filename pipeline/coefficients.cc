@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <type_traits>
 
 #include <tbb/parallel_for.h>
 
@@ -90,15 +91,24 @@ int CodeMode(Coder& rc, SubbandModels& m, int mode) {
 // rv, which must hold zeros) with its contexts and prediction: "not all
 // zero", then per coordinate a zero flag (implied for the last when the
 // first two were zero), the sign (context: the sign of the prediction) and
-// the magnitude - 1. Returns whether any residual is non-zero.
-template <class Coder>
-inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, const int32_t pred[3], int32_t rv[3]) {
+// the magnitude - 1. pred gives coordinate c's prediction as pred[c] (an
+// array: the decoder has them all) or pred(c) (a function: the encoder
+// derives the few it needs from the residuals, asked for only where a
+// residual is non-zero). Returns whether any residual is non-zero.
+template <class Prediction>
+inline int32_t PredictionOf(const Prediction& pred, int c) {
+  if constexpr (std::is_pointer_v<Prediction>) return pred[c];
+  else return pred(c);
+}
+template <class Coder, class Prediction>
+inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Prediction pred, int32_t rv[3]) {
   if (!rc.Code(m.vzero[sctx][tctx], rv[0] != 0 || rv[1] != 0 || rv[2] != 0)) return false;
   const int mctx = std::min(sctx, kMagCtx - 1);
   for (int c = 0; c < 3; ++c) {
     const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
     if (!last_forced && !rc.Code(m.zero[c][sctx][tctx], rv[c] != 0)) continue;
-    const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
+    const int32_t p = PredictionOf(pred, c);
+    const int sc = p == 0 ? 0 : (p > 0 ? 1 : 2);
     const bool neg = rc.Code(m.sign[c][sc], rv[c] < 0);
     const uint32_t mag = m.mag[c][mctx].Code(rc, Abs(rv[c]) - 1) + 1u;
     rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
@@ -276,8 +286,9 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
     int32_t rv[3];
     std::memcpy(rv, r + 3 * size_t(v), sizeof rv);
     const int32_t* qv = q + 3 * size_t(v);
-    int32_t pred[3];
-    for (int c = 0; c < 3; ++c) pred[c] = static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(rv[c]));
+    // The prediction is what the residual was taken from (its value comes
+    // before rv[c] is rewritten, with the same value).
+    auto pred = [&](int c) { return static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(rv[c])); };
     CodeResiduals(rc, m, sctx, tctx, pred, rv);
   }
 }
@@ -370,7 +381,7 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
     int32_t* qv = q + 3 * size_t(v);
     // Step 2: the residuals; all zero (the usual case) is one flag.
     int32_t rv[3] = {0, 0, 0};
-    if (!CodeResiduals(rd, m, sctx, tctx, pred, rv)) {
+    if (!CodeResiduals(rd, m, sctx, tctx, static_cast<const int32_t*>(pred), rv)) {
       if constexpr (kSpatial) act[v] = 0;
       qv[0] = pred[0];
       qv[1] = pred[1];
