@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <type_traits>
 
 #include <tbb/parallel_for.h>
 
@@ -73,6 +74,50 @@ struct SubbandModels {
   UIntModel mag[3][kMagCtx];
 };
 
+namespace {
+
+// The syntax of a sample and of a vertex, one definition for both
+// directions (range_coder.h: Coder encodes what it is given, or decodes and
+// ignores it).
+
+// The sample's predictor (kSpatial only): mode != 0, then mode == 2.
+template <class Coder>
+int CodeMode(Coder& rc, SubbandModels& m, int mode) {
+  if (!rc.Code(m.mode[0], mode != 0)) return 0;
+  return rc.Code(m.mode[1], mode == 2) ? 2 : 1;
+}
+
+// One vertex's residuals rv (encoding: coded from rv; decoding: written to
+// rv, which must hold zeros) with its contexts and prediction: "not all
+// zero", then per coordinate a zero flag (implied for the last when the
+// first two were zero), the sign (context: the sign of the prediction) and
+// the magnitude - 1. pred gives coordinate c's prediction as pred[c] (an
+// array: the decoder has them all) or pred(c) (a function: the encoder
+// derives the few it needs from the residuals, asked for only where a
+// residual is non-zero). Returns whether any residual is non-zero.
+template <class Prediction>
+inline int32_t PredictionOf(const Prediction& pred, int c) {
+  if constexpr (std::is_pointer_v<Prediction>) return pred[c];
+  else return pred(c);
+}
+template <class Coder, class Prediction>
+inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Prediction pred, int32_t rv[3]) {
+  if (!rc.Code(m.vzero[sctx][tctx], rv[0] != 0 || rv[1] != 0 || rv[2] != 0)) return false;
+  const int mctx = std::min(sctx, kMagCtx - 1);
+  for (int c = 0; c < 3; ++c) {
+    const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
+    if (!last_forced && !rc.Code(m.zero[c][sctx][tctx], rv[c] != 0)) continue;
+    const int32_t p = PredictionOf(pred, c);
+    const int sc = p == 0 ? 0 : (p > 0 ? 1 : 2);
+    const bool neg = rc.Code(m.sign[c][sc], rv[c] < 0);
+    const uint32_t mag = m.mag[c][mctx].Code(rc, Abs(rv[c]) - 1) + 1u;
+    rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
+  }
+  return true;
+}
+
+}  // namespace
+
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
     : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
 }
@@ -86,10 +131,12 @@ void CoefficientCoder::PrepareEncoder() {
   r_[2].resize(V * 3);
   activity_.resize(V);
   sctx_.resize(V);
+  tctx_.resize(V);
 }
 
 void CoefficientCoder::PrepareDecoder(bool dequantize) {
   activity_.resize(topo_.V);
+  tctx_.resize(topo_.V);
   if (dequantize)
     for (auto& sample : sample_) sample.resize(size_t(topo_.V) * 3);
 }
@@ -136,12 +183,21 @@ int CoefficientCoder::SpatialContext(const uint64_t* activity, uint32_t v) const
   return SpatialBucket(sum, e - b);
 }
 
-// Temporal context of vertex v: its magnitude in the previous sample of the
-// subband, or "first sample".
-int CoefficientCoder::TemporalContext(const int32_t* prev_q, uint32_t v) const {
-  if (!prev_q) return kTemporalCtx - 1;
-  const int32_t* pq = prev_q + 3 * size_t(v);
-  return TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2]));
+// Temporal contexts of every vertex, into tctx: its magnitude in the
+// previous sample of the subband, or "first sample" (prev_q null). One pass
+// of its own, before the sample's coding loop: without a dependence between
+// vertices it vectorizes, where the same arithmetic per vertex inside the
+// coding loop cost a dozen instructions and a branch each.
+void CoefficientCoder::TemporalContexts(const int32_t* __restrict prev_q, uint8_t* __restrict tctx) const {
+  const size_t V = topo_.V;
+  if (!prev_q) {
+    std::memset(tctx, kTemporalCtx - 1, V);
+    return;
+  }
+  for (size_t v = 0; v < V; ++v) {  // size_t: a 32-bit index that may wrap keeps gcc from vectorizing
+    const int32_t* pq = prev_q + 3 * v;
+    tctx[v] = static_cast<uint8_t>(TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2])));
+  }
 }
 
 // The predictor whose residuals look cheapest, judged on every 4th vertex of
@@ -207,10 +263,7 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
   int mode = 0;
   const int32_t* r = ChooseMode(q, &mode);
   const bool spatial = predictor_ == Predictor::kSpatial;
-  if (spatial) {
-    rc.Encode(m.mode[0], mode != 0);
-    if (mode != 0) rc.Encode(m.mode[1], mode == 2);
-  }
+  if (spatial) CodeMode(rc, m, mode);
   // Every vertex's spatial context first (the encoder has all residuals):
   // the coding loop below then calls nothing, and the coder's state stays
   // in registers.
@@ -225,24 +278,18 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
   } else {
     std::fill(sctx_.begin(), sctx_.end(), uint8_t(0));
   }
+  uint8_t* tctx_of = tctx_.data();
+  TemporalContexts(prev_q, tctx_of);
   for (uint32_t v : topo_.order) {
     const int sctx = sctx_of[v];
-    const int tctx = TemporalContext(prev_q, v);
-    const int32_t* rv = r + 3 * size_t(v);
-    const bool all_zero = rv[0] == 0 && rv[1] == 0 && rv[2] == 0;
-    rc.Encode(m.vzero[sctx][tctx], !all_zero);
-    if (all_zero) continue;
-    const int mctx = std::min(sctx, kMagCtx - 1);
-    for (int c = 0; c < 3; ++c) {
-      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-      if (!last_forced) rc.Encode(m.zero[c][sctx][tctx], rv[c] != 0);
-      if (rv[c] == 0) continue;
-      // Sign context: the sign of the prediction (residuals tend to pull back towards 0).
-      const int32_t pred = static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(rv[c]));
-      const int sc = pred == 0 ? 0 : (pred > 0 ? 1 : 2);
-      rc.Encode(m.sign[c][sc], rv[c] < 0);
-      m.mag[c][mctx].Encode(rc, Abs(rv[c]) - 1);
-    }
+    const int tctx = tctx_of[v];
+    int32_t rv[3];
+    std::memcpy(rv, r + 3 * size_t(v), sizeof rv);
+    const int32_t* qv = q + 3 * size_t(v);
+    // The prediction is what the residual was taken from (its value comes
+    // before rv[c] is rewritten, with the same value).
+    auto pred = [&](int c) { return static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(rv[c])); };
+    CodeResiduals(rc, m, sctx, tctx, pred, rv);
   }
 }
 
@@ -301,6 +348,8 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
   const uint32_t* prior_offsets = topo_.prior_offsets.data();
   const uint32_t* prior = topo_.prior.data();
   uint64_t* act = activity_.data();
+  uint8_t* tctx_of = tctx_.data();
+  TemporalContexts(prev_q, tctx_of);
   for (uint32_t v : topo_.order) {
     // Step 1: the spatial context and the prediction, from the traversed
     // neighbours (all decoded already).
@@ -328,29 +377,16 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
       }
       if constexpr (kMode == 2) Predict3(q, v, 2, pred);
     }
-    // The temporal context here rather than in a pass of its own: the loop
-    // waits on the range decoder's chain, and has cycles to spare for it.
-    const int tctx = TemporalContext(prev_q, v);
+    const int tctx = tctx_of[v];
     int32_t* qv = q + 3 * size_t(v);
-    // Step 2: an all-zero residual (the usual case) is one flag.
-    if (!rd.Decode(m.vzero[sctx][tctx])) {
+    // Step 2: the residuals; all zero (the usual case) is one flag.
+    int32_t rv[3] = {0, 0, 0};
+    if (!CodeResiduals(rd, m, sctx, tctx, static_cast<const int32_t*>(pred), rv)) {
       if constexpr (kSpatial) act[v] = 0;
       qv[0] = pred[0];
       qv[1] = pred[1];
       qv[2] = pred[2];
       continue;
-    }
-    // Step 3: the residuals, coordinate by coordinate.
-    int32_t rv[3] = {0, 0, 0};
-    const int mctx = std::min(sctx, kMagCtx - 1);
-    for (int c = 0; c < 3; ++c) {
-      const bool last_forced = c == 2 && rv[0] == 0 && rv[1] == 0;
-      const bool nonzero = last_forced || rd.Decode(m.zero[c][sctx][tctx]);
-      if (!nonzero) continue;
-      const int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
-      const bool neg = rd.Decode(m.sign[c][sc]);
-      const uint32_t mag = m.mag[c][mctx].Decode(rd) + 1u;
-      rv[c] = static_cast<int32_t>(neg ? 0u - mag : mag);
     }
     if constexpr (kSpatial) act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
     for (int c = 0; c < 3; ++c) qv[c] = static_cast<int32_t>(uint32_t(rv[c]) + uint32_t(pred[c]));
@@ -376,13 +412,13 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
     int32_t* out = q + size_t(s.positions[i]) * pitch_;
     int32_t* qs = step != 0 ? sample_[i % 2].data() : out;
     if (!rd.Decode(m->sample)) {
-      std::memset(qs, 0, lanes * sizeof(int32_t));
-      if (step != 0) std::memset(out, 0, lanes * sizeof(int32_t));
-      prev = qs;
+      // Zero dequantizes to zero: the output is the quantized sample too,
+      // and the next sample's temporal contexts read it there.
+      std::memset(out, 0, lanes * sizeof(int32_t));
+      prev = out;
       continue;
     }
-    int mode = 0;
-    if (spatial && rd.Decode(m->mode[0])) mode = rd.Decode(m->mode[1]) ? 2 : 1;
+    const int mode = spatial ? CodeMode(rd, *m, 0) : 0;
     if (!spatial) DecodeSample<0, false>(rd, *m, prev, qs);
     else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
     else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);
