@@ -27,6 +27,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -54,7 +55,9 @@ StatusOr<std::string> DescribeAlembic(const std::string& path);
 // Writes an Ogawa Alembic file: one PolyMesh named after the output, P and
 // .selfBnds per frame, the faces (clockwise, as Alembic keeps them), UVs and
 // normals when every corner has one, a uniform time sampling at the
-// source's frame rate (30 fps when it has none) from time 0, archive
+// source's frame rate (30 fps when it has none) from time 0 unless the
+// source kept its frame times (SourceInfo: an Alembic sampling exactly,
+// uniform as uniform, cyclic/acyclic as acyclic; MDD times as acyclic), archive
 // metadata naming mcw as the writer. Needs a mesh. WriteSequence calls it
 // for an OUT.abc.
 Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
@@ -88,6 +91,9 @@ uint32_t PodBytes(Pod p);
 
 // "k=v;k=v" metadata; Get returns "" for a missing key.
 std::string MetaGet(const std::string& meta, const std::string& key);
+
+// The time per cycle that marks an acyclic sampling (the format's constant).
+inline constexpr double kAcyclicTimePerCycle = std::numeric_limits<double>::max() / 32.0;
 
 // One time sampling of the archive.
 struct TimeSampling {

@@ -14,8 +14,6 @@ namespace {
 constexpr uint64_t kDataFlag = 0x8000000000000000ull;
 constexpr char kOgawaMagic[5] = {'O', 'g', 'a', 'w', 'a'};
 constexpr unsigned char kHdf5Magic[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-// The time per cycle that marks an acyclic sampling (the format's constant).
-const double kAcyclicTimePerCycle = std::numeric_limits<double>::max() / 32.0;
 
 // A cursor over a header buffer; every read checks the bytes left.
 class Cursor {

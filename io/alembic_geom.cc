@@ -247,8 +247,7 @@ class AlembicReader final : public BasicReader {
     MCW_RETURN_IF_ERROR(ReadAttribute("uv", 2, &attributes_.uvs, &attributes_.uv_corners));
     MCW_RETURN_IF_ERROR(ReadAttribute("N", 3, &attributes_.normals, &attributes_.normal_corners));
     local_ = alembic.local;
-    const TimeSampling& ts = archive_.SamplingOf(*p_);
-    if (ts.uniform() && ts.time_per_cycle > 0) info_.frame_rate = 1.0 / ts.time_per_cycle;
+    KeepFrameTimes(archive_.SamplingOf(*p_));
     info_.format = SourceFormat::kUnknown;  // HEAD keeps format <= 4; META source.kind says "abc"
     return Status::Ok();
   }
@@ -263,6 +262,37 @@ class AlembicReader final : public BasicReader {
 
  private:
   Status Bad(const std::string& what) const { return BadInputError(path_ + ": Alembic: " + what); }
+
+  // P's time sampling as the frame times: a uniform one as its step and
+  // start (and the frame rate), any other as every frame's time, exactly,
+  // and rounded to float32 in the time table HEAD keeps. Times a float32
+  // (or a frame rate a double) cannot hold are dropped with a warning.
+  void KeepFrameTimes(const TimeSampling& ts) {
+    const std::string dropped = path_ + ": " + entry_.object->full_name + ": frame times beyond float32 range are not kept";
+    if (ts.uniform()) {
+      const double last = ts.TimeOf(frame_count_ - 1);
+      if (!std::isfinite(1.0 / ts.time_per_cycle) || !std::isfinite(float(ts.times[0])) || !std::isfinite(float(last))) {
+        warnings_.push_back(dropped);
+        return;
+      }
+      info_.frame_rate = 1.0 / ts.time_per_cycle;
+      info_.time_step = ts.time_per_cycle;
+      info_.time_start = ts.times[0];
+      return;
+    }
+    std::vector<double> exact(frame_count_);
+    std::vector<float> rounded(frame_count_);
+    for (uint32_t f = 0; f < frame_count_; ++f) {
+      exact[f] = ts.TimeOf(f);
+      rounded[f] = float(exact[f]);
+      if (!std::isfinite(rounded[f])) {
+        warnings_.push_back(dropped);
+        return;
+      }
+    }
+    info_.frame_times = std::move(exact);
+    info_.mdd_times = std::move(rounded);
+  }
 
   // --object PATH, else the only deforming mesh, else the only mesh.
   Status PickMesh(const AlembicOptions& options) {

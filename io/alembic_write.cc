@@ -328,6 +328,25 @@ bool IndexedParam(const std::string& name, const std::vector<float>& values, con
   return true;
 }
 
+// Time sampling 1, the frames' times: the source's own when it kept them
+// (an Alembic uniform sampling as its step and start; cyclic or acyclic
+// ones, exactly, as acyclic; an MDD's float32 times as acyclic), else
+// uniform at the source's frame rate (30 fps when unknown) from time 0.
+TimeSampling FrameSampling(const SourceInfo& info, uint32_t frames) {
+  if (info.time_step > 0) return TimeSampling{frames, info.time_step, {info.time_start}};
+  TimeSampling acyclic{frames, kAcyclicTimePerCycle, {}};
+  if (info.frame_times.size() == frames) {
+    acyclic.times = info.frame_times;
+    return acyclic;
+  }
+  if (info.mdd_times.size() == frames) {
+    acyclic.times.assign(info.mdd_times.begin(), info.mdd_times.end());
+    return acyclic;
+  }
+  const double fps = info.frame_rate > 0 ? info.frame_rate : 30.0;
+  return TimeSampling{frames, 1.0 / fps, {0.0}};
+}
+
 }  // namespace
 
 }  // namespace mcw::abc
@@ -346,9 +365,7 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     counts.push_back(n);
     for (uint32_t k = n; k-- > 0;) indices.push_back(mesh.face(f)[k]);
   }
-  // Time sampling 1: uniform at the source's frame rate (30 fps when unknown), from time 0.
-  const double fps = reader.info().frame_rate > 0 ? reader.info().frame_rate : 30.0;
-  std::vector<TimeSampling> samplings = {TimeSampling{1, 1.0, {0.0}}, TimeSampling{F, 1.0 / fps, {0.0}}};
+  std::vector<TimeSampling> samplings = {TimeSampling{1, 1.0, {0.0}}, FrameSampling(reader.info(), F)};
   // P streams from the reader in chunks; .selfBnds comes from the same frames.
   const uint32_t chunk = std::min(StreamChunkFrames(reader, options.frames_per_read), std::max<uint32_t>(F, 1));
   std::vector<float> buf;

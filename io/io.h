@@ -87,8 +87,26 @@ struct SourceInfo {
   float pc2_sample_rate = 1;
   std::vector<float> mdd_times;   // MDD: one time (seconds) per frame
   std::vector<std::string> frame_names;  // OBJ frames: base file names in frame order
+  // Alembic: the frame times in seconds exactly as the source's doubles:
+  // uniform (time_step > 0): frame f at time_start + f * time_step, and
+  // frame_times empty; cyclic or acyclic: frame_times holds every frame's
+  // time (F of them) and time_step is 0. An .mcw keeps them in META as
+  // source.time_sampling (TimeSamplingText); HEAD's time table (mdd_times)
+  // holds the cyclic/acyclic times rounded to float32.
+  double time_step = 0, time_start = 0;
+  std::vector<double> frame_times;
   bool operator==(const SourceInfo& o) const = default;
 };
+
+// The exact time sampling of `info` as one line, "" when it records none:
+// "uniform STEP START" or "times T0 T1 ... T(F-1)", each number printed with
+// 17 significant digits (so it reads back as the same double).
+std::string TimeSamplingText(const SourceInfo& info);
+// Parses TimeSamplingText's line for a sequence of `frames` frames into
+// info's time_step/time_start/frame_times; false (info unchanged) when the
+// text is malformed, a number is not finite, a uniform step is not > 0, or
+// the time count is not `frames`.
+bool ParseTimeSamplingText(const std::string& text, uint32_t frames, SourceInfo* info);
 
 // A streaming source of frames. Not thread-safe: one consumer at a time.
 class FrameReader {

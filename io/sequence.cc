@@ -3,6 +3,8 @@
 // The sequence model: mesh validation, whole-sequence reads, in-memory reader,
 // and the choice of reader by the input's kind.
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "io/alembic.h"
@@ -21,6 +23,58 @@ const char* SourceFormatName(SourceFormat f) {
     case SourceFormat::kGltf: return "gltf";
   }
   return "unknown";
+}
+
+namespace {
+
+void AppendExact(std::string* out, double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, " %.17g", v);
+  *out += buf;
+}
+
+}  // namespace
+
+std::string TimeSamplingText(const SourceInfo& info) {
+  std::string out;
+  if (info.time_step > 0) {
+    out = "uniform";
+    AppendExact(&out, info.time_step);
+    AppendExact(&out, info.time_start);
+  } else if (!info.frame_times.empty()) {
+    out = "times";
+    for (double t : info.frame_times) AppendExact(&out, t);
+  }
+  return out;
+}
+
+bool ParseTimeSamplingText(const std::string& text, uint32_t frames, SourceInfo* info) {
+  // The kind word, then finite numbers separated by single spaces.
+  const size_t space = text.find(' ');
+  const std::string kind = text.substr(0, space);
+  if (kind != "uniform" && kind != "times") return false;
+  std::vector<double> values;
+  const char* p = text.c_str() + (space == std::string::npos ? text.size() : space);
+  while (*p == ' ') {
+    char* end = nullptr;
+    const double v = std::strtod(p + 1, &end);
+    if (end == p + 1 || !std::isfinite(v)) return false;
+    values.push_back(v);
+    p = end;
+  }
+  if (*p != '\0') return false;
+  if (kind == "uniform") {
+    if (values.size() != 2 || !(values[0] > 0)) return false;
+    info->time_step = values[0];
+    info->time_start = values[1];
+    info->frame_times.clear();
+    return true;
+  }
+  if (values.size() != frames) return false;
+  info->time_step = 0;
+  info->time_start = 0;
+  info->frame_times = std::move(values);
+  return true;
 }
 
 Status ValidateMesh(const Mesh& mesh, const std::string& file) {

@@ -363,6 +363,11 @@ Status OpenContainer(const ByteSource& src, Container* c) {
     c->header_bytes += next - at;
     at = next;
   }
+  // An Alembic source's exact frame times (META source.time_sampling; one
+  // that does not fit F frames is ignored: metadata never makes a file corrupt).
+  for (const auto& [key, value] : c->metadata) {
+    if (key == "source.time_sampling") ParseTimeSamplingText(value, cfg.frames, &c->header.source);
+  }
   // GOF chunks follow one another with nothing between them, the first
   // right after the extra chunks, the index right after the last: every
   // byte of the file belongs to a chunk (each GOF's CRC is checked when it

@@ -269,8 +269,11 @@ Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source, bo
   double start = 0;
   if (source.format == SourceFormat::kPc2) start = source.pc2_start_frame;
   if (source.format == SourceFormat::kMdd && !source.mdd_times.empty()) start = source.mdd_times[0] * source.frame_rate;
+  if (source.time_step > 0) start = source.time_start / source.time_step;  // Alembic, uniform
   if (source.frame_rate > 0) m.emplace_back("source.frame_rate", Decimal(source.frame_rate));
   if (start != 0) m.emplace_back("source.start_frame", Decimal(start));
+  // Alembic: the exact frame times (doubles), which HEAD keeps only as float32.
+  if (const std::string times = TimeSamplingText(source); !times.empty()) m.emplace_back("source.time_sampling", times);
   m.insert(m.end(), options.metadata.begin(), options.metadata.end());
   return m;
 }

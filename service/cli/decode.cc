@@ -32,7 +32,7 @@ struct DecodeArgs {
 };
 
 // Frames [first, first + count) of another reader, with the source metadata
-// cut to match (PC2 start frame, MDD times, OBJ names). Every read moves the
+// cut to match (PC2 start frame, MDD and Alembic times, OBJ names). Every read moves the
 // progress line (frames read of the range), whichever writer asks.
 class RangeReader final : public FrameReader {
  public:
@@ -42,6 +42,9 @@ class RangeReader final : public FrameReader {
     info_.pc2_start_frame = in.info().pc2_start_frame + float(first) * in.info().pc2_sample_rate;
     if (info_.mdd_times.size() == in.frame_count())
       info_.mdd_times.assign(in.info().mdd_times.begin() + first, in.info().mdd_times.begin() + first + count);
+    if (info_.frame_times.size() == in.frame_count())
+      info_.frame_times.assign(in.info().frame_times.begin() + first, in.info().frame_times.begin() + first + count);
+    if (info_.time_step > 0) info_.time_start = in.info().time_start + double(first) * in.info().time_step;
     if (info_.frame_names.size() == in.frame_count())
       info_.frame_names.assign(in.info().frame_names.begin() + first, in.info().frame_names.begin() + first + count);
   }

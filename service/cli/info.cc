@@ -183,6 +183,21 @@ int RunAlembicInfo(const std::string& path) {
   return 0;
 }
 
+// An Alembic source's frame times in one short line (every time is in the
+// metadata of --json): the uniform step and start, or the count and range.
+std::string FrameTimesText(const SourceInfo& source, const std::string& raw) {
+  char buf[160];
+  if (source.time_step > 0) {
+    std::snprintf(buf, sizeof buf, "uniform, every %.17g s from %.17g s", source.time_step, source.time_start);
+  } else if (!source.frame_times.empty()) {
+    std::snprintf(buf, sizeof buf, "%zu frame times, %.17g .. %.17g s", source.frame_times.size(),
+                  source.frame_times.front(), source.frame_times.back());
+  } else {
+    return raw.substr(0, 60) + (raw.size() > 60 ? "... (not a valid time sampling: ignored)" : " (not valid: ignored)");
+  }
+  return buf;
+}
+
 int RunInfo(const InfoArgs& a) {
   if (a.backends && a.input.empty()) return RunBackends(a.json);
   if (a.input.empty()) return Fail(InvalidArgumentError("info needs an .mcw file (or --backends)"));
@@ -240,8 +255,11 @@ int RunInfo(const InfoArgs& a) {
               f.gofs.size(), kernels::SchemeName(f.scheme), levels.c_str(), CompensationName(f.compensation),
               PredictorName(f.predictor));
   std::printf("  target %s, grid step %.6g\n", TargetText(f).c_str(), f.grid_step);
-  for (const auto& [key, value] : f.metadata)
-    if (key != "encoder") std::printf("  %-20s %s\n", (key + ":").c_str(), value.c_str());
+  for (const auto& [key, value] : f.metadata) {
+    if (key == "encoder") continue;
+    const std::string shown = key == "source.time_sampling" ? FrameTimesText(f.source, value) : value;
+    std::printf("  %-20s %s\n", (key + ":").c_str(), shown.c_str());
+  }
   auto row = [&](const char* name, uint64_t bytes) {
     std::printf("  %-14s %10llu bytes  %6.2f%%  %7.4f bpvf\n", name, static_cast<unsigned long long>(bytes),
                 100.0 * bytes / p.total, 8.0 * bytes / vf);

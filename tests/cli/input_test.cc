@@ -280,5 +280,84 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
   EXPECT_NE(info.out.find("skipped: /nCloth1/nClothShape1 (AbcGeom_Points_v1)"), std::string::npos) << info.out;
 }
 
+// P's time sampling in an archive written here: the first mesh's.
+const abc::TimeSampling* PSampling(const abc::Archive& a) {
+  if (a.top().children.empty()) return nullptr;
+  const abc::Property* geom = a.top().children[0].properties.Find(".geom");
+  const abc::Property* p = geom ? geom->Find("P") : nullptr;
+  return p ? &a.SamplingOf(*p) : nullptr;
+}
+
+// An acyclic, a cyclic and a uniform (from 2.5 s) Alembic time sampling each
+// survive encode, mcw info, decode -o .abc and a read: every frame at the
+// same time, exactly (uniform stays uniform; cyclic comes back acyclic), and
+// an MDD decode carries the times rounded to float32.
+TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
+  TempDir dir;
+  const uint32_t F = 9;
+  Sequence s = test::MakeWaveSequence(5, F);
+  auto mem = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*mem, dir / "wave.abc").ok());
+  auto a = abc::Archive::Open(dir / "wave.abc");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  auto tree = abc::CopyTree(*a);
+  ASSERT_TRUE(tree.ok());
+  struct Case { const char* name; abc::TimeSampling ts; };
+  abc::TimeSampling acyclic{F, abc::kAcyclicTimePerCycle, {}};
+  for (uint32_t f = 0; f < F; ++f) acyclic.times.push_back(0.1 + f * f / 3.0);
+  const Case cases[] = {{"acyclic", acyclic},
+                        {"cyclic", abc::TimeSampling{F, 1.0 / 7, {0.01, 1.0 / 70, 0.1}}},
+                        {"uniform", abc::TimeSampling{F, 1.0 / 24, {2.5}}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string base = dir / c.name;
+    std::vector<abc::TimeSampling> samplings = a->time_samplings();
+    samplings[1] = c.ts;
+    ASSERT_TRUE(abc::WriteArchive(base + ".abc", false, a->metadata(), samplings, *tree).ok());
+    CliResult r = RunCli("encode " + ShellQuote(base + ".abc") + " -o " + ShellQuote(base + ".mcw") + " --lossless -q");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunCli("info " + ShellQuote(base + ".mcw"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const bool uniform = c.ts.uniform();
+    EXPECT_NE(r.out.find(uniform ? "source.time_sampling: uniform, every 0.041666666666666664 s from 2.5 s"
+                                 : "source.time_sampling: 9 frame times"),
+              std::string::npos) << r.out;
+    r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".back.abc") + " -q");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto b = abc::Archive::Open(base + ".back.abc");
+    ASSERT_TRUE(b.ok()) << b.status().ToString();
+    const abc::TimeSampling* back = PSampling(*b);
+    ASSERT_NE(back, nullptr);
+    EXPECT_EQ(back->uniform(), uniform);
+    EXPECT_EQ(back->acyclic(), !uniform);
+    if (uniform) {
+      EXPECT_EQ(back->time_per_cycle, c.ts.time_per_cycle);
+    }
+    for (uint32_t f = 0; f < F; ++f) EXPECT_EQ(back->TimeOf(f), c.ts.TimeOf(f)) << "frame " << f;
+    auto seq = OpenSequence(base + ".back.abc");
+    ASSERT_TRUE(seq.ok()) << seq.status().ToString();
+    if (!uniform) {
+      ASSERT_EQ((*seq)->info().frame_times.size(), F);
+      r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".mdd") + " -q");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      auto mdd = OpenSequence(base + ".mdd");
+      ASSERT_TRUE(mdd.ok()) << mdd.status().ToString();
+      ASSERT_EQ((*mdd)->info().mdd_times.size(), F);
+      for (uint32_t f = 0; f < F; ++f) EXPECT_EQ((*mdd)->info().mdd_times[f], float(c.ts.TimeOf(f))) << "frame " << f;
+    } else {
+      EXPECT_EQ((*seq)->info().time_start, 2.5);
+      EXPECT_EQ((*seq)->info().time_step, 1.0 / 24);
+    }
+  }
+  // A frame range keeps the times of the frames it holds.
+  CliResult r = RunCli("decode " + ShellQuote(dir / "acyclic.mcw") + " --frames 3:7 -o " + ShellQuote(dir / "part.abc") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto part = abc::Archive::Open(dir / "part.abc");
+  ASSERT_TRUE(part.ok());
+  const abc::TimeSampling* pt = PSampling(*part);
+  ASSERT_NE(pt, nullptr);
+  for (uint32_t f = 0; f < 4; ++f) EXPECT_EQ(pt->TimeOf(f), acyclic.TimeOf(f + 3)) << "frame " << f;
+}
+
 }  // namespace
 }  // namespace mcw
