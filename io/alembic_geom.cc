@@ -519,6 +519,21 @@ StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, cons
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
+StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path) {
+  MCW_ASSIGN_OR_RETURN(abc::Archive archive, abc::Archive::Open(path));
+  std::vector<abc::MeshEntry> meshes;
+  std::vector<std::string> skipped;
+  abc::ListMeshes(archive, &meshes, &skipped);
+  std::vector<std::string> deforming;
+  for (const abc::MeshEntry& m : meshes)
+    if (m.deforming) deforming.push_back(m.object->full_name);
+  return deforming;
+}
+
+std::string AlembicMeshFileName(const std::string& object, size_t index) {
+  return ClipFileName(object.empty() || object[0] != '/' ? object : object.substr(1), index);
+}
+
 StatusOr<std::string> DescribeAlembic(const std::string& path) {
   using namespace abc;
   MCW_ASSIGN_OR_RETURN(Archive a, Archive::Open(path));

@@ -222,6 +222,14 @@ StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
 // bytes; "clipINDEX" when nothing of the name is left.
 std::string ClipFileName(const std::string& clip, size_t index);
 
+// The full object paths of an Alembic archive's deforming PolyMesh and SubD
+// meshes, in the archive's order. With two or more, `mcw encode`, `mcw
+// batch` and mcwd make one NAME.MESH.mcw of each (MESH: AlembicMeshFileName).
+StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path);
+// An Alembic object path as part of a file name: ClipFileName of the path
+// without its leading '/' ("/sphere1/OUT" -> "sphere1_OUT").
+std::string AlembicMeshFileName(const std::string& object, size_t index);
+
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept), with its attributes:
 // `vt` (u v; a w other than 0 is warned about and not kept), `vn`, each

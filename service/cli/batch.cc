@@ -94,6 +94,30 @@ std::string OutputName(const std::string& input) {
   return base + ".mcw";
 }
 
+// One output of an input: NAME.mcw, or, for an Alembic archive with several
+// deforming meshes (and no --object), NAME.MESH.mcw of each mesh (named as
+// mcw encode names them), its object path as the open options' clip.
+struct Planned {
+  std::string output;
+  OpenOptions open;
+};
+std::vector<Planned> PlanOutputs(const std::string& input, const std::string& out, const OpenOptions& open) {
+  const std::string name = OutputName(input);
+  if (Extension(input) == ".abc" && open.clip.empty()) {
+    auto meshes = AlembicDeformingMeshes(input);
+    if (meshes.ok() && meshes->size() >= 2) {
+      std::vector<Planned> plan;
+      for (size_t i = 0; i < meshes->size(); ++i) {
+        Planned p{JoinPath(out, StripExtension(name) + "." + AlembicMeshFileName((*meshes)[i], i) + ".mcw"), open};
+        p.open.clip = (*meshes)[i];
+        plan.push_back(p);
+      }
+      return plan;
+    }
+  }
+  return {Planned{JoinPath(out, name), open}};  // an unreadable archive: the encode says why
+}
+
 const char* Outcome(StatusCode c) {
   switch (c) {
     case StatusCode::kOk: return "done";
@@ -129,37 +153,46 @@ int RunBatch(BatchArgs a) {
 
   // Two inputs of one name would write one output, perhaps from two shards
   // that never meet: the whole list is checked, so every shard fails alike.
+  const OpenOptions base_open = a.in.ToOpenOptions(true);
+  std::vector<std::vector<Planned>> plans;
   std::map<std::string, std::string> names;
   for (const std::string& input : inputs) {
-    auto [pos, fresh] = names.emplace(OutputName(input), input);
-    if (!fresh) {
-      return Fail(BadInputError("the input list names " + pos->second + " and " + input + ", which would both write " +
-                                JoinPath(a.out, pos->first) + ": give them distinct names (or run them apart)"));
+    plans.push_back(PlanOutputs(input, a.out, base_open));
+    for (const Planned& p : plans.back()) {
+      auto [pos, fresh] = names.emplace(p.output, input);
+      if (!fresh) {
+        return Fail(BadInputError("the input list names " + pos->second + " and " + input + ", which would both write " +
+                                  pos->first + ": give them distinct names (or run them apart)"));
+      }
     }
   }
-  // This shard's share of the sorted list: every N-th input from I.
-  const OpenOptions open = a.in.ToOpenOptions(true);
-  const std::string settings = SettingsText(options, open);
+  // This shard's share of the sorted list: every N-th input from I (all the
+  // outputs of one input in the same shard).
   std::vector<std::pair<std::string, std::string>> user_meta;
   Status ms = a.codec.UserMetadata(&user_meta);
   if (!ms.ok()) return Fail(ms);
   std::vector<BatchItem> items;
+  std::vector<std::string> item_settings;  // the settings line each item's archive records
   for (size_t i = shard; i < inputs.size(); i += shards) {
-    BatchItem it;
-    it.input = inputs[i];
-    it.output = JoinPath(a.out, OutputName(inputs[i]));
-    it.open = open;
-    // The archive records the bytes it is made of (read when the graph
-    // opens the input) and the settings.
-    it.more_metadata = [input = it.input, open, settings,
-                        user_meta](std::vector<std::pair<std::string, std::string>>* m) {
-      MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(input, open));
-      const auto pairs = SourceMetadata(id, settings, open.clip);
-      m->insert(m->end(), pairs.begin(), pairs.end());
-      m->insert(m->end(), user_meta.begin(), user_meta.end());
-      return Status::Ok();
-    };
-    items.push_back(it);
+    for (const Planned& p : plans[i]) {
+      BatchItem it;
+      it.input = inputs[i];
+      it.output = p.output;
+      it.open = p.open;
+      const std::string settings = SettingsText(options, p.open);
+      // The archive records the bytes it is made of (read when the graph
+      // opens the input) and the settings.
+      it.more_metadata = [input = it.input, open = p.open, settings,
+                          user_meta](std::vector<std::pair<std::string, std::string>>* m) {
+        MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(input, open));
+        const auto pairs = SourceMetadata(id, settings, open.clip);
+        m->insert(m->end(), pairs.begin(), pairs.end());
+        m->insert(m->end(), user_meta.begin(), user_meta.end());
+        return Status::Ok();
+      };
+      items.push_back(it);
+      item_settings.push_back(settings);
+    }
   }
 
   FILE* report = nullptr;
@@ -209,7 +242,9 @@ int RunBatch(BatchArgs a) {
   // renamed over it once complete), and the report says why.
   std::vector<BatchItem> todo;
   std::vector<std::string> why_redo;
-  for (BatchItem it : items) {
+  for (size_t k = 0; k < items.size(); ++k) {
+    BatchItem it = items[k];
+    const std::string& settings = item_settings[k];
     if (!PathExists(it.output) || a.force) {
       todo.push_back(it);
       why_redo.emplace_back();
@@ -272,7 +307,9 @@ int RunBatch(BatchArgs a) {
 Runner AddBatchCommand(CLI::App& app) {
   auto a = std::make_shared<BatchArgs>();
   CLI::App* cmd = app.add_subcommand("batch", "Encode many inputs into a folder, sharded for job arrays");
-  cmd->add_option("INPUTS", a->inputs, "Inputs (.pc2/.mdd with NAME.obj beside, OBJ frame folders, .glb/.gltf)");
+  cmd->add_option("INPUTS", a->inputs,
+                  "Inputs (.pc2/.mdd with NAME.obj beside, OBJ frame folders, .glb/.gltf, .abc: NAME.MESH.mcw of each "
+                  "deforming mesh when it has several)");
   cmd->add_option("--files-from", a->files_from, "Read the inputs from LIST, one per line ('-' = stdin)");
   cmd->add_option("--out", a->out, "Existing folder for the outputs (NAME.mcw)")->required();
   cmd->add_option("--shard", a->shard, "Take share I of N of the sorted inputs (default: from SLURM_ARRAY_TASK_ID / "

@@ -8,7 +8,6 @@
 #include <new>
 #include <stdexcept>
 
-#include "io/alembic.h"
 #include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -37,29 +36,19 @@ std::string HumanBytes(double b) {
 int RunEncodeOrThrow(const EncodeArgs& a);
 
 // An Alembic archive with several deforming meshes and no --object: one
-// .mcw per mesh, OUT_STEM.PATH.mcw (the object path with '/' as '_'), in
-// the archive's order; the first failure stops. 0 when it does not apply
-// (one deforming mesh at most: the ordinary path reads it).
+// .mcw per mesh, OUT_STEM.MESH.mcw (MESH: AlembicMeshFileName of its
+// path), in the archive's order; the first failure stops. 0 when it does
+// not apply (one deforming mesh at most: the ordinary path reads it).
 int EncodeEachAlembicMesh(const EncodeArgs& a, bool* handled) {
   *handled = false;
   if (Extension(a.input) != ".abc" || !a.in.object.empty()) return 0;
-  auto archive = abc::Archive::Open(a.input);
-  if (!archive.ok()) return 0;  // the ordinary path reports it
-  std::vector<abc::MeshEntry> meshes;
-  std::vector<std::string> skipped;
-  abc::ListMeshes(*archive, &meshes, &skipped);
-  std::vector<std::string> deforming;
-  for (const abc::MeshEntry& m : meshes)
-    if (m.deforming) deforming.push_back(m.object->full_name);
-  if (deforming.size() < 2) return 0;
+  auto deforming = AlembicDeformingMeshes(a.input);
+  if (!deforming.ok() || deforming->size() < 2) return 0;  // the ordinary path reads it or says why not
   *handled = true;
-  for (const std::string& object : deforming) {
+  for (size_t i = 0; i < deforming->size(); ++i) {
     EncodeArgs one = a;
-    one.in.object = object;
-    std::string safe = object.substr(1);
-    for (char& c : safe)
-      if (c == '/' || c == ' ') c = '_';
-    one.output = StripExtension(a.output) + "." + safe + ".mcw";
+    one.in.object = (*deforming)[i];
+    one.output = StripExtension(a.output) + "." + AlembicMeshFileName(one.in.object, i) + ".mcw";
     const int rc = RunEncodeOrThrow(one);
     if (rc != 0) return rc;
   }

@@ -624,7 +624,7 @@ std::vector<Input> ScanFolder(const std::string& dir) {
         }
       }
     } else if (ext == ".abc") {
-      // An Alembic archive: one part, its only deforming mesh (see OpenAlembic).
+      // An Alembic archive: one part; each deforming mesh is one archive (Handle).
       in.kind = Input::kAlembic;
       in.parts = {n};
     } else if (ext == ".done" && is_dir(base)) {
@@ -1046,7 +1046,7 @@ Status Archiver::WriteReport(const Input& in, const Target& target, const Encode
   cli::JsonObject j;
   j.Str("schema", "mcwd.report/1").Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0])));
   j.Str("output", ValidUtf8(JoinPath(cfg_.out, stem + ".mcw")));
-  j.Str("clip", ValidUtf8(target.clip), in.kind == Input::kGltf && !target.clip.empty());
+  j.Str("clip", ValidUtf8(target.clip), (in.kind == Input::kGltf || in.kind == Input::kAlembic) && !target.clip.empty());
   j.Str("archived_at", Now8601()).Int("source_bytes", static_cast<long long>(in.bytes));
   j.Int("bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
   j.Num("bpvf", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
@@ -1192,6 +1192,23 @@ void Archiver::FinishReturn(const std::string& work) {
   SyncDir(cfg_.in);
 }
 
+namespace {
+
+// The archives of an Alembic input: one per deforming mesh when it has
+// several (the mesh's object path as the target's clip: OpenSequence then
+// reads that mesh), else one that reads its only mesh (or says why not).
+std::vector<Target> AlembicTargets(const Input& in, const std::string& work) {
+  auto meshes = AlembicDeformingMeshes(JoinPath(work, in.parts[0]));
+  if (!meshes.ok() || meshes->size() < 2) return {{std::string(), in.name, true}};
+  std::vector<Target> targets;
+  for (size_t i = 0; i < meshes->size(); ++i) {
+    targets.push_back({(*meshes)[i], in.name + "." + AlembicMeshFileName((*meshes)[i], i), true});
+  }
+  return targets;
+}
+
+}  // namespace
+
 Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   const double t0 = MonotonicSeconds();
   EncodeStats st;
@@ -1208,12 +1225,15 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   }
   if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
   // What to make: one archive, or one per clip of a glTF with several
-  // (NAME.CLIP.mcw). Clips that cannot be asked for by name (unnamed but
+  // (NAME.CLIP.mcw), or one per deforming mesh of an Alembic archive with
+  // several (NAME.MESH.mcw, as mcw encode names them). Clips that cannot be asked for by name (unnamed but
   // the first, or a name used twice) are not archived: the source is then
   // kept (in done/, even with --delete-source).
   std::vector<Target> targets;
   std::vector<std::string> skipped;
-  if (s.ok()) {
+  if (s.ok() && in.kind == Input::kAlembic) {
+    targets = AlembicTargets(in, work);
+  } else if (s.ok()) {
     const std::vector<std::string> clips =
         in.kind == Input::kGltf ? ClipNames(JoinPath(work, in.parts[0])) : std::vector<std::string>{};
     if (clips.size() <= 1) {

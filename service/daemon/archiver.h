@@ -58,7 +58,7 @@ struct Input {
 
 // One archive to make of an input: the whole of it, or one clip of a glTF.
 struct Target {
-  std::string clip;          // animation name ("" = the first / none)
+  std::string clip;          // animation name, or Alembic mesh path ("" = the first / only / none)
   std::string stem;          // OUT/STEM.mcw, OUT/STEM.json
   bool first_choice = true;  // false: STEM is BASE.k, an earlier input had BASE
 };

@@ -2,6 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // mcwd against hostile folders (issue #17, "nothing lost, nothing stale"):
 // links and special files, name collisions, glTF URIs, multi-clip glTF,
+// multi-mesh Alembic,
 // long names, log escaping.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -11,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/alembic.h"
 #include "pipeline/mcw.h"
 #include "tests/service/mcwd_util.h"
 
@@ -359,6 +361,59 @@ TEST_F(McwdSafety, EveryClipOfAGltfIsArchived) {
     EXPECT_EQ(report["frames"], (*src)->frame_count());
   }
   EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
+}
+
+// The Houdini sphere twice (/sphere1/OUT, /sphere2/OUT): an archive with two
+// deforming meshes. `break_second`: the second's first face names a vertex
+// that does not exist (that mesh alone is bad input).
+bool WriteTwoMeshAbc(const std::string& out, bool break_second) {
+  auto a = abc::Archive::Open(DataDir() + "/abc/abctest_houdini.abc");
+  if (!a.ok()) return false;
+  auto tree = abc::CopyTree(*a);
+  if (!tree.ok() || tree->children.size() != 1 || tree->children[0].children.empty()) return false;
+  tree->children.push_back(tree->children[0]);
+  tree->children[1].name = "sphere2";
+  if (break_second) {
+    for (abc::WProperty& geom : tree->children[1].children[0].properties) {
+      for (abc::WProperty& p : geom.children) {
+        if (p.header.name == ".faceIndices" && !p.samples.empty() && p.samples[0].bytes.size() >= 4) {
+          p.samples[0].bytes[0] = p.samples[0].bytes[1] = char(0x7f);
+        }
+      }
+    }
+  }
+  return abc::WriteArchive(out, false, a->metadata(), a->time_samplings(), *tree).ok();
+}
+
+// Every deforming mesh of an Alembic archive is archived (NAME.MESH.mcw as
+// mcw encode names it, its report naming the mesh) and the source is
+// deleted only once all are; when one mesh is bad, neither archive is
+// kept and the source is quarantined whole.
+TEST_F(McwdSafety, EveryDeformingMeshOfAnAlembicArchiveIsArchived) {
+  if (!fs::is_directory(DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
+  ASSERT_TRUE(WriteTwoMeshAbc(in_ + "/two.abc", false));
+  ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"two.sphere1_OUT.json", "two.sphere1_OUT.mcw",
+                                                   "two.sphere2_OUT.json", "two.sphere2_OUT.mcw"}))
+      << Log();
+  for (const char* mesh : {"/sphere1/OUT", "/sphere2/OUT"}) {
+    SCOPED_TRACE(mesh);
+    const std::string stem = out_ + "/two." + AlembicMeshFileName(mesh, 0);
+    auto info = ReadInfo(stem + ".mcw");
+    ASSERT_TRUE(info.ok()) << info.status().ToString();
+    EXPECT_EQ(info->frames, 60u);
+    const auto report = nlohmann::json::parse(ReadBytes(stem + ".json"));
+    EXPECT_EQ(report["clip"], mesh);
+  }
+  EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
+
+  ASSERT_TRUE(WriteTwoMeshAbc(in_ + "/bad.abc", true));
+  ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
+  EXPECT_TRUE(fs::exists(in_ + "/failed/bad.abc")) << Log();
+  EXPECT_FALSE(fs::exists(out_ + "/bad.sphere1_OUT.mcw")) << Log();
+  EXPECT_FALSE(fs::exists(out_ + "/bad.sphere2_OUT.mcw")) << Log();
+  EXPECT_EQ(Names(out_).size(), 4u) << Log();
 }
 
 // Item 5: a long base name is archived when its names fit, and failed with
