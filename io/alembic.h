@@ -138,6 +138,7 @@ struct Sample {
   std::string bytes;
   std::vector<uint64_t> dims;  // empty for scalars and rank-1 arrays read from size
   uint32_t stored_index = 0;
+  uint64_t entry = 0;  // read: the Ogawa entry of its data (samples stored once share one)
 };
 
 class Archive {
@@ -207,13 +208,17 @@ struct MeshEntry {
 void ListMeshes(const Archive& archive, std::vector<MeshEntry>* meshes, std::vector<std::string>* skipped);
 
 // The writer's tree: a property header (Property's fields, children aside)
-// with its stored samples, either held or produced on demand in order
-// (stored sample i; the key is computed from the bytes).
+// with either its stored samples (`samples`, as the header's first/last
+// changed indices say) or every sample produced on demand in order
+// (`produce`, samples 0 .. num_samples-1: the writer then stores them as
+// Alembic's own writer does, a sample equal to the one before it only
+// once a later one differs, and sets the changed indices). Keys are
+// computed from the bytes; identical payloads (same key and size) are
+// stored once in the whole file, every use pointing at that block.
 struct WProperty {
   Property header;
   std::vector<Sample> samples;
-  std::function<Status(uint32_t stored, Sample* out)> produce;
-  uint64_t produce_bytes = 0;  // the size of every produced sample (their dims are empty)
+  std::function<Status(uint32_t index, Sample* out)> produce;
   std::vector<WProperty> children;  // compound only
 };
 struct WObject {
@@ -224,7 +229,8 @@ struct WObject {
 // The whole tree of an archive with every stored sample read (for re-emitting).
 StatusOr<WObject> CopyTree(const Archive& archive);
 // Writes an Ogawa Alembic file atomically: archive metadata, time samplings
-// (index 0 first), the top object's tree.
+// (index 0 first), the top object's tree, in one pass (the header's root
+// position is filled in last).
 Status WriteArchive(const std::string& path, bool overwrite, const std::string& metadata,
                     const std::vector<TimeSampling>& samplings, const WObject& top);
 

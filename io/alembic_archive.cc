@@ -413,6 +413,7 @@ StatusOr<Sample> Archive::ReadSample(const Property& p, uint32_t i) const {
                " but the property stores " + std::to_string(kids.size() / per));
   }
   std::string raw;
+  s.entry = kids[s.stored_index * per];
   MCW_RETURN_IF_ERROR(ReadData(kids[s.stored_index * per], &raw, file_.size()));
   if (!raw.empty() && raw.size() < 16) return Bad(p.name + ": sample " + std::to_string(i) + " is shorter than its key");
   if (!raw.empty()) {

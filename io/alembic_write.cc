@@ -6,14 +6,18 @@
 // Ogawa is written bottom-up: a group lists the positions of its children, so
 // every child (a sample, a header block, a child group) is written before the
 // group that holds it, and the root group comes last. The 16-byte header at
-// the front names the root's position: a first pass over the tree that only
-// counts bytes (produced samples declare their size) finds it, so the file
-// streams out in one pass with nothing patched afterwards. Property
-// headers always use 32-bit sizes and inline metadata (the reader also takes
-// the compact forms of other writers).
+// the front names the root's position: it is written last (with the
+// "frozen" byte that marks the file complete), into the temporary file
+// before it is renamed into place, so the samples stream out in one pass.
+// A sample payload identical to one already written (same key and size,
+// anywhere in the file) is not written again: its block is shared, as
+// Alembic's own writer does. Property headers always use 32-bit sizes and
+// inline metadata (the reader also takes the compact forms of other writers).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <utility>
 
 #include "io/alembic.h"
 #include "io/endian.h"
@@ -37,26 +41,34 @@ void PutU64(std::string* s, uint64_t v) {
 }
 void PutF64(std::string* s, double v) { PutU64(s, std::bit_cast<uint64_t>(v)); }
 
-// Writes to `out`, or (out == nullptr) only counts the bytes it would write.
+// Writes the file front to back; the header's root position and "frozen"
+// byte are written last (Finish), as Alembic's own writer does. Sample
+// payloads go through SampleData(): one already written (same key and
+// size) is not written again, its block is pointed at.
 class OgawaWriter {
  public:
   explicit OgawaWriter(AtomicFile* out) : out_(out) {}
-  bool counting() const { return out_ == nullptr; }
   uint64_t pos() const { return pos_; }
 
-  // The header: magic, frozen (0xff), version 1, the root group's position.
-  Status Begin(uint64_t root) {
-    unsigned char h[16] = {'O', 'g', 'a', 'w', 'a', 0xff, 0x00, 0x01};
-    StoreLE64(h + 8, root);
+  // The header, not yet valid: magic, frozen 0 (still being written), version 1, root 0.
+  Status Begin() {
+    unsigned char h[16] = {'O', 'g', 'a', 'w', 'a', 0x00, 0x00, 0x01};
     pos_ = 16;
-    return counting() ? Status::Ok() : out_->Write(h, 16);
+    return out_->Write(h, 16);
+  }
+  // Names the root group and marks the file complete (frozen 0xff).
+  Status Finish(uint64_t root) {
+    unsigned char r[8];
+    StoreLE64(r, root);
+    MCW_RETURN_IF_ERROR(out_->Overwrite(8, r, 8));
+    const unsigned char frozen = 0xff;
+    return out_->Overwrite(5, &frozen, 1);
   }
   // Writes one data block; returns its entry (empty data: the flag alone).
   StatusOr<uint64_t> Data(const void* a, size_t na, const void* b = nullptr, size_t nb = 0) {
     if (na + nb == 0) return kDataFlag;
     const uint64_t at = pos_;
     pos_ += 8 + na + nb;
-    if (counting()) return at | kDataFlag;
     char size[8];
     StoreLE64(size, na + nb);
     MCW_RETURN_IF_ERROR(out_->Write(size, 8));
@@ -65,12 +77,23 @@ class OgawaWriter {
     return at | kDataFlag;
   }
   StatusOr<uint64_t> Data(const std::string& s) { return Data(s.data(), s.size()); }
+  // A sample's key + payload, written once per distinct (key, size),
+  // whatever the property or its pod (an int32 and a uint32 array of the
+  // same bytes share one block, as in files of Alembic's own writer); an
+  // empty payload is empty data (no key), as Alembic writes it.
+  StatusOr<uint64_t> SampleData(const std::array<uint8_t, 16>& key, const std::string& bytes) {
+    if (bytes.empty()) return kDataFlag;
+    const SampleId id{key, bytes.size()};
+    if (auto it = written_.find(id); it != written_.end()) return it->second;
+    MCW_ASSIGN_OR_RETURN(uint64_t entry, Data(key.data(), 16, bytes.data(), bytes.size()));
+    written_.emplace(id, entry);
+    return entry;
+  }
   // Writes one group of entries; returns its position (empty group: 0).
   StatusOr<uint64_t> Group(const std::vector<uint64_t>& children) {
     if (children.empty()) return uint64_t(0);
     const uint64_t at = pos_;
     pos_ += 8 + 8 * children.size();
-    if (counting()) return at;
     std::string g;
     PutU64(&g, children.size());
     for (uint64_t c : children) PutU64(&g, c);
@@ -79,14 +102,15 @@ class OgawaWriter {
   }
 
  private:
+  using SampleId = std::pair<std::array<uint8_t, 16>, size_t>;
   AtomicFile* out_;
   uint64_t pos_ = 0;
+  std::map<SampleId, uint64_t> written_;
 };
 
-std::string PropertyHeaders(const std::vector<WProperty>& props) {
+std::string PropertyHeaders(const std::vector<Property>& props) {
   std::string h;
-  for (const WProperty& w : props) {
-    const Property& p = w.header;
+  for (const Property& p : props) {
     uint32_t info = uint32_t(p.type) | (2u << 2) | (0xffu << 20);
     if (p.type != Property::Type::kCompound) {
       info |= uint32_t(p.pod) << 4 | 0x200 | uint32_t(p.extent) << 12;
@@ -108,59 +132,80 @@ std::string PropertyHeaders(const std::vector<WProperty>& props) {
   return h;
 }
 
-Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry);
+Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry, Property* header);
 
 Status WriteCompound(OgawaWriter& w, const std::vector<WProperty>& props, uint64_t* entry) {
   std::vector<uint64_t> kids;
+  std::vector<Property> headers;
   for (const WProperty& c : props) {
     uint64_t e = 0;
-    MCW_RETURN_IF_ERROR(WriteProperty(w, c, &e));
+    headers.emplace_back();
+    MCW_RETURN_IF_ERROR(WriteProperty(w, c, &e, &headers.back()));
     kids.push_back(e);
   }
   if (!props.empty()) {
-    MCW_ASSIGN_OR_RETURN(uint64_t h, w.Data(PropertyHeaders(props)));
+    MCW_ASSIGN_OR_RETURN(uint64_t h, w.Data(PropertyHeaders(headers)));
     kids.push_back(h);
   }
   MCW_ASSIGN_OR_RETURN(*entry, w.Group(kids));
   return Status::Ok();
 }
 
-// A scalar/array property: its stored samples (key + bytes, and dimensions
-// for arrays), then its group.
-Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry) {
-  if (p.header.type == Property::Type::kCompound) return WriteCompound(w, p.children, entry);
-  const uint32_t stored = p.header.StoredSamples();
-  std::vector<uint64_t> kids;
-  Sample s;
-  for (uint32_t i = 0; i < stored; ++i) {
-    const Sample* in = nullptr;
-    if (p.produce && w.counting()) {
-      MCW_ASSIGN_OR_RETURN(uint64_t d, w.Data(nullptr, 16 + p.produce_bytes));
-      kids.push_back(d);
-      if (p.header.type == Property::Type::kArray) kids.push_back(kDataFlag);
-      continue;
+// One stored sample: its payload block (shared when written before) and,
+// for an array, its dimensions (empty data for rank 1).
+Status AddSample(OgawaWriter& w, const Property& p, const Sample& s, std::vector<uint64_t>* kids) {
+  const std::array<uint8_t, 16> key = Murmur3x64_128(s.bytes.data(), s.bytes.size());
+  MCW_ASSIGN_OR_RETURN(uint64_t d, w.SampleData(key, s.bytes));
+  kids->push_back(d);
+  if (p.type == Property::Type::kArray) {
+    std::string dims;
+    for (uint64_t v : s.dims) PutU64(&dims, v);
+    MCW_ASSIGN_OR_RETURN(uint64_t dd, w.Data(dims));
+    kids->push_back(dd);
+  }
+  return Status::Ok();
+}
+
+// Every sample produced in order, stored as Alembic's writer stores them:
+// sample 0; a sample equal to the one before it is stored (as a repeat of
+// that block) only once a later sample differs, and none before the first
+// change; *header gets the first and last changed indices.
+Status AddProducedSamples(OgawaWriter& w, const WProperty& p, std::vector<uint64_t>* kids, Property* header) {
+  header->first_changed = header->last_changed = 0;
+  Sample s, prev;
+  std::array<uint8_t, 16> prev_key{};
+  for (uint32_t i = 0; i < p.header.num_samples; ++i) {
+    MCW_RETURN_IF_ERROR(p.produce(i, &s));
+    const std::array<uint8_t, 16> key = Murmur3x64_128(s.bytes.data(), s.bytes.size());
+    if (i > 0 && key == prev_key && s.dims == prev.dims) continue;
+    if (header->first_changed != 0) {
+      for (uint32_t j = header->last_changed + 1; j < i; ++j) MCW_RETURN_IF_ERROR(AddSample(w, p.header, prev, kids));
     }
-    if (p.produce) {
-      MCW_RETURN_IF_ERROR(p.produce(i, &s));
-      if (s.bytes.size() != p.produce_bytes || !s.dims.empty()) {
-        return InternalError("Alembic writer: " + p.header.name + ": a produced sample of another size than declared");
-      }
-      in = &s;
-    } else if (i < p.samples.size()) {
-      in = &p.samples[i];
-    } else {
+    MCW_RETURN_IF_ERROR(AddSample(w, p.header, s, kids));
+    if (header->first_changed == 0) header->first_changed = i;
+    header->last_changed = i;
+    prev_key = key;
+    std::swap(prev, s);
+  }
+  return Status::Ok();
+}
+
+// A scalar/array property: its stored samples (key + bytes, and dimensions
+// for arrays), then its group; *header is the header as written.
+Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry, Property* header) {
+  *header = p.header;
+  header->children.clear();
+  if (p.header.type == Property::Type::kCompound) return WriteCompound(w, p.children, entry);
+  std::vector<uint64_t> kids;
+  if (p.produce) {
+    MCW_RETURN_IF_ERROR(AddProducedSamples(w, p, &kids, header));
+  } else {
+    const uint32_t stored = p.header.StoredSamples();
+    if (p.samples.size() < stored) {
       return InternalError("Alembic writer: " + p.header.name + " has " + std::to_string(p.samples.size()) +
                            " samples for " + std::to_string(stored) + " stored");
     }
-    const std::array<uint8_t, 16> key = Murmur3x64_128(in->bytes.data(), in->bytes.size());
-    MCW_ASSIGN_OR_RETURN(uint64_t d, w.Data(key.data(), 16, in->bytes.data(), in->bytes.size()));
-    kids.push_back(d);
-    if (p.header.type == Property::Type::kArray) {
-      std::string dims;
-      for (uint64_t v : in->dims) PutU64(&dims, v);
-      MCW_ASSIGN_OR_RETURN(uint64_t dd, w.Data(dims));
-      kids.push_back(dd);
-    }
+    for (uint32_t i = 0; i < stored; ++i) MCW_RETURN_IF_ERROR(AddSample(w, p.header, p.samples[i], &kids));
   }
   MCW_ASSIGN_OR_RETURN(*entry, w.Group(kids));
   return Status::Ok();
@@ -230,11 +275,10 @@ StatusOr<WObject> CopyTree(const Archive& archive) {
 
 namespace {
 
-// The whole file through `w`; *root is the root group's position. The
-// header names `root_hint` (the position a counting pass found).
-Status WriteAll(OgawaWriter& w, uint64_t root_hint, const std::string& metadata,
-                const std::vector<TimeSampling>& samplings, const WObject& top, uint64_t* root_at) {
-  MCW_RETURN_IF_ERROR(w.Begin(root_hint));
+// The whole file through `w`, the root group last.
+Status WriteAll(OgawaWriter& w, const std::string& metadata, const std::vector<TimeSampling>& samplings,
+                const WObject& top) {
+  MCW_RETURN_IF_ERROR(w.Begin());
   std::vector<uint64_t> root(6);
   char v[4];
   StoreLE32(v, 0);
@@ -252,23 +296,17 @@ Status WriteAll(OgawaWriter& w, uint64_t root_hint, const std::string& metadata,
   }
   MCW_ASSIGN_OR_RETURN(root[4], w.Data(ts));
   MCW_ASSIGN_OR_RETURN(root[5], w.Data(std::string()));
-  MCW_ASSIGN_OR_RETURN(*root_at, w.Group(root));
-  return Status::Ok();
+  MCW_ASSIGN_OR_RETURN(uint64_t at, w.Group(root));
+  return w.Finish(at);
 }
 
 }  // namespace
 
 Status WriteArchive(const std::string& path, bool overwrite, const std::string& metadata,
                     const std::vector<TimeSampling>& samplings, const WObject& top) {
-  OgawaWriter count(nullptr);
-  uint64_t root = 0, written = 0;
-  MCW_RETURN_IF_ERROR(WriteAll(count, 0, metadata, samplings, top, &root));
   MCW_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::Create(path, overwrite));
   OgawaWriter w(&out);
-  MCW_RETURN_IF_ERROR(WriteAll(w, root, metadata, samplings, top, &written));
-  if (written != root || w.pos() != count.pos()) {
-    return InternalError(path + ": Alembic writer: the layout differs from its count");
-  }
+  MCW_RETURN_IF_ERROR(WriteAll(w, metadata, samplings, top));
   return out.Commit();
 }
 
@@ -382,7 +420,6 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     return Status::Ok();
   };
   WProperty p = Leaf(Property::Type::kArray, "P", Pod::kFloat32, 3, F, F, 1, "geoScope=vtx;interpretation=point");
-  p.produce_bytes = uint64_t(V) * 12;
   p.produce = [&](uint32_t i, Sample* s) -> Status {
     const float* xyz = nullptr;
     MCW_RETURN_IF_ERROR(frame(i, &xyz));
@@ -398,7 +435,6 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     return Status::Ok();
   };
   WProperty bnds = Leaf(Property::Type::kScalar, ".selfBnds", Pod::kFloat64, 6, F, F, 1, "interpretation=box");
-  bnds.produce_bytes = 48;
   bnds.produce = [&](uint32_t i, Sample* s) -> Status {
     s->bytes.clear();
     for (int k = 0; k < 6; ++k) PutF64(&s->bytes, bounds[size_t(i) * 6 + k]);

@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <set>
 
 #include "io/alembic.h"
 #include "io/endian.h"
@@ -17,6 +20,8 @@
 
 namespace mcw {
 namespace {
+
+namespace fs = std::filesystem;
 
 std::string AbcDir() { return test::DataDir() + "/abc"; }
 
@@ -232,8 +237,37 @@ void ExpectSameObject(const abc::Archive& a, const abc::Object& o, const abc::Ar
   for (size_t i = 0; i < o.children.size(); ++i) ExpectSameObject(a, o.children[i], b, p.children[i]);
 }
 
+// Every stored sample of a tree in file order, labelled by the first stored
+// sample whose data block it shares: the pattern of what was stored once.
+void SharingLabels(const abc::Archive& a, const abc::Property& p, std::map<uint64_t, size_t>* first,
+                   std::vector<size_t>* labels) {
+  if (p.type == abc::Property::Type::kCompound) {
+    for (const abc::Property& c : p.children) SharingLabels(a, c, first, labels);
+    return;
+  }
+  for (uint32_t j = 0; j < p.StoredSamples(); ++j) {
+    auto s = a.ReadSample(p, j == 0 ? 0 : p.first_changed + j - 1);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    const size_t next = first->size();
+    labels->push_back(first->emplace(s->entry, next).first->second);
+  }
+}
+std::vector<size_t> SharingLabels(const abc::Archive& a) {
+  std::map<uint64_t, size_t> first;
+  std::vector<size_t> labels;
+  std::vector<const abc::Object*> todo = {&a.top()};
+  while (!todo.empty()) {
+    const abc::Object* o = todo.back();
+    todo.pop_back();
+    SharingLabels(a, o->properties, &first, &labels);
+    for (const abc::Object& c : o->children) todo.push_back(&c);
+  }
+  return labels;
+}
+
 // Every shared .abc (the topology-changing one included) written back from
-// its tree reads back the same, node by node and sample by sample.
+// its tree reads back the same, node by node and sample by sample, with the
+// same samples stored once (shared data blocks) as in the original.
 TEST(AlembicWriter, ReEmitsEveryExporterFile) {
   MCW_REQUIRE_ABC();
   test::TempDir dir;
@@ -257,7 +291,59 @@ TEST(AlembicWriter, ReEmitsEveryExporterFile) {
       EXPECT_EQ(a->time_samplings()[i].max_samples, b->time_samplings()[i].max_samples);
     }
     ExpectSameObject(*a, a->top(), *b, b->top());
+    const std::vector<size_t> before = SharingLabels(*a), after = SharingLabels(*b);
+    EXPECT_EQ(before, after);
+    std::printf("re-emit %s: %zu stored samples in %zu blocks; %llu bytes, re-emitted %llu\n", name.c_str(),
+                before.size(), std::set<size_t>(before.begin(), before.end()).size(),
+                static_cast<unsigned long long>(fs::file_size(AbcDir() + "/" + name)),
+                static_cast<unsigned long long>(fs::file_size(out)));
   }
+}
+
+// A sequence with repeated frames is written as Alembic's writer writes it:
+// the frames before the first change and after the last one are not
+// stored, a repeat in between points at the block already written (as does
+// any payload seen before), and every frame reads back exact.
+TEST(AlembicWriter, RepeatedFramesAreStoredOnce) {
+  test::TempDir dir;
+  Sequence s = test::MakeWaveSequence(40, 9);
+  const size_t n = size_t(s.vertex_count) * 3;
+  auto copy = [&](uint32_t from, uint32_t to) { std::copy_n(s.frame(from), n, s.frame(to)); };
+  copy(0, 1);  // frames: 0 0 2 2 4 0 6 6 6
+  copy(2, 3);
+  copy(0, 5);
+  copy(6, 7);
+  copy(6, 8);
+  auto r = MakeMemoryReader(s);
+  ASSERT_TRUE(WriteSequence(*r, dir / "rep.abc").ok());
+  auto a = abc::Archive::Open(dir / "rep.abc");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  const abc::Property* p = a->top().children[0].properties.Find(".geom")->Find("P");
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->num_samples, 9u);
+  EXPECT_EQ(p->first_changed, 2u);
+  EXPECT_EQ(p->last_changed, 6u);
+  EXPECT_EQ(p->StoredSamples(), 6u);  // 0, 2, 3, 4, 5, 6
+  std::vector<uint64_t> entry(9);
+  for (uint32_t f = 0; f < 9; ++f) {
+    auto x = a->ReadSample(*p, f);
+    ASSERT_TRUE(x.ok());
+    entry[f] = x->entry;
+    EXPECT_EQ(x->key, abc::Murmur3x64_128(x->bytes.data(), x->bytes.size()));
+    EXPECT_EQ(std::memcmp(x->bytes.data(), s.frame(f), n * 4), 0) << "frame " << f;
+  }
+  EXPECT_EQ(entry[3], entry[2]);
+  EXPECT_EQ(entry[5], entry[0]);
+  EXPECT_EQ(entry[8], entry[6]);
+  EXPECT_NE(entry[4], entry[2]);
+  // Four distinct frames: four P blocks of V * 12 bytes, however many uses.
+  const size_t faces = (s.mesh.face_vertices.size() + s.mesh.face_count()) * 4;
+  EXPECT_LT(fs::file_size(dir / "rep.abc"), 5 * n * 4 + faces + 4096);
+  auto back = OpenSequence(dir / "rep.abc");
+  ASSERT_TRUE(back.ok());
+  auto all = ReadAll(**back);
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(std::memcmp(all->positions.data(), s.positions.data(), s.positions.size() * 4), 0);
 }
 
 // A sequence written as .abc reads back with the same faces and every
