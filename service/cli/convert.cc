@@ -24,6 +24,12 @@ int RunConvert(const ConvertArgs& a) {
   if (!reader.ok()) return Fail(reader.status());
   FrameReader& r = **reader;
   if (!a.quiet) PrintWarnings(r);  // -q: nothing but errors
+  // The Alembic writer writes no Xforms: object-local positions lose their
+  // parents' transforms there.
+  if (!a.quiet && a.in.local && Extension(a.output) == ".abc") {
+    Warn(a.output + ": --local positions are written without their parent transforms (the mesh sits at its local "
+         "origin); leave --local out to write world-space positions");
+  }
   if (!a.quiet) {
     std::printf("read %s: %s, %u frames x %u vertices, %zu faces%s\n", a.input.c_str(),
                 SourceFormatName(r.info().format), r.frame_count(), r.vertex_count(),

@@ -359,5 +359,20 @@ TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
   for (uint32_t f = 0; f < 4; ++f) EXPECT_EQ(pt->TimeOf(f), acyclic.TimeOf(f + 3)) << "frame " << f;
 }
 
+// The Alembic writer writes no Xforms: convert --local to .abc says that the
+// parent transforms are dropped (the Maya cloth's parent is translated), and
+// a world-space convert says nothing of it.
+TEST(CliInput, AlembicLocalToAbcWarnsOfTheDroppedTransforms) {
+  if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
+  TempDir dir;
+  const std::string in = ShellQuote(AbcDir() + "/mvpcloth_maya.abc") + " --object /pPlane1/outputCloth1";
+  CliResult r = RunCli("convert " + in + " --local -o " + ShellQuote(dir / "local.abc"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("without their parent transforms"), std::string::npos) << r.err;
+  r = RunCli("convert " + in + " -o " + ShellQuote(dir / "world.abc"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("without their parent transforms"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace mcw
