@@ -235,8 +235,8 @@ TEST_F(Mcwd, TwoInstancesOnOneFolderTakeEachInputOnce) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (int i = 0; i < n; ++i) Drop(in_, "x" + std::to_string(i));
   ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
-  EXPECT_EQ(a.Stop(), 0);
-  EXPECT_EQ(b.Stop(), 0);
+  EXPECT_EQ(a.Stop(), 0) << test::ReadBytes(log_);
+  EXPECT_EQ(b.Stop(), 0) << test::ReadBytes(log_);
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
   EXPECT_EQ(Lines(log_, " archived "), size_t(n)) << "every input archived exactly once";
   EXPECT_EQ(Lines(log_, " claimed "), size_t(n));
