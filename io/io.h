@@ -87,8 +87,26 @@ struct SourceInfo {
   float pc2_sample_rate = 1;
   std::vector<float> mdd_times;   // MDD: one time (seconds) per frame
   std::vector<std::string> frame_names;  // OBJ frames: base file names in frame order
+  // Alembic: the frame times in seconds exactly as the source's doubles:
+  // uniform (time_step > 0): frame f at time_start + f * time_step, and
+  // frame_times empty; cyclic or acyclic: frame_times holds every frame's
+  // time (F of them) and time_step is 0. An .mcw keeps them in META as
+  // source.time_sampling (TimeSamplingText); HEAD's time table (mdd_times)
+  // holds the cyclic/acyclic times rounded to float32.
+  double time_step = 0, time_start = 0;
+  std::vector<double> frame_times;
   bool operator==(const SourceInfo& o) const = default;
 };
+
+// The exact time sampling of `info` as one line, "" when it records none:
+// "uniform STEP START" or "times T0 T1 ... T(F-1)", each number printed with
+// 17 significant digits (so it reads back as the same double).
+std::string TimeSamplingText(const SourceInfo& info);
+// Parses TimeSamplingText's line for a sequence of `frames` frames into
+// info's time_step/time_start/frame_times; false (info unchanged) when the
+// text is malformed, a number is not finite, a uniform step is not > 0, or
+// the time count is not `frames`.
+bool ParseTimeSamplingText(const std::string& text, uint32_t frames, SourceInfo* info);
 
 // A streaming source of frames. Not thread-safe: one consumer at a time.
 class FrameReader {
@@ -203,6 +221,14 @@ StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
 // '-', '_' and '.' kept ('.' not leading), anything else '_', at most 64
 // bytes; "clipINDEX" when nothing of the name is left.
 std::string ClipFileName(const std::string& clip, size_t index);
+
+// The full object paths of an Alembic archive's deforming PolyMesh and SubD
+// meshes, in the archive's order. With two or more, `mcw encode`, `mcw
+// batch` and mcwd make one NAME.MESH.mcw of each (MESH: AlembicMeshFileName).
+StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path);
+// An Alembic object path as part of a file name: ClipFileName of the path
+// without its leading '/' ("/sphere1/OUT" -> "sphere1_OUT").
+std::string AlembicMeshFileName(const std::string& object, size_t index);
 
 // An OBJ file as a mesh: `v` positions (in order) and `f` faces (v, v/vt, v//vn,
 // v/vt/vn, negative indices relative, polygons kept), with its attributes:
