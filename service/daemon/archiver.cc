@@ -47,6 +47,8 @@ EncodeStats StatsOfArchive(const std::string& path) {
 }
 
 constexpr const char* kWorkDir = ".mcwd";
+// Suffix of a lock being made (see MakeWorkDir): ".ID.lock-new".
+constexpr const char* kFreshLock = ".lock-new";
 
 bool Ignored(const std::string& name) {
   if (name.empty() || name[0] == '.') return true;
@@ -543,6 +545,48 @@ bool SameBytes(const std::string& a, const std::string& b) {
   return x.ok() && y.ok() && *x == *y;
 }
 
+// Creates `lock` locked by the returned descriptor. The file is made and
+// locked under the name `fresh`, which recovery does not take for a working
+// folder's lock, then renamed: another instance starting at the same moment
+// never finds a working folder's lock unlocked (it would take it for a dead
+// instance's, lock it first, and this one could not start). Returns -1 when
+// another instance's recovery took `fresh` between its creation and its
+// lock (RemoveFreshLocks): try again under another name.
+StatusOr<int> CreateLock(const std::string& fresh, const std::string& lock) {
+  const int fd = ::open(fresh.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return IoError(fresh + ": cannot create the working folder's lock: " + ErrnoMessage(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err == EWOULDBLOCK) return -1;  // being removed by the other instance
+    ::unlink(fresh.c_str());
+    return IoError(fresh + ": cannot lock the working folder's lock: " + ErrnoMessage(err));
+  }
+  if (::renameat2(AT_FDCWD, fresh.c_str(), AT_FDCWD, lock.c_str(), RENAME_NOREPLACE) != 0) {
+    const int err = errno;
+    if (err != ENOENT) ::unlink(fresh.c_str());
+    ::close(fd);
+    if (err == ENOENT) return -1;  // removed before this lock was taken
+    return IoError(lock + ": cannot create the working folder's lock: " + ErrnoMessage(err));
+  }
+  return fd;
+}
+
+// Removes the locks in `base` that an instance made and never renamed to
+// their own name (it was killed in between: see CreateLock), when no one
+// holds them. An instance that has made one and not yet locked it tries
+// again under another name.
+void RemoveFreshLocks(const std::string& base, const std::vector<std::string>& names) {
+  for (const std::string& n : names) {
+    const std::string path = JoinPath(base, n);
+    const int fd = ::open(path.c_str(), O_RDWR | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) continue;
+    struct stat st;
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0) ::unlink(path.c_str());
+    ::close(fd);
+  }
+}
+
 }  // namespace
 
 std::vector<Input> ScanFolder(const std::string& dir) {
@@ -683,13 +727,14 @@ Status Archiver::MakeWorkDir() {
   const std::string base = JoinPath(cfg_.in, kWorkDir);
   ::mkdir(base.c_str(), 0755);
   std::random_device rd;
-  const std::string id = HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
-  const std::string work = JoinPath(base, id), lock = work + ".lock";
-  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0 || ::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    const int err = errno;
-    if (fd >= 0) ::close(fd);
-    return IoError(lock + ": cannot create the working folder's lock: " + ErrnoMessage(err));
+  std::string work, lock;
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    const std::string id = HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
+    work = JoinPath(base, id);
+    lock = work + ".lock";
+    MCW_ASSIGN_OR_RETURN(fd, CreateLock(JoinPath(base, "." + id + kFreshLock), lock));
+    if (fd < 0 && attempt == 7) return IoError(lock + ": cannot create the working folder's lock: taken 8 times");
   }
   if (::mkdir(work.c_str(), 0755) != 0) {
     const int err = errno;
@@ -751,12 +796,17 @@ void Archiver::RecoverOrphans() {
   const std::string base = JoinPath(cfg_.in, kWorkDir);
   DIR* d = ::opendir(base.c_str());
   if (!d) return;
-  std::vector<std::string> locks;
+  std::vector<std::string> locks, fresh;
+  const std::string fresh_suffix = kFreshLock;
   while (dirent* e = ::readdir(d)) {
     const std::string n = e->d_name;
     if (n.size() > 5 && n.compare(n.size() - 5, 5, ".lock") == 0) locks.push_back(n);
+    if (n.size() > fresh_suffix.size() && n[0] == '.' &&
+        n.compare(n.size() - fresh_suffix.size(), fresh_suffix.size(), fresh_suffix) == 0)
+      fresh.push_back(n);
   }
   ::closedir(d);
+  RemoveFreshLocks(base, fresh);
   for (const std::string& l : locks) {
     const std::string lock = JoinPath(base, l), dir = lock.substr(0, lock.size() - 5);
     if (lock == lock_path_) continue;

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -240,6 +241,26 @@ TEST_F(Mcwd, TwoInstancesOnOneFolderTakeEachInputOnce) {
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
   EXPECT_EQ(Lines(log_, " archived "), size_t(n)) << "every input archived exactly once";
   EXPECT_EQ(Lines(log_, " claimed "), size_t(n));
+}
+
+// Instances started at the same moment on one folder all start: none finds
+// another's new working-folder lock unlocked, takes it for a dead
+// instance's, and makes that one fail (before the fix: 4 of 320 instances
+// of 16 started at once exited 74).
+TEST_F(Mcwd, InstancesStartedTogetherAllStart) {
+  const int n = 12, rounds = 5;
+  for (int round = 1; round <= rounds; ++round) {
+    std::vector<std::unique_ptr<Daemon>> all;
+    for (int i = 0; i < n; ++i) all.push_back(std::make_unique<Daemon>(Args(), log_));
+    ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") + Lines(log_, " fatal ") >= size_t(n * round); }, 60))
+        << test::ReadBytes(log_);
+    for (auto& d : all) EXPECT_EQ(d->Stop(), 0) << test::ReadBytes(log_);
+  }
+  EXPECT_EQ(Lines(log_, " fatal "), 0u) << test::ReadBytes(log_);
+  EXPECT_EQ(Lines(log_, " ready "), size_t(n * rounds));
+  // Every lock was made under its own name at once: none is left half made.
+  for (auto& e : fs::directory_iterator(in_ + "/.mcwd"))
+    EXPECT_EQ(e.path().filename().string().find(".lock-new"), std::string::npos) << e.path();
 }
 
 TEST_F(Mcwd, InotifyQueueOverflowTriggersARescan) {
