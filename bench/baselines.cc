@@ -71,10 +71,11 @@ double Kg(const Sequence& s, const std::vector<float>& dec) {
   return 100.0 * std::sqrt(err / den);
 }
 
-void Row(const Sequence& s, const std::string& name, const char* coder, const std::string& setting, size_t bytes,
-         double kg, double enc, double dec) {
-  std::printf("%s,%s,%s,%zu,%.4f,%.5f,%.4f,%.4f,%.1f\n", name.c_str(), coder, setting.c_str(), bytes,
-              8.0 * bytes / (double(s.vertex_count) * s.frame_count), kg, enc, dec, mcw::bench::PeakRssMiB());
+void Row(const Sequence& s, const std::string& name, const char* coder, const std::string& setting,
+         size_t bytes, double kg, double enc, double dec) {
+  std::printf("%s,%s,%s,%zu,%.4f,%.5f,%.4f,%.4f,%.1f\n", name.c_str(), coder, setting.c_str(),
+              bytes, 8.0 * bytes / (double(s.vertex_count) * s.frame_count), kg, enc, dec,
+              mcw::bench::PeakRssMiB());
   std::fflush(stdout);
 }
 
@@ -99,12 +100,15 @@ std::unique_ptr<draco::Mesh> DracoMesh(const Sequence& s, const float* pos, bool
   const uint32_t V = s.vertex_count;
   m->set_num_points(V);
   draco::GeometryAttribute ga;
-  ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, sizeof(float) * 3, 0);
+  ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false,
+          sizeof(float) * 3, 0);
   const int pa = m->AddAttribute(ga, true, V);
-  for (uint32_t v = 0; v < V; ++v) m->attribute(pa)->SetAttributeValue(draco::AttributeValueIndex(v), pos + 3 * v);
+  for (uint32_t v = 0; v < V; ++v)
+    m->attribute(pa)->SetAttributeValue(draco::AttributeValueIndex(v), pos + 3 * v);
   if (with_ids) {
     draco::GeometryAttribute gi;
-    gi.Init(draco::GeometryAttribute::GENERIC, nullptr, 1, draco::DT_INT32, false, sizeof(int32_t), 0);
+    gi.Init(draco::GeometryAttribute::GENERIC, nullptr, 1, draco::DT_INT32, false, sizeof(int32_t),
+            0);
     const int ia = m->AddAttribute(gi, true, V);
     for (uint32_t v = 0; v < V; ++v) {
       const int32_t id = int32_t(v);
@@ -114,7 +118,8 @@ std::unique_ptr<draco::Mesh> DracoMesh(const Sequence& s, const float* pos, bool
   for (size_t f = 0; f < s.mesh.face_count(); ++f) {
     const uint32_t* c = s.mesh.face(f);
     for (uint32_t k = 1; k + 1 < s.mesh.face_size(f); ++k) {  // polygons as fans
-      draco::Mesh::Face face = {draco::PointIndex(c[0]), draco::PointIndex(c[k]), draco::PointIndex(c[k + 1])};
+      draco::Mesh::Face face = {draco::PointIndex(c[0]), draco::PointIndex(c[k]),
+                                draco::PointIndex(c[k + 1])};
       m->AddFace(face);
     }
   }
@@ -123,7 +128,8 @@ std::unique_ptr<draco::Mesh> DracoMesh(const Sequence& s, const float* pos, bool
 
 void Draco(const Sequence& s, const std::string& name, bool quick) {
   const uint32_t V = s.vertex_count;
-  const std::vector<int> bits = quick ? std::vector<int>{10, 12} : std::vector<int>{8, 9, 10, 11, 12, 13, 14};
+  const std::vector<int> bits =
+      quick ? std::vector<int>{10, 12} : std::vector<int>{8, 9, 10, 11, 12, 13, 14};
   const std::vector<int> speeds = quick ? std::vector<int>{0} : std::vector<int>{0, 5, 10};
   for (int speed : speeds) {
     for (int b : bits) {
@@ -173,11 +179,12 @@ void Draco(const Sequence& s, const std::string& name, bool quick) {
         const draco::Mesh& dm = *out.value();
         const draco::Mesh& tm = *tout.value();
         const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-        const draco::PointAttribute* tpos = tm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+        const draco::PointAttribute* tpos =
+            tm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
         const draco::PointAttribute* ids = tm.GetNamedAttribute(draco::GeometryAttribute::GENERIC);
         if (dm.num_points() != V || tm.num_points() != V) {
-          std::fprintf(stderr, "draco: %u and %u points decoded, %u encoded\n", unsigned(dm.num_points()),
-                       unsigned(tm.num_points()), V);
+          std::fprintf(stderr, "draco: %u and %u points decoded, %u encoded\n",
+                       unsigned(dm.num_points()), unsigned(tm.num_points()), V);
           ok = false;
           break;
         }
@@ -205,7 +212,8 @@ void Draco(const Sequence& s, const std::string& name, bool quick) {
         }
       }
       if (!ok) {
-        std::fprintf(stderr, "%s: draco speed %d, %d bits failed or could not be mapped back\n", name.c_str(), speed, b);
+        std::fprintf(stderr, "%s: draco speed %d, %d bits failed or could not be mapped back\n",
+                     name.c_str(), speed, b);
         continue;
       }
       Row(s, name, "draco", Setting("speed%d_q%d", speed, b), bytes, Kg(s, dec), t_enc, t_dec);
@@ -243,7 +251,8 @@ void Meshopt(const Sequence& s, const std::string& name, bool quick) {
           for (size_t i = 0; i < in.size(); ++i) in[i] = uint16_t(cur[i] - prev[i]);
         const size_t n = meshopt_encodeVertexBuffer(buf.data(), buf.size(), in.data(), V, 8);
         const uint32_t len = uint32_t(n);
-        stream.insert(stream.end(), reinterpret_cast<const uint8_t*>(&len), reinterpret_cast<const uint8_t*>(&len) + 4);
+        stream.insert(stream.end(), reinterpret_cast<const uint8_t*>(&len),
+                      reinterpret_cast<const uint8_t*>(&len) + 4);
         stream.insert(stream.end(), buf.begin(), buf.begin() + n);
         prev = cur;
       }
@@ -260,7 +269,8 @@ void Meshopt(const Sequence& s, const std::string& name, bool quick) {
         uint32_t len;
         std::memcpy(&len, &raw[at], 4);
         at += 4;
-        if (meshopt_decodeVertexBuffer(cur.data(), V, 8, &raw[at], len) != 0) std::fprintf(stderr, "meshopt decode failed\n");
+        if (meshopt_decodeVertexBuffer(cur.data(), V, 8, &raw[at], len) != 0)
+          std::fprintf(stderr, "meshopt decode failed\n");
         at += len;
         if (delta)
           for (size_t i = 0; i < cur.size(); ++i) cur[i] = uint16_t(cur[i] + prev[i]);
@@ -272,7 +282,8 @@ void Meshopt(const Sequence& s, const std::string& name, bool quick) {
         prev = cur;
       }
       const double t_dec = Now() - t1;
-      Row(s, name, delta ? "meshopt-delta" : "meshopt", Setting("q%d", b), packed.size(), Kg(s, dec), t_enc, t_dec);
+      Row(s, name, delta ? "meshopt-delta" : "meshopt", Setting("q%d", b), packed.size(),
+          Kg(s, dec), t_enc, t_dec);
     }
   }
 }
@@ -290,18 +301,21 @@ void Pca(const Sequence& s, const std::string& name, bool quick) {
   A.rowwise() -= mean;
   Eigen::BDCSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const double t_svd = Now() - t0;
-  const std::vector<int> ks = quick ? std::vector<int>{8, 32} : std::vector<int>{2, 4, 8, 16, 32, 64};
+  const std::vector<int> ks =
+      quick ? std::vector<int>{8, 32} : std::vector<int>{2, 4, 8, 16, 32, 64};
   const int bits = 12;
   for (int k : ks) {
     if (k > int(svd.singularValues().size())) continue;
     const double t1 = Now();
-    Eigen::MatrixXd C = svd.matrixU().leftCols(k) * svd.singularValues().head(k).asDiagonal();  // F x k
-    Eigen::MatrixXd B = svd.matrixV().leftCols(k);                                                // 3V x k
+    Eigen::MatrixXd C =
+        svd.matrixU().leftCols(k) * svd.singularValues().head(k).asDiagonal();  // F x k
+    Eigen::MatrixXd B = svd.matrixV().leftCols(k);                              // 3V x k
     // Quantize each column to `bits` over its range; the mean shape to 16 bits.
     auto quantize = [&](Eigen::MatrixXd& M, int nb, std::vector<uint16_t>* out) {
       const double levels = double((1 << nb) - 1);
       for (int c = 0; c < M.cols(); ++c) {
-        const double lo = M.col(c).minCoeff(), hi = M.col(c).maxCoeff(), ext = hi > lo ? hi - lo : 1.0;
+        const double lo = M.col(c).minCoeff(), hi = M.col(c).maxCoeff(),
+                     ext = hi > lo ? hi - lo : 1.0;
         for (int r = 0; r < M.rows(); ++r) {
           const uint16_t qv = uint16_t(std::lround((M(r, c) - lo) / ext * levels));
           out->push_back(qv);

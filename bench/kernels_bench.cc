@@ -3,8 +3,8 @@
 // Kernel throughput per backend, beside memcpy of the same buffers.
 //
 // Sizes are those of a real GOF: 64 frames of 10000 vertices (samba) as int32
-// xyz, 7.7 MB, in an aligned buffer as the codec allocates it. "lift" is one forward lifting level (predict + update) over the
-// whole GOF, the level that touches every frame; bytes/s counts the GOF
+// xyz, 7.7 MB, in an aligned buffer as the codec allocates it. "lift" is one forward lifting level
+// (predict + update) over the whole GOF, the level that touches every frame; bytes/s counts the GOF
 // buffer once, items/s counts vertex-frames. For OpenCL two figures: the whole
 // call (host buffers wrapped, kernels, results mapped back: "with
 // transfers") and the kernels' own time from profiling events ("kernel").
@@ -83,14 +83,16 @@ void BM_Lift(benchmark::State& state) {
   }
   if (state.range(0) == 2) {
     const double kernel = opencl::KernelSeconds() - cl0;
-    state.counters["kernel_GBps"] = benchmark::Counter(double(state.iterations()) * kFrames * lanes * 4 / kernel / 1e9);
+    state.counters["kernel_GBps"] =
+        benchmark::Counter(double(state.iterations()) * kFrames * lanes * 4 / kernel / 1e9);
   }
   SetRates(state, kFrames * lanes * 4, kFrames * lanes / 3);
 }
 BENCHMARK(BM_Lift)
     ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10000, 10001}, {1}})
     ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {10001}, {0}})
-    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)", "vertices", "frames(0=packed,1=padded)"})
+    ->ArgNames({"backend(0=scalar,1=highway,2=opencl)", "scheme(0=2.0,1=2.2,2=4.2)", "vertices",
+                "frames(0=packed,1=padded)"})
     ->UseRealTime();
 
 void BM_Quantize(benchmark::State& state) {
@@ -191,9 +193,12 @@ BENCHMARK(BM_AffineNormals)->Arg(0)->Arg(1)->Arg(2)->UseRealTime();
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
-  benchmark::AddCustomContext("highway_target", hwy::TargetName(hwy::SupportedAndGeneratedTargets().front()));
+  benchmark::AddCustomContext("highway_target",
+                              hwy::TargetName(hwy::SupportedAndGeneratedTargets().front()));
   std::string why;
-  benchmark::AddCustomContext("opencl", GetKernels(mcw::kernels::Backend::kOpenCL, &why) ? opencl::DeviceDescription() : why);
+  benchmark::AddCustomContext("opencl", GetKernels(mcw::kernels::Backend::kOpenCL, &why)
+                                            ? opencl::DeviceDescription()
+                                            : why);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -18,13 +18,15 @@
 //       backends alternating within each repeat (their ratio then comes
 //       from one stretch of a noisy machine); medians, and each backend's
 //       decode time over the first's
-//   mcw_bench files SEQ.pc2 [--threads 2] [--repeats 5] [--kg 0.5] [--mcw build/mcw] [--dir /dev/shm]
+//   mcw_bench files SEQ.pc2 [--threads 2] [--repeats 5] [--kg 0.5] [--mcw build/mcw] [--dir
+//   /dev/shm]
 //       file to file through the CLI: `mcw encode SEQ -o DIR/x.mcw` and
 //       `mcw decode DIR/x.mcw -o DIR/x.pc2` timed as child processes (the
 //       input read once before, so it is in the page cache), beside the
 //       in-memory encode and decode of the same run, interleaved; medians
 //       of wall and of CPU (user + system) seconds, and their ratios
-//   mcw_bench seek SEQ.pc2 [--threads 1] [--repeats 100] [--kg 0.5] [--gof T] [--mcw build/mcw] [--dir /dev/shm]
+//   mcw_bench seek SEQ.pc2 [--threads 1] [--repeats 100] [--kg 0.5] [--gof T] [--mcw build/mcw]
+//   [--dir /dev/shm]
 //       random access through an open reader (OpenMcw): single frames from
 //       a GOF not in the reader's cache (cold), from the GOF just decoded
 //       (warm), every frame played in order one at a time (sequential),
@@ -80,7 +82,9 @@ std::vector<int> ParseList(const std::string& s) {
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+  return v.empty()
+             ? 0
+             : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
 // The sequence played forward, then backward, ... to `times` its length.
@@ -111,7 +115,8 @@ class PingPongReader final : public FrameReader {
   SourceInfo info_;
 };
 
-int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg, kernels::Backend backend) {
+int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
+          kernels::Backend backend) {
   auto in = OpenSequence(path);
   if (!in.ok()) {
     std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
@@ -122,7 +127,8 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
   auto mem = MakeMemoryReader(*seq, path);
   const double vf = double(seq->vertex_count) * seq->frame_count;
   std::printf(
-      "sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_s,bytes,bpvf,kg,"
+      "sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_"
+      "s,bytes,bpvf,kg,"
       "encode_peak_rss_mib,decode_peak_rss_mib\n");
   for (int t : threads) {
     std::vector<double> enc_s, dec_s;
@@ -163,8 +169,8 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
     // MB/s of raw float32 frames.
     const double mb = vf * 12 / 1e6;
     std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
-                kernels::BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d, bytes.size(),
-                st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
+                kernels::BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d,
+                bytes.size(), st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
     std::fflush(stdout);
   }
   return 0;
@@ -212,8 +218,8 @@ int DecodeOnly(const std::string& path, const std::vector<int>& threads, int rep
     const double first = Median(dec_s[0]);
     for (size_t b = 0; b < backends.size(); ++b) {
       const double d = Median(dec_s[b]);
-      std::printf("%s,%s,%d,%.3f,%.4f,%.3f\n", path.c_str(), kernels::BackendName(backends[b]), t, vf / d / 1e6, d,
-                  d / first);
+      std::printf("%s,%s,%d,%.3f,%.4f,%.3f\n", path.c_str(), kernels::BackendName(backends[b]), t,
+                  vf / d / 1e6, d, d / first);
     }
     std::fflush(stdout);
   }
@@ -221,7 +227,8 @@ int DecodeOnly(const std::string& path, const std::vector<int>& threads, int rep
 }
 
 double CpuSeconds(const struct rusage& ru) {
-  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
 // User + system seconds of this process so far (all its threads).
@@ -234,7 +241,8 @@ double SelfCpuSeconds() {
 // Runs `args` (args[0] a path) as a child process, waits for it; its wall
 // seconds, peak RSS (MiB; spawned from a large process, it counts that
 // one's memory too) and CPU seconds. False when it could not run or failed.
-bool RunChild(const std::vector<std::string>& args, double* seconds, double* peak_rss_mib, double* cpu_seconds = nullptr) {
+bool RunChild(const std::vector<std::string>& args, double* seconds, double* peak_rss_mib,
+              double* cpu_seconds = nullptr) {
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -264,13 +272,16 @@ bool RunChild(const std::vector<std::string>& args, double* seconds, double* pea
 
 // Peak RSS (MiB) of `mcw decode MCW -o PC2` (a fresh process: nothing of
 // this one counted); negative when it failed.
-double DecodePeakRss(const std::string& mcw, const std::string& mcw_path, const std::string& pc2_path) {
+double DecodePeakRss(const std::string& mcw, const std::string& mcw_path,
+                     const std::string& pc2_path) {
   double secs = 0, rss = 0;
-  if (!RunChild({mcw, "decode", mcw_path, "-o", pc2_path, "--force", "--quiet"}, &secs, &rss)) return -1;
+  if (!RunChild({mcw, "decode", mcw_path, "-o", pc2_path, "--force", "--quiet"}, &secs, &rss))
+    return -1;
   return rss;
 }
 
-int Memory(const std::string& path, const std::vector<int>& lengths, const std::string& mcw, const std::string& dir) {
+int Memory(const std::string& path, const std::vector<int>& lengths, const std::string& mcw,
+           const std::string& dir) {
   std::printf("sequence,length_x,frames,peak_rss_mib,bytes,decode_peak_rss_mib\n");
   for (int k : lengths) {
     int fds[2];
@@ -294,8 +305,9 @@ int Memory(const std::string& path, const std::vector<int>& lengths, const std::
       struct rusage ru0;
       getrusage(RUSAGE_SELF, &ru0);
       char line[256];
-      const int n = std::snprintf(line, sizeof line, "%s,%d,%u,%.1f,%llu", path.c_str(), k, pp.frame_count(),
-                                  ru0.ru_maxrss / 1024.0, static_cast<unsigned long long>(bytes));
+      const int n =
+          std::snprintf(line, sizeof line, "%s,%d,%u,%.1f,%llu", path.c_str(), k, pp.frame_count(),
+                        ru0.ru_maxrss / 1024.0, static_cast<unsigned long long>(bytes));
       if (write(fds[1], line, size_t(n)) < 0) _exit(74);
       _exit(0);
     }
@@ -308,7 +320,8 @@ int Memory(const std::string& path, const std::vector<int>& lengths, const std::
     if (n <= 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return 70;
     // Spawned from this small process: a child's peak RSS counts the
     // memory of the process it was spawned from.
-    const double dec_rss = DecodePeakRss(mcw, dir + "/mcw_bench_memory.mcw", dir + "/mcw_bench_memory.pc2");
+    const double dec_rss =
+        DecodePeakRss(mcw, dir + "/mcw_bench_memory.mcw", dir + "/mcw_bench_memory.pc2");
     if (dec_rss < 0) return 70;
     std::printf("%s,%.1f\n", buf, dec_rss);
     std::fflush(stdout);
@@ -342,15 +355,16 @@ bool Load(const std::string& path, Loaded* out) {
 }
 
 // Seconds of one in-memory decode of `bytes` (every frame into `out`).
-double DecodeFromMemory(const std::vector<uint8_t>& bytes, const DecodeOptions& d, std::vector<float>* out,
-                        uint32_t frames) {
+double DecodeFromMemory(const std::vector<uint8_t>& bytes, const DecodeOptions& d,
+                        std::vector<float>* out, uint32_t frames) {
   const double t0 = Now();
   auto dec = OpenMcwBytes(bytes, d);
   if (!dec.ok() || !(*dec)->ReadFrames(0, frames, out->data()).ok()) return -1;
   return Now() - t0;
 }
 
-int Files(const std::string& path, int threads, int repeats, double kg, const std::string& mcw, const std::string& dir) {
+int Files(const std::string& path, int threads, int repeats, double kg, const std::string& mcw,
+          const std::string& dir) {
   Loaded in;
   if (!Load(path, &in)) return 65;
   const Sequence& seq = in.seq;
@@ -359,12 +373,14 @@ int Files(const std::string& path, int threads, int repeats, double kg, const st
   char kg_text[32];
   std::snprintf(kg_text, sizeof kg_text, "%g", kg);
   const std::string t = std::to_string(threads);
-  const std::vector<std::string> enc_cmd = {mcw, "encode", path, "-o", archive, "--force", "--quiet", "--kg", kg_text,
-                                            "--threads", t};
-  const std::vector<std::string> dec_cmd = {mcw, "decode", archive, "-o", decoded, "--force", "--quiet", "--threads", t};
+  const std::vector<std::string> enc_cmd = {
+      mcw, "encode", path, "-o", archive, "--force", "--quiet", "--kg", kg_text, "--threads", t};
+  const std::vector<std::string> dec_cmd = {mcw,       "decode",  archive,     "-o", decoded,
+                                            "--force", "--quiet", "--threads", t};
   // Wall seconds, and CPU seconds (user + system, every thread: steadier
   // than wall time on a shared machine).
-  std::vector<double> mem_enc, mem_dec, file_enc, file_dec, mem_enc_cpu, mem_dec_cpu, file_enc_cpu, file_dec_cpu;
+  std::vector<double> mem_enc, mem_dec, file_enc, file_dec, mem_enc_cpu, mem_dec_cpu, file_enc_cpu,
+      file_dec_cpu;
   std::vector<float> out(size_t(seq.vertex_count) * 3 * seq.frame_count);
   for (int r = 0; r < repeats; ++r) {
     EncodeOptions o;
@@ -390,25 +406,31 @@ int Files(const std::string& path, int threads, int repeats, double kg, const st
     file_dec.push_back(secs);
     file_dec_cpu.push_back(cpu);
   }
-  const double me = Median(mem_enc), md = Median(mem_dec), fe = Median(file_enc), fd = Median(file_dec);
+  const double me = Median(mem_enc), md = Median(mem_dec), fe = Median(file_enc),
+               fd = Median(file_dec);
   std::printf(
-      "sequence,vertices,frames,threads,kg,memory_encode_mvfps,file_encode_mvfps,encode_ratio,memory_decode_mvfps,"
+      "sequence,vertices,frames,threads,kg,memory_encode_mvfps,file_encode_mvfps,encode_ratio,"
+      "memory_decode_mvfps,"
       "file_decode_mvfps,decode_ratio,memory_encode_s,file_encode_s,memory_decode_s,file_decode_s,"
-      "memory_encode_cpu_s,file_encode_cpu_s,encode_cpu_ratio,memory_decode_cpu_s,file_decode_cpu_s,"
+      "memory_encode_cpu_s,file_encode_cpu_s,encode_cpu_ratio,memory_decode_cpu_s,file_decode_cpu_"
+      "s,"
       "decode_cpu_ratio\n");
   const double mec = Median(mem_enc_cpu), fec = Median(file_enc_cpu), mdc = Median(mem_dec_cpu),
                fdc = Median(file_dec_cpu);
-  std::printf("%s,%u,%u,%d,%g,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%.3f\n",
-              path.c_str(), seq.vertex_count, seq.frame_count, threads, kg, vf / me / 1e6, vf / fe / 1e6, me / fe,
-              vf / md / 1e6, vf / fd / 1e6, md / fd, me, fe, md, fd, mec, fec, mec / fec, mdc, fdc, mdc / fdc);
+  std::printf(
+      "%s,%u,%u,%d,%g,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.4f,%.4f,%."
+      "3f\n",
+      path.c_str(), seq.vertex_count, seq.frame_count, threads, kg, vf / me / 1e6, vf / fe / 1e6,
+      me / fe, vf / md / 1e6, vf / fd / 1e6, md / fd, me, fe, md, fd, mec, fec, mec / fec, mdc, fdc,
+      mdc / fdc);
   ::unlink(archive.c_str());
   ::unlink(decoded.c_str());
   ::unlink((dir + "/mcw_bench_files.obj").c_str());
   return 0;
 }
 
-int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t gof, const std::string& mcw,
-         const std::string& dir) {
+int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t gof,
+         const std::string& mcw, const std::string& dir) {
   Loaded in;
   if (!Load(path, &in)) return 65;
   const uint32_t V = in.seq.vertex_count, F = in.seq.frame_count;
@@ -481,19 +503,21 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
   for (int r = 0; r < std::min(repeats, 20); ++r) {
     const uint32_t f = pick(rng);
     double secs = 0;
-    if (!RunChild({mcw, "decode", archive, "-o", one, "--force", "--quiet", "--threads", std::to_string(threads),
-                   "--frames", std::to_string(f) + ":" + std::to_string(f + 1)},
-                  &secs, nullptr))
+    if (!RunChild(
+            {mcw, "decode", archive, "-o", one, "--force", "--quiet", "--threads",
+             std::to_string(threads), "--frames", std::to_string(f) + ":" + std::to_string(f + 1)},
+            &secs, nullptr))
       return 70;
     cli_s.push_back(secs);
   }
   const double vf = double(V) * F;
   std::printf(
-      "sequence,vertices,frames,gof,bpvf,threads,cold_reader,open_ms,cold_frame_ms,warm_frame_ms,sequential_mvfps,"
+      "sequence,vertices,frames,gof,bpvf,threads,cold_reader,open_ms,cold_frame_ms,warm_frame_ms,"
+      "sequential_mvfps,"
       "whole_file_mvfps,sequential_ratio,cli_one_frame_ms\n");
-  std::printf("%s,%u,%u,%u,%.4f,%d,%s,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T, info->bpvf_total,
-              threads, fresh ? "fresh" : "same",
-              1e3 * Median(open_s), 1e3 * Median(cold_s), 1e3 * Median(warm_s), vf / Median(seq_s) / 1e6,
+  std::printf("%s,%u,%u,%u,%.4f,%d,%s,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T,
+              info->bpvf_total, threads, fresh ? "fresh" : "same", 1e3 * Median(open_s),
+              1e3 * Median(cold_s), 1e3 * Median(warm_s), vf / Median(seq_s) / 1e6,
               vf / Median(whole_s) / 1e6, Median(whole_s) / Median(seq_s), 1e3 * Median(cli_s));
   ::unlink(archive.c_str());
   ::unlink(one.c_str());
@@ -540,7 +564,8 @@ int Subdivide(const std::string& path, const std::string& out_path) {
     std::copy(p, p + size_t(V) * 3, q);
     for (size_t e = 0; e < ends.size(); ++e)
       for (int x = 0; x < 3; ++x)
-        q[(V + e) * 3 + x] = 0.5f * (p[size_t(ends[e].first) * 3 + x] + p[size_t(ends[e].second) * 3 + x]);
+        q[(V + e) * 3 + x] =
+            0.5f * (p[size_t(ends[e].first) * 3 + x] + p[size_t(ends[e].second) * 3 + x]);
   }
   auto reader = MakeMemoryReader(dst, out_path);
   WriteOptions w;
@@ -550,8 +575,8 @@ int Subdivide(const std::string& path, const std::string& out_path) {
     std::fprintf(stderr, "%s\n", s.ToString().c_str());
     return 74;
   }
-  std::printf("%s: %u vertices, %zu faces, %u frames\n", out_path.c_str(), dst.vertex_count, dst.mesh.face_count(),
-              dst.frame_count);
+  std::printf("%s: %u vertices, %zu faces, %u frames\n", out_path.c_str(), dst.vertex_count,
+              dst.mesh.face_count(), dst.frame_count);
   return 0;
 }
 
@@ -560,8 +585,11 @@ int Subdivide(const std::string& path, const std::string& out_path) {
 int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();  // as mcw does
   if (argc < 3) {
-    std::fprintf(stderr, "usage: mcw_bench speed|decode|memory|files|seek SEQ.pc2 [--threads 1,2] [--repeats N] [--kg P] [--lengths 1,4,8]\n"
-                 "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide SEQ.pc2 OUT.pc2\n");
+    std::fprintf(stderr,
+                 "usage: mcw_bench speed|decode|memory|files|seek SEQ.pc2 [--threads 1,2] "
+                 "[--repeats N] [--kg P] [--lengths 1,4,8]\n"
+                 "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide "
+                 "SEQ.pc2 OUT.pc2\n");
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
@@ -580,13 +608,20 @@ int main(int argc, char** argv) {
   std::vector<kernels::Backend> backends = {backend};
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--threads") threads = ParseList(v);
-    else if (k == "--lengths") lengths = ParseList(v);
-    else if (k == "--repeats") repeats = std::max(1, std::atoi(v.c_str()));
-    else if (k == "--kg") kg = std::atof(v.c_str());
-    else if (k == "--mcw") mcw = v;
-    else if (k == "--gof") gof = uint32_t(std::atoi(v.c_str()));
-    else if (k == "--dir") dir = v;
+    if (k == "--threads")
+      threads = ParseList(v);
+    else if (k == "--lengths")
+      lengths = ParseList(v);
+    else if (k == "--repeats")
+      repeats = std::max(1, std::atoi(v.c_str()));
+    else if (k == "--kg")
+      kg = std::atof(v.c_str());
+    else if (k == "--mcw")
+      mcw = v;
+    else if (k == "--gof")
+      gof = uint32_t(std::atoi(v.c_str()));
+    else if (k == "--dir")
+      dir = v;
     else if (k == "--backend") {
       backends.clear();
       for (size_t b = 0; b <= v.size();) {
@@ -595,8 +630,7 @@ int main(int argc, char** argv) {
         b = e + 1;
       }
       backend = backends.front();
-    }
-    else {
+    } else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
     }

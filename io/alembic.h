@@ -48,7 +48,8 @@ struct AlembicOptions {
 // An Alembic archive (Ogawa only): one PolyMesh or SubD whose connectivity is
 // fixed, P per sample as frames (conventions in io/alembic_geom.cc).
 // options.max_bake_frames bounds its sample count.
-StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options,
+StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path,
+                                                   const OpenOptions& options,
                                                    const AlembicOptions& alembic);
 // The object tree, meshes, samples and time samplings of an Alembic archive, as text.
 StatusOr<std::string> DescribeAlembic(const std::string& path);
@@ -82,8 +83,20 @@ std::array<uint8_t, 16> Murmur3x64_128(const void* data, size_t size);
 
 // Alembic plain-old-data types (the numbering of the format).
 enum class Pod : uint8_t {
-  kBool = 0, kUint8 = 1, kInt8 = 2, kUint16 = 3, kInt16 = 4, kUint32 = 5, kInt32 = 6,
-  kUint64 = 7, kInt64 = 8, kFloat16 = 9, kFloat32 = 10, kFloat64 = 11, kString = 12, kWstring = 13,
+  kBool = 0,
+  kUint8 = 1,
+  kInt8 = 2,
+  kUint16 = 3,
+  kInt16 = 4,
+  kUint32 = 5,
+  kInt32 = 6,
+  kUint64 = 7,
+  kInt64 = 8,
+  kFloat16 = 9,
+  kFloat32 = 10,
+  kFloat64 = 11,
+  kString = 12,
+  kWstring = 13,
 };
 const char* PodName(Pod p);
 // Bytes of one value (strings: 1, wstrings: 4).
@@ -115,8 +128,8 @@ struct Property {
   uint8_t extent = 1;
   bool homogenous = false;
   uint32_t num_samples = 0, first_changed = 0, last_changed = 0, time_sampling = 0;
-  uint64_t group = 0;               // the property's Ogawa group entry
-  std::vector<Property> children;   // compound only
+  uint64_t group = 0;              // the property's Ogawa group entry
+  std::vector<Property> children;  // compound only
 
   const Property* Find(const std::string& child) const;
   // How many samples the file stores (repeats at either end are not stored).
@@ -127,7 +140,7 @@ struct Property {
 
 struct Object {
   std::string name, full_name, metadata;
-  Property properties;             // the object's top compound
+  Property properties;  // the object's top compound
   std::vector<Object> children;
   std::string Schema() const { return MetaGet(metadata, "schema"); }
 };
@@ -164,8 +177,10 @@ class Archive {
   Status ParseRoot();
   Status ParseObject(uint64_t group, Object* o, int depth);
   Status ParseCompound(uint64_t group, Property* p, const std::string& where, int depth);
-  Status ParsePropertyHeaders(const std::string& data, std::vector<Property>* out, const std::string& where);
-  Status ParseObjectHeaders(const std::string& data, std::vector<Object>* out, const std::string& parent);
+  Status ParsePropertyHeaders(const std::string& data, std::vector<Property>* out,
+                              const std::string& where);
+  Status ParseObjectHeaders(const std::string& data, std::vector<Object>* out,
+                            const std::string& parent);
   Status ReadGroup(uint64_t entry, std::vector<uint64_t>* children) const;
   Status ReadData(uint64_t entry, std::string* out, uint64_t max_bytes) const;
   // Counts tree nodes and the header bytes parsed for them against budgets
@@ -205,7 +220,8 @@ struct MeshEntry {
 };
 // Every PolyMesh and SubD below the top object; other schemas (curves,
 // points, NURBS, cameras, lights...) go to `skipped` as "PATH (schema)".
-void ListMeshes(const Archive& archive, std::vector<MeshEntry>* meshes, std::vector<std::string>* skipped);
+void ListMeshes(const Archive& archive, std::vector<MeshEntry>* meshes,
+                std::vector<std::string>* skipped);
 
 // The writer's tree: a property header (Property's fields, children aside)
 // with either its stored samples (`samples`, as the header's first/last

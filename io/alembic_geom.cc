@@ -48,22 +48,47 @@ std::array<uint8_t, 16> Murmur3x64_128(const void* data, size_t size) {
   const size_t blocks = size / 16;
   for (size_t i = 0; i < blocks; ++i) {
     uint64_t k1 = LoadLE64(p + i * 16), k2 = LoadLE64(p + i * 16 + 8);
-    k1 *= c1; k1 = Rotl(k1, 31); k1 *= c2; h1 ^= k1;
-    h1 = Rotl(h1, 27); h1 += h2; h1 = h1 * 5 + 0x52dce729;
-    k2 *= c2; k2 = Rotl(k2, 33); k2 *= c1; h2 ^= k2;
-    h2 = Rotl(h2, 31); h2 += h1; h2 = h2 * 5 + 0x38495ab5;
+    k1 *= c1;
+    k1 = Rotl(k1, 31);
+    k1 *= c2;
+    h1 ^= k1;
+    h1 = Rotl(h1, 27);
+    h1 += h2;
+    h1 = h1 * 5 + 0x52dce729;
+    k2 *= c2;
+    k2 = Rotl(k2, 33);
+    k2 *= c1;
+    h2 ^= k2;
+    h2 = Rotl(h2, 31);
+    h2 += h1;
+    h2 = h2 * 5 + 0x38495ab5;
   }
   const unsigned char* tail = p + blocks * 16;
   const size_t rest = size & 15;
   uint64_t k1 = 0, k2 = 0;
   for (size_t i = rest; i > 8; --i) k2 |= uint64_t(tail[i - 1]) << (8 * (i - 9));
-  for (size_t i = std::min<size_t>(rest, 8); i > 0; --i) k1 |= uint64_t(tail[i - 1]) << (8 * (i - 1));
-  if (rest > 8) { k2 *= c2; k2 = Rotl(k2, 33); k2 *= c1; h2 ^= k2; }
-  if (rest > 0) { k1 *= c1; k1 = Rotl(k1, 31); k1 *= c2; h1 ^= k1; }
-  h1 ^= size; h2 ^= size;
-  h1 += h2; h2 += h1;
-  h1 = Fmix(h1); h2 = Fmix(h2);
-  h1 += h2; h2 += h1;
+  for (size_t i = std::min<size_t>(rest, 8); i > 0; --i)
+    k1 |= uint64_t(tail[i - 1]) << (8 * (i - 1));
+  if (rest > 8) {
+    k2 *= c2;
+    k2 = Rotl(k2, 33);
+    k2 *= c1;
+    h2 ^= k2;
+  }
+  if (rest > 0) {
+    k1 *= c1;
+    k1 = Rotl(k1, 31);
+    k1 *= c2;
+    h1 ^= k1;
+  }
+  h1 ^= size;
+  h2 ^= size;
+  h1 += h2;
+  h2 += h1;
+  h1 = Fmix(h1);
+  h2 = Fmix(h2);
+  h1 += h2;
+  h2 += h1;
   std::array<uint8_t, 16> out;
   StoreLE64(out.data(), h1);
   StoreLE64(out.data() + 8, h2);
@@ -93,7 +118,10 @@ uint32_t SampleAt(const Archive& a, const Property& p, double t) {
   if (ts.TimeOf(0) >= t) return 0;
   while (lo < hi) {  // the last sample whose time <= t
     const uint32_t mid = lo + (hi - lo + 1) / 2;
-    if (ts.TimeOf(mid) <= t) lo = mid; else hi = mid - 1;
+    if (ts.TimeOf(mid) <= t)
+      lo = mid;
+    else
+      hi = mid - 1;
   }
   return lo;
 }
@@ -106,13 +134,28 @@ Status SampleValues(const Archive& a, const Property& p, uint32_t i, std::vector
   for (size_t k = 0; k + b <= s.bytes.size(); k += b) {
     const char* q = s.bytes.data() + k;
     switch (p.pod) {
-      case Pod::kBool: case Pod::kUint8: out->push_back(double(uint8_t(q[0]))); break;
-      case Pod::kInt8: out->push_back(double(int8_t(q[0]))); break;
-      case Pod::kUint32: out->push_back(double(LoadLE32(q))); break;
-      case Pod::kInt32: out->push_back(double(int32_t(LoadLE32(q)))); break;
-      case Pod::kFloat32: out->push_back(double(LoadLEFloat(q))); break;
-      case Pod::kFloat64: out->push_back(std::bit_cast<double>(LoadLE64(q))); break;
-      default: return BadInputError(a.path() + ": Alembic: " + p.name + ": " + PodName(p.pod) + " values are not read here");
+      case Pod::kBool:
+      case Pod::kUint8:
+        out->push_back(double(uint8_t(q[0])));
+        break;
+      case Pod::kInt8:
+        out->push_back(double(int8_t(q[0])));
+        break;
+      case Pod::kUint32:
+        out->push_back(double(LoadLE32(q)));
+        break;
+      case Pod::kInt32:
+        out->push_back(double(int32_t(LoadLE32(q))));
+        break;
+      case Pod::kFloat32:
+        out->push_back(double(LoadLEFloat(q)));
+        break;
+      case Pod::kFloat64:
+        out->push_back(std::bit_cast<double>(LoadLE64(q)));
+        break;
+      default:
+        return BadInputError(a.path() + ": Alembic: " + p.name + ": " + PodName(p.pod) +
+                             " values are not read here");
     }
   }
   return Status::Ok();
@@ -120,12 +163,28 @@ Status SampleValues(const Archive& a, const Property& p, uint32_t i, std::vector
 
 Matrix AxisAngle(double x, double y, double z, double degrees) {
   const double len = std::sqrt(x * x + y * y + z * z);
-  if (len > 0) { x /= len; y /= len; z /= len; }
+  if (len > 0) {
+    x /= len;
+    y /= len;
+    z /= len;
+  }
   const double r = degrees * M_PI / 180.0, s = std::sin(r), c = std::cos(r), t = 1 - c;
-  return {x * x * t + c,     x * y * t + z * s, x * z * t - y * s, 0,
-          x * y * t - z * s, y * y * t + c,     y * z * t + x * s, 0,
-          x * z * t + y * s, y * z * t - x * s, z * z * t + c,     0,
-          0, 0, 0, 1};
+  return {x * x * t + c,
+          x * y * t + z * s,
+          x * z * t - y * s,
+          0,
+          x * y * t - z * s,
+          y * y * t + c,
+          y * z * t + x * s,
+          0,
+          x * z * t + y * s,
+          y * z * t - x * s,
+          z * z * t + c,
+          0,
+          0,
+          0,
+          0,
+          1};
 }
 
 }  // namespace
@@ -137,7 +196,8 @@ Status XformAt(const Archive& a, const Object& xform, double t, Matrix* m, bool*
   if (!x) return Status::Ok();
   const std::string where = a.path() + ": Alembic: " + xform.full_name + ": ";
   std::vector<double> v;
-  if (const Property* inh = x->Find(".inherits"); inh && inh->type != Property::Type::kCompound && inh->num_samples) {
+  if (const Property* inh = x->Find(".inherits");
+      inh && inh->type != Property::Type::kCompound && inh->num_samples) {
     MCW_RETURN_IF_ERROR(SampleValues(a, *inh, SampleAt(a, *inh, t), &v));
     if (!v.empty()) *inherits = v[0] != 0;
   }
@@ -156,26 +216,47 @@ Status XformAt(const Archive& a, const Object& xform, double t, Matrix* m, bool*
   for (double code : codes) {
     const int type = int(code) >> 4;
     static const size_t kChannels[7] = {3, 3, 4, 16, 1, 1, 1};
-    if (type > 6) return BadInputError(where + "xform op type " + std::to_string(type) + " does not exist");
+    if (type > 6)
+      return BadInputError(where + "xform op type " + std::to_string(type) + " does not exist");
     if (chans.size() - std::min(chans.size(), at) < kChannels[type]) {
-      return BadInputError(where + "xform ops need more values than .vals holds (" + std::to_string(chans.size()) + ")");
+      return BadInputError(where + "xform ops need more values than .vals holds (" +
+                           std::to_string(chans.size()) + ")");
     }
     const double* c = chans.data() + at;
     at += kChannels[type];
     Matrix op = Identity();
     switch (type) {
-      case 0: op[0] = c[0]; op[5] = c[1]; op[10] = c[2]; break;
-      case 1: op[12] = c[0]; op[13] = c[1]; op[14] = c[2]; break;
-      case 2: op = AxisAngle(c[0], c[1], c[2], c[3]); break;
-      case 3: std::copy(c, c + 16, op.begin()); break;
-      case 4: op = AxisAngle(1, 0, 0, c[0]); break;
-      case 5: op = AxisAngle(0, 1, 0, c[0]); break;
-      case 6: op = AxisAngle(0, 0, 1, c[0]); break;
+      case 0:
+        op[0] = c[0];
+        op[5] = c[1];
+        op[10] = c[2];
+        break;
+      case 1:
+        op[12] = c[0];
+        op[13] = c[1];
+        op[14] = c[2];
+        break;
+      case 2:
+        op = AxisAngle(c[0], c[1], c[2], c[3]);
+        break;
+      case 3:
+        std::copy(c, c + 16, op.begin());
+        break;
+      case 4:
+        op = AxisAngle(1, 0, 0, c[0]);
+        break;
+      case 5:
+        op = AxisAngle(0, 1, 0, c[0]);
+        break;
+      case 6:
+        op = AxisAngle(0, 0, 1, c[0]);
+        break;
     }
     *m = Multiply(op, *m);
   }
   for (double d : *m) {
-    if (!std::isfinite(d)) return BadInputError(where + "the transform at time " + std::to_string(t) + " is not finite");
+    if (!std::isfinite(d))
+      return BadInputError(where + "the transform at time " + std::to_string(t) + " is not finite");
   }
   return Status::Ok();
 }
@@ -184,7 +265,9 @@ namespace {
 
 bool IsSchema(const Object& o, const char* prefix) { return o.Schema().rfind(prefix, 0) == 0; }
 
-bool Animated(const Property* p) { return p && p->type != Property::Type::kCompound && p->StoredSamples() > 1; }
+bool Animated(const Property* p) {
+  return p && p->type != Property::Type::kCompound && p->StoredSamples() > 1;
+}
 
 void Walk(const Archive& a, const Object& o, std::vector<const Object*>& chain, bool xform_animated,
           std::vector<MeshEntry>* meshes, std::vector<std::string>* skipped) {
@@ -213,7 +296,8 @@ void Walk(const Archive& a, const Object& o, std::vector<const Object*>& chain, 
 
 }  // namespace
 
-void ListMeshes(const Archive& a, std::vector<MeshEntry>* meshes, std::vector<std::string>* skipped) {
+void ListMeshes(const Archive& a, std::vector<MeshEntry>* meshes,
+                std::vector<std::string>* skipped) {
   std::vector<const Object*> chain;
   for (const Object& c : a.top().children) Walk(a, c, chain, false, meshes, skipped);
 }
@@ -221,15 +305,19 @@ void ListMeshes(const Archive& a, std::vector<MeshEntry>* meshes, std::vector<st
 namespace {
 
 // Reads an int32 array sample as uint32 values (negative ones refused).
-Status Int32Array(const Archive& a, const Property& p, uint32_t i, std::vector<uint32_t>* out, Sample* keep = nullptr) {
-  if (p.type != Property::Type::kArray || (p.pod != Pod::kInt32 && p.pod != Pod::kUint32) || p.extent != 1) {
+Status Int32Array(const Archive& a, const Property& p, uint32_t i, std::vector<uint32_t>* out,
+                  Sample* keep = nullptr) {
+  if (p.type != Property::Type::kArray || (p.pod != Pod::kInt32 && p.pod != Pod::kUint32) ||
+      p.extent != 1) {
     return BadInputError(a.path() + ": Alembic: " + p.name + " is not an int32 array");
   }
   MCW_ASSIGN_OR_RETURN(Sample s, a.ReadSample(p, i));
   out->resize(s.bytes.size() / 4);
   for (size_t k = 0; k < out->size(); ++k) {
     const int32_t v = int32_t(LoadLE32(s.bytes.data() + 4 * k));
-    if (v < 0 && p.pod == Pod::kInt32) return BadInputError(a.path() + ": Alembic: " + p.name + ": negative value " + std::to_string(v));
+    if (v < 0 && p.pod == Pod::kInt32)
+      return BadInputError(a.path() + ": Alembic: " + p.name + ": negative value " +
+                           std::to_string(v));
     (*out)[k] = uint32_t(v);
   }
   if (keep) *keep = std::move(s);
@@ -268,10 +356,12 @@ class AlembicReader final : public BasicReader {
   // and rounded to float32 in the time table HEAD keeps. Times a float32
   // (or a frame rate a double) cannot hold are dropped with a warning.
   void KeepFrameTimes(const TimeSampling& ts) {
-    const std::string dropped = path_ + ": " + entry_.object->full_name + ": frame times beyond float32 range are not kept";
+    const std::string dropped =
+        path_ + ": " + entry_.object->full_name + ": frame times beyond float32 range are not kept";
     if (ts.uniform()) {
       const double last = ts.TimeOf(frame_count_ - 1);
-      if (!std::isfinite(1.0 / ts.time_per_cycle) || !std::isfinite(float(ts.times[0])) || !std::isfinite(float(last))) {
+      if (!std::isfinite(1.0 / ts.time_per_cycle) || !std::isfinite(float(ts.times[0])) ||
+          !std::isfinite(float(last))) {
         warnings_.push_back(dropped);
         return;
       }
@@ -299,27 +389,36 @@ class AlembicReader final : public BasicReader {
     std::vector<MeshEntry> meshes;
     std::vector<std::string> skipped;
     ListMeshes(archive_, &meshes, &skipped);
-    for (const std::string& s : skipped) warnings_.push_back(path_ + ": skipped " + s + ": not a PolyMesh or SubD");
+    for (const std::string& s : skipped)
+      warnings_.push_back(path_ + ": skipped " + s + ": not a PolyMesh or SubD");
     std::vector<const MeshEntry*> pick;
     for (const MeshEntry& e : meshes) {
-      if (!options.object.empty() ? e.object->full_name == options.object : e.deforming) pick.push_back(&e);
+      if (!options.object.empty() ? e.object->full_name == options.object : e.deforming)
+        pick.push_back(&e);
     }
     if (options.object.empty() && pick.empty() && meshes.size() == 1) pick.push_back(&meshes[0]);
     if (pick.size() != 1) {
       std::string names;
-      for (const MeshEntry& e : meshes) names += (names.empty() ? "" : ", ") + e.object->full_name + (e.deforming ? "" : " (static)");
+      for (const MeshEntry& e : meshes)
+        names +=
+            (names.empty() ? "" : ", ") + e.object->full_name + (e.deforming ? "" : " (static)");
       if (meshes.empty()) return Bad("no PolyMesh or SubD in the archive");
-      if (!options.object.empty()) return InvalidArgumentError(path_ + ": no mesh " + options.object + " (meshes: " + names + ")");
-      return InvalidArgumentError(path_ + ": " + std::to_string(meshes.size()) + " meshes; pick one with --object PATH (" + names + ")");
+      if (!options.object.empty())
+        return InvalidArgumentError(path_ + ": no mesh " + options.object + " (meshes: " + names +
+                                    ")");
+      return InvalidArgumentError(path_ + ": " + std::to_string(meshes.size()) +
+                                  " meshes; pick one with --object PATH (" + names + ")");
     }
     entry_ = *pick[0];
     if (!entry_.geom) return Bad(entry_.object->full_name + ": no .geom compound");
     p_ = entry_.geom->Find("P");
     counts_ = entry_.geom->Find(".faceCounts");
     indices_ = entry_.geom->Find(".faceIndices");
-    if (!p_ || !counts_ || !indices_) return Bad(entry_.object->full_name + ": P, .faceCounts or .faceIndices missing");
+    if (!p_ || !counts_ || !indices_)
+      return Bad(entry_.object->full_name + ": P, .faceCounts or .faceIndices missing");
     if (p_->type != Property::Type::kArray || p_->pod != Pod::kFloat32 || p_->extent != 3) {
-      return Bad(entry_.object->full_name + "/P is " + PodName(p_->pod) + "[" + std::to_string(p_->extent) + "], float32[3] expected");
+      return Bad(entry_.object->full_name + "/P is " + PodName(p_->pod) + "[" +
+                 std::to_string(p_->extent) + "], float32[3] expected");
     }
     if (p_->num_samples == 0) return Bad(entry_.object->full_name + ": P has no samples");
     return Status::Ok();
@@ -337,21 +436,23 @@ class AlembicReader final : public BasicReader {
         if (prop->StoredIndex(i) == prop->StoredIndex(i - 1)) continue;
         MCW_RETURN_IF_ERROR(Int32Array(archive_, *prop, i, &other));
         if (other != ref) {
-          return Bad(name + ": the topology changes at sample " + std::to_string(i) + " (" + prop->name +
-                     " differs from sample 0); mcw needs fixed connectivity");
+          return Bad(name + ": the topology changes at sample " + std::to_string(i) + " (" +
+                     prop->name + " differs from sample 0); mcw needs fixed connectivity");
         }
       }
     }
     MCW_ASSIGN_OR_RETURN(Sample p0, archive_.ReadSample(*p_, 0));
     const uint64_t v = p0.bytes.size() / 12;
-    if (v == 0 || v > 0xFFFFFFF0u) return Bad(name + "/P sample 0 has " + std::to_string(v) + " points");
+    if (v == 0 || v > 0xFFFFFFF0u)
+      return Bad(name + "/P sample 0 has " + std::to_string(v) + " points");
     vertex_count_ = uint32_t(v);
     frame_count_ = p_->num_samples;
     mesh_.vertex_count = vertex_count_;
     uint64_t used = 0;
     for (uint32_t n : counts) used += n;
     if (used != indices.size()) {
-      return Bad(name + ": .faceCounts add up to " + std::to_string(used) + " corners, .faceIndices has " + std::to_string(indices.size()));
+      return Bad(name + ": .faceCounts add up to " + std::to_string(used) +
+                 " corners, .faceIndices has " + std::to_string(indices.size()));
     }
     size_t at = 0;
     std::vector<uint32_t> face;
@@ -369,15 +470,19 @@ class AlembicReader final : public BasicReader {
   // and one value index per mcw corner. Only sample 0 is kept (mcw's
   // attributes are static): an animated one is kept at sample 0 with a
   // warning; a form mcw cannot use is skipped with a warning.
-  Status ReadAttribute(const char* name, uint32_t extent, std::vector<float>* values, std::vector<uint32_t>* corners) {
+  Status ReadAttribute(const char* name, uint32_t extent, std::vector<float>* values,
+                       std::vector<uint32_t>* corners) {
     const Property* param = entry_.geom->Find(name);
     if (!param) return Status::Ok();
     const std::string what = entry_.object->full_name + "/" + name;
     const Property* vals = param->type == Property::Type::kCompound ? param->Find(".vals") : param;
-    const Property* idx = param->type == Property::Type::kCompound ? param->Find(".indices") : nullptr;
-    if (!vals || vals->type != Property::Type::kArray || vals->pod != Pod::kFloat32 || vals->extent != extent ||
-        vals->num_samples == 0 || (idx && (idx->type != Property::Type::kArray || idx->num_samples == 0))) {
-      warnings_.push_back(path_ + ": " + what + ": not a float32[" + std::to_string(extent) + "] parameter, skipped");
+    const Property* idx =
+        param->type == Property::Type::kCompound ? param->Find(".indices") : nullptr;
+    if (!vals || vals->type != Property::Type::kArray || vals->pod != Pod::kFloat32 ||
+        vals->extent != extent || vals->num_samples == 0 ||
+        (idx && (idx->type != Property::Type::kArray || idx->num_samples == 0))) {
+      warnings_.push_back(path_ + ": " + what + ": not a float32[" + std::to_string(extent) +
+                          "] parameter, skipped");
       return Status::Ok();
     }
     if (vals->StoredSamples() > 1 || (idx && idx->StoredSamples() > 1)) {
@@ -393,12 +498,18 @@ class AlembicReader final : public BasicReader {
     if (scope.empty()) scope = MetaGet(vals->metadata, "geoScope");
     const size_t corner_total = mesh_.face_vertices.size();
     if (scope.empty()) {
-      scope = elements == corner_total ? "fvr" : elements == vertex_count_ ? "vtx" : elements == mesh_.face_count() ? "uni" : "con";
+      scope = elements == corner_total         ? "fvr"
+              : elements == vertex_count_      ? "vtx"
+              : elements == mesh_.face_count() ? "uni"
+                                               : "con";
     }
-    const size_t need = scope == "fvr" ? corner_total : (scope == "vtx" || scope == "var") ? vertex_count_
-                        : scope == "uni" ? mesh_.face_count() : 1;
+    const size_t need = scope == "fvr"                       ? corner_total
+                        : (scope == "vtx" || scope == "var") ? vertex_count_
+                        : scope == "uni"                     ? mesh_.face_count()
+                                                             : 1;
     if (elements < need) {
-      return Bad(what + ": " + std::to_string(elements) + " elements for scope " + scope + " (" + std::to_string(need) + " needed)");
+      return Bad(what + ": " + std::to_string(elements) + " elements for scope " + scope + " (" +
+                 std::to_string(need) + " needed)");
     }
     values->resize(value_count * extent);
     for (size_t i = 0; i < values->size(); ++i) (*values)[i] = LoadLEFloat(v.bytes.data() + 4 * i);
@@ -408,11 +519,14 @@ class AlembicReader final : public BasicReader {
       for (uint32_t k = 0; k < n; ++k) {
         // mcw corner k is Alembic corner n-1-k of the face (the winding is reversed).
         const size_t abc_corner = base + (n - 1 - k);
-        const size_t e = scope == "fvr" ? abc_corner : (scope == "vtx" || scope == "var") ? mesh_.face(f)[k]
-                         : scope == "uni" ? f : 0;
+        const size_t e = scope == "fvr"                       ? abc_corner
+                         : (scope == "vtx" || scope == "var") ? mesh_.face(f)[k]
+                         : scope == "uni"                     ? f
+                                                              : 0;
         const size_t value = idx ? index[e] : e;
         if (value >= value_count) {
-          return Bad(what + ": index " + std::to_string(value) + " of " + std::to_string(value_count) + " values");
+          return Bad(what + ": index " + std::to_string(value) + " of " +
+                     std::to_string(value_count) + " values");
         }
         (*corners)[base + k] = uint32_t(value);
       }
@@ -422,8 +536,9 @@ class AlembicReader final : public BasicReader {
 
   Status CheckBounds(const OpenOptions& options) {
     if (frame_count_ > options.max_bake_frames) {
-      return Bad(entry_.object->full_name + ": " + std::to_string(frame_count_) + " samples, more than the " +
-                 std::to_string(options.max_bake_frames) + " frames allowed");
+      return Bad(entry_.object->full_name + ": " + std::to_string(frame_count_) +
+                 " samples, more than the " + std::to_string(options.max_bake_frames) +
+                 " frames allowed");
     }
     if (uint64_t(frame_count_) * vertex_count_ > (uint64_t(1) << 31)) {
       return Bad(entry_.object->full_name + ": " + std::to_string(frame_count_) + " samples of " +
@@ -453,14 +568,16 @@ class AlembicReader final : public BasicReader {
   Status ReadFrame(uint32_t f, float* out) {
     MCW_ASSIGN_OR_RETURN(Sample s, archive_.ReadSample(*p_, f));
     if (s.bytes.size() != size_t(vertex_count_) * 12) {
-      return Bad(entry_.object->full_name + ": the point count changes at sample " + std::to_string(f) + " (" +
-                 std::to_string(s.bytes.size() / 12) + " points, sample 0 has " + std::to_string(vertex_count_) +
+      return Bad(entry_.object->full_name + ": the point count changes at sample " +
+                 std::to_string(f) + " (" + std::to_string(s.bytes.size() / 12) +
+                 " points, sample 0 has " + std::to_string(vertex_count_) +
                  "); mcw needs fixed connectivity");
     }
     Matrix m;
     bool identity = true;
     MCW_RETURN_IF_ERROR(WorldAt(archive_.SamplingOf(*p_).TimeOf(f), &m, &identity));
-    for (size_t i = 0; i < size_t(vertex_count_) * 3; ++i) out[i] = LoadLEFloat(s.bytes.data() + 4 * i);
+    for (size_t i = 0; i < size_t(vertex_count_) * 3; ++i)
+      out[i] = LoadLEFloat(s.bytes.data() + 4 * i);
     if (identity) return Status::Ok();
     for (size_t i = 0; i < vertex_count_; ++i) {
       float* p = out + 3 * i;
@@ -489,10 +606,11 @@ void DescribeProperty(const Archive& a, const Property& p, int depth, std::strin
       continue;
     }
     const TimeSampling& ts = a.SamplingOf(c);
-    *out += pad + c.name + ": " + (c.type == Property::Type::kArray ? "array " : "scalar ") + PodName(c.pod) + "[" +
-            std::to_string(c.extent) + "], " + std::to_string(c.num_samples) + " samples (" +
-            std::to_string(c.StoredSamples()) + " stored), time sampling " + std::to_string(c.time_sampling) + " (" +
-            ts.KindName() + ")\n";
+    *out += pad + c.name + ": " + (c.type == Property::Type::kArray ? "array " : "scalar ") +
+            PodName(c.pod) + "[" + std::to_string(c.extent) + "], " +
+            std::to_string(c.num_samples) + " samples (" + std::to_string(c.StoredSamples()) +
+            " stored), time sampling " + std::to_string(c.time_sampling) + " (" + ts.KindName() +
+            ")\n";
   }
 }
 
@@ -512,7 +630,8 @@ std::string KeyHex(const std::array<uint8_t, 16>& key) { return Hex(key); }
 
 namespace mcw {
 
-StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path, const OpenOptions& options,
+StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path,
+                                                   const OpenOptions& options,
                                                    const AlembicOptions& alembic) {
   auto r = std::make_unique<abc::AlembicReader>();
   MCW_RETURN_IF_ERROR(r->Open(path, options, alembic));
@@ -537,8 +656,8 @@ std::string AlembicMeshFileName(const std::string& object, size_t index) {
 StatusOr<std::string> DescribeAlembic(const std::string& path) {
   using namespace abc;
   MCW_ASSIGN_OR_RETURN(Archive a, Archive::Open(path));
-  std::string out = path + ": Alembic (Ogawa), file version " + std::to_string(a.file_version()) + ", library " +
-                    std::to_string(a.library_version()) + "\n";
+  std::string out = path + ": Alembic (Ogawa), file version " + std::to_string(a.file_version()) +
+                    ", library " + std::to_string(a.library_version()) + "\n";
   const std::string app = MetaGet(a.metadata(), "_ai_Application");
   if (!app.empty()) out += "  application: " + app + "\n";
   const std::string date = MetaGet(a.metadata(), "_ai_DateWritten");
@@ -547,8 +666,10 @@ StatusOr<std::string> DescribeAlembic(const std::string& path) {
   for (size_t i = 0; i < a.time_samplings().size(); ++i) {
     const TimeSampling& ts = a.time_samplings()[i];
     char line[200];
-    std::snprintf(line, sizeof line, "  %zu: %s, %zu time(s) per cycle, time per cycle %g, first %g, %u samples\n", i,
-                  ts.KindName(), ts.times.size(), ts.acyclic() ? 0.0 : ts.time_per_cycle, ts.times[0], ts.max_samples);
+    std::snprintf(line, sizeof line,
+                  "  %zu: %s, %zu time(s) per cycle, time per cycle %g, first %g, %u samples\n", i,
+                  ts.KindName(), ts.times.size(), ts.acyclic() ? 0.0 : ts.time_per_cycle,
+                  ts.times[0], ts.max_samples);
     out += line;
   }
   std::vector<MeshEntry> meshes;
@@ -556,8 +677,8 @@ StatusOr<std::string> DescribeAlembic(const std::string& path) {
   ListMeshes(a, &meshes, &skipped);
   out += "meshes:\n";
   for (const MeshEntry& e : meshes) {
-    out += "  " + e.object->full_name + "  " + e.schema + ", " + std::to_string(e.samples) + " samples, " +
-           (e.deforming ? "deforming" : "static") + "\n";
+    out += "  " + e.object->full_name + "  " + e.schema + ", " + std::to_string(e.samples) +
+           " samples, " + (e.deforming ? "deforming" : "static") + "\n";
   }
   for (const std::string& s : skipped) out += "  skipped: " + s + "\n";
   out += "objects:\n";

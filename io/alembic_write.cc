@@ -170,7 +170,8 @@ Status AddSample(OgawaWriter& w, const Property& p, const Sample& s, std::vector
 // sample 0; a sample equal to the one before it is stored (as a repeat of
 // that block) only once a later sample differs, and none before the first
 // change; *header gets the first and last changed indices.
-Status AddProducedSamples(OgawaWriter& w, const WProperty& p, std::vector<uint64_t>* kids, Property* header) {
+Status AddProducedSamples(OgawaWriter& w, const WProperty& p, std::vector<uint64_t>* kids,
+                          Property* header) {
   header->first_changed = header->last_changed = 0;
   Sample s, prev;
   std::array<uint8_t, 16> prev_key{};
@@ -179,7 +180,8 @@ Status AddProducedSamples(OgawaWriter& w, const WProperty& p, std::vector<uint64
     const std::array<uint8_t, 16> key = Murmur3x64_128(s.bytes.data(), s.bytes.size());
     if (i > 0 && key == prev_key && s.dims == prev.dims) continue;
     if (header->first_changed != 0) {
-      for (uint32_t j = header->last_changed + 1; j < i; ++j) MCW_RETURN_IF_ERROR(AddSample(w, p.header, prev, kids));
+      for (uint32_t j = header->last_changed + 1; j < i; ++j)
+        MCW_RETURN_IF_ERROR(AddSample(w, p.header, prev, kids));
     }
     MCW_RETURN_IF_ERROR(AddSample(w, p.header, s, kids));
     if (header->first_changed == 0) header->first_changed = i;
@@ -202,10 +204,12 @@ Status WriteProperty(OgawaWriter& w, const WProperty& p, uint64_t* entry, Proper
   } else {
     const uint32_t stored = p.header.StoredSamples();
     if (p.samples.size() < stored) {
-      return InternalError("Alembic writer: " + p.header.name + " has " + std::to_string(p.samples.size()) +
-                           " samples for " + std::to_string(stored) + " stored");
+      return InternalError("Alembic writer: " + p.header.name + " has " +
+                           std::to_string(p.samples.size()) + " samples for " +
+                           std::to_string(stored) + " stored");
     }
-    for (uint32_t i = 0; i < stored; ++i) MCW_RETURN_IF_ERROR(AddSample(w, p.header, p.samples[i], &kids));
+    for (uint32_t i = 0; i < stored; ++i)
+      MCW_RETURN_IF_ERROR(AddSample(w, p.header, p.samples[i], &kids));
   }
   MCW_ASSIGN_OR_RETURN(*entry, w.Group(kids));
   return Status::Ok();
@@ -259,7 +263,8 @@ WObject CopyObject(const Archive& a, const Object& o, Status* status) {
   WObject w;
   w.name = o.name;
   w.metadata = o.metadata;
-  for (const Property& c : o.properties.children) w.properties.push_back(CopyProperty(a, c, status));
+  for (const Property& c : o.properties.children)
+    w.properties.push_back(CopyProperty(a, c, status));
   for (const Object& c : o.children) w.children.push_back(CopyObject(a, c, status));
   return w;
 }
@@ -276,8 +281,8 @@ StatusOr<WObject> CopyTree(const Archive& archive) {
 namespace {
 
 // The whole file through `w`, the root group last.
-Status WriteAll(OgawaWriter& w, const std::string& metadata, const std::vector<TimeSampling>& samplings,
-                const WObject& top) {
+Status WriteAll(OgawaWriter& w, const std::string& metadata,
+                const std::vector<TimeSampling>& samplings, const WObject& top) {
   MCW_RETURN_IF_ERROR(w.Begin());
   std::vector<uint64_t> root(6);
   char v[4];
@@ -312,8 +317,8 @@ Status WriteArchive(const std::string& path, bool overwrite, const std::string& 
 
 namespace {
 
-WProperty Leaf(Property::Type type, const std::string& name, Pod pod, uint8_t extent, uint32_t samples,
-               uint32_t stored, uint32_t ts, const std::string& metadata) {
+WProperty Leaf(Property::Type type, const std::string& name, Pod pod, uint8_t extent,
+               uint32_t samples, uint32_t stored, uint32_t ts, const std::string& metadata) {
   WProperty w;
   Property& p = w.header;
   p.type = type;
@@ -339,8 +344,9 @@ Sample Int32Sample(const std::vector<uint32_t>& v) {
 
 // An indexed, face-varying geometry parameter (uv, N) from per-corner value
 // indices in mcw's winding; absent (false) when a corner has no value.
-bool IndexedParam(const std::string& name, const std::vector<float>& values, const std::vector<uint32_t>& corners,
-                  uint32_t extent, const Mesh& mesh, uint32_t frames, WProperty* out) {
+bool IndexedParam(const std::string& name, const std::vector<float>& values,
+                  const std::vector<uint32_t>& corners, uint32_t extent, const Mesh& mesh,
+                  uint32_t frames, WProperty* out) {
   if (values.empty() || corners.size() != mesh.face_vertices.size()) return false;
   std::vector<uint32_t> index;
   for (size_t f = 0; f < mesh.face_count(); ++f) {
@@ -355,7 +361,8 @@ bool IndexedParam(const std::string& name, const std::vector<float>& values, con
   out->header.type = Property::Type::kCompound;
   out->header.name = name;
   out->header.metadata = "isGeomParam=true;" + pod + ";geoScope=fvr";
-  WProperty vals = Leaf(Property::Type::kArray, ".vals", Pod::kFloat32, uint8_t(extent), frames, 1, 1, "");
+  WProperty vals =
+      Leaf(Property::Type::kArray, ".vals", Pod::kFloat32, uint8_t(extent), frames, 1, 1, "");
   Sample v;
   v.bytes.resize(values.size() * 4);
   for (size_t i = 0; i < values.size(); ++i) StoreLEFloat(v.bytes.data() + 4 * i, values[i]);
@@ -393,7 +400,8 @@ namespace mcw {
 
 Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOptions& options) {
   using namespace abc;
-  if (!reader.has_mesh()) return InvalidArgumentError(path + ": an Alembic output needs the mesh's faces (give --mesh)");
+  if (!reader.has_mesh())
+    return InvalidArgumentError(path + ": an Alembic output needs the mesh's faces (give --mesh)");
   const uint32_t V = reader.vertex_count(), F = reader.frame_count();
   const Mesh& mesh = reader.mesh();
   // Faces back to Alembic's clockwise order.
@@ -403,9 +411,11 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     counts.push_back(n);
     for (uint32_t k = n; k-- > 0;) indices.push_back(mesh.face(f)[k]);
   }
-  std::vector<TimeSampling> samplings = {TimeSampling{1, 1.0, {0.0}}, FrameSampling(reader.info(), F)};
+  std::vector<TimeSampling> samplings = {TimeSampling{1, 1.0, {0.0}},
+                                         FrameSampling(reader.info(), F)};
   // P streams from the reader in chunks; .selfBnds comes from the same frames.
-  const uint32_t chunk = std::min(StreamChunkFrames(reader, options.frames_per_read), std::max<uint32_t>(F, 1));
+  const uint32_t chunk =
+      std::min(StreamChunkFrames(reader, options.frames_per_read), std::max<uint32_t>(F, 1));
   std::vector<float> buf;
   uint32_t buf_first = 0, buf_count = 0;
   std::vector<double> bounds(size_t(F) * 6);
@@ -419,7 +429,8 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     *out = buf.data() + size_t(f - buf_first) * V * 3;
     return Status::Ok();
   };
-  WProperty p = Leaf(Property::Type::kArray, "P", Pod::kFloat32, 3, F, F, 1, "geoScope=vtx;interpretation=point");
+  WProperty p = Leaf(Property::Type::kArray, "P", Pod::kFloat32, 3, F, F, 1,
+                     "geoScope=vtx;interpretation=point");
   p.produce = [&](uint32_t i, Sample* s) -> Status {
     const float* xyz = nullptr;
     MCW_RETURN_IF_ERROR(frame(i, &xyz));
@@ -434,7 +445,8 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
     s->dims.clear();
     return Status::Ok();
   };
-  WProperty bnds = Leaf(Property::Type::kScalar, ".selfBnds", Pod::kFloat64, 6, F, F, 1, "interpretation=box");
+  WProperty bnds =
+      Leaf(Property::Type::kScalar, ".selfBnds", Pod::kFloat64, 6, F, F, 1, "interpretation=box");
   bnds.produce = [&](uint32_t i, Sample* s) -> Status {
     s->bytes.clear();
     for (int k = 0; k < 6; ++k) PutF64(&s->bytes, bounds[size_t(i) * 6 + k]);
@@ -447,22 +459,29 @@ Status WriteAlembic(FrameReader& reader, const std::string& path, const WriteOpt
   WProperty geom;
   geom.header.type = Property::Type::kCompound;
   geom.header.name = ".geom";
-  geom.header.metadata = "schema=AbcGeom_PolyMesh_v1;schemaBaseType=AbcGeom_GeomBase_v1;schemaObjTitle=AbcGeom_PolyMesh_v1:.geom";
+  geom.header.metadata =
+      "schema=AbcGeom_PolyMesh_v1;schemaBaseType=AbcGeom_GeomBase_v1;schemaObjTitle=AbcGeom_"
+      "PolyMesh_v1:.geom";
   geom.children = {std::move(p), std::move(bnds), std::move(fi), std::move(fc)};
   // UVs and normals, when every corner has one (kept once, as sample 0 of F).
   const MeshAttributes& at = reader.attributes();
   WProperty uv, n;
-  if (IndexedParam("uv", at.uvs, at.uv_corners, 2, mesh, F, &uv)) geom.children.push_back(std::move(uv));
-  if (IndexedParam("N", at.normals, at.normal_corners, 3, mesh, F, &n)) geom.children.push_back(std::move(n));
+  if (IndexedParam("uv", at.uvs, at.uv_corners, 2, mesh, F, &uv))
+    geom.children.push_back(std::move(uv));
+  if (IndexedParam("N", at.normals, at.normal_corners, 3, mesh, F, &n))
+    geom.children.push_back(std::move(n));
   WObject object;
   object.name = BaseName(StripExtension(path));
   if (object.name.empty()) object.name = "mesh";
-  object.metadata = "schema=AbcGeom_PolyMesh_v1;schemaBaseType=AbcGeom_GeomBase_v1;schemaObjTitle=AbcGeom_PolyMesh_v1:.geom";
+  object.metadata =
+      "schema=AbcGeom_PolyMesh_v1;schemaBaseType=AbcGeom_GeomBase_v1;schemaObjTitle=AbcGeom_"
+      "PolyMesh_v1:.geom";
   object.properties.push_back(std::move(geom));
   WObject top;
   top.name = "ABC";
   top.children.push_back(std::move(object));
-  const std::string metadata = "_ai_Application=mcw;_ai_Description=written by mcw from " + BaseName(reader.path());
+  const std::string metadata =
+      "_ai_Application=mcw;_ai_Description=written by mcw from " + BaseName(reader.path());
   return WriteArchive(path, options.overwrite, metadata, samplings, top);
 }
 

@@ -56,7 +56,8 @@ std::string StripExtension(const std::string& path) {
 }
 
 bool IsSiblingName(const std::string& name, const std::string& base, const std::string& ext) {
-  return name.size() == base.size() + ext.size() && name.compare(0, base.size(), base) == 0 && Extension(name) == ext;
+  return name.size() == base.size() + ext.size() && name.compare(0, base.size(), base) == 0 &&
+         Extension(name) == ext;
 }
 
 std::string FindSibling(const std::string& stem, const std::string& ext) {
@@ -95,7 +96,8 @@ bool IsDirectory(const std::string& path) {
 InputFile::~InputFile() {
   if (fd_ >= 0) ::close(fd_);
 }
-InputFile::InputFile(InputFile&& o) noexcept : path_(std::move(o.path_)), fd_(o.fd_), size_(o.size_) {
+InputFile::InputFile(InputFile&& o) noexcept
+    : path_(std::move(o.path_)), fd_(o.fd_), size_(o.size_) {
   o.fd_ = -1;
 }
 InputFile& InputFile::operator=(InputFile&& o) noexcept {
@@ -167,7 +169,8 @@ StatusOr<std::string> ReadFileToString(const std::string& path) {
 PageBuffer::~PageBuffer() {
   if (data_) ::munmap(data_, mapped_);
 }
-PageBuffer::PageBuffer(PageBuffer&& o) noexcept : data_(o.data_), size_(o.size_), mapped_(o.mapped_) {
+PageBuffer::PageBuffer(PageBuffer&& o) noexcept
+    : data_(o.data_), size_(o.size_), mapped_(o.mapped_) {
   o.data_ = nullptr;
   o.size_ = o.mapped_ = 0;
 }
@@ -188,7 +191,8 @@ StatusOr<PageBuffer> PageBuffer::Allocate(size_t bytes) {
   b.size_ = bytes;
   b.mapped_ = std::max<size_t>(bytes, 1);
   void* p = ::mmap(nullptr, b.mapped_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (p == MAP_FAILED) return IoError("out of memory (a buffer of " + std::to_string(bytes) + " bytes)");
+  if (p == MAP_FAILED)
+    return IoError("out of memory (a buffer of " + std::to_string(bytes) + " bytes)");
   b.data_ = p;
 #ifdef MADV_HUGEPAGE
   // Advice only: where huge pages are off or scarce, small pages serve.
@@ -218,17 +222,20 @@ static Status SyncDir(const std::string& dir) {
   int err = errno;
   ::close(fd);
   // Some file systems (e.g. certain FUSE mounts) refuse fsync on folders.
-  if (r != 0 && err != EINVAL && err != ENOTSUP) return IoError(dir + ": fsync failed: " + ErrnoMessage(err));
+  if (r != 0 && err != EINVAL && err != ENOTSUP)
+    return IoError(dir + ": fsync failed: " + ErrnoMessage(err));
   return Status::Ok();
 }
 
 // rename() that refuses to replace an existing target unless overwrite.
 static Status RenameInto(const std::string& from, const std::string& to, bool overwrite) {
   if (overwrite) {
-    if (::rename(from.c_str(), to.c_str()) != 0) return IoError(to + ": rename failed: " + ErrnoMessage(errno));
+    if (::rename(from.c_str(), to.c_str()) != 0)
+      return IoError(to + ": rename failed: " + ErrnoMessage(errno));
     return Status::Ok();
   }
-  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0) return Status::Ok();
+  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0)
+    return Status::Ok();
   int err = errno;
   if (err == EEXIST) return InvalidArgumentError(to + ": exists (pass --force to overwrite)");
   if (err == EINVAL || err == ENOSYS) {
@@ -265,7 +272,8 @@ StatusOr<AtomicFile> AtomicFile::Create(const std::string& final_path, bool over
   if (!overwrite && PathExists(final_path)) {
     return InvalidArgumentError(final_path + ": exists (pass --force to overwrite)");
   }
-  if (IsDirectory(final_path)) return InvalidArgumentError(final_path + ": is a folder, expected a file name");
+  if (IsDirectory(final_path))
+    return InvalidArgumentError(final_path + ": is a folder, expected a file name");
   AtomicFile f;
   f.final_path_ = final_path;
   f.temp_path_ = TemporaryPathFor(final_path);
@@ -372,8 +380,10 @@ static void RemoveTree(const std::string& path) {
       std::string name = e->d_name;
       if (name == "." || name == "..") continue;
       std::string child = JoinPath(path, name);
-      if (IsDirectory(child)) RemoveTree(child);
-      else ::unlink(child.c_str());
+      if (IsDirectory(child))
+        RemoveTree(child);
+      else
+        ::unlink(child.c_str());
     }
     ::closedir(d);
   }
@@ -413,7 +423,8 @@ StatusOr<AtomicDir> AtomicDir::Create(const std::string& final_path_in, bool ove
 Status AtomicDir::WriteFile(const std::string& name, const std::string& contents) {
   std::string p = PathFor(name);
   int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) return IoError(JoinPath(final_path_, name) + ": cannot create: " + ErrnoMessage(errno));
+  if (fd < 0)
+    return IoError(JoinPath(final_path_, name) + ": cannot create: " + ErrnoMessage(errno));
   const char* c = contents.data();
   size_t n = contents.size();
   while (n > 0) {
@@ -423,8 +434,9 @@ Status AtomicDir::WriteFile(const std::string& name, const std::string& contents
       int err = errno;
       ::close(fd);
       return (err == ENOSPC || err == EDQUOT || err == EFBIG)
-                 ? UnavailableError(JoinPath(final_path_, name) + ": write failed: " + ErrnoMessage(err))
-                                              : IoError(JoinPath(final_path_, name) + ": write failed: " + ErrnoMessage(err));
+                 ? UnavailableError(JoinPath(final_path_, name) +
+                                    ": write failed: " + ErrnoMessage(err))
+                 : IoError(JoinPath(final_path_, name) + ": write failed: " + ErrnoMessage(err));
     }
     c += r;
     n -= static_cast<size_t>(r);
@@ -453,8 +465,10 @@ Status AtomicDir::Commit() {
       return IoError(final_path_ + ": rename failed: " + ErrnoMessage(err));
     }
     committed_ = true;
-    if (IsDirectory(aside)) RemoveTree(aside);
-    else ::unlink(aside.c_str());
+    if (IsDirectory(aside))
+      RemoveTree(aside);
+    else
+      ::unlink(aside.c_str());
   } else {
     MCW_RETURN_IF_ERROR(RenameInto(temp_path_, final_path_, false));
     committed_ = true;

@@ -80,13 +80,20 @@ struct Primitive {
 
 int ComponentCount(int type) {
   switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return 1;
-    case TINYGLTF_TYPE_VEC2: return 2;
-    case TINYGLTF_TYPE_VEC3: return 3;
-    case TINYGLTF_TYPE_VEC4: return 4;
-    case TINYGLTF_TYPE_MAT2: return 4;
-    case TINYGLTF_TYPE_MAT3: return 9;
-    case TINYGLTF_TYPE_MAT4: return 16;
+    case TINYGLTF_TYPE_SCALAR:
+      return 1;
+    case TINYGLTF_TYPE_VEC2:
+      return 2;
+    case TINYGLTF_TYPE_VEC3:
+      return 3;
+    case TINYGLTF_TYPE_VEC4:
+      return 4;
+    case TINYGLTF_TYPE_MAT2:
+      return 4;
+    case TINYGLTF_TYPE_MAT3:
+      return 9;
+    case TINYGLTF_TYPE_MAT4:
+      return 16;
   }
   return 0;
 }
@@ -94,11 +101,14 @@ int ComponentCount(int type) {
 int ComponentBytes(int ct) {
   switch (ct) {
     case TINYGLTF_COMPONENT_TYPE_BYTE:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return 1;
     case TINYGLTF_COMPONENT_TYPE_SHORT:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      return 2;
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      return 4;
   }
   return 0;
 }
@@ -111,7 +121,8 @@ double LoadComponent(const unsigned char* p, int ct, bool normalized) {
       std::memcpy(&v, p, 1);
       return normalized ? std::max(v / 127.0, -1.0) : v;
     }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return normalized ? p[0] / 255.0 : p[0];
     case TINYGLTF_COMPONENT_TYPE_SHORT: {
       int16_t v;
       std::memcpy(&v, p, 2);
@@ -152,7 +163,8 @@ class GltfReader final : public BasicReader {
   Status Open(const std::string& path, const OpenOptions& options) {
     path_ = path;
     fps_ = options.fps;
-    if (!(fps_ > 0) || fps_ > 10000) return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
+    if (!(fps_ > 0) || fps_ > 10000)
+      return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
     MCW_RETURN_IF_ERROR(Load(path));
     MCW_RETURN_IF_ERROR(PrepareScene());
     max_frames_ = options.max_bake_frames;
@@ -169,7 +181,8 @@ class GltfReader final : public BasicReader {
   // Lists what the file holds (no scene is prepared, nothing baked).
   Status Inspect(const std::string& path, double fps, GltfContents* out) {
     path_ = path;
-    if (!(fps > 0) || fps > 10000) return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
+    if (!(fps > 0) || fps > 10000)
+      return InvalidArgumentError(path + ": --fps must be in (0, 10000]");
     MCW_RETURN_IF_ERROR(Load(path));
     out->binary = Extension(path) == ".glb";
     out->generator = model_.asset.generator;
@@ -177,16 +190,20 @@ class GltfReader final : public BasicReader {
     out->fps = fps;
     out->extensions_used = model_.extensionsUsed;
     out->extensions_required = model_.extensionsRequired;
-    for (const tinygltf::Scene& sc : model_.scenes) out->scenes.push_back({sc.name, uint32_t(sc.nodes.size())});
+    for (const tinygltf::Scene& sc : model_.scenes)
+      out->scenes.push_back({sc.name, uint32_t(sc.nodes.size())});
     for (const tinygltf::Mesh& m : model_.meshes) out->meshes.push_back(DescribeMesh(m));
-    for (const tinygltf::Skin& sk : model_.skins) out->skins.push_back({sk.name, uint32_t(sk.joints.size())});
+    for (const tinygltf::Skin& sk : model_.skins)
+      out->skins.push_back({sk.name, uint32_t(sk.joints.size())});
     for (const tinygltf::Animation& anim : model_.animations) {
       GltfContents::Clip c;
       c.name = anim.name;
       double t1 = 0;
       MCW_RETURN_IF_ERROR(ClipEnd(anim, &t1, &c.channels));
       c.duration_seconds = t1;
-      c.frames = c.channels ? static_cast<uint32_t>(std::min<double>(FramesForClip(t1, fps), 0xFFFFFFFFu)) : 1;
+      c.frames = c.channels
+                     ? static_cast<uint32_t>(std::min<double>(FramesForClip(t1, fps), 0xFFFFFFFFu))
+                     : 1;
       out->clips.push_back(std::move(c));
     }
     return Status::Ok();
@@ -201,14 +218,17 @@ class GltfReader final : public BasicReader {
         BakeFrame(first + f, dst);
       } else {
         BakeFrame(first + f, raw.data());
-        for (uint32_t v = 0; v < vertex_count_; ++v) std::memcpy(dst + 3 * v, &raw[3 * size_t(keep_[v])], 12);
+        for (uint32_t v = 0; v < vertex_count_; ++v)
+          std::memcpy(dst + 3 * v, &raw[3 * size_t(keep_[v])], 12);
       }
     }
     return CheckFinite(path_, first, vertex_count_, out, count);
   }
 
  private:
-  Status Bad(const std::string& what) const { return BadInputError(path_ + ": unreadable glTF: " + what); }
+  Status Bad(const std::string& what) const {
+    return BadInputError(path_ + ": unreadable glTF: " + what);
+  }
 
   Status Load(const std::string& path) {
     if (!PathExists(path)) return BadInputError(path + ": no such file");
@@ -226,7 +246,8 @@ class GltfReader final : public BasicReader {
         if (!doc.is_discarded() && doc.is_object()) {
           changed = StashCompressed(&doc, &compressed);
           changed = SkipUnneededFiles(&doc, compressed) || changed;
-          if (changed) json_text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+          if (changed)
+            json_text = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
         }
       } catch (const std::exception&) {
         changed = false;  // tinygltf reads the file as it is and says what is wrong
@@ -236,22 +257,21 @@ class GltfReader final : public BasicReader {
     if (changed && glb) bytes = WithGlbJson(bytes, json_text);
     tinygltf::TinyGLTF loader;
     // No texture is decoded either (embedded images are passed over as they are).
-    loader.SetImageLoader(
-        [](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-          return true;
-        },
-        nullptr);
+    loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                             const unsigned char*, int, void*) { return true; },
+                          nullptr);
     std::string err, warn;
     bool ok = false;
     const std::string base = DirName(path);
     try {
       if (glb) {
-        ok = loader.LoadBinaryFromMemory(&model_, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+        ok = loader.LoadBinaryFromMemory(&model_, &err, &warn,
+                                         reinterpret_cast<const unsigned char*>(bytes.data()),
                                          static_cast<unsigned int>(bytes.size()), base);
       } else {
         const std::string& text = changed ? json_text : bytes;
-        ok = loader.LoadASCIIFromString(&model_, &err, &warn, text.data(), static_cast<unsigned int>(text.size()),
-                                        base);
+        ok = loader.LoadASCIIFromString(&model_, &err, &warn, text.data(),
+                                        static_cast<unsigned int>(text.size()), base);
       }
     } catch (const std::exception& e) {
       err = e.what();
@@ -287,7 +307,8 @@ class GltfReader final : public BasicReader {
     while (json.size() % 4) json += ' ';
     std::string out = b.substr(0, 12);
     const uint32_t len = static_cast<uint32_t>(json.size()), type = 0x4E4F534Au;
-    out.append(reinterpret_cast<const char*>(&len), 4).append(reinterpret_cast<const char*>(&type), 4) += json;
+    out.append(reinterpret_cast<const char*>(&len), 4)
+        .append(reinterpret_cast<const char*>(&type), 4) += json;
     out += b.substr(20 + size_t(old_len));
     const uint32_t total = static_cast<uint32_t>(out.size());
     std::memcpy(out.data() + 8, &total, 4);
@@ -302,7 +323,8 @@ class GltfReader final : public BasicReader {
     static const char* kTinyBuffer = "data:application/octet-stream;base64,AA==";
     auto external = [](const nlohmann::json& o) {
       auto it = o.find("uri");
-      return it != o.end() && it->is_string() && it->get_ref<const std::string&>().rfind("data:", 0) != 0;
+      return it != o.end() && it->is_string() &&
+             it->get_ref<const std::string&>().rfind("data:", 0) != 0;
     };
     bool changed = false;
     if (auto images = doc->find("images"); images != doc->end() && images->is_array()) {
@@ -355,40 +377,49 @@ class GltfReader final : public BasicReader {
 
   // Reads accessor `index` as doubles, `comps` per element.
   Status ReadAccessor(int index, int want_comps, std::vector<double>* out, size_t* count) const {
-    if (index < 0 || size_t(index) >= model_.accessors.size()) return Bad("accessor " + std::to_string(index) + " does not exist");
+    if (index < 0 || size_t(index) >= model_.accessors.size())
+      return Bad("accessor " + std::to_string(index) + " does not exist");
     const tinygltf::Accessor& a = model_.accessors[index];
     const int comps = ComponentCount(a.type);
     const int cbytes = ComponentBytes(a.componentType);
     const std::string name = "accessor " + std::to_string(index);
     if (comps == 0 || cbytes == 0) return Bad(name + ": unknown type");
-    if (want_comps > 0 && comps != want_comps) return Bad(name + ": has " + std::to_string(comps) + " components, expected " + std::to_string(want_comps));
+    if (want_comps > 0 && comps != want_comps)
+      return Bad(name + ": has " + std::to_string(comps) + " components, expected " +
+                 std::to_string(want_comps));
     if (a.count > (size_t(1) << 28)) return Bad(name + ": too many elements");
     out->assign(a.count * comps, 0.0);
     *count = a.count;
     if (a.bufferView >= 0) {
-      MCW_RETURN_IF_ERROR(ReadView(a.bufferView, a.byteOffset, a.count, comps, a.componentType, a.normalized, name,
-                                   out->data(), nullptr));
+      MCW_RETURN_IF_ERROR(ReadView(a.bufferView, a.byteOffset, a.count, comps, a.componentType,
+                                   a.normalized, name, out->data(), nullptr));
     }
     if (a.sparse.isSparse) {
       const size_t n = static_cast<size_t>(std::max(a.sparse.count, 0));
       std::vector<double> idx(n), vals(n * comps);
       MCW_RETURN_IF_ERROR(ReadView(a.sparse.indices.bufferView, a.sparse.indices.byteOffset, n, 1,
-                                   a.sparse.indices.componentType, false, name + " sparse indices", idx.data(), nullptr));
-      MCW_RETURN_IF_ERROR(ReadView(a.sparse.values.bufferView, a.sparse.values.byteOffset, n, comps, a.componentType,
-                                   a.normalized, name + " sparse values", vals.data(), nullptr));
+                                   a.sparse.indices.componentType, false, name + " sparse indices",
+                                   idx.data(), nullptr));
+      MCW_RETURN_IF_ERROR(ReadView(a.sparse.values.bufferView, a.sparse.values.byteOffset, n, comps,
+                                   a.componentType, a.normalized, name + " sparse values",
+                                   vals.data(), nullptr));
       for (size_t i = 0; i < n; ++i) {
-        if (idx[i] < 0 || idx[i] >= double(a.count)) return Bad(name + ": sparse index out of range");
-        std::copy(vals.begin() + i * comps, vals.begin() + (i + 1) * comps, out->begin() + size_t(idx[i]) * comps);
+        if (idx[i] < 0 || idx[i] >= double(a.count))
+          return Bad(name + ": sparse index out of range");
+        std::copy(vals.begin() + i * comps, vals.begin() + (i + 1) * comps,
+                  out->begin() + size_t(idx[i]) * comps);
       }
     }
     return Status::Ok();
   }
 
-  Status ReadView(int view, size_t offset, size_t count, int comps, int ct, bool normalized, const std::string& name,
-                  double* out, const void*) const {
-    if (view < 0 || size_t(view) >= model_.bufferViews.size()) return Bad(name + ": bad bufferView");
+  Status ReadView(int view, size_t offset, size_t count, int comps, int ct, bool normalized,
+                  const std::string& name, double* out, const void*) const {
+    if (view < 0 || size_t(view) >= model_.bufferViews.size())
+      return Bad(name + ": bad bufferView");
     const tinygltf::BufferView& bv = model_.bufferViews[view];
-    if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size()) return Bad(name + ": bad buffer");
+    if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size())
+      return Bad(name + ": bad buffer");
     const std::vector<unsigned char>& data = model_.buffers[bv.buffer].data;
     const int cbytes = ComponentBytes(ct);
     if (cbytes == 0) return Bad(name + ": unknown component type");
@@ -396,12 +427,14 @@ class GltfReader final : public BasicReader {
     const size_t stride = bv.byteStride ? bv.byteStride : elem;
     if (count == 0) return Status::Ok();
     const size_t need = offset + (count - 1) * stride + elem;
-    if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset || need > bv.byteLength) {
+    if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset ||
+        need > bv.byteLength) {
       return Bad(name + ": data runs past its buffer");
     }
     const unsigned char* base = data.data() + bv.byteOffset + offset;
     for (size_t i = 0; i < count; ++i) {
-      for (int c = 0; c < comps; ++c) out[i * comps + c] = LoadComponent(base + i * stride + c * cbytes, ct, normalized);
+      for (int c = 0; c < comps; ++c)
+        out[i * comps + c] = LoadComponent(base + i * stride + c * cbytes, ct, normalized);
     }
     return Status::Ok();
   }
@@ -411,7 +444,8 @@ class GltfReader final : public BasicReader {
     parent_.assign(N, -1);
     for (size_t n = 0; n < N; ++n) {
       for (int c : model_.nodes[n].children) {
-        if (c < 0 || size_t(c) >= N || parent_[c] != -1 || size_t(c) == n) return Bad("node tree is not a tree");
+        if (c < 0 || size_t(c) >= N || parent_[c] != -1 || size_t(c) == n)
+          return Bad("node tree is not a tree");
         parent_[c] = static_cast<int>(n);
       }
     }
@@ -445,11 +479,14 @@ class GltfReader final : public BasicReader {
     for (size_t n = 0; n < N; ++n) {
       const tinygltf::Node& node = model_.nodes[n];
       NodePose& p = rest_[n];
-      if (node.translation.size() == 3) p.t = Vector3d(node.translation[0], node.translation[1], node.translation[2]);
+      if (node.translation.size() == 3)
+        p.t = Vector3d(node.translation[0], node.translation[1], node.translation[2]);
       if (node.rotation.size() == 4)
-        p.r = Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized();
+        p.r = Quaterniond(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2])
+                  .normalized();
       if (node.scale.size() == 3) p.s = Vector3d(node.scale[0], node.scale[1], node.scale[2]);
-      if (node.mesh >= 0 && size_t(node.mesh) < model_.meshes.size()) p.weights = model_.meshes[node.mesh].weights;
+      if (node.mesh >= 0 && size_t(node.mesh) < model_.meshes.size())
+        p.weights = model_.meshes[node.mesh].weights;
       if (!node.weights.empty()) p.weights = node.weights;
     }
     // Depth-first over the scene, collecting mesh nodes in order.
@@ -458,7 +495,8 @@ class GltfReader final : public BasicReader {
     while (!stack.empty()) {
       int n = stack.back();
       stack.pop_back();
-      if (n < 0 || size_t(n) >= N) return Bad("scene names node " + std::to_string(n) + " that does not exist");
+      if (n < 0 || size_t(n) >= N)
+        return Bad("scene names node " + std::to_string(n) + " that does not exist");
       if (seen[n]++) continue;
       const tinygltf::Node& node = model_.nodes[n];
       if (node.mesh >= 0) MCW_RETURN_IF_ERROR(AddMesh(n));
@@ -470,15 +508,19 @@ class GltfReader final : public BasicReader {
 
   Status AddMesh(int n) {
     const tinygltf::Node& node = model_.nodes[n];
-    if (size_t(node.mesh) >= model_.meshes.size()) return Bad("node " + std::to_string(n) + " names a missing mesh");
-    if (node.skin >= 0 && size_t(node.skin) >= model_.skins.size()) return Bad("node " + std::to_string(n) + " names a missing skin");
+    if (size_t(node.mesh) >= model_.meshes.size())
+      return Bad("node " + std::to_string(n) + " names a missing mesh");
+    if (node.skin >= 0 && size_t(node.skin) >= model_.skins.size())
+      return Bad("node " + std::to_string(n) + " names a missing skin");
     const tinygltf::Mesh& mesh = model_.meshes[node.mesh];
     for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
       const tinygltf::Primitive& prim = mesh.primitives[pi];
-      const std::string where = "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(pi);
+      const std::string where =
+          "mesh " + std::to_string(node.mesh) + " primitive " + std::to_string(pi);
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
           prim.mode != TINYGLTF_MODE_TRIANGLE_FAN && prim.mode != -1) {
-        warnings_.push_back(path_ + ": " + where + " is not made of triangles (mode " + std::to_string(prim.mode) + "): skipped");
+        warnings_.push_back(path_ + ": " + where + " is not made of triangles (mode " +
+                            std::to_string(prim.mode) + "): skipped");
         continue;
       }
       auto pos_it = prim.attributes.find("POSITION");
@@ -498,7 +540,9 @@ class GltfReader final : public BasicReader {
         if (it != prim.targets[ti].end()) {
           size_t c2 = 0;
           MCW_RETURN_IF_ERROR(ReadAccessor(it->second, 3, &tmp, &c2));
-          if (c2 != count) return Bad(where + " morph target " + std::to_string(ti) + " has a different vertex count");
+          if (c2 != count)
+            return Bad(where + " morph target " + std::to_string(ti) +
+                       " has a different vertex count");
           d.assign(tmp.begin(), tmp.end());
         }
         P.morphs.push_back(std::move(d));
@@ -512,7 +556,8 @@ class GltfReader final : public BasicReader {
         MCW_RETURN_IF_ERROR(ReadAccessor(prim.indices, 1, &tmp, &ic));
         idx.resize(ic);
         for (size_t i = 0; i < ic; ++i) {
-          if (tmp[i] < 0 || tmp[i] >= double(count)) return Bad(where + ": index " + std::to_string(tmp[i]) + " out of range");
+          if (tmp[i] < 0 || tmp[i] >= double(count))
+            return Bad(where + ": index " + std::to_string(tmp[i]) + " out of range");
           idx[i] = static_cast<uint32_t>(tmp[i]);
         }
       } else {
@@ -525,8 +570,10 @@ class GltfReader final : public BasicReader {
       };
       if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
         for (size_t i = 2; i < idx.size(); ++i) {
-          if (i % 2 == 0) add(idx[i - 2], idx[i - 1], idx[i]);
-          else add(idx[i - 1], idx[i - 2], idx[i]);
+          if (i % 2 == 0)
+            add(idx[i - 2], idx[i - 1], idx[i]);
+          else
+            add(idx[i - 1], idx[i - 2], idx[i]);
         }
       } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_FAN) {
         for (size_t i = 2; i < idx.size(); ++i) add(idx[0], idx[i - 1], idx[i]);
@@ -544,8 +591,10 @@ class GltfReader final : public BasicReader {
   // TEXCOORD_0 and NORMAL (of the bind pose) of a primitive's `count`
   // vertices, its material's name (from the face it starts at), and the
   // names of what is not kept.
-  Status ReadStaticAttributes(const tinygltf::Primitive& prim, const std::string& where, uint32_t count) {
-    auto read = [&](const char* name, int comps, std::vector<float>* values, std::vector<char>* has) -> Status {
+  Status ReadStaticAttributes(const tinygltf::Primitive& prim, const std::string& where,
+                              uint32_t count) {
+    auto read = [&](const char* name, int comps, std::vector<float>* values,
+                    std::vector<char>* has) -> Status {
       auto it = prim.attributes.find(name);
       std::vector<double> tmp;
       size_t n = 0;
@@ -577,35 +626,44 @@ class GltfReader final : public BasicReader {
   }
 
   void NotKept(const std::string& what) {
-    if (std::find(not_kept_.begin(), not_kept_.end(), what) == not_kept_.end()) not_kept_.push_back(what);
+    if (std::find(not_kept_.begin(), not_kept_.end(), what) == not_kept_.end())
+      not_kept_.push_back(what);
   }
 
   // The MeshAttributes of the final mesh (after any weld): per corner the
   // UV and normal of its raw vertex; one material statement per primitive
   // that names one. Also the one warning naming what is not kept.
   void BuildAttributes() {
-    const std::vector<uint32_t>& corners = faces_before_.empty() ? mesh_.face_vertices : corner_raw_;
-    auto faces_before = [&](uint32_t raw_face) { return faces_before_.empty() ? raw_face : faces_before_[raw_face]; };
-    auto table = [&](const std::vector<float>& raw, const std::vector<char>& has, std::vector<float>* values,
-                     std::vector<uint32_t>* per_corner) {
+    const std::vector<uint32_t>& corners =
+        faces_before_.empty() ? mesh_.face_vertices : corner_raw_;
+    auto faces_before = [&](uint32_t raw_face) {
+      return faces_before_.empty() ? raw_face : faces_before_[raw_face];
+    };
+    auto table = [&](const std::vector<float>& raw, const std::vector<char>& has,
+                     std::vector<float>* values, std::vector<uint32_t>* per_corner) {
       if (std::find(has.begin(), has.end(), 1) == has.end()) return;
       *values = raw;
       per_corner->resize(corners.size());
-      for (size_t c = 0; c < corners.size(); ++c) (*per_corner)[c] = has[corners[c]] ? corners[c] : MeshAttributes::kNone;
+      for (size_t c = 0; c < corners.size(); ++c)
+        (*per_corner)[c] = has[corners[c]] ? corners[c] : MeshAttributes::kNone;
     };
     table(uv_raw_, has_uv_, &attributes_.uvs, &attributes_.uv_corners);
     table(normal_raw_, has_normal_, &attributes_.normals, &attributes_.normal_corners);
     for (const MaterialStart& m : materials_)
-      attributes_.statements.push_back({faces_before(m.raw_face), MeshAttributes::Kind::kMaterial, m.name});
-    if (!model_.skins.empty()) not_kept_.insert(not_kept_.begin(), "skins (baked into the positions)");
-    if (!model_.textures.empty()) not_kept_.push_back("textures and material parameters (only material names)");
+      attributes_.statements.push_back(
+          {faces_before(m.raw_face), MeshAttributes::Kind::kMaterial, m.name});
+    if (!model_.skins.empty())
+      not_kept_.insert(not_kept_.begin(), "skins (baked into the positions)");
+    if (!model_.textures.empty())
+      not_kept_.push_back("textures and material parameters (only material names)");
     if (not_kept_.empty()) return;
     std::string list;
     for (const std::string& w : not_kept_) list += (list.empty() ? "" : ", ") + w;
     warnings_.push_back(path_ + ": not kept: " + list);
   }
 
-  Status ReadSkinAttributes(const tinygltf::Primitive& prim, const std::string& where, Primitive* P) {
+  Status ReadSkinAttributes(const tinygltf::Primitive& prim, const std::string& where,
+                            Primitive* P) {
     const tinygltf::Skin& skin = model_.skins[P->skin];
     std::vector<std::vector<double>> js, ws;
     for (int set = 0;; ++set) {
@@ -616,7 +674,8 @@ class GltfReader final : public BasicReader {
       size_t jc = 0, wc = 0;
       MCW_RETURN_IF_ERROR(ReadAccessor(j->second, 4, &jv, &jc));
       MCW_RETURN_IF_ERROR(ReadAccessor(w->second, 4, &wv, &wc));
-      if (jc != P->count || wc != P->count) return Bad(where + ": joint/weight counts differ from the vertex count");
+      if (jc != P->count || wc != P->count)
+        return Bad(where + ": joint/weight counts differ from the vertex count");
       js.push_back(std::move(jv));
       ws.push_back(std::move(wv));
     }
@@ -636,7 +695,8 @@ class GltfReader final : public BasicReader {
         for (int k = 0; k < 4; ++k) {
           const size_t slot = size_t(v) * P->influences + s * 4 + k;
           double j = js[s][4 * v + k], w = ws[s][4 * v + k];
-          if (w != 0 && (j < 0 || j >= double(skin.joints.size()))) return Bad(where + ": joint index out of range");
+          if (w != 0 && (j < 0 || j >= double(skin.joints.size())))
+            return Bad(where + ": joint index out of range");
           P->joints[slot] = w != 0 ? static_cast<uint32_t>(j) : 0;
           // three.js: scale by 1 / (sum of weights); no weights at all -> joint 0 fully.
           P->weights[slot] = sum > 0 ? static_cast<float>(w / sum) : (s == 0 && k == 0 ? 1.f : 0.f);
@@ -652,7 +712,8 @@ class GltfReader final : public BasicReader {
         size_t c = 0;
         MCW_RETURN_IF_ERROR(ReadAccessor(skin.inverseBindMatrices, 16, &tmp, &c));
         if (c < skin.joints.size()) return Bad("skin has fewer inverse bind matrices than joints");
-        for (size_t j = 0; j < skin.joints.size(); ++j) m[j] = Eigen::Map<const Matrix4d>(&tmp[16 * j]);  // column-major
+        for (size_t j = 0; j < skin.joints.size(); ++j)
+          m[j] = Eigen::Map<const Matrix4d>(&tmp[16 * j]);  // column-major
       }
       ibm_[P->skin] = std::move(m);
     }
@@ -661,7 +722,8 @@ class GltfReader final : public BasicReader {
 
   Status PrepareClip(const std::string& clip, int clip_index) {
     if (model_.animations.empty()) {
-      if (!clip.empty() || clip_index >= 0) return Bad("no animation named '" + clip + "' (the file has no animations)");
+      if (!clip.empty() || clip_index >= 0)
+        return Bad("no animation named '" + clip + "' (the file has no animations)");
       warnings_.push_back(path_ + ": has no animation: baked as one frame");
       frame_count_ = 1;
       return Status::Ok();
@@ -685,20 +747,30 @@ class GltfReader final : public BasicReader {
     clip_name_ = anim.name;
     double t0 = INFINITY, t1 = -INFINITY;
     for (const tinygltf::AnimationChannel& ch : anim.channels) {
-      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size()) return Bad("channel names a missing sampler");
+      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size())
+        return Bad("channel names a missing sampler");
       if (ch.target_node < 0) continue;  // e.g. a KHR_animation_pointer target: not a node
-      if (size_t(ch.target_node) >= model_.nodes.size()) return Bad("channel targets a missing node");
+      if (size_t(ch.target_node) >= model_.nodes.size())
+        return Bad("channel targets a missing node");
       const tinygltf::AnimationSampler& s = anim.samplers[ch.sampler];
       Channel c;
       c.node = ch.target_node;
-      if (ch.target_path == "translation") c.path = Path::kTranslation;
-      else if (ch.target_path == "rotation") c.path = Path::kRotation;
-      else if (ch.target_path == "scale") c.path = Path::kScale;
-      else if (ch.target_path == "weights") c.path = Path::kWeights;
-      else continue;
-      if (s.interpolation == "STEP") c.interp = Interp::kStep;
-      else if (s.interpolation == "CUBICSPLINE") c.interp = Interp::kCubic;
-      else c.interp = Interp::kLinear;
+      if (ch.target_path == "translation")
+        c.path = Path::kTranslation;
+      else if (ch.target_path == "rotation")
+        c.path = Path::kRotation;
+      else if (ch.target_path == "scale")
+        c.path = Path::kScale;
+      else if (ch.target_path == "weights")
+        c.path = Path::kWeights;
+      else
+        continue;
+      if (s.interpolation == "STEP")
+        c.interp = Interp::kStep;
+      else if (s.interpolation == "CUBICSPLINE")
+        c.interp = Interp::kCubic;
+      else
+        c.interp = Interp::kLinear;
       std::vector<double> tmp;
       size_t n = 0;
       MCW_RETURN_IF_ERROR(ReadAccessor(s.input, 1, &tmp, &n));
@@ -714,17 +786,20 @@ class GltfReader final : public BasicReader {
       const int comps_in_type = ComponentCount(model_.accessors[s.output].type);
       const size_t per_key = c.interp == Interp::kCubic ? 3 : 1;
       const size_t total = m * comps_in_type;
-      if (total == 0 || total % (n * per_key) != 0) return Bad("animation output size does not match its keys");
+      if (total == 0 || total % (n * per_key) != 0)
+        return Bad("animation output size does not match its keys");
       c.comps = static_cast<int>(total / (n * per_key));
       const int want = c.path == Path::kRotation ? 4 : (c.path == Path::kWeights ? -1 : 3);
-      if (want > 0 && c.comps != want) return Bad("animation output has the wrong size for " + ch.target_path);
+      if (want > 0 && c.comps != want)
+        return Bad("animation output has the wrong size for " + ch.target_path);
       c.values.assign(tmp.begin(), tmp.end());
       t0 = std::min<double>(t0, c.times.front());
       t1 = std::max<double>(t1, c.times.back());
       channels_.push_back(std::move(c));
     }
     if (channels_.empty()) {
-      warnings_.push_back(path_ + ": animation '" + clip_name_ + "' moves nothing: baked as one frame");
+      warnings_.push_back(path_ + ": animation '" + clip_name_ +
+                          "' moves nothing: baked as one frame");
       frame_count_ = 1;
       return Status::Ok();
     }
@@ -734,7 +809,8 @@ class GltfReader final : public BasicReader {
     const double frames = FramesForClip(t1, fps_);
     if (frames > max_frames_) {
       char why[160];
-      std::snprintf(why, sizeof why, "animation too long to bake: %.0f frames at %g fps (the limit is %u)",
+      std::snprintf(why, sizeof why,
+                    "animation too long to bake: %.0f frames at %g fps (the limit is %u)",
                     std::min(frames, 1e18), fps_, max_frames_);
       return Bad(why);
     }
@@ -744,8 +820,10 @@ class GltfReader final : public BasicReader {
     if (frames * std::max<double>(1, vertex_count_) > double(kMaxBakeVertexFrames)) {
       char why[200];
       std::snprintf(why, sizeof why,
-                    "animation too long to bake: %.0f frames x %u vertices at %g fps (the limit is %llu vertex-frames)",
-                    frames, vertex_count_, fps_, static_cast<unsigned long long>(kMaxBakeVertexFrames));
+                    "animation too long to bake: %.0f frames x %u vertices at %g fps (the limit is "
+                    "%llu vertex-frames)",
+                    frames, vertex_count_, fps_,
+                    static_cast<unsigned long long>(kMaxBakeVertexFrames));
       return Bad(why);
     }
     frame_count_ = static_cast<uint32_t>(frames);
@@ -759,15 +837,18 @@ class GltfReader final : public BasicReader {
     e.primitives = static_cast<uint32_t>(m.primitives.size());
     for (const tinygltf::Primitive& p : m.primitives) {
       auto it = p.attributes.find("POSITION");
-      if (it != p.attributes.end() && it->second >= 0 && size_t(it->second) < model_.accessors.size())
-        e.vertices += static_cast<uint32_t>(std::min<size_t>(model_.accessors[it->second].count, 1u << 30));
+      if (it != p.attributes.end() && it->second >= 0 &&
+          size_t(it->second) < model_.accessors.size())
+        e.vertices +=
+            static_cast<uint32_t>(std::min<size_t>(model_.accessors[it->second].count, 1u << 30));
       e.morph_targets = std::max(e.morph_targets, static_cast<uint32_t>(p.targets.size()));
       for (const char* ext : {"KHR_draco_mesh_compression"})
         if (p.extensions.count(ext)) e.compression = ext;
     }
     if (e.compression.empty()) {
       for (int a : PrimitiveAccessors(m)) {
-        const int v = a >= 0 && size_t(a) < model_.accessors.size() ? model_.accessors[a].bufferView : -1;
+        const int v =
+            a >= 0 && size_t(a) < model_.accessors.size() ? model_.accessors[a].bufferView : -1;
         if (v >= 0 && size_t(v) < model_.bufferViews.size() &&
             model_.bufferViews[v].extensions.count("EXT_meshopt_compression"))
           e.compression = "EXT_meshopt_compression";
@@ -794,16 +875,18 @@ class GltfReader final : public BasicReader {
     *t_end = 0;
     *channels = 0;
     for (const tinygltf::AnimationChannel& ch : anim.channels) {
-      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size()) return Bad("channel names a missing sampler");
+      if (ch.sampler < 0 || size_t(ch.sampler) >= anim.samplers.size())
+        return Bad("channel names a missing sampler");
       if (ch.target_node < 0) continue;
-      if (ch.target_path != "translation" && ch.target_path != "rotation" && ch.target_path != "scale" &&
-          ch.target_path != "weights")
+      if (ch.target_path != "translation" && ch.target_path != "rotation" &&
+          ch.target_path != "scale" && ch.target_path != "weights")
         continue;
       std::vector<double> times;
       size_t n = 0;
       MCW_RETURN_IF_ERROR(ReadAccessor(anim.samplers[ch.sampler].input, 1, &times, &n));
       if (n == 0) return Bad("animation sampler without keys");
-      if (!(times.front() >= 0) || !std::isfinite(times.back())) return Bad("animation key times are negative or not finite");
+      if (!(times.front() >= 0) || !std::isfinite(times.back()))
+        return Bad("animation key times are negative or not finite");
       *t_end = std::max(*t_end, times.back());
       ++*channels;
     }
@@ -815,7 +898,9 @@ class GltfReader final : public BasicReader {
     const size_t n = c.times.size();
     const int k = c.comps;
     const size_t per_key = c.interp == Interp::kCubic ? 3 : 1;
-    auto value = [&](size_t key) { return &c.values[(key * per_key + (per_key == 3 ? 1 : 0)) * k]; };
+    auto value = [&](size_t key) {
+      return &c.values[(key * per_key + (per_key == 3 ? 1 : 0)) * k];
+    };
     if (t <= c.times.front() || n == 1) {
       for (int i = 0; i < k; ++i) out[i] = value(0)[i];
       return;
@@ -825,9 +910,10 @@ class GltfReader final : public BasicReader {
       return;
     }
     // First key after t (exists: t < last key); keys are compared as doubles.
-    const size_t hi = static_cast<size_t>(
-        std::upper_bound(c.times.begin(), c.times.end(), t, [](double a, float b) { return a < double(b); }) -
-        c.times.begin());
+    const size_t hi =
+        static_cast<size_t>(std::upper_bound(c.times.begin(), c.times.end(), t,
+                                             [](double a, float b) { return a < double(b); }) -
+                            c.times.begin());
     const size_t lo = hi - 1;
     const double td = double(c.times[hi]) - double(c.times[lo]);
     const double s = td > 0 ? (t - c.times[lo]) / td : 0;
@@ -841,8 +927,10 @@ class GltfReader final : public BasicReader {
       const float* a1 = &c.values[(hi * 3 + 0) * k];  // in-tangent of hi
       const float* v1 = value(hi);
       const double s2 = s * s, s3 = s2 * s;
-      const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
-      for (int i = 0; i < k; ++i) out[i] = h00 * v0[i] + h10 * td * b0[i] + h01 * v1[i] + h11 * td * a1[i];
+      const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+                   h11 = s3 - s2;
+      for (int i = 0; i < k; ++i)
+        out[i] = h00 * v0[i] + h10 * td * b0[i] + h01 * v1[i] + h11 * td * a1[i];
       return;
     }
     const float* v0 = value(lo);
@@ -850,7 +938,10 @@ class GltfReader final : public BasicReader {
     if (c.path == Path::kRotation) {
       Quaterniond q0(v0[3], v0[0], v0[1], v0[2]), q1(v1[3], v1[0], v1[1], v1[2]);
       Quaterniond q = q0.normalized().slerp(s, q1.normalized());
-      out[0] = q.x(); out[1] = q.y(); out[2] = q.z(); out[3] = q.w();
+      out[0] = q.x();
+      out[1] = q.y();
+      out[2] = q.z();
+      out[3] = q.w();
       return;
     }
     for (int i = 0; i < k; ++i) out[i] = v0[i] + s * (double(v1[i]) - double(v0[i]));
@@ -871,10 +962,18 @@ class GltfReader final : public BasicReader {
       Sample(c, t, dst);
       NodePose& p = pose[c.node];
       switch (c.path) {
-        case Path::kTranslation: p.t = Vector3d(dst[0], dst[1], dst[2]); break;
-        case Path::kRotation: p.r = Quaterniond(dst[3], dst[0], dst[1], dst[2]).normalized(); break;
-        case Path::kScale: p.s = Vector3d(dst[0], dst[1], dst[2]); break;
-        case Path::kWeights: p.weights.assign(dst, dst + c.comps); break;
+        case Path::kTranslation:
+          p.t = Vector3d(dst[0], dst[1], dst[2]);
+          break;
+        case Path::kRotation:
+          p.r = Quaterniond(dst[3], dst[0], dst[1], dst[2]).normalized();
+          break;
+        case Path::kScale:
+          p.s = Vector3d(dst[0], dst[1], dst[2]);
+          break;
+        case Path::kWeights:
+          p.weights.assign(dst, dst + c.comps);
+          break;
       }
     }
     // Global matrices, parents first (memoised walk up the tree).
@@ -890,7 +989,8 @@ class GltfReader final : public BasicReader {
     std::vector<size_t> chain;
     auto get_global = [&](size_t n) -> const Matrix4d& {
       chain.clear();
-      for (int p = static_cast<int>(n); p != -1 && !done[p]; p = parent_[p]) chain.push_back(size_t(p));
+      for (int p = static_cast<int>(n); p != -1 && !done[p]; p = parent_[p])
+        chain.push_back(size_t(p));
       for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
         const int par = parent_[*it];
         global[*it] = par == -1 ? local(*it) : Matrix4d(global[par] * local(*it));
@@ -906,7 +1006,8 @@ class GltfReader final : public BasicReader {
         const tinygltf::Skin& skin = model_.skins[P.skin];
         const std::vector<Matrix4d>& ibm = ibm_.at(P.skin);
         joint_mats.resize(skin.joints.size());
-        for (size_t j = 0; j < skin.joints.size(); ++j) joint_mats[j] = get_global(skin.joints[j]) * ibm[j];
+        for (size_t j = 0; j < skin.joints.size(); ++j)
+          joint_mats[j] = get_global(skin.joints[j]) * ibm[j];
       }
       const Matrix4d node_m = P.skin >= 0 ? Matrix4d::Identity() : get_global(P.node);
       for (uint32_t v = 0; v < P.count; ++v) {
@@ -953,16 +1054,20 @@ class GltfReader final : public BasicReader {
       }
     }
     struct PairHash {
-      size_t operator()(const std::pair<uint64_t, uint64_t>& p) const { return p.first ^ (p.second * 31); }
+      size_t operator()(const std::pair<uint64_t, uint64_t>& p) const {
+        return p.first ^ (p.second * 31);
+      }
     };
     std::unordered_map<std::pair<uint64_t, uint64_t>, uint32_t, PairHash> first;
     std::vector<uint32_t> rep(V);
-    for (uint32_t v = 0; v < V; ++v) rep[v] = first.emplace(std::make_pair(h1[v], h2[v]), v).first->second;
+    for (uint32_t v = 0; v < V; ++v)
+      rep[v] = first.emplace(std::make_pair(h1[v], h2[v]), v).first->second;
     // Verify: a hash match is only a candidate; any bit difference keeps the vertex apart.
     for (uint32_t f = 0; f < frame_count_; ++f) {
       BakeFrame(f, frame.data());
       for (uint32_t v = 0; v < V; ++v) {
-        if (rep[v] != v && std::memcmp(&frame[3 * size_t(v)], &frame[3 * size_t(rep[v])], 12) != 0) rep[v] = v;
+        if (rep[v] != v && std::memcmp(&frame[3 * size_t(v)], &frame[3 * size_t(rep[v])], 12) != 0)
+          rep[v] = v;
       }
     }
     std::vector<uint32_t> new_index(V, 0);
@@ -983,7 +1088,8 @@ class GltfReader final : public BasicReader {
     faces_before_.assign(mesh_.face_count() + 1, 0);
     for (size_t f = 0; f < mesh_.face_count(); ++f) {
       faces_before_[f] = static_cast<uint32_t>(welded.face_count());
-      uint32_t c[3] = {new_index[mesh_.face(f)[0]], new_index[mesh_.face(f)[1]], new_index[mesh_.face(f)[2]]};
+      uint32_t c[3] = {new_index[mesh_.face(f)[0]], new_index[mesh_.face(f)[1]],
+                       new_index[mesh_.face(f)[2]]};
       if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) {
         ++dropped;
         continue;
@@ -993,7 +1099,9 @@ class GltfReader final : public BasicReader {
     }
     faces_before_.back() = static_cast<uint32_t>(welded.face_count());
     corner_raw_ = std::move(raw_corners);
-    if (dropped) warnings_.push_back(path_ + ": --weld dropped " + std::to_string(dropped) + " degenerate triangles");
+    if (dropped)
+      warnings_.push_back(path_ + ": --weld dropped " + std::to_string(dropped) +
+                          " degenerate triangles");
     mesh_ = std::move(welded);
     vertex_count_ = static_cast<uint32_t>(keep_.size());
     mesh_.vertex_count = vertex_count_;
@@ -1021,7 +1129,8 @@ class GltfReader final : public BasicReader {
     std::string name;
   };
   std::vector<MaterialStart> materials_;
-  std::vector<std::string> not_kept_;  // what the file has that the sequence does not keep, for one warning
+  std::vector<std::string>
+      not_kept_;  // what the file has that the sequence does not keep, for one warning
   // After a weld: each corner's raw vertex, and faces kept before raw face f.
   std::vector<uint32_t> corner_raw_;
   std::vector<uint32_t> faces_before_;
@@ -1036,7 +1145,8 @@ std::string ClipFileName(const std::string& clip, size_t index) {
     out += ok ? c : '_';
     if (out.size() >= 64) break;
   }
-  if (out.empty() || out.find_first_not_of('_') == std::string::npos) out = "clip" + std::to_string(index);
+  if (out.empty() || out.find_first_not_of('_') == std::string::npos)
+    out = "clip" + std::to_string(index);
   return out;
 }
 
@@ -1047,7 +1157,8 @@ StatusOr<GltfContents> InspectGltf(const std::string& path, double fps) {
   return out;
 }
 
-StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path,
+                                                const OpenOptions& options) {
   auto r = std::make_unique<GltfReader>();
   MCW_RETURN_IF_ERROR(r->Open(path, options));
   return std::unique_ptr<FrameReader>(std::move(r));

@@ -42,7 +42,8 @@ std::string StringOr(const nlohmann::json& o, const char* key, const std::string
 // Takes the Draco-held attributes and the indices out of a primitive.
 bool StashDraco(nlohmann::json& prim, int mesh, int primitive, CompressedParts* parts) {
   const nlohmann::json* ext = Extension(prim, kDraco);
-  if (!ext || IntOr(*ext, "bufferView", -1) < 0 || !ext->contains("attributes") || !(*ext)["attributes"].is_object())
+  if (!ext || IntOr(*ext, "bufferView", -1) < 0 || !ext->contains("attributes") ||
+      !(*ext)["attributes"].is_object())
     return false;
   DracoPrimitive d;
   d.mesh = mesh;
@@ -84,7 +85,8 @@ int AddView(tinygltf::Model* model, std::vector<unsigned char> bytes, size_t str
 }
 
 // The bytes [offset, offset + length) of buffer `b`, or nullptr when out of range.
-const unsigned char* BufferBytes(const tinygltf::Model& model, int b, size_t offset, size_t length) {
+const unsigned char* BufferBytes(const tinygltf::Model& model, int b, size_t offset,
+                                 size_t length) {
   if (b < 0 || size_t(b) >= model.buffers.size()) return nullptr;
   const std::vector<unsigned char>& data = model.buffers[b].data;
   if (offset > data.size() || length > data.size() - offset) return nullptr;
@@ -93,7 +95,8 @@ const unsigned char* BufferBytes(const tinygltf::Model& model, int b, size_t off
 
 Status DecodeMeshopt(const MeshoptView& m, const std::string& file, tinygltf::Model* model) {
   const std::string where = std::string(kMeshopt) + " bufferView " + std::to_string(m.view);
-  if (m.view < 0 || size_t(m.view) >= model->bufferViews.size()) return Bad(file, where + " does not exist");
+  if (m.view < 0 || size_t(m.view) >= model->bufferViews.size())
+    return Bad(file, where + " does not exist");
   const unsigned char* src = BufferBytes(*model, m.buffer, m.byte_offset, m.byte_length);
   if (!src) return Bad(file, where + ": its compressed bytes run past their buffer");
   if (m.byte_stride == 0 || m.count == 0 || m.count > kMaxDecodedBytes / m.byte_stride)
@@ -101,10 +104,12 @@ Status DecodeMeshopt(const MeshoptView& m, const std::string& file, tinygltf::Mo
   std::vector<unsigned char> out(m.count * m.byte_stride);
   int rc = -1;
   if (m.mode == "ATTRIBUTES") {
-    if (m.byte_stride % 4 != 0 || m.byte_stride > 256) return Bad(file, where + ": byteStride must be a multiple of 4, at most 256");
+    if (m.byte_stride % 4 != 0 || m.byte_stride > 256)
+      return Bad(file, where + ": byteStride must be a multiple of 4, at most 256");
     rc = meshopt_decodeVertexBuffer(out.data(), m.count, m.byte_stride, src, m.byte_length);
   } else if (m.mode == "TRIANGLES" || m.mode == "INDICES") {
-    if (m.byte_stride != 2 && m.byte_stride != 4) return Bad(file, where + ": index byteStride must be 2 or 4");
+    if (m.byte_stride != 2 && m.byte_stride != 4)
+      return Bad(file, where + ": index byteStride must be 2 or 4");
     if (m.mode == "TRIANGLES") {
       if (m.count % 3 != 0) return Bad(file, where + ": TRIANGLES count is not a multiple of 3");
       rc = meshopt_decodeIndexBuffer(out.data(), m.count, m.byte_stride, src, m.byte_length);
@@ -116,13 +121,15 @@ Status DecodeMeshopt(const MeshoptView& m, const std::string& file, tinygltf::Mo
   }
   if (rc != 0) return Bad(file, where + ": the compressed data does not decode");
   if (m.filter == "OCTAHEDRAL") {
-    if (m.byte_stride != 4 && m.byte_stride != 8) return Bad(file, where + ": OCTAHEDRAL needs byteStride 4 or 8");
+    if (m.byte_stride != 4 && m.byte_stride != 8)
+      return Bad(file, where + ": OCTAHEDRAL needs byteStride 4 or 8");
     meshopt_decodeFilterOct(out.data(), m.count, m.byte_stride);
   } else if (m.filter == "QUATERNION") {
     if (m.byte_stride != 8) return Bad(file, where + ": QUATERNION needs byteStride 8");
     meshopt_decodeFilterQuat(out.data(), m.count, m.byte_stride);
   } else if (m.filter == "EXPONENTIAL") {
-    if (m.byte_stride % 4 != 0) return Bad(file, where + ": EXPONENTIAL needs a byteStride multiple of 4");
+    if (m.byte_stride % 4 != 0)
+      return Bad(file, where + ": EXPONENTIAL needs a byteStride multiple of 4");
     meshopt_decodeFilterExp(out.data(), m.count, m.byte_stride);
   } else if (m.filter != "NONE") {
     return Bad(file, where + ": unknown filter '" + m.filter + "'");
@@ -139,9 +146,10 @@ Status DecodeMeshopt(const MeshoptView& m, const std::string& file, tinygltf::Mo
 }
 
 Status DecodeDraco(const DracoPrimitive& d, const std::string& file, tinygltf::Model* model) {
-  const std::string where = std::string(kDraco) + " of mesh " + std::to_string(d.mesh) + " primitive " +
-                            std::to_string(d.primitive);
-  if (d.view < 0 || size_t(d.view) >= model->bufferViews.size()) return Bad(file, where + ": bufferView does not exist");
+  const std::string where = std::string(kDraco) + " of mesh " + std::to_string(d.mesh) +
+                            " primitive " + std::to_string(d.primitive);
+  if (d.view < 0 || size_t(d.view) >= model->bufferViews.size())
+    return Bad(file, where + ": bufferView does not exist");
   const tinygltf::BufferView& bv = model->bufferViews[d.view];
   const unsigned char* src = BufferBytes(*model, bv.buffer, bv.byteOffset, bv.byteLength);
   if (!src) return Bad(file, where + ": its bufferView runs past its buffer");
@@ -154,17 +162,24 @@ Status DecodeDraco(const DracoPrimitive& d, const std::string& file, tinygltf::M
   const size_t points = mesh.num_points();
   tinygltf::Primitive& prim = model->meshes[d.mesh].primitives[d.primitive];
   for (const auto& [name, accessor] : d.accessors) {
-    if (accessor < 0 || size_t(accessor) >= model->accessors.size()) return Bad(file, where + ": " + name + " names a missing accessor");
-    const draco::PointAttribute* attr = mesh.GetAttributeByUniqueId(static_cast<uint32_t>(d.draco_ids.at(name)));
-    if (!attr) return Bad(file, where + ": no Draco attribute " + std::to_string(d.draco_ids.at(name)) + " for " + name);
+    if (accessor < 0 || size_t(accessor) >= model->accessors.size())
+      return Bad(file, where + ": " + name + " names a missing accessor");
+    const draco::PointAttribute* attr =
+        mesh.GetAttributeByUniqueId(static_cast<uint32_t>(d.draco_ids.at(name)));
+    if (!attr)
+      return Bad(file, where + ": no Draco attribute " + std::to_string(d.draco_ids.at(name)) +
+                           " for " + name);
     tinygltf::Accessor& a = model->accessors[accessor];
     const int comps = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
-    if (comps <= 0 || comps > attr->num_components() || points > kMaxDecodedBytes / (4 * size_t(comps)))
-      return Bad(file, where + ": " + name + " has " + std::to_string(attr->num_components()) + " components in Draco");
+    if (comps <= 0 || comps > attr->num_components() ||
+        points > kMaxDecodedBytes / (4 * size_t(comps)))
+      return Bad(file, where + ": " + name + " has " + std::to_string(attr->num_components()) +
+                           " components in Draco");
     // Every point's value as float32 (Draco dequantizes; normalized integers map as glTF says).
     std::vector<float> values(points * comps);
     for (size_t p = 0; p < points; ++p) {
-      const draco::AttributeValueIndex v = attr->mapped_index(draco::PointIndex(static_cast<uint32_t>(p)));
+      const draco::AttributeValueIndex v =
+          attr->mapped_index(draco::PointIndex(static_cast<uint32_t>(p)));
       if (!attr->ConvertValue<float>(v, static_cast<int8_t>(comps), &values[p * comps]))
         return Bad(file, where + ": " + name + " does not convert to float");
     }
@@ -208,9 +223,11 @@ bool StashCompressed(nlohmann::json* doc, CompressedParts* parts) {
   if (auto meshes = doc->find("meshes"); meshes != doc->end() && meshes->is_array()) {
     for (size_t mi = 0; mi < meshes->size(); ++mi) {
       nlohmann::json& mesh = (*meshes)[mi];
-      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+        continue;
       for (size_t pi = 0; pi < mesh["primitives"].size(); ++pi)
-        changed |= StashDraco(mesh["primitives"][pi], static_cast<int>(mi), static_cast<int>(pi), parts);
+        changed |=
+            StashDraco(mesh["primitives"][pi], static_cast<int>(mi), static_cast<int>(pi), parts);
     }
   }
   if (auto views = doc->find("bufferViews"); views != doc->end() && views->is_array()) {
@@ -231,10 +248,13 @@ bool StashCompressed(nlohmann::json* doc, CompressedParts* parts) {
   }
   // A fallback buffer holds no data (it has no uri, or one never fetched):
   // a one-byte stand-in, as its views are decoded from elsewhere.
-  if (auto buffers = doc->find("buffers"); buffers != doc->end() && buffers->is_array() && !parts->meshopt.empty()) {
+  if (auto buffers = doc->find("buffers");
+      buffers != doc->end() && buffers->is_array() && !parts->meshopt.empty()) {
     for (nlohmann::json& b : *buffers) {
       const nlohmann::json* ext = Extension(b, kMeshopt);
-      if (!ext || !ext->contains("fallback") || !(*ext)["fallback"].is_boolean() || !(*ext)["fallback"].get<bool>()) continue;
+      if (!ext || !ext->contains("fallback") || !(*ext)["fallback"].is_boolean() ||
+          !(*ext)["fallback"].get<bool>())
+        continue;
       b["uri"] = kTinyBuffer;
       b["byteLength"] = 1;
       changed = true;
@@ -255,7 +275,8 @@ std::vector<int> CompressedSourceBuffers(const CompressedParts& parts) {
   return out;
 }
 
-Status DecodeCompressed(const CompressedParts& parts, const std::string& file, tinygltf::Model* model) {
+Status DecodeCompressed(const CompressedParts& parts, const std::string& file,
+                        tinygltf::Model* model) {
   for (const MeshoptView& m : parts.meshopt) MCW_RETURN_IF_ERROR(DecodeMeshopt(m, file, model));
   for (const DracoPrimitive& d : parts.draco) {
     if (d.mesh < 0 || size_t(d.mesh) >= model->meshes.size() ||

@@ -27,17 +27,18 @@ namespace mcw {
 
 struct DracoPrimitive {
   int mesh = -1, primitive = -1;
-  int view = -1;                          // the bufferView holding the Draco bytes
-  std::map<std::string, int> draco_ids;   // glTF attribute name -> Draco attribute unique id
-  std::map<std::string, int> accessors;   // glTF attribute name -> accessor (those Draco holds)
-  int indices = -1;                       // the index accessor (-1: none)
+  int view = -1;                         // the bufferView holding the Draco bytes
+  std::map<std::string, int> draco_ids;  // glTF attribute name -> Draco attribute unique id
+  std::map<std::string, int> accessors;  // glTF attribute name -> accessor (those Draco holds)
+  int indices = -1;                      // the index accessor (-1: none)
 };
 
 struct MeshoptView {
   int view = -1;
   int buffer = -1;  // the buffer holding the compressed bytes
   size_t byte_offset = 0, byte_length = 0, byte_stride = 0, count = 0;
-  std::string mode, filter;  // ATTRIBUTES / TRIANGLES / INDICES; NONE / OCTAHEDRAL / QUATERNION / EXPONENTIAL
+  std::string mode,
+      filter;  // ATTRIBUTES / TRIANGLES / INDICES; NONE / OCTAHEDRAL / QUATERNION / EXPONENTIAL
 };
 
 struct CompressedParts {
@@ -58,6 +59,7 @@ std::vector<int> CompressedSourceBuffers(const CompressedParts& parts);
 
 // Decodes every part into a new buffer of `model` (a bad stream fails as
 // bad input naming `file`).
-Status DecodeCompressed(const CompressedParts& parts, const std::string& file, tinygltf::Model* model);
+Status DecodeCompressed(const CompressedParts& parts, const std::string& file,
+                        tinygltf::Model* model);
 
 }  // namespace mcw

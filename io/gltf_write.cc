@@ -79,7 +79,8 @@ Layout PlanLayout(const Mesh& mesh, const MeshAttributes& a) {
       const uint32_t n = L.has_normal ? a.normal_corners[c] : MeshAttributes::kNone;
       const uint64_t key = (uint64_t(uv) << 32) | n;
       auto& list = seen[v];
-      auto it = std::find_if(list.begin(), list.end(), [&](const auto& p) { return p.first == key; });
+      auto it =
+          std::find_if(list.begin(), list.end(), [&](const auto& p) { return p.first == key; });
       if (it == list.end()) {
         list.emplace_back(key, static_cast<uint32_t>(L.source.size()));
         L.source.push_back(v);
@@ -133,11 +134,11 @@ std::string LateInt(uint64_t v) {
 // One buffer view as written: where its bytes are in the BIN data and, for
 // a meshopt view, where its decoded bytes go in the fallback buffer.
 struct View {
-  uint64_t offset = 0, length = 0;       // in the BIN data (compressed bytes when meshopt)
+  uint64_t offset = 0, length = 0;          // in the BIN data (compressed bytes when meshopt)
   uint64_t raw_offset = 0, raw_length = 0;  // decoded: in the fallback buffer
   uint32_t stride = 0, count = 0;
-  const char* mode = nullptr;            // meshopt mode; nullptr: stored as it is
-  int target = 0;                        // 34962 vertices, 34963 indices, 0 other
+  const char* mode = nullptr;  // meshopt mode; nullptr: stored as it is
+  int target = 0;              // 34962 vertices, 34963 indices, 0 other
 };
 
 struct Box {
@@ -160,8 +161,13 @@ struct Box {
 
 class GltfWriter {
  public:
-  GltfWriter(FrameReader& reader, const WriteOptions& options, std::string path, bool binary, std::string bin_uri)
-      : reader_(reader), options_(options), path_(std::move(path)), binary_(binary), bin_uri_(std::move(bin_uri)) {}
+  GltfWriter(FrameReader& reader, const WriteOptions& options, std::string path, bool binary,
+             std::string bin_uri)
+      : reader_(reader),
+        options_(options),
+        path_(std::move(path)),
+        binary_(binary),
+        bin_uri_(std::move(bin_uri)) {}
 
   Status Write(AtomicFile& main, AtomicFile* bin) {
     MCW_RETURN_IF_ERROR(Prepare());
@@ -174,13 +180,16 @@ class GltfWriter {
  private:
   Status Prepare() {
     const uint32_t V = reader_.vertex_count(), F = reader_.frame_count();
-    if (!reader_.has_mesh()) return InvalidArgumentError(reader_.path() + ": glTF output needs a mesh (faces)");
+    if (!reader_.has_mesh())
+      return InvalidArgumentError(reader_.path() + ": glTF output needs a mesh (faces)");
     if (F == 0) return InvalidArgumentError(reader_.path() + ": no frames to write");
     if (F > kMaxGltfFrames)
-      return InvalidArgumentError(reader_.path() + ": glTF output holds at most " + std::to_string(kMaxGltfFrames) +
-                                  " frames (this has " + std::to_string(F) + "; decode a range with --frames)");
+      return InvalidArgumentError(reader_.path() + ": glTF output holds at most " +
+                                  std::to_string(kMaxGltfFrames) + " frames (this has " +
+                                  std::to_string(F) + "; decode a range with --frames)");
     layout_ = PlanLayout(reader_.mesh(), reader_.attributes());
-    if (layout_.source.size() > (size_t(1) << 31) / 12) return InvalidArgumentError(reader_.path() + ": too many vertices");
+    if (layout_.source.size() > (size_t(1) << 31) / 12)
+      return InvalidArgumentError(reader_.path() + ": too many vertices");
     frame0_.resize(size_t(V) * 3);
     MCW_RETURN_IF_ERROR(reader_.ReadFrames(0, 1, frame0_.data()));
     fps_ = reader_.info().frame_rate > 0 ? reader_.info().frame_rate : 30;
@@ -194,8 +203,8 @@ class GltfWriter {
     v_pos_ = add(uint64_t(Vo) * 12, 12, Vo, "ATTRIBUTES", 34962);
     if (layout_.has_normal) v_normal_ = add(uint64_t(Vo) * 12, 12, Vo, "ATTRIBUTES", 34962);
     if (layout_.has_uv) v_uv_ = add(uint64_t(Vo) * 8, 8, Vo, "ATTRIBUTES", 34962);
-    v_idx_ = add(uint64_t(layout_.indices.size()) * 4, 4, static_cast<uint32_t>(layout_.indices.size()), "TRIANGLES",
-                 34963);
+    v_idx_ = add(uint64_t(layout_.indices.size()) * 4, 4,
+                 static_cast<uint32_t>(layout_.indices.size()), "TRIANGLES", 34963);
     v_target0_ = static_cast<int>(views_.size());
     for (uint32_t k = 1; k < F; ++k) add(uint64_t(Vo) * 12, 12, Vo, "ATTRIBUTES", 34962);
     targets_.resize(F - 1);
@@ -222,9 +231,12 @@ class GltfWriter {
     const uint32_t F = reader_.frame_count();
     const bool mo = options_.meshopt;
     std::string j = "{\"asset\":{\"version\":\"2.0\",\"generator\":\"mcw\"}";
-    if (mo) j += ",\"extensionsUsed\":[\"EXT_meshopt_compression\"],\"extensionsRequired\":[\"EXT_meshopt_compression\"]";
+    if (mo)
+      j += ",\"extensionsUsed\":[\"EXT_meshopt_compression\"],\"extensionsRequired\":[\"EXT_"
+           "meshopt_compression\"]";
     j += ",\"scene\":0,\"scenes\":[{\"nodes\":[0]}]";
-    j += ",\"nodes\":[{\"name\":" + JsonQuoted(StripExtension(BaseName(reader_.path()))) + ",\"mesh\":0}]";
+    j += ",\"nodes\":[{\"name\":" + JsonQuoted(StripExtension(BaseName(reader_.path()))) +
+         ",\"mesh\":0}]";
     // Buffers: 0 the BIN data (the .glb's chunk or the .bin), 1 the meshopt fallback.
     j += ",\"buffers\":[{\"byteLength\":" + LateInt(bin_bytes_);
     if (!binary_) j += ",\"uri\":" + JsonQuoted(bin_uri_);
@@ -239,13 +251,16 @@ class GltfWriter {
       const View& v = views_[i];
       j += i ? ",{" : "{";
       if (v.mode) {
-        j += "\"buffer\":1,\"byteOffset\":" + std::to_string(v.raw_offset) + ",\"byteLength\":" + std::to_string(v.raw_length);
+        j += "\"buffer\":1,\"byteOffset\":" + std::to_string(v.raw_offset) +
+             ",\"byteLength\":" + std::to_string(v.raw_length);
         if (v.target == 34962) j += ",\"byteStride\":" + std::to_string(v.stride);
-        j += ",\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteOffset\":" + LateInt(v.offset) +
-             ",\"byteLength\":" + LateInt(v.length) + ",\"byteStride\":" + std::to_string(v.stride) +
+        j += ",\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteOffset\":" +
+             LateInt(v.offset) + ",\"byteLength\":" + LateInt(v.length) +
+             ",\"byteStride\":" + std::to_string(v.stride) +
              ",\"count\":" + std::to_string(v.count) + ",\"mode\":\"" + v.mode + "\"}}";
       } else {
-        j += "\"buffer\":0,\"byteOffset\":" + LateInt(v.offset) + ",\"byteLength\":" + std::to_string(v.length);
+        j += "\"buffer\":0,\"byteOffset\":" + LateInt(v.offset) +
+             ",\"byteLength\":" + std::to_string(v.length);
       }
       if (v.target) j += ",\"target\":" + std::to_string(v.target);
       j += "}";
@@ -256,8 +271,9 @@ class GltfWriter {
     const uint32_t Vo = static_cast<uint32_t>(layout_.source.size());
     std::vector<std::string> acc;
     auto vec = [&](int view, const char* type, const std::string& extra) {
-      acc.push_back("{\"bufferView\":" + std::to_string(view) + ",\"componentType\":5126,\"count\":" +
-                    std::to_string(Vo) + ",\"type\":\"" + type + "\"" + extra + "}");
+      acc.push_back("{\"bufferView\":" + std::to_string(view) +
+                    ",\"componentType\":5126,\"count\":" + std::to_string(Vo) + ",\"type\":\"" +
+                    type + "\"" + extra + "}");
       return static_cast<int>(acc.size() - 1);
     };
     const int a_pos = vec(v_pos_, "VEC3", "," + base_.Json());
@@ -265,23 +281,28 @@ class GltfWriter {
     const int a_uv = layout_.has_uv ? vec(v_uv_, "VEC2", "") : -1;
     std::vector<int> a_idx;
     for (const Layout::Part& p : layout_.parts) {
-      acc.push_back("{\"bufferView\":" + std::to_string(v_idx_) + ",\"byteOffset\":" + std::to_string(uint64_t(p.first_index) * 4) +
-                    ",\"componentType\":5125,\"count\":" + std::to_string(p.count) + ",\"type\":\"SCALAR\"}");
+      acc.push_back("{\"bufferView\":" + std::to_string(v_idx_) +
+                    ",\"byteOffset\":" + std::to_string(uint64_t(p.first_index) * 4) +
+                    ",\"componentType\":5125,\"count\":" + std::to_string(p.count) +
+                    ",\"type\":\"SCALAR\"}");
       a_idx.push_back(static_cast<int>(acc.size() - 1));
     }
     const int a_target0 = static_cast<int>(acc.size());
-    for (uint32_t k = 1; k < F; ++k) vec(v_target0_ + int(k) - 1, "VEC3", "," + targets_[k - 1].Json());
+    for (uint32_t k = 1; k < F; ++k)
+      vec(v_target0_ + int(k) - 1, "VEC3", "," + targets_[k - 1].Json());
     int a_times = -1, a_weights = -1;
     if (F > 1) {
       char t[64];
       std::snprintf(t, sizeof t, "%.9g", double(float((F - 1) / fps_)));
-      acc.push_back("{\"bufferView\":" + std::to_string(v_times_) + ",\"componentType\":5126,\"count\":" +
-                    std::to_string(F) + ",\"type\":\"SCALAR\",\"min\":[0],\"max\":[" + t + "]}");
+      acc.push_back("{\"bufferView\":" + std::to_string(v_times_) +
+                    ",\"componentType\":5126,\"count\":" + std::to_string(F) +
+                    ",\"type\":\"SCALAR\",\"min\":[0],\"max\":[" + t + "]}");
       a_times = static_cast<int>(acc.size() - 1);
       acc.push_back("{\"componentType\":5126,\"count\":" + std::to_string(uint64_t(F) * (F - 1)) +
                     ",\"type\":\"SCALAR\",\"sparse\":{\"count\":" + std::to_string(F - 1) +
                     ",\"indices\":{\"bufferView\":" + std::to_string(v_sparse_idx_) +
-                    ",\"componentType\":5125},\"values\":{\"bufferView\":" + std::to_string(v_sparse_val_) + "}}}");
+                    ",\"componentType\":5125},\"values\":{\"bufferView\":" +
+                    std::to_string(v_sparse_val_) + "}}}");
       a_weights = static_cast<int>(acc.size() - 1);
     }
     j += ",\"accessors\":[";
@@ -289,7 +310,8 @@ class GltfWriter {
     j += "]";
     if (!layout_.materials.empty()) {
       j += ",\"materials\":[";
-      for (size_t i = 0; i < layout_.materials.size(); ++i) j += std::string(i ? "," : "") + "{\"name\":" + JsonQuoted(layout_.materials[i]) + "}";
+      for (size_t i = 0; i < layout_.materials.size(); ++i)
+        j += std::string(i ? "," : "") + "{\"name\":" + JsonQuoted(layout_.materials[i]) + "}";
       j += "]";
     }
     // The mesh: one primitive per part, each with every target.
@@ -297,11 +319,15 @@ class GltfWriter {
     if (a_normal >= 0) attrs += ",\"NORMAL\":" + std::to_string(a_normal);
     if (a_uv >= 0) attrs += ",\"TEXCOORD_0\":" + std::to_string(a_uv);
     std::string targets;
-    for (uint32_t k = 1; k < F; ++k) targets += std::string(k > 1 ? "," : "") + "{\"POSITION\":" + std::to_string(a_target0 + int(k) - 1) + "}";
+    for (uint32_t k = 1; k < F; ++k)
+      targets += std::string(k > 1 ? "," : "") +
+                 "{\"POSITION\":" + std::to_string(a_target0 + int(k) - 1) + "}";
     j += ",\"meshes\":[{\"primitives\":[";
     for (size_t i = 0; i < layout_.parts.size(); ++i) {
-      j += std::string(i ? "," : "") + "{\"attributes\":{" + attrs + "},\"indices\":" + std::to_string(a_idx[i]) + ",\"mode\":4";
-      if (layout_.parts[i].material >= 0) j += ",\"material\":" + std::to_string(layout_.parts[i].material);
+      j += std::string(i ? "," : "") + "{\"attributes\":{" + attrs +
+           "},\"indices\":" + std::to_string(a_idx[i]) + ",\"mode\":4";
+      if (layout_.parts[i].material >= 0)
+        j += ",\"material\":" + std::to_string(layout_.parts[i].material);
       if (F > 1) j += ",\"targets\":[" + targets + "]";
       j += "}";
     }
@@ -313,8 +339,11 @@ class GltfWriter {
     }
     j += "}]";
     if (F > 1) {
-      j += ",\"animations\":[{\"name\":\"mcw\",\"samplers\":[{\"input\":" + std::to_string(a_times) + ",\"output\":" +
-           std::to_string(a_weights) + ",\"interpolation\":\"LINEAR\"}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}]}]";
+      j +=
+          ",\"animations\":[{\"name\":\"mcw\",\"samplers\":[{\"input\":" + std::to_string(a_times) +
+          ",\"output\":" + std::to_string(a_weights) +
+          ",\"interpolation\":\"LINEAR\"}],\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,"
+          "\"path\":\"weights\"}}]}]";
     }
     j += "}";
     return j;
@@ -334,7 +363,8 @@ class GltfWriter {
     const std::string json = Padded(Json(), ' ');
     std::string h = "glTF";
     Put32(&h, 2);
-    Put32(&h, static_cast<uint32_t>(std::min<uint64_t>(0xFFFFFFFFu, 12 + 8 + json.size() + 8 + bin_bytes_)));
+    Put32(&h, static_cast<uint32_t>(
+                  std::min<uint64_t>(0xFFFFFFFFu, 12 + 8 + json.size() + 8 + bin_bytes_)));
     Put32(&h, static_cast<uint32_t>(json.size()));
     h += "JSON" + json;
     Put32(&h, static_cast<uint32_t>(bin_bytes_));
@@ -350,7 +380,8 @@ class GltfWriter {
 
   Status RewriteGlbHead(AtomicFile& out) {
     if (12 + 8 + 8 + uint64_t(Padded(Json(), ' ').size()) + bin_bytes_ > 0xFFFFFFFFu)
-      return InvalidArgumentError(path_ + ": a .glb holds at most 4 GiB (write a .gltf with its .bin)");
+      return InvalidArgumentError(path_ +
+                                  ": a .glb holds at most 4 GiB (write a .gltf with its .bin)");
     const std::string h = GlbHead();
     if (h.size() != head_bytes_) return InternalError("glTF writer: the JSON changed length");
     return out.Overwrite(0, h.data(), h.size());
@@ -370,7 +401,8 @@ class GltfWriter {
     if (v.mode) {
       if (v.target == 34963) {
         enc.resize(meshopt_encodeIndexBufferBound(v.count, layout_.source.size()));
-        n = meshopt_encodeIndexBuffer(enc.data(), enc.size(), reinterpret_cast<const unsigned int*>(data), v.count);
+        n = meshopt_encodeIndexBuffer(enc.data(), enc.size(),
+                                      reinterpret_cast<const unsigned int*>(data), v.count);
       } else {
         enc.resize(meshopt_encodeVertexBufferBound(v.count, v.stride));
         n = meshopt_encodeVertexBuffer(enc.data(), enc.size(), data, v.count, v.stride);
@@ -401,14 +433,20 @@ class GltfWriter {
     if (layout_.has_normal) {
       for (size_t o = 0; o < Vo; ++o) {
         const uint32_t n = layout_.normal[o];
-        for (int c = 0; c < 3; ++c) buf[3 * o + c] = n != MeshAttributes::kNone && 3 * size_t(n) + 2 < a.normals.size() ? a.normals[3 * size_t(n) + c] : 0.f;
+        for (int c = 0; c < 3; ++c)
+          buf[3 * o + c] = n != MeshAttributes::kNone && 3 * size_t(n) + 2 < a.normals.size()
+                               ? a.normals[3 * size_t(n) + c]
+                               : 0.f;
       }
       MCW_RETURN_IF_ERROR(Emit(out, v_normal_, buf.data()));
     }
     if (layout_.has_uv) {
       for (size_t o = 0; o < Vo; ++o) {
         const uint32_t t = layout_.uv[o];
-        for (int c = 0; c < 2; ++c) buf[2 * o + c] = t != MeshAttributes::kNone && 2 * size_t(t) + 1 < a.uvs.size() ? a.uvs[2 * size_t(t) + c] : 0.f;
+        for (int c = 0; c < 2; ++c)
+          buf[2 * o + c] = t != MeshAttributes::kNone && 2 * size_t(t) + 1 < a.uvs.size()
+                               ? a.uvs[2 * size_t(t) + c]
+                               : 0.f;
       }
       MCW_RETURN_IF_ERROR(Emit(out, v_uv_, buf.data()));
     }
@@ -432,7 +470,8 @@ class GltfWriter {
     const size_t Vo = layout_.source.size();
     const uint32_t chunk = std::min(StreamChunkFrames(reader_, options_.frames_per_read), F);
     auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
-    if (!page.ok()) return Status(page.status().code(), reader_.path() + ": " + page.status().message());
+    if (!page.ok())
+      return Status(page.status().code(), reader_.path() + ": " + page.status().message());
     float* frames = static_cast<float*>(page->data());
     for (uint32_t f = 1; f < F; f += chunk) {
       const uint32_t n = std::min(chunk, F - f);
@@ -461,8 +500,8 @@ class GltfWriter {
   std::vector<float> frame0_;
   double fps_ = 30;
   std::vector<View> views_;
-  int v_pos_ = -1, v_normal_ = -1, v_uv_ = -1, v_idx_ = -1, v_target0_ = -1, v_times_ = -1, v_sparse_idx_ = -1,
-      v_sparse_val_ = -1;
+  int v_pos_ = -1, v_normal_ = -1, v_uv_ = -1, v_idx_ = -1, v_target0_ = -1, v_times_ = -1,
+      v_sparse_idx_ = -1, v_sparse_val_ = -1;
   Box base_;
   std::vector<Box> targets_;
   uint64_t bin_bytes_ = 0, fallback_bytes_ = 0, head_bytes_ = 0;

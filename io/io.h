@@ -25,7 +25,8 @@ namespace mcw {
 // order, vertex indices 0-based into the position arrays (vertex order kept).
 struct Mesh {
   uint32_t vertex_count = 0;
-  std::vector<uint32_t> face_offsets{0};  // CSR: face f is face_vertices[offsets[f] .. offsets[f+1])
+  std::vector<uint32_t> face_offsets{
+      0};  // CSR: face f is face_vertices[offsets[f] .. offsets[f+1])
   std::vector<uint32_t> face_vertices;
 
   size_t face_count() const { return face_offsets.size() - 1; }
@@ -45,15 +46,21 @@ struct Mesh {
 // source had none of it.
 struct MeshAttributes {
   static constexpr uint32_t kNone = 0xFFFFFFFFu;  // a corner without a value
-  std::vector<float> uvs;                // u v per value (OBJ `vt`, glTF TEXCOORD_0)
-  std::vector<uint32_t> uv_corners;      // per corner: index into uvs / 2, or kNone
-  std::vector<float> normals;            // x y z per value (OBJ `vn`, glTF NORMAL)
-  std::vector<uint32_t> normal_corners;  // per corner: index into normals / 3, or kNone
+  std::vector<float> uvs;                         // u v per value (OBJ `vt`, glTF TEXCOORD_0)
+  std::vector<uint32_t> uv_corners;               // per corner: index into uvs / 2, or kNone
+  std::vector<float> normals;                     // x y z per value (OBJ `vn`, glTF NORMAL)
+  std::vector<uint32_t> normal_corners;           // per corner: index into normals / 3, or kNone
 
   // Named statements between faces, in source order: OBJ `mtllib`, `o`, `g`,
   // `usemtl`, `s` (value = the rest of the line, as written); a glTF
   // primitive's material name. `before_face` = how many faces precede it.
-  enum class Kind : uint8_t { kMaterialLibrary = 0, kObject = 1, kGroup = 2, kMaterial = 3, kSmoothing = 4 };
+  enum class Kind : uint8_t {
+    kMaterialLibrary = 0,
+    kObject = 1,
+    kGroup = 2,
+    kMaterial = 3,
+    kSmoothing = 4
+  };
   struct Statement {
     uint32_t before_face = 0;
     Kind kind = Kind::kGroup;
@@ -82,10 +89,10 @@ const char* SourceFormatName(SourceFormat f);
 // (the PC2 header, MDD frame times, OBJ frame file names).
 struct SourceInfo {
   SourceFormat format = SourceFormat::kUnknown;
-  double frame_rate = 0;          // frames per second; 0 when the source does not say
-  float pc2_start_frame = 0;      // PC2 header fields
+  double frame_rate = 0;      // frames per second; 0 when the source does not say
+  float pc2_start_frame = 0;  // PC2 header fields
   float pc2_sample_rate = 1;
-  std::vector<float> mdd_times;   // MDD: one time (seconds) per frame
+  std::vector<float> mdd_times;          // MDD: one time (seconds) per frame
   std::vector<std::string> frame_names;  // OBJ frames: base file names in frame order
   // Alembic: the frame times in seconds exactly as the source's doubles:
   // uniform (time_step > 0): frame f at time_start + f * time_step, and
@@ -144,11 +151,11 @@ class FrameReader {
 // one XXH3-128 over each part's name, size and bytes in that order. An archive
 // records it, so a rerun can tell a changed input from the one it was made of.
 struct SourceIdentity {
-  std::string name;   // base name of the input (NAME of NAME.pc2, a folder's name)
-  std::string kind;   // "pc2", "mdd", "obj-frames", "glb" or "gltf"
+  std::string name;  // base name of the input (NAME of NAME.pc2, a folder's name)
+  std::string kind;  // "pc2", "mdd", "obj-frames", "glb" or "gltf"
   uint64_t bytes = 0;
-  int64_t mtime_ns = 0;   // nanoseconds since 1970 (UTC) of the newest part
-  std::string xxh3_128;   // 32 lower-case hex digits, high half first
+  int64_t mtime_ns = 0;  // nanoseconds since 1970 (UTC) of the newest part
+  std::string xxh3_128;  // 32 lower-case hex digits, high half first
   std::vector<std::string> parts;
 };
 
@@ -157,10 +164,11 @@ struct OpenOptions {
   std::string mesh_path;  // OBJ giving the topology of a PC2/MDD ("" = NAME.obj beside it, if any)
   bool require_mesh = false;
   // glTF bake
-  std::string clip;        // animation name; "" = the first
-  int clip_index = -1;     // the animation at this position (0-based); when >= 0 it is used and `clip` ignored
+  std::string clip;  // animation name; "" = the first
+  int clip_index =
+      -1;  // the animation at this position (0-based); when >= 0 it is used and `clip` ignored
   double fps = 30;
-  bool weld = false;       // merge vertices whose whole trajectory is bit-identical
+  bool weld = false;  // merge vertices whose whole trajectory is bit-identical
   // A clip longer than this is refused as bad input: its length comes from
   // key times, so a file of a few bytes could otherwise ask for days of
   // baking (the default is over 9 hours at 30 fps). Its frames x vertices
@@ -179,7 +187,8 @@ StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path,
 StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options);
 StatusOr<std::unique_ptr<FrameReader>> OpenObjFrames(const std::string& dir);
-StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path, const OpenOptions& options);
+StatusOr<std::unique_ptr<FrameReader>> OpenGltf(const std::string& path,
+                                                const OpenOptions& options);
 
 // What a glTF holds, read without baking anything (mcw info X.glb): its
 // scenes, meshes, skins and animation clips, each in file order.
@@ -260,7 +269,8 @@ struct Sequence {
 StatusOr<Sequence> ReadAll(FrameReader& reader);
 
 // A FrameReader over a Sequence held elsewhere (it must outlive the reader).
-std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::string name = "<memory>");
+std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence,
+                                              std::string name = "<memory>");
 
 // Output kinds, chosen from the path: .pc2, .mdd, .glb, .gltf (+ .bin beside
 // it), or a folder (trailing '/', an existing directory, or no extension) of
@@ -269,10 +279,10 @@ enum class OutputKind { kPc2, kMdd, kObjFrames, kGlb, kGltf };
 StatusOr<OutputKind> OutputKindForPath(const std::string& path);
 
 struct WriteOptions {
-  bool overwrite = false;   // replace an existing output (never done unless asked)
-  bool write_mesh = true;   // .pc2/.mdd: also write OUT.obj (needs a mesh)
+  bool overwrite = false;         // replace an existing output (never done unless asked)
+  bool write_mesh = true;         // .pc2/.mdd: also write OUT.obj (needs a mesh)
   uint32_t frames_per_read = 64;  // streaming chunk
-  bool meshopt = false;     // .glb/.gltf: compress the geometry with EXT_meshopt_compression
+  bool meshopt = false;           // .glb/.gltf: compress the geometry with EXT_meshopt_compression
 };
 
 // Streams every frame of `reader` to `path`. A .glb/.gltf holds the mesh with
@@ -281,7 +291,8 @@ struct WriteOptions {
 // says how). The output appears atomically:
 // written under a temporary name in the same folder, synced, then renamed; on
 // any failure nothing is left behind.
-Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOptions& options = {});
+Status WriteSequence(FrameReader& reader, const std::string& path,
+                     const WriteOptions& options = {});
 
 // Writes an OBJ mesh (positions + faces, and the attributes when given:
 // `mtllib`, `vt`, `vn`, corners v/vt/vn, statements at their face positions) atomically.

@@ -26,15 +26,16 @@ class MddReader final : public BasicReader {
     path_ = path;
     MCW_ASSIGN_OR_RETURN(file_, InputFile::Open(path));
     if (file_.size() < 8) {
-      return TruncatedError(path + ": " + std::to_string(file_.size()) + " bytes, shorter than the 8-byte MDD header");
+      return TruncatedError(path + ": " + std::to_string(file_.size()) +
+                            " bytes, shorter than the 8-byte MDD header");
     }
     unsigned char h[8];
     MCW_RETURN_IF_ERROR(file_.ReadAt(0, h, 8));
     int32_t frames = static_cast<int32_t>(LoadBE32(h));
     int32_t points = static_cast<int32_t>(LoadBE32(h + 4));
     if (frames < 0 || points <= 0) {
-      return BadInputError(path + ": MDD header says " + std::to_string(frames) + " frames of " + std::to_string(points) +
-                           " points");
+      return BadInputError(path + ": MDD header says " + std::to_string(frames) + " frames of " +
+                           std::to_string(points) + " points");
     }
     if (frames == 0) return BadInputError(path + ": no frames (MDD header says 0)");
     const uint64_t frame_bytes = uint64_t(points) * 12;
@@ -43,13 +44,16 @@ class MddReader final : public BasicReader {
     data_offset_ = times_end;
     if (file_.size() == expected + frame_bytes) {
       data_offset_ = times_end + frame_bytes;
-      warnings_.push_back(path + ": holds one frame more than its header says (old Blender export): "
-                                 "the leading rest-pose frame is skipped");
+      warnings_.push_back(path +
+                          ": holds one frame more than its header says (old Blender export): "
+                          "the leading rest-pose frame is skipped");
     } else if (file_.size() != expected) {
       Status s(file_.size() < expected ? StatusCode::kTruncated : StatusCode::kBadInput,
-               path + ": " + (file_.size() < expected ? "truncated" : "longer than its header says") +
-                   ": header says " + std::to_string(frames) + " frames of " + std::to_string(points) + " points (" +
-                   std::to_string(expected) + " bytes), file has " + std::to_string(file_.size()) + " bytes");
+               path + ": " +
+                   (file_.size() < expected ? "truncated" : "longer than its header says") +
+                   ": header says " + std::to_string(frames) + " frames of " +
+                   std::to_string(points) + " points (" + std::to_string(expected) +
+                   " bytes), file has " + std::to_string(file_.size()) + " bytes");
       return s;
     }
     vertex_count_ = static_cast<uint32_t>(points);
@@ -61,7 +65,8 @@ class MddReader final : public BasicReader {
     for (int32_t i = 0; i < frames; ++i) {
       info_.mdd_times[i] = LoadBEFloat(&t[size_t(i) * 4]);
       if (!std::isfinite(info_.mdd_times[i])) {
-        return BadInputError(path + ": frame time " + std::to_string(i) + " is not a finite number");
+        return BadInputError(path + ": frame time " + std::to_string(i) +
+                             " is not a finite number");
       }
     }
     if (frames >= 2) {
@@ -74,7 +79,8 @@ class MddReader final : public BasicReader {
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     MCW_RETURN_IF_ERROR(CheckRange(first, count));
     const size_t n = size_t(count) * vertex_count_ * 3;
-    MCW_RETURN_IF_ERROR(file_.ReadAt(data_offset_ + uint64_t(first) * vertex_count_ * 12, out, n * 4));
+    MCW_RETURN_IF_ERROR(
+        file_.ReadAt(data_offset_ + uint64_t(first) * vertex_count_ * 12, out, n * 4));
     for (size_t i = 0; i < n; ++i) out[i] = LoadBEFloat(&out[i]);
     return CheckFinite(path_, first, vertex_count_, out, count);
   }
@@ -86,7 +92,8 @@ class MddReader final : public BasicReader {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path, const OpenOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenMdd(const std::string& path,
+                                               const OpenOptions& options) {
   auto r = std::make_unique<MddReader>();
   MCW_RETURN_IF_ERROR(r->Open(path, options));
   return std::unique_ptr<FrameReader>(std::move(r));
@@ -108,7 +115,8 @@ Status WriteMddFrames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
   MCW_RETURN_IF_ERROR(out.Write(head.data(), head.size()));
   const uint32_t chunk = std::min(StreamChunkFrames(reader, frames_per_read), F);
   auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
-  if (!page.ok()) return Status(page.status().code(), reader.path() + ": " + page.status().message());
+  if (!page.ok())
+    return Status(page.status().code(), reader.path() + ": " + page.status().message());
   float* buf = static_cast<float*>(page->data());
   for (uint32_t f = 0; f < F; f += chunk) {
     uint32_t n = std::min(chunk, F - f);

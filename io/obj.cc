@@ -7,10 +7,10 @@
 // as given, polygons included. Its static attributes come with it
 // (MeshAttributes: `vt`, `vn`, each corner's indices into them, and the
 // `mtllib`, `o`, `g`, `usemtl`, `s` statements at their face positions);
-// every other statement is named in a warning, never dropped silently. An OBJ frame folder is one OBJ per frame, ordered
-// by a natural sort of the file names (frame_2.obj before frame_10.obj); every
-// frame must have the same faces as the first, else the error names the first
-// file and line that differ.
+// every other statement is named in a warning, never dropped silently. An OBJ frame folder is one
+// OBJ per frame, ordered by a natural sort of the file names (frame_2.obj before frame_10.obj);
+// every frame must have the same faces as the first, else the error names the first file and line
+// that differ.
 #include <dirent.h>
 #include <sys/stat.h>
 
@@ -52,12 +52,18 @@ std::string StatementValue(const char* q, const char* eol) {
 // The named statements a mesh keeps (MeshAttributes::Statement), by keyword.
 bool StatementKind(std::string_view keyword, MeshAttributes::Kind* kind) {
   using K = MeshAttributes::Kind;
-  if (keyword == "mtllib") *kind = K::kMaterialLibrary;
-  else if (keyword == "o") *kind = K::kObject;
-  else if (keyword == "g") *kind = K::kGroup;
-  else if (keyword == "usemtl") *kind = K::kMaterial;
-  else if (keyword == "s") *kind = K::kSmoothing;
-  else return false;
+  if (keyword == "mtllib")
+    *kind = K::kMaterialLibrary;
+  else if (keyword == "o")
+    *kind = K::kObject;
+  else if (keyword == "g")
+    *kind = K::kGroup;
+  else if (keyword == "usemtl")
+    *kind = K::kMaterial;
+  else if (keyword == "s")
+    *kind = K::kSmoothing;
+  else
+    return false;
   return true;
 }
 
@@ -80,13 +86,14 @@ int ParseFloats(const char*& q, const char* eol, float* out, int count, int requ
 
 // One index of a face corner's `vt` or `vn` part: 1-based, or negative
 // (relative to the `count` values read so far); kNone when empty.
-Status CornerIndex(std::string_view field, int64_t count, const std::string& where, const char* what,
-                   uint32_t* out) {
+Status CornerIndex(std::string_view field, int64_t count, const std::string& where,
+                   const char* what, uint32_t* out) {
   *out = MeshAttributes::kNone;
   if (field.empty()) return Status::Ok();
   int64_t idx = 0;
   auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), idx);
-  if (ec != std::errc() || ptr != field.data() + field.size()) return BadInputError(where + ": bad " + what + " index");
+  if (ec != std::errc() || ptr != field.data() + field.size())
+    return BadInputError(where + ": bad " + what + " index");
   if (idx < 0) idx = count + idx + 1;
   if (idx <= 0 || idx > 0xfffffffeLL) {
     return BadInputError(where + ": " + what + " index " + std::to_string(idx) + " out of range");
@@ -115,14 +122,15 @@ void CountUnkept(std::string_view keyword, size_t line, std::vector<Unkept>* unk
 // Checks the corners' `vt`/`vn` indices against the tables (an absolute
 // index may name a value written after the face), and drops a per-corner
 // array that names nothing.
-Status FinishCorners(const std::string& path, size_t values, const char* what, std::vector<uint32_t>* corners) {
+Status FinishCorners(const std::string& path, size_t values, const char* what,
+                     std::vector<uint32_t>* corners) {
   bool any = false;
   for (size_t c = 0; c < corners->size(); ++c) {
     const uint32_t i = (*corners)[c];
     if (i == MeshAttributes::kNone) continue;
     if (i >= values) {
-      return BadInputError(path + ": a face corner uses " + what + " " + std::to_string(i + 1) + ", the file has " +
-                           std::to_string(values));
+      return BadInputError(path + ": a face corner uses " + what + " " + std::to_string(i + 1) +
+                           ", the file has " + std::to_string(values));
     }
     any = true;
   }
@@ -136,8 +144,8 @@ Status FinishCorners(const std::string& path, size_t values, const char* what, s
 // frame of a folder), so a changed face is reported at its own line. Every
 // other statement is counted into one warning per keyword (`warnings`, when
 // given); comments and blank lines are not data and are not reported.
-Status ParseObjText(const std::string& text, const std::string& path, const Mesh* reference, ObjMesh* out,
-                    std::vector<std::string>* warnings) {
+Status ParseObjText(const std::string& text, const std::string& path, const Mesh* reference,
+                    ObjMesh* out, std::vector<std::string>* warnings) {
   out->positions.clear();
   out->mesh = Mesh();
   out->attributes = MeshAttributes();
@@ -166,7 +174,8 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
         // from_chars refuses a leading '+', which some exporters write.
         if (q < eol && *q == '+') ++q;
         std::from_chars_result r = std::from_chars(q, eol, xyz[k]);
-        if (r.ec == std::errc::result_out_of_range) return BadInputError(where() + ": coordinate out of float range");
+        if (r.ec == std::errc::result_out_of_range)
+          return BadInputError(where() + ": coordinate out of float range");
         if (r.ec != std::errc()) return BadInputError(where() + ": `v` needs three numbers");
         if (!std::isfinite(xyz[k])) return BadInputError(where() + ": NaN or infinite coordinate");
         q = r.ptr;
@@ -174,12 +183,14 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
       out->positions.insert(out->positions.end(), xyz, xyz + 3);
     } else if (keyword == "vt") {
       float uvw[3];
-      if (ParseFloats(q, eol, uvw, 3, 1) < 0) return BadInputError(where() + ": `vt` needs one to three finite numbers");
+      if (ParseFloats(q, eol, uvw, 3, 1) < 0)
+        return BadInputError(where() + ": `vt` needs one to three finite numbers");
       if (uvw[2] != 0 && nonzero_w++ == 0) nonzero_w_line = line;
       attr.uvs.insert(attr.uvs.end(), uvw, uvw + 2);
     } else if (keyword == "vn") {
       float xyz[3];
-      if (ParseFloats(q, eol, xyz, 3, 3) < 0) return BadInputError(where() + ": `vn` needs three finite numbers");
+      if (ParseFloats(q, eol, xyz, 3, 3) < 0)
+        return BadInputError(where() + ": `vn` needs three finite numbers");
       attr.normals.insert(attr.normals.end(), xyz, xyz + 3);
     } else if (keyword == "f") {
       corners.clear();
@@ -197,18 +208,22 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
         const size_t s2 = s1 == std::string_view::npos ? s1 : token.find('/', s1 + 1);
         int64_t idx = 0;
         auto [ptr, ec] = std::from_chars(q, q + std::min(token.size(), s1), idx);
-        if (ec != std::errc() || ptr != q + std::min(token.size(), s1)) return BadInputError(where() + ": bad face index");
+        if (ec != std::errc() || ptr != q + std::min(token.size(), s1))
+          return BadInputError(where() + ": bad face index");
         uint32_t uv = MeshAttributes::kNone, normal = MeshAttributes::kNone;
         if (s1 != std::string_view::npos) {
-          const std::string_view vt_field = token.substr(s1 + 1, s2 == std::string_view::npos ? token.npos : s2 - s1 - 1);
+          const std::string_view vt_field =
+              token.substr(s1 + 1, s2 == std::string_view::npos ? token.npos : s2 - s1 - 1);
           MCW_RETURN_IF_ERROR(CornerIndex(vt_field, uv_count, where(), "`vt`", &uv));
           if (s2 != std::string_view::npos) {
-            MCW_RETURN_IF_ERROR(CornerIndex(token.substr(s2 + 1), normal_count, where(), "`vn`", &normal));
+            MCW_RETURN_IF_ERROR(
+                CornerIndex(token.substr(s2 + 1), normal_count, where(), "`vn`", &normal));
           }
         }
         q = token_end;
         if (idx < 0) idx = vcount + idx + 1;  // relative: -1 is the last vertex so far
-        if (idx <= 0) return BadInputError(where() + ": face index " + std::to_string(idx) + " out of range");
+        if (idx <= 0)
+          return BadInputError(where() + ": face index " + std::to_string(idx) + " out of range");
         if (idx > 0xffffffffLL) return BadInputError(where() + ": face index too large");
         corners.push_back(static_cast<uint32_t>(idx - 1));
         // Per-corner arrays start at the first corner with a value (the
@@ -232,7 +247,8 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
                                " is not in the first frame (frames must share their faces)");
         }
         const uint32_t n = reference->face_size(face_index);
-        if (n != corners.size() || !std::equal(corners.begin(), corners.end(), reference->face(face_index))) {
+        if (n != corners.size() ||
+            !std::equal(corners.begin(), corners.end(), reference->face(face_index))) {
           return BadInputError(where() + ": face " + std::to_string(face_index + 1) +
                                " differs from the first frame's (frames must share their faces)");
         }
@@ -251,8 +267,9 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
   out->mesh.vertex_count = static_cast<uint32_t>(out->positions.size() / 3);
   if (reference) {
     if (face_index != reference->face_count()) {
-      return BadInputError(where() + ": has " + std::to_string(face_index) + " faces, the first frame has " +
-                           std::to_string(reference->face_count()) + " (frames must share their faces)");
+      return BadInputError(
+          where() + ": has " + std::to_string(face_index) + " faces, the first frame has " +
+          std::to_string(reference->face_count()) + " (frames must share their faces)");
     }
   }
   if (out->mesh.vertex_count == 0) return BadInputError(path + ": no vertices (`v` lines)");
@@ -264,12 +281,14 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
   MCW_RETURN_IF_ERROR(FinishCorners(path, attr.normals.size() / 3, "`vn`", &attr.normal_corners));
   if (warnings) {
     if (nonzero_w > 0) {
-      warnings->push_back(path + ": " + std::to_string(nonzero_w) + " `vt` with a third coordinate w other than 0 " +
-                          "(first at line " + std::to_string(nonzero_w_line) + "): w is not kept");
+      warnings->push_back(path + ": " + std::to_string(nonzero_w) +
+                          " `vt` with a third coordinate w other than 0 " + "(first at line " +
+                          std::to_string(nonzero_w_line) + "): w is not kept");
     }
     for (const Unkept& u : unkept) {
       warnings->push_back(path + ": " + std::to_string(u.count) + " `" + u.keyword + "` statement" +
-                          (u.count == 1 ? "" : "s") + " (first at line " + std::to_string(u.first_line) +
+                          (u.count == 1 ? "" : "s") + " (first at line " +
+                          std::to_string(u.first_line) +
                           ") not kept: only v, vt, vn, f, mtllib, o, g, usemtl and s are");
     }
   }
@@ -284,7 +303,8 @@ Status ParseObjText(const std::string& text, const std::string& path, const Mesh
 bool NaturalLess(const std::string& a, const std::string& b) {
   size_t i = 0, j = 0;
   while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
       size_t i0 = i, j0 = j;
       while (i0 < a.size() && a[i0] == '0') ++i0;
       while (j0 < b.size() && b[j0] == '0') ++j0;
@@ -318,7 +338,8 @@ class ObjFramesReader final : public BasicReader {
       if (name.empty() || name[0] == '.') continue;
       if (Extension(name) != ".obj") continue;
       struct stat st;
-      if (::stat(JoinPath(dir, name).c_str(), &st) == 0 && S_ISREG(st.st_mode)) names.push_back(name);
+      if (::stat(JoinPath(dir, name).c_str(), &st) == 0 && S_ISREG(st.st_mode))
+        names.push_back(name);
     }
     ::closedir(d);
     if (names.empty()) return BadInputError(dir + ": no frames (no .obj files in the folder)");
@@ -346,11 +367,12 @@ class ObjFramesReader final : public BasicReader {
       MCW_ASSIGN_OR_RETURN(std::string text, ReadFileToString(file));
       MCW_RETURN_IF_ERROR(ParseObjText(text, file, &mesh_, &frame, nullptr));
       if (frame.mesh.vertex_count != vertex_count_) {
-        return BadInputError(file + ": has " + std::to_string(frame.mesh.vertex_count) + " vertices, " + files_[0] +
-                             " has " + std::to_string(vertex_count_));
+        return BadInputError(file + ": has " + std::to_string(frame.mesh.vertex_count) +
+                             " vertices, " + files_[0] + " has " + std::to_string(vertex_count_));
       }
       CheckSameAttributes(f, frame.attributes);
-      std::copy(frame.positions.begin(), frame.positions.end(), out + size_t(f - first) * vertex_count_ * 3);
+      std::copy(frame.positions.begin(), frame.positions.end(),
+                out + size_t(f - first) * vertex_count_ * 3);
     }
     return Status::Ok();
   }
@@ -362,16 +384,18 @@ class ObjFramesReader final : public BasicReader {
     if (attributes_differ_warned_) return;
     const MeshAttributes& k = attributes_;
     if (a.uvs.size() == k.uvs.size() && a.normals.size() == k.normals.size() &&
-        a.uv_corners.size() == k.uv_corners.size() && a.normal_corners.size() == k.normal_corners.size() &&
+        a.uv_corners.size() == k.uv_corners.size() &&
+        a.normal_corners.size() == k.normal_corners.size() &&
         a.statements.size() == k.statements.size()) {
       return;
     }
     attributes_differ_warned_ = true;
-    warnings_.push_back(JoinPath(path_, files_[f]) + ": its vt/vn/statement counts (" + std::to_string(a.uvs.size() / 2) +
-                        "/" + std::to_string(a.normals.size() / 3) + "/" + std::to_string(a.statements.size()) +
-                        ") differ from " + files_[0] + "'s (" + std::to_string(k.uvs.size() / 2) + "/" +
-                        std::to_string(k.normals.size() / 3) + "/" + std::to_string(k.statements.size()) +
-                        "): only the first frame's attributes are kept");
+    warnings_.push_back(
+        JoinPath(path_, files_[f]) + ": its vt/vn/statement counts (" +
+        std::to_string(a.uvs.size() / 2) + "/" + std::to_string(a.normals.size() / 3) + "/" +
+        std::to_string(a.statements.size()) + ") differ from " + files_[0] + "'s (" +
+        std::to_string(k.uvs.size() / 2) + "/" + std::to_string(k.normals.size() / 3) + "/" +
+        std::to_string(k.statements.size()) + "): only the first frame's attributes are kept");
   }
 
   std::vector<std::string> files_;
@@ -405,7 +429,8 @@ void AppendIndex(std::string* s, uint32_t i) {
   s->append(buf, ptr);
 }
 
-void AppendTable(std::string* s, const char* keyword, const std::vector<float>& values, size_t width) {
+void AppendTable(std::string* s, const char* keyword, const std::vector<float>& values,
+                 size_t width) {
   for (size_t i = 0; i + width <= values.size(); i += width) {
     *s += keyword;
     for (size_t k = 0; k < width; ++k) {
@@ -429,11 +454,13 @@ void AppendStatement(std::string* s, const MeshAttributes::Statement& st) {
   *s += '\n';
 }
 
-std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions, bool with_faces) {
+std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions,
+                      bool with_faces) {
   static const MeshAttributes kNone;
   const MeshAttributes& a = attributes ? *attributes : kNone;
   std::string s;
-  s.reserve(size_t(mesh.vertex_count) * 36 + mesh.face_vertices.size() * 8 + a.uvs.size() * 12 + a.normals.size() * 12);
+  s.reserve(size_t(mesh.vertex_count) * 36 + mesh.face_vertices.size() * 8 + a.uvs.size() * 12 +
+            a.normals.size() * 12);
   s += "# written by mcw\n";
   // The statements before the first face that lead the file as exporters
   // write them (`mtllib`, `o`) come before the tables; the rest at their
@@ -459,7 +486,8 @@ std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const 
     const bool uvs = a.uv_corners.size() == mesh.face_vertices.size();
     const bool normals = a.normal_corners.size() == mesh.face_vertices.size();
     for (size_t f = 0; f < mesh.face_count(); ++f) {
-      while (next < a.statements.size() && a.statements[next].before_face <= f) AppendStatement(&s, a.statements[next++]);
+      while (next < a.statements.size() && a.statements[next].before_face <= f)
+        AppendStatement(&s, a.statements[next++]);
       s += 'f';
       const uint32_t* c = mesh.face(f);
       for (uint32_t k = 0; k < mesh.face_size(f); ++k) {
@@ -492,7 +520,8 @@ Status WriteObj(const std::string& path, const Mesh& mesh, const float* position
 
 Status WriteObjFrames(FrameReader& reader, AtomicDir& out) {
   if (!reader.has_mesh()) {
-    return InvalidArgumentError(reader.path() + ": OBJ frames need faces: give the mesh with --mesh MESH.obj");
+    return InvalidArgumentError(reader.path() +
+                                ": OBJ frames need faces: give the mesh with --mesh MESH.obj");
   }
   const uint32_t V = reader.vertex_count(), F = reader.frame_count();
   const SourceInfo& info = reader.info();
@@ -509,7 +538,8 @@ Status WriteObjFrames(FrameReader& reader, AtomicDir& out) {
       std::string num = std::to_string(f + 1);
       name = std::string(width - std::min<int>(width, num.size()), '0') + num + ".obj";
     }
-    MCW_RETURN_IF_ERROR(out.WriteFile(name, FormatObj(reader.mesh(), &reader.attributes(), frame.data(), true)));
+    MCW_RETURN_IF_ERROR(
+        out.WriteFile(name, FormatObj(reader.mesh(), &reader.attributes(), frame.data(), true)));
   }
   return Status::Ok();
 }

@@ -30,29 +30,37 @@ class Pc2Reader final : public BasicReader {
     MCW_ASSIGN_OR_RETURN(file_, InputFile::Open(path));
     unsigned char h[kPc2HeaderBytes];
     if (file_.size() < kPc2HeaderBytes) {
-      return TruncatedError(path + ": " + std::to_string(file_.size()) + " bytes, shorter than the 32-byte PC2 header");
+      return TruncatedError(path + ": " + std::to_string(file_.size()) +
+                            " bytes, shorter than the 32-byte PC2 header");
     }
     MCW_RETURN_IF_ERROR(file_.ReadAt(0, h, sizeof h));
-    if (std::memcmp(h, kPc2Magic, 12) != 0) return BadInputError(path + ": not a PC2 file (no POINTCACHE2 signature)");
+    if (std::memcmp(h, kPc2Magic, 12) != 0)
+      return BadInputError(path + ": not a PC2 file (no POINTCACHE2 signature)");
     int32_t version = static_cast<int32_t>(LoadLE32(h + 12));
     int32_t points = static_cast<int32_t>(LoadLE32(h + 16));
     float start = LoadLEFloat(h + 20);
     float rate = LoadLEFloat(h + 24);
     int32_t samples = static_cast<int32_t>(LoadLE32(h + 28));
-    if (version != 1) return BadInputError(path + ": PC2 version " + std::to_string(version) + " (only 1 exists)");
-    if (points <= 0) return BadInputError(path + ": PC2 header says " + std::to_string(points) + " points");
-    if (samples < 0) return BadInputError(path + ": PC2 header says " + std::to_string(samples) + " samples");
+    if (version != 1)
+      return BadInputError(path + ": PC2 version " + std::to_string(version) + " (only 1 exists)");
+    if (points <= 0)
+      return BadInputError(path + ": PC2 header says " + std::to_string(points) + " points");
+    if (samples < 0)
+      return BadInputError(path + ": PC2 header says " + std::to_string(samples) + " samples");
     if (samples == 0) return BadInputError(path + ": no frames (PC2 header says 0 samples)");
     // Decoded files restore these: a NaN start frame would travel on.
-    if (!std::isfinite(start)) return BadInputError(path + ": PC2 header: start frame is not a finite number");
-    if (!std::isfinite(rate)) return BadInputError(path + ": PC2 header: sample rate is not a finite number");
+    if (!std::isfinite(start))
+      return BadInputError(path + ": PC2 header: start frame is not a finite number");
+    if (!std::isfinite(rate))
+      return BadInputError(path + ": PC2 header: sample rate is not a finite number");
     const uint64_t expected = kPc2HeaderBytes + uint64_t(samples) * uint64_t(points) * 12;
     if (file_.size() != expected) {
-      const std::string what = file_.size() < expected ? "truncated" : "longer than its header says";
+      const std::string what =
+          file_.size() < expected ? "truncated" : "longer than its header says";
       Status s(file_.size() < expected ? StatusCode::kTruncated : StatusCode::kBadInput,
                path + ": " + what + ": header says " + std::to_string(samples) + " frames of " +
-                   std::to_string(points) + " points (" + std::to_string(expected) + " bytes), file has " +
-                   std::to_string(file_.size()) + " bytes");
+                   std::to_string(points) + " points (" + std::to_string(expected) +
+                   " bytes), file has " + std::to_string(file_.size()) + " bytes");
       return s;
     }
     vertex_count_ = static_cast<uint32_t>(points);
@@ -80,7 +88,8 @@ class Pc2Reader final : public BasicReader {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path, const OpenOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenPc2(const std::string& path,
+                                               const OpenOptions& options) {
   auto r = std::make_unique<Pc2Reader>();
   MCW_RETURN_IF_ERROR(r->Open(path, options));
   return std::unique_ptr<FrameReader>(std::move(r));
@@ -101,7 +110,8 @@ Status WritePc2Frames(FrameReader& reader, AtomicFile& out, uint32_t frames_per_
   MCW_RETURN_IF_ERROR(out.Write(h, sizeof h));
   const uint32_t chunk = std::min(StreamChunkFrames(reader, frames_per_read), F);
   auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
-  if (!page.ok()) return Status(page.status().code(), reader.path() + ": " + page.status().message());
+  if (!page.ok())
+    return Status(page.status().code(), reader.path() + ": " + page.status().message());
   float* buf = static_cast<float*>(page->data());
   for (uint32_t f = 0; f < F; f += chunk) {
     uint32_t n = std::min(chunk, F - f);

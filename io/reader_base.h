@@ -44,7 +44,8 @@ Status CheckFinite(const std::string& file, uint32_t first_frame, uint32_t verte
 // the cache when no mesh is named, and checks its vertex count. The mesh's
 // attributes and the OBJ's warnings come with it.
 Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const OpenOptions& options,
-                  Mesh* mesh, bool* has_mesh, MeshAttributes* attributes, std::vector<std::string>* warnings);
+                  Mesh* mesh, bool* has_mesh, MeshAttributes* attributes,
+                  std::vector<std::string>* warnings);
 
 }  // namespace mcw
 
@@ -70,5 +71,6 @@ Status WriteGltf(FrameReader& reader, const std::string& path, const WriteOption
 // and `vn` tables, then the `f` lines (v, v/vt, v//vn or v/vt/vn by what the
 // corner has) with the other statements at their face positions; floats in
 // shortest round-trip form (float32 exact). `attributes` may be null.
-std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions, bool with_faces);
+std::string FormatObj(const Mesh& mesh, const MeshAttributes* attributes, const float* positions,
+                      bool with_faces);
 }  // namespace mcw

@@ -16,11 +16,16 @@ namespace mcw {
 
 const char* SourceFormatName(SourceFormat f) {
   switch (f) {
-    case SourceFormat::kUnknown: return "unknown";
-    case SourceFormat::kPc2: return "pc2";
-    case SourceFormat::kMdd: return "mdd";
-    case SourceFormat::kObjFrames: return "obj-frames";
-    case SourceFormat::kGltf: return "gltf";
+    case SourceFormat::kUnknown:
+      return "unknown";
+    case SourceFormat::kPc2:
+      return "pc2";
+    case SourceFormat::kMdd:
+      return "mdd";
+    case SourceFormat::kObjFrames:
+      return "obj-frames";
+    case SourceFormat::kGltf:
+      return "gltf";
   }
   return "unknown";
 }
@@ -84,12 +89,15 @@ Status ValidateMesh(const Mesh& mesh, const std::string& file) {
   }
   for (size_t f = 0; f < mesh.face_count(); ++f) {
     uint32_t n = mesh.face_size(f);
-    if (n < 3) return BadInputError(file + ": face " + std::to_string(f + 1) + " has " + std::to_string(n) + " corners (at least 3 needed)");
+    if (n < 3)
+      return BadInputError(file + ": face " + std::to_string(f + 1) + " has " + std::to_string(n) +
+                           " corners (at least 3 needed)");
     const uint32_t* v = mesh.face(f);
     for (uint32_t k = 0; k < n; ++k) {
       if (v[k] >= mesh.vertex_count) {
-        return BadInputError(file + ": face " + std::to_string(f + 1) + " uses vertex " + std::to_string(v[k] + 1) +
-                             " but the mesh has " + std::to_string(mesh.vertex_count) + " vertices");
+        return BadInputError(file + ": face " + std::to_string(f + 1) + " uses vertex " +
+                             std::to_string(v[k] + 1) + " but the mesh has " +
+                             std::to_string(mesh.vertex_count) + " vertices");
       }
     }
   }
@@ -98,28 +106,30 @@ Status ValidateMesh(const Mesh& mesh, const std::string& file) {
 
 Status BasicReader::CheckRange(uint32_t first, uint32_t count) const {
   if (first > frame_count_ || count > frame_count_ - first) {
-    return InvalidArgumentError(path_ + ": frames " + std::to_string(first) + ".." + std::to_string(uint64_t(first) + count) +
+    return InvalidArgumentError(path_ + ": frames " + std::to_string(first) + ".." +
+                                std::to_string(uint64_t(first) + count) +
                                 " asked, the sequence has " + std::to_string(frame_count_));
   }
   return Status::Ok();
 }
 
-Status CheckFinite(const std::string& file, uint32_t first_frame, uint32_t vertex_count, const float* xyz,
-                   size_t frames) {
+Status CheckFinite(const std::string& file, uint32_t first_frame, uint32_t vertex_count,
+                   const float* xyz, size_t frames) {
   const size_t n = frames * vertex_count * 3;
   for (size_t i = 0; i < n; ++i) {
     if (!std::isfinite(xyz[i])) {
       size_t vi = i / 3;
-      return BadInputError(file + ": frame " + std::to_string(first_frame + vi / vertex_count) + ", vertex " +
-                           std::to_string(vi % vertex_count) + ": " + (std::isnan(xyz[i]) ? "NaN" : "infinite") +
-                           " coordinate");
+      return BadInputError(file + ": frame " + std::to_string(first_frame + vi / vertex_count) +
+                           ", vertex " + std::to_string(vi % vertex_count) + ": " +
+                           (std::isnan(xyz[i]) ? "NaN" : "infinite") + " coordinate");
     }
   }
   return Status::Ok();
 }
 
-Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const OpenOptions& options, Mesh* mesh,
-                  bool* has_mesh, MeshAttributes* attributes, std::vector<std::string>* warnings) {
+Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const OpenOptions& options,
+                  Mesh* mesh, bool* has_mesh, MeshAttributes* attributes,
+                  std::vector<std::string>* warnings) {
   std::string mesh_path = options.mesh_path;
   if (mesh_path.empty()) {
     mesh_path = FindSibling(StripExtension(cache_path), ".obj");
@@ -134,8 +144,8 @@ Status AttachMesh(const std::string& cache_path, uint32_t vertex_count, const Op
   }
   MCW_ASSIGN_OR_RETURN(ObjMesh obj, ReadObj(mesh_path));
   if (obj.mesh.vertex_count != vertex_count) {
-    return BadInputError(mesh_path + ": mesh has " + std::to_string(obj.mesh.vertex_count) + " vertices but " +
-                         cache_path + " has " + std::to_string(vertex_count));
+    return BadInputError(mesh_path + ": mesh has " + std::to_string(obj.mesh.vertex_count) +
+                         " vertices but " + cache_path + " has " + std::to_string(vertex_count));
   }
   *mesh = std::move(obj.mesh);
   *has_mesh = true;
@@ -186,7 +196,8 @@ std::unique_ptr<FrameReader> MakeMemoryReader(const Sequence& sequence, std::str
   return std::make_unique<MemoryReader>(sequence, std::move(name));
 }
 
-StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path, const OpenOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path,
+                                                    const OpenOptions& options) {
   if (IsDirectory(path)) return OpenObjFrames(path);
   std::string ext = Extension(path);
   if (ext == ".pc2") return OpenPc2(path, options);
@@ -194,8 +205,9 @@ StatusOr<std::unique_ptr<FrameReader>> OpenSequence(const std::string& path, con
   if (ext == ".glb" || ext == ".gltf") return OpenGltf(path, options);
   if (ext == ".abc") return OpenAlembic(path, options, AlembicOptions{options.clip, false});
   if (!PathExists(path)) return BadInputError(path + ": no such file or folder");
-  return InvalidArgumentError(path + ": unknown input kind '" + ext +
-                              "' (expected .pc2, .mdd, .glb, .gltf, .abc or a folder of OBJ frames)");
+  return InvalidArgumentError(
+      path + ": unknown input kind '" + ext +
+      "' (expected .pc2, .mdd, .glb, .gltf, .abc or a folder of OBJ frames)");
 }
 
 StatusOr<OutputKind> OutputKindForPath(const std::string& path) {
@@ -207,7 +219,8 @@ StatusOr<OutputKind> OutputKindForPath(const std::string& path) {
   if (ext == ".glb") return OutputKind::kGlb;
   if (ext == ".gltf") return OutputKind::kGltf;
   if (ext.empty()) return OutputKind::kObjFrames;
-  return InvalidArgumentError(path + ": unknown output kind '" + ext + "' (expected .pc2, .mdd, .glb, .gltf or a folder/)");
+  return InvalidArgumentError(path + ": unknown output kind '" + ext +
+                              "' (expected .pc2, .mdd, .glb, .gltf or a folder/)");
 }
 
 }  // namespace mcw

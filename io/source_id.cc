@@ -32,7 +32,9 @@ std::vector<std::string> GltfSiblings(const std::string& gltf) {
       auto uri = item.find("uri");
       if (uri == item.end() || !uri->is_string()) continue;
       const std::string u = uri->get<std::string>();
-      if (u.rfind("data:", 0) == 0 || u.empty() || u.find('/') != std::string::npos || u == "." || u == "..") continue;
+      if (u.rfind("data:", 0) == 0 || u.empty() || u.find('/') != std::string::npos || u == "." ||
+          u == "..")
+        continue;
       const std::string path = JoinPath(DirName(gltf), u);
       if (PathExists(path) && !IsDirectory(path)) out.push_back(path);
     }
@@ -83,7 +85,8 @@ Status HashPart(const std::string& path, XXH3_state_t* state, SourceIdentity* id
   if (err) return IoError(path + ": read error: " + ErrnoMessage(errno));
   if (read != size) return UnavailableError(path + ": changed while it was read");
   id->bytes += size;
-  id->mtime_ns = std::max<int64_t>(id->mtime_ns, int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec);
+  id->mtime_ns =
+      std::max<int64_t>(id->mtime_ns, int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec);
   id->parts.push_back(path);
   return Status::Ok();
 }

@@ -6,14 +6,22 @@ namespace mcw {
 
 const char* StatusCodeName(StatusCode code) {
   switch (code) {
-    case StatusCode::kOk: return "ok";
-    case StatusCode::kInvalidArgument: return "invalid argument";
-    case StatusCode::kBadInput: return "bad input";
-    case StatusCode::kTruncated: return "truncated";
-    case StatusCode::kCorrupt: return "corrupt";
-    case StatusCode::kIoError: return "I/O error";
-    case StatusCode::kUnavailable: return "unavailable";
-    case StatusCode::kInternal: return "internal error";
+    case StatusCode::kOk:
+      return "ok";
+    case StatusCode::kInvalidArgument:
+      return "invalid argument";
+    case StatusCode::kBadInput:
+      return "bad input";
+    case StatusCode::kTruncated:
+      return "truncated";
+    case StatusCode::kCorrupt:
+      return "corrupt";
+    case StatusCode::kIoError:
+      return "I/O error";
+    case StatusCode::kUnavailable:
+      return "unavailable";
+    case StatusCode::kInternal:
+      return "internal error";
   }
   return "unknown";
 }
@@ -26,14 +34,20 @@ std::string Status::ToString() const {
 
 int ExitCodeFor(StatusCode code) {
   switch (code) {
-    case StatusCode::kOk: return 0;
-    case StatusCode::kInvalidArgument: return 2;
+    case StatusCode::kOk:
+      return 0;
+    case StatusCode::kInvalidArgument:
+      return 2;
     case StatusCode::kBadInput:
     case StatusCode::kTruncated:
-    case StatusCode::kCorrupt: return 65;
-    case StatusCode::kIoError: return 74;
-    case StatusCode::kUnavailable: return 75;
-    case StatusCode::kInternal: return 70;
+    case StatusCode::kCorrupt:
+      return 65;
+    case StatusCode::kIoError:
+      return 74;
+    case StatusCode::kUnavailable:
+      return 75;
+    case StatusCode::kInternal:
+      return 70;
   }
   return 70;
 }

@@ -34,8 +34,7 @@ const char* StatusCodeName(StatusCode code);
 class [[nodiscard]] Status {
  public:
   Status() = default;
-  Status(StatusCode code, std::string message)
-      : code_(code), message_(std::move(message)) {}
+  Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}
 
   static Status Ok() { return Status(); }
 
@@ -60,7 +59,9 @@ class [[nodiscard]] Status {
   std::string message_;
 };
 
-inline Status InvalidArgumentError(std::string m) { return {StatusCode::kInvalidArgument, std::move(m)}; }
+inline Status InvalidArgumentError(std::string m) {
+  return {StatusCode::kInvalidArgument, std::move(m)};
+}
 inline Status BadInputError(std::string m) { return {StatusCode::kBadInput, std::move(m)}; }
 inline Status TruncatedError(std::string m) { return {StatusCode::kTruncated, std::move(m)}; }
 inline Status CorruptError(std::string m) { return {StatusCode::kCorrupt, std::move(m)}; }
@@ -103,10 +104,10 @@ class [[nodiscard]] StatusOr {
 #define MCW_CONCAT(a, b) MCW_CONCAT_INNER(a, b)
 
 // Returns from the enclosing function when `expr` is not OK.
-#define MCW_RETURN_IF_ERROR(expr)                 \
-  do {                                            \
-    ::mcw::Status mcw_status_ = (expr);           \
-    if (!mcw_status_.ok()) return mcw_status_;    \
+#define MCW_RETURN_IF_ERROR(expr)              \
+  do {                                         \
+    ::mcw::Status mcw_status_ = (expr);        \
+    if (!mcw_status_.ok()) return mcw_status_; \
   } while (0)
 
 // `MCW_ASSIGN_OR_RETURN(auto x, MakeX());` declares x from a StatusOr or returns its error.

@@ -13,8 +13,9 @@ namespace mcw {
 uint32_t StreamChunkFrames(const FrameReader& reader, uint32_t frames_per_read) {
   const uint64_t frame_bytes = std::max<uint64_t>(1, uint64_t(reader.vertex_count()) * 12);
   const uint32_t preferred = reader.preferred_frames_per_read();
-  const uint64_t frames = preferred > 0 ? std::min<uint64_t>(preferred, (uint64_t(256) << 20) / frame_bytes)
-                                        : std::min<uint64_t>(frames_per_read, (uint64_t(16) << 20) / frame_bytes);
+  const uint64_t frames =
+      preferred > 0 ? std::min<uint64_t>(preferred, (uint64_t(256) << 20) / frame_bytes)
+                    : std::min<uint64_t>(frames_per_read, (uint64_t(16) << 20) / frame_bytes);
   return uint32_t(std::max<uint64_t>(1, frames));
 }
 
@@ -22,7 +23,8 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
   if (Extension(path) == ".abc") return WriteAlembic(reader, path, options);
   MCW_ASSIGN_OR_RETURN(OutputKind kind, OutputKindForPath(path));
   const uint32_t chunk = std::max<uint32_t>(1, options.frames_per_read);
-  if (kind == OutputKind::kGlb || kind == OutputKind::kGltf) return WriteGltf(reader, path, options);
+  if (kind == OutputKind::kGlb || kind == OutputKind::kGltf)
+    return WriteGltf(reader, path, options);
   if (kind == OutputKind::kObjFrames) {
     MCW_ASSIGN_OR_RETURN(AtomicDir dir, AtomicDir::Create(path, options.overwrite));
     MCW_RETURN_IF_ERROR(WriteObjFrames(reader, dir));
@@ -37,8 +39,10 @@ Status WriteSequence(FrameReader& reader, const std::string& path, const WriteOp
     // An OBJ with exactly this topology and these attributes is already
     // there (typically the mesh the input was read with): it serves as it is.
     auto existing = ReadObj(mesh_path);
-    if (!existing.ok() || existing->mesh != reader.mesh() || existing->attributes != reader.attributes()) {
-      return InvalidArgumentError(mesh_path + ": exists with another mesh (pass --force to overwrite)");
+    if (!existing.ok() || existing->mesh != reader.mesh() ||
+        existing->attributes != reader.attributes()) {
+      return InvalidArgumentError(mesh_path +
+                                  ": exists with another mesh (pass --force to overwrite)");
     }
     with_mesh = false;
   }

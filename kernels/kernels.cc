@@ -15,25 +15,32 @@ namespace mcw::kernels {
 
 const char* SchemeName(Scheme s) {
   switch (s) {
-    case Scheme::k20: return "2,0";
-    case Scheme::k22: return "2,2";
-    case Scheme::k42: return "4,2";
+    case Scheme::k20:
+      return "2,0";
+    case Scheme::k22:
+      return "2,2";
+    case Scheme::k42:
+      return "4,2";
   }
   return "?";
 }
 
 const char* BackendName(Backend b) {
   switch (b) {
-    case Backend::kScalar: return "scalar";
-    case Backend::kHighway: return "highway";
-    case Backend::kOpenCL: return "opencl";
+    case Backend::kScalar:
+      return "scalar";
+    case Backend::kHighway:
+      return "highway";
+    case Backend::kOpenCL:
+      return "opencl";
   }
   return "?";
 }
 
 void AdviseHugePages(void* p, size_t bytes) {
 #ifdef MADV_HUGEPAGE
-  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  const uintptr_t begin =
+      (reinterpret_cast<uintptr_t>(p) + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
   const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) / kHugePageBytes * kHugePageBytes;
   // Advice only: where it fails (no THP, an old kernel), pages stay 4 KiB.
   if (end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
@@ -56,7 +63,8 @@ namespace {
 const int32_t* DispOf(const GofArgs& a, size_t t) { return a.disp + (t - 1) * a.disp_stride; }
 
 LiftArgs LevelArgs(const GofArgs& a, uint32_t level, size_t count) {
-  return LiftArgs{a.scheme, a.data, a.lanes, count, size_t(1) << (level - 1), a.boundary, a.fixed_first, a.pitch};
+  return LiftArgs{a.scheme,   a.data,        a.lanes, count, size_t(1) << (level - 1),
+                  a.boundary, a.fixed_first, a.pitch};
 }
 
 }  // namespace
@@ -64,7 +72,8 @@ LiftArgs LevelArgs(const GofArgs& a, uint32_t level, size_t count) {
 void ForwardGofWith(const Kernels& k, const GofArgs& a) {
   // Compensation, then the levels from the finest up.
   if (a.lane_index)
-    for (size_t t = 1; t < a.n; ++t) k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, -1);
+    for (size_t t = 1; t < a.n; ++t)
+      k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, -1);
   size_t count = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) {
     k.lift_forward(LevelArgs(a, l, count));
@@ -75,13 +84,15 @@ void ForwardGofWith(const Kernels& k, const GofArgs& a) {
 void InverseGofWith(const Kernels& k, const GofArgs& a) {
   // The source frames, then the levels from the coarsest down, then the compensation.
   if (a.src)
-    for (size_t t = 0; t < a.n; ++t) std::memcpy(a.data + t * a.pitch, a.src + t * a.src_pitch, a.lanes * sizeof(int32_t));
+    for (size_t t = 0; t < a.n; ++t)
+      std::memcpy(a.data + t * a.pitch, a.src + t * a.src_pitch, a.lanes * sizeof(int32_t));
   std::vector<size_t> counts(a.levels + 1);
   counts[0] = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) counts[l] = (counts[l - 1] + 1) / 2;
   for (uint32_t l = a.levels; l >= 1; --l) k.lift_inverse(LevelArgs(a, l, counts[l - 1]));
   if (a.lane_index)
-    for (size_t t = 1; t < a.n; ++t) k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, +1);
+    for (size_t t = 1; t < a.n; ++t)
+      k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, +1);
 }
 
 void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a) {
@@ -150,9 +161,12 @@ const Kernels& HighwayKernels() {
 
 const Kernels* GetKernels(Backend b, std::string* why, int device) {
   switch (b) {
-    case Backend::kScalar: return &ScalarKernels();
-    case Backend::kHighway: return &HighwayKernels();
-    case Backend::kOpenCL: return opencl::Kernels(why, device);
+    case Backend::kScalar:
+      return &ScalarKernels();
+    case Backend::kHighway:
+      return &HighwayKernels();
+    case Backend::kOpenCL:
+      return opencl::Kernels(why, device);
   }
   return nullptr;
 }
@@ -160,7 +174,8 @@ const Kernels* GetKernels(Backend b, std::string* why, int device) {
 std::vector<BackendInfo> ListBackends() {
   std::vector<BackendInfo> out;
   out.push_back({Backend::kScalar, true, "reference C++"});
-  out.push_back({Backend::kHighway, true, std::string("SIMD target ") + highway::ChosenTargetName()});
+  out.push_back(
+      {Backend::kHighway, true, std::string("SIMD target ") + highway::ChosenTargetName()});
   // Every device of every platform, usable or not (the detail says why not).
   std::string why;
   const std::vector<opencl::DeviceInfo> devices = opencl::Devices(&why);

@@ -116,7 +116,8 @@ struct Kernels {
   void (*lift_inverse)(const LiftArgs& a);
   // frame[i] += sign * disp[lane_index[i]] for i < lanes (sign = +1 or -1),
   // lane_index[3v + c] = 3 * label[v] + c (see LaneIndex).
-  void (*apply_displacement)(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign);
+  void (*apply_displacement)(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
+                             size_t lanes, int sign);
   // Deadzone uniform quantizer: q = sign(c) * floor((|c| + rounding) / step),
   // 1 <= step, 0 <= rounding < step.
   void (*quantize)(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding);
@@ -126,13 +127,14 @@ struct Kernels {
   //   A_v = sum_j h_j h_j^T (h_j = [p0_j; 1], 10 unique values, row-major upper)
   //   B_v = sum_j p1_j h_j^T (3 x 4, row-major)
   // for j in {v} and ring[ring_offsets[v] .. ring_offsets[v+1]); out has 22 doubles per vertex.
-  void (*affine_normals)(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring,
-                         size_t V, double* out);
+  void (*affine_normals)(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                         const uint32_t* ring, size_t V, double* out);
   // Spatial prediction residuals (encoder side, data-parallel): for every
   // vertex v and coordinate c, r = q - pred with pred the rounded mean of q
   // over v's predictor neighbours pn[pn_offsets[v] .. pn_offsets[v+1]) (or 0
   // when it has none): pred = floor((2 * sum + count) / (2 * count)).
-  void (*mean_residuals)(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V);
+  void (*mean_residuals)(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
+                         const uint32_t* pn, size_t V);
   // The first error this thread's calls met since the last call, "" if none
   // (only the OpenCL backend can fail: an API call did not succeed). A call
   // that failed may have left its outputs unwritten.
@@ -179,12 +181,14 @@ struct AlignedAllocator {
   // just before the aligned one: glibc's aligned operator new (memalign)
   // fragmented the heap, and the encoder's peak RSS grew with the sequence.
   T* allocate(size_t count) {
-    static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= sizeof(void*) && kAlignment % sizeof(void*) == 0);
+    static_assert(__STDCPP_DEFAULT_NEW_ALIGNMENT__ >= sizeof(void*) &&
+                  kAlignment % sizeof(void*) == 0);
     const size_t bytes = count * sizeof(T);
     const size_t align = bytes >= kHugeBlockBytes ? kHugePageBytes : kAlignment;
     char* raw = static_cast<char*>(::operator new(bytes + align));
     char* aligned = raw + (align - reinterpret_cast<uintptr_t>(raw) % align);  // 1 .. align on
-    reinterpret_cast<void**>(aligned)[-1] = raw;  // room: raw is at least pointer-aligned, so the gap is too
+    reinterpret_cast<void**>(aligned)[-1] =
+        raw;  // room: raw is at least pointer-aligned, so the gap is too
     if (align == kHugePageBytes) AdviseHugePages(aligned, bytes);
     return reinterpret_cast<T*>(aligned);
   }

@@ -23,12 +23,16 @@ int64_t RoundDivHalfUp(int64_t a, int64_t b) {
 }
 
 // floor((x + 2^(s-1)) / 2^s): x / 2^s rounded half up (x for s = 0).
-int64_t RoundShift(int64_t x, uint32_t s) { return s == 0 ? x : (x + (int64_t(1) << (s - 1))) >> s; }
+int64_t RoundShift(int64_t x, uint32_t s) {
+  return s == 0 ? x : (x + (int64_t(1) << (s - 1))) >> s;
+}
 
 // A vertex's nearest clusters: (hops, cluster), increasing.
 struct Near {
   uint32_t hops, cluster;
-  bool operator<(const Near& o) const { return hops != o.hops ? hops < o.hops : cluster < o.cluster; }
+  bool operator<(const Near& o) const {
+    return hops != o.hops ? hops < o.hops : cluster < o.cluster;
+  }
 };
 
 // The clusters within `radius` hops of every vertex, at most
@@ -36,7 +40,8 @@ struct Near {
 // vertex, its own cluster and the round r-1 lists of its 1-ring one hop
 // further; a cluster met twice keeps its fewest hops; the list keeps the
 // kMaxBlendClusters smallest (hops, cluster).
-std::vector<Near> NearClusters(const Topology& topo, const std::vector<uint32_t>& label, uint32_t radius) {
+std::vector<Near> NearClusters(const Topology& topo, const std::vector<uint32_t>& label,
+                               uint32_t radius) {
   const uint32_t V = topo.V, M = kMaxBlendClusters;
   std::vector<Near> cur(size_t(V) * M, Near{UINT32_MAX, UINT32_MAX}), next(cur.size());
   for (uint32_t v = 0; v < V; ++v) cur[size_t(v) * M] = {0, label[v]};
@@ -47,7 +52,8 @@ std::vector<Near> NearClusters(const Topology& topo, const std::vector<uint32_t>
       cand.push_back({0, label[v]});
       for (uint32_t i = topo.ring_offsets[v]; i < topo.ring_offsets[v + 1]; ++i) {
         const Near* u = &cur[size_t(topo.ring[i]) * M];
-        for (uint32_t j = 0; j < M && u[j].hops != UINT32_MAX; ++j) cand.push_back({u[j].hops + 1, u[j].cluster});
+        for (uint32_t j = 0; j < M && u[j].hops != UINT32_MAX; ++j)
+          cand.push_back({u[j].hops + 1, u[j].cluster});
       }
       std::sort(cand.begin(), cand.end());
       Near* out = &next[size_t(v) * M];
@@ -67,8 +73,8 @@ std::vector<Near> NearClusters(const Topology& topo, const std::vector<uint32_t>
 
 }  // namespace
 
-BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& label, uint32_t clusters,
-                          uint32_t radius, const int32_t* key) {
+BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& label,
+                          uint32_t clusters, uint32_t radius, const int32_t* key) {
   const uint32_t V = topo.V, M = kMaxBlendClusters;
   BlendSetup s;
   s.clusters = clusters;
@@ -82,7 +88,8 @@ BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& lab
   s.center.assign(size_t(clusters) * 3, 0);
   for (uint32_t k = 0; k < clusters; ++k)
     for (int c = 0; c < 3; ++c)
-      if (count[k] > 0) s.center[3 * k + c] = static_cast<int32_t>(RoundDivHalfUp(sum[3 * k + c], count[k]));
+      if (count[k] > 0)
+        s.center[3 * k + c] = static_cast<int32_t>(RoundDivHalfUp(sum[3 * k + c], count[k]));
   // Step 2: per vertex its near clusters and their weights radius + 1 - hops.
   const std::vector<Near> near = NearClusters(topo, label, radius);
   s.offsets.assign(V + 1, 0);
@@ -100,8 +107,8 @@ BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& lab
   return s;
 }
 
-bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t* params, int32_t disp_step,
-                         uint32_t shift, int32_t* out) {
+bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t* params,
+                         int32_t disp_step, uint32_t shift, int32_t* out) {
   const uint32_t V = uint32_t(s.offsets.size() - 1);
   bool ok = true;
   for (uint32_t v = 0; v < V; ++v) {
@@ -141,7 +148,8 @@ bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t*
   return ok;
 }
 
-std::vector<uint8_t> EncodeAffineParams(const std::vector<int32_t>& params, uint32_t frames, uint32_t clusters) {
+std::vector<uint8_t> EncodeAffineParams(const std::vector<int32_t>& params, uint32_t frames,
+                                        uint32_t clusters) {
   RangeEncoder rc;
   SIntModel first[kAffineParams], rest[kAffineParams];
   for (uint32_t k = 0; k < clusters; ++k) {
@@ -150,7 +158,9 @@ std::vector<uint8_t> EncodeAffineParams(const std::vector<int32_t>& params, uint
       for (uint32_t t = 0; t < frames; ++t) {
         const int64_t d = params[(size_t(t) * clusters + k) * kAffineParams + a];
         const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
-        (t == 0 ? first[a] : rest[a]).Encode(rc, static_cast<int32_t>(std::clamp<int64_t>(d - pred, INT32_MIN + 1, INT32_MAX)));
+        (t == 0 ? first[a] : rest[a])
+            .Encode(rc,
+                    static_cast<int32_t>(std::clamp<int64_t>(d - pred, INT32_MIN + 1, INT32_MAX)));
         d2 = d1;
         d1 = d;
       }
@@ -182,7 +192,8 @@ Status DecodeAffineParams(const uint8_t* data, size_t size, uint32_t frames, uin
   return Status::Ok();
 }
 
-AffineSolution SolveBlendedAffine(const BlendSetup& s, const int32_t* key, const std::vector<const int32_t*>& targets) {
+AffineSolution SolveBlendedAffine(const BlendSetup& s, const int32_t* key,
+                                  const std::vector<const int32_t*>& targets) {
   const uint32_t V = uint32_t(s.offsets.size() - 1), K = s.clusters;
   const size_t nd = targets.size(), N = size_t(K) * 4, R = 3 * nd;
   AffineSolution sol;
@@ -259,7 +270,8 @@ AffineSolution SolveBlendedAffine(const BlendSetup& s, const int32_t* key, const
   trip.reserve(block_sum.size() + N);
   for (size_t b = 0; b < block_row.size(); ++b)
     for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) trip.emplace_back(block_row[b] + i, block_col[b] + j, block_sum[16 * b + 4 * i + j]);
+      for (int j = 0; j < 4; ++j)
+        trip.emplace_back(block_row[b] + i, block_col[b] + j, block_sum[16 * b + 4 * i + j]);
   const double ridge = 1e-3 * diag_sum / double(N);
   for (uint32_t k = 0; k < K; ++k) {
     for (int j = 0; j < 3; ++j) trip.emplace_back(4 * k + j, 4 * k + j, ridge);
@@ -269,8 +281,8 @@ AffineSolution SolveBlendedAffine(const BlendSetup& s, const int32_t* key, const
   Eigen::SparseMatrix<double> A(dim, dim);
   A.setFromTriplets(trip.begin(), trip.end());
   // Step 3: solve (sparse Cholesky); all zero if the system is singular.
-  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> rhs_map(
-      rhs_rows.data(), dim, Eigen::Index(R));
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+      rhs_map(rhs_rows.data(), dim, Eigen::Index(R));
   const Eigen::MatrixXd rhs = rhs_map;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
   sol.theta.assign(N * R, 0.0);
@@ -287,7 +299,8 @@ AffineFit QuantizeBlendedAffine(const AffineSolution& sol, int32_t disp_step) {
   // The linear parts are quantized in units of 2^-shift, so that a unit
   // moves a vertex at the rms distance from its centre by about one
   // displacement step; the translations in displacement steps.
-  fit.shift = uint32_t(std::clamp(std::lround(std::log2(sol.rms / disp_step)), 0L, long(kMaxAffineShift)));
+  fit.shift =
+      uint32_t(std::clamp(std::lround(std::log2(sol.rms / disp_step)), 0L, long(kMaxAffineShift)));
   fit.params.assign(nd * K * kAffineParams, 0);
   const double lin_unit = std::ldexp(1.0, int(fit.shift)) / sol.rms;
   auto theta = [&](size_t row, size_t column) { return sol.theta[column * N + row]; };
@@ -298,7 +311,10 @@ AffineFit QuantizeBlendedAffine(const AffineSolution& sol, int32_t disp_step) {
         const size_t colc = 3 * t + c;
         for (int j = 0; j < 3; ++j) {
           const double a = theta(4 * k + j, colc) * lin_unit;
-          p[3 * c + j] = std::isfinite(a) ? int32_t(std::clamp(std::round(a), -double(kMaxAffineLinear), double(kMaxAffineLinear))) : 0;
+          p[3 * c + j] = std::isfinite(a)
+                             ? int32_t(std::clamp(std::round(a), -double(kMaxAffineLinear),
+                                                  double(kMaxAffineLinear)))
+                             : 0;
         }
         const double b = theta(4 * k + 3, colc) / disp_step;
         const double bmax = double((int64_t(1) << 30) / disp_step);
@@ -309,8 +325,8 @@ AffineFit QuantizeBlendedAffine(const AffineSolution& sol, int32_t disp_step) {
   return fit;
 }
 
-AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key, const std::vector<const int32_t*>& targets,
-                           int32_t disp_step) {
+AffineFit FitBlendedAffine(const BlendSetup& s, const int32_t* key,
+                           const std::vector<const int32_t*>& targets, int32_t disp_step) {
   return QuantizeBlendedAffine(SolveBlendedAffine(s, key, targets), disp_step);
 }
 

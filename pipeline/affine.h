@@ -23,11 +23,11 @@
 
 namespace mcw {
 
-constexpr uint32_t kMaxBlendRadius = 7;     // hops
-constexpr uint32_t kMaxBlendClusters = 4;   // clusters blended per vertex (its own first)
-constexpr uint32_t kMaxAffineShift = 24;    // linear parts in units of 2^-shift
+constexpr uint32_t kMaxBlendRadius = 7;        // hops
+constexpr uint32_t kMaxBlendClusters = 4;      // clusters blended per vertex (its own first)
+constexpr uint32_t kMaxAffineShift = 24;       // linear parts in units of 2^-shift
 constexpr int32_t kMaxAffineLinear = 1 << 22;  // |linear part| in those units
-constexpr int32_t kAffineParams = 12;       // per cluster and frame: L row-major (9), then b (3)
+constexpr int32_t kAffineParams = 12;          // per cluster and frame: L row-major (9), then b (3)
 
 // What the blend of a GOF needs besides the parameters: per vertex its
 // clusters and weights (CSR), and the clusters' centres (grid units).
@@ -41,19 +41,20 @@ struct BlendSetup {
 };
 
 // `key`: the GOF's decoded key frame (3V grid ints); labels in 0 .. clusters-1.
-BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& label, uint32_t clusters,
-                          uint32_t radius, const int32_t* key);
+BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& label,
+                          uint32_t clusters, uint32_t radius, const int32_t* key);
 
 // Per-lane displacements (3V, grid units) of one frame from its parameters
 // (clusters x 12: L in units of 2^-shift, b in units of disp_step). False
 // if a displacement falls outside -2^30 .. 2^30 (corrupt data).
-bool BlendedDisplacement(const BlendSetup& setup, const int32_t* key, const int32_t* params, int32_t disp_step,
-                         uint32_t shift, int32_t* out);
+bool BlendedDisplacement(const BlendSetup& setup, const int32_t* key, const int32_t* params,
+                         int32_t disp_step, uint32_t shift, int32_t* out);
 
 // Parameters frames x clusters x 12, coded per cluster and parameter along
 // time with the displacements' second-order predictor (2 p_{t-1} - p_{t-2},
 // the key frame's motion being 0), one adaptive model per parameter index.
-std::vector<uint8_t> EncodeAffineParams(const std::vector<int32_t>& params, uint32_t frames, uint32_t clusters);
+std::vector<uint8_t> EncodeAffineParams(const std::vector<int32_t>& params, uint32_t frames,
+                                        uint32_t clusters);
 Status DecodeAffineParams(const uint8_t* data, size_t size, uint32_t frames, uint32_t clusters,
                           std::vector<int32_t>* params);
 
@@ -66,8 +67,8 @@ struct AffineFit {
   uint32_t shift = 0;
   std::vector<int32_t> params;  // nd x clusters x 12
 };
-AffineFit FitBlendedAffine(const BlendSetup& setup, const int32_t* key, const std::vector<const int32_t*>& targets,
-                           int32_t disp_step);
+AffineFit FitBlendedAffine(const BlendSetup& setup, const int32_t* key,
+                           const std::vector<const int32_t*>& targets, int32_t disp_step);
 
 // The same fit in two steps, so that one least-squares solution serves
 // several precisions: SolveBlendedAffine does not depend on the
@@ -75,8 +76,8 @@ AffineFit FitBlendedAffine(const BlendSetup& setup, const int32_t* key, const st
 // step) equals FitBlendedAffine(..., step) exactly.
 struct AffineSolution {
   uint32_t clusters = 0, frames = 0;
-  double rms = 1;              // of the key positions about their centres, grid units
-  std::vector<double> theta;   // clusters x 4 rows, 3 x frames columns, column-major
+  double rms = 1;             // of the key positions about their centres, grid units
+  std::vector<double> theta;  // clusters x 4 rows, 3 x frames columns, column-major
 };
 AffineSolution SolveBlendedAffine(const BlendSetup& setup, const int32_t* key,
                                   const std::vector<const int32_t*>& targets);

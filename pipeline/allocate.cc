@@ -50,10 +50,20 @@ Allocation Search(const std::vector<SubbandRd>& rd, Feasible feasible, bool want
     const bool ok = feasible(a);
     if (want_large_lambda) {
       // Feasible at large lambda (few bits): find the smallest feasible lambda.
-      if (ok) { hi = mid; best = a; } else { lo = mid; }
+      if (ok) {
+        hi = mid;
+        best = a;
+      } else {
+        lo = mid;
+      }
     } else {
       // Feasible at small lambda (little distortion): find the largest feasible lambda.
-      if (ok) { lo = mid; best = a; } else { hi = mid; }
+      if (ok) {
+        lo = mid;
+        best = a;
+      } else {
+        hi = mid;
+      }
     }
   }
   return best;

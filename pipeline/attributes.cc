@@ -37,7 +37,9 @@ constexpr uint32_t kStatementKinds = 5;
 
 // Float32 bit patterns as integers in the floats' order (a self-inverse
 // map): close floats of one sign get close integers.
-int32_t OrderedBits(uint32_t b) { return static_cast<int32_t>(b & 0x80000000u ? b ^ 0x7FFFFFFFu : b); }
+int32_t OrderedBits(uint32_t b) {
+  return static_cast<int32_t>(b & 0x80000000u ? b ^ 0x7FFFFFFFu : b);
+}
 uint32_t Wrap(uint32_t a, int32_t d) { return a + static_cast<uint32_t>(d); }
 
 struct TableCode {
@@ -72,11 +74,13 @@ int32_t CodedValue(const TableCode& t, size_t d, float x) {
 }
 
 float DecodedValue(const TableCode& t, size_t d, int32_t v) {
-  if (t.bits == 0) return std::bit_cast<float>(static_cast<uint32_t>(OrderedBits(static_cast<uint32_t>(v))));
+  if (t.bits == 0)
+    return std::bit_cast<float>(static_cast<uint32_t>(OrderedBits(static_cast<uint32_t>(v))));
   return static_cast<float>(t.origin[d] + double(v) * t.step[d]);
 }
 
-std::vector<uint8_t> EncodeValues(const std::vector<float>& values, size_t dims, const TableCode& t) {
+std::vector<uint8_t> EncodeValues(const std::vector<float>& values, size_t dims,
+                                  const TableCode& t) {
   RangeEncoder rc;
   SIntModel models[3];
   uint32_t prev[3] = {0, 0, 0};
@@ -109,8 +113,9 @@ std::vector<uint8_t> EncodeCorners(const Mesh& mesh, const std::vector<uint32_t>
   return rc.Finish();
 }
 
-void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& values, const std::vector<uint32_t>& corners,
-                size_t dims, uint32_t bits, AttributeTableInfo* info) {
+void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& values,
+                const std::vector<uint32_t>& corners, size_t dims, uint32_t bits,
+                AttributeTableInfo* info) {
   const TableCode t = ChooseTableGrid(values, dims, bits);
   w->Var(values.size() / dims);
   w->U8(static_cast<uint8_t>(t.bits));
@@ -121,22 +126,25 @@ void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& value
   w->Blob(EncodeValues(values, dims, t));
   w->Blob(corners.empty() ? std::vector<uint8_t>() : EncodeCorners(mesh, corners));
   info->values = static_cast<uint32_t>(values.size() / dims);
-  info->corners = static_cast<uint32_t>(
-      std::count_if(corners.begin(), corners.end(), [](uint32_t i) { return i != MeshAttributes::kNone; }));
+  info->corners = static_cast<uint32_t>(std::count_if(
+      corners.begin(), corners.end(), [](uint32_t i) { return i != MeshAttributes::kNone; }));
   info->bits = t.bits;
   std::copy(t.origin, t.origin + 3, info->origin);
   std::copy(t.step, t.step + 3, info->step);
 }
 
-Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what, std::vector<float>* values,
-                 std::vector<uint32_t>* corners, AttributeTableInfo* info) {
+Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
+                 std::vector<float>* values, std::vector<uint32_t>* corners,
+                 AttributeTableInfo* info) {
   const std::string name = std::string("attributes: ") + what;
   const uint64_t n = r->Var();
   TableCode t;
   t.bits = r->U8();
   if (!r->ok()) return CorruptError(name + " table is cut off");
-  if (n == 0 || n > kMaxValues) return CorruptError(name + ": " + std::to_string(n) + " values (1 .. 2^26 allowed)");
-  if (t.bits > kMaxAttributeBits) return CorruptError(name + ": " + std::to_string(t.bits) + " bits (0 .. 24 allowed)");
+  if (n == 0 || n > kMaxValues)
+    return CorruptError(name + ": " + std::to_string(n) + " values (1 .. 2^26 allowed)");
+  if (t.bits > kMaxAttributeBits)
+    return CorruptError(name + ": " + std::to_string(t.bits) + " bits (0 .. 24 allowed)");
   if (t.bits > 0) {
     for (size_t d = 0; d < dims; ++d) t.origin[d] = r->F64();
     for (size_t d = 0; d < dims; ++d) t.step[d] = r->F64();
@@ -148,10 +156,11 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
   }
   const uint8_t *vdata = nullptr, *cdata = nullptr;
   size_t vsize = 0, csize = 0;
-  if (!r->Blob(&vdata, &vsize) || !r->Blob(&cdata, &csize)) return CorruptError(name + " table is cut off");
+  if (!r->Blob(&vdata, &vsize) || !r->Blob(&cdata, &csize))
+    return CorruptError(name + " table is cut off");
   if (n > kMaxValuesPerStreamByte * vsize) {
-    return CorruptError(name + ": " + std::to_string(n) + " values cannot be in a stream of " + std::to_string(vsize) +
-                        " bytes");
+    return CorruptError(name + ": " + std::to_string(n) + " values cannot be in a stream of " +
+                        std::to_string(vsize) + " bytes");
   }
   // Values.
   const uint32_t max_q = t.bits > 0 ? uint32_t((uint64_t(1) << t.bits) - 1) : 0;
@@ -193,8 +202,9 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
         } else {
           idx = next_new + delta.Decode(rd);
           if (idx < 0 || uint64_t(idx) >= n) {
-            return CorruptError(name + ": corner " + std::to_string(c) + " uses value " + std::to_string(idx) +
-                                " of " + std::to_string(n) + " (index out of range)");
+            return CorruptError(name + ": corner " + std::to_string(c) + " uses value " +
+                                std::to_string(idx) + " of " + std::to_string(n) +
+                                " (index out of range)");
           }
         }
         (*corners)[c] = static_cast<uint32_t>(idx);
@@ -213,19 +223,20 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
   return Status::Ok();
 }
 
-Status ValidateCorners(const std::vector<uint32_t>& corners, size_t values, size_t corner_count, const char* what,
-                       const std::string& name) {
+Status ValidateCorners(const std::vector<uint32_t>& corners, size_t values, size_t corner_count,
+                       const char* what, const std::string& name) {
   if (!corners.empty() && corners.size() != corner_count) {
-    return InvalidArgumentError(name + ": " + std::to_string(corners.size()) + " " + what + " corners for a mesh of " +
-                                std::to_string(corner_count));
+    return InvalidArgumentError(name + ": " + std::to_string(corners.size()) + " " + what +
+                                " corners for a mesh of " + std::to_string(corner_count));
   }
   for (uint32_t i : corners) {
     if (i != MeshAttributes::kNone && i >= values) {
-      return InvalidArgumentError(name + ": a corner uses " + what + " " + std::to_string(i) + " of " +
-                                  std::to_string(values));
+      return InvalidArgumentError(name + ": a corner uses " + what + " " + std::to_string(i) +
+                                  " of " + std::to_string(values));
     }
   }
-  if (!corners.empty() && values == 0) return InvalidArgumentError(name + ": " + what + " corners without values");
+  if (!corners.empty() && values == 0)
+    return InvalidArgumentError(name + ": " + what + " corners without values");
   return Status::Ok();
 }
 
@@ -238,11 +249,14 @@ Status ValidateAttributes(const Mesh& mesh, const MeshAttributes& a, const std::
   if (a.uvs.size() / 2 > kMaxValues || a.normals.size() / 3 > kMaxValues) {
     return InvalidArgumentError(name + ": more than 2^26 UVs or normals");
   }
-  MCW_RETURN_IF_ERROR(ValidateCorners(a.uv_corners, a.uvs.size() / 2, mesh.face_vertices.size(), "UV", name));
-  MCW_RETURN_IF_ERROR(ValidateCorners(a.normal_corners, a.normals.size() / 3, mesh.face_vertices.size(), "normal", name));
+  MCW_RETURN_IF_ERROR(
+      ValidateCorners(a.uv_corners, a.uvs.size() / 2, mesh.face_vertices.size(), "UV", name));
+  MCW_RETURN_IF_ERROR(ValidateCorners(a.normal_corners, a.normals.size() / 3,
+                                      mesh.face_vertices.size(), "normal", name));
   uint32_t before = 0;
   for (const MeshAttributes::Statement& s : a.statements) {
-    if (s.before_face < before || s.before_face > mesh.face_count() || uint32_t(s.kind) >= kStatementKinds) {
+    if (s.before_face < before || s.before_face > mesh.face_count() ||
+        uint32_t(s.kind) >= kStatementKinds) {
       return InvalidArgumentError(name + ": statements out of face order or of an unknown kind");
     }
     before = s.before_face;
@@ -256,7 +270,8 @@ std::vector<uint8_t> SerializeAttributes(const Mesh& mesh, const MeshAttributes&
   AttributesLayout& l = layout ? *layout : local;
   l = AttributesLayout();
   ByteWriter w;
-  w.U8(static_cast<uint8_t>((a.uvs.empty() ? 0 : kFlagUvs) | (a.normals.empty() ? 0 : kFlagNormals)));
+  w.U8(static_cast<uint8_t>((a.uvs.empty() ? 0 : kFlagUvs) |
+                            (a.normals.empty() ? 0 : kFlagNormals)));
   w.Var(a.statements.size());
   for (const MeshAttributes::Statement& s : a.statements) {
     w.Var(s.before_face);
@@ -277,8 +292,10 @@ Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshA
   const uint8_t flags = r.U8();
   const uint64_t count = r.Var();
   if (!r.ok()) return CorruptError("attributes: chunk is cut off");
-  if (flags & ~(kFlagUvs | kFlagNormals)) return CorruptError("attributes: unknown flags " + std::to_string(flags));
-  if (count > r.remaining() / 3) return CorruptError("attributes: " + std::to_string(count) + " statements cannot fit");
+  if (flags & ~(kFlagUvs | kFlagNormals))
+    return CorruptError("attributes: unknown flags " + std::to_string(flags));
+  if (count > r.remaining() / 3)
+    return CorruptError("attributes: " + std::to_string(count) + " statements cannot fit");
   uint64_t before = 0;
   for (uint64_t i = 0; i < count; ++i) {
     MeshAttributes::Statement s;
@@ -286,11 +303,13 @@ Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshA
     const uint8_t kind = r.U8();
     const uint8_t* v = nullptr;
     size_t vn = 0;
-    if (!r.Blob(&v, &vn)) return CorruptError("attributes: statement " + std::to_string(i) + " is cut off");
-    if (kind >= kStatementKinds) return CorruptError("attributes: statement " + std::to_string(i) + " of unknown kind");
+    if (!r.Blob(&v, &vn))
+      return CorruptError("attributes: statement " + std::to_string(i) + " is cut off");
+    if (kind >= kStatementKinds)
+      return CorruptError("attributes: statement " + std::to_string(i) + " of unknown kind");
     if (face < before || face > mesh.face_count()) {
-      return CorruptError("attributes: statement " + std::to_string(i) + " before face " + std::to_string(face) +
-                          " (out of order or past the last face)");
+      return CorruptError("attributes: statement " + std::to_string(i) + " before face " +
+                          std::to_string(face) + " (out of order or past the last face)");
     }
     before = face;
     s.before_face = static_cast<uint32_t>(face);
@@ -299,9 +318,11 @@ Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshA
     a->statements.push_back(std::move(s));
   }
   layout->statements = static_cast<uint32_t>(count);
-  if (flags & kFlagUvs) MCW_RETURN_IF_ERROR(ReadTable(&r, mesh, 2, "UV", &a->uvs, &a->uv_corners, &layout->uvs));
+  if (flags & kFlagUvs)
+    MCW_RETURN_IF_ERROR(ReadTable(&r, mesh, 2, "UV", &a->uvs, &a->uv_corners, &layout->uvs));
   if (flags & kFlagNormals) {
-    MCW_RETURN_IF_ERROR(ReadTable(&r, mesh, 3, "normal", &a->normals, &a->normal_corners, &layout->normals));
+    MCW_RETURN_IF_ERROR(
+        ReadTable(&r, mesh, 3, "normal", &a->normals, &a->normal_corners, &layout->normals));
   }
   if (!r.ok() || r.remaining() != 0) return CorruptError("attributes: bytes after the last table");
   return Status::Ok();

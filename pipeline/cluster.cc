@@ -63,7 +63,8 @@ struct AffineResidual {
   template <typename T>
   bool operator()(const T* const m, T* residual) const {
     for (int r = 0; r < 3; ++r) {
-      residual[r] = m[4 * r] * p0_[0] + m[4 * r + 1] * p0_[1] + m[4 * r + 2] * p0_[2] + m[4 * r + 3] - p1_[r];
+      residual[r] =
+          m[4 * r] * p0_[0] + m[4 * r + 1] * p0_[1] + m[4 * r + 2] * p0_[2] + m[4 * r + 3] - p1_[r];
     }
     return true;
   }
@@ -91,8 +92,8 @@ Affine FitAffine(const double* p0, const double* p1, const uint32_t* idx, size_t
   return SolveNormals(a10, b12, ridge > 0 ? ridge : RidgeFor(a10));
 }
 
-double RobustAffineCost(const Affine& m, const double* p0, const double* p1, const uint32_t* idx, size_t n,
-                        double scale) {
+double RobustAffineCost(const Affine& m, const double* p0, const double* p1, const uint32_t* idx,
+                        size_t n, double scale) {
   const double d2 = scale * scale;
   double cost = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -102,15 +103,16 @@ double RobustAffineCost(const Affine& m, const double* p0, const double* p1, con
   return 0.5 * cost;
 }
 
-Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n, const Affine& init,
-                          double scale) {
+Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n,
+                          const Affine& init, double scale) {
   Affine m = init;
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
   ceres::LossFunction* loss = new ceres::CauchyLoss(scale);
   for (size_t i = 0; i < n; ++i) {
-    problem.AddResidualBlock(AffineResidual::Create(p0 + 3 * size_t(idx[i]), p1 + 3 * size_t(idx[i])), loss, m.data());
+    problem.AddResidualBlock(
+        AffineResidual::Create(p0 + 3 * size_t(idx[i]), p1 + 3 * size_t(idx[i])), loss, m.data());
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -128,8 +130,8 @@ namespace {
 
 // 3. Robust refinement of each cluster's motion, then border reassignment
 // (labels as they come, not renumbered).
-void RefineStep(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* clp,
-                ClusterReport* report) {
+void RefineStep(const Topology& topo, const double* p0, const double* p1, double eps,
+                Clustering* clp, ClusterReport* report) {
   Clustering& cl = *clp;
   const uint32_t V = topo.V;
   if (cl.count <= 1) return;
@@ -142,7 +144,8 @@ void RefineStep(const Topology& topo, const double* p0, const double* p1, double
     const auto& mem = members[c];
     Affine init = FitAffine(p0, p1, mem.data(), mem.size(), 0);
     // Small clusters have too few points for a meaningful robust fit.
-    CM[c] = mem.size() >= 8 ? RefineAffineRobust(p0, p1, mem.data(), mem.size(), init, scale) : init;
+    CM[c] =
+        mem.size() >= 8 ? RefineAffineRobust(p0, p1, mem.data(), mem.size(), init, scale) : init;
   }
   uint32_t moved = 0;
   // Clusters too small to carry a motion of their own (a few border
@@ -190,7 +193,8 @@ void RefineStep(const Topology& topo, const double* p0, const double* p1, double
   }
   if (report) {
     report->moved_vertices = moved;
-    report->refine_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report->refine_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 }
 
@@ -210,8 +214,8 @@ void Renumber(const Topology& topo, Clustering* clp) {
 
 }  // namespace
 
-Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1, const ClusterOptions& options,
-                           ClusterReport* report) {
+Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
+                           const ClusterOptions& options, ClusterReport* report) {
   const uint32_t V = topo.V;
   Clustering cl;
   cl.label.assign(V, UINT32_MAX);
@@ -238,7 +242,8 @@ Clustering ClusterVertices(const Topology& topo, const double* p0, const double*
         const uint32_t u = topo.ring[e];
         if (u < v) continue;
         double d2 = 0;
-        for (int c = 0; c < 3; ++c) d2 += (p0[3 * v + c] - p0[3 * u + c]) * (p0[3 * v + c] - p0[3 * u + c]);
+        for (int c = 0; c < 3; ++c)
+          d2 += (p0[3 * v + c] - p0[3 * u + c]) * (p0[3 * v + c] - p0[3 * u + c]);
         sum += std::sqrt(d2);
         ++edges;
       }
@@ -260,7 +265,8 @@ Clustering ClusterVertices(const Topology& topo, const double* p0, const double*
     fit[v] = e / (1 + topo.ring_size(v));
   }
   std::vector<uint32_t> seeds = topo.order;
-  std::stable_sort(seeds.begin(), seeds.end(), [&](uint32_t a, uint32_t b) { return fit[a] < fit[b]; });
+  std::stable_sort(seeds.begin(), seeds.end(),
+                   [&](uint32_t a, uint32_t b) { return fit[a] < fit[b]; });
   std::vector<uint32_t> queue;
   for (uint32_t s : seeds) {
     if (cl.label[s] != UINT32_MAX) continue;
@@ -285,8 +291,8 @@ Clustering ClusterVertices(const Topology& topo, const double* p0, const double*
   return cl;
 }
 
-void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* cl,
-                    ClusterReport* report) {
+void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps,
+                    Clustering* cl, ClusterReport* report) {
   RefineStep(topo, p0, p1, eps, cl, report);
   Renumber(topo, cl);
 }

@@ -41,8 +41,8 @@ struct Clustering {
 };
 
 struct ClusterOptions {
-  double eps = 0;       // threshold of eq. 11 (squared distance); <= 0: default from the mesh
-  bool refine = true;   // Ceres refinement + border reassignment
+  double eps = 0;      // threshold of eq. 11 (squared distance); <= 0: default from the mesh
+  bool refine = true;  // Ceres refinement + border reassignment
   const kernels::Kernels* kernels = nullptr;
 };
 
@@ -54,24 +54,24 @@ struct ClusterReport {
 };
 
 // p0, p1: V x 3 positions (any unit; the grid's in the codec).
-Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1, const ClusterOptions& options,
-                           ClusterReport* report = nullptr);
+Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
+                           const ClusterOptions& options, ClusterReport* report = nullptr);
 
 // Step 3 alone, on a clustering made without it (options.refine false; eps:
 // the threshold it used, ClusterReport::eps): the same labels as one call
 // with refinement would have given.
-void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps, Clustering* cl,
-                    ClusterReport* report = nullptr);
+void RefineClusters(const Topology& topo, const double* p0, const double* p1, double eps,
+                    Clustering* cl, ClusterReport* report = nullptr);
 
 // The pieces, for tests and tools.
 Affine FitAffine(const double* p0, const double* p1, const uint32_t* idx, size_t n, double ridge);
 // Minimises 1/2 sum_j rho(||M h0_j - p1_j||^2), rho the Cauchy loss of
 // scale `scale` (rho(s) = scale^2 log(1 + s / scale^2)), from `init`, with Ceres.
-Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n, const Affine& init,
-                          double scale);
+Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n,
+                          const Affine& init, double scale);
 // The robust cost that RefineAffineRobust minimises (same 1/2 factor as Ceres).
-double RobustAffineCost(const Affine& m, const double* p0, const double* p1, const uint32_t* idx, size_t n,
-                        double scale);
+double RobustAffineCost(const Affine& m, const double* p0, const double* p1, const uint32_t* idx,
+                        size_t n, double scale);
 inline double AffineError(const Affine& m, const double* p0, const double* p1) {
   double e = 0;
   for (int r = 0; r < 3; ++r) {

@@ -23,8 +23,8 @@ using entropy::UIntModel;
 
 namespace {
 
-constexpr int kSpatialCtx = 7;  // 6 activity buckets + "no traversed neighbour"
-constexpr int kTemporalCtx = 4; // 3 activity buckets + "first sample of the subband"
+constexpr int kSpatialCtx = 7;   // 6 activity buckets + "no traversed neighbour"
+constexpr int kTemporalCtx = 4;  // 3 activity buckets + "first sample of the subband"
 constexpr int kMagCtx = 4;
 
 inline uint32_t Abs(int32_t v) { return v < 0 ? 0u - uint32_t(v) : uint32_t(v); }
@@ -48,9 +48,11 @@ inline int SpatialBucket(uint64_t sum, uint64_t count) {
 // past 16).
 constexpr uint8_t kBucketOfQuotient[18] = {0, 1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5};
 inline int SpatialBucketFast(uint64_t sum, uint32_t count) {
-  if (count > uint32_t(2 * kFastCounts)) [[unlikely]] return SpatialBucket(sum, count);
+  if (count > uint32_t(2 * kFastCounts)) [[unlikely]]
+    return SpatialBucket(sum, count);
   const uint64_t x = std::min<uint64_t>(sum, uint64_t(1) << 32);
-  const uint64_t by_reciprocal = uint64_t((static_cast<unsigned __int128>(2 * x) * kReciprocals.r[count]) >> 64);
+  const uint64_t by_reciprocal =
+      uint64_t((static_cast<unsigned __int128>(2 * x) * kReciprocals.r[count]) >> 64);
   const uint64_t t = count == 1 ? 2 * x : by_reciprocal;  // no reciprocal of 1 in 64 bits
   return kBucketOfQuotient[std::min<uint64_t>(t, 17)];
 }
@@ -97,11 +99,14 @@ int CodeMode(Coder& rc, SubbandModels& m, int mode) {
 // residual is non-zero). Returns whether any residual is non-zero.
 template <class Prediction>
 inline int32_t PredictionOf(const Prediction& pred, int c) {
-  if constexpr (std::is_pointer_v<Prediction>) return pred[c];
-  else return pred(c);
+  if constexpr (std::is_pointer_v<Prediction>)
+    return pred[c];
+  else
+    return pred(c);
 }
 template <class Coder, class Prediction>
-inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Prediction pred, int32_t rv[3]) {
+inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Prediction pred,
+                          int32_t rv[3]) {
   if (!rc.Code(m.vzero[sctx][tctx], rv[0] != 0 || rv[1] != 0 || rv[2] != 0)) return false;
   const int mctx = std::min(sctx, kMagCtx - 1);
   for (int c = 0; c < 3; ++c) {
@@ -118,9 +123,9 @@ inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Predi
 
 }  // namespace
 
-CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor, const kernels::Kernels& k)
-    : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {
-}
+CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor,
+                                   const kernels::Kernels& k)
+    : topo_(topo), predictor_(predictor), k_(k), pitch_(kernels::FramePitch(size_t(topo.V) * 3)) {}
 
 // The buffers are sized by the side that uses them, and left uninitialized
 // (each is written whole before it is read): a decoder, made per subband,
@@ -154,7 +159,8 @@ void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t 
       int64_t sum[3] = {0, 0, 0};
       for (uint32_t i = b; i < e; ++i) {
         const uint32_t* t = &topo_.para[3 * size_t(i)];
-        const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]), *qc = q + 3 * size_t(t[2]);
+        const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]),
+                      *qc = q + 3 * size_t(t[2]);
         for (int c = 0; c < 3; ++c) sum[c] += int64_t(qa[c]) + qb[c] - qc[c];
       }
       RoundedMean3(sum, e - b, pred);
@@ -188,13 +194,15 @@ int CoefficientCoder::SpatialContext(const uint64_t* activity, uint32_t v) const
 // of its own, before the sample's coding loop: without a dependence between
 // vertices it vectorizes, where the same arithmetic per vertex inside the
 // coding loop cost a dozen instructions and a branch each.
-void CoefficientCoder::TemporalContexts(const int32_t* __restrict prev_q, uint8_t* __restrict tctx) const {
+void CoefficientCoder::TemporalContexts(const int32_t* __restrict prev_q,
+                                        uint8_t* __restrict tctx) const {
   const size_t V = topo_.V;
   if (!prev_q) {
     std::memset(tctx, kTemporalCtx - 1, V);
     return;
   }
-  for (size_t v = 0; v < V; ++v) {  // size_t: a 32-bit index that may wrap keeps gcc from vectorizing
+  for (size_t v = 0; v < V;
+       ++v) {  // size_t: a 32-bit index that may wrap keeps gcc from vectorizing
     const int32_t* pq = prev_q + 3 * v;
     tctx[v] = static_cast<uint8_t>(TemporalBucket(Abs(pq[0]) + Abs(pq[1]) + Abs(pq[2])));
   }
@@ -227,7 +235,8 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
       for (int c = 0; c < 3; ++c) {
         cost[0] += bits(qv[c]);
         cost[1] += bits(rv[c]);
-        cost[2] += has_para ? bits(static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(para[c]))) : bits(rv[c]);
+        cost[2] += has_para ? bits(static_cast<int32_t>(uint32_t(qv[c]) - uint32_t(para[c])))
+                            : bits(rv[c]);
       }
     }
     for (int mode = 1; mode < 3; ++mode)
@@ -244,7 +253,8 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
         int32_t pred[3];
         Predict3(q, v, 2, pred);
         for (int c = 0; c < 3; ++c)
-          r2[3 * size_t(v) + c] = static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(pred[c]));
+          r2[3 * size_t(v) + c] =
+              static_cast<int32_t>(uint32_t(q[3 * size_t(v) + c]) - uint32_t(pred[c]));
       } else {
         for (int c = 0; c < 3; ++c) r2[3 * size_t(v) + c] = r1[3 * size_t(v) + c];
       }
@@ -254,7 +264,8 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
 }
 
 template <class Coder>
-void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q) {
+void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
+                                  const int32_t* prev_q) {
   // A sample that quantized to zero everywhere (common in the detail bands)
   // is one flag; the decoder skips it as fast.
   const bool nonzero = !AllZero(q, size_t(topo_.V) * 3);
@@ -274,7 +285,8 @@ void CoefficientCoder::CodeSample(Coder& rc, SubbandModels& m, const int32_t* q,
       const int32_t* rv = r + 3 * size_t(v);
       act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
     }
-    for (uint32_t v = 0; v < topo_.V; ++v) sctx_of[v] = static_cast<uint8_t>(SpatialContext(act, v));
+    for (uint32_t v = 0; v < topo_.V; ++v)
+      sctx_of[v] = static_cast<uint8_t>(SpatialContext(act, v));
   } else {
     std::fill(sctx_.begin(), sctx_.end(), uint8_t(0));
   }
@@ -306,7 +318,8 @@ std::vector<uint8_t> CoefficientCoder::EncodeSubband(const Subband& s, const int
   return rc.Finish();
 }
 
-std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subbands, const int32_t* q) {
+std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subbands,
+                                              const int32_t* q) {
   if (subbands.size() == 1) return EncodeSubband(subbands[0], q);
   // Subbands share nothing (fresh models, contexts within the subband), so
   // each is its own stream, coded (and decoded) in parallel.
@@ -339,7 +352,8 @@ double CoefficientCoder::EstimateBits(const std::vector<uint32_t>& positions, co
 // traversal order. The mean predictor and the spatial context read the same
 // traversed neighbours: both come from one pass over them.
 template <int kMode, bool kSpatial>
-void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const int32_t* prev_q, int32_t* q) {
+void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, const int32_t* prev_q,
+                                    int32_t* q) {
   // A local copy of the decoder, written back at the end: the stores to q
   // (int32_t) and act (uint64_t) may alias the members of a decoder behind a
   // reference (uint32_t, size_t), and would make the compiler reload and
@@ -394,7 +408,8 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
   rd_out = rd;
 }
 
-Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step) {
+Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size,
+                                       int32_t* q, int32_t step) {
   PrepareDecoder(step != 0);
   RangeDecoder rd(data, size);
   const bool spatial = predictor_ == Predictor::kSpatial;
@@ -405,7 +420,8 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
   // The OpenCL backend's dequantize would cost a device round trip per
   // sample; the host's scalar one gives the same values (every backend is
   // bit-identical to it) on data the caches still hold.
-  const auto dequantize = k_.backend == kernels::Backend::kOpenCL ? kernels::ScalarKernels().dequantize : k_.dequantize;
+  const auto dequantize =
+      k_.backend == kernels::Backend::kOpenCL ? kernels::ScalarKernels().dequantize : k_.dequantize;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
   for (size_t i = 0; i < s.positions.size(); ++i) {
@@ -419,10 +435,14 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
       continue;
     }
     const int mode = spatial ? CodeMode(rd, *m, 0) : 0;
-    if (!spatial) DecodeSample<0, false>(rd, *m, prev, qs);
-    else if (mode == 1) DecodeSample<1, true>(rd, *m, prev, qs);
-    else if (mode == 2) DecodeSample<2, true>(rd, *m, prev, qs);
-    else DecodeSample<0, true>(rd, *m, prev, qs);
+    if (!spatial)
+      DecodeSample<0, false>(rd, *m, prev, qs);
+    else if (mode == 1)
+      DecodeSample<1, true>(rd, *m, prev, qs);
+    else if (mode == 2)
+      DecodeSample<2, true>(rd, *m, prev, qs);
+    else
+      DecodeSample<0, true>(rd, *m, prev, qs);
     if (step != 0) dequantize(qs, out, lanes, step);
     prev = qs;
   }
@@ -430,8 +450,8 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
   return Status::Ok();
 }
 
-Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
-                                const int32_t* steps) {
+Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data,
+                                size_t size, int32_t* q, const int32_t* steps) {
   if (subbands.empty()) {  // a one-frame GOF: nothing but its key frame
     return size == 0 ? Status::Ok() : CorruptError("coefficient bytes in a GOF without subbands");
   }
@@ -447,7 +467,9 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   size_t left = r.remaining();
   for (size_t i = 0; i < subbands.size(); ++i) {
     const uint64_t n = i + 1 < subbands.size() ? sizes[i] : left;
-    if (n > left) return CorruptError("coefficient stream of subband " + std::to_string(i) + " runs past the section");
+    if (n > left)
+      return CorruptError("coefficient stream of subband " + std::to_string(i) +
+                          " runs past the section");
     streams[i] = {p, size_t(n)};
     p += n;
     left -= size_t(n);
@@ -455,7 +477,8 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   std::vector<Status> status(subbands.size());
   tbb::parallel_for(size_t(0), subbands.size(), [&](size_t i) {
     CoefficientCoder coder(topo_, predictor_, k_);
-    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q, steps ? steps[i] : 0);
+    status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q,
+                                    steps ? steps[i] : 0);
   });
   for (const Status& st : status) MCW_RETURN_IF_ERROR(st);
   return Status::Ok();

@@ -41,9 +41,9 @@ namespace mcw {
 struct SubbandModels;
 
 // RoundedMean (rounded_mean.h) of three sums over the same count, each a
-// sum of `count` int32 values (as the predictors' are): the same values, without a branch on the sums' signs and sizes for the usual small
-// counts: the predictors' rounded means are the hottest arithmetic of the
-// decoder, and the sign of a sum is a coin flip.
+// sum of `count` int32 values (as the predictors' are): the same values, without a branch on the
+// sums' signs and sizes for the usual small counts: the predictors' rounded means are the hottest
+// arithmetic of the decoder, and the sign of a sum is a coin flip.
 //
 // Why it is exact: for count <= kFastCounts, d = 2 count <= 128 and
 // num = 2 sum + count, |num| <= count (2^32 + 1) for sums of count int32s,
@@ -95,7 +95,8 @@ class CoefficientCoder {
   void PrepareDecoder(bool dequantize);
   std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
   // step 0: no dequantization.
-  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step);
+  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q,
+                       int32_t step);
   template <class Coder>
   void CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q);
   // Picks the sample's predictor; returns its residuals (q itself for mode 0).
@@ -109,12 +110,15 @@ class CoefficientCoder {
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
-  size_t pitch_;                  // between frames of q
-  kernels::AlignedVector<int32_t> r_[3];     // residuals per mode 1 and 2 (encoder)
-  kernels::AlignedVector<uint64_t> activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
-  kernels::AlignedVector<uint8_t> sctx_;       // per vertex spatial context of the current sample (encoder)
-  kernels::AlignedVector<uint8_t> tctx_;       // per vertex temporal context of the current sample
-  kernels::AlignedVector<int32_t> sample_[2];  // the current and the previous sample (decoder, dequantizing)
+  size_t pitch_;                          // between frames of q
+  kernels::AlignedVector<int32_t> r_[3];  // residuals per mode 1 and 2 (encoder)
+  kernels::AlignedVector<uint64_t>
+      activity_;  // per vertex |r_x| + |r_y| + |r_z| of the current sample
+  kernels::AlignedVector<uint8_t>
+      sctx_;  // per vertex spatial context of the current sample (encoder)
+  kernels::AlignedVector<uint8_t> tctx_;  // per vertex temporal context of the current sample
+  kernels::AlignedVector<int32_t>
+      sample_[2];  // the current and the previous sample (decoder, dequantizing)
 };
 
 }  // namespace mcw

@@ -159,8 +159,8 @@ struct State {
   explicit State(uint32_t V) : adjacency(V), seen(V, 0) {}
   Adjacency adjacency;
   std::vector<uint8_t> seen;
-  HalfEdgeMap owner;  // half-edge -> latest face holding it
-  std::vector<uint32_t> offsets{0}, corners;     // the faces so far
+  HalfEdgeMap owner;                          // half-edge -> latest face holding it
+  std::vector<uint32_t> offsets{0}, corners;  // the faces so far
   Cache cache;
   uint32_t prev_new = 0;
 
@@ -209,8 +209,8 @@ uint32_t DecodeSmall(RangeDecoder& rd, BitModel* tree, UIntModel& big, uint32_t 
 }
 
 template <class C>
-void EncodeVertex(C& rc, Models& m, State& st, uint32_t v, const uint32_t* done, size_t ndone, int ctx,
-                  std::vector<uint32_t>& cand) {
+void EncodeVertex(C& rc, Models& m, State& st, uint32_t v, const uint32_t* done, size_t ndone,
+                  int ctx, std::vector<uint32_t>& cand) {
   const int slot = st.cache.Find(v);
   rc.Encode(m.hit[ctx], slot >= 0);
   if (slot >= 0) {
@@ -241,8 +241,8 @@ void EncodeVertex(C& rc, Models& m, State& st, uint32_t v, const uint32_t* done,
   }
 }
 
-Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const uint32_t* done, size_t ndone, int ctx,
-                    std::vector<uint32_t>& cand, uint32_t* out) {
+Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const uint32_t* done,
+                    size_t ndone, int ctx, std::vector<uint32_t>& cand, uint32_t* out) {
   if (rd.Decode(m.hit[ctx])) {
     int node = 1;
     for (int b = 0; b < kCacheBits; ++b) node = 2 * node + rd.Decode(m.slot[node]);
@@ -326,12 +326,13 @@ std::vector<uint8_t> EncodeConnectivity(const Mesh& mesh) {
   return rc.Finish();
 }
 
-Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_count, uint64_t face_count,
-                          uint64_t corner_count, Mesh* mesh) {
+Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_count,
+                          uint64_t face_count, uint64_t corner_count, Mesh* mesh) {
   *mesh = Mesh();
   mesh->vertex_count = vertex_count;
   // Every face has 3+ corners; storage grows only as corners are decoded.
-  if (corner_count < 3 * face_count) return CorruptError("connectivity: fewer corners than faces need");
+  if (corner_count < 3 * face_count)
+    return CorruptError("connectivity: fewer corners than faces need");
   RangeDecoder rd(data, size);
   auto m = std::make_unique<Models>();
   State st(vertex_count);
@@ -354,14 +355,16 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
       if (extra > (1u << 20)) return CorruptError("connectivity: polygon too large");
       n = 4 + extra;
     }
-    if (corners + n > corner_count) return CorruptError("connectivity: more corners than the header says");
+    if (corners + n > corner_count)
+      return CorruptError("connectivity: more corners than the header says");
     face.assign(n, 0);
     done.clear();
     uint32_t start = 0, k = 0;
     const bool has_edge = rd.Decode(m->has_edge);
     if (has_edge) {
       const uint32_t d = m->distance.Decode(rd);
-      if (uint64_t(d) + 1 > fi) return CorruptError("connectivity: back reference before the first face");
+      if (uint64_t(d) + 1 > fi)
+        return CorruptError("connectivity: back reference before the first face");
       const uint32_t g = static_cast<uint32_t>(fi - 1 - d);
       const uint32_t gn = st.face_size(g);
       const uint32_t j = DecodeSmall(rd, m->edge_tri, m->edge_poly, gn);
@@ -380,7 +383,8 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
     const int ctx = has_edge ? 1 : 0;
     for (uint32_t i = start; i < n; ++i) {
       uint32_t v = 0;
-      MCW_RETURN_IF_ERROR(DecodeVertex(rd, *m, st, vertex_count, done.data(), done.size(), ctx, cand, &v));
+      MCW_RETURN_IF_ERROR(
+          DecodeVertex(rd, *m, st, vertex_count, done.data(), done.size(), ctx, cand, &v));
       face[(k + i) % n] = v;
       st.cache.Touch(v);
       st.seen[v] = 1;
@@ -391,8 +395,10 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
     corners += n;
     if (rd.overrun() > 4) return CorruptError("connectivity stream ends early");
   }
-  if (corners != corner_count) return CorruptError("connectivity: corner count does not match the header");
-  if (rd.DecodeBits(24) != kEndCheck || rd.overrun() > 4) return CorruptError("connectivity: stream and header disagree");
+  if (corners != corner_count)
+    return CorruptError("connectivity: corner count does not match the header");
+  if (rd.DecodeBits(24) != kEndCheck || rd.overrun() > 4)
+    return CorruptError("connectivity: stream and header disagree");
   return Status::Ok();
 }
 

@@ -28,7 +28,7 @@ namespace mcw {
 std::vector<uint8_t> EncodeConnectivity(const Mesh& mesh);
 // Counts from the header bound what the decoder builds; every decoded index
 // is checked.
-Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_count, uint64_t face_count,
-                          uint64_t corner_count, Mesh* mesh);
+Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_count,
+                          uint64_t face_count, uint64_t corner_count, Mesh* mesh);
 
 }  // namespace mcw

@@ -27,7 +27,9 @@ class FileSource final : public ByteSource {
  public:
   explicit FileSource(InputFile f) : f_(std::move(f)) {}
   uint64_t size() const override { return f_.size(); }
-  Status Read(uint64_t offset, size_t n, uint8_t* out) const override { return f_.ReadAt(offset, out, n); }
+  Status Read(uint64_t offset, size_t n, uint8_t* out) const override {
+    return f_.ReadAt(offset, out, n);
+  }
   const std::string& name() const override { return f_.path(); }
 
  private:
@@ -36,10 +38,12 @@ class FileSource final : public ByteSource {
 
 class MemorySource final : public ByteSource {
  public:
-  MemorySource(std::vector<uint8_t> b, std::string name) : b_(std::move(b)), name_(std::move(name)) {}
+  MemorySource(std::vector<uint8_t> b, std::string name)
+      : b_(std::move(b)), name_(std::move(name)) {}
   uint64_t size() const override { return b_.size(); }
   Status Read(uint64_t offset, size_t n, uint8_t* out) const override {
-    if (offset > b_.size() || n > b_.size() - offset) return TruncatedError(name_ + ": read past the end");
+    if (offset > b_.size() || n > b_.size() - offset)
+      return TruncatedError(name_ + ": read past the end");
     if (n > 0) std::memcpy(out, b_.data() + offset, n);  // an empty read may come with a null `out`
     return Status::Ok();
   }
@@ -103,8 +107,9 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   ByteReader r(data, size);
   h->version = r.U16();
   if (r.ok() && h->version > kMcwFormatVersion) {
-    return BadInputError("format version " + std::to_string(h->version) + " is newer than this mcw reads (" +
-                         std::to_string(kMcwFormatVersion) + "): upgrade mcw");
+    return BadInputError("format version " + std::to_string(h->version) +
+                         " is newer than this mcw reads (" + std::to_string(kMcwFormatVersion) +
+                         "): upgrade mcw");
   }
   if (r.ok() && h->version == 0) return CorruptError("format version 0");
   CodecConfig& c = h->config;
@@ -118,18 +123,24 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
   h->faces = r.Var();
   h->corners = r.Var();
   if (!r.ok()) return TruncatedError("header chunk too short");
-  if (V == 0 || V > kMaxVertices) return CorruptError("vertex count " + std::to_string(V) + " out of range");
-  if (F == 0 || F > (1u << 31)) return CorruptError("frame count " + std::to_string(F) + " out of range");
-  if (gof == 0 || gof > kMaxGofSize) return CorruptError("GOF size " + std::to_string(gof) + " out of range");
-  if (scheme > 2 || levels > kMaxLevels || comp > (h->version >= 2 ? 3 : 2) || pred > 1 || target > 3) {
+  if (V == 0 || V > kMaxVertices)
+    return CorruptError("vertex count " + std::to_string(V) + " out of range");
+  if (F == 0 || F > (1u << 31))
+    return CorruptError("frame count " + std::to_string(F) + " out of range");
+  if (gof == 0 || gof > kMaxGofSize)
+    return CorruptError("GOF size " + std::to_string(gof) + " out of range");
+  if (scheme > 2 || levels > kMaxLevels || comp > (h->version >= 2 ? 3 : 2) || pred > 1 ||
+      target > 3) {
     return CorruptError("unknown codec settings");
   }
-  if (!std::isfinite(c.target_value) || c.target_value < 0) return CorruptError("invalid target value");
+  if (!std::isfinite(c.target_value) || c.target_value < 0)
+    return CorruptError("invalid target value");
   if (!(c.grid.step > 0) || !std::isfinite(c.grid.step) || !std::isfinite(c.grid.origin[0]) ||
       !std::isfinite(c.grid.origin[1]) || !std::isfinite(c.grid.origin[2])) {
     return CorruptError("invalid coding grid");
   }
-  if (h->corners >= (uint64_t(1) << 32) || h->faces > h->corners / 3) return CorruptError("face counts out of range");
+  if (h->corners >= (uint64_t(1) << 32) || h->faces > h->corners / 3)
+    return CorruptError("face counts out of range");
   c.vertices = static_cast<uint32_t>(V);
   c.frames = static_cast<uint32_t>(F);
   c.gof_size = static_cast<uint32_t>(gof);
@@ -151,14 +162,16 @@ Status ParseHeader(const uint8_t* data, size_t size, FileHeader* h) {
     return CorruptError("invalid source timing");
   }
   const uint64_t times = r.Var();
-  if (!r.ok() || (times != 0 && times != F) || times * 4 > r.remaining()) return CorruptError("bad frame time table");
+  if (!r.ok() || (times != 0 && times != F) || times * 4 > r.remaining())
+    return CorruptError("bad frame time table");
   s.mdd_times.resize(times);
   for (auto& t : s.mdd_times) {
     t = r.F32();
     if (!std::isfinite(t)) return CorruptError("bad frame time table");
   }
   const uint64_t names = r.Var();
-  if (!r.ok() || (names != 0 && names != F) || names > r.remaining()) return CorruptError("bad frame name table");
+  if (!r.ok() || (names != 0 && names != F) || names > r.remaining())
+    return CorruptError("bad frame name table");
   s.frame_names.resize(names);
   for (auto& n : s.frame_names) {
     n = r.Str(255);
@@ -221,26 +234,31 @@ namespace {
 Status ReadChunkOf(const ByteSource& src, uint64_t offset, uint32_t expected, uint32_t* type,
                    std::vector<uint8_t>* payload, uint64_t* next_offset) {
   const std::string where = src.name() + ": chunk at byte " + std::to_string(offset);
-  if (offset > src.size() || src.size() - offset < kChunkFraming) return TruncatedError(where + " is cut off");
+  if (offset > src.size() || src.size() - offset < kChunkFraming)
+    return TruncatedError(where + " is cut off");
   uint8_t head[12];
   MCW_RETURN_IF_ERROR(src.Read(offset, 12, head));
   ByteReader r(head, 12);
   const uint32_t got_type = r.U32();
   const uint64_t len = r.U64();
   if (expected != 0 && got_type != expected) {
-    return CorruptError(where + ": expected " + TypeName(expected) + ", found " + TypeName(got_type));
+    return CorruptError(where + ": expected " + TypeName(expected) + ", found " +
+                        TypeName(got_type));
   }
-  if (len > src.size() - offset - kChunkFraming) return TruncatedError(where + ": length runs past the end of the file");
+  if (len > src.size() - offset - kChunkFraming)
+    return TruncatedError(where + ": length runs past the end of the file");
   payload->resize(len);
   MCW_RETURN_IF_ERROR(src.Read(offset + 12, len, payload->data()));
   uint8_t tail[4];
   MCW_RETURN_IF_ERROR(src.Read(offset + 12 + len, 4, tail));
-  const uint32_t want = uint32_t(tail[0]) | uint32_t(tail[1]) << 8 | uint32_t(tail[2]) << 16 | uint32_t(tail[3]) << 24;
+  const uint32_t want = uint32_t(tail[0]) | uint32_t(tail[1]) << 8 | uint32_t(tail[2]) << 16 |
+                        uint32_t(tail[3]) << 24;
   const uint32_t crc = Crc32c(payload->data(), payload->size(), Crc32c(head, 12));
 #ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
   // (Fuzz builds skip this check so that mutated inputs reach the parsers
   // behind it; everywhere else a mismatch is an error.)
-  if (crc != want) return CorruptError(where + " (" + TypeName(got_type) + "): CRC mismatch, the data is corrupt");
+  if (crc != want)
+    return CorruptError(where + " (" + TypeName(got_type) + "): CRC mismatch, the data is corrupt");
 #else
   (void)crc;
   (void)want;
@@ -252,13 +270,13 @@ Status ReadChunkOf(const ByteSource& src, uint64_t offset, uint32_t expected, ui
 
 }  // namespace
 
-Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vector<uint8_t>* payload,
-                 uint64_t* next_offset) {
+Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type,
+                 std::vector<uint8_t>* payload, uint64_t* next_offset) {
   return ReadChunkOf(src, offset, type, nullptr, payload, next_offset);
 }
 
-Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type, std::vector<uint8_t>* payload,
-                    uint64_t* next_offset) {
+Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type,
+                    std::vector<uint8_t>* payload, uint64_t* next_offset) {
   return ReadChunkOf(src, offset, 0, type, payload, next_offset);
 }
 
@@ -281,8 +299,10 @@ Status ParseMetadata(const uint8_t* data, size_t size, Metadata* m) {
   for (uint64_t i = 0; i < n; ++i) {
     const uint8_t *k = nullptr, *v = nullptr;
     size_t kn = 0, vn = 0;
-    if (!r.Blob(&k, &kn) || !r.Blob(&v, &vn)) return CorruptError("metadata: entry " + std::to_string(i) + " is cut off");
-    m->emplace_back(std::string(reinterpret_cast<const char*>(k), kn), std::string(reinterpret_cast<const char*>(v), vn));
+    if (!r.Blob(&k, &kn) || !r.Blob(&v, &vn))
+      return CorruptError("metadata: entry " + std::to_string(i) + " is cut off");
+    m->emplace_back(std::string(reinterpret_cast<const char*>(k), kn),
+                    std::string(reinterpret_cast<const char*>(v), vn));
   }
   if (!r.ok() || r.remaining() != 0) return CorruptError("metadata: bytes after the last entry");
   return Status::Ok();
@@ -290,10 +310,12 @@ Status ParseMetadata(const uint8_t* data, size_t size, Metadata* m) {
 
 Status OpenContainer(const ByteSource& src, Container* c) {
   const std::string& name = src.name();
-  if (src.size() < sizeof kMcwSignature) return TruncatedError(name + ": too short for an .mcw file");
+  if (src.size() < sizeof kMcwSignature)
+    return TruncatedError(name + ": too short for an .mcw file");
   uint8_t sig[8];
   MCW_RETURN_IF_ERROR(src.Read(0, 8, sig));
-  if (std::memcmp(sig, kMcwSignature, 8) != 0) return BadInputError(name + ": not an .mcw file (bad signature)");
+  if (std::memcmp(sig, kMcwSignature, 8) != 0)
+    return BadInputError(name + ": not an .mcw file (bad signature)");
   std::vector<uint8_t> payload;
   uint64_t next = 0;
   MCW_RETURN_IF_ERROR(ReadChunk(src, 8, kChunkHeader, &payload, &next));
@@ -304,14 +326,15 @@ Status OpenContainer(const ByteSource& src, Container* c) {
   // of file in any file mcw writes, so a small file cannot claim a huge mesh.
   if (uint64_t(c->header.config.vertices) > 64 * src.size()) {
     return CorruptError(name + ": header claims " + std::to_string(c->header.config.vertices) +
-                        " vertices, impossible in a file of " + std::to_string(src.size()) + " bytes");
+                        " vertices, impossible in a file of " + std::to_string(src.size()) +
+                        " bytes");
   }
   c->header_bytes = next;
   const uint64_t conn_at = next;
   MCW_RETURN_IF_ERROR(ReadChunk(src, conn_at, kChunkConnectivity, &payload, &next));
   c->connectivity_bytes = next - conn_at;
-  Status cs = DecodeConnectivity(payload.data(), payload.size(), c->header.config.vertices, c->header.faces,
-                                 c->header.corners, &c->mesh);
+  Status cs = DecodeConnectivity(payload.data(), payload.size(), c->header.config.vertices,
+                                 c->header.faces, c->header.corners, &c->mesh);
   if (!cs.ok()) return cs.WithContext(name);
   // Footer -> index.
   if (src.size() < next + kFooterSize) return TruncatedError(name + ": file is cut off (no index)");
@@ -326,15 +349,18 @@ Status OpenContainer(const ByteSource& src, Container* c) {
 #else
   (void)fcrc;
 #endif
-  if (index_at < next || index_at > src.size() - kFooterSize) return CorruptError(name + ": index offset out of range");
+  if (index_at < next || index_at > src.size() - kFooterSize)
+    return CorruptError(name + ": index offset out of range");
   MCW_RETURN_IF_ERROR(ReadChunk(src, index_at, kChunkIndex, &payload, &next));
-  if (next != src.size() - kFooterSize) return CorruptError(name + ": bytes between index and footer");
+  if (next != src.size() - kFooterSize)
+    return CorruptError(name + ": bytes between index and footer");
   c->index_bytes = next - index_at + kFooterSize;
   Status is = ParseIndex(payload.data(), payload.size(), &c->index);
   if (!is.ok()) return is.WithContext(name);
   // The index must tile the frames with GOFs of the header's size, in order.
   const CodecConfig& cfg = c->header.config;
-  if (c->index.size() != cfg.gof_count()) return CorruptError(name + ": index has the wrong number of GOFs");
+  if (c->index.size() != cfg.gof_count())
+    return CorruptError(name + ": index has the wrong number of GOFs");
   // The extra chunks, from the connectivity to the first GOF (or the index):
   // metadata is read, other types are checked and skipped.
   const uint64_t extras_end = c->index.empty() ? index_at : c->index[0].offset;
@@ -342,8 +368,11 @@ Status OpenContainer(const ByteSource& src, Container* c) {
   while (at < extras_end) {
     uint32_t type = 0;
     MCW_RETURN_IF_ERROR(ReadAnyChunk(src, at, &type, &payload, &next));
-    if (next > extras_end) return CorruptError(name + ": chunk at byte " + std::to_string(at) + " overlaps the first GOF");
-    if (type == kChunkHeader || type == kChunkConnectivity || type == kChunkGof || type == kChunkIndex) {
+    if (next > extras_end)
+      return CorruptError(name + ": chunk at byte " + std::to_string(at) +
+                          " overlaps the first GOF");
+    if (type == kChunkHeader || type == kChunkConnectivity || type == kChunkGof ||
+        type == kChunkIndex) {
       return CorruptError(name + ": a " + TypeName(type) + " chunk at byte " + std::to_string(at) +
                           ", where only other chunk types may be");
     }
@@ -352,8 +381,10 @@ Status OpenContainer(const ByteSource& src, Container* c) {
       if (!ms.ok()) return ms.WithContext(name);
     }
     if (type == kChunkAttributes) {
-      if (c->has_attributes) return CorruptError(name + ": a second ATTR chunk at byte " + std::to_string(at));
-      Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes, &c->attributes_layout);
+      if (c->has_attributes)
+        return CorruptError(name + ": a second ATTR chunk at byte " + std::to_string(at));
+      Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes,
+                                  &c->attributes_layout);
       if (!as.ok()) return as.WithContext(name + ": ATTR chunk at byte " + std::to_string(at));
       c->has_attributes = true;
       c->attributes_bytes = next - at;
@@ -375,8 +406,8 @@ Status OpenContainer(const ByteSource& src, Container* c) {
   uint64_t prev_end = at;
   for (uint32_t g = 0; g < c->index.size(); ++g) {
     const IndexEntry& e = c->index[g];
-    if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) || e.offset != prev_end ||
-        e.offset + kChunkFraming > index_at) {
+    if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) ||
+        e.offset != prev_end || e.offset + kChunkFraming > index_at) {
       return CorruptError(name + ": index entry " + std::to_string(g) + " is inconsistent");
     }
     uint8_t head[12];
@@ -385,13 +416,14 @@ Status OpenContainer(const ByteSource& src, Container* c) {
     const uint32_t type = hr.U32();
     const uint64_t length = hr.U64();
     if (type != kChunkGof || length > index_at - e.offset - kChunkFraming) {
-      return CorruptError(name + ": GOF " + std::to_string(g) + " at byte " + std::to_string(e.offset) +
-                          " is not a GOF chunk inside the file");
+      return CorruptError(name + ": GOF " + std::to_string(g) + " at byte " +
+                          std::to_string(e.offset) + " is not a GOF chunk inside the file");
     }
     prev_end = e.offset + kChunkFraming + length;
   }
   if (prev_end != index_at) {
-    return CorruptError(name + ": " + std::to_string(index_at - prev_end) + " bytes between the last GOF and the index");
+    return CorruptError(name + ": " + std::to_string(index_at - prev_end) +
+                        " bytes between the last GOF and the index");
   }
   return Status::Ok();
 }

@@ -40,7 +40,8 @@ constexpr uint8_t kMcwSignature[8] = {0x89, 'M', 'C', 'W', 0x0D, 0x0A, 0x1A, 0x0
 constexpr uint16_t kMcwFormatVersion = 2;
 constexpr uint16_t kMcwBaseFormatVersion = 1;
 constexpr uint32_t FourCC(char a, char b, char c, char d) {
-  return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 | uint32_t(uint8_t(d)) << 24;
+  return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 |
+         uint32_t(uint8_t(d)) << 24;
 }
 constexpr uint32_t kChunkHeader = FourCC('H', 'E', 'A', 'D');
 constexpr uint32_t kChunkConnectivity = FourCC('C', 'O', 'N', 'N');
@@ -101,11 +102,11 @@ StatusOr<std::unique_ptr<ByteSource>> OpenFileSource(const std::string& path);
 std::unique_ptr<ByteSource> MakeMemorySource(std::vector<uint8_t> bytes, std::string name);
 
 // Reads and verifies the chunk at `offset` (type must match); payload returned.
-Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type, std::vector<uint8_t>* payload,
-                 uint64_t* next_offset = nullptr);
+Status ReadChunk(const ByteSource& src, uint64_t offset, uint32_t type,
+                 std::vector<uint8_t>* payload, uint64_t* next_offset = nullptr);
 // The same for a chunk of any type, which is returned in `type`.
-Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type, std::vector<uint8_t>* payload,
-                    uint64_t* next_offset);
+Status ReadAnyChunk(const ByteSource& src, uint64_t offset, uint32_t* type,
+                    std::vector<uint8_t>* payload, uint64_t* next_offset);
 
 // Everything but the GOFs: header, connectivity, index.
 struct Container {
@@ -113,9 +114,9 @@ struct Container {
   Mesh mesh;
   std::vector<IndexEntry> index;
   Metadata metadata;
-  MeshAttributes attributes;     // from the ATTR chunk; empty without one
+  MeshAttributes attributes;  // from the ATTR chunk; empty without one
   AttributesLayout attributes_layout;
-  bool has_attributes = false;   // an ATTR chunk was read
+  bool has_attributes = false;  // an ATTR chunk was read
   // header_bytes includes the extra chunks but ATTR, whose chunk is attributes_bytes.
   uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0, attributes_bytes = 0;
 };

@@ -19,13 +19,15 @@ using entropy::UIntModel;
 namespace {
 
 struct CorrectionModels {
-  BitModel flag[3][2];  // prior neighbours flagged (0, 1, 2+) x same vertex flagged in the previous frame
+  BitModel flag[3][2];  // prior neighbours flagged (0, 1, 2+) x same vertex flagged in the previous
+                        // frame
   SIntModel value[3];
 };
 
 int FlagContext(const Topology& topo, const uint8_t* flags, uint32_t v) {
   int count = 0;
-  for (uint32_t i = topo.prior_offsets[v]; i < topo.prior_offsets[v + 1] && count < 2; ++i) count += flags[topo.prior[i]];
+  for (uint32_t i = topo.prior_offsets[v]; i < topo.prior_offsets[v + 1] && count < 2; ++i)
+    count += flags[topo.prior[i]];
   return count;
 }
 
@@ -34,7 +36,8 @@ int FlagContext(const Topology& topo, const uint8_t* flags, uint32_t v) {
 // coarse as float there (r is then almost always 0), 31 for the point 0.
 int UlpContext(float grid_point, int grid_exponent) {
   if (grid_point == 0) return 31;
-  const int e = int((std::bit_cast<uint32_t>(grid_point) >> 23) & 0xff);  // biased exponent; 0 = subnormal
+  const int e =
+      int((std::bit_cast<uint32_t>(grid_point) >> 23) & 0xff);  // biased exponent; 0 = subnormal
   const int ulp_exponent = (e == 0 ? 1 : e) - 127 - 23;
   return std::clamp(grid_exponent - ulp_exponent, 0, 30);
 }
@@ -47,7 +50,8 @@ struct ResidualModels {
 
 }  // namespace
 
-std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n, const int32_t* corr, int32_t unit) {
+std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n,
+                                               const int32_t* corr, int32_t unit) {
   ByteWriter w;
   w.U8(static_cast<uint8_t>(CorrectionKind::kMaxError));
   w.Var(uint32_t(unit));
@@ -72,8 +76,8 @@ std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n,
   return std::move(w.data());
 }
 
-std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid, uint32_t n, const int32_t* q,
-                                          const float* x) {
+std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid, uint32_t n,
+                                          const int32_t* q, const float* x) {
   ByteWriter w;
   w.U8(static_cast<uint8_t>(CorrectionKind::kFloatResidual));
   w.Var(0);
@@ -102,8 +106,8 @@ std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid
   return std::move(w.data());
 }
 
-Status ApplyCorrections(const Topology& topo, const Grid& grid, uint32_t n, const uint8_t* data, size_t size,
-                        const int32_t* q, float* out) {
+Status ApplyCorrections(const Topology& topo, const Grid& grid, uint32_t n, const uint8_t* data,
+                        size_t size, const int32_t* q, float* out) {
   ByteReader r(data, size);
   const uint8_t kind = r.U8();
   const uint64_t unit = r.Var();

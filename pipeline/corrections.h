@@ -33,19 +33,21 @@ inline int32_t FloatOrder(float f) {
   return (b & 0x80000000u) ? -static_cast<int32_t>(b & 0x7fffffffu) - 1 : static_cast<int32_t>(b);
 }
 inline float FloatFromOrder(int32_t o) {
-  const uint32_t b = o < 0 ? (static_cast<uint32_t>(-(int64_t(o) + 1)) | 0x80000000u) : static_cast<uint32_t>(o);
+  const uint32_t b =
+      o < 0 ? (static_cast<uint32_t>(-(int64_t(o) + 1)) | 0x80000000u) : static_cast<uint32_t>(o);
   return std::bit_cast<float>(b);
 }
 
 // corr: n x lanes integers (in units), zero where no correction is needed.
-std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n, const int32_t* corr, int32_t unit);
+std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n,
+                                               const int32_t* corr, int32_t unit);
 
 // q: the decoded grid ints of n frames; x: the input floats.
-std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid, uint32_t n, const int32_t* q,
-                                          const float* x);
+std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid, uint32_t n,
+                                          const int32_t* q, const float* x);
 
 // Applies a correction blob to n decoded frames: grid ints in q, floats out.
-Status ApplyCorrections(const Topology& topo, const Grid& grid, uint32_t n, const uint8_t* data, size_t size,
-                        const int32_t* q, float* out);
+Status ApplyCorrections(const Topology& topo, const Grid& grid, uint32_t n, const uint8_t* data,
+                        size_t size, const int32_t* q, float* out);
 
 }  // namespace mcw

@@ -16,9 +16,11 @@ namespace {
 
 struct Header {
   uint8_t flags = 0;
-  uint64_t n = 0, levels = 0, clusters = 0, disp_step = 0, key_step = 0, blend_radius = 0, affine_shift = 0;
+  uint64_t n = 0, levels = 0, clusters = 0, disp_step = 0, key_step = 0, blend_radius = 0,
+           affine_shift = 0;
   std::vector<int32_t> steps;
-  const uint8_t *key = nullptr, *labels = nullptr, *disp = nullptr, *coef = nullptr, *corr = nullptr;
+  const uint8_t *key = nullptr, *labels = nullptr, *disp = nullptr, *coef = nullptr,
+                *corr = nullptr;
   size_t key_size = 0, labels_size = 0, disp_size = 0, coef_size = 0, corr_size = 0;
 };
 
@@ -35,9 +37,10 @@ Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
     h->affine_shift = r.Var();
   }
   const uint64_t S = r.Var();
-  if (!r.ok() || h->n == 0 || h->n > 65536 || h->levels > 16 || S > h->levels + 1 || h->clusters == 0 ||
-      h->disp_step == 0 || h->disp_step > (1u << 30) || h->key_step == 0 || h->key_step > (1u << 30) ||
-      (h->flags & ~7u) || h->blend_radius > kMaxBlendRadius || h->affine_shift > kMaxAffineShift) {
+  if (!r.ok() || h->n == 0 || h->n > 65536 || h->levels > 16 || S > h->levels + 1 ||
+      h->clusters == 0 || h->disp_step == 0 || h->disp_step > (1u << 30) || h->key_step == 0 ||
+      h->key_step > (1u << 30) || (h->flags & ~7u) || h->blend_radius > kMaxBlendRadius ||
+      h->affine_shift > kMaxAffineShift) {
     return CorruptError("GOF header fields out of range");
   }
   for (uint64_t s = 0; s < S; ++s) {
@@ -45,10 +48,12 @@ Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
     if (step == 0 || step > (1u << 30)) return CorruptError("GOF quantization step out of range");
     h->steps.push_back(static_cast<int32_t>(step));
   }
-  if (!r.Blob(&h->key, &h->key_size) || !r.Blob(&h->labels, &h->labels_size) || !r.Blob(&h->disp, &h->disp_size) || !r.Blob(&h->coef, &h->coef_size)) {
+  if (!r.Blob(&h->key, &h->key_size) || !r.Blob(&h->labels, &h->labels_size) ||
+      !r.Blob(&h->disp, &h->disp_size) || !r.Blob(&h->coef, &h->coef_size)) {
     return CorruptError("GOF sections run past the chunk");
   }
-  if ((h->flags & 2) && !r.Blob(&h->corr, &h->corr_size)) return CorruptError("GOF corrections run past the chunk");
+  if ((h->flags & 2) && !r.Blob(&h->corr, &h->corr_size))
+    return CorruptError("GOF corrections run past the chunk");
   if (!r.ok() || r.remaining() != 0) return CorruptError("GOF chunk has trailing bytes");
   return Status::Ok();
 }
@@ -56,12 +61,14 @@ Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
 // The affine section (6.8): the parameters, each translation within
 // -2^30 .. 2^30 grid units once scaled, and the per-lane displacements they
 // give (g's labels, clusters and steps already set, g->coeff[0] the key frame).
-Status DecodeAffineDisplacements(const CodecContext& ctx, const uint8_t* data, size_t size, uint32_t nd, GofData* g) {
+Status DecodeAffineDisplacements(const CodecContext& ctx, const uint8_t* data, size_t size,
+                                 uint32_t nd, GofData* g) {
   MCW_RETURN_IF_ERROR(DecodeAffineParams(data, size, nd, g->clusters, &g->affine_params));
   for (size_t i = 0; i < g->affine_params.size(); ++i) {
     if (i % kAffineParams < 9) continue;
     const int64_t b = int64_t(g->affine_params[i]) * g->disp_step;
-    if (b < -(int64_t(1) << 30) || b > (int64_t(1) << 30)) return CorruptError("affine translation out of range");
+    if (b < -(int64_t(1) << 30) || b > (int64_t(1) << 30))
+      return CorruptError("affine translation out of range");
   }
   return AffineLaneDisplacements(ctx, g->coeff.data(), g);
 }
@@ -95,7 +102,8 @@ Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofD
   return Status::Ok();
 }
 
-Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters, uint32_t* levels) {
+Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters,
+                     uint32_t* levels) {
   Header h;
   MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
   out->key_bytes = h.key_size;
@@ -108,21 +116,25 @@ Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32
   return Status::Ok();
 }
 
-Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary, const uint8_t* payload,
-                 size_t size, const int32_t* decoded_key, ParsedGof* out) {
+Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary,
+                 const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out) {
   const CodecConfig& cfg = ctx.config;
   Header h;
   MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
   if (h.n != expected_n) return CorruptError("GOF frame count disagrees with the file header");
-  if (bool(h.flags & 1) != expected_boundary) return CorruptError("GOF boundary flag disagrees with its position");
-  if (h.levels != EffectiveLevels(expected_n, cfg.levels)) return CorruptError("GOF level count disagrees with the header");
+  if (bool(h.flags & 1) != expected_boundary)
+    return CorruptError("GOF boundary flag disagrees with its position");
+  if (h.levels != EffectiveLevels(expected_n, cfg.levels))
+    return CorruptError("GOF level count disagrees with the header");
   if (h.clusters > cfg.vertices) return CorruptError("more clusters than vertices");
-  if ((h.flags & 4) && cfg.format_version < 2) return CorruptError("affine GOF in a format version 1 file");
+  if ((h.flags & 4) && cfg.format_version < 2)
+    return CorruptError("affine GOF in a format version 1 file");
   GofData& g = out->data;
   g.n = expected_n;
   g.boundary = expected_boundary;
   g.layout = MakeLayout(g.n, g.boundary, cfg.levels, cfg.scheme);
-  if (h.steps.size() != g.layout.subbands.size()) return CorruptError("GOF step count disagrees with its layout");
+  if (h.steps.size() != g.layout.subbands.size())
+    return CorruptError("GOF step count disagrees with its layout");
   g.clusters = static_cast<uint32_t>(h.clusters);
   g.disp_step = static_cast<int32_t>(h.disp_step);
   g.key_step = static_cast<int32_t>(h.key_step);
@@ -150,7 +162,8 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
     g.disp.resize(units.size());
     for (size_t i = 0; i < units.size(); ++i) {
       const int64_t d = int64_t(units[i]) * g.disp_step;
-      if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30)) return CorruptError("displacement out of range");
+      if (d < -(int64_t(1) << 30) || d > (int64_t(1) << 30))
+        return CorruptError("displacement out of range");
       g.disp[i] = static_cast<int32_t>(d);
     }
     g.affine_params.clear();
@@ -159,7 +172,8 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   // Dequantized as each sample is decoded, straight into the coefficients:
   // no GOF-sized buffer of quantized values to write and read back.
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
-  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(), g.steps.data()));
+  MCW_RETURN_IF_ERROR(
+      coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(), g.steps.data()));
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;
@@ -173,7 +187,8 @@ void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes) 
   // Six lanes at a time (two vertices): a whole number of vertices and of
   // 2- or 4-wide double vectors, so the origins form constant vectors. The
   // same double operations as ToFloat (no contraction: -ffp-contract=off).
-  const double o[6] = {grid.origin[0], grid.origin[1], grid.origin[2], grid.origin[0], grid.origin[1], grid.origin[2]};
+  const double o[6] = {grid.origin[0], grid.origin[1], grid.origin[2],
+                       grid.origin[0], grid.origin[1], grid.origin[2]};
   const double step = grid.step;
   size_t i = 0;
   for (; i + 6 <= lanes; i += 6)
@@ -181,7 +196,8 @@ void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes) 
   for (; i < lanes; ++i) out[i] = grid.ToFloat(q[i], int(i % 3));
 }
 
-Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size, int32_t* out) {
+Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size,
+                         int32_t* out) {
   Header h;
   MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
   return DecodeKey(ctx, h, out);

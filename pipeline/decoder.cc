@@ -37,7 +37,8 @@ class McwReader final : public FrameReader {
     std::string why;
     kernels_ = kernels::GetKernels(options.backend, &why, options.device);
     if (!kernels_) {
-      return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
+      return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) +
+                              " is not available: " + why);
     }
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
@@ -45,11 +46,14 @@ class McwReader final : public FrameReader {
     // coefficients, the quantized values, the rebuilt grid, the frames):
     // at most 1 GiB of them in flight, at least one GOF, however many
     // vertices the file has.
-    const uint64_t gof_bytes = uint64_t(c_.header.config.gof_size) * c_.header.config.pitch() * 4 * 4;
-    batch_ = int(std::clamp<uint64_t>((uint64_t(1) << 30) / std::max<uint64_t>(1, gof_bytes), 1, uint64_t(batch_)));
+    const uint64_t gof_bytes =
+        uint64_t(c_.header.config.gof_size) * c_.header.config.pitch() * 4 * 4;
+    batch_ = int(std::clamp<uint64_t>((uint64_t(1) << 30) / std::max<uint64_t>(1, gof_bytes), 1,
+                                      uint64_t(batch_)));
     arena_.initialize(threads_);
     arena_.execute([&] { topo_ = BuildTopology(c_.mesh); });
-    ctx_ = std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_, &buffers_});
+    ctx_ =
+        std::make_unique<CodecContext>(CodecContext{c_.header.config, topo_, *kernels_, &buffers_});
     return Status::Ok();
   }
 
@@ -63,12 +67,15 @@ class McwReader final : public FrameReader {
   const std::vector<std::string>& warnings() const override { return warnings_; }
   // A whole batch of GOFs: decoded in parallel straight into the caller's
   // buffer (within the batch's memory bound, see Open).
-  uint32_t preferred_frames_per_read() const override { return uint32_t(batch_) * c_.header.config.gof_size; }
+  uint32_t preferred_frames_per_read() const override {
+    return uint32_t(batch_) * c_.header.config.gof_size;
+  }
 
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     const CodecConfig& cfg = c_.header.config;
     if (first > cfg.frames || count > cfg.frames - first) {
-      return InvalidArgumentError(path_ + ": frames " + std::to_string(first) + ".." + std::to_string(uint64_t(first) + count) +
+      return InvalidArgumentError(path_ + ": frames " + std::to_string(first) + ".." +
+                                  std::to_string(uint64_t(first) + count) +
                                   " asked, the file has " + std::to_string(cfg.frames));
     }
     const size_t lanes = cfg.lanes();
@@ -81,7 +88,9 @@ class McwReader final : public FrameReader {
       // threads to spare goes through the cache, whose read-ahead keeps the
       // threads busy for a sequential reader).
       uint32_t h = g;
-      while (f == cfg.gof_first(g) && h < G && cfg.gof_first(h) + cfg.gof_frames(h) <= end && !Cached(h)) ++h;
+      while (f == cfg.gof_first(g) && h < G && cfg.gof_first(h) + cfg.gof_frames(h) <= end &&
+             !Cached(h))
+        ++h;
       if (h > g && (h - g >= 2 || batch_ == 1 || h == G)) {
         MCW_RETURN_IF_ERROR(DecodeInto(g, h, out + size_t(f - first) * lanes));
         f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
@@ -89,7 +98,8 @@ class McwReader final : public FrameReader {
       }
       MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
-      std::memcpy(out + size_t(f - first) * lanes, frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
+      std::memcpy(out + size_t(f - first) * lanes,
+                  frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
                   size_t(stop - f) * lanes * sizeof(float));
       f = stop;
     }
@@ -99,8 +109,8 @@ class McwReader final : public FrameReader {
   // Decodes GOF g from its decoded key frame and the next GOF's (empty for
   // the last GOF) into `frames` (its n x lanes floats), without the caches:
   // safe to run for several GOFs at once.
-  Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key, const std::vector<int32_t>& next_key,
-                         float* frames) const {
+  Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key,
+                         const std::vector<int32_t>& next_key, float* frames) const {
     const IndexEntry& e = c_.index[g];
     // Reused between GOFs, from pools (see pool.h: thread_local buffers are
     // not safe under TBB's nested loops).
@@ -108,7 +118,8 @@ class McwReader final : public FrameReader {
     ParsedGof parsed = parsed_.Get();
     Status s = ReadChunk(*src_, e.offset, kChunkGof, &payload);
     if (s.ok()) {
-      s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(), key.data(), &parsed);
+      s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(),
+                    key.data(), &parsed);
     }
     if (s.ok()) s = Finish(parsed, next_key, frames);
     if (s.ok()) s = KernelStatus(*kernels_);
@@ -118,12 +129,14 @@ class McwReader final : public FrameReader {
   }
 
  private:
-  // "FILE: GOF g (frames a..b, chunk at byte o): what went wrong", whatever the layer that found it.
+  // "FILE: GOF g (frames a..b, chunk at byte o): what went wrong", whatever the layer that found
+  // it.
   Status GofError(uint32_t g, const Status& s) const {
     const IndexEntry& e = c_.index[g];
     std::string msg = s.message();
     if (msg.rfind(path_ + ": ", 0) == 0) msg = msg.substr(path_.size() + 2);
-    return Status(s.code(), path_ + ": GOF " + std::to_string(g) + " (frames " + std::to_string(e.first_frame) + ".." +
+    return Status(s.code(), path_ + ": GOF " + std::to_string(g) + " (frames " +
+                                std::to_string(e.first_frame) + ".." +
                                 std::to_string(e.first_frame + e.frames - 1) + ", chunk at byte " +
                                 std::to_string(e.offset) + "): " + msg);
   }
@@ -152,8 +165,8 @@ class McwReader final : public FrameReader {
       return Status::Ok();
     }
     PackFrames(rec.data(), cur.data.n, lanes, pitch);
-    return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(), cur.corrections.size(), rec.data(),
-                            frames);
+    return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(),
+                            cur.corrections.size(), rec.data(), frames);
   }
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
@@ -183,7 +196,8 @@ class McwReader final : public FrameReader {
     arena_.execute([&] {
       tbb::parallel_for(uint32_t(0), e - b, [&](uint32_t i) {
         const uint32_t x = b + i;
-        status[i] = DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
+        status[i] =
+            DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
       });
     });
     KeepKeys(b, std::move(keys));
@@ -212,9 +226,10 @@ class McwReader final : public FrameReader {
   Status DecodeInto(uint32_t g, uint32_t h, float* dst) {
     const CodecConfig& cfg = c_.header.config;
     for (uint32_t b = g; b < h; b += uint32_t(batch_)) {
-      MCW_RETURN_IF_ERROR(DecodeBatch(b, std::min<uint32_t>(h, b + uint32_t(batch_)), [&](uint32_t x) {
-        return dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes();
-      }));
+      MCW_RETURN_IF_ERROR(
+          DecodeBatch(b, std::min<uint32_t>(h, b + uint32_t(batch_)), [&](uint32_t x) {
+            return dst + size_t(cfg.gof_first(x) - cfg.gof_first(g)) * cfg.lanes();
+          }));
     }
     return Status::Ok();
   }
@@ -279,7 +294,8 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
-  tbb::task_arena arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
+  tbb::task_arena
+      arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };
 
 }  // namespace
@@ -292,14 +308,16 @@ bool LooksLikeMcw(const std::string& path) {
   return std::memcmp(sig, kMcwSignature, 8) == 0;
 }
 
-StatusOr<std::unique_ptr<FrameReader>> OpenMcw(const std::string& path, const DecodeOptions& options) {
+StatusOr<std::unique_ptr<FrameReader>> OpenMcw(const std::string& path,
+                                               const DecodeOptions& options) {
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<ByteSource> src, OpenFileSource(path));
   auto r = std::make_unique<McwReader>();
   MCW_RETURN_IF_ERROR(r->Open(std::move(src), options));
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
-StatusOr<std::unique_ptr<FrameReader>> OpenMcwBytes(std::vector<uint8_t> bytes, const DecodeOptions& options,
+StatusOr<std::unique_ptr<FrameReader>> OpenMcwBytes(std::vector<uint8_t> bytes,
+                                                    const DecodeOptions& options,
                                                     std::string name) {
   auto r = std::make_unique<McwReader>();
   MCW_RETURN_IF_ERROR(r->Open(MakeMemorySource(std::move(bytes), std::move(name)), options));
@@ -327,7 +345,8 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.metadata = c.metadata;
   for (const auto& [key, value] : c.metadata) {
     if (key == "encoder") info.encoder = value;
-    if (key == "format.minor") info.format_minor = uint32_t(std::strtoul(value.c_str(), nullptr, 10));
+    if (key == "format.minor")
+      info.format_minor = uint32_t(std::strtoul(value.c_str(), nullptr, 10));
   }
   info.sizes.header = c.header_bytes;
   info.sizes.connectivity = c.connectivity_bytes;
@@ -346,7 +365,8 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.uvs = table(c.attributes_layout.uvs);
   info.normals = table(c.attributes_layout.normals);
   info.statements = c.attributes_layout.statements;
-  for (const MeshAttributes::Statement& st : c.attributes.statements) ++info.statement_counts[size_t(st.kind)];
+  for (const MeshAttributes::Statement& st : c.attributes.statements)
+    ++info.statement_counts[size_t(st.kind)];
   for (size_t g = 0; g < c.index.size(); ++g) {
     std::vector<uint8_t> payload;
     uint64_t next = 0;
@@ -369,7 +389,8 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
     info.sizes.displacements += gi.displacements;
     info.sizes.coefficients += gi.coefficients;
     info.sizes.corrections += gi.corrections;
-    info.sizes.gof_overhead += gi.bytes - gi.key - gi.labels - gi.displacements - gi.coefficients - gi.corrections;
+    info.sizes.gof_overhead +=
+        gi.bytes - gi.key - gi.labels - gi.displacements - gi.coefficients - gi.corrections;
     info.gofs.push_back(gi);
   }
   const double vf = double(cfg.vertices) * cfg.frames;

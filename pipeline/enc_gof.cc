@@ -45,15 +45,18 @@ int32_t RoundingFor(const Subband& s, int32_t step) {
 // while keeping them cheap to send.
 int32_t DisplacementStep(const CodecConfig& cfg, double budget_rms_grid) {
   if (cfg.target == TargetKind::kLossless) return 1;
-  if (budget_rms_grid > 0) return static_cast<int32_t>(std::clamp(budget_rms_grid / 2, 1.0, double(1 << 20)));
+  if (budget_rms_grid > 0)
+    return static_cast<int32_t>(std::clamp(budget_rms_grid / 2, 1.0, double(1 << 20)));
   return 8;
 }
 
 // c and q: frames `pitch` apart.
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c, int32_t* q,
-                     size_t lanes, size_t pitch, const std::vector<uint32_t>& positions) {
+void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
+                     int32_t* q, size_t lanes, size_t pitch,
+                     const std::vector<uint32_t>& positions) {
   const int32_t r = RoundingFor(s, step);
-  for (uint32_t p : positions) k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
+  for (uint32_t p : positions)
+    k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
 }
 
 // One way of preparing a GOF for coding: clusters and displacements (or a
@@ -114,14 +117,16 @@ struct AffineModel {
   BlendSetup setup;
   AffineSolution solution;
 };
-AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
-                           const EncodedKey& key, const Clustering& clusters);
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
-                             const Clustering& clusters, const AffineModel& model, int32_t disp_step);
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X,
+                           const std::vector<int32_t>& B_in, const EncodedKey& key,
+                           const Clustering& clusters);
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key,
+                             const EncodedKey* next_key, const Clustering& clusters,
+                             const AffineModel& model, int32_t disp_step);
 
 Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int32_t>& B_in,
-                       const EncodedKey& key, const EncodedKey* next_key, const Clustering* clusters,
-                       int32_t disp_step) {
+                       const EncodedKey& key, const EncodedKey* next_key,
+                       const Clustering* clusters, int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
@@ -149,11 +154,13 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
       const int32_t* xt = t < n ? &X[size_t(t) * pitch] : B_in.data();
       std::fill(sum.begin(), sum.end(), 0);
       for (uint32_t i = 0; i < V; ++i)
-        for (int c = 0; c < 3; ++c) sum[3 * size_t(v.label[i]) + c] += int64_t(xt[3 * i + c]) - X[3 * size_t(i) + c];
+        for (int c = 0; c < 3; ++c)
+          sum[3 * size_t(v.label[i]) + c] += int64_t(xt[3 * i + c]) - X[3 * size_t(i) + c];
       int32_t* dt = &v.disp[size_t(t - 1) * v.clusters * 3];
       for (uint32_t cl = 0; cl < v.clusters; ++cl)
         for (int c = 0; c < 3; ++c)
-          dt[3 * cl + c] = static_cast<int32_t>(disp_step * RoundDiv(sum[3 * cl + c], count[cl] * disp_step));
+          dt[3 * cl + c] =
+              static_cast<int32_t>(disp_step * RoundDiv(sum[3 * cl + c], count[cl] * disp_step));
     }
   }
   const std::vector<int32_t> lane_index =
@@ -164,7 +171,9 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   std::vector<int32_t> B;
   if (boundary) {
     B = next_key->decoded;
-    if (compensate) k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3], lanes, -1);
+    if (compensate)
+      k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3],
+                           lanes, -1);
   }
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
   std::vector<int32_t> units(v.disp.size());
@@ -176,7 +185,8 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
-    kernels::GofArgs a = TransformArgs(layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr);
+    kernels::GofArgs a = TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
+                                       boundary ? B.data() + r.begin : nullptr);
     if (compensate) {
       a.lane_index = lane_index.data() + r.begin;
       a.disp = v.disp.data();
@@ -191,12 +201,14 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
 // X: the GOF's grid ints (n frames, pitch() apart); B_in: the next key
 // frame's (or empty). The fit is against the decoded key frame, of frames
 // 1 .. n-1 and the next key frame.
-AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B_in,
-                           const EncodedKey& key, const Clustering& clusters) {
+AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X,
+                           const std::vector<int32_t>& B_in, const EncodedKey& key,
+                           const Clustering& clusters) {
   const size_t pitch = ctx.config.pitch();
   const uint32_t n = static_cast<uint32_t>(X.size() / pitch);
   AffineModel m;
-  m.setup = MakeBlendSetup(ctx.topo, clusters.label, clusters.count, kBlendRadius, key.decoded.data());
+  m.setup =
+      MakeBlendSetup(ctx.topo, clusters.label, clusters.count, kBlendRadius, key.decoded.data());
   std::vector<const int32_t*> targets;
   for (uint32_t t = 1; t < n; ++t) targets.push_back(&X[size_t(t) * pitch]);
   if (!B_in.empty()) targets.push_back(B_in.data());
@@ -207,8 +219,9 @@ AffineModel FitAffineModel(const CodecContext& ctx, const Buffer& X, const std::
 // The affine variant (affine.h): the model's parameters quantized at
 // disp_step; the per-lane displacements they give, exactly as the decoder
 // computes them, subtracted from the frames before the lifting.
-Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key, const EncodedKey* next_key,
-                             const Clustering& clusters, const AffineModel& model, int32_t disp_step) {
+Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey& key,
+                             const EncodedKey* next_key, const Clustering& clusters,
+                             const AffineModel& model, int32_t disp_step) {
   const CodecConfig& cfg = ctx.config;
   const kernels::Kernels& k = ctx.kernels;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
@@ -231,8 +244,9 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
   // zero parameters if some fell out of range: a fit gone wrong).
   v.lane_disp.assign(size_t(nd) * lanes, 0);
   for (uint32_t t = 0; t < nd; ++t) {
-    if (!BlendedDisplacement(setup, key.decoded.data(), &v.affine_params[size_t(t) * v.clusters * kAffineParams],
-                             disp_step, v.affine_shift, &v.lane_disp[size_t(t) * lanes])) {
+    if (!BlendedDisplacement(setup, key.decoded.data(),
+                             &v.affine_params[size_t(t) * v.clusters * kAffineParams], disp_step,
+                             v.affine_shift, &v.lane_disp[size_t(t) * lanes])) {
       std::fill(v.affine_params.begin(), v.affine_params.end(), 0);
       std::fill(v.lane_disp.begin(), v.lane_disp.end(), 0);
       break;
@@ -253,15 +267,17 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
     for (uint32_t t = 1; t < n; ++t)
-      SubtractLanes(&X[size_t(t) * pitch + r.begin], &v.lane_disp[size_t(t - 1) * lanes + r.begin], r.size());
-    k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch, boundary ? B.data() + r.begin : nullptr));
+      SubtractLanes(&X[size_t(t) * pitch + r.begin], &v.lane_disp[size_t(t - 1) * lanes + r.begin],
+                    r.size());
+    k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
+                                boundary ? B.data() + r.begin : nullptr));
   });
   v.coeff = std::move(X);
   return v;
 }
 
-double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
-                    double rms_grid, size_t lanes, size_t pitch);
+double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch);
 
 // The index of least cost along an axis of `count` candidates, by local
 // search: from `start` (default the middle) and its two neighbours, then
@@ -337,10 +353,12 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
     clusterings[i] = c.cl;
     models[i] = FitAffineModel(ctx, X, B, key, clusterings[i]);
-    v[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
+    v[i] =
+        PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
     const double cost = estimate(v[i]);
     if (std::getenv("MCW_DEBUG"))
-      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters, cost);
+      std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters,
+                   cost);
     return cost;
   });
   for (size_t i = 0; i < scales.size(); ++i)
@@ -352,18 +370,23 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   // error target does not need.
   const std::vector<int32_t> factor = {1, 2, 4, 8};
   std::vector<Variant> w(factor.size());
-  const size_t pick = SearchAxis(factor.size(), [&](size_t i) {
-    if (i == 0) {
-      w[0] = std::move(v[best]);
-      return estimate(w[0]);
-    }
-    const int64_t step = int64_t(disp_step) * factor[i];
-    if (step > (int64_t(1) << 30)) return double(INFINITY);
-    w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best], models[best], int32_t(step));
-    const double cost = estimate(w[i]);
-    if (std::getenv("MCW_DEBUG")) std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], cost);
-    return cost;
-  }, 0);
+  const size_t pick = SearchAxis(
+      factor.size(),
+      [&](size_t i) {
+        if (i == 0) {
+          w[0] = std::move(v[best]);
+          return estimate(w[0]);
+        }
+        const int64_t step = int64_t(disp_step) * factor[i];
+        if (step > (int64_t(1) << 30)) return double(INFINITY);
+        w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best],
+                                    models[best], int32_t(step));
+        const double cost = estimate(w[i]);
+        if (std::getenv("MCW_DEBUG"))
+          std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], cost);
+        return cost;
+      },
+      0);
   if (std::getenv("MCW_DEBUG"))
     std::fprintf(stderr, "  affine chosen: eps x%g, step x%d\n", scales[best], factor[pick]);
   for (size_t i = 0; i < factor.size(); ++i)
@@ -373,14 +396,16 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
 
 // Estimated bits of a variant: its side information plus its subbands
 // quantized at the high-rate steps sqrt(12 / w) * rms (first sample of each).
-double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout, const Variant& v,
-                    double rms_grid, size_t lanes, size_t pitch) {
+double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch) {
   double bits = 8.0 * (v.labels_bytes.size() + v.disp_bytes.size());
   std::vector<int32_t> q(lanes);
   const std::vector<uint32_t> first = {0};
   for (const Subband& s : layout.subbands) {
-    const int32_t step = static_cast<int32_t>(std::clamp(std::round(std::sqrt(12.0 / s.weight) * rms_grid), 1.0, 1e9));
-    k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step, RoundingFor(s, step));
+    const int32_t step = static_cast<int32_t>(
+        std::clamp(std::round(std::sqrt(12.0 / s.weight) * rms_grid), 1.0, 1e9));
+    k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step,
+               RoundingFor(s, step));
     bits += coder.EstimateBits(first, q.data()) * s.positions.size();
   }
   return bits;
@@ -439,7 +464,8 @@ QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32
   for (int b = 0; b < 34; ++b) {
     if (hist[b] == 0) continue;
     const double c = hist[b];
-    q.proxy += c * (-std::log2(c / double(counted)) + (b > 0 ? double(b) : 0.0));  // class, b - 1 bits, sign
+    q.proxy += c * (-std::log2(c / double(counted)) +
+                    (b > 0 ? double(b) : 0.0));  // class, b - 1 bits, sign
   }
   q.proxy *= double(mags.size()) / double(counted);
   return q;
@@ -462,7 +488,8 @@ QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32
 // A size target only hints at the rms and its steps spread wider: every
 // other entry is priced there, and the rates between are interpolated; so
 // too on short ladders. `*proxy` tells which.
-std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget, bool* proxy) {
+std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget,
+                              bool* proxy) {
   std::vector<bool> priced(ladder.size(), false);
   *proxy = !(bits_budget || ladder.size() <= 6 || !(est > 0));
   if (!*proxy) {
@@ -472,7 +499,9 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
   for (double f : {1.2, 4.0}) {
     size_t best = 0;
     for (size_t i = 1; i < ladder.size(); ++i)
-      if (std::fabs(std::log(ladder[i] / (f * est))) < std::fabs(std::log(ladder[best] / (f * est)))) best = i;
+      if (std::fabs(std::log(ladder[i] / (f * est))) <
+          std::fabs(std::log(ladder[best] / (f * est))))
+        best = i;
     priced[best] = true;
   }
   priced.back() = true;
@@ -483,8 +512,8 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 // three samples spread over the subband with fresh models, scaled to all its
 // samples; distortions (and the rate proxy) from a spread sample of up to 64K
 // of its coefficients (quantization depends on |c| alone).
-SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes, size_t pitch,
-                    double rms_grid, bool bits_budget) {
+SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
+                    size_t pitch, double rms_grid, bool bits_budget) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -527,7 +556,8 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     first = i - lanes;
   }
   const double dist_scale = double(total) / double(mags.size());
-  const int32_t max_step = static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
+  const int32_t max_step =
+      static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
   // The ladder of steps, around the high-rate estimate est = sqrt(12 / w) * rms.
   // With an error target the chosen step was between 0.8 and 6.5 est on all
   // six development sequences at KG 0.05..3 (or the step that zeroes the
@@ -535,10 +565,13 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   // A size target only hints at the rms, so its ladder spans est / 32 up.
   const double est = std::sqrt(12.0 / sb.weight) * rms_grid;
   const int32_t min_step =
-      rms_grid > 0 ? static_cast<int32_t>(std::clamp(est / (bits_budget ? 32 : 2), 1.0, double(max_step))) : 1;
-  const int32_t top_step = rms_grid > 0 && !bits_budget
-      ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
-      : max_step;
+      rms_grid > 0
+          ? static_cast<int32_t>(std::clamp(est / (bits_budget ? 32 : 2), 1.0, double(max_step)))
+          : 1;
+  const int32_t top_step =
+      rms_grid > 0 && !bits_budget
+          ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
+          : max_step;
   std::vector<int32_t> ladder = StepLadder(min_step, top_step);
   if (ladder.back() < max_step) ladder.push_back(max_step);  // the whole subband zeroed
   bool use_proxy = false;
@@ -565,7 +598,8 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     if (zero) break;
   }
   // An unpriced last point (the ladder ended on it) takes its neighbour's rate.
-  if (!priced.back()) rd.points.back().bits = rd.points[rd.points.size() - 2].bits, priced.back() = true;
+  if (!priced.back())
+    rd.points.back().bits = rd.points[rd.points.size() - 2].bits, priced.back() = true;
   const size_t P = rd.points.size();
   if (use_proxy) {
     // Ratios real / proxy at the anchors (the last, zeroing, step is not
@@ -573,7 +607,8 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     std::vector<std::pair<double, double>> anchor;  // (log step, log ratio)
     for (size_t i = 0; i + 1 < P; ++i)
       if (priced[i] && proxy[i] > 0 && rd.points[i].bits > 0)
-        anchor.push_back({std::log(double(rd.points[i].step)), std::log(rd.points[i].bits / proxy[i])});
+        anchor.push_back(
+            {std::log(double(rd.points[i].step)), std::log(rd.points[i].bits / proxy[i])});
     if (!anchor.empty()) {
       for (size_t i = 0; i + 1 < P; ++i) {
         if (priced[i]) continue;
@@ -615,7 +650,8 @@ int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
   // so the rule over-weights the key frames: twice its step was the best of
   // 0.7..3x on all six development sequences at KG 0.1 and 0.5.
   rms_grid *= 2.0;
-  return static_cast<int32_t>(std::clamp(std::round(std::sqrt(12.0 / w) * rms_grid), 1.0, double(1 << 24)));
+  return static_cast<int32_t>(
+      std::clamp(std::round(std::sqrt(12.0 / w) * rms_grid), 1.0, double(1 << 24)));
 }
 
 EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step) {
@@ -669,12 +705,14 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   double half_ulp = 0;
   if (!lossless) {
     double largest = 0;
-    for (size_t i = 0; i < size_t(n) * lanes; ++i) largest = std::max(largest, std::fabs(double(frames[i])));
+    for (size_t i = 0; i < size_t(n) * lanes; ++i)
+      largest = std::max(largest, std::fabs(double(frames[i])));
     int ex = 0;
     std::frexp(largest + E, &ex);  // outputs lie within E of the frames, below 2^ex
     half_ulp = std::ldexp(1.0, ex - 25);
   }
-  const double unit_real = lossless ? 0 : 2.0 * (0.999 * E / std::sqrt(3.0) - half_ulp) / cfg.grid.step;
+  const double unit_real =
+      lossless ? 0 : 2.0 * (0.999 * E / std::sqrt(3.0) - half_ulp) / cfg.grid.step;
   std::vector<float> out(rec.size());
   if (lossless || unit_real < 1) {
     // Below float resolution a bound can only be kept by the exact floats.
@@ -700,15 +738,16 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   }
   if (enc->corrections.empty()) return Status::Ok();
   // Decode it as the decoder will, and check: the bound (or every bit) must hold.
-  MCW_RETURN_IF_ERROR(ApplyCorrections(ctx.topo, cfg.grid, n, enc->corrections.data(), enc->corrections.size(),
-                                       rec.data(), out.data()));
+  MCW_RETURN_IF_ERROR(ApplyCorrections(ctx.topo, cfg.grid, n, enc->corrections.data(),
+                                       enc->corrections.size(), rec.data(), out.data()));
   double e = 0, m = 0;
   for (size_t i = 0; i < out.size(); i += 3) {
     double d2 = 0;
     for (int c = 0; c < 3; ++c) {
       const double d = double(out[i + c]) - double(frames[i + c]);
       d2 += d * d;
-      if (lossless && std::bit_cast<uint32_t>(out[i + c]) != std::bit_cast<uint32_t>(frames[i + c])) {
+      if (lossless &&
+          std::bit_cast<uint32_t>(out[i + c]) != std::bit_cast<uint32_t>(frames[i + c])) {
         return InternalError("lossless layer does not rebuild the input exactly");
       }
     }
@@ -717,8 +756,9 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   }
   if (!lossless && m > E * E) {
     char why[200];
-    std::snprintf(why, sizeof why, "max-error corrections miss the bound: %.9g > %.9g (grid step %.9g)", std::sqrt(m),
-                  E, cfg.grid.step);
+    std::snprintf(why, sizeof why,
+                  "max-error corrections miss the bound: %.9g > %.9g (grid step %.9g)",
+                  std::sqrt(m), E, cfg.grid.step);
     return InternalError(why);
   }
   enc->error = e;
@@ -758,9 +798,10 @@ constexpr int kFillTries = 6;
 // The GOF coded with one prepared variant: the steps chosen for the
 // budget, the coefficients coded. enc: the GOF's key frame and layout
 // (enc.data's n, boundary, layout and key_step) set.
-StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
-                                    const EncodedKey* next_key, EncodedGof enc, Variant chosen,
-                                    const GofBudget& budget, double rms_grid) {
+StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n,
+                                    const EncodedKey& key, const EncodedKey* next_key,
+                                    EncodedGof enc, Variant chosen, const GofBudget& budget,
+                                    double rms_grid) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const kernels::Kernels& k = ctx.kernels;
@@ -779,8 +820,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
   X = std::move(chosen.coeff);
-  const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() + 10 +
-                                  2 * g.layout.subbands.size());
+  const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() +
+                                  10 + 2 * g.layout.subbands.size());
   const Buffer& C = X;
 
   CoefficientCoder coder(ctx.topo, cfg.predictor, k);
@@ -808,9 +849,12 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   // GOF, exact, since both lifting ends are the decoder's own key frames;
   // partial sums are added in range order, the same whatever the threads.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
-  const ReconstructionPlan plan = PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
-  Pool<Buffer> range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
-  std::vector<double> lane_origin(ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
+  const ReconstructionPlan plan =
+      PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
+  Pool<Buffer>
+      range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
+  std::vector<double> lane_origin(
+      ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
   for (size_t j = 0; j < lane_origin.size(); ++j) lane_origin[j] = cfg.grid.origin[j % 3];
   std::vector<double> range_e(ranges.size()), range_m(ranges.size());
   bool quantized = false;
@@ -837,8 +881,9 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
       const LaneRange r = ranges[i];
       if (steps) {
-        k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin, g.coeff.data() + r.begin,
-                           positions.size(), positions.data(), frame_steps.data(), frame_roundings.data()});
+        k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
+                           g.coeff.data() + r.begin, positions.size(), positions.data(),
+                           frame_steps.data(), frame_roundings.data()});
       }
       if (!rebuild) return;
       const size_t rp = kernels::FramePitch(r.size());
@@ -854,7 +899,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         const int32_t* rt = &rec[size_t(t) * rp];
         const float* ft = frames + size_t(t) * lanes + r.begin;
         for (size_t j = 0; j < r.size(); ++j) {
-          const double d = double(static_cast<float>(lane_origin[j] + double(rt[j]) * gs)) - double(ft[j]);
+          const double d =
+              double(static_cast<float>(lane_origin[j] + double(rt[j]) * gs)) - double(ft[j]);
           sq[j] = d * d;
         }
         // Four partial sums and maxima: one chain through every vertex was a
@@ -913,7 +959,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   // Measured rate-distortion curve of every subband, in parallel.
   std::vector<SubbandRd> rd(S);
   tbb::parallel_for(size_t(0), S, [&](size_t s) {
-    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid, budget.kind == GofBudget::kBits);
+    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
+                      budget.kind == GofBudget::kBits);
   });
   auto steps_of = [&](const Allocation& a) {
     std::vector<int32_t> steps(S);
@@ -924,8 +971,9 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   if (budget.kind == GofBudget::kDistortion || budget.kind == GofBudget::kMaxError) {
     // The main layer of a max-error GOF aims at an RMS error; the corrections
     // take care of the vertices beyond the bound.
-    const double target = budget.kind == GofBudget::kDistortion ? budget.value
-                                                                : budget.rms_hint * budget.rms_hint * double(n) * lanes;
+    const double target = budget.kind == GofBudget::kDistortion
+                              ? budget.value
+                              : budget.rms_hint * budget.rms_hint * double(n) * lanes;
     // Weighted coefficient error allowed (grid units^2) once the key frame's is spent.
     double allowed = std::max(0.0, target - key_error) / step2;
     // Closed loop: the weighted model error is close to, not equal to, the
@@ -949,8 +997,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         ++coded;
         measured.push_back({steps, e});
         if (std::getenv("MCW_DEBUG")) {
-          std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter, allowed * step2, target,
-                       key_error, e);
+          std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter,
+                       allowed * step2, target, key_error, e);
           for (int32_t st : steps) std::fprintf(stderr, " %d", st);
           std::fprintf(stderr, "\n");
         }
@@ -971,7 +1019,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         next = allowed * std::min(0.9, 0.99 * target / e);
       }
       if (!(next > lo && next < hi)) next = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
-      if (hi < INFINITY && lo > 0 && hi / lo < 1.001) break;  // the allocation jumps here: nothing in between
+      if (hi < INFINITY && lo > 0 && hi / lo < 1.001)
+        break;  // the allocation jumps here: nothing in between
       allowed = next;
     }
     // The allocation moves in jumps (a whole subband a ladder step at a
@@ -982,7 +1031,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     if (!best_steps.empty() && best_error < 0.98 * target) {
       std::vector<size_t> at(S, 0);
       for (size_t s = 0; s < S; ++s)
-        while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != best_steps[s]) ++at[s];
+        while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != best_steps[s])
+          ++at[s];
       std::vector<bool> blocked(S, false);
       for (int tries = 0; tries < kFillTries; ++tries) {
         size_t pick = S;
@@ -990,7 +1040,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         for (size_t s = 0; s < S; ++s) {
           if (blocked[s] || at[s] + 1 >= rd[s].points.size()) continue;
           const RdPoint &a = rd[s].points[at[s]], &b = rd[s].points[at[s] + 1];
-          const double saved = a.bits - b.bits, added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
+          const double saved = a.bits - b.bits,
+                       added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
           if (saved > 0 && saved / added > pick_ratio) {
             pick_ratio = saved / added;
             pick = s;
@@ -1081,12 +1132,14 @@ size_t CodedSize(const EncodedGof& e) {
 
 // Each candidate coded (CodeGofVariant), in parallel; the smallest, the
 // first of equal sizes.
-StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames, uint32_t n, const EncodedKey& key,
-                                   const EncodedKey* next_key, EncodedGof enc, std::vector<Variant> candidates,
+StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames, uint32_t n,
+                                   const EncodedKey& key, const EncodedKey* next_key,
+                                   EncodedGof enc, std::vector<Variant> candidates,
                                    const GofBudget& budget, double rms_grid) {
   std::vector<StatusOr<EncodedGof>> coded(candidates.size(), StatusOr<EncodedGof>(EncodedGof()));
   tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) {
-    coded[i] = CodeGofVariant(ctx, frames, n, key, next_key, enc, std::move(candidates[i]), budget, rms_grid);
+    coded[i] = CodeGofVariant(ctx, frames, n, key, next_key, enc, std::move(candidates[i]), budget,
+                              rms_grid);
   });
   size_t best = 0;
   for (size_t i = 0; i < coded.size(); ++i) {
@@ -1096,15 +1149,19 @@ StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames,
   if (std::getenv("MCW_DEBUG")) {
     for (size_t i = 0; i < coded.size(); ++i) {
       const GofData& d = coded[i]->data;
-      std::fprintf(stderr, "  trial: %s %zu bytes%s\n", d.affine ? "affine" : d.clusters > 1 ? "translation" : "off",
+      std::fprintf(stderr, "  trial: %s %zu bytes%s\n",
+                   d.affine         ? "affine"
+                   : d.clusters > 1 ? "translation"
+                                    : "off",
                    CodedSize(*coded[i]), i == best ? " (chosen)" : "");
     }
   }
   return std::move(coded[best]);
 }
 
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
-                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options) {
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
+                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
+                               const EncodeOptions& options) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   const kernels::Kernels& k = ctx.kernels;
@@ -1137,7 +1194,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
 
   const double step2 = cfg.grid.step * cfg.grid.step;
   double rms_grid = budget.rms_hint / cfg.grid.step;
-  if (budget.kind == GofBudget::kDistortion) rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
+  if (budget.kind == GofBudget::kDistortion)
+    rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
   const int32_t disp_step = DisplacementStep(cfg, rms_grid);
 
   // The GOF with and (where asked or worth trying) without compensation.
@@ -1151,7 +1209,8 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   auto refine = [&] {
     if (!options.refine_clusters) return;
     ClusterReport report;
-    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl, &report);
+    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl,
+                   &report);
     enc.refine_seconds = report.refine_seconds;
   };
   if (try_comp && cfg.compensation == Compensation::kOn) {
@@ -1164,11 +1223,12 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   } else if (try_comp) {
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
     std::copy(X.begin(), X.end(), Xc.begin());
-    tbb::parallel_invoke([&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
-                         [&] {
-                           clusters = ClusterGof(ctx, Xc, options);
-                           comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
-                         });
+    tbb::parallel_invoke(
+        [&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
+        [&] {
+          clusters = ClusterGof(ctx, Xc, options);
+          comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
+        });
   } else {
     plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
   }
@@ -1189,8 +1249,9 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     constexpr double kWorthRefining = 1.2;
     CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
     double without = 0, with = 0;
-    tbb::parallel_invoke([&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-                         [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
+    tbb::parallel_invoke(
+        [&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
+        [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
     const GofClusters unrefined = clusters;
     if (options.refine_clusters && with < kWorthRefining * without) {
       refine();
@@ -1201,18 +1262,20 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
     // Version 2 files: the affine variant too, kept if its estimate is lower still.
     if (cfg.format_version >= 2) {
-      Variant affine =
-          BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options, g.layout, rms_grid, &unrefined);
+      Variant affine = BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options,
+                                         g.layout, rms_grid, &unrefined);
       CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
       const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
       if (std::getenv("MCW_DEBUG"))
-        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with, a);
+        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with,
+                     a);
       if (trial) {
         std::vector<Variant> candidates;
         candidates.push_back(std::move(chosen));
         for (Variant* other : {&plain, &comp, &affine})
           if (!other->coeff.empty()) candidates.push_back(std::move(*other));
-        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates), budget, rms_grid);
+        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates),
+                             budget, rms_grid);
       }
       if (a < std::min(with, without)) {
         PutBuffer(ctx.buffers, std::move(chosen.coeff));
@@ -1222,9 +1285,11 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       }
     }
   }
-  PutBuffer(ctx.buffers, std::move(plain.coeff));  // the variant not chosen (the other is moved from)
+  PutBuffer(ctx.buffers,
+            std::move(plain.coeff));  // the variant not chosen (the other is moved from)
   PutBuffer(ctx.buffers, std::move(comp.coeff));
-  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget, rms_grid);
+  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget,
+                        rms_grid);
 }
 
 }  // namespace mcw

@@ -48,12 +48,15 @@ double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
 }
 
 Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
-  if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize)) return InvalidArgumentError("--gof must be in 4..256");
+  if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize))
+    return InvalidArgumentError("--gof must be in 4..256");
   if (o.levels > kMaxLevels) return InvalidArgumentError("--levels must be in 0..8");
-  if (o.format_version > kMcwFormatVersion) return InvalidArgumentError("--format-version must be 1 or 2");
+  if (o.format_version > kMcwFormatVersion)
+    return InvalidArgumentError("--format-version must be 1 or 2");
   if (o.format_version == 1 && o.compensation == Compensation::kAffine)
     return InvalidArgumentError("--compensation affine needs format version 2");
-  if (o.attributes_bits > kMaxAttributeBits) return InvalidArgumentError("--attributes-bits must be in 0..24");
+  if (o.attributes_bits > kMaxAttributeBits)
+    return InvalidArgumentError("--attributes-bits must be in 0..24");
   // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
   for (size_t i = 0; i < o.metadata.size(); ++i) {
     const std::string& key = o.metadata[i].first;
@@ -61,17 +64,21 @@ Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
       return InvalidArgumentError("metadata key '" + key + "' is written by the encoder itself");
     }
     for (size_t j = 0; j < i; ++j)
-      if (o.metadata[j].first == key) return InvalidArgumentError("metadata key '" + key + "' is given twice");
+      if (o.metadata[j].first == key)
+        return InvalidArgumentError("metadata key '" + key + "' is given twice");
   }
   switch (o.target) {
     case TargetKind::kKg:
-      if (!(o.target_value > 0) || o.target_value > 100) return InvalidArgumentError("--kg must be in (0, 100]");
+      if (!(o.target_value > 0) || o.target_value > 100)
+        return InvalidArgumentError("--kg must be in (0, 100]");
       break;
     case TargetKind::kBpvf:
-      if (!(o.target_value > 0) || o.target_value > 1000) return InvalidArgumentError("--bpvf must be in (0, 1000]");
+      if (!(o.target_value > 0) || o.target_value > 1000)
+        return InvalidArgumentError("--bpvf must be in (0, 1000]");
       break;
     case TargetKind::kMaxError:
-      if (!(o.target_value > 0) || !std::isfinite(o.target_value)) return InvalidArgumentError("--max-error must be > 0");
+      if (!(o.target_value > 0) || !std::isfinite(o.target_value))
+        return InvalidArgumentError("--max-error must be > 0");
       break;
     case TargetKind::kLossless:
       break;
@@ -150,14 +157,16 @@ std::vector<SampleGof> CalibrationSample(std::vector<SampleGof> all, const Codec
 // root of the error), relative to the sequence's spread around each frame's
 // centroid, so that a sequence travelling far starts where its shape is.
 double BpvfStartRms(const SequenceStats& stats, double bpvf) {
-  const double spread = std::sqrt(stats.kg_denominator / std::max(1.0, 3.0 * stats.vertices * stats.frames));
+  const double spread =
+      std::sqrt(stats.kg_denominator / std::max(1.0, 3.0 * stats.vertices * stats.frames));
   const double at_kg01 = 1e-3 * (spread > 0 ? spread : std::max(1.0, stats.max_abs));
   if (bpvf >= 5) return at_kg01 * std::exp2((5 - bpvf) / 3);
   return at_kg01 * (5 / bpvf) * (5 / bpvf);
 }
 
-StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& ctx, const EncodeOptions& options,
-                                        size_t fixed_bytes, double extent, double start_rms) {
+StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& ctx,
+                                        const EncodeOptions& options, size_t fixed_bytes,
+                                        double extent, double start_rms) {
   const CodecConfig& cfg = ctx.config;
   const uint32_t V = cfg.vertices, G = cfg.gof_count();
   const size_t lanes = cfg.lanes();
@@ -180,10 +189,13 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
       b.rms_hint = rms;
       b.kind = GofBudget::kDistortion;
       b.value = rms * rms * 3.0 * V * n;
-      MCW_ASSIGN_OR_RETURN(EncodedGof e, EncodeGof(ctx, s.frames.data(), n, std::move(key), has_next ? &next : nullptr, b, options));
+      MCW_ASSIGN_OR_RETURN(EncodedGof e, EncodeGof(ctx, s.frames.data(), n, std::move(key),
+                                                   has_next ? &next : nullptr, b, options));
       bits += 8.0 * (e.Serialize().size() + kChunkFraming);
     }
-    if (std::getenv("MCW_DEBUG")) std::fprintf(stderr, "  calibration rms %.4g: %.4g bits/vf (target %.4g)\n", rms, bits / sample_vf, target_bits_vf);
+    if (std::getenv("MCW_DEBUG"))
+      std::fprintf(stderr, "  calibration rms %.4g: %.4g bits/vf (target %.4g)\n", rms,
+                   bits / sample_vf, target_bits_vf);
     return bits / sample_vf;
   };
   // The levels searched: from an eighth of the grid's step (where the key
@@ -235,7 +247,8 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
     // curve does not throw the level out of range), at most a factor 64
     // away, and inside the bracket once there is one.
     double slope = -std::clamp(kHighRateBitsPerLog / b, 0.15, 0.5);
-    if (!std::isnan(u_prev) && u != u_prev) slope = std::clamp((y - y_prev) / (u - u_prev), -8.0, -0.1);
+    if (!std::isnan(u_prev) && u != u_prev)
+      slope = std::clamp((y - y_prev) / (u - u_prev), -8.0, -0.1);
     double next = u + std::clamp((y_target - y) / slope, -std::log(64.0), std::log(64.0));
     if (!std::isnan(u_lo) && !std::isnan(u_hi)) {
       // Bracketed: the log-log interpolation between its ends, kept off them.
@@ -262,28 +275,38 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
 
 const char* TargetKindName(TargetKind k) {
   switch (k) {
-    case TargetKind::kKg: return "kg";
-    case TargetKind::kBpvf: return "bpvf";
-    case TargetKind::kMaxError: return "max-error";
-    case TargetKind::kLossless: return "lossless";
+    case TargetKind::kKg:
+      return "kg";
+    case TargetKind::kBpvf:
+      return "bpvf";
+    case TargetKind::kMaxError:
+      return "max-error";
+    case TargetKind::kLossless:
+      return "lossless";
   }
   return "?";
 }
 
 const char* CompensationName(Compensation c) {
   switch (c) {
-    case Compensation::kOff: return "off";
-    case Compensation::kOn: return "on";
-    case Compensation::kAuto: return "auto";
-    case Compensation::kAffine: return "affine";
+    case Compensation::kOff:
+      return "off";
+    case Compensation::kOn:
+      return "on";
+    case Compensation::kAuto:
+      return "auto";
+    case Compensation::kAffine:
+      return "affine";
   }
   return "?";
 }
 
 const char* PredictorName(Predictor p) {
   switch (p) {
-    case Predictor::kNone: return "none";
-    case Predictor::kSpatial: return "spatial";
+    case Predictor::kNone:
+      return "none";
+    case Predictor::kSpatial:
+      return "spatial";
   }
   return "?";
 }
@@ -296,12 +319,14 @@ constexpr uint32_t kDefaultGof = 64;
 
 std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "target=%s:%.17g gof=%u lifting=%s levels=%u compensation=%s predictor=%s cluster_eps=%.17g "
-                "refine=%d fps=%.17g weld=%d",
-                TargetKindName(o.target), o.target == TargetKind::kLossless ? 0.0 : o.target_value,
-                o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels, CompensationName(o.compensation),
-                PredictorName(o.predictor), o.cluster_eps, o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
+  std::snprintf(
+      buf, sizeof buf,
+      "target=%s:%.17g gof=%u lifting=%s levels=%u compensation=%s predictor=%s cluster_eps=%.17g "
+      "refine=%d fps=%.17g weld=%d",
+      TargetKindName(o.target), o.target == TargetKind::kLossless ? 0.0 : o.target_value,
+      o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels,
+      CompensationName(o.compensation), PredictorName(o.predictor), o.cluster_eps,
+      o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
   // Quantized attributes only: the default (lossless) leaves the line as it
   // was before attributes were stored, so archives made then still match.
   std::string attributes;
@@ -310,7 +335,8 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
   // The mesh by its name only: its bytes are in the source identity, and
   // the same mesh reached by another path (./x.obj, /abs/x.obj, a daemon's
   // working folder) is the same setting.
-  return std::string(buf) + attributes + " clip=\"" + open.clip + "\" mesh=\"" + BaseName(open.mesh_path) + "\"";
+  return std::string(buf) + attributes + " clip=\"" + open.clip + "\" mesh=\"" +
+         BaseName(open.mesh_path) + "\"";
 }
 
 namespace {
@@ -325,24 +351,28 @@ std::string Decimal(double v) {
 // The file's metadata: the encoder, the source's timing where it gives one
 // (HEAD has it too, in binary; here it reads without the spec), then what
 // the caller adds.
-Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source, bool with_attributes) {
+Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source,
+                      bool with_attributes) {
   Metadata m = {{"encoder", std::string("mcw ") + Version()}};
   // An ATTR chunk makes the file format 1.1; without one it stays 1.0 (no
   // key). A caller's own "format.minor" (a test of a later minor) stands.
   const bool minor_given = std::any_of(options.metadata.begin(), options.metadata.end(),
                                        [](const auto& kv) { return kv.first == "format.minor"; });
-  if (with_attributes && !minor_given) m.emplace_back("format.minor", std::to_string(kAttributesFormatMinor));
+  if (with_attributes && !minor_given)
+    m.emplace_back("format.minor", std::to_string(kAttributesFormatMinor));
   // (A start frame of 0 is left out: it is what a reader assumes, and the
   // chunk's size takes part in a --bpvf encode's budget, so every byte
   // added here moves the bytes of such files.)
   double start = 0;
   if (source.format == SourceFormat::kPc2) start = source.pc2_start_frame;
-  if (source.format == SourceFormat::kMdd && !source.mdd_times.empty()) start = source.mdd_times[0] * source.frame_rate;
+  if (source.format == SourceFormat::kMdd && !source.mdd_times.empty())
+    start = source.mdd_times[0] * source.frame_rate;
   if (source.time_step > 0) start = source.time_start / source.time_step;  // Alembic, uniform
   if (source.frame_rate > 0) m.emplace_back("source.frame_rate", Decimal(source.frame_rate));
   if (start != 0) m.emplace_back("source.start_frame", Decimal(start));
   // Alembic: the exact frame times (doubles), which HEAD keeps only as float32.
-  if (const std::string times = TimeSamplingText(source); !times.empty()) m.emplace_back("source.time_sampling", times);
+  if (const std::string times = TimeSamplingText(source); !times.empty())
+    m.emplace_back("source.time_sampling", times);
   m.insert(m.end(), options.metadata.begin(), options.metadata.end());
   return m;
 }
@@ -366,14 +396,17 @@ struct FilePlan {
 StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOptions& options) {
   auto plan = std::make_unique<FilePlan>();
   plan->t_start = Now();
-  if (!input.has_mesh()) return InvalidArgumentError(input.path() + ": encoding needs the mesh: give --mesh MESH.obj");
+  if (!input.has_mesh())
+    return InvalidArgumentError(input.path() + ": encoding needs the mesh: give --mesh MESH.obj");
   MCW_RETURN_IF_ERROR(ValidateOptions(options, input.frame_count()));
   std::string why;
   plan->kernels = kernels::GetKernels(options.backend, &why, options.device);
   if (!plan->kernels) {
-    return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) + " is not available: " + why);
+    return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) +
+                            " is not available: " + why);
   }
-  if (input.vertex_count() > kMaxVertices) return InvalidArgumentError(input.path() + ": too many vertices for mcw");
+  if (input.vertex_count() > kMaxVertices)
+    return InvalidArgumentError(input.path() + ": too many vertices for mcw");
   MCW_RETURN_IF_ERROR(ValidateAttributes(input.mesh(), input.attributes(), input.path()));
   // The scan of the frames, the topology and the connectivity bytes need
   // only the input: at once (serial, they delayed the first GOF).
@@ -393,8 +426,9 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   cfg.levels = options.levels;
   cfg.compensation = options.compensation;
   // Affine GOFs need format version 2; every other file stays version 1.
-  header.version = options.compensation == Compensation::kAffine || options.format_version == 2 ? kMcwFormatVersion
-                                                                                                : kMcwBaseFormatVersion;
+  header.version = options.compensation == Compensation::kAffine || options.format_version == 2
+                       ? kMcwFormatVersion
+                       : kMcwBaseFormatVersion;
   cfg.format_version = header.version;
   cfg.predictor = options.predictor;
   cfg.target = options.target;
@@ -407,7 +441,8 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   // (HEAD holds the grid): made again when a --bpvf target needs a finer grid.
   auto make_head = [&](int bpvf_grid_bits) {
     cfg.grid = ChooseGrid(plan->stats, options.target, options.target_value, &rms, bpvf_grid_bits);
-    plan->ctx = std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
+    plan->ctx = std::make_unique<CodecContext>(
+        CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
     plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
     AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
     plan->header_size = plan->head_bytes.size();
@@ -415,8 +450,9 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
     // The metadata chunk counts with the header.
     const size_t before_metadata = plan->head_bytes.size();
-    AppendChunk(&plan->head_bytes, kChunkMetadata,
-                SerializeMetadata(FileMetadata(options, input.info(), !input.attributes().empty())));
+    AppendChunk(
+        &plan->head_bytes, kChunkMetadata,
+        SerializeMetadata(FileMetadata(options, input.info(), !input.attributes().empty())));
     plan->header_size += plan->head_bytes.size() - before_metadata;
   };
   make_head(kBpvfGridBits);
@@ -424,7 +460,8 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   // frames, like the other frames, are corrected where they exceed the bound,
   // so they aim at the same RMS as the main layer of the frames around them.
   plan->key_rms = rms;
-  if (options.target == TargetKind::kMaxError) plan->key_rms = kMaxErrorRms[1] * options.target_value;
+  if (options.target == TargetKind::kMaxError)
+    plan->key_rms = kMaxErrorRms[1] * options.target_value;
   if (options.target == TargetKind::kBpvf) {
     // A rate above what the grid reaches (a sequence that travels far
     // compared with its detail) takes a finer grid, up to float32's own
@@ -438,26 +475,30 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     for (int c = 0; c < 3; ++c) extent = std::max(extent, plan->stats.hi[c] - plan->stats.lo[c]);
     if (!(extent > 0)) extent = std::ldexp(cfg.grid.step, kBpvfGridBits);
     const double start_rms = BpvfStartRms(plan->stats, options.target_value);
-    const int grid_bits =
-        std::clamp(int(std::ceil(std::log2(32 * extent / start_rms))), kBpvfGridBits, kFinestGridBits);
+    const int grid_bits = std::clamp(int(std::ceil(std::log2(32 * extent / start_rms))),
+                                     kBpvfGridBits, kFinestGridBits);
     if (grid_bits != kBpvfGridBits) make_head(grid_bits);
-    MCW_ASSIGN_OR_RETURN(BpvfCalibration cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent,
-                                                            start_rms));
+    MCW_ASSIGN_OR_RETURN(
+        BpvfCalibration cal,
+        CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, start_rms));
     if (cal.above_reach && grid_bits < kFinestGridBits) {
       make_head(kFinestGridBits);
-      MCW_ASSIGN_OR_RETURN(cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, cal.rms));
+      MCW_ASSIGN_OR_RETURN(
+          cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, cal.rms));
     }
     plan->key_rms = cal.rms;
     const double vf = double(V) * F, fixed = 8.0 * plan->head_bytes.size() / vf;
     char buf[256];
     if (cal.below_reach) {
       std::snprintf(buf, sizeof buf,
-                    "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): coded at that rate",
+                    "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): "
+                    "coded at that rate",
                     options.target_value, cal.lowest_bits_vf + fixed);
       plan->warnings.push_back(buf);
     } else if (cal.above_reach) {
       std::snprintf(buf, sizeof buf,
-                    "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): coded at that rate; "
+                    "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): "
+                    "coded at that rate; "
                     "--lossless keeps every bit",
                     options.target_value, cal.highest_bits_vf + fixed);
       plan->warnings.push_back(buf);
@@ -469,10 +510,11 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   plan->kg_aim = options.target_value * 0.999;
   const uint32_t G = cfg.gof_count();
   // Fixed overhead in bits, for a bpvf target: header, connectivity, index, chunk framing.
-  const double overhead_bits =
-      8.0 * (plan->head_bytes.size() + kFooterSize + kChunkFraming + 4 + 14.0 * G + kChunkFraming * G);
+  const double overhead_bits = 8.0 * (plan->head_bytes.size() + kFooterSize + kChunkFraming + 4 +
+                                      14.0 * G + kChunkFraming * G);
   if (options.target == TargetKind::kBpvf)
-    plan->bpvf_geometry_target = std::max(0.0, options.target_value - overhead_bits / (double(V) * F));
+    plan->bpvf_geometry_target =
+        std::max(0.0, options.target_value - overhead_bits / (double(V) * F));
   // The static attributes come last before the GOFs, outside the --bpvf
   // budget (which is per frame; they are coded once whatever the rate).
   if (!input.attributes().empty()) {
@@ -495,11 +537,11 @@ struct GofOutput {
 // A key frame at the planned step (KeyFrameStep), or for a --kg target at
 // the step described below; n: the frames of the GOF it opens.
 //
-// For a --kg target: the planned step suits long GOFs, where a key frame's error is a small part of the frames it
-// reaches; in a short GOF (a short sequence, a one-frame last GOF, --gof 4)
-// the key frame's own error can exceed the GOF's whole budget, which no
-// detail allocation repairs (the round-trip fuzzer found a one-frame sequence
-// at KG 1.21 for a target of 0.97). So the step is made finer until
+// For a --kg target: the planned step suits long GOFs, where a key frame's error is a small part of
+// the frames it reaches; in a short GOF (a short sequence, a one-frame last GOF, --gof 4) the key
+// frame's own error can exceed the GOF's whole budget, which no detail allocation repairs (the
+// round-trip fuzzer found a one-frame sequence at KG 1.21 for a target of 0.97). So the step is
+// made finer until
 //   W(n) * E_key <= kKeyShare * aim^2 * n * den(key)
 // with E_key the frame's measured squared error, den(key) its KG denominator
 // (so the right side is a share of the budget of n such frames), n the frames
@@ -524,13 +566,14 @@ constexpr int kLoneKeyBisections = 4;
 constexpr uint32_t kLoneGofMaxFrames = 16;
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
-EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options, const float* frame, uint32_t n) {
+EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
+                                 const float* frame, uint32_t n) {
   const CodecContext& ctx = *plan.ctx;
   const CodecConfig& cfg = ctx.config;
   if (options.target != TargetKind::kKg) return EncodeKeyFrame(ctx, frame, plan.key_step);
   const double aim = plan.kg_aim / 100;
-  const double allowed =
-      kKeyShare * aim * aim * n * KgDenominator(frame, 1, cfg.vertices) / KeyFrameWeight(n, cfg.levels, cfg.scheme);
+  const double allowed = kKeyShare * aim * aim * n * KgDenominator(frame, 1, cfg.vertices) /
+                         KeyFrameWeight(n, cfg.levels, cfg.scheme);
   int32_t step = plan.key_step;
   for (;;) {
     EncodedKey key = EncodeKeyFrame(ctx, frame, step);
@@ -560,7 +603,8 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
                        [&] {
                          if (has_next)
-                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
+                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes],
+                                                        cfg.gof_frames(g + 1));
                        });
   GofBudget budget;
   budget.rms_hint = plan.key_rms;
@@ -583,24 +627,28 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
     size_t best = SIZE_MAX;
     for (double f : kMaxErrorRms) {
       budget.rms_hint = f * options.target_value;
-      MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, key, has_next ? &next : nullptr, budget, options));
+      MCW_ASSIGN_OR_RETURN(
+          EncodedGof trial,
+          EncodeGof(ctx, frames.data(), n, key, has_next ? &next : nullptr, budget, options));
       const size_t size = trial.Serialize().size();
       if (size < best) {
         best = size;
         enc = std::move(trial);
       }
     }
-  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 && n < kLoneGofMaxFrames &&
-             uint64_t(n) * V <= kLoneGofMaxWork) {
+  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 &&
+             n < kLoneGofMaxFrames && uint64_t(n) * V <= kLoneGofMaxWork) {
     const int32_t step = key.step;
-    MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key), nullptr, budget, options));
+    MCW_ASSIGN_OR_RETURN(
+        enc, EncodeGof(ctx, frames.data(), n, std::move(key), nullptr, budget, options));
     size_t best = enc.Serialize().size();
     // Codes the GOF with the key frame's step times f; true when it meets
     // the target (and keeps it when it is the smallest so far).
     auto try_factor = [&](double f) -> StatusOr<bool> {
       const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
       EncodedKey wider = EncodeKeyFrame(ctx, frames.data(), coarser);
-      MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider), nullptr, budget, options));
+      MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider),
+                                                       nullptr, budget, options));
       if (trial.error > budget.value) return false;
       const size_t size = trial.Serialize().size();
       if (size < best) {
@@ -627,7 +675,8 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
       (meets ? good : bad) = mid;
     }
   } else {
-    MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key), has_next ? &next : nullptr, budget, options));
+    MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key),
+                                        has_next ? &next : nullptr, budget, options));
   }
   GofOutput out;
   AppendChunk(&out.chunk, kChunkGof, enc.Serialize());
@@ -652,7 +701,8 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
 // kept) and the result says so.
 constexpr double kNearLosslessSteps = 16;
 
-StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input, EncodeOptions* options) {
+StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input,
+                                                        EncodeOptions* options) {
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<FilePlan> bound, PlanFile(input, *options));
   if (options->target != TargetKind::kMaxError) return bound;
   double unused = 0;
@@ -673,7 +723,8 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input, Enco
   if (exact_bytes >= bound_bytes) return bound;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "--max-error %g is near float32's resolution: coded lossless (every bit kept), which is smaller here "
+                "--max-error %g is near float32's resolution: coded lossless (every bit kept), "
+                "which is smaller here "
                 "(%llu against %llu bytes on sample GOFs)",
                 options->target_value, static_cast<unsigned long long>(exact_bytes),
                 static_cast<unsigned long long>(bound_bytes));
@@ -708,7 +759,8 @@ class FileWriter {
     st_.sizes.displacements += o.displacements;
     st_.sizes.coefficients += o.coefficients;
     st_.sizes.corrections += o.corrections;
-    st_.sizes.gof_overhead += o.chunk.size() - o.key - o.labels - o.displacements - o.coefficients - o.corrections;
+    st_.sizes.gof_overhead +=
+        o.chunk.size() - o.key - o.labels - o.displacements - o.coefficients - o.corrections;
     exact_error_ += o.error;
     max_err2_ = std::max(max_err2_, o.max_error2);
     clusters_ += o.clusters;
@@ -737,8 +789,9 @@ class FileWriter {
     st_.bpvf_total = 8.0 * st_.sizes.total / vf;
     st_.bpvf_geometry = 8.0 * st_.sizes.geometry() / vf;
     WarnOfAMissedRate();
-    st_.kg_percent =
-        plan_.stats.kg_denominator > 0 ? 100.0 * std::sqrt(exact_error_ / plan_.stats.kg_denominator) : 0;
+    st_.kg_percent = plan_.stats.kg_denominator > 0
+                         ? 100.0 * std::sqrt(exact_error_ / plan_.stats.kg_denominator)
+                         : 0;
     st_.max_error = std::sqrt(max_err2_);
     st_.mean_clusters = double(clusters_) / st_.gofs;
     st_.seconds = Now() - plan_.t_start;
@@ -777,7 +830,7 @@ class FileWriter {
 
 // A GOF travelling through the graph.
 struct GofItem {
-  size_t seq = 0;   // global order: file after file, GOF after GOF
+  size_t seq = 0;  // global order: file after file, GOF after GOF
   size_t job = 0;
   uint32_t gof = 0;
   std::shared_ptr<std::vector<float>> frames;
@@ -790,7 +843,8 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
   if (jobs.empty()) return;
   const EncodeOptions& first = jobs[0]->options;
   const int threads = first.threads > 0 ? first.threads : tbb::this_task_arena::max_concurrency();
-  const size_t in_flight = first.max_gofs_in_flight ? first.max_gofs_in_flight : size_t(2 * threads);
+  const size_t in_flight =
+      first.max_gofs_in_flight ? first.max_gofs_in_flight : size_t(2 * threads);
   std::vector<std::unique_ptr<FilePlan>> plans(jobs.size());
   std::vector<std::unique_ptr<FileWriter>> writers(jobs.size());
   std::atomic<uint32_t> flying{0}, peak_any{0};
@@ -872,7 +926,8 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
       }
       if (!item.result) {
         if (jobs[item.job]->done) {
-          item.result = std::make_shared<StatusOr<GofOutput>>(UnavailableError("skipped after an earlier error"));
+          item.result = std::make_shared<StatusOr<GofOutput>>(
+              UnavailableError("skipped after an earlier error"));
         } else {
           item.result = std::make_shared<StatusOr<GofOutput>>(
               EncodeGofOf(*plans[item.job], item.gof, *item.frames, jobs[item.job]->options));
@@ -884,30 +939,31 @@ void EncodeFiles(std::vector<EncodeJob*>& jobs) {
     });
     tbb::flow::sequencer_node<GofItem> order(g, [](const GofItem& item) { return item.seq; });
     // Serial: write each file's chunks in order.
-    tbb::flow::function_node<GofItem, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](const GofItem& item) {
-      EncodeJob& job = *jobs[item.job];
-      if (!job.done) {
-        Status s = item.result->status();
-        if (s.ok() && item.gof == 0) s = writers[item.job]->Begin();
-        if (s.ok()) s = writers[item.job]->Add(item.gof, item.result->value());
-        if (s.ok() && item.gof + 1 == plans[item.job]->header.config.gof_count()) {
-          s = writers[item.job]->Finish();
-          if (s.ok() && job.commit) s = job.commit(job);
-          if (s.ok()) {
-            job.stats.peak_gofs_in_flight = peak_any.load();
-            {
-              std::lock_guard<std::mutex> lock(settle_mutex);
-              job.done = true;
+    tbb::flow::function_node<GofItem, tbb::flow::continue_msg> write(
+        g, tbb::flow::serial, [&](const GofItem& item) {
+          EncodeJob& job = *jobs[item.job];
+          if (!job.done) {
+            Status s = item.result->status();
+            if (s.ok() && item.gof == 0) s = writers[item.job]->Begin();
+            if (s.ok()) s = writers[item.job]->Add(item.gof, item.result->value());
+            if (s.ok() && item.gof + 1 == plans[item.job]->header.config.gof_count()) {
+              s = writers[item.job]->Finish();
+              if (s.ok() && job.commit) s = job.commit(job);
+              if (s.ok()) {
+                job.stats.peak_gofs_in_flight = peak_any.load();
+                {
+                  std::lock_guard<std::mutex> lock(settle_mutex);
+                  job.done = true;
+                }
+                settle(item.job);
+                plans[item.job].reset();  // the plan holds the topology: free it now
+              }
             }
-            settle(item.job);
-            plans[item.job].reset();  // the plan holds the topology: free it now
+            if (!s.ok()) fail(item.job, s);
           }
-        }
-        if (!s.ok()) fail(item.job, s);
-      }
-      --flying;
-      return tbb::flow::continue_msg();
-    });
+          --flying;
+          return tbb::flow::continue_msg();
+        });
     tbb::flow::make_edge(source, limiter);
     tbb::flow::make_edge(limiter, work);
     tbb::flow::make_edge(work, order);
@@ -955,8 +1011,8 @@ class FileSink final : public OutputSink {
 
 }  // namespace
 
-StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path, const EncodeOptions& options,
-                                   bool overwrite) {
+StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path,
+                                   const EncodeOptions& options, bool overwrite) {
   MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(path, overwrite));
   FileSink sink(std::move(f));
   MCW_ASSIGN_OR_RETURN(EncodeStats st, Encode(input, sink, options));
@@ -982,9 +1038,12 @@ void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& optio
       OpenOptions oo = items[i].open;
       oo.require_mesh = true;
       MCW_ASSIGN_OR_RETURN(me.reader, OpenSequence(items[i].input, oo));
-      job.options.metadata.insert(job.options.metadata.end(), items[i].metadata.begin(), items[i].metadata.end());
-      if (items[i].more_metadata) MCW_RETURN_IF_ERROR(items[i].more_metadata(&job.options.metadata));
-      MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(items[i].output, overwrite || items[i].overwrite));
+      job.options.metadata.insert(job.options.metadata.end(), items[i].metadata.begin(),
+                                  items[i].metadata.end());
+      if (items[i].more_metadata)
+        MCW_RETURN_IF_ERROR(items[i].more_metadata(&job.options.metadata));
+      MCW_ASSIGN_OR_RETURN(AtomicFile f,
+                           AtomicFile::Create(items[i].output, overwrite || items[i].overwrite));
       me.sink = std::make_unique<FileSink>(std::move(f));
       job.input = me.reader.get();
       job.sink = me.sink.get();
@@ -1019,7 +1078,8 @@ StatusOr<EncodeStats> EncodeToCallback(FrameReader& input, const EncodeOptions& 
   return Encode(input, sink, options);
 }
 
-StatusOr<std::vector<uint8_t>> EncodeToMemory(FrameReader& input, const EncodeOptions& options, EncodeStats* stats) {
+StatusOr<std::vector<uint8_t>> EncodeToMemory(FrameReader& input, const EncodeOptions& options,
+                                              EncodeStats* stats) {
   VectorSink sink;
   MCW_ASSIGN_OR_RETURN(EncodeStats st, Encode(input, sink, options));
   if (stats) *stats = st;

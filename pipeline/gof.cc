@@ -28,13 +28,15 @@ std::vector<LaneRange> LaneRanges(const CodecConfig& cfg) {
   return ranges;
 }
 
-ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key) {
+ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof,
+                                      const int32_t* next_key) {
   ReconstructionPlan plan;
   if (gof.affine) {
     // Per-lane displacements, added outside the kernels (ReconstructLanes).
     if (gof.boundary && next_key) {
       plan.boundary.assign(next_key, next_key + ctx.config.lanes());
-      SubtractLanes(plan.boundary.data(), gof.lane_disp.data() + size_t(gof.n - 1) * ctx.config.lanes(),
+      SubtractLanes(plan.boundary.data(),
+                    gof.lane_disp.data() + size_t(gof.n - 1) * ctx.config.lanes(),
                     ctx.config.lanes());
     }
     return plan;
@@ -46,17 +48,19 @@ ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& go
     // The boundary was compensated with d_n onto this GOF's key frame.
     const int32_t* dn = gof.disp.data() + size_t(gof.n - 1) * gof.clusters * 3;
     if (plan.displaced)
-      ctx.kernels.apply_displacement(plan.boundary.data(), plan.lane_index.data(), dn, ctx.config.lanes(), -1);
+      ctx.kernels.apply_displacement(plan.boundary.data(), plan.lane_index.data(), dn,
+                                     ctx.config.lanes(), -1);
   }
   return plan;
 }
 
-void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
-                      int32_t* out, size_t out_pitch) {
+void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
+                      LaneRange r, int32_t* out, size_t out_pitch) {
   // One batched call: the range's coefficients in, every level inverse, the
   // compensation, the frames out.
-  kernels::GofArgs a = TransformArgs(gof.layout, out, r.size(), out_pitch,
-                                     plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
+  kernels::GofArgs a =
+      TransformArgs(gof.layout, out, r.size(), out_pitch,
+                    plan.boundary.empty() ? nullptr : plan.boundary.data() + r.begin);
   a.src = gof.coeff.data() + r.begin;
   a.src_pitch = ctx.config.pitch();
   if (plan.displaced) {
@@ -68,22 +72,26 @@ void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const Reconst
   if (gof.affine) {
     const size_t lanes = ctx.config.lanes();
     for (uint32_t t = 1; t < gof.n; ++t)
-      AddLanes(out + size_t(t) * out_pitch, gof.lane_disp.data() + size_t(t - 1) * lanes + r.begin, r.size());
+      AddLanes(out + size_t(t) * out_pitch, gof.lane_disp.data() + size_t(t - 1) * lanes + r.begin,
+               r.size());
   }
 }
 
-void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out) {
+void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
+                    int32_t* out) {
   const ReconstructionPlan plan = PlanReconstruction(ctx, gof, next_key);
   const std::vector<LaneRange> ranges = LaneRanges(ctx.config);
   const size_t pitch = ctx.config.pitch();
-  tbb::parallel_for(size_t(0), ranges.size(),
-                    [&](size_t i) { ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch); });
+  tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+    ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch);
+  });
 }
 
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch) {
   // Frame t moves down from t * pitch to t * lanes (<=): in increasing t, a
   // move never overwrites a frame still to be moved.
-  for (uint32_t t = 1; t < n; ++t) std::memmove(data + size_t(t) * lanes, data + size_t(t) * pitch, lanes * sizeof(int32_t));
+  for (uint32_t t = 1; t < n; ++t)
+    std::memmove(data + size_t(t) * lanes, data + size_t(t) * pitch, lanes * sizeof(int32_t));
 }
 
 }  // namespace mcw

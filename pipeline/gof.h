@@ -72,8 +72,9 @@ struct GofData {
   uint32_t clusters = 1;
   int32_t disp_step = 1;
   int32_t key_step = 1;
-  std::vector<uint32_t> label;   // per vertex
-  std::vector<int32_t> disp;     // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t - 1 (empty: affine)
+  std::vector<uint32_t> label;  // per vertex
+  std::vector<int32_t> disp;  // (n - 1 + boundary) x clusters x 3, grid units; frame t at index t -
+                              // 1 (empty: affine)
   // Blended affine compensation (format version 2): the blend radius, the
   // linear parts' shift, the parameters ((n - 1 + boundary) x clusters x 12)
   // and what they give, per-lane displacements ((n - 1 + boundary) x lanes).
@@ -81,8 +82,9 @@ struct GofData {
   uint32_t blend_radius = 0, affine_shift = 0;
   std::vector<int32_t> affine_params;
   std::vector<int32_t> lane_disp;
-  std::vector<int32_t> steps;    // per subband of layout.subbands
-  Buffer coeff;                  // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key frame
+  std::vector<int32_t> steps;  // per subband of layout.subbands
+  Buffer coeff;  // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key
+                 // frame
 };
 
 // The per-lane displacements of an affine GOF (g->lane_disp, section 6.8 of
@@ -93,7 +95,8 @@ Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofD
 // Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them,
 // into `out` (n frames pitch() apart). `next_key` is the next GOF's decoded
 // key frame (grid ints), null for the last GOF.
-void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key, int32_t* out);
+void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
+                    int32_t* out);
 
 // Reconstruction by lane ranges. Everything after entropy decoding (the
 // inverse lifting, the compensation) treats each lane on its own, so a GOF
@@ -116,12 +119,13 @@ struct ReconstructionPlan {
   std::vector<int32_t> boundary;
   bool displaced = false;  // some displacement is not zero (else adding them is skipped)
 };
-ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof, const int32_t* next_key);
+ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof,
+                                      const int32_t* next_key);
 // Lanes r of frames 0 .. n-1, from gof.coeff, into `out`: lane r.begin of
 // frame t at out[t * out_pitch] (a whole GOF buffer: its lane r.begin and
 // pitch(); a buffer for the range alone: FramePitch(r.size())).
-void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan, LaneRange r,
-                      int32_t* out, size_t out_pitch);
+void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
+                      LaneRange r, int32_t* out, size_t out_pitch);
 // x[i] += d[i] and x[i] -= d[i] for i < lanes, wrapping modulo 2^32.
 void AddLanes(int32_t* x, const int32_t* d, size_t lanes);
 void SubtractLanes(int32_t* x, const int32_t* d, size_t lanes);
@@ -149,7 +153,7 @@ struct GofBudget {
   // (grid and, for --lossless, float bits); kMaxError: every vertex within
   // `value` of its original, the main layer aiming at rms_hint.
   enum Kind { kDistortion, kBits, kExact, kMaxError } kind = kDistortion;
-  double value = 0;  // squared error (input units^2), bits, or max distance (input units)
+  double value = 0;     // squared error (input units^2), bits, or max distance (input units)
   double rms_hint = 0;  // expected per-coordinate error (input units), sizes estimates
 };
 
@@ -157,8 +161,8 @@ struct EncodedGof {
   GofData data;  // what the decoder will see (data.coeff: released to the context's pool, empty)
   std::vector<uint8_t> key, labels, displacements, coefficients;
   std::vector<uint8_t> corrections;  // max-error corrections or float residuals (may be empty)
-  double error = 0;            // squared error (input units^2) of the decoded frames, exact
-  double max_error2 = 0;       // largest squared vertex distance
+  double error = 0;                  // squared error (input units^2) of the decoded frames, exact
+  double max_error2 = 0;             // largest squared vertex distance
   double refine_seconds = 0;
   // The chunk payload.
   std::vector<uint8_t> Serialize() const;
@@ -166,8 +170,9 @@ struct EncodedGof {
 
 // `frames`: n x V x 3 floats (plus frame n when next_key is given);
 // `key`: this GOF's encoded key frame; `next_key`: the next GOF's (or null).
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey key,
-                               const EncodedKey* next_key, const GofBudget& budget, const EncodeOptions& options);
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
+                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
+                               const EncodeOptions& options);
 
 // Parses and decodes a GOF chunk payload. `corrections` receives the optional
 // correction bytes (empty when there are none).
@@ -179,15 +184,17 @@ struct ParsedGof {
 };
 // `decoded_key`: the GOF's key frame if the caller already decoded it (from
 // this chunk), else null.
-Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary, const uint8_t* payload,
-                 size_t size, const int32_t* decoded_key, ParsedGof* out);
+Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary,
+                 const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out);
 // Only the key frame of a GOF chunk (grid ints, lanes of them).
-Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size, int32_t* out);
+Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size,
+                         int32_t* out);
 // Grid ints to floats, `lanes` of them (a multiple of 3, x y z per vertex):
 // out[i] = grid.ToFloat(q[i], i % 3), the same floats, in a loop the
 // compiler vectorizes.
 void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes);
 // Only the part sizes (for mcw info), without decoding the coefficients.
-Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters, uint32_t* levels);
+Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters,
+                     uint32_t* levels);
 
 }  // namespace mcw

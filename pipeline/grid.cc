@@ -13,7 +13,8 @@ Status ScanSequence(FrameReader& reader, SequenceStats* stats) {
   const uint32_t V = reader.vertex_count(), F = reader.frame_count();
   stats->vertices = V;
   stats->frames = F;
-  const uint32_t chunk = std::max<uint32_t>(1, std::min<uint32_t>(64, (1u << 24) / std::max<uint32_t>(1, V * 3)));
+  const uint32_t chunk =
+      std::max<uint32_t>(1, std::min<uint32_t>(64, (1u << 24) / std::max<uint32_t>(1, V * 3)));
   std::vector<float> buf(size_t(chunk) * V * 3);
   // Each frame's sums in parallel (the scan precedes all GOF work: serial, it
   // left the other cores idle), folded in frame order: the same result
@@ -76,8 +77,8 @@ void Grid::ToInts(const float* x, int32_t* out, size_t lanes) const {
   }
 }
 
-Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms,
-                int bpvf_grid_bits) {
+Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value,
+                double* per_coordinate_rms, int bpvf_grid_bits) {
   Grid g;
   for (int c = 0; c < 3; ++c) g.origin[c] = 0.5 * (stats.lo[c] + stats.hi[c]);
   double extent = 0;

@@ -20,7 +20,7 @@ namespace mcw {
 struct SequenceStats {
   uint32_t vertices = 0, frames = 0;
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  double max_abs = 0;     // largest |coordinate|
+  double max_abs = 0;         // largest |coordinate|
   double kg_denominator = 0;  // ||A - E(A)||_F^2: squared distances to each frame's centroid
   double diagonal() const {
     return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
@@ -55,7 +55,9 @@ struct Grid {
     q = q < -kMaxMagnitude ? -double(kMaxMagnitude) : q;
     return static_cast<int32_t>(q);
   }
-  float ToFloat(int64_t q, int axis) const { return static_cast<float>(origin[axis] + double(q) * step); }
+  float ToFloat(int64_t q, int axis) const {
+    return static_cast<float>(origin[axis] + double(q) * step);
+  }
 };
 
 // A --bpvf grid spans the bounding box in 2^kBpvfGridBits steps, or finer
@@ -67,7 +69,7 @@ constexpr int kFinestGridBits = 24;
 // The grid for a target. `per_coordinate_rms` is the error budget it must stay
 // far below (0 when the target gives none, e.g. bpvf). `bpvf_grid_bits`: the
 // bpvf grid's 2^bits steps across the box.
-Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value, double* per_coordinate_rms,
-                int bpvf_grid_bits = kBpvfGridBits);
+Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value,
+                double* per_coordinate_rms, int bpvf_grid_bits = kBpvfGridBits);
 
 }  // namespace mcw

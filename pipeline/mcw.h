@@ -38,8 +38,8 @@ const char* TargetKindName(TargetKind k);
 // Geometry compensation (clusters + mean displacements, paper section 2.3).
 enum class Compensation : uint8_t {
   kOff = 0,
-  kOn = 1,    // every GOF, as in the paper
-  kAuto = 2,  // per GOF, when the encoder's estimate says it saves bits
+  kOn = 1,      // every GOF, as in the paper
+  kAuto = 2,    // per GOF, when the encoder's estimate says it saves bits
   kAffine = 3,  // every GOF, blended affine motion per cluster (format version 2)
 };
 const char* CompensationName(Compensation c);
@@ -69,11 +69,12 @@ struct EncodeOptions {
   // version-1 reader refuses such files, so it is asked for, not assumed.
   uint16_t format_version = 0;
   Predictor predictor = Predictor::kSpatial;
-  double cluster_eps = 0;       // clustering threshold (eq. 11) in squared grid units; 0 = scaled to the mesh
+  double cluster_eps =
+      0;  // clustering threshold (eq. 11) in squared grid units; 0 = scaled to the mesh
   bool refine_clusters = true;  // Ceres robust refinement of the cluster motions
   kernels::Backend backend = kernels::Backend::kHighway;
   int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
-  int threads = 0;                  // 0 = all cores
+  int threads = 0;  // 0 = all cores
   uint32_t max_gofs_in_flight = 0;  // GOFs being coded or waiting to be written (the reader holds
                                     // one more, read ahead); 0 = 2 x threads
   std::function<void(const Progress&)> progress;  // called after each GOF (from one thread)
@@ -91,8 +92,8 @@ struct EncodeOptions {
 // The settings that shape a file's bytes, as one canonical line: target,
 // GOF, lifting, levels, compensation, predictor, clustering, and how the
 // source is opened (fps, weld, clip, and the mesh by its file name: its
-// bytes are in the source identity, so the path it was reached by is not). Backend and threads are left out:
-// every backend and thread count gives the same bytes.
+// bytes are in the source identity, so the path it was reached by is not). Backend and threads are
+// left out: every backend and thread count gives the same bytes.
 std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
 
 // The metadata pairs that tie an archive to its source: created (UTC,
@@ -101,18 +102,21 @@ std::string SettingsText(const EncodeOptions& options, const OpenOptions& open);
 // `clip` is given), source.bytes, source.mtime_ns, source.xxh3_128, settings.
 // (The encoder itself writes "encoder" and, where the source gives them,
 // source.frame_rate and source.start_frame, the latter when not 0.)
-std::vector<std::pair<std::string, std::string>> SourceMetadata(const SourceIdentity& source,
-                                                                const std::string& settings,
-                                                                const std::string& clip = std::string());
+std::vector<std::pair<std::string, std::string>> SourceMetadata(
+    const SourceIdentity& source, const std::string& settings,
+    const std::string& clip = std::string());
 
 // Bytes per part of a file and the figures derived from them.
 struct PartSizes {
   uint64_t header = 0, connectivity = 0, index = 0;
   uint64_t key_frames = 0, labels = 0, displacements = 0, coefficients = 0, corrections = 0;
   uint64_t gof_overhead = 0;  // chunk framing, per-GOF fields
-  uint64_t attributes = 0;    // the ATTR chunk (static UVs, normals, groups), framing included; 0 without one
+  uint64_t attributes =
+      0;  // the ATTR chunk (static UVs, normals, groups), framing included; 0 without one
   uint64_t total = 0;
-  uint64_t geometry() const { return key_frames + labels + displacements + coefficients + corrections; }
+  uint64_t geometry() const {
+    return key_frames + labels + displacements + coefficients + corrections;
+  }
 };
 
 struct EncodeStats {
@@ -123,7 +127,7 @@ struct EncodeStats {
   double max_error = 0;      // largest vertex distance, input units
   double mean_clusters = 0;  // per GOF
   double seconds = 0;
-  double refine_seconds = 0;  // summed over GOFs: time spent in the Ceres refinement
+  double refine_seconds = 0;         // summed over GOFs: time spent in the Ceres refinement
   uint32_t peak_gofs_in_flight = 0;  // most GOFs between the limiter and the writer at once
   // What the encode could not do as asked, one line each (e.g. a --bpvf
   // rate out of this sequence's reach, and the rate it was coded at).
@@ -131,8 +135,8 @@ struct EncodeStats {
 };
 
 // Encodes every frame of `input` (which must have a mesh) into a .mcw.
-StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path, const EncodeOptions& options,
-                                   bool overwrite = false);
+StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path,
+                                   const EncodeOptions& options, bool overwrite = false);
 StatusOr<std::vector<uint8_t>> EncodeToMemory(FrameReader& input, const EncodeOptions& options,
                                               EncodeStats* stats = nullptr);
 // Streams the file's bytes, in order, to `write` (e.g. a socket or a counter).
@@ -168,8 +172,10 @@ struct DecodeOptions {
 // An .mcw as a FrameReader: frames are decoded on demand, only the GOFs they
 // need (at most two per frame). The reader restores the source's metadata
 // (PC2 header, MDD times, OBJ frame names).
-StatusOr<std::unique_ptr<FrameReader>> OpenMcw(const std::string& path, const DecodeOptions& options = {});
-StatusOr<std::unique_ptr<FrameReader>> OpenMcwBytes(std::vector<uint8_t> bytes, const DecodeOptions& options = {},
+StatusOr<std::unique_ptr<FrameReader>> OpenMcw(const std::string& path,
+                                               const DecodeOptions& options = {});
+StatusOr<std::unique_ptr<FrameReader>> OpenMcwBytes(std::vector<uint8_t> bytes,
+                                                    const DecodeOptions& options = {},
                                                     std::string name = "<memory>");
 // True when the file starts with the .mcw signature.
 bool LooksLikeMcw(const std::string& path);
@@ -182,7 +188,7 @@ struct GofInfo {
 
 struct FileInfo {
   uint32_t format_version = 0;  // the major version (HEAD); a reader refuses a newer one
-  uint32_t format_minor = 0;    // META "format.minor" (absent: 0); every minor of a major is readable
+  uint32_t format_minor = 0;  // META "format.minor" (absent: 0); every minor of a major is readable
   uint32_t vertices = 0, frames = 0, faces = 0, gof_size = 0, levels = 0;
   kernels::Scheme scheme = kernels::Scheme::k42;
   Compensation compensation = Compensation::kAuto;
@@ -222,16 +228,18 @@ StatusOr<FileInfo> ReadInfo(const std::string& path);
 // (source.bytes and source.xxh3_128) with these settings; otherwise an
 // error (kCorrupt: other source or settings; kBadInput: nothing recorded)
 // saying which differs.
-Status MatchesSource(const FileInfo& archive, const SourceIdentity& source, const std::string& settings);
-StatusOr<FileInfo> ReadInfoBytes(const std::vector<uint8_t>& bytes, const std::string& name = "<memory>");
+Status MatchesSource(const FileInfo& archive, const SourceIdentity& source,
+                     const std::string& settings);
+StatusOr<FileInfo> ReadInfoBytes(const std::vector<uint8_t>& bytes,
+                                 const std::string& name = "<memory>");
 
 // Distortion of `decoded` against `original` (same vertex and frame counts).
 struct Metrics {
   uint32_t vertices = 0, frames = 0;
-  double kg_percent = 0;   // Karni-Gotsman: 100 ||A - A'|| / ||A - E(A)||
-  double sted_s = 0;       // Vasa-Skala spatial edge-length deviation
-  double sted_t = 0;       // and its temporal part
-  double max_error = 0;    // largest vertex distance
+  double kg_percent = 0;          // Karni-Gotsman: 100 ||A - A'|| / ||A - E(A)||
+  double sted_s = 0;              // Vasa-Skala spatial edge-length deviation
+  double sted_t = 0;              // and its temporal part
+  double max_error = 0;           // largest vertex distance
   double max_error_relative = 0;  // divided by the bounding-box diagonal
   // PSNR under the two definitions in use, both against the bounding-box
   // diagonal of the original: per coordinate (rmse over the 3 V F x, y, z

@@ -24,13 +24,15 @@ void GrowHeapOnHugePages(size_t bytes) {
 #ifdef MADV_HUGEPAGE
   constexpr uintptr_t kHuge = uintptr_t(2) << 20;
   const uintptr_t before = reinterpret_cast<uintptr_t>(::sbrk(0));
-  mallopt(M_TOP_PAD, int(bytes));     // the next heap growth takes `bytes` more...
-  void* volatile p = std::malloc(1 << 20);  // ...which this one forces (volatile: not optimized away)
-  mallopt(M_TOP_PAD, 128 << 10);      // glibc's default again
-  std::free(p);                       // back to the top chunk, below the trim threshold: kept
+  mallopt(M_TOP_PAD, int(bytes));  // the next heap growth takes `bytes` more...
+  void* volatile p =
+      std::malloc(1 << 20);       // ...which this one forces (volatile: not optimized away)
+  mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again
+  std::free(p);                   // back to the top chunk, below the trim threshold: kept
   const uintptr_t after = reinterpret_cast<uintptr_t>(::sbrk(0));
   const uintptr_t begin = (before + kHuge - 1) / kHuge * kHuge, end = after / kHuge * kHuge;
-  if (before != uintptr_t(-1) && end > begin) (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  if (before != uintptr_t(-1) && end > begin)
+    (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #else
   (void)bytes;
 #endif

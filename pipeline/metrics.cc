@@ -28,11 +28,13 @@ namespace mcw {
 StatusOr<Metrics> Evaluate(FrameReader& original, FrameReader& decoded, const Mesh* mesh) {
   const uint32_t V = original.vertex_count(), F = original.frame_count();
   if (decoded.vertex_count() != V || decoded.frame_count() != F) {
-    return BadInputError(decoded.path() + ": " + std::to_string(decoded.frame_count()) + " frames x " +
-                         std::to_string(decoded.vertex_count()) + " vertices, but " + original.path() + " has " +
-                         std::to_string(F) + " x " + std::to_string(V));
+    return BadInputError(decoded.path() + ": " + std::to_string(decoded.frame_count()) +
+                         " frames x " + std::to_string(decoded.vertex_count()) + " vertices, but " +
+                         original.path() + " has " + std::to_string(F) + " x " + std::to_string(V));
   }
-  const Mesh* m = mesh ? mesh : (original.has_mesh() ? &original.mesh() : (decoded.has_mesh() ? &decoded.mesh() : nullptr));
+  const Mesh* m = mesh ? mesh
+                       : (original.has_mesh() ? &original.mesh()
+                                              : (decoded.has_mesh() ? &decoded.mesh() : nullptr));
   Topology topo;
   if (m) topo = BuildTopology(*m);
   const size_t lanes = size_t(V) * 3;
@@ -124,7 +126,8 @@ StatusOr<Metrics> Evaluate(FrameReader& original, FrameReader& decoded, const Me
   out.rmse = std::sqrt(err2 / (3.0 * V * F));
   out.psnr_db = out.rmse > 0 ? 20.0 * std::log10(out.bbox_diagonal / out.rmse) : INFINITY;
   out.rmse_vertex = std::sqrt(err2 / (double(V) * F));
-  out.psnr_vertex_db = out.rmse_vertex > 0 ? 20.0 * std::log10(out.bbox_diagonal / out.rmse_vertex) : INFINITY;
+  out.psnr_vertex_db =
+      out.rmse_vertex > 0 ? 20.0 * std::log10(out.bbox_diagonal / out.rmse_vertex) : INFINITY;
   out.sted_s = sted_s_n ? sted_s_sum / sted_s_n : 0;
   out.sted_t = sted_t_n ? std::sqrt(sted_t_sum / sted_t_n) : 0;
   return out;

@@ -32,9 +32,11 @@ inline uint64_t DivSmall(uint64_t x, int64_t d) {
 inline int32_t RoundedMean(int64_t sum, int64_t count) {
   const int64_t num = 2 * sum + count, den = 2 * count;
   if (count <= kFastCounts) {
-    if (num >= 0 && num < (int64_t(1) << 32)) return static_cast<int32_t>(DivSmall(uint64_t(num), den));
+    if (num >= 0 && num < (int64_t(1) << 32))
+      return static_cast<int32_t>(DivSmall(uint64_t(num), den));
     const int64_t up = -num + den - 1;  // -floor(num / den) = ceil(-num / den)
-    if (num < 0 && up < (int64_t(1) << 32)) return static_cast<int32_t>(-int64_t(DivSmall(uint64_t(up), den)));
+    if (num < 0 && up < (int64_t(1) << 32))
+      return static_cast<int32_t>(-int64_t(DivSmall(uint64_t(up), den)));
   }
   return static_cast<int32_t>(num >= 0 ? num / den : -((-num + den - 1) / den));
 }

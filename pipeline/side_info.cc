@@ -18,7 +18,8 @@ namespace {
 
 // The most common label among v's traversed neighbours (ties: the one seen
 // first), and whether they all agree. UINT32_MAX when v has none.
-uint32_t PredictLabel(const Topology& topo, const std::vector<uint32_t>& label, uint32_t v, bool* unanimous) {
+uint32_t PredictLabel(const Topology& topo, const std::vector<uint32_t>& label, uint32_t v,
+                      bool* unanimous) {
   const uint32_t b = topo.prior_offsets[v], e = topo.prior_offsets[v + 1];
   *unanimous = true;
   if (b == e) return UINT32_MAX;
@@ -44,7 +45,8 @@ struct LabelModels {
 
 }  // namespace
 
-std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label, uint32_t clusters) {
+std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label,
+                                  uint32_t clusters) {
   RangeEncoder rc;
   if (clusters <= 1) return {};
   LabelModels m;
@@ -98,7 +100,8 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
   return Status::Ok();
 }
 
-std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames, uint32_t clusters) {
+std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames,
+                                         uint32_t clusters) {
   RangeEncoder rc;
   SIntModel first[3], rest[3];
   for (uint32_t c = 0; c < clusters; ++c) {
@@ -108,7 +111,8 @@ std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint3
         const int64_t d = disp[(size_t(t) * clusters + c) * 3 + a];
         const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
         const int64_t r = d - pred;
-        (t == 0 ? first[a] : rest[a]).Encode(rc, static_cast<int32_t>(std::clamp<int64_t>(r, INT32_MIN + 1, INT32_MAX)));
+        (t == 0 ? first[a] : rest[a])
+            .Encode(rc, static_cast<int32_t>(std::clamp<int64_t>(r, INT32_MIN + 1, INT32_MAX)));
         d2 = d1;
         d1 = d;
       }
@@ -128,7 +132,8 @@ Status DecodeDisplacements(const uint8_t* data, size_t size, uint32_t frames, ui
       for (uint32_t t = 0; t < frames; ++t) {
         const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
         const int64_t d = pred + (t == 0 ? first[a] : rest[a]).Decode(rd);
-        if (d < INT32_MIN / 2 || d > INT32_MAX / 2) return CorruptError("displacement out of range");
+        if (d < INT32_MIN / 2 || d > INT32_MAX / 2)
+          return CorruptError("displacement out of range");
         (*disp)[(size_t(t) * clusters + c) * 3 + a] = static_cast<int32_t>(d);
         d2 = d1;
         d1 = d;

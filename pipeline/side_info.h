@@ -17,7 +17,8 @@ namespace mcw {
 // most common among its traversed neighbours", else "a new cluster", else the
 // label explicitly; with canonical numbering a new cluster is always the next
 // number, so region-grown clusters cost a fraction of a bit per vertex.
-std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label, uint32_t clusters);
+std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label,
+                                  uint32_t clusters);
 Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint32_t clusters,
                     std::vector<uint32_t>* label);
 
@@ -25,7 +26,8 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
 // divided by the displacement step), frame 0 being the first compensated
 // frame. Coded per cluster along time with a second-order predictor
 // (2 d_{t-1} - d_{t-2}), which follows smooth motion.
-std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames, uint32_t clusters);
+std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames,
+                                         uint32_t clusters);
 Status DecodeDisplacements(const uint8_t* data, size_t size, uint32_t frames, uint32_t clusters,
                            std::vector<int32_t>* disp);
 

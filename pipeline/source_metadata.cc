@@ -42,19 +42,23 @@ std::vector<std::pair<std::string, std::string>> SourceMetadata(const SourceIden
   return m;
 }
 
-Status MatchesSource(const FileInfo& archive, const SourceIdentity& source, const std::string& settings) {
+Status MatchesSource(const FileInfo& archive, const SourceIdentity& source,
+                     const std::string& settings) {
   const std::string *bytes = nullptr, *hash = nullptr, *recorded = nullptr;
   for (const auto& [key, value] : archive.metadata) {
     if (key == "source.bytes") bytes = &value;
     if (key == "source.xxh3_128") hash = &value;
     if (key == "settings") recorded = &value;
   }
-  if (!bytes || !hash || !recorded) return BadInputError("it records no source identity or settings");
+  if (!bytes || !hash || !recorded)
+    return BadInputError("it records no source identity or settings");
   if (*bytes != std::to_string(source.bytes) || *hash != source.xxh3_128) {
-    return CorruptError("the input changed since it was archived (" + *bytes + " bytes, XXH3-128 " + *hash + "; now " +
-                        std::to_string(source.bytes) + " bytes, " + source.xxh3_128 + ")");
+    return CorruptError("the input changed since it was archived (" + *bytes + " bytes, XXH3-128 " +
+                        *hash + "; now " + std::to_string(source.bytes) + " bytes, " +
+                        source.xxh3_128 + ")");
   }
-  if (*recorded != settings) return CorruptError("it was made with other settings (" + *recorded + ")");
+  if (*recorded != settings)
+    return CorruptError("it was made with other settings (" + *recorded + ")");
   return Status::Ok();
 }
 

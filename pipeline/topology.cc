@@ -86,7 +86,8 @@ void BuildRings(const Mesh& mesh, Topology& t) {
   t.prior_offsets.assign(V + 1, 0);
   for (uint32_t v = 0; v < V; ++v) {
     uint32_t count = 0;
-    for (uint32_t k = t.ring_offsets[v]; k < t.ring_offsets[v + 1]; ++k) count += t.rank[t.ring[k]] < t.rank[v];
+    for (uint32_t k = t.ring_offsets[v]; k < t.ring_offsets[v + 1]; ++k)
+      count += t.rank[t.ring[k]] < t.rank[v];
     t.prior_offsets[v + 1] = t.prior_offsets[v] + count;
   }
   t.prior.resize(t.prior_offsets[V]);
@@ -103,7 +104,7 @@ void BuildRings(const Mesh& mesh, Topology& t) {
 // topology).
 struct OppositeCorners {
   std::vector<std::array<uint32_t, 3>> tris;
-  std::vector<uint32_t> tri_edges;              // per corner: the opposite edge's number (UINT32_MAX: none)
+  std::vector<uint32_t> tri_edges;  // per corner: the opposite edge's number (UINT32_MAX: none)
   std::vector<uint32_t> corner_start, corners;  // per edge number: the corners opposite it
 };
 
@@ -130,7 +131,8 @@ OppositeCorners FindOppositeCorners(const Mesh& mesh) {
           }
       },
       &tri_start, &tri_adj);
-  for (uint32_t v = 0; v < V; ++v) std::sort(tri_adj.begin() + tri_start[v], tri_adj.begin() + tri_start[v + 1]);
+  for (uint32_t v = 0; v < V; ++v)
+    std::sort(tri_adj.begin() + tri_start[v], tri_adj.begin() + tri_start[v + 1]);
   // The edge opposite each corner (none for a degenerate one, a == b: those
   // are skipped below too), and the corners opposite each edge in triangle order.
   auto& tri_edges = oc.tri_edges;
@@ -141,7 +143,8 @@ OppositeCorners FindOppositeCorners(const Mesh& mesh) {
       if (a == b) continue;
       if (a > b) std::swap(a, b);
       const auto first = tri_adj.begin() + tri_start[a], last = tri_adj.begin() + tri_start[a + 1];
-      tri_edges[3 * i + k] = static_cast<uint32_t>(std::lower_bound(first, last, b) - tri_adj.begin());
+      tri_edges[3 * i + k] =
+          static_cast<uint32_t>(std::lower_bound(first, last, b) - tri_adj.begin());
     }
   }
   auto& corners = oc.corners;
@@ -192,7 +195,8 @@ Topology BuildTopology(const Mesh& mesh) {
   for (uint32_t v = 0; v < V; ++v) t.para_offsets[v + 1] = t.para_offsets[v] + para_count[v];
   t.para.resize(size_t(t.para_offsets[V]) * 3);
   for (uint32_t v = 0; v < V; ++v)
-    std::copy_n(slots.data() + size_t(v) * kMaxPara * 3, 3 * para_count[v], t.para.data() + size_t(t.para_offsets[v]) * 3);
+    std::copy_n(slots.data() + size_t(v) * kMaxPara * 3, 3 * para_count[v],
+                t.para.data() + size_t(t.para_offsets[v]) * 3);
   return t;
 }
 

@@ -19,9 +19,9 @@ struct Topology {
   std::vector<uint32_t> ring_offsets, ring;
   // Traversal: breadth-first over each connected component, starting at its
   // lowest-numbered vertex, neighbours in increasing order.
-  std::vector<uint32_t> order;     // order[i] = vertex visited i-th
-  std::vector<uint32_t> rank;      // rank[v] = position of v in order
-  std::vector<uint32_t> component; // component id per vertex (in order of discovery)
+  std::vector<uint32_t> order;      // order[i] = vertex visited i-th
+  std::vector<uint32_t> rank;       // rank[v] = position of v in order
+  std::vector<uint32_t> component;  // component id per vertex (in order of discovery)
   uint32_t components = 0;
   // Neighbours of v visited before v (CSR by vertex).
   std::vector<uint32_t> prior_offsets, prior;

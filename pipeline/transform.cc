@@ -25,8 +25,10 @@ double ImpulseEnergy(const GofLayout& L, uint32_t position, uint32_t from) {
   const int32_t kImpulse = 1 << 12;
   std::vector<int32_t> x(L.n, 0);
   int32_t boundary = 0;
-  if (position < L.n) x[position] = kImpulse;
-  else boundary = kImpulse;
+  if (position < L.n)
+    x[position] = kImpulse;
+  else
+    boundary = kImpulse;
   InverseTransform(kernels::ScalarKernels(), L, x.data(), 1, 1, L.boundary ? &boundary : nullptr);
   double e = 0;
   for (uint32_t t = from; t < L.n; ++t) e += double(x[t]) * double(x[t]);
@@ -82,13 +84,13 @@ kernels::GofArgs TransformArgs(const GofLayout& layout, int32_t* data, size_t la
   return a;
 }
 
-void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
-                      const int32_t* boundary) {
+void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                      size_t lanes, size_t pitch, const int32_t* boundary) {
   k.forward_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 
-void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
-                      const int32_t* boundary) {
+void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                      size_t lanes, size_t pitch, const int32_t* boundary) {
   k.inverse_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 

@@ -66,7 +66,9 @@ T Take(StatusOr<T> value) {
 }
 
 // A double for Python: None where docs/json.md writes null (not finite).
-py::object Number(double v) { return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none()); }
+py::object Number(double v) {
+  return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none());
+}
 
 std::string ShapeText(const py::array& a) { return py::repr(a.attr("shape")).cast<std::string>(); }
 
@@ -85,18 +87,22 @@ bool IsPathLike(const py::handle& obj) {
 // F, V >= 1.
 void TakeFrames(const py::handle& frames, const char* what, Sequence* seq) {
   py::array a = py::array::ensure(frames);
-  if (!a) throw py::type_error(std::string(what) + " must be an array of shape (frames, vertices, 3)");
+  if (!a)
+    throw py::type_error(std::string(what) + " must be an array of shape (frames, vertices, 3)");
   if (a.dtype().kind() != 'f') {
-    throw py::type_error(std::string(what) + " must be float32 (or another float type, converted), not " +
+    throw py::type_error(std::string(what) +
+                         " must be float32 (or another float type, converted), not " +
                          py::str(a.dtype()).cast<std::string>());
   }
   if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) < 1 || a.shape(1) < 1) {
-    throw py::value_error(std::string(what) + " must have shape (frames, vertices, 3) with frames, vertices >= 1, not " +
-                          ShapeText(a));
+    throw py::value_error(
+        std::string(what) +
+        " must have shape (frames, vertices, 3) with frames, vertices >= 1, not " + ShapeText(a));
   }
   constexpr py::ssize_t kMax = std::numeric_limits<uint32_t>::max();
   if (a.shape(0) > kMax || a.shape(1) > kMax) {
-    throw py::value_error(std::string(what) + " of shape " + ShapeText(a) + " has more than 2^32-1 frames or vertices");
+    throw py::value_error(std::string(what) + " of shape " + ShapeText(a) +
+                          " has more than 2^32-1 frames or vertices");
   }
   auto f32 = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!f32) throw py::error_already_set();
@@ -139,14 +145,17 @@ uint32_t TakeIndex(const py::handle& item, size_t face) {
 Mesh TakeFaces(const py::handle& faces, uint32_t vertex_count) {
   Mesh mesh;
   mesh.vertex_count = vertex_count;
-  if (py::isinstance<py::array>(faces) && py::reinterpret_borrow<py::array>(faces).dtype().kind() != 'O') {
+  if (py::isinstance<py::array>(faces) &&
+      py::reinterpret_borrow<py::array>(faces).dtype().kind() != 'O') {
     auto a = py::reinterpret_borrow<py::array>(faces);
     const char kind = a.dtype().kind();
     if (kind != 'i' && kind != 'u') {
-      throw py::type_error("faces must be an integer array, not " + py::str(a.dtype()).cast<std::string>());
+      throw py::type_error("faces must be an integer array, not " +
+                           py::str(a.dtype()).cast<std::string>());
     }
     if (a.ndim() != 2 || a.shape(1) < 3) {
-      throw py::value_error("faces must have shape (faces, 3) (or (faces, k), k >= 3), not " + ShapeText(a));
+      throw py::value_error("faces must have shape (faces, 3) (or (faces, k), k >= 3), not " +
+                            ShapeText(a));
     }
     auto i64 = py::array_t<int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
     if (!i64) throw py::error_already_set();
@@ -157,8 +166,8 @@ Mesh TakeFaces(const py::handle& faces, uint32_t vertex_count) {
       for (size_t c = 0; c < k; ++c) {
         const int64_t v = p[t * k + c];
         if (v < 0 || v >= int64_t{std::numeric_limits<uint32_t>::max()}) {
-          throw py::value_error("faces: face " + std::to_string(t) + " has vertex index " + std::to_string(v) +
-                                ", out of range");
+          throw py::value_error("faces: face " + std::to_string(t) + " has vertex index " +
+                                std::to_string(v) + ", out of range");
         }
         face[c] = static_cast<uint32_t>(v);
       }
@@ -172,7 +181,8 @@ Mesh TakeFaces(const py::handle& faces, uint32_t vertex_count) {
     std::vector<uint32_t> face;
     for (py::handle polygon : faces) {
       if (!py::isinstance<py::iterable>(polygon)) {
-        throw py::type_error("faces: face " + std::to_string(t) + " is " + py::repr(polygon).cast<std::string>() +
+        throw py::type_error("faces: face " + std::to_string(t) + " is " +
+                             py::repr(polygon).cast<std::string>() +
                              ", not a sequence of vertex indices");
       }
       face.clear();
@@ -324,10 +334,12 @@ py::dict MetricsDict(const Metrics& m) {
 // ---- options ----------------------------------------------------------------
 
 kernels::Backend TakeBackend(const std::string& name) {
-  for (kernels::Backend b : {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
+  for (kernels::Backend b :
+       {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
     if (name == kernels::BackendName(b)) return b;
   }
-  throw py::value_error("backend must be 'scalar', 'highway' or 'opencl', not " + py::repr(py::str(name)).cast<std::string>());
+  throw py::value_error("backend must be 'scalar', 'highway' or 'opencl', not " +
+                        py::repr(py::str(name)).cast<std::string>());
 }
 
 int TakeThreads(std::optional<int> threads) {
@@ -336,7 +348,8 @@ int TakeThreads(std::optional<int> threads) {
 }
 
 double Positive(const char* name, double v) {
-  if (!(v > 0) || !std::isfinite(v)) throw py::value_error(std::string(name) + " must be a positive number");
+  if (!(v > 0) || !std::isfinite(v))
+    throw py::value_error(std::string(name) + " must be a positive number");
   return v;
 }
 
@@ -353,7 +366,8 @@ struct EncodeArgs {
 // the rest (the GOF range, reserved or repeated metadata keys).
 EncodeOptions TakeOptions(const EncodeArgs& a) {
   EncodeOptions o;
-  const int targets = a.kg.has_value() + a.bpvf.has_value() + a.max_error.has_value() + (a.lossless ? 1 : 0);
+  const int targets =
+      a.kg.has_value() + a.bpvf.has_value() + a.max_error.has_value() + (a.lossless ? 1 : 0);
   if (targets > 1) throw py::value_error("give one of kg, bpvf, max_error, lossless");
   if (a.bpvf) {
     o.target = TargetKind::kBpvf;
@@ -373,7 +387,8 @@ EncodeOptions TakeOptions(const EncodeArgs& a) {
   o.threads = TakeThreads(a.threads);
   o.backend = TakeBackend(a.backend);
   if (!a.metadata.is_none()) {
-    if (!py::isinstance<py::dict>(a.metadata)) throw py::type_error("metadata must be a dict of str to str");
+    if (!py::isinstance<py::dict>(a.metadata))
+      throw py::type_error("metadata must be a dict of str to str");
     for (auto [key, value] : py::reinterpret_borrow<py::dict>(a.metadata)) {
       if (!py::isinstance<py::str>(key) || !py::isinstance<py::str>(value)) {
         throw py::type_error("metadata must be a dict of str to str");
@@ -386,8 +401,8 @@ EncodeOptions TakeOptions(const EncodeArgs& a) {
 
 // ---- encode -------------------------------------------------------------------
 
-py::object Encode(const py::handle& frames, const py::handle& faces, const EncodeArgs& args, const py::object& path,
-                  bool overwrite) {
+py::object Encode(const py::handle& frames, const py::handle& faces, const EncodeArgs& args,
+                  const py::object& path, bool overwrite) {
   Sequence seq;
   TakeFrames(frames, "frames", &seq);
   seq.mesh = TakeFaces(faces, seq.vertex_count);
@@ -449,10 +464,12 @@ class Reader {
   // Frames [first, first + count) as an (count, V, 3) float32 array.
   py::array_t<float> Read(int64_t first, int64_t count) {
     if (count < 0 || first < 0 || first + count > int64_t{frames_}) {
-      throw py::index_error("frames [" + std::to_string(first) + ", " + std::to_string(first + count) +
-                            ") out of range of " + std::to_string(frames_) + " frames");
+      throw py::index_error("frames [" + std::to_string(first) + ", " +
+                            std::to_string(first + count) + ") out of range of " +
+                            std::to_string(frames_) + " frames");
     }
-    py::array_t<float> out({static_cast<py::ssize_t>(count), static_cast<py::ssize_t>(vertices_), py::ssize_t{3}});
+    py::array_t<float> out(
+        {static_cast<py::ssize_t>(count), static_cast<py::ssize_t>(vertices_), py::ssize_t{3}});
     if (count == 0) return out;
     float* data = out.mutable_data();
     Status s = WithReader([&](FrameReader& r) {
@@ -481,7 +498,8 @@ class Reader {
     if (asked == -1 && PyErr_Occurred()) throw py::error_already_set();
     const int64_t i = asked < 0 ? int64_t{asked} + frames_ : int64_t{asked};
     if (i < 0 || i >= int64_t{frames_}) {
-      throw py::index_error("frame " + std::to_string(asked) + " out of range of " + std::to_string(frames_) + " frames");
+      throw py::index_error("frame " + std::to_string(asked) + " out of range of " +
+                            std::to_string(frames_) + " frames");
     }
     py::array_t<float> one = Read(i, 1);
     return one.attr("reshape")(vertices_, 3);
@@ -503,8 +521,10 @@ class Reader {
     {
       py::gil_scoped_release nogil;
       std::lock_guard<std::mutex> lock(mu_);
-      if (reader_) s = f(*reader_);
-      else closed = true;
+      if (reader_)
+        s = f(*reader_);
+      else
+        closed = true;
     }
     if (closed) throw py::value_error(name_ + ": the reader is closed");
     return s;
@@ -521,7 +541,8 @@ class Reader {
 
  private:
   py::array_t<float> ReadStrided(py::ssize_t start, py::ssize_t step, size_t n) {
-    py::array_t<float> out({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(vertices_), py::ssize_t{3}});
+    py::array_t<float> out(
+        {static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(vertices_), py::ssize_t{3}});
     float* data = out.mutable_data();
     const size_t frame_floats = size_t{vertices_} * 3;
     Status s = WithReader([&](FrameReader& r) {
@@ -557,7 +578,8 @@ bool EndsWith(const std::string& s, const std::string& tail) {
 // `info` gets its FileInfo) or any input OpenSequence takes. Runs without
 // the GIL.
 StatusOr<std::unique_ptr<FrameReader>> OpenPath(const std::string& path, const OpenOptions& open,
-                                                const DecodeOptions& options, std::optional<StatusOr<FileInfo>>* info) {
+                                                const DecodeOptions& options,
+                                                std::optional<StatusOr<FileInfo>>* info) {
   if (!LooksLikeMcw(path) && !EndsWith(path, ".mcw")) return OpenSequence(path, open);
   info->emplace(ReadInfo(path));
   if (!(*info)->ok()) return (*info)->status();
@@ -567,13 +589,14 @@ StatusOr<std::unique_ptr<FrameReader>> OpenPath(const std::string& path, const O
 // An .mcw's bytes (any contiguous buffer: bytes, bytearray, memoryview), an
 // .mcw path, or an input path (.pc2/.mdd with `mesh` or NAME.obj beside it,
 // a folder of OBJ frames, .glb/.gltf).
-std::unique_ptr<Reader> Open(const py::object& source, const py::object& mesh, const std::string& backend,
-                             std::optional<int> threads) {
+std::unique_ptr<Reader> Open(const py::object& source, const py::object& mesh,
+                             const std::string& backend, std::optional<int> threads) {
   const DecodeOptions options = TakeDecodeOptions(backend, threads);
   if (PyObject_CheckBuffer(source.ptr()) && !IsPathLike(source)) {
     Py_buffer view;
     if (PyObject_GetBuffer(source.ptr(), &view, PyBUF_SIMPLE) != 0) throw py::error_already_set();
-    std::vector<uint8_t> bytes(static_cast<const uint8_t*>(view.buf), static_cast<const uint8_t*>(view.buf) + view.len);
+    std::vector<uint8_t> bytes(static_cast<const uint8_t*>(view.buf),
+                               static_cast<const uint8_t*>(view.buf) + view.len);
     PyBuffer_Release(&view);
     std::optional<StatusOr<FileInfo>> info;
     std::optional<StatusOr<std::unique_ptr<FrameReader>>> reader;
@@ -650,13 +673,18 @@ py::dict Eval(const py::handle& original, const py::handle& decoded, const py::o
     std::unique_lock<std::mutex> la, lb;
     if (ra) la = std::unique_lock<std::mutex>(ra->mutex(), std::defer_lock);
     if (rb) lb = std::unique_lock<std::mutex>(rb->mutex(), std::defer_lock);
-    if (ra && rb) std::lock(la, lb);
-    else if (ra) la.lock();
-    else if (rb) lb.lock();
+    if (ra && rb)
+      std::lock(la, lb);
+    else if (ra)
+      la.lock();
+    else if (rb)
+      lb.lock();
     FrameReader* fa = a.shared ? a.shared->OpenOrNull() : a.own.get();
     FrameReader* fb = b.shared ? b.shared->OpenOrNull() : b.own.get();
-    if (fa && fb) metrics = Evaluate(*fa, *fb, mesh ? &*mesh : nullptr);
-    else closed = true;
+    if (fa && fb)
+      metrics = Evaluate(*fa, *fb, mesh ? &*mesh : nullptr);
+    else
+      closed = true;
   }
   if (closed) throw py::value_error("mcw.eval: a reader given is closed");
   return MetricsDict(Take(std::move(metrics)));
@@ -670,8 +698,10 @@ PYBIND11_MODULE(mcw, m) {
   using mcw::python::Reader;
   m.doc() =
       "Compression of animated meshes with fixed connectivity (the codec of libmcw).\n\n"
-      "  data = mcw.encode(frames, faces, kg=0.5)      # frames: float32 (F, V, 3); bytes of an .mcw\n"
-      "  stats = mcw.encode(frames, faces, path='x.mcw')  # writes x.mcw; a dict (docs/json.md names)\n"
+      "  data = mcw.encode(frames, faces, kg=0.5)      # frames: float32 (F, V, 3); bytes of an "
+      ".mcw\n"
+      "  stats = mcw.encode(frames, faces, path='x.mcw')  # writes x.mcw; a dict (docs/json.md "
+      "names)\n"
       "  r = mcw.open('x.mcw')  # or mcw.open(data), or any input: .pc2/.mdd, OBJ folder, .glb\n"
       "  r[0], r[-1], r[10:20], r.read(first, count), r.faces, r.metadata, len(r)\n"
       "  mcw.eval(frames, r)   # kg_percent, max_error, psnr_db, ... (docs/json.md names)\n\n"
@@ -679,60 +709,77 @@ PYBIND11_MODULE(mcw, m) {
       "The GIL is released while encoding, decoding and evaluating.";
   m.attr("__version__") = mcw::Version();
 
-  g_error_type = PyErr_NewExceptionWithDoc(
-      "mcw.Error",
-      "An error of the mcw library: its message names the file (or <frames>, <memory>) and what is wrong;\n"
-      ".code is its kind: 'invalid argument', 'bad input', 'truncated', 'corrupt', 'I/O error', ...\n"
-      "A subclass of ValueError.",
-      PyExc_ValueError, nullptr);
+  g_error_type = PyErr_NewExceptionWithDoc("mcw.Error",
+                                           "An error of the mcw library: its message names the "
+                                           "file (or <frames>, <memory>) and what is wrong;\n"
+                                           ".code is its kind: 'invalid argument', 'bad input', "
+                                           "'truncated', 'corrupt', 'I/O error', ...\n"
+                                           "A subclass of ValueError.",
+                                           PyExc_ValueError, nullptr);
   if (!g_error_type) throw py::error_already_set();
   m.attr("Error") = py::reinterpret_borrow<py::object>(g_error_type);
 
   m.def(
       "encode",
-      [](const py::object& frames, const py::object& faces, std::optional<double> kg, std::optional<double> bpvf,
-         std::optional<double> max_error, bool lossless, std::optional<int> gof, std::optional<int> threads,
-         const std::string& backend, const py::object& metadata, const py::object& path, bool overwrite) {
+      [](const py::object& frames, const py::object& faces, std::optional<double> kg,
+         std::optional<double> bpvf, std::optional<double> max_error, bool lossless,
+         std::optional<int> gof, std::optional<int> threads, const std::string& backend,
+         const py::object& metadata, const py::object& path, bool overwrite) {
         EncodeArgs a{kg, bpvf, max_error, lossless, gof, threads, backend, metadata};
         return Encode(frames, faces, a, path, overwrite);
       },
-      py::arg("frames"), py::arg("faces"), py::kw_only(), py::arg("kg") = py::none(), py::arg("bpvf") = py::none(),
-      py::arg("max_error") = py::none(), py::arg("lossless") = false, py::arg("gof") = py::none(),
-      py::arg("threads") = py::none(), py::arg("backend") = "highway", py::arg("metadata") = py::none(),
-      py::arg("path") = py::none(), py::arg("overwrite") = false,
+      py::arg("frames"), py::arg("faces"), py::kw_only(), py::arg("kg") = py::none(),
+      py::arg("bpvf") = py::none(), py::arg("max_error") = py::none(), py::arg("lossless") = false,
+      py::arg("gof") = py::none(), py::arg("threads") = py::none(), py::arg("backend") = "highway",
+      py::arg("metadata") = py::none(), py::arg("path") = py::none(), py::arg("overwrite") = false,
       "Compresses an animation into an .mcw.\n"
-      "frames: (F, V, 3) float32 positions (other float types are converted; a wrong shape is a ValueError).\n"
-      "faces: an (T, k) integer array (k >= 3) or a sequence of polygons (sequences of vertex indices).\n"
-      "Target, at most one of: kg (KG error, percent; the default, 0.5), bpvf (bits per vertex per frame),\n"
+      "frames: (F, V, 3) float32 positions (other float types are converted; a wrong shape is a "
+      "ValueError).\n"
+      "faces: an (T, k) integer array (k >= 3) or a sequence of polygons (sequences of vertex "
+      "indices).\n"
+      "Target, at most one of: kg (KG error, percent; the default, 0.5), bpvf (bits per vertex per "
+      "frame),\n"
       "max_error (largest vertex distance), lossless (float32 bit-identical).\n"
-      "gof: frames per group of frames, 4..256 (None: the default); threads: None or 0 = all cores.\n"
+      "gof: frames per group of frames, 4..256 (None: the default); threads: None or 0 = all "
+      "cores.\n"
       "metadata: a dict of str to str recorded in the file.\n"
-      "Returns the file's bytes; with path (str or os.PathLike), writes the file there instead (atomically;\n"
-      "an existing file only with overwrite=True) and returns the mcw.encode/1 figures of docs/json.md\n"
-      "as a dict: output, vertices, frames, gofs, bytes, ratio, bpvf, bpvf_geometry, kg_percent, max_error,\n"
+      "Returns the file's bytes; with path (str or os.PathLike), writes the file there instead "
+      "(atomically;\n"
+      "an existing file only with overwrite=True) and returns the mcw.encode/1 figures of "
+      "docs/json.md\n"
+      "as a dict: output, vertices, frames, gofs, bytes, ratio, bpvf, bpvf_geometry, kg_percent, "
+      "max_error,\n"
       "mean_clusters, encode_seconds, refine_seconds, target, target_value, warnings, parts.\n"
-      "Raises mcw.Error for what the library refuses (bad faces, NaN positions, an existing path, ...).");
+      "Raises mcw.Error for what the library refuses (bad faces, NaN positions, an existing path, "
+      "...).");
 
-  py::class_<Reader>(m, "Reader",
-                     "Frames of an .mcw (decoded on demand, only the GOFs asked for, through a GOF cache) or of\n"
-                     "another input. len(r) frames; r[i] is a (V, 3) float32 array, r[a:b:step] an (n, V, 3) one,\n"
-                     "negative indices counting from the end, IndexError out of range. A context manager;\n"
-                     "after close() reading is a ValueError. Threads may share it (one read at a time).")
+  py::class_<Reader>(
+      m, "Reader",
+      "Frames of an .mcw (decoded on demand, only the GOFs asked for, through a GOF cache) or of\n"
+      "another input. len(r) frames; r[i] is a (V, 3) float32 array, r[a:b:step] an (n, V, 3) "
+      "one,\n"
+      "negative indices counting from the end, IndexError out of range. A context manager;\n"
+      "after close() reading is a ValueError. Threads may share it (one read at a time).")
       .def_property_readonly("frames", &Reader::frames, "Number of frames.")
       .def_property_readonly("vertices", &Reader::vertices, "Vertices per frame.")
-      .def_property_readonly("faces", &Reader::faces,
-                             "The faces: an (T, k) int64 array when all have k corners, else a list of polygons;\n"
-                             "None for an input without a mesh (a bare .pc2/.mdd).")
-      .def_property_readonly("metadata", &Reader::metadata,
-                             "The .mcw's metadata pairs as a dict of str ('encoder': 'mcw 0.1.0', the encode's\n"
-                             "metadata=...); empty for other inputs.")
-      .def_property_readonly("info", &Reader::info,
-                             "The .mcw's mcw.info/1 figures (docs/json.md) as a dict; None for other inputs.")
+      .def_property_readonly(
+          "faces", &Reader::faces,
+          "The faces: an (T, k) int64 array when all have k corners, else a list of polygons;\n"
+          "None for an input without a mesh (a bare .pc2/.mdd).")
+      .def_property_readonly(
+          "metadata", &Reader::metadata,
+          "The .mcw's metadata pairs as a dict of str ('encoder': 'mcw 0.1.0', the encode's\n"
+          "metadata=...); empty for other inputs.")
+      .def_property_readonly(
+          "info", &Reader::info,
+          "The .mcw's mcw.info/1 figures (docs/json.md) as a dict; None for other inputs.")
       .def_property_readonly("name", &Reader::name, "The path opened, or <memory> for bytes.")
       .def_property_readonly("closed", &Reader::closed)
       .def("read", &Reader::Read, py::arg("first"), py::arg("count"),
-           "Frames [first, first + count) as an (count, V, 3) float32 array (r[first:first + count]).")
-      .def("close", &Reader::Close, "Frees the reader (its GOF cache); later reads raise ValueError.")
+           "Frames [first, first + count) as an (count, V, 3) float32 array (r[first:first + "
+           "count]).")
+      .def("close", &Reader::Close,
+           "Frees the reader (its GOF cache); later reads raise ValueError.")
       .def("__len__", &Reader::frames)
       .def("__getitem__", &Reader::GetItem)
       .def("__enter__", [](const py::object& self) { return self; })
@@ -742,21 +789,27 @@ PYBIND11_MODULE(mcw, m) {
                std::to_string(r.vertices()) + " vertices" + (r.closed() ? ", closed>" : ">");
       });
 
-  m.def("open", &Open, py::arg("source"), py::kw_only(), py::arg("mesh") = py::none(),
-        py::arg("backend") = "highway", py::arg("threads") = py::none(),
-        "source: the bytes of an .mcw (bytes, bytearray, memoryview), an .mcw path, or an input path\n"
-        "(.pc2/.mdd with the OBJ `mesh` or NAME.obj beside it, a folder of OBJ frames, .glb/.gltf).\n"
-        "Raises mcw.Error when the file is missing, truncated or corrupt (the message names it).");
+  m.def(
+      "open", &Open, py::arg("source"), py::kw_only(), py::arg("mesh") = py::none(),
+      py::arg("backend") = "highway", py::arg("threads") = py::none(),
+      "source: the bytes of an .mcw (bytes, bytearray, memoryview), an .mcw path, or an input "
+      "path\n"
+      "(.pc2/.mdd with the OBJ `mesh` or NAME.obj beside it, a folder of OBJ frames, .glb/.gltf).\n"
+      "Raises mcw.Error when the file is missing, truncated or corrupt (the message names it).");
 
-  m.def("keep_buffers_allocated", &mcw::KeepBuffersAllocated,
-        "Opt-in, for programs (it sets process-wide malloc options, as the mcw program does): freed\n"
-        "buffers of up to 64 MiB stay in the heap instead of going back to the kernel, so the encoder's\n"
-        "per-GOF buffers are not faulted in and zeroed again each time. Not called on import.");
+  m.def(
+      "keep_buffers_allocated", &mcw::KeepBuffersAllocated,
+      "Opt-in, for programs (it sets process-wide malloc options, as the mcw program does): freed\n"
+      "buffers of up to 64 MiB stay in the heap instead of going back to the kernel, so the "
+      "encoder's\n"
+      "per-GOF buffers are not faulted in and zeroed again each time. Not called on import.");
 
-  m.def("eval", &Eval, py::arg("original"), py::arg("decoded"), py::kw_only(), py::arg("faces") = py::none(),
+  m.def("eval", &Eval, py::arg("original"), py::arg("decoded"), py::kw_only(),
+        py::arg("faces") = py::none(),
         "Distortion of `decoded` against `original`; each an (F, V, 3) array, a Reader or a path.\n"
         "faces gives the edges for STED (default: the original's mesh, else the decoded's).\n"
-        "Returns the mcw.eval/1 figures of docs/json.md: vertices, frames, kg_percent, sted_s, sted_t,\n"
+        "Returns the mcw.eval/1 figures of docs/json.md: vertices, frames, kg_percent, sted_s, "
+        "sted_t,\n"
         "max_error, max_error_relative, rmse, psnr_db, rmse_vertex, psnr_vertex_db, bbox_diagonal\n"
         "(None where the JSON has null, e.g. psnr_db of identical sequences).");
 }

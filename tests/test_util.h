@@ -26,11 +26,13 @@ inline std::string DataPath(const std::string& name) { return DataDir() + "/" + 
 inline bool HaveData() { return std::filesystem::exists(DataDir() + "/SOURCES.md"); }
 
 // The sample bundled in the repository (tests/data).
-inline std::string SamplePath(const std::string& name) { return std::string(MCW_TEST_SAMPLE_DIR) + "/" + name; }
+inline std::string SamplePath(const std::string& name) {
+  return std::string(MCW_TEST_SAMPLE_DIR) + "/" + name;
+}
 
-#define MCW_REQUIRE_DATA()                                                                  \
-  do {                                                                                      \
-    if (!::mcw::test::HaveData())                                                           \
+#define MCW_REQUIRE_DATA()                                                                     \
+  do {                                                                                         \
+    if (!::mcw::test::HaveData())                                                              \
       GTEST_SKIP() << "real data folder " << ::mcw::test::DataDir() << " is missing: skipped"; \
   } while (0)
 
@@ -53,7 +55,8 @@ class TempDir {
   // Names in the folder, sorted.
   std::vector<std::string> List() const {
     std::vector<std::string> out;
-    for (auto& e : std::filesystem::directory_iterator(path_)) out.push_back(e.path().filename().string());
+    for (auto& e : std::filesystem::directory_iterator(path_))
+      out.push_back(e.path().filename().string());
     std::sort(out.begin(), out.end());
     return out;
   }
@@ -135,7 +138,8 @@ inline void AddTestAttributes(Sequence* s) {
   MeshAttributes& a = s->attributes;
   a = MeshAttributes();
   const float* p = s->frame(0);
-  for (uint32_t v = 0; v < s->vertex_count; ++v) a.uvs.insert(a.uvs.end(), {p[3 * v], p[3 * v + 1]});
+  for (uint32_t v = 0; v < s->vertex_count; ++v)
+    a.uvs.insert(a.uvs.end(), {p[3 * v], p[3 * v + 1]});
   for (size_t f = 0; f < s->mesh.face_count(); ++f) {
     const uint32_t* c = s->mesh.face(f);
     const float* p0 = p + 3 * c[0];
@@ -154,9 +158,14 @@ inline void AddTestAttributes(Sequence* s) {
   }
   using K = MeshAttributes::Kind;
   const uint32_t half = static_cast<uint32_t>(s->mesh.face_count() / 2);
-  a.statements = {{0, K::kMaterialLibrary, "test.mtl"}, {0, K::kObject, "Body"},  {0, K::kGroup, "front"},
-                  {0, K::kMaterial, "fur"},             {0, K::kSmoothing, "1"},  {half, K::kGroup, "back legs"},
-                  {half, K::kMaterial, "dark fur"},     {half, K::kSmoothing, "off"}};
+  a.statements = {{0, K::kMaterialLibrary, "test.mtl"},
+                  {0, K::kObject, "Body"},
+                  {0, K::kGroup, "front"},
+                  {0, K::kMaterial, "fur"},
+                  {0, K::kSmoothing, "1"},
+                  {half, K::kGroup, "back legs"},
+                  {half, K::kMaterial, "dark fur"},
+                  {half, K::kSmoothing, "off"}};
 }
 
 }  // namespace mcw::test

@@ -12,12 +12,14 @@ namespace mcw::kernels::highway {
 
 void LiftForward(const LiftArgs& a);
 void LiftInverse(const LiftArgs& a);
-void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign);
+void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes,
+                       int sign);
 void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding);
 void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step);
-void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                   double* out);
-void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V);
+void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                   const uint32_t* ring, size_t V, double* out);
+void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                   size_t V);
 
 // Name of the target the dispatcher picks now (e.g. "AVX3", "AVX2").
 const char* ChosenTargetName();

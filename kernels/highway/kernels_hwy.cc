@@ -41,11 +41,12 @@ size_t HeadToAlign(D d, const int32_t* p, size_t lanes) {
 
 // Scalar form of one predict lane (the heads and tails of PredictRow).
 template <bool k42>
-inline void PredictLane(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* e, size_t i,
-                        int sign) {
+inline void PredictLane(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c,
+                        const int32_t* e, size_t i, int sign) {
   uint32_t p;
   if constexpr (k42) {
-    const uint32_t s = 9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
+    const uint32_t s =
+        9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
     p = uint32_t(static_cast<int32_t>(s) >> 4);
   } else {
     p = uint32_t(static_cast<int32_t>(uint32_t(a[i]) + uint32_t(b[i]) + 1u) >> 1);
@@ -55,12 +56,13 @@ inline void PredictLane(int32_t* d, const int32_t* a, const int32_t* b, const in
 
 // d -= P (sign > 0) or d += P over `lanes` values.
 template <bool k42>
-void PredictRow(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* e, size_t lanes,
-                int sign) {
+void PredictRow(int32_t* d, const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* e,
+                size_t lanes, int sign) {
   const hn::ScalableTag<int32_t> di;
   const size_t N = hn::Lanes(di);
   size_t i = 0;
-  for (const size_t head = HeadToAlign(di, d, lanes); i < head; ++i) PredictLane<k42>(d, a, b, c, e, i, sign);
+  for (const size_t head = HeadToAlign(di, d, lanes); i < head; ++i)
+    PredictLane<k42>(d, a, b, c, e, i, sign);
   for (; i + N <= lanes; i += N) {
     auto s = hn::Add(hn::LoadU(di, a + i), hn::LoadU(di, b + i));
     hn::Vec<decltype(di)> p;
@@ -89,7 +91,8 @@ void UpdateRow(int32_t* s, const int32_t* dl, const int32_t* dr, size_t lanes, i
   size_t i = 0;
   for (const size_t head = HeadToAlign(di, s, lanes); i < head; ++i) UpdateLane(s, dl, dr, i, sign);
   for (; i + N <= lanes; i += N) {
-    const auto u = hn::ShiftRight<2>(hn::Add(hn::Add(hn::LoadU(di, dl + i), hn::LoadU(di, dr + i)), hn::Set(di, 2)));
+    const auto u = hn::ShiftRight<2>(
+        hn::Add(hn::Add(hn::LoadU(di, dl + i), hn::LoadU(di, dr + i)), hn::Set(di, 2)));
     const auto v = hn::Load(di, s + i);
     hn::Store(sign > 0 ? hn::Add(v, u) : hn::Sub(v, u), di, s + i);
   }
@@ -110,7 +113,9 @@ void Lift(const LiftArgs& a, bool forward) {
   if (a.n < 2) return;
   const LevelPlan plan(a.n, a.boundary != nullptr);
   const size_t stride = a.step * a.frame_pitch();
-  auto row = [&](size_t index) -> const int32_t* { return index == plan.n ? a.boundary : a.base + index * stride; };
+  auto row = [&](size_t index) -> const int32_t* {
+    return index == plan.n ? a.boundary : a.base + index * stride;
+  };
   const bool k42 = a.scheme == Scheme::k42;
   struct PredictRows {
     int32_t* d;
@@ -162,7 +167,8 @@ void LiftInverseImpl(const LiftArgs& a) { Lift(a, false); }
 
 // ---------------------------------------------------------------- element-wise
 
-void ApplyDisplacementImpl(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
+void ApplyDisplacementImpl(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
+                           size_t lanes, int sign) {
   const hn::ScalableTag<int32_t> di;
   const size_t N = hn::Lanes(di);
   size_t i = 0;
@@ -204,7 +210,8 @@ void DequantizeImpl(const int32_t* q, int32_t* c, size_t n, int32_t step) {
 // Across vertices: N vertices per vector, their neighbours gathered, sums in
 // doubles (exact: fewer than 2^21 int32 terms), the rounded mean floor((2s + n)
 // / 2n) by a division that cannot round across an integer (as Quantize).
-void MeanResidualsImpl(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
+void MeanResidualsImpl(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                       size_t V) {
   const hn::ScalableTag<double> dd;
   const hn::Rebind<int32_t, decltype(dd)> di;
   const size_t N = hn::Lanes(dd);
@@ -234,7 +241,8 @@ void MeanResidualsImpl(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
     const auto has = hn::Gt(cd, hn::Zero(dd));
     const auto den = hn::Add(cd, cd);
     auto pred = [&](decltype(sx) s) {
-      const auto p = hn::Floor(hn::Div(hn::Add(hn::Add(s, s), cd), hn::IfThenElse(has, den, hn::Set(dd, 1.0))));
+      const auto p = hn::Floor(
+          hn::Div(hn::Add(hn::Add(s, s), cd), hn::IfThenElse(has, den, hn::Set(dd, 1.0))));
       return hn::DemoteTo(di, hn::IfThenElseZero(has, p));
     };
     hn::StoreU(pred(sx), di, res[0]);
@@ -251,8 +259,8 @@ void MeanResidualsImpl(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
 
 // Across vertices as well: the 22 sums of N vertices at once, each lane
 // adding its vertex's terms in the scalar order (itself, then its ring).
-void AffineNormalsImpl(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                       double* out) {
+void AffineNormalsImpl(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                       const uint32_t* ring, size_t V, double* out) {
   const hn::ScalableTag<double> dd;
   const hn::Rebind<int32_t, decltype(dd)> di;
   const hn::Rebind<int64_t, decltype(dd)> dl;
@@ -283,9 +291,11 @@ void AffineNormalsImpl(const double* p0, const double* p1, const uint32_t* ring_
       }
       const auto i3 = hn::PromoteTo(dl, hn::Mul(idx, hn::Set(di, 3)));
       const auto md = hn::Lt(hn::Set(dd, double(k)), cnt_d);  // k = -1: every lane
-      const hn::Vec<decltype(dd)> h[4] = {hn::GatherIndex(dd, p0, i3), hn::GatherIndex(dd, p0 + 1, i3),
+      const hn::Vec<decltype(dd)> h[4] = {hn::GatherIndex(dd, p0, i3),
+                                          hn::GatherIndex(dd, p0 + 1, i3),
                                           hn::GatherIndex(dd, p0 + 2, i3), hn::Set(dd, 1.0)};
-      const hn::Vec<decltype(dd)> g[3] = {hn::GatherIndex(dd, p1, i3), hn::GatherIndex(dd, p1 + 1, i3),
+      const hn::Vec<decltype(dd)> g[3] = {hn::GatherIndex(dd, p1, i3),
+                                          hn::GatherIndex(dd, p1 + 1, i3),
                                           hn::GatherIndex(dd, p1 + 2, i3)};
       int kk = 0;
       for (int rr = 0; rr < 4; ++rr)
@@ -301,11 +311,12 @@ void AffineNormalsImpl(const double* p0, const double* p1, const uint32_t* ring_
     }
     for (int kk = 0; kk < kAffineNormalsStride; ++kk) hn::Store(acc[kk], dd, tmp[kk]);
     for (size_t l = 0; l < N; ++l)
-      for (int kk = 0; kk < kAffineNormalsStride; ++kk) out[kAffineNormalsStride * (v + l) + kk] = tmp[kk][l];
+      for (int kk = 0; kk < kAffineNormalsStride; ++kk)
+        out[kAffineNormalsStride * (v + l) + kk] = tmp[kk][l];
   }
   for (; v < V; ++v) {
-    scalar::AffineNormalsOne(p0, p1, v, ring + ring_offsets[v], ring_offsets[v + 1] - ring_offsets[v],
-                             out + kAffineNormalsStride * v);
+    scalar::AffineNormalsOne(p0, p1, v, ring + ring_offsets[v],
+                             ring_offsets[v + 1] - ring_offsets[v], out + kAffineNormalsStride * v);
   }
 }
 
@@ -326,7 +337,8 @@ HWY_EXPORT(AffineNormalsImpl);
 
 void LiftForward(const LiftArgs& a) { HWY_DYNAMIC_DISPATCH(LiftForwardImpl)(a); }
 void LiftInverse(const LiftArgs& a) { HWY_DYNAMIC_DISPATCH(LiftInverseImpl)(a); }
-void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
+void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes,
+                       int sign) {
   HWY_DYNAMIC_DISPATCH(ApplyDisplacementImpl)(frame, lane_index, disp, lanes, sign);
 }
 void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
@@ -335,11 +347,12 @@ void Quantize(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t roun
 void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
   HWY_DYNAMIC_DISPATCH(DequantizeImpl)(q, c, n, step);
 }
-void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
+void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                   size_t V) {
   HWY_DYNAMIC_DISPATCH(MeanResidualsImpl)(q, r, pn_offsets, pn, V);
 }
-void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                   double* out) {
+void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                   const uint32_t* ring, size_t V, double* out) {
   HWY_DYNAMIC_DISPATCH(AffineNormalsImpl)(p0, p1, ring_offsets, ring, V, out);
 }
 

@@ -40,7 +40,8 @@ namespace mcw::kernels::opencl {
 const char* ErrorName(int code) {
   switch (code) {
 #define MCW_CL_ERROR(e) \
-  case e: return #e;
+  case e:               \
+    return #e;
     MCW_CL_ERROR(CL_SUCCESS)
     MCW_CL_ERROR(CL_DEVICE_NOT_FOUND)
     MCW_CL_ERROR(CL_DEVICE_NOT_AVAILABLE)
@@ -101,7 +102,8 @@ const char* ErrorName(int code) {
     MCW_CL_ERROR(CL_INVALID_LINKER_OPTIONS)
     MCW_CL_ERROR(CL_INVALID_DEVICE_PARTITION_COUNT)
 #undef MCW_CL_ERROR
-    case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
+    case -1001:
+      return "CL_PLATFORM_NOT_FOUND_KHR";
   }
   return "CL_UNKNOWN_ERROR";
 }
@@ -180,7 +182,8 @@ struct DeviceList {
     cl_uint np = 0;
     cl_int err = clGetPlatformIDs(0, nullptr, &np);
     if (err != CL_SUCCESS || np == 0) {
-      l.why = std::string("no OpenCL platform (") + (err == CL_SUCCESS ? "none installed" : ErrorName(err)) +
+      l.why = std::string("no OpenCL platform (") +
+              (err == CL_SUCCESS ? "none installed" : ErrorName(err)) +
               "): install an OpenCL driver such as pocl-opencl-icd";
       return l;
     }
@@ -195,11 +198,13 @@ struct DeviceList {
         DeviceInfo info;
         info.platform = InfoString(p, CL_PLATFORM_NAME);
         info.name = InfoString(d, CL_DEVICE_NAME);
-        info.description = info.platform + " / " + info.name + " (" + InfoString(d, CL_DEVICE_OPENCL_C_VERSION) + ")";
+        info.description = info.platform + " / " + info.name + " (" +
+                           InfoString(d, CL_DEVICE_OPENCL_C_VERSION) + ")";
         l.all.push_back({p, d, std::move(info)});
       }
     }
-    if (l.all.empty()) l.why = "no OpenCL device on any of the " + std::to_string(np) + " platforms";
+    if (l.all.empty())
+      l.why = "no OpenCL device on any of the " + std::to_string(np) + " platforms";
     return l;
   }
 };
@@ -228,8 +233,9 @@ struct Runtime {
     }
     if (index >= list.all.size()) {
       why = "OpenCL device " + std::to_string(index) + " does not exist: there " +
-            (list.all.size() == 1 ? "is 1 device (index 0)" : "are " + std::to_string(list.all.size()) +
-                                                                  " devices (0.." + std::to_string(list.all.size() - 1) + ")") +
+            (list.all.size() == 1 ? "is 1 device (index 0)"
+                                  : "are " + std::to_string(list.all.size()) + " devices (0.." +
+                                        std::to_string(list.all.size() - 1) + ")") +
             ", see mcw info --backends";
       return;
     }
@@ -296,17 +302,20 @@ struct ThreadState {
     Runtime& rt = Runtime::Get(index);
     if (!rt.ok) return Fail("OpenCL unavailable: " + rt.why);
     cl_int err = CL_SUCCESS;
-    queue = Queue(clCreateCommandQueue(rt.context.get(), rt.device, rt.profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err));
+    queue = Queue(clCreateCommandQueue(rt.context.get(), rt.device,
+                                       rt.profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err));
     if (err != CL_SUCCESS) return Fail(std::string("clCreateCommandQueue: ") + ErrorName(err));
     struct {
       Kernel* k;
       const char* name;
-    } list[] = {{&lift, "lift_level"},        {&disp, "apply_displacement"}, {&quant, "quantize"},
-                {&dequant, "dequantize"},     {&mean, "mean_residuals"},     {&affine, "affine_normals"},
-                {&lift_gof, "lift_gof"},      {&quant_frames, "quantize_frames"}};
+    } list[] = {{&lift, "lift_level"},     {&disp, "apply_displacement"},
+                {&quant, "quantize"},      {&dequant, "dequantize"},
+                {&mean, "mean_residuals"}, {&affine, "affine_normals"},
+                {&lift_gof, "lift_gof"},   {&quant_frames, "quantize_frames"}};
     for (auto& e : list) {
       *e.k = Kernel(clCreateKernel(rt.program.get(), e.name, &err));
-      if (err != CL_SUCCESS) return Fail(std::string("clCreateKernel ") + e.name + ": " + ErrorName(err));
+      if (err != CL_SUCCESS)
+        return Fail(std::string("clCreateKernel ") + e.name + ": " + ErrorName(err));
     }
     ready = true;
     return true;
@@ -333,7 +342,8 @@ struct ThreadState {
     b.mem = Mem();
     b.bytes = 0;
     cl_int err = CL_SUCCESS;
-    b.mem = Mem(clCreateBuffer(Runtime::Get(index).context.get(), CL_MEM_READ_WRITE, bytes, nullptr, &err));
+    b.mem = Mem(
+        clCreateBuffer(Runtime::Get(index).context.get(), CL_MEM_READ_WRITE, bytes, nullptr, &err));
     if (!Check(err, "clCreateBuffer")) return false;
     b.bytes = bytes;
     return true;
@@ -356,8 +366,10 @@ class Buffer {
   Buffer(ThreadState& st, const void* host, size_t bytes, bool writable) : st_(st), bytes_(bytes) {
     if (bytes == 0) return;
     cl_int err = CL_SUCCESS;
-    const cl_mem_flags flags = (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
-    mem_ = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes, const_cast<void*>(host), &err));
+    const cl_mem_flags flags =
+        (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
+    mem_ = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes,
+                              const_cast<void*>(host), &err));
     st.Check(err, "clCreateBuffer");
   }
   Buffer(const Buffer&) = delete;
@@ -369,8 +381,8 @@ class Buffer {
   bool Sync() {
     if (!mem_) return true;
     cl_int err = CL_SUCCESS;
-    void* p = clEnqueueMapBuffer(st_.queue.get(), mem_.get(), CL_FALSE, CL_MAP_READ, 0, bytes_, 0, nullptr, nullptr,
-                                 &err);
+    void* p = clEnqueueMapBuffer(st_.queue.get(), mem_.get(), CL_FALSE, CL_MAP_READ, 0, bytes_, 0,
+                                 nullptr, nullptr, &err);
     if (!st_.Check(err, "clEnqueueMapBuffer")) return false;
     return st_.Check(clEnqueueUnmapMemObject(st_.queue.get(), mem_.get(), p, 0, nullptr, nullptr),
                      "clEnqueueUnmapMemObject");
@@ -395,8 +407,8 @@ bool Enqueue(ThreadState& st, const Kernel& k, size_t g, size_t local = 32, size
   if (g == 0 || g1 == 0) return true;
   const size_t global[2] = {(g + local - 1) / local * local, g1};
   const size_t locals[2] = {local, 1};
-  return st.Check(clEnqueueNDRangeKernel(st.queue.get(), k.get(), g1 > 1 ? 2 : 1, nullptr, global, locals, 0, nullptr,
-                                         st.EventFor()),
+  return st.Check(clEnqueueNDRangeKernel(st.queue.get(), k.get(), g1 > 1 ? 2 : 1, nullptr, global,
+                                         locals, 0, nullptr, st.EventFor()),
                   "clEnqueueNDRangeKernel");
 }
 
@@ -406,8 +418,11 @@ bool Finish(ThreadState& st) {
   for (cl_event ev : st.pending) {
     if (!ev) continue;
     cl_ulong t0 = 0, t1 = 0;
-    if (clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0, nullptr) == CL_SUCCESS &&
-        clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, nullptr) == CL_SUCCESS && t1 > t0) {
+    if (clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0, nullptr) ==
+            CL_SUCCESS &&
+        clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, nullptr) ==
+            CL_SUCCESS &&
+        t1 > t0) {
       st.kernel_seconds += (t1 - t0) * 1e-9;
     }
     clReleaseEvent(ev);
@@ -422,7 +437,8 @@ constexpr size_t kLiftItemLanes = 256;
 // The row table of one level (see lift_level): per odd sample the predict
 // neighbours a, b, c, e, then per updated even sample its details; appended
 // to `rows`. Returns the number of updated evens.
-size_t AppendRows(const LevelPlan& plan, Scheme scheme, bool fixed_first, std::vector<cl_int>* rows) {
+size_t AppendRows(const LevelPlan& plan, Scheme scheme, bool fixed_first,
+                  std::vector<cl_int>* rows) {
   const size_t first = plan.FirstUpdated(fixed_first);
   const bool update = scheme != Scheme::k20 && plan.h > 0 && first < plan.m;
   const size_t updates = update ? plan.m - first : 0;
@@ -455,20 +471,20 @@ void Lift(ThreadState& st, const LiftArgs& a, bool forward) {
   Buffer tbl(st, rows.data(), rows.size() * sizeof(cl_int), false);
   if (!data.ok() || !bnd.ok() || !tbl.ok()) return;
   // Neighbour index n stands for the boundary (the plan yields it only when used).
-  const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step), n = cl_uint(a.n),
-                h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
+  const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step),
+                n = cl_uint(a.n), h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
   const Kernel& k = st.lift;
-  if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) && Arg(st, k, 3, lanes) &&
-      Arg(st, k, 4, pitch) && Arg(st, k, 5, step) && Arg(st, k, 6, n) && Arg(st, k, 7, h) && Arg(st, k, 8, f) &&
-      Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) && Arg(st, k, 11, fwd) &&
-      Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+  if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) &&
+      Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) && Arg(st, k, 5, step) && Arg(st, k, 6, n) &&
+      Arg(st, k, 7, h) && Arg(st, k, 8, f) && Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) &&
+      Arg(st, k, 11, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
     data.Sync();
   Finish(st);
 }
 
-void ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes,
-                       int sign) {
+void ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_index,
+                       const int32_t* disp, size_t lanes, int sign) {
   if (!st.Init() || lanes == 0) return;
   int32_t max_index = 0;
   for (size_t i = 0; i < lanes; ++i) max_index = std::max(max_index, lane_index[i]);
@@ -476,18 +492,21 @@ void ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_inde
       d(st, disp, size_t(max_index + 1) * 4, false);
   const cl_uint n = cl_uint(lanes);
   const cl_int s = sign;
-  if (f.ok() && li.ok() && d.ok() && Arg(st, st.disp, 0, *f.arg()) && Arg(st, st.disp, 1, *li.arg()) &&
-      Arg(st, st.disp, 2, *d.arg()) && Arg(st, st.disp, 3, n) && Arg(st, st.disp, 4, s) && Enqueue(st, st.disp, lanes))
+  if (f.ok() && li.ok() && d.ok() && Arg(st, st.disp, 0, *f.arg()) &&
+      Arg(st, st.disp, 1, *li.arg()) && Arg(st, st.disp, 2, *d.arg()) && Arg(st, st.disp, 3, n) &&
+      Arg(st, st.disp, 4, s) && Enqueue(st, st.disp, lanes))
     f.Sync();
   Finish(st);
 }
 
-void Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
+void Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t step,
+              int32_t rounding) {
   if (!st.Init() || n == 0) return;
   Buffer in(st, c, n * 4, false), out(st, q, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step), r = cl_uint(rounding);
   if (in.ok() && out.ok() && Arg(st, st.quant, 0, *in.arg()) && Arg(st, st.quant, 1, *out.arg()) &&
-      Arg(st, st.quant, 2, nn) && Arg(st, st.quant, 3, s) && Arg(st, st.quant, 4, r) && Enqueue(st, st.quant, n))
+      Arg(st, st.quant, 2, nn) && Arg(st, st.quant, 3, s) && Arg(st, st.quant, 4, r) &&
+      Enqueue(st, st.quant, n))
     out.Sync();
   Finish(st);
 }
@@ -496,39 +515,42 @@ void Dequantize(ThreadState& st, const int32_t* q, int32_t* c, size_t n, int32_t
   if (!st.Init() || n == 0) return;
   Buffer in(st, q, n * 4, false), out(st, c, n * 4, true);
   const cl_uint nn = cl_uint(n), s = cl_uint(step);
-  if (in.ok() && out.ok() && Arg(st, st.dequant, 0, *in.arg()) && Arg(st, st.dequant, 1, *out.arg()) &&
-      Arg(st, st.dequant, 2, nn) && Arg(st, st.dequant, 3, s) && Enqueue(st, st.dequant, n))
+  if (in.ok() && out.ok() && Arg(st, st.dequant, 0, *in.arg()) &&
+      Arg(st, st.dequant, 1, *out.arg()) && Arg(st, st.dequant, 2, nn) &&
+      Arg(st, st.dequant, 3, s) && Enqueue(st, st.dequant, n))
     out.Sync();
   Finish(st);
 }
 
-void MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
-                   size_t V) {
+void MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
+                   const uint32_t* pn, size_t V) {
   if (!st.Init() || V == 0) return;
   static const uint32_t kNone = 0;
   const size_t npn = pn_offsets[V];
   Buffer bq(st, q, V * 12, false), br(st, r, V * 12, true), bo(st, pn_offsets, (V + 1) * 4, false),
       bp(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false);
   const cl_uint v = cl_uint(V);
-  if (bq.ok() && br.ok() && bo.ok() && bp.ok() && Arg(st, st.mean, 0, *bq.arg()) && Arg(st, st.mean, 1, *br.arg()) &&
-      Arg(st, st.mean, 2, *bo.arg()) && Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) &&
-      Enqueue(st, st.mean, V))
+  if (bq.ok() && br.ok() && bo.ok() && bp.ok() && Arg(st, st.mean, 0, *bq.arg()) &&
+      Arg(st, st.mean, 1, *br.arg()) && Arg(st, st.mean, 2, *bo.arg()) &&
+      Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) && Enqueue(st, st.mean, V))
     br.Sync();
   Finish(st);
 }
 
-void AffineNormals(ThreadState& st, const double* p0, const double* p1, const uint32_t* ring_offsets,
-                   const uint32_t* ring, size_t V, double* out) {
+void AffineNormals(ThreadState& st, const double* p0, const double* p1,
+                   const uint32_t* ring_offsets, const uint32_t* ring, size_t V, double* out) {
   if (!st.Init() || V == 0) return;
   static const uint32_t kNone = 0;
   const size_t nr = ring_offsets[V];
-  Buffer b0(st, p0, V * 24, false), b1(st, p1, V * 24, false), bo(st, ring_offsets, (V + 1) * 4, false),
+  Buffer b0(st, p0, V * 24, false), b1(st, p1, V * 24, false),
+      bo(st, ring_offsets, (V + 1) * 4, false),
       br(st, nr ? ring : &kNone, std::max<size_t>(1, nr) * 4, false),
       bout(st, out, V * kAffineNormalsStride * sizeof(double), true);
   const cl_uint v = cl_uint(V);
   if (b0.ok() && b1.ok() && bo.ok() && br.ok() && bout.ok() && Arg(st, st.affine, 0, *b0.arg()) &&
-      Arg(st, st.affine, 1, *b1.arg()) && Arg(st, st.affine, 2, *bo.arg()) && Arg(st, st.affine, 3, *br.arg()) &&
-      Arg(st, st.affine, 4, v) && Arg(st, st.affine, 5, *bout.arg()) && Enqueue(st, st.affine, V))
+      Arg(st, st.affine, 1, *b1.arg()) && Arg(st, st.affine, 2, *bo.arg()) &&
+      Arg(st, st.affine, 3, *br.arg()) && Arg(st, st.affine, 4, v) &&
+      Arg(st, st.affine, 5, *bout.arg()) && Enqueue(st, st.affine, V))
     bout.Sync();
   Finish(st);
 }
@@ -540,18 +562,20 @@ size_t DevicePitch(size_t lanes) { return (lanes + 15) / 16 * 16; }
 
 // Queues the copy of `rows` host frames (host_pitch int32s apart, `lanes`
 // each, from frame `first`) to or from a device buffer (device_pitch apart).
-bool CopyFrames(ThreadState& st, bool to_device, const DeviceBuffer& b, const int32_t* host, size_t host_pitch,
-                size_t device_pitch, size_t first, size_t rows, size_t lanes) {
+bool CopyFrames(ThreadState& st, bool to_device, const DeviceBuffer& b, const int32_t* host,
+                size_t host_pitch, size_t device_pitch, size_t first, size_t rows, size_t lanes) {
   if (rows == 0 || lanes == 0) return true;
   const size_t buffer_origin[3] = {0, first, 0}, host_origin[3] = {0, first, 0};
   const size_t region[3] = {lanes * sizeof(int32_t), rows, 1};
   int32_t* h = const_cast<int32_t*>(host);
   if (to_device)
-    return st.Check(clEnqueueWriteBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin, host_origin, region,
-                                             device_pitch * 4, 0, host_pitch * 4, 0, h, 0, nullptr, nullptr),
+    return st.Check(clEnqueueWriteBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
+                                             host_origin, region, device_pitch * 4, 0,
+                                             host_pitch * 4, 0, h, 0, nullptr, nullptr),
                     "clEnqueueWriteBufferRect");
-  return st.Check(clEnqueueReadBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin, host_origin, region,
-                                          device_pitch * 4, 0, host_pitch * 4, 0, h, 0, nullptr, nullptr),
+  return st.Check(clEnqueueReadBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
+                                          host_origin, region, device_pitch * 4, 0, host_pitch * 4,
+                                          0, h, 0, nullptr, nullptr),
                   "clEnqueueReadBufferRect");
 }
 
@@ -591,23 +615,25 @@ void Gof(ThreadState& st, const GofArgs& a, bool forward) {
   if (a.n == 0 || a.lanes == 0 || !st.Init()) return;
   const size_t dp = DevicePitch(a.lanes);
   const GofParams g = BuildGofParams(a, &st.host_params);
-  if (!st.Reserve(st.frames, a.n * dp * 4) || !st.Reserve(st.params, st.host_params.size() * 4)) return;
+  if (!st.Reserve(st.frames, a.n * dp * 4) || !st.Reserve(st.params, st.host_params.size() * 4))
+    return;
   const int32_t* src = !forward && a.src ? a.src : a.data;
   const size_t src_pitch = !forward && a.src ? a.src_pitch : a.pitch;
-  const cl_uint levels = a.levels, lanes = cl_uint(a.lanes), pitch = cl_uint(dp), stride = cl_uint(a.disp_stride),
-                frames = a.lane_index ? cl_uint(a.n - 1) : 0;
+  const cl_uint levels = a.levels, lanes = cl_uint(a.lanes), pitch = cl_uint(dp),
+                stride = cl_uint(a.disp_stride), frames = a.lane_index ? cl_uint(a.n - 1) : 0;
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
   const Kernel& k = st.lift_gof;
   // Upload, one launch, download, one wait.
   if (CopyFrames(st, true, st.frames, src, src_pitch, dp, 0, a.n, a.lanes) &&
-      st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0, st.host_params.size() * 4,
-                                    st.host_params.data(), 0, nullptr, nullptr),
+      st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
+                                    st.host_params.size() * 4, st.host_params.data(), 0, nullptr,
+                                    nullptr),
                "clEnqueueWriteBuffer") &&
-      Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.params.mem.get()) && Arg(st, k, 2, levels) &&
-      Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) && Arg(st, k, 5, scheme) && Arg(st, k, 6, fwd) &&
-      Arg(st, k, 7, g.boundary_at) && Arg(st, k, 8, g.lane_index_at) && Arg(st, k, 9, g.disp_at) &&
-      Arg(st, k, 10, stride) && Arg(st, k, 11, frames) &&
-      Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
+      Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.params.mem.get()) &&
+      Arg(st, k, 2, levels) && Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) &&
+      Arg(st, k, 5, scheme) && Arg(st, k, 6, fwd) && Arg(st, k, 7, g.boundary_at) &&
+      Arg(st, k, 8, g.lane_index_at) && Arg(st, k, 9, g.disp_at) && Arg(st, k, 10, stride) &&
+      Arg(st, k, 11, frames) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
     CopyFrames(st, false, st.frames, a.data, a.pitch, dp, 0, a.n, a.lanes);
   Finish(st);
 }
@@ -618,8 +644,10 @@ std::vector<std::pair<size_t, size_t>> FrameRuns(const QuantizeFramesArgs& a) {
   std::sort(f.begin(), f.end());
   std::vector<std::pair<size_t, size_t>> runs;
   for (uint32_t x : f) {
-    if (!runs.empty() && runs.back().first + runs.back().second == x) ++runs.back().second;
-    else runs.emplace_back(x, 1);
+    if (!runs.empty() && runs.back().first + runs.back().second == x)
+      ++runs.back().second;
+    else
+      runs.emplace_back(x, 1);
   }
   return runs;
 }
@@ -637,21 +665,23 @@ void QuantizeFrames(ThreadState& st, const QuantizeFramesArgs& a) {
   }
   const std::vector<std::pair<size_t, size_t>> runs = FrameRuns(a);
   const size_t bytes = frames * dp * 4;
-  if (!st.Reserve(st.frames, bytes) || !st.Reserve(st.frames2, bytes) || !st.Reserve(st.frames3, bytes) ||
-      !st.Reserve(st.params, p.size() * 4))
+  if (!st.Reserve(st.frames, bytes) || !st.Reserve(st.frames2, bytes) ||
+      !st.Reserve(st.frames3, bytes) || !st.Reserve(st.params, p.size() * 4))
     return;
   const cl_int mode = (a.c ? 1 : 0) | (a.dq ? 2 : 0);
   const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(dp);
   const Kernel& k = st.quant_frames;
   // Upload the input frames and the entries, one launch, download, one wait.
-  bool ok = st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0, p.size() * 4, p.data(), 0,
-                                          nullptr, nullptr),
+  bool ok = st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
+                                          p.size() * 4, p.data(), 0, nullptr, nullptr),
                      "clEnqueueWriteBuffer");
   for (const auto& [first, rows] : runs)
-    ok = ok && CopyFrames(st, true, a.c ? st.frames : st.frames2, a.c ? a.c : a.q, a.pitch, dp, first, rows, a.lanes);
+    ok = ok && CopyFrames(st, true, a.c ? st.frames : st.frames2, a.c ? a.c : a.q, a.pitch, dp,
+                          first, rows, a.lanes);
   ok = ok && Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.frames2.mem.get()) &&
-       Arg(st, k, 2, st.frames3.mem.get()) && Arg(st, k, 3, st.params.mem.get()) && Arg(st, k, 4, lanes) &&
-       Arg(st, k, 5, pitch) && Arg(st, k, 6, mode) && Enqueue(st, k, a.lanes, 64, a.count);
+       Arg(st, k, 2, st.frames3.mem.get()) && Arg(st, k, 3, st.params.mem.get()) &&
+       Arg(st, k, 4, lanes) && Arg(st, k, 5, pitch) && Arg(st, k, 6, mode) &&
+       Enqueue(st, k, a.lanes, 64, a.count);
   for (const auto& [first, rows] : runs) {
     if (a.c) ok = ok && CopyFrames(st, false, st.frames2, a.q, a.pitch, dp, first, rows, a.lanes);
     if (a.dq) ok = ok && CopyFrames(st, false, st.frames3, a.dq, a.pitch, dp, first, rows, a.lanes);
@@ -670,7 +700,8 @@ void LiftInverseOn(const LiftArgs& a) {
   Lift(State(D), a, false);
 }
 template <size_t D>
-void ApplyDisplacementOn(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
+void ApplyDisplacementOn(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
+                         size_t lanes, int sign) {
   ApplyDisplacement(State(D), frame, lane_index, disp, lanes, sign);
 }
 template <size_t D>
@@ -682,12 +713,13 @@ void DequantizeOn(const int32_t* q, int32_t* c, size_t n, int32_t step) {
   Dequantize(State(D), q, c, n, step);
 }
 template <size_t D>
-void AffineNormalsOn(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                     double* out) {
+void AffineNormalsOn(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                     const uint32_t* ring, size_t V, double* out) {
   AffineNormals(State(D), p0, p1, ring_offsets, ring, V, out);
 }
 template <size_t D>
-void MeanResidualsOn(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
+void MeanResidualsOn(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                     size_t V) {
   MeanResiduals(State(D), q, r, pn_offsets, pn, V);
 }
 template <size_t D>
@@ -711,15 +743,16 @@ void QuantizeFramesOn(const QuantizeFramesArgs& a) {
 
 template <size_t D>
 constexpr mcw::kernels::Kernels TableOn() {
-  return {Backend::kOpenCL,   LiftForwardOn<D>,  LiftInverseOn<D>, ApplyDisplacementOn<D>,
-          QuantizeOn<D>,      DequantizeOn<D>,   AffineNormalsOn<D>, MeanResidualsOn<D>,
-          TakeErrorOn<D>,     ForwardGofOn<D>,   InverseGofOn<D>,  QuantizeFramesOn<D>};
+  return {Backend::kOpenCL, LiftForwardOn<D>, LiftInverseOn<D>,   ApplyDisplacementOn<D>,
+          QuantizeOn<D>,    DequantizeOn<D>,  AffineNormalsOn<D>, MeanResidualsOn<D>,
+          TakeErrorOn<D>,   ForwardGofOn<D>,  InverseGofOn<D>,    QuantizeFramesOn<D>};
 }
 template <size_t... D>
 constexpr std::array<mcw::kernels::Kernels, sizeof...(D)> Tables(std::index_sequence<D...>) {
   return {TableOn<D>()...};
 }
-constexpr std::array<mcw::kernels::Kernels, kMaxDevices> kTables = Tables(std::make_index_sequence<kMaxDevices>());
+constexpr std::array<mcw::kernels::Kernels, kMaxDevices> kTables =
+    Tables(std::make_index_sequence<kMaxDevices>());
 
 // The device index asked for: `device`, else MCW_OPENCL_DEVICE, else 0.
 long PickDevice(int device, std::string* why) {
@@ -744,9 +777,10 @@ const mcw::kernels::Kernels* Kernels(std::string* why, int device) {
     const size_t count = DeviceList::Get().all.size();
     if (why)
       *why = "OpenCL device " + std::to_string(index) +
-             (size_t(index) < count ? ": mcw uses at most the first " + std::to_string(kMaxDevices) + " devices"
-                                    : " does not exist: there are " + std::to_string(count) +
-                                          " devices, see mcw info --backends");
+             (size_t(index) < count
+                  ? ": mcw uses at most the first " + std::to_string(kMaxDevices) + " devices"
+                  : " does not exist: there are " + std::to_string(count) +
+                        " devices, see mcw info --backends");
     return nullptr;
   }
   Runtime& rt = Runtime::Get(size_t(index));

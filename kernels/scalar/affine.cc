@@ -11,8 +11,8 @@
 
 namespace mcw::kernels::scalar {
 
-void AffineNormalsOne(const double* p0, const double* p1, size_t v, const uint32_t* ring, uint32_t ring_count,
-                      double* out) {
+void AffineNormalsOne(const double* p0, const double* p1, size_t v, const uint32_t* ring,
+                      uint32_t ring_count, double* out) {
   double acc[kAffineNormalsStride] = {};
   auto add = [&](size_t j) {
     const double h[4] = {p0[3 * j], p0[3 * j + 1], p0[3 * j + 2], 1.0};
@@ -33,8 +33,8 @@ void AffineNormalsOne(const double* p0, const double* p1, size_t v, const uint32
   for (int k = 0; k < kAffineNormalsStride; ++k) out[k] = acc[k];
 }
 
-void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets, const uint32_t* ring, size_t V,
-                   double* out) {
+void AffineNormals(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                   const uint32_t* ring, size_t V, double* out) {
   for (size_t v = 0; v < V; ++v) {
     AffineNormalsOne(p0, p1, v, ring + ring_offsets[v], ring_offsets[v + 1] - ring_offsets[v],
                      out + kAffineNormalsStride * v);

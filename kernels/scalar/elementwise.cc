@@ -8,7 +8,8 @@
 
 namespace mcw::kernels::scalar {
 
-void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes, int sign) {
+void ApplyDisplacement(int32_t* frame, const int32_t* lane_index, const int32_t* disp, size_t lanes,
+                       int sign) {
   for (size_t i = 0; i < lanes; ++i) {
     const uint32_t x = uint32_t(frame[i]), d = uint32_t(disp[lane_index[i]]);
     frame[i] = static_cast<int32_t>(sign > 0 ? x + d : x - d);
@@ -32,12 +33,13 @@ void Dequantize(const int32_t* q, int32_t* c, size_t n, int32_t step) {
 
 // floor((2 * sum + count) / (2 * count)) is the mean rounded half up; the sum
 // is taken in int64 so any int32 inputs are safe.
-void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t V) {
+void MeanResiduals(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                   size_t V) {
   MeanResidualsRange(q, r, pn_offsets, pn, 0, V);
 }
 
-void MeanResidualsRange(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn, size_t begin,
-                        size_t end) {
+void MeanResidualsRange(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
+                        const uint32_t* pn, size_t begin, size_t end) {
   for (size_t v = begin; v < end; ++v) {
     const uint32_t b = pn_offsets[v], e = pn_offsets[v + 1];
     const int64_t count = int64_t(e) - int64_t(b);
@@ -49,7 +51,8 @@ void MeanResidualsRange(const int32_t* q, int32_t* r, const uint32_t* pn_offsets
         const int64_t num = 2 * sum + count, den = 2 * count;
         pred = num >= 0 ? num / den : -((-num + den - 1) / den);  // floor division
       }
-      r[3 * v + c] = static_cast<int32_t>(uint32_t(q[3 * v + c]) - uint32_t(static_cast<int32_t>(pred)));
+      r[3 * v + c] =
+          static_cast<int32_t>(uint32_t(q[3 * v + c]) - uint32_t(static_cast<int32_t>(pred)));
     }
   }
 }

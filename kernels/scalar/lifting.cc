@@ -31,7 +31,8 @@ void Predict(const Level& L, int sign) {
       const int32_t* c = L.at(L.plan.Even(static_cast<ptrdiff_t>(k) - 1));
       const int32_t* e = L.at(L.plan.Even(k + 2));
       for (size_t i = 0; i < L.a.lanes; ++i) {
-        uint32_t s = 9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
+        uint32_t s =
+            9u * (uint32_t(a[i]) + uint32_t(b[i])) - (uint32_t(c[i]) + uint32_t(e[i])) + 8u;
         uint32_t p = uint32_t(Wrap(s) >> 4);
         d[i] = sign > 0 ? Wrap(uint32_t(d[i]) - p) : Wrap(uint32_t(d[i]) + p);
       }

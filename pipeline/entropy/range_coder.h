@@ -220,7 +220,8 @@ class UIntModel {
     uint64_t w = 1;
     for (int i = b - 1, k = 0; i >= 0; --i, ++k) {
       const int in = int((w_in >> i) & 1);
-      const int bit = k < 2 ? rc.Code(suffix_[b][k == 0 ? 0 : 1 + int(w & 1)], in) : int(rc.CodeBits(uint32_t(in), 1));
+      const int bit = k < 2 ? rc.Code(suffix_[b][k == 0 ? 0 : 1 + int(w & 1)], in)
+                            : int(rc.CodeBits(uint32_t(in), 1));
       w = (w << 1) | uint64_t(bit);
     }
     return static_cast<uint32_t>(w - 1);

@@ -56,7 +56,8 @@ Status ResolveShard(const BatchArgs& a, uint32_t* index, uint32_t* count) {
   } else if (const char* id = std::getenv("SLURM_ARRAY_TASK_ID")) {
     uint32_t task = 0, min = 0;
     if (!parse_u(id, &task) || !parse_u(std::getenv("SLURM_ARRAY_TASK_COUNT"), count)) {
-      return InvalidArgumentError("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is missing or bad");
+      return InvalidArgumentError(
+          "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is missing or bad");
     }
     if (const char* m = std::getenv("SLURM_ARRAY_TASK_MIN")) parse_u(m, &min);
     if (task < min) return InvalidArgumentError("SLURM_ARRAY_TASK_ID below SLURM_ARRAY_TASK_MIN");
@@ -64,14 +65,16 @@ Status ResolveShard(const BatchArgs& a, uint32_t* index, uint32_t* count) {
   } else if (const char* jc = std::getenv("JOB_COMPLETION_INDEX")) {
     uint32_t n = a.shard_count;
     if (!n && !parse_u(std::getenv("MCW_SHARD_COUNT"), &n)) {
-      return InvalidArgumentError("JOB_COMPLETION_INDEX is set: give the job's completions with --shard-count N "
-                                  "(or MCW_SHARD_COUNT)");
+      return InvalidArgumentError(
+          "JOB_COMPLETION_INDEX is set: give the job's completions with --shard-count N "
+          "(or MCW_SHARD_COUNT)");
     }
     if (!parse_u(jc, index)) return InvalidArgumentError("JOB_COMPLETION_INDEX is not a number");
     *count = n;
   }
   if (*count == 0 || *index >= *count) {
-    return InvalidArgumentError("shard " + std::to_string(*index) + "/" + std::to_string(*count) + " is out of range");
+    return InvalidArgumentError("shard " + std::to_string(*index) + "/" + std::to_string(*count) +
+                                " is out of range");
   }
   return Status::Ok();
 }
@@ -79,7 +82,8 @@ Status ResolveShard(const BatchArgs& a, uint32_t* index, uint32_t* count) {
 Status ReadList(std::istream& in, std::vector<std::string>* out) {
   std::string line;
   while (std::getline(in, line)) {
-    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t'))
+      line.pop_back();
     size_t b = line.find_first_not_of(" \t");
     if (b == std::string::npos || line[b] == '#') continue;
     out->push_back(line.substr(b));
@@ -101,14 +105,17 @@ struct Planned {
   std::string output;
   OpenOptions open;
 };
-std::vector<Planned> PlanOutputs(const std::string& input, const std::string& out, const OpenOptions& open) {
+std::vector<Planned> PlanOutputs(const std::string& input, const std::string& out,
+                                 const OpenOptions& open) {
   const std::string name = OutputName(input);
   if (Extension(input) == ".abc" && open.clip.empty()) {
     auto meshes = AlembicDeformingMeshes(input);
     if (meshes.ok() && meshes->size() >= 2) {
       std::vector<Planned> plan;
       for (size_t i = 0; i < meshes->size(); ++i) {
-        Planned p{JoinPath(out, StripExtension(name) + "." + AlembicMeshFileName((*meshes)[i], i) + ".mcw"), open};
+        Planned p{JoinPath(out, StripExtension(name) + "." + AlembicMeshFileName((*meshes)[i], i) +
+                                    ".mcw"),
+                  open};
         p.open.clip = (*meshes)[i];
         plan.push_back(p);
       }
@@ -120,10 +127,13 @@ std::vector<Planned> PlanOutputs(const std::string& input, const std::string& ou
 
 const char* Outcome(StatusCode c) {
   switch (c) {
-    case StatusCode::kOk: return "done";
+    case StatusCode::kOk:
+      return "done";
     case StatusCode::kUnavailable:
-    case StatusCode::kIoError: return "failed";  // transient: a rerun may succeed
-    default: return "bad";
+    case StatusCode::kIoError:
+      return "failed";  // transient: a rerun may succeed
+    default:
+      return "bad";
   }
 }
 
@@ -140,7 +150,9 @@ int RunBatch(BatchArgs a) {
   } else if (inputs.empty() && !::isatty(0)) {
     ReadList(std::cin, &inputs).IgnoreError();
   }
-  if (inputs.empty()) return Fail(InvalidArgumentError("no inputs (give them as arguments, --files-from LIST or on stdin)"));
+  if (inputs.empty())
+    return Fail(
+        InvalidArgumentError("no inputs (give them as arguments, --files-from LIST or on stdin)"));
   std::sort(inputs.begin(), inputs.end());
   inputs.erase(std::unique(inputs.begin(), inputs.end()), inputs.end());
   uint32_t shard = 0, shards = 1;
@@ -149,7 +161,8 @@ int RunBatch(BatchArgs a) {
   EncodeOptions options;
   Status os = a.codec.ToOptions(&options);
   if (!os.ok()) return Fail(os);
-  if (!IsDirectory(a.out)) return Fail(InvalidArgumentError(a.out + ": --out must be an existing folder"));
+  if (!IsDirectory(a.out))
+    return Fail(InvalidArgumentError(a.out + ": --out must be an existing folder"));
 
   // Two inputs of one name would write one output, perhaps from two shards
   // that never meet: the whole list is checked, so every shard fails alike.
@@ -161,8 +174,9 @@ int RunBatch(BatchArgs a) {
     for (const Planned& p : plans.back()) {
       auto [pos, fresh] = names.emplace(p.output, input);
       if (!fresh) {
-        return Fail(BadInputError("the input list names " + pos->second + " and " + input + ", which would both write " +
-                                  pos->first + ": give them distinct names (or run them apart)"));
+        return Fail(BadInputError("the input list names " + pos->second + " and " + input +
+                                  ", which would both write " + pos->first +
+                                  ": give them distinct names (or run them apart)"));
       }
     }
   }
@@ -198,22 +212,27 @@ int RunBatch(BatchArgs a) {
   FILE* report = nullptr;
   if (!a.report.empty()) {
     report = std::fopen(a.report.c_str(), "a");
-    if (!report) return Fail(IoError(a.report + ": cannot open the report: " + ErrnoMessage(errno)));
+    if (!report)
+      return Fail(IoError(a.report + ": cannot open the report: " + ErrnoMessage(errno)));
   }
   std::mutex mu;
   size_t done = 0, skipped = 0, bad = 0, failed = 0;  // done counts the redone too
   // Files of this shard finished (kept, done, bad or failed) on one line.
   ProgressLine progress(!a.quiet && StderrIsTerminal());
   size_t finished = 0;
-  auto record = [&](const BatchItem& it, const char* outcome, const Status& s, const EncodeStats* st,
-                    const std::string& redo_reason = std::string()) {
+  auto record = [&](const BatchItem& it, const char* outcome, const Status& s,
+                    const EncodeStats* st, const std::string& redo_reason = std::string()) {
     std::lock_guard<std::mutex> lock(mu);
     progress.Clear();
     JsonObject j;
-    j.Str("schema", "mcw.batch/1").Str("input", it.input).Str("output", it.output).Str("status", outcome);
+    j.Str("schema", "mcw.batch/1")
+        .Str("input", it.input)
+        .Str("output", it.output)
+        .Str("status", outcome);
     j.Int("exit_code", ExitCodeFor(s.code())).Str("code", StatusCodeName(s.code()), !s.ok());
     j.Str("message", s.ToString(), !s.ok()).Str("replaced", redo_reason, !redo_reason.empty());
-    j.Int("bytes", st ? static_cast<long long>(st->sizes.total) : 0, st).Num("bpvf", st ? st->bpvf_total : 0, st);
+    j.Int("bytes", st ? static_cast<long long>(st->sizes.total) : 0, st)
+        .Num("bpvf", st ? st->bpvf_total : 0, st);
     j.Num("kg_percent", st ? st->kg_percent : 0, st).Num("max_error", st ? st->max_error : 0, st);
     j.Num("encode_seconds", st ? st->seconds : 0, st);
     if (report) {
@@ -222,12 +241,14 @@ int RunBatch(BatchArgs a) {
       std::fflush(report);
     }
     if (std::string(outcome) == "cancelled") {
-      std::fprintf(stderr, "mcw: cancelled: %s (stopped by a signal; run again to finish)\n", it.input.c_str());
+      std::fprintf(stderr, "mcw: cancelled: %s (stopped by a signal; run again to finish)\n",
+                   it.input.c_str());
     } else if (!s.ok()) {
       std::fprintf(stderr, "mcw: %s: %s\n", outcome, s.ToString().c_str());
     } else if (!a.quiet) {
       if (st)
-        for (const std::string& w : st->warnings) std::fprintf(stderr, "mcw: warning: %s: %s\n", it.input.c_str(), w.c_str());
+        for (const std::string& w : st->warnings)
+          std::fprintf(stderr, "mcw: warning: %s: %s\n", it.input.c_str(), w.c_str());
       if (!redo_reason.empty()) std::printf("replacing %s\n", redo_reason.c_str());
       std::printf("%s: %s -> %s\n", outcome, it.input.c_str(), it.output.c_str());
       std::fflush(stdout);
@@ -284,9 +305,12 @@ int RunBatch(BatchArgs a) {
     if (r.status.code() == StatusCode::kUnavailable && g_stop.load()) outcome = "cancelled";
     {
       std::lock_guard<std::mutex> lock(mu);
-      if (r.status.ok()) ++done;
-      else if (std::string(outcome) == "bad") ++bad;
-      else ++failed;
+      if (r.status.ok())
+        ++done;
+      else if (std::string(outcome) == "bad")
+        ++bad;
+      else
+        ++failed;
     }
     record(todo[i], r.status.ok() && !why_redo[i].empty() ? "redone" : outcome, r.status,
            r.status.ok() ? &r.stats : nullptr, why_redo[i]);
@@ -294,8 +318,11 @@ int RunBatch(BatchArgs a) {
   if (report) std::fclose(report);
   progress.Clear();
   if (!a.quiet) {
-    std::printf("batch shard %u/%u: %zu inputs, %zu done, %zu skipped (already done), %zu bad, %zu failed%s\n", shard,
-                shards, items.size(), done, skipped, bad, failed, g_stop.load() ? " (stopped by a signal)" : "");
+    std::printf(
+        "batch shard %u/%u: %zu inputs, %zu done, %zu skipped (already done), %zu bad, %zu "
+        "failed%s\n",
+        shard, shards, items.size(), done, skipped, bad, failed,
+        g_stop.load() ? " (stopped by a signal)" : "");
   }
   if (failed) return 75;
   if (bad) return 65;
@@ -306,15 +333,20 @@ int RunBatch(BatchArgs a) {
 
 Runner AddBatchCommand(CLI::App& app) {
   auto a = std::make_shared<BatchArgs>();
-  CLI::App* cmd = app.add_subcommand("batch", "Encode many inputs into a folder, sharded for job arrays");
+  CLI::App* cmd =
+      app.add_subcommand("batch", "Encode many inputs into a folder, sharded for job arrays");
   cmd->add_option("INPUTS", a->inputs,
-                  "Inputs (.pc2/.mdd with NAME.obj beside, OBJ frame folders, .glb/.gltf, .abc: NAME.MESH.mcw of each "
+                  "Inputs (.pc2/.mdd with NAME.obj beside, OBJ frame folders, .glb/.gltf, .abc: "
+                  "NAME.MESH.mcw of each "
                   "deforming mesh when it has several)");
-  cmd->add_option("--files-from", a->files_from, "Read the inputs from LIST, one per line ('-' = stdin)");
+  cmd->add_option("--files-from", a->files_from,
+                  "Read the inputs from LIST, one per line ('-' = stdin)");
   cmd->add_option("--out", a->out, "Existing folder for the outputs (NAME.mcw)")->required();
-  cmd->add_option("--shard", a->shard, "Take share I of N of the sorted inputs (default: from SLURM_ARRAY_TASK_ID / "
-                                       "SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX with --shard-count)");
-  cmd->add_option("--shard-count", a->shard_count, "Number of shards when the index comes from JOB_COMPLETION_INDEX");
+  cmd->add_option("--shard", a->shard,
+                  "Take share I of N of the sorted inputs (default: from SLURM_ARRAY_TASK_ID / "
+                  "SLURM_ARRAY_TASK_COUNT, or JOB_COMPLETION_INDEX with --shard-count)");
+  cmd->add_option("--shard-count", a->shard_count,
+                  "Number of shards when the index comes from JOB_COMPLETION_INDEX");
   cmd->add_option("--report", a->report, "Append one JSON line per input to FILE");
   a->in.Add(cmd);
   a->codec.Add(cmd);

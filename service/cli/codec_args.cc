@@ -11,30 +11,40 @@ namespace mcw::cli {
 
 void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_option("--kg", kg, "Target KG error in percent (default 0.5)")->check(PositiveFinite());
-  cmd->add_option("--bpvf", bpvf, "Target size in bits per vertex per frame (whole file)")->check(PositiveFinite());
-  cmd->add_option("--max-error", max_error, "Largest allowed vertex error (input units)")->check(PositiveFinite());
+  cmd->add_option("--bpvf", bpvf, "Target size in bits per vertex per frame (whole file)")
+      ->check(PositiveFinite());
+  cmd->add_option("--max-error", max_error, "Largest allowed vertex error (input units)")
+      ->check(PositiveFinite());
   cmd->add_flag("--lossless", lossless, "Decode bit-identical to the input");
   cmd->add_option("--gof", gof, "Frames per group of frames, 4..256 (default 64)");
   cmd->add_option("--lifting", lifting, "Lifting scheme: 2,0 | 2,2 | 4,2 (default 4,2)");
   cmd->add_option("--levels", levels, "Lifting levels (default: as many as the GOF allows)");
-  cmd->add_option("--predictor", predictor, "Coefficient coding: spatial (default) | none (the paper's)");
+  cmd->add_option("--predictor", predictor,
+                  "Coefficient coding: spatial (default) | none (the paper's)");
   cmd->add_option("--compensation", compensation,
-                  "Geometry compensation: auto (default: per GOF, where it saves bits) | translation (alias on: every GOF, the paper) | "
+                  "Geometry compensation: auto (default: per GOF, where it saves bits) | "
+                  "translation (alias on: every GOF, the paper) | "
                   "affine (every GOF, blended affine motion; format version 2) | off");
   cmd->add_flag("--no-compensation", no_compensation, "Same as --compensation off");
   cmd->add_option("--format-version", format_version,
-                  "Format version to write: 1 (readers of version 1 read it) | 2 (also lets --compensation auto pick "
+                  "Format version to write: 1 (readers of version 1 read it) | 2 (also lets "
+                  "--compensation auto pick "
                   "affine GOFs); default: the lowest the settings need");
-  cmd->add_option("--cluster-eps", cluster_eps, "Clustering threshold, squared grid units (default: from the mesh)");
+  cmd->add_option("--cluster-eps", cluster_eps,
+                  "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
   cmd->add_option("--attributes-bits", attributes_bits,
-                  "Store the mesh's UVs and normals quantized to N bits per coordinate, 1..24 (default 0: lossless)")
+                  "Store the mesh's UVs and normals quantized to N bits per coordinate, 1..24 "
+                  "(default 0: lossless)")
       ->check(CLI::Range(0, 24));
   cmd->add_option("--backend", backend, "Kernel backend: highway (default) | scalar | opencl");
-  cmd->add_option("--device", device, "OpenCL device index, as mcw info --backends lists them (default 0)")
+  cmd->add_option("--device", device,
+                  "OpenCL device index, as mcw info --backends lists them (default 0)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--meta", meta, "KEY=VALUE to record in the file's metadata (repeatable), e.g. shot=sq010_sh0200")
+  cmd->add_option("--threads", threads, "Worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--meta", meta,
+                  "KEY=VALUE to record in the file's metadata (repeatable), e.g. shot=sq010_sh0200")
       ->allow_extra_args(false);  // one KEY=VALUE per --meta: what follows is not taken
 }
 
@@ -54,18 +64,30 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
     o->target = TargetKind::kKg;
     o->target_value = kg > 0 ? kg : 0.5;
   }
-  if (lifting == "2,0") o->scheme = kernels::Scheme::k20;
-  else if (lifting == "2,2") o->scheme = kernels::Scheme::k22;
-  else if (lifting == "4,2") o->scheme = kernels::Scheme::k42;
-  else return InvalidArgumentError("--lifting must be 2,0, 2,2 or 4,2");
-  if (predictor == "none") o->predictor = Predictor::kNone;
-  else if (predictor == "spatial") o->predictor = Predictor::kSpatial;
-  else return InvalidArgumentError("--predictor must be none or spatial");
-  if (no_compensation || compensation == "off") o->compensation = Compensation::kOff;
-  else if (compensation == "on" || compensation == "translation") o->compensation = Compensation::kOn;
-  else if (compensation == "auto") o->compensation = Compensation::kAuto;
-  else if (compensation == "affine") o->compensation = Compensation::kAffine;
-  else return InvalidArgumentError("--compensation must be auto, translation (or on), affine or off");
+  if (lifting == "2,0")
+    o->scheme = kernels::Scheme::k20;
+  else if (lifting == "2,2")
+    o->scheme = kernels::Scheme::k22;
+  else if (lifting == "4,2")
+    o->scheme = kernels::Scheme::k42;
+  else
+    return InvalidArgumentError("--lifting must be 2,0, 2,2 or 4,2");
+  if (predictor == "none")
+    o->predictor = Predictor::kNone;
+  else if (predictor == "spatial")
+    o->predictor = Predictor::kSpatial;
+  else
+    return InvalidArgumentError("--predictor must be none or spatial");
+  if (no_compensation || compensation == "off")
+    o->compensation = Compensation::kOff;
+  else if (compensation == "on" || compensation == "translation")
+    o->compensation = Compensation::kOn;
+  else if (compensation == "auto")
+    o->compensation = Compensation::kAuto;
+  else if (compensation == "affine")
+    o->compensation = Compensation::kAffine;
+  else
+    return InvalidArgumentError("--compensation must be auto, translation (or on), affine or off");
   MCW_RETURN_IF_ERROR(ParseBackend(backend, &o->backend));
   if (device >= 0 && o->backend != kernels::Backend::kOpenCL)
     return InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl");
@@ -84,9 +106,11 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
 Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const {
   for (const std::string& m : meta) {
     const size_t eq = m.find('=');
-    const std::string key = m.substr(0, eq), value = eq == std::string::npos ? std::string() : m.substr(eq + 1);
+    const std::string key = m.substr(0, eq),
+                      value = eq == std::string::npos ? std::string() : m.substr(eq + 1);
     if (eq == std::string::npos || key.empty() || key.size() > 64) {
-      return InvalidArgumentError("--meta " + m + ": give KEY=VALUE with a key of 1 to 64 characters");
+      return InvalidArgumentError("--meta " + m +
+                                  ": give KEY=VALUE with a key of 1 to 64 characters");
     }
     for (char c : key) {
       if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') {
@@ -97,16 +121,19 @@ Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>*
         key.rfind("source.", 0) == 0) {
       return InvalidArgumentError("--meta " + m + ": '" + key + "' is written by mcw itself");
     }
-    if (value.size() > 4096) return InvalidArgumentError("--meta " + key + ": the value is longer than 4096 bytes");
+    if (value.size() > 4096)
+      return InvalidArgumentError("--meta " + key + ": the value is longer than 4096 bytes");
     for (const auto& [k, v] : *out)
-      if (k == key) return InvalidArgumentError("--meta " + key + ": given twice (a key has one value)");
+      if (k == key)
+        return InvalidArgumentError("--meta " + key + ": given twice (a key has one value)");
     out->emplace_back(key, value);
   }
   return Status::Ok();
 }
 
 Status ParseBackend(const std::string& name, kernels::Backend* out) {
-  for (kernels::Backend b : {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
+  for (kernels::Backend b :
+       {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
     if (name == kernels::BackendName(b)) {
       *out = b;
       return Status::Ok();

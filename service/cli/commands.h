@@ -49,7 +49,7 @@ struct CodecArgs {
   bool no_compensation = false, no_refine = false;
   double cluster_eps = 0;
   int threads = 0;
-  int device = -1;  // --device N (OpenCL), -1: not given
+  int device = -1;                // --device N (OpenCL), -1: not given
   std::vector<std::string> meta;  // --meta KEY=VALUE, in order
   void Add(CLI::App* cmd);
   Status ToOptions(EncodeOptions* o) const;

@@ -27,7 +27,9 @@ int RunConvert(const ConvertArgs& a) {
   // The Alembic writer writes no Xforms: object-local positions lose their
   // parents' transforms there.
   if (!a.quiet && a.in.local && Extension(a.output) == ".abc") {
-    Warn(a.output + ": --local positions are written without their parent transforms (the mesh sits at its local "
+    Warn(a.output +
+         ": --local positions are written without their parent transforms (the mesh sits at its "
+         "local "
          "origin); leave --local out to write world-space positions");
   }
   if (!a.quiet) {
@@ -43,7 +45,8 @@ int RunConvert(const ConvertArgs& a) {
   Status s = WriteSequence(r, a.output, w);
   if (!s.ok()) return Fail(s);
   if (!a.quiet) {
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("wrote %s in %.3f s\n", a.output.c_str(), secs);
   }
   return 0;
@@ -53,13 +56,18 @@ int RunConvert(const ConvertArgs& a) {
 
 Runner AddConvertCommand(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
-  CLI::App* cmd = app.add_subcommand("convert", "Convert between .pc2, .mdd, OBJ frame folders and glTF bakes");
-  cmd->add_option("INPUT", args->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")->required();
+  CLI::App* cmd =
+      app.add_subcommand("convert", "Convert between .pc2, .mdd, OBJ frame folders and glTF bakes");
+  cmd->add_option("INPUT", args->input,
+                  "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")
+      ->required();
   cmd->add_option("-o,--output", args->output,
-                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc, OUT.glb, OUT.gltf (+ OUT.bin) or OUTDIR/ for OBJ frames")
+                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc, OUT.glb, OUT.gltf (+ "
+                  "OUT.bin) or OUTDIR/ for OBJ frames")
       ->required();
   args->in.Add(cmd);
-  cmd->add_flag("--meshopt", args->meshopt, "glTF output: compress the geometry with EXT_meshopt_compression");
+  cmd->add_flag("--meshopt", args->meshopt,
+                "glTF output: compress the geometry with EXT_meshopt_compression");
   cmd->add_flag("-f,--force", args->force, "Overwrite existing outputs");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
   return [args] { return RunConvert(*args); };

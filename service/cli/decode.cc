@@ -41,12 +41,16 @@ class RangeReader final : public FrameReader {
     info_ = in.info();
     info_.pc2_start_frame = in.info().pc2_start_frame + float(first) * in.info().pc2_sample_rate;
     if (info_.mdd_times.size() == in.frame_count())
-      info_.mdd_times.assign(in.info().mdd_times.begin() + first, in.info().mdd_times.begin() + first + count);
+      info_.mdd_times.assign(in.info().mdd_times.begin() + first,
+                             in.info().mdd_times.begin() + first + count);
     if (info_.frame_times.size() == in.frame_count())
-      info_.frame_times.assign(in.info().frame_times.begin() + first, in.info().frame_times.begin() + first + count);
-    if (info_.time_step > 0) info_.time_start = in.info().time_start + double(first) * in.info().time_step;
+      info_.frame_times.assign(in.info().frame_times.begin() + first,
+                               in.info().frame_times.begin() + first + count);
+    if (info_.time_step > 0)
+      info_.time_start = in.info().time_start + double(first) * in.info().time_step;
     if (info_.frame_names.size() == in.frame_count())
-      info_.frame_names.assign(in.info().frame_names.begin() + first, in.info().frame_names.begin() + first + count);
+      info_.frame_names.assign(in.info().frame_names.begin() + first,
+                               in.info().frame_names.begin() + first + count);
   }
   const std::string& path() const override { return in_.path(); }
   uint32_t vertex_count() const override { return in_.vertex_count(); }
@@ -58,7 +62,8 @@ class RangeReader final : public FrameReader {
   const std::vector<std::string>& warnings() const override { return in_.warnings(); }
   uint32_t preferred_frames_per_read() const override { return in_.preferred_frames_per_read(); }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
-    if (first > count_ || count > count_ - first) return InvalidArgumentError("frame range out of bounds");
+    if (first > count_ || count > count_ - first)
+      return InvalidArgumentError("frame range out of bounds");
     MCW_RETURN_IF_ERROR(in_.ReadFrames(first_ + first, count, out));
     frames_read_ += count;
     if (progress_) {
@@ -82,7 +87,8 @@ Status ParseRange(const std::string& s, uint32_t frames, uint32_t* first, uint32
   *end = frames;
   if (s.empty()) return Status::Ok();
   auto num = [](const std::string& t, uint32_t* v) {
-    if (t.empty() || t.size() > 10 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    if (t.empty() || t.size() > 10 || t.find_first_not_of("0123456789") != std::string::npos)
+      return false;
     const unsigned long long x = std::stoull(t);
     if (x > 0xffffffffull) return false;
     *v = static_cast<uint32_t>(x);
@@ -94,14 +100,17 @@ Status ParseRange(const std::string& s, uint32_t frames, uint32_t* first, uint32
     *end = *first + 1;
   } else {
     const std::string a = s.substr(0, colon), b = s.substr(colon + 1);
-    if (!a.empty() && !num(a, first)) return InvalidArgumentError("--frames: bad start '" + a + "'");
+    if (!a.empty() && !num(a, first))
+      return InvalidArgumentError("--frames: bad start '" + a + "'");
     if (!b.empty() && !num(b, end)) return InvalidArgumentError("--frames: bad end '" + b + "'");
   }
   if (*first >= *end) {
-    return InvalidArgumentError("--frames " + s + ": the range is empty or reversed (A:B is frames A to B-1)");
+    return InvalidArgumentError("--frames " + s +
+                                ": the range is empty or reversed (A:B is frames A to B-1)");
   }
   if (*end > frames) {
-    return InvalidArgumentError("--frames " + s + ": the file has frames 0:" + std::to_string(frames));
+    return InvalidArgumentError("--frames " + s +
+                                ": the file has frames 0:" + std::to_string(frames));
   }
   return Status::Ok();
 }
@@ -134,7 +143,8 @@ Status WriteFramesIntoFolder(FrameReader& reader, const std::string& dir_in) {
   }
   if (s.ok()) {
     const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0 || (::fsync(fd) != 0 && errno != EINVAL)) s = IoError(dir + ": fsync failed: " + ErrnoMessage(errno));
+    if (fd < 0 || (::fsync(fd) != 0 && errno != EINVAL))
+      s = IoError(dir + ": fsync failed: " + ErrnoMessage(errno));
     if (fd >= 0) ::close(fd);
   }
   fs::remove_all(staging, ec);  // empty when all went well
@@ -149,8 +159,9 @@ Status WriteAll(int fd, const void* data, size_t n) {
     if (r < 0) {
       if (errno == EINTR) continue;
       const int err = errno;
-      return (err == ENOSPC || err == EDQUOT || err == EFBIG) ? UnavailableError("stdout: write failed: " + ErrnoMessage(err))
-                                                             : IoError("stdout: write failed: " + ErrnoMessage(err));
+      return (err == ENOSPC || err == EDQUOT || err == EFBIG)
+                 ? UnavailableError("stdout: write failed: " + ErrnoMessage(err))
+                 : IoError("stdout: write failed: " + ErrnoMessage(err));
     }
     p += r;
     n -= size_t(r);
@@ -179,7 +190,8 @@ Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
     StoreBE32(&head[4], V);
     const double fps = info.frame_rate > 0 ? info.frame_rate : 30.0;
     for (uint32_t f = 0; f < F; ++f) {
-      StoreBEFloat(&head[8 + size_t(f) * 4], info.mdd_times.size() == F ? info.mdd_times[f] : float(f / fps));
+      StoreBEFloat(&head[8 + size_t(f) * 4],
+                   info.mdd_times.size() == F ? info.mdd_times[f] : float(f / fps));
     }
   }
   MCW_RETURN_IF_ERROR(WriteAll(fd, head.data(), head.size()));
@@ -191,15 +203,18 @@ Status StreamCache(FrameReader& reader, OutputKind kind, int fd) {
       F, preferred > 0 ? std::clamp<uint64_t>((uint64_t(256) << 20) / frame_bytes, 1, preferred)
                        : std::clamp<uint64_t>((uint64_t(16) << 20) / frame_bytes, 1, 64)));
   auto page = PageBuffer::Allocate(size_t(chunk) * V * 3 * sizeof(float));
-  if (!page.ok()) return Status(page.status().code(), reader.path() + ": " + page.status().message());
+  if (!page.ok())
+    return Status(page.status().code(), reader.path() + ": " + page.status().message());
   float* buf = static_cast<float*>(page->data());
   for (uint32_t f = 0; f < F; f += chunk) {
     const uint32_t n = std::min(chunk, F - f);
     MCW_RETURN_IF_ERROR(reader.ReadFrames(f, n, buf));
     const size_t count = size_t(n) * V * 3;
     for (size_t i = 0; i < count; ++i) {
-      if (kind == OutputKind::kPc2) StoreLEFloat(&buf[i], buf[i]);
-      else StoreBEFloat(&buf[i], buf[i]);
+      if (kind == OutputKind::kPc2)
+        StoreLEFloat(&buf[i], buf[i]);
+      else
+        StoreBEFloat(&buf[i], buf[i]);
     }
     MCW_RETURN_IF_ERROR(WriteAll(fd, buf, count * 4));
   }
@@ -213,25 +228,30 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   if (!bs.ok()) return Fail(bs);
   o.threads = a.threads;
   if (a.device >= 0 && o.backend != kernels::Backend::kOpenCL)
-    return Fail(InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl"));
+    return Fail(
+        InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl"));
   o.device = a.device;
   // "-o -": a PC2 (or, with --format mdd, an MDD) cache on stdout.
   const bool to_stdout = a.output == "-";
   OutputKind stream_kind = OutputKind::kPc2;
   if (!a.format.empty()) {
-    if (a.format == "mdd") stream_kind = OutputKind::kMdd;
-    else if (a.format != "pc2") return Fail(InvalidArgumentError("--format must be pc2 or mdd, got '" + a.format + "'"));
+    if (a.format == "mdd")
+      stream_kind = OutputKind::kMdd;
+    else if (a.format != "pc2")
+      return Fail(InvalidArgumentError("--format must be pc2 or mdd, got '" + a.format + "'"));
     if (!to_stdout) {
       auto k = OutputKindForPath(a.output);
       if (!k.ok()) return Fail(k.status());
       if (*k != stream_kind) {
-        return Fail(InvalidArgumentError("--format " + a.format + " with -o " + a.output +
-                                         ": the output's name gives another format (--format is for -o -)"));
+        return Fail(InvalidArgumentError(
+            "--format " + a.format + " with -o " + a.output +
+            ": the output's name gives another format (--format is for -o -)"));
       }
     }
   }
   if (to_stdout && ::isatty(1) == 1) {
-    return Fail(InvalidArgumentError("-o -: standard output is a terminal, not writing a binary cache there"));
+    return Fail(InvalidArgumentError(
+        "-o -: standard output is a terminal, not writing a binary cache there"));
   }
   auto reader = OpenMcw(a.input, o);
   if (!reader.ok()) return Fail(reader.status());
@@ -253,8 +273,9 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   } else {
     auto kind = OutputKindForPath(a.output);
     if (!kind.ok()) return Fail(kind.status());
-    s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output) ? WriteFramesIntoFolder(range, a.output)
-                                                                           : WriteSequence(range, a.output, w);
+    s = *kind == OutputKind::kObjFrames && a.force && IsDirectory(a.output)
+            ? WriteFramesIntoFolder(range, a.output)
+            : WriteSequence(range, a.output, w);
   }
   progress.Clear();
   if (!s.ok()) return Fail(s);
@@ -264,14 +285,19 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   const double vf = double(range.vertex_count()) * range.frame_count();
   if (a.json) {
     JsonObject j;
-    j.Str("schema", "mcw.decode/1").Str("input", a.input).Str("output", a.output).Int("first_frame", first);
+    j.Str("schema", "mcw.decode/1")
+        .Str("input", a.input)
+        .Str("output", a.output)
+        .Int("first_frame", first);
     j.Int("frames", end - first).Int("vertices", range.vertex_count()).Num("decode_seconds", secs);
     j.Num("vertex_frames_per_second", vf / secs);
     std::fprintf(report, "%s\n", j.str().c_str());
   } else if (!a.quiet) {
-    std::fprintf(report, "decoded %s -> %s: frames %u:%u of %u x %u vertices in %.3f s (%.2f M vertex-frames/s)\n",
-                a.input.c_str(), a.output.c_str(), first, end, (*reader)->frame_count(), range.vertex_count(), secs,
-                vf / secs / 1e6);
+    std::fprintf(
+        report,
+        "decoded %s -> %s: frames %u:%u of %u x %u vertices in %.3f s (%.2f M vertex-frames/s)\n",
+        a.input.c_str(), a.output.c_str(), first, end, (*reader)->frame_count(),
+        range.vertex_count(), secs, vf / secs / 1e6);
   }
   return 0;
 }
@@ -292,22 +318,28 @@ int RunDecode(const DecodeArgs& a) {
 
 Runner AddDecodeCommand(CLI::App& app) {
   auto a = std::make_shared<DecodeArgs>();
-  CLI::App* cmd = app.add_subcommand("decode", "Decode an .mcw file to .pc2, .mdd, .abc, OBJ frames or glTF (.glb/.gltf)");
+  CLI::App* cmd = app.add_subcommand(
+      "decode", "Decode an .mcw file to .pc2, .mdd, .abc, OBJ frames or glTF (.glb/.gltf)");
   cmd->add_option("INPUT", a->input, "The .mcw file")->required();
   cmd->add_option("-o,--output", a->output,
-                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc, OUT.glb, OUT.gltf (+ OUT.bin), OUTDIR/, or - "
+                  "OUT.pc2, OUT.mdd (both also write OUT.obj), OUT.abc, OUT.glb, OUT.gltf (+ "
+                  "OUT.bin), OUTDIR/, or - "
                   "for a PC2 on stdout")
       ->required();
   cmd->add_option("--format", a->format, "With -o -: pc2 (default) or mdd");
-  cmd->add_option("--frames", a->frames, "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
+  cmd->add_option("--frames", a->frames,
+                  "Only frames A:B (0-based, B excluded; decodes only the GOFs needed)");
   cmd->add_option("--backend", a->backend, "Kernel backend: highway (default) | scalar | opencl");
-  cmd->add_option("--device", a->device, "OpenCL device index, as mcw info --backends lists them (default 0)")
+  cmd->add_option("--device", a->device,
+                  "OpenCL device index, as mcw info --backends lists them (default 0)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--threads", a->threads, "Worker threads (default: all cores)");
-  cmd->add_flag("--meshopt", a->meshopt, "glTF output: compress the geometry with EXT_meshopt_compression");
+  cmd->add_flag("--meshopt", a->meshopt,
+                "glTF output: compress the geometry with EXT_meshopt_compression");
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
-  cmd->add_flag("-f,--force", a->force,
-                "Overwrite existing outputs (into an existing OUTDIR/: only the frame files written)");
+  cmd->add_flag(
+      "-f,--force", a->force,
+      "Overwrite existing outputs (into an existing OUTDIR/: only the frame files written)");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
   return [a] { return RunDecode(*a); };
 }

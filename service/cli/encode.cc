@@ -26,10 +26,14 @@ struct EncodeArgs {
 
 std::string HumanBytes(double b) {
   char buf[32];
-  if (b < 1024) std::snprintf(buf, sizeof buf, "%.0f B", b);
-  else if (b < 1024 * 1024) std::snprintf(buf, sizeof buf, "%.1f KiB", b / 1024);
-  else if (b < 1024.0 * 1024 * 1024) std::snprintf(buf, sizeof buf, "%.1f MiB", b / (1024 * 1024));
-  else std::snprintf(buf, sizeof buf, "%.2f GiB", b / (1024.0 * 1024 * 1024));
+  if (b < 1024)
+    std::snprintf(buf, sizeof buf, "%.0f B", b);
+  else if (b < 1024 * 1024)
+    std::snprintf(buf, sizeof buf, "%.1f KiB", b / 1024);
+  else if (b < 1024.0 * 1024 * 1024)
+    std::snprintf(buf, sizeof buf, "%.1f MiB", b / (1024 * 1024));
+  else
+    std::snprintf(buf, sizeof buf, "%.2f GiB", b / (1024.0 * 1024 * 1024));
   return buf;
 }
 
@@ -43,7 +47,8 @@ int EncodeEachAlembicMesh(const EncodeArgs& a, bool* handled) {
   *handled = false;
   if (Extension(a.input) != ".abc" || !a.in.object.empty()) return 0;
   auto deforming = AlembicDeformingMeshes(a.input);
-  if (!deforming.ok() || deforming->size() < 2) return 0;  // the ordinary path reads it or says why not
+  if (!deforming.ok() || deforming->size() < 2)
+    return 0;  // the ordinary path reads it or says why not
   *handled = true;
   for (size_t i = 0; i < deforming->size(); ++i) {
     EncodeArgs one = a;
@@ -64,14 +69,16 @@ struct ClipTarget {
 };
 
 // One encode of `in` (the clip `clip` of a glTF, when given) to `output`.
-int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& output, const ClipTarget* clip) {
+int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& output,
+              const ClipTarget* clip) {
   EncodeOptions o;
   Status os = a.codec.ToOptions(&o);
   if (!os.ok()) return Fail(os);
   auto progress = std::make_shared<ProgressLine>(!a.quiet && !a.json && StderrIsTerminal());
   if (progress->enabled()) {
     o.progress = [progress](const Progress& p) {
-      progress->Show("GOF", p.gofs_done, p.gofs_total, double(p.vertex_frames_done), "M vertex-frames/s", 1e6);
+      progress->Show("GOF", p.gofs_done, p.gofs_total, double(p.vertex_frames_done),
+                     "M vertex-frames/s", 1e6);
     };
   }
   OpenOptions open = in.ToOpenOptions(true);
@@ -106,30 +113,49 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
     JsonObject j;
     j.Str("schema", "mcw.encode/1").Str("input", a.input).Str("output", output);
     j.Str("clip", clip ? clip->name : std::string(), clip != nullptr).Int("vertices", s.vertices);
-    j.Int("frames", s.frames).Int("gofs", s.gofs).Int("bytes", static_cast<long long>(s.sizes.total));
-    j.Num("ratio", raw / s.sizes.total).Num("bpvf", s.bpvf_total).Num("bpvf_geometry", s.bpvf_geometry);
-    j.Num("kg_percent", s.kg_percent).Num("max_error", s.max_error).Num("mean_clusters", s.mean_clusters);
-    j.Num("encode_seconds", s.seconds).Num("refine_seconds", s.refine_seconds).Str("target", TargetKindName(o.target));
+    j.Int("frames", s.frames)
+        .Int("gofs", s.gofs)
+        .Int("bytes", static_cast<long long>(s.sizes.total));
+    j.Num("ratio", raw / s.sizes.total)
+        .Num("bpvf", s.bpvf_total)
+        .Num("bpvf_geometry", s.bpvf_geometry);
+    j.Num("kg_percent", s.kg_percent)
+        .Num("max_error", s.max_error)
+        .Num("mean_clusters", s.mean_clusters);
+    j.Num("encode_seconds", s.seconds)
+        .Num("refine_seconds", s.refine_seconds)
+        .Str("target", TargetKindName(o.target));
     j.Num("target_value", o.target_value, o.target != TargetKind::kLossless);
     std::string warnings = "[";
-    for (size_t i = 0; i < s.warnings.size(); ++i) warnings += (i ? "," : "") + JsonQuoted(s.warnings[i]);
+    for (size_t i = 0; i < s.warnings.size(); ++i)
+      warnings += (i ? "," : "") + JsonQuoted(s.warnings[i]);
     j.Raw("warnings", warnings + "]");
     JsonObject parts;
-    parts.Int("header", s.sizes.header).Int("connectivity", s.sizes.connectivity).Int("key_frames", s.sizes.key_frames);
+    parts.Int("header", s.sizes.header)
+        .Int("connectivity", s.sizes.connectivity)
+        .Int("key_frames", s.sizes.key_frames);
     parts.Int("labels", s.sizes.labels);
     parts.Int("displacements", s.sizes.displacements).Int("coefficients", s.sizes.coefficients);
-    parts.Int("corrections", s.sizes.corrections).Int("gof_overhead", s.sizes.gof_overhead).Int("index", s.sizes.index);
+    parts.Int("corrections", s.sizes.corrections)
+        .Int("gof_overhead", s.sizes.gof_overhead)
+        .Int("index", s.sizes.index);
     parts.Int("attributes", s.sizes.attributes);
     j.Raw("parts", parts.str());
     std::printf("%s\n", j.str().c_str());
   } else if (!a.quiet) {
-    if (clip) std::printf("encoded %s (clip '%s') -> %s\n", a.input.c_str(), clip->name.c_str(), output.c_str());
-    else std::printf("encoded %s -> %s\n", a.input.c_str(), output.c_str());
-    std::printf("  %u frames x %u vertices, %u GOFs, %.1f clusters per GOF\n", s.frames, s.vertices, s.gofs, s.mean_clusters);
-    std::printf("  size %s (raw %s, %.1fx): %.3f bpvf total, %.3f geometry\n", HumanBytes(s.sizes.total).c_str(),
-                HumanBytes(raw).c_str(), raw / s.sizes.total, s.bpvf_total, s.bpvf_geometry);
+    if (clip)
+      std::printf("encoded %s (clip '%s') -> %s\n", a.input.c_str(), clip->name.c_str(),
+                  output.c_str());
+    else
+      std::printf("encoded %s -> %s\n", a.input.c_str(), output.c_str());
+    std::printf("  %u frames x %u vertices, %u GOFs, %.1f clusters per GOF\n", s.frames, s.vertices,
+                s.gofs, s.mean_clusters);
+    std::printf("  size %s (raw %s, %.1fx): %.3f bpvf total, %.3f geometry\n",
+                HumanBytes(s.sizes.total).c_str(), HumanBytes(raw).c_str(), raw / s.sizes.total,
+                s.bpvf_total, s.bpvf_geometry);
     std::printf("  KG %.4f %%, max error %.6g\n", s.kg_percent, s.max_error);
-    std::printf("  time %.3f s (%.2f M vertex-frames/s)\n", s.seconds, s.vertices * double(s.frames) / s.seconds / 1e6);
+    std::printf("  time %.3f s (%.2f M vertex-frames/s)\n", s.seconds,
+                s.vertices * double(s.frames) / s.seconds / 1e6);
   }
   return 0;
 }
@@ -143,7 +169,8 @@ StatusOr<std::vector<ClipTarget>> ClipTargets(const EncodeArgs& a) {
   const std::string ext = Extension(a.input);
   std::vector<ClipTarget> out;
   if (ext != ".glb" && ext != ".gltf") {
-    if (a.in.clip == "all") return InvalidArgumentError(a.input + ": --clip all is for a .glb/.gltf input");
+    if (a.in.clip == "all")
+      return InvalidArgumentError(a.input + ": --clip all is for a .glb/.gltf input");
     return out;
   }
   MCW_ASSIGN_OR_RETURN(GltfContents g, InspectGltf(a.input, a.in.fps));
@@ -175,8 +202,10 @@ int RunEncodeOrThrow(const EncodeArgs& a) {
   // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
   // a cache it is not: only with --force.
   if (Extension(a.output) != ".mcw" && !a.force) {
-    return Fail(InvalidArgumentError(a.output + ": the output is an .mcw file but its name does not end in .mcw "
-                                     "(pass --force to write it under this name)"));
+    return Fail(
+        InvalidArgumentError(a.output +
+                             ": the output is an .mcw file but its name does not end in .mcw "
+                             "(pass --force to write it under this name)"));
   }
   auto targets = ClipTargets(a);
   if (!targets.ok()) return Fail(targets.status());
@@ -207,12 +236,15 @@ int RunEncode(const EncodeArgs& a) {
 Runner AddEncodeCommand(CLI::App& app) {
   auto a = std::make_shared<EncodeArgs>();
   CLI::App* cmd = app.add_subcommand("encode", "Compress a sequence into an .mcw file");
-  cmd->add_option("INPUT", a->input, "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")->required();
+  cmd->add_option("INPUT", a->input,
+                  "A .pc2/.mdd (with its mesh), a folder of OBJ frames, a .glb/.gltf or an .abc")
+      ->required();
   cmd->add_option("-o,--output", a->output, "The .mcw to write")->required();
   a->in.Add(cmd);
   a->codec.Add(cmd);
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
-  cmd->add_flag("-f,--force", a->force, "Overwrite an existing output; allow a name not ending in .mcw");
+  cmd->add_flag("-f,--force", a->force,
+                "Overwrite an existing output; allow a name not ending in .mcw");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
   return [a] { return RunEncode(*a); };
 }

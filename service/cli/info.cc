@@ -43,22 +43,31 @@ std::string JsonList(const std::vector<T>& items, F fill) {
 
 void PrintGltfJson(const std::string& file, const GltfContents& g) {
   JsonObject j;
-  j.Str("schema", "mcw.gltf/1").Str("file", file).Str("generator", g.generator, !g.generator.empty());
+  j.Str("schema", "mcw.gltf/1")
+      .Str("file", file)
+      .Str("generator", g.generator, !g.generator.empty());
   j.Num("frame_rate", g.fps).Int("scene", g.default_scene, g.default_scene >= 0);
-  j.Raw("extensions_used", JsonStrings(g.extensions_used)).Raw("extensions_required", JsonStrings(g.extensions_required));
+  j.Raw("extensions_used", JsonStrings(g.extensions_used))
+      .Raw("extensions_required", JsonStrings(g.extensions_required));
   j.Raw("scene_list", JsonList(g.scenes, [](const GltfContents::Scene& x, JsonObject& o) {
-    o.Str("name", x.name).Int("nodes", x.nodes);
-  }));
+          o.Str("name", x.name).Int("nodes", x.nodes);
+        }));
   j.Raw("mesh_list", JsonList(g.meshes, [](const GltfContents::MeshEntry& x, JsonObject& o) {
-    o.Str("name", x.name).Int("primitives", x.primitives).Int("vertices", x.vertices).Int("morph_targets", x.morph_targets);
-    o.Str("compression", x.compression, !x.compression.empty());
-  }));
+          o.Str("name", x.name)
+              .Int("primitives", x.primitives)
+              .Int("vertices", x.vertices)
+              .Int("morph_targets", x.morph_targets);
+          o.Str("compression", x.compression, !x.compression.empty());
+        }));
   j.Raw("skin_list", JsonList(g.skins, [](const GltfContents::Skin& x, JsonObject& o) {
-    o.Str("name", x.name).Int("joints", x.joints);
-  }));
+          o.Str("name", x.name).Int("joints", x.joints);
+        }));
   j.Raw("clip_list", JsonList(g.clips, [](const GltfContents::Clip& x, JsonObject& o) {
-    o.Str("name", x.name).Num("duration_seconds", x.duration_seconds).Int("frames", x.frames).Int("channels", x.channels);
-  }));
+          o.Str("name", x.name)
+              .Num("duration_seconds", x.duration_seconds)
+              .Int("frames", x.frames)
+              .Int("channels", x.channels);
+        }));
   std::printf("%s\n", j.str().c_str());
 }
 
@@ -70,7 +79,8 @@ void PrintGltfText(const std::string& file, const GltfContents& g) {
     for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
     return s.empty() ? std::string("none") : s;
   };
-  std::printf("  extensions used: %s; required: %s\n", list(g.extensions_used).c_str(), list(g.extensions_required).c_str());
+  std::printf("  extensions used: %s; required: %s\n", list(g.extensions_used).c_str(),
+              list(g.extensions_required).c_str());
   std::printf("  %zu scene(s)", g.scenes.size());
   if (g.default_scene >= 0) std::printf(", default %d", g.default_scene);
   std::printf("\n");
@@ -79,8 +89,9 @@ void PrintGltfText(const std::string& file, const GltfContents& g) {
   std::printf("  %zu mesh(es)\n", g.meshes.size());
   for (size_t i = 0; i < g.meshes.size(); ++i) {
     const GltfContents::MeshEntry& m = g.meshes[i];
-    std::printf("    %zu '%s': %u primitive(s), %u vertices, %u morph target(s)%s%s\n", i, m.name.c_str(), m.primitives,
-                m.vertices, m.morph_targets, m.compression.empty() ? "" : ", ", m.compression.c_str());
+    std::printf("    %zu '%s': %u primitive(s), %u vertices, %u morph target(s)%s%s\n", i,
+                m.name.c_str(), m.primitives, m.vertices, m.morph_targets,
+                m.compression.empty() ? "" : ", ", m.compression.c_str());
   }
   std::printf("  %zu skin(s)\n", g.skins.size());
   for (size_t i = 0; i < g.skins.size(); ++i)
@@ -88,16 +99,18 @@ void PrintGltfText(const std::string& file, const GltfContents& g) {
   std::printf("  %zu clip(s), frames at %g fps\n", g.clips.size(), g.fps);
   for (size_t i = 0; i < g.clips.size(); ++i) {
     const GltfContents::Clip& c = g.clips[i];
-    std::printf("    %zu '%s': %.6g s, %u frames, %u channel(s)\n", i, c.name.c_str(), c.duration_seconds, c.frames,
-                c.channels);
+    std::printf("    %zu '%s': %.6g s, %u frames, %u channel(s)\n", i, c.name.c_str(),
+                c.duration_seconds, c.frames, c.channels);
   }
 }
 
 int RunGltfInfo(const InfoArgs& a) {
   auto g = InspectGltf(a.input, a.fps);
   if (!g.ok()) return Fail(g.status());
-  if (a.json) PrintGltfJson(a.input, *g);
-  else PrintGltfText(a.input, *g);
+  if (a.json)
+    PrintGltfJson(a.input, *g);
+  else
+    PrintGltfText(a.input, *g);
   return 0;
 }
 
@@ -107,7 +120,9 @@ int RunBackends(bool json) {
     std::string arr = "[";
     for (size_t i = 0; i < list.size(); ++i) {
       JsonObject o;
-      o.Str("backend", kernels::BackendName(list[i].backend)).Bool("available", list[i].available).Str("detail", list[i].detail);
+      o.Str("backend", kernels::BackendName(list[i].backend))
+          .Bool("available", list[i].available)
+          .Str("detail", list[i].detail);
       o.Int("device", list[i].device, list[i].device >= 0);
       arr += (i ? "," : "") + o.str();
     }
@@ -118,9 +133,11 @@ int RunBackends(bool json) {
   }
   // OpenCL: one line per device of every platform, with the index --device takes.
   for (const auto& b : list) {
-    const std::string name =
-        b.device >= 0 ? std::string(kernels::BackendName(b.backend)) + " " + std::to_string(b.device) : kernels::BackendName(b.backend);
-    std::printf("%-9s %-13s %s\n", name.c_str(), b.available ? "available" : "not available", b.detail.c_str());
+    const std::string name = b.device >= 0 ? std::string(kernels::BackendName(b.backend)) + " " +
+                                                 std::to_string(b.device)
+                                           : kernels::BackendName(b.backend);
+    std::printf("%-9s %-13s %s\n", name.c_str(), b.available ? "available" : "not available",
+                b.detail.c_str());
   }
   return 0;
 }
@@ -128,10 +145,18 @@ int RunBackends(bool json) {
 std::string TargetText(const FileInfo& f) {
   char buf[64];
   switch (f.target) {
-    case TargetKind::kKg: std::snprintf(buf, sizeof buf, "--kg %g", f.target_value); break;
-    case TargetKind::kBpvf: std::snprintf(buf, sizeof buf, "--bpvf %g", f.target_value); break;
-    case TargetKind::kMaxError: std::snprintf(buf, sizeof buf, "--max-error %g", f.target_value); break;
-    case TargetKind::kLossless: std::snprintf(buf, sizeof buf, "--lossless"); break;
+    case TargetKind::kKg:
+      std::snprintf(buf, sizeof buf, "--kg %g", f.target_value);
+      break;
+    case TargetKind::kBpvf:
+      std::snprintf(buf, sizeof buf, "--bpvf %g", f.target_value);
+      break;
+    case TargetKind::kMaxError:
+      std::snprintf(buf, sizeof buf, "--max-error %g", f.target_value);
+      break;
+    case TargetKind::kLossless:
+      std::snprintf(buf, sizeof buf, "--lossless");
+      break;
   }
   return buf;
 }
@@ -154,7 +179,8 @@ std::string PrecisionText(const FileInfo::AttributeTable& t) {
   if (t.bits == 0) return "lossless (float32 bits)";
   char buf[96];
   const double step = t.largest_step();
-  std::snprintf(buf, sizeof buf, "%u bits per coordinate (step <= %.3g, error <= %.3g)", t.bits, step, step / 2);
+  std::snprintf(buf, sizeof buf, "%u bits per coordinate (step <= %.3g, error <= %.3g)", t.bits,
+                step, step / 2);
   return buf;
 }
 
@@ -165,14 +191,16 @@ void PrintStoredAttributes(const FileInfo& f) {
   }
   std::printf("  attributes (%llu bytes):\n", static_cast<unsigned long long>(f.sizes.attributes));
   if (f.uvs.values > 0) {
-    std::printf("    UVs      %u values, %u corners, %s\n", f.uvs.values, f.uvs.corners, PrecisionText(f.uvs).c_str());
+    std::printf("    UVs      %u values, %u corners, %s\n", f.uvs.values, f.uvs.corners,
+                PrecisionText(f.uvs).c_str());
   }
   if (f.normals.values > 0) {
     std::printf("    normals  %u values, %u corners, %s\n", f.normals.values, f.normals.corners,
                 PrecisionText(f.normals).c_str());
   }
   const uint32_t* n = f.statement_counts;
-  std::printf("    statements %u: %u mtllib, %u o, %u g, %u usemtl, %u s\n", f.statements, n[0], n[1], n[2], n[3], n[4]);
+  std::printf("    statements %u: %u mtllib, %u o, %u g, %u usemtl, %u s\n", f.statements, n[0],
+              n[1], n[2], n[3], n[4]);
 }
 
 // An Alembic archive: its tree, meshes, samples and time samplings.
@@ -188,12 +216,14 @@ int RunAlembicInfo(const std::string& path) {
 std::string FrameTimesText(const SourceInfo& source, const std::string& raw) {
   char buf[160];
   if (source.time_step > 0) {
-    std::snprintf(buf, sizeof buf, "uniform, every %.17g s from %.17g s", source.time_step, source.time_start);
+    std::snprintf(buf, sizeof buf, "uniform, every %.17g s from %.17g s", source.time_step,
+                  source.time_start);
   } else if (!source.frame_times.empty()) {
     std::snprintf(buf, sizeof buf, "%zu frame times, %.17g .. %.17g s", source.frame_times.size(),
                   source.frame_times.front(), source.frame_times.back());
   } else {
-    return raw.substr(0, 60) + (raw.size() > 60 ? "... (not a valid time sampling: ignored)" : " (not valid: ignored)");
+    return raw.substr(0, 60) +
+           (raw.size() > 60 ? "... (not a valid time sampling: ignored)" : " (not valid: ignored)");
   }
   return buf;
 }
@@ -216,17 +246,27 @@ int RunInfo(const InfoArgs& a) {
     j.Str("schema", "mcw.info/1").Str("file", a.input).Int("format_version", f.format_version);
     j.Int("format_minor", f.format_minor).Str("encoder", f.encoder, !f.encoder.empty());
     j.Int("vertices", f.vertices).Int("frames", f.frames);
-    j.Int("faces", f.faces).Int("gof_size", f.gof_size).Int("gofs", static_cast<long long>(f.gofs.size()));
+    j.Int("faces", f.faces)
+        .Int("gof_size", f.gof_size)
+        .Int("gofs", static_cast<long long>(f.gofs.size()));
     j.Str("lifting", kernels::SchemeName(f.scheme)).Int("levels", f.levels, f.levels != 0);
-    j.Str("compensation", CompensationName(f.compensation)).Str("predictor", PredictorName(f.predictor));
-    j.Str("target", TargetKindName(f.target)).Num("target_value", f.target_value, f.target != TargetKind::kLossless);
+    j.Str("compensation", CompensationName(f.compensation))
+        .Str("predictor", PredictorName(f.predictor));
+    j.Str("target", TargetKindName(f.target))
+        .Num("target_value", f.target_value, f.target != TargetKind::kLossless);
     j.Num("grid_step", f.grid_step).Str("source_format", SourceFormatName(f.source.format));
     j.Num("frame_rate", f.source.frame_rate, f.source.frame_rate > 0);
-    j.Int("bytes", static_cast<long long>(p.total)).Num("bpvf", f.bpvf_total).Num("bpvf_geometry", f.bpvf_geometry);
+    j.Int("bytes", static_cast<long long>(p.total))
+        .Num("bpvf", f.bpvf_total)
+        .Num("bpvf_geometry", f.bpvf_geometry);
     JsonObject parts;
-    parts.Int("header", p.header).Int("connectivity", p.connectivity).Int("key_frames", p.key_frames);
+    parts.Int("header", p.header)
+        .Int("connectivity", p.connectivity)
+        .Int("key_frames", p.key_frames);
     parts.Int("labels", p.labels);
-    parts.Int("displacements", p.displacements).Int("coefficients", p.coefficients).Int("corrections", p.corrections);
+    parts.Int("displacements", p.displacements)
+        .Int("coefficients", p.coefficients)
+        .Int("corrections", p.corrections);
     parts.Int("gof_overhead", p.gof_overhead).Int("index", p.index).Int("attributes", p.attributes);
     j.Raw("parts", parts.str());
     j.Raw("stored_attributes", f.has_attributes ? StoredAttributesJson(f) : "null");
@@ -237,8 +277,14 @@ int RunInfo(const InfoArgs& a) {
     for (size_t i = 0; i < f.gofs.size(); ++i) {
       const GofInfo& g = f.gofs[i];
       JsonObject o;
-      o.Int("first_frame", g.first_frame).Int("frames", g.frames).Int("clusters", g.clusters).Int("bytes", g.bytes);
-      o.Int("key_frames", g.key).Int("labels", g.labels).Int("displacements", g.displacements).Int("coefficients", g.coefficients);
+      o.Int("first_frame", g.first_frame)
+          .Int("frames", g.frames)
+          .Int("clusters", g.clusters)
+          .Int("bytes", g.bytes);
+      o.Int("key_frames", g.key)
+          .Int("labels", g.labels)
+          .Int("displacements", g.displacements)
+          .Int("coefficients", g.coefficients);
       o.Int("corrections", g.corrections);
       gofs += (i ? "," : "") + o.str();
     }
@@ -246,23 +292,27 @@ int RunInfo(const InfoArgs& a) {
     std::printf("%s\n", j.str().c_str());
     return 0;
   }
-  std::printf("%s: mcw format %u.%u, written by %s\n", a.input.c_str(), f.format_version, f.format_minor,
+  std::printf("%s: mcw format %u.%u, written by %s\n", a.input.c_str(), f.format_version,
+              f.format_minor,
               f.encoder.empty() ? "an unrecorded encoder (no metadata chunk)" : f.encoder.c_str());
-  std::printf("  %u frames x %u vertices, %u faces; source %s", f.frames, f.vertices, f.faces, SourceFormatName(f.source.format));
+  std::printf("  %u frames x %u vertices, %u faces; source %s", f.frames, f.vertices, f.faces,
+              SourceFormatName(f.source.format));
   if (f.source.frame_rate > 0) std::printf(" at %g fps", f.source.frame_rate);
   const std::string levels = f.levels == 0 ? std::string("all") : std::to_string(f.levels);
-  std::printf("\n  GOF %u frames (%zu GOFs), lifting (%s), levels %s, compensation %s, predictor %s\n", f.gof_size,
-              f.gofs.size(), kernels::SchemeName(f.scheme), levels.c_str(), CompensationName(f.compensation),
-              PredictorName(f.predictor));
+  std::printf(
+      "\n  GOF %u frames (%zu GOFs), lifting (%s), levels %s, compensation %s, predictor %s\n",
+      f.gof_size, f.gofs.size(), kernels::SchemeName(f.scheme), levels.c_str(),
+      CompensationName(f.compensation), PredictorName(f.predictor));
   std::printf("  target %s, grid step %.6g\n", TargetText(f).c_str(), f.grid_step);
   for (const auto& [key, value] : f.metadata) {
     if (key == "encoder") continue;
-    const std::string shown = key == "source.time_sampling" ? FrameTimesText(f.source, value) : value;
+    const std::string shown =
+        key == "source.time_sampling" ? FrameTimesText(f.source, value) : value;
     std::printf("  %-20s %s\n", (key + ":").c_str(), shown.c_str());
   }
   auto row = [&](const char* name, uint64_t bytes) {
-    std::printf("  %-14s %10llu bytes  %6.2f%%  %7.4f bpvf\n", name, static_cast<unsigned long long>(bytes),
-                100.0 * bytes / p.total, 8.0 * bytes / vf);
+    std::printf("  %-14s %10llu bytes  %6.2f%%  %7.4f bpvf\n", name,
+                static_cast<unsigned long long>(bytes), 100.0 * bytes / p.total, 8.0 * bytes / vf);
   };
   row("header", p.header);
   row("connectivity", p.connectivity);
@@ -281,8 +331,10 @@ int RunInfo(const InfoArgs& a) {
     std::printf("  GOF  frames      clusters    bytes  coefficients\n");
     for (size_t i = 0; i < f.gofs.size(); ++i) {
       const GofInfo& g = f.gofs[i];
-      std::printf("  %3zu  %5u-%-5u %8u %8llu %12llu\n", i, g.first_frame, g.first_frame + g.frames - 1, g.clusters,
-                  static_cast<unsigned long long>(g.bytes), static_cast<unsigned long long>(g.coefficients));
+      std::printf("  %3zu  %5u-%-5u %8u %8llu %12llu\n", i, g.first_frame,
+                  g.first_frame + g.frames - 1, g.clusters,
+                  static_cast<unsigned long long>(g.bytes),
+                  static_cast<unsigned long long>(g.coefficients));
     }
   }
   return 0;
@@ -292,15 +344,18 @@ int RunInfo(const InfoArgs& a) {
 
 Runner AddInfoCommand(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "info", "Show the header, GOFs and bytes per part of an .mcw file, or what a .glb/.gltf or an .abc holds");
+  CLI::App* cmd = app.add_subcommand("info",
+                                     "Show the header, GOFs and bytes per part of an .mcw file, or "
+                                     "what a .glb/.gltf or an .abc holds");
   cmd->add_option("INPUT", a->input,
-                  "The .mcw file, a .glb/.gltf (its scenes, meshes, skins and clips) or an Alembic .abc (its tree)");
+                  "The .mcw file, a .glb/.gltf (its scenes, meshes, skins and clips) or an Alembic "
+                  ".abc (its tree)");
   cmd->add_option("--fps", a->fps, "glTF: frames per second the clips' frame counts are given at")
       ->default_val(30)
       ->check(PositiveFinite());
   cmd->add_flag("--gofs", a->gofs, "Also list every GOF");
-  cmd->add_flag("--backends", a->backends, "List the kernel backends available here (OpenCL platform and device)");
+  cmd->add_flag("--backends", a->backends,
+                "List the kernel backends available here (OpenCL platform and device)");
   cmd->add_flag("--json", a->json, "Print everything as one JSON object");
   return [a] { return RunInfo(*a); };
 }

@@ -33,13 +33,17 @@ class JsonObject {
     return *this;
   }
   // v, or null when !known.
-  JsonObject& Num(const std::string& key, double v, bool known) { return known ? Num(key, v) : Null(key); }
+  JsonObject& Num(const std::string& key, double v, bool known) {
+    return known ? Num(key, v) : Null(key);
+  }
   JsonObject& Null(const std::string& key) {
     Key(key);
     s_ += "null";
     return *this;
   }
-  JsonObject& Int(const std::string& key, long long v, bool known) { return known ? Int(key, v) : Null(key); }
+  JsonObject& Int(const std::string& key, long long v, bool known) {
+    return known ? Int(key, v) : Null(key);
+  }
   JsonObject& Bool(const std::string& key, bool v) {
     Key(key);
     s_ += v ? "true" : "false";
@@ -51,7 +55,9 @@ class JsonObject {
     return *this;
   }
   // v, or null when !known.
-  JsonObject& Str(const std::string& key, const std::string& v, bool known) { return known ? Str(key, v) : Null(key); }
+  JsonObject& Str(const std::string& key, const std::string& v, bool known) {
+    return known ? Str(key, v) : Null(key);
+  }
   // A pre-built JSON value (object or array).
   JsonObject& Raw(const std::string& key, const std::string& json) {
     Key(key);

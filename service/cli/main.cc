@@ -20,19 +20,30 @@ int Fail(const Status& status) {
   return ExitCodeFor(status.code());
 }
 
-void Warn(const std::string& message) { std::fprintf(stderr, "mcw: warning: %s\n", message.c_str()); }
+void Warn(const std::string& message) {
+  std::fprintf(stderr, "mcw: warning: %s\n", message.c_str());
+}
 
 void PrintWarnings(const FrameReader& reader) {
   for (const std::string& w : reader.warnings()) Warn(w);
 }
 
 void InputOptions::Add(CLI::App* cmd) {
-  cmd->add_option("--mesh", mesh, "OBJ mesh giving the faces of a .pc2/.mdd (default: NAME.obj beside it)");
-  cmd->add_option("--clip", clip, "glTF: animation clip to bake (default: the first); encode: 'all' = every clip, one OUT.CLIP.mcw each");
-  cmd->add_option("--fps", fps, "glTF: frames per second of the bake")->default_val(30)->check(PositiveFinite());
-  cmd->add_flag("--weld", weld, "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
-  cmd->add_option("--object", object, "Alembic: full path of the mesh to read (default: the only deforming mesh)");
-  cmd->add_flag("--local", local, "Alembic: keep positions object-local (default: world space, parent Xforms applied)");
+  cmd->add_option("--mesh", mesh,
+                  "OBJ mesh giving the faces of a .pc2/.mdd (default: NAME.obj beside it)");
+  cmd->add_option("--clip", clip,
+                  "glTF: animation clip to bake (default: the first); encode: 'all' = every clip, "
+                  "one OUT.CLIP.mcw each");
+  cmd->add_option("--fps", fps, "glTF: frames per second of the bake")
+      ->default_val(30)
+      ->check(PositiveFinite());
+  cmd->add_flag("--weld", weld,
+                "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
+  cmd->add_option("--object", object,
+                  "Alembic: full path of the mesh to read (default: the only deforming mesh)");
+  cmd->add_flag(
+      "--local", local,
+      "Alembic: keep positions object-local (default: world space, parent Xforms applied)");
 }
 
 OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {
@@ -87,7 +98,8 @@ int main(int argc, char** argv) {
       names += (names.empty() ? "" : ", ") + sub->get_name();
     }
     if (!known) {
-      std::fprintf(stderr, "mcw: error: unknown command '%s' (the commands: %s; see mcw --help)\n", argv[1], names.c_str());
+      std::fprintf(stderr, "mcw: error: unknown command '%s' (the commands: %s; see mcw --help)\n",
+                   argv[1], names.c_str());
       return 2;
     }
   }

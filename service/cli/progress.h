@@ -26,8 +26,8 @@ class ProgressLine {
   // "WHAT done/total  RATE  ETA s": `work_done` counts the unit the rate is
   // shown in (vertex-frames or files) over the time since construction; the
   // ETA assumes the mean pace of `done` so far holds for what is left.
-  void Show(const char* what, uint64_t done, uint64_t total, double work_done, const char* rate_unit,
-            double rate_scale = 1.0);
+  void Show(const char* what, uint64_t done, uint64_t total, double work_done,
+            const char* rate_unit, double rate_scale = 1.0);
   void Clear();
 
  private:

@@ -16,7 +16,8 @@ inline const CLI::Validator& PositiveFinite() {
   static const CLI::Validator v(
       [](std::string& s) -> std::string {
         double x = 0;
-        if (!CLI::detail::lexical_cast(s, x) || !std::isfinite(x) || !(x > 0)) return "must be a positive number, got " + s;
+        if (!CLI::detail::lexical_cast(s, x) || !std::isfinite(x) || !(x > 0))
+          return "must be a positive number, got " + s;
         return {};
       },
       "POSITIVE");

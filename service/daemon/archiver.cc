@@ -64,15 +64,16 @@ std::string Describe(const std::string& path, const struct stat& st) {
   if (S_ISLNK(st.st_mode)) {
     char target[4096];
     const ssize_t n = ::readlink(path.c_str(), target, sizeof target - 1);
-    return path + ": a symbolic link" + (n > 0 ? " (to " + std::string(target, size_t(n)) + ")" : std::string()) +
+    return path + ": a symbolic link" +
+           (n > 0 ? " (to " + std::string(target, size_t(n)) + ")" : std::string()) +
            ", not a regular file: links are never followed";
   }
-  const char* what = S_ISFIFO(st.st_mode)  ? "a FIFO (named pipe)"
-                     : S_ISCHR(st.st_mode) ? "a character device"
-                     : S_ISBLK(st.st_mode) ? "a block device"
+  const char* what = S_ISFIFO(st.st_mode)   ? "a FIFO (named pipe)"
+                     : S_ISCHR(st.st_mode)  ? "a character device"
+                     : S_ISBLK(st.st_mode)  ? "a block device"
                      : S_ISSOCK(st.st_mode) ? "a socket"
-                     : S_ISDIR(st.st_mode) ? "a folder"
-                                           : "not a regular file";
+                     : S_ISDIR(st.st_mode)  ? "a folder"
+                                            : "not a regular file";
   return path + ": " + what + ", not a regular file: never opened";
 }
 
@@ -86,7 +87,8 @@ void AddSignature(const struct stat& st, uint64_t* bytes, std::string* sig) {
 // following a link (lstat). Where the part, or an entry of the folder, is
 // not a regular file (or a folder where one is allowed), *bad says what it
 // is. False when the part is missing.
-bool Stat(const std::string& path, bool folder, uint64_t* bytes, std::string* sig, std::string* bad) {
+bool Stat(const std::string& path, bool folder, uint64_t* bytes, std::string* sig,
+          std::string* bad) {
   struct stat st;
   if (::lstat(path.c_str(), &st) != 0) return false;
   if (S_ISREG(st.st_mode) && !folder) {
@@ -127,7 +129,8 @@ StatusOr<int> OpenOwnFolder(const std::string& path, bool create) {
     return IoError(path + ": " + ErrnoMessage(errno));
   }
   if (S_ISLNK(st.st_mode)) {
-    return IoError(path + ": a symbolic link: mcwd never writes through a link (make it a real folder)");
+    return IoError(path +
+                   ": a symbolic link: mcwd never writes through a link (make it a real folder)");
   }
   if (!S_ISDIR(st.st_mode)) return IoError(path + ": not a folder");
   const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
@@ -143,7 +146,8 @@ StatusOr<std::string> ReadRegularFile(const std::string& path, uint64_t max_byte
   struct stat st;
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || uint64_t(st.st_size) > max_bytes) {
     ::close(fd);
-    return BadInputError(path + ": not a regular file of at most " + std::to_string(max_bytes) + " bytes");
+    return BadInputError(path + ": not a regular file of at most " + std::to_string(max_bytes) +
+                         " bytes");
   }
   std::string text(size_t(st.st_size), '\0');
   size_t got = 0;
@@ -168,7 +172,8 @@ std::string Now8601() {
 
 bool SameInode(const std::string& a, const std::string& b) {
   struct stat x, y;
-  return ::lstat(a.c_str(), &x) == 0 && ::lstat(b.c_str(), &y) == 0 && x.st_dev == y.st_dev && x.st_ino == y.st_ino;
+  return ::lstat(a.c_str(), &x) == 0 && ::lstat(b.c_str(), &y) == 0 && x.st_dev == y.st_dev &&
+         x.st_ino == y.st_ino;
 }
 
 // This host's name as it appears in temporaries ('-' kept; '/' and
@@ -206,11 +211,14 @@ std::string Fit(const std::string& name, size_t suffix) {
 
 // rename() into an open folder that never replaces: on a clash, NAME.1,
 // NAME.2, ... instead.
-Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir, const std::string& name) {
+Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir,
+                     const std::string& name) {
   for (int k = 0; k < 1000; ++k) {
     const std::string to = k == 0 ? name : name + "." + std::to_string(k);
-    if (::renameat2(AT_FDCWD, from.c_str(), dir_fd, to.c_str(), RENAME_NOREPLACE) == 0) return Status::Ok();
-    if (errno != EEXIST) return IoError(from + " -> " + JoinPath(dir, to) + ": " + ErrnoMessage(errno));
+    if (::renameat2(AT_FDCWD, from.c_str(), dir_fd, to.c_str(), RENAME_NOREPLACE) == 0)
+      return Status::Ok();
+    if (errno != EEXIST)
+      return IoError(from + " -> " + JoinPath(dir, to) + ": " + ErrnoMessage(errno));
     if (SameInode(from, JoinPath(dir, to))) {  // a shared buffer already moved by its other user
       ::unlink(from.c_str());
       return Status::Ok();
@@ -223,15 +231,17 @@ Status MoveNoClobber(const std::string& from, int dir_fd, const std::string& dir
 // of the folder).
 // of the folder). Without replace, an existing NAME is kept and the call
 // fails with kInvalidArgument.
-Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name, const std::string& text,
-                   bool replace = true) {
+Status WriteFileAt(int dir_fd, const std::string& dir, const std::string& name,
+                   const std::string& text, bool replace = true) {
   const std::string tmp = TempName(name);
-  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  const int fd =
+      ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) return IoError(JoinPath(dir, tmp) + ": " + ErrnoMessage(errno));
   const bool ok = ::write(fd, text.data(), text.size()) == ssize_t(text.size()) && ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
-  if (!ok || ::renameat2(dir_fd, tmp.c_str(), dir_fd, name.c_str(), replace ? 0 : RENAME_NOREPLACE) != 0) {
+  if (!ok ||
+      ::renameat2(dir_fd, tmp.c_str(), dir_fd, name.c_str(), replace ? 0 : RENAME_NOREPLACE) != 0) {
     const int e = ok ? errno : err;
     ::unlinkat(dir_fd, tmp.c_str(), 0);
     if (e == EEXIST) return InvalidArgumentError(JoinPath(dir, name) + ": exists (kept)");
@@ -247,17 +257,21 @@ bool Exists(int dir_fd, const std::string& name) {
 }
 
 // NAME, NAME.2, NAME.3, ...: the k-th name an input of this NAME gets.
-std::string Numbered(const std::string& name, int k) { return k == 1 ? name : name + "." + std::to_string(k); }
+std::string Numbered(const std::string& name, int k) {
+  return k == 1 ? name : name + "." + std::to_string(k);
+}
 
 // Moves parts from `work` into the open folder `dir_fd` (named dir) when
 // `sub` is empty, else into its subfolder `sub` (made if missing).
 // Returns where they went.
-StatusOr<std::string> MoveParts(const std::vector<std::string>& parts, const std::string& work, int dir_fd,
-                                const std::string& dir, const std::string& sub, std::vector<std::string>* errors) {
+StatusOr<std::string> MoveParts(const std::vector<std::string>& parts, const std::string& work,
+                                int dir_fd, const std::string& dir, const std::string& sub,
+                                std::vector<std::string>* errors) {
   int fd = dir_fd;
   std::string where = dir;
   if (!sub.empty()) {
-    if (::mkdirat(dir_fd, sub.c_str(), 0755) != 0 && errno != EEXIST) return IoError(JoinPath(dir, sub) + ": " + ErrnoMessage(errno));
+    if (::mkdirat(dir_fd, sub.c_str(), 0755) != 0 && errno != EEXIST)
+      return IoError(JoinPath(dir, sub) + ": " + ErrnoMessage(errno));
     fd = ::openat(dir_fd, sub.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
     if (fd < 0) return IoError(JoinPath(dir, sub) + ": " + ErrnoMessage(errno));
     where = JoinPath(dir, sub);
@@ -292,19 +306,22 @@ struct Journal {
   std::string phase, primary;
   std::vector<std::string> parts;
   std::vector<Target> targets;
-  std::string dest;            // archive, quarantine: the subfolder ("" = none)
-  bool del = false;            // archive: delete instead of moving to done/
-  std::string reason, text;    // quarantine: the reason's name and contents
+  std::string dest;          // archive, quarantine: the subfolder ("" = none)
+  bool del = false;          // archive: delete instead of moving to done/
+  std::string reason, text;  // quarantine: the reason's name and contents
 };
 
 Status WriteJournal(const std::string& work, const Journal& j) {
   const int fd = ::open(work.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return IoError(work + ": " + ErrnoMessage(errno));
   nlohmann::json t = nlohmann::json::array();
-  for (const Target& x : j.targets) t.push_back({{"stem", x.stem}, {"clip", x.clip}, {"first", x.first_choice}});
-  nlohmann::json o = {{"phase", j.phase}, {"primary", j.primary}, {"parts", j.parts}, {"targets", t},
-                      {"dest", j.dest},   {"del", j.del},         {"reason", j.reason}, {"text", j.text}};
-  Status s = WriteFileAt(fd, work, kJournal, o.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  for (const Target& x : j.targets)
+    t.push_back({{"stem", x.stem}, {"clip", x.clip}, {"first", x.first_choice}});
+  nlohmann::json o = {{"phase", j.phase},   {"primary", j.primary}, {"parts", j.parts},
+                      {"targets", t},       {"dest", j.dest},       {"del", j.del},
+                      {"reason", j.reason}, {"text", j.text}};
+  Status s = WriteFileAt(fd, work, kJournal,
+                         o.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   ::close(fd);
   return s;
 }
@@ -314,7 +331,9 @@ Journal ReadJournal(const std::string& work) {
   auto text = ReadRegularFile(JoinPath(work, kJournal), 1 << 20);
   if (!text.ok()) return j;
   const nlohmann::json o = nlohmann::json::parse(*text, nullptr, false);
-  auto str = [&](const char* k) { return o.contains(k) && o[k].is_string() ? o[k].get<std::string>() : std::string(); };
+  auto str = [&](const char* k) {
+    return o.contains(k) && o[k].is_string() ? o[k].get<std::string>() : std::string();
+  };
   if (!o.is_object()) return j;
   if (o.contains("targets") && o["targets"].is_array()) {
     for (const auto& t : o["targets"]) {
@@ -322,7 +341,8 @@ Journal ReadJournal(const std::string& work) {
           !t["clip"].is_string()) {
         return Journal();
       }
-      j.targets.push_back({t["clip"].get<std::string>(), t["stem"].get<std::string>(), t.value("first", true)});
+      j.targets.push_back(
+          {t["clip"].get<std::string>(), t["stem"].get<std::string>(), t.value("first", true)});
     }
   }
   if (o.contains("parts") && o["parts"].is_array()) {
@@ -344,7 +364,8 @@ std::vector<std::string> Entries(const std::string& dir) {
   if (DIR* d = ::opendir(dir.c_str())) {
     while (dirent* e = ::readdir(d)) {
       const std::string n = e->d_name;
-      if (n != "." && n != ".." && n != kJournal && n.rfind(std::string(".") + kJournal + ".tmp-", 0) != 0) {
+      if (n != "." && n != ".." && n != kJournal &&
+          n.rfind(std::string(".") + kJournal + ".tmp-", 0) != 0) {
         names.push_back(n);
       }
     }
@@ -368,7 +389,8 @@ std::vector<std::string> ClipNames(const std::string& path) {
     if (fd < 0) return names;
     uint8_t h[20];
     uint32_t len = 0;
-    if (::pread(fd, h, 20, 0) == 20 && std::memcmp(h, "glTF", 4) == 0 && std::memcmp(h + 16, "JSON", 4) == 0) {
+    if (::pread(fd, h, 20, 0) == 20 && std::memcmp(h, "glTF", 4) == 0 &&
+        std::memcmp(h + 16, "JSON", 4) == 0) {
       std::memcpy(&len, h + 12, 4);
       if (len <= (64u << 20)) {
         json.resize(len);
@@ -380,7 +402,9 @@ std::vector<std::string> ClipNames(const std::string& path) {
   const nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
   if (!j.is_object() || !j.contains("animations") || !j["animations"].is_array()) return names;
   for (const auto& a : j["animations"]) {
-    names.push_back(a.is_object() && a.contains("name") && a["name"].is_string() ? a["name"].get<std::string>() : "");
+    names.push_back(a.is_object() && a.contains("name") && a["name"].is_string()
+                        ? a["name"].get<std::string>()
+                        : "");
   }
   return names;
 }
@@ -422,7 +446,8 @@ bool IsDataError(StatusCode c) {
 std::string PercentDecode(const std::string& s) {
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(uint8_t(s[i + 1])) && std::isxdigit(uint8_t(s[i + 2]))) {
+    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(uint8_t(s[i + 1])) &&
+        std::isxdigit(uint8_t(s[i + 2]))) {
       out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
       i += 2;
     } else {
@@ -433,8 +458,8 @@ std::string PercentDecode(const std::string& s) {
 }
 
 bool IsInputExtension(const std::string& ext) {
-  return ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" || ext == ".abc" ||
-         ext == ".done";
+  return ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" ||
+         ext == ".abc" || ext == ".done";
 }
 
 // The files a .gltf refers to (buffers and images outside the JSON), as
@@ -471,8 +496,8 @@ GltfRefs GltfResources(const std::string& path, const std::string& signature) {
         const char* why = nullptr;
         if (uri.empty()) {
           why = "is empty";
-        } else if (uri.find('/') != std::string::npos || uri.find('\\') != std::string::npos || uri == "." ||
-                   uri == ".." || uri.find('\0') != std::string::npos) {
+        } else if (uri.find('/') != std::string::npos || uri.find('\\') != std::string::npos ||
+                   uri == "." || uri == ".." || uri.find('\0') != std::string::npos) {
           why = "is a path, not a file name beside the .gltf";
         } else if (uri == "done" || uri == "failed") {
           why = "names mcwd's done/ or failed/ folder";
@@ -483,12 +508,13 @@ GltfRefs GltfResources(const std::string& path, const std::string& signature) {
         }
         if (why) {
           if (refs.bad.empty()) {
-            refs.bad = path + ": " + key + " URI '" + uri + "'" + (raw != uri ? " (written '" + raw + "')" : "") +
-                       " " + why + ": not claimed";
+            refs.bad = path + ": " + key + " URI '" + uri + "'" +
+                       (raw != uri ? " (written '" + raw + "')" : "") + " " + why + ": not claimed";
           }
           continue;
         }
-        if (std::find(refs.parts.begin(), refs.parts.end(), uri) == refs.parts.end()) refs.parts.push_back(uri);
+        if (std::find(refs.parts.begin(), refs.parts.end(), uri) == refs.parts.end())
+          refs.parts.push_back(uri);
       }
     }
   }
@@ -498,7 +524,8 @@ GltfRefs GltfResources(const std::string& path, const std::string& signature) {
 
 // True when a .gltf of `dir` other than `self` names `resource`: it must
 // then stay in `dir` for that one (the claimer takes a copy).
-bool SharedWithOthers(const std::string& dir, const std::string& self, const std::string& resource) {
+bool SharedWithOthers(const std::string& dir, const std::string& self,
+                      const std::string& resource) {
   DIR* d = ::opendir(dir.c_str());
   if (!d) return false;
   bool shared = false;
@@ -506,7 +533,8 @@ bool SharedWithOthers(const std::string& dir, const std::string& self, const std
     const std::string n = e->d_name;
     struct stat st;
     if (shared || n == self || Ignored(n) || Extension(n) != ".gltf") continue;
-    if (::fstatat(::dirfd(d), n.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0 || !S_ISREG(st.st_mode)) continue;
+    if (::fstatat(::dirfd(d), n.c_str(), &st, AT_SYMLINK_NOFOLLOW) != 0 || !S_ISREG(st.st_mode))
+      continue;
     uint64_t bytes = 0;
     std::string sig;
     AddSignature(st, &bytes, &sig);
@@ -525,12 +553,14 @@ bool LinkOrCopy(const std::string& from, const std::string& to) {
   const int in = ::open(from.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
   if (in < 0) return false;
   struct stat st;
-  const int out = ::fstat(in, &st) == 0 && S_ISREG(st.st_mode)
-                      ? ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644)
-                      : -1;
+  const int out =
+      ::fstat(in, &st) == 0 && S_ISREG(st.st_mode)
+          ? ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644)
+          : -1;
   bool ok = out >= 0;
   char buf[1 << 16];
-  for (ssize_t n; ok && (n = ::read(in, buf, sizeof buf)) != 0;) ok = n > 0 && ::write(out, buf, size_t(n)) == n;
+  for (ssize_t n; ok && (n = ::read(in, buf, sizeof buf)) != 0;)
+    ok = n > 0 && ::write(out, buf, size_t(n)) == n;
   ok = ok && ::fsync(out) == 0;
   ::close(in);
   if (out >= 0) ::close(out);
@@ -554,7 +584,8 @@ bool SameBytes(const std::string& a, const std::string& b) {
 // lock (RemoveFreshLocks): try again under another name.
 StatusOr<int> CreateLock(const std::string& fresh, const std::string& lock) {
   const int fd = ::open(fresh.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) return IoError(fresh + ": cannot create the working folder's lock: " + ErrnoMessage(errno));
+  if (fd < 0)
+    return IoError(fresh + ": cannot create the working folder's lock: " + ErrnoMessage(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     ::close(fd);
@@ -582,7 +613,8 @@ void RemoveFreshLocks(const std::string& base, const std::vector<std::string>& n
     const int fd = ::open(path.c_str(), O_RDWR | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) continue;
     struct stat st;
-    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0) ::unlink(path.c_str());
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0)
+      ::unlink(path.c_str());
     ::close(fd);
   }
 }
@@ -615,7 +647,8 @@ std::vector<Input> ScanFolder(const std::string& dir) {
     if (is_file(base + ".obj")) return base + ".obj";
     std::string found;
     int matches = 0;
-    for (auto it = names.lower_bound(base); it != names.end() && it->first.compare(0, base.size(), base) == 0; ++it) {
+    for (auto it = names.lower_bound(base);
+         it != names.end() && it->first.compare(0, base.size(), base) == 0; ++it) {
       if (IsSiblingName(it->first, base, ".obj") && S_ISREG(it->second)) {
         found = it->first;
         ++matches;
@@ -626,11 +659,12 @@ std::vector<Input> ScanFolder(const std::string& dir) {
   std::vector<Input> out;
   for (const auto& [n, mode] : names) {
     const std::string ext = Extension(n), base = n.substr(0, n.size() - ext.size());
-    const bool input_ext = ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" || ext == ".gltf" ||
-                           ext == ".abc" || ext == ".done";
+    const bool input_ext = ext == ".pc2" || ext == ".mdd" || ext == ".obj" || ext == ".glb" ||
+                           ext == ".gltf" || ext == ".abc" || ext == ".done";
     Input in;
     in.name = base;
-    if ((input_ext && !S_ISREG(mode) && !S_ISDIR(mode)) || (!S_ISREG(mode) && !S_ISDIR(mode) && is_file(n + ".done"))) {
+    if ((input_ext && !S_ISREG(mode) && !S_ISDIR(mode)) ||
+        (!S_ISREG(mode) && !S_ISDIR(mode) && is_file(n + ".done"))) {
       // A link or a special file where an input's part is expected: it is
       // quarantined alone, unopened (its reason is NAME.EXT.reason.json).
       struct stat st;
@@ -659,7 +693,9 @@ std::vector<Input> ScanFolder(const std::string& dir) {
           auto f = names.find(r);
           if (f != names.end() && !S_ISREG(f->second) && refs.bad.empty()) {
             struct stat st;
-            if (::lstat(JoinPath(dir, r).c_str(), &st) == 0) in.rejected = JoinPath(dir, n) + ": URI '" + r + "': " + Describe(JoinPath(dir, r), st);
+            if (::lstat(JoinPath(dir, r).c_str(), &st) == 0)
+              in.rejected =
+                  JoinPath(dir, n) + ": URI '" + r + "': " + Describe(JoinPath(dir, r), st);
           }
         }
         if (!refs.bad.empty()) in.rejected = refs.bad;
@@ -692,7 +728,8 @@ std::vector<Input> GroupParts(const std::string& dir) {
   return ScanFolder(dir);
 }
 
-Archiver::Archiver(const WatchConfig& cfg, Log& log, Metrics& metrics, const std::atomic<bool>& stop)
+Archiver::Archiver(const WatchConfig& cfg, Log& log, Metrics& metrics,
+                   const std::atomic<bool>& stop)
     : cfg_(cfg), log_(log), metrics_(metrics), stop_(stop) {
   if (cfg_.failed.empty()) cfg_.failed = JoinPath(cfg_.in, "failed");
 }
@@ -730,11 +767,13 @@ Status Archiver::MakeWorkDir() {
   std::string work, lock;
   int fd = -1;
   for (int attempt = 0; fd < 0; ++attempt) {
-    const std::string id = HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
+    const std::string id =
+        HostName() + "-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 100000);
     work = JoinPath(base, id);
     lock = work + ".lock";
     MCW_ASSIGN_OR_RETURN(fd, CreateLock(JoinPath(base, "." + id + kFreshLock), lock));
-    if (fd < 0 && attempt == 7) return IoError(lock + ": cannot create the working folder's lock: taken 8 times");
+    if (fd < 0 && attempt == 7)
+      return IoError(lock + ": cannot create the working folder's lock: taken 8 times");
   }
   if (::mkdir(work.c_str(), 0755) != 0) {
     const int err = errno;
@@ -777,8 +816,9 @@ void Archiver::RemoveStaleTemporaries() {
       if (last == std::string::npos || last == 0) continue;
       const size_t before = tail.rfind('-', last - 1);
       const std::string host = before == std::string::npos ? std::string() : tail.substr(0, before);
-      const std::string pid_text = tail.substr(before == std::string::npos ? 0 : before + 1,
-                                               last - (before == std::string::npos ? 0 : before + 1));
+      const std::string pid_text =
+          tail.substr(before == std::string::npos ? 0 : before + 1,
+                      last - (before == std::string::npos ? 0 : before + 1));
       if (!host.empty() && host != HostName()) continue;
       char* stop = nullptr;
       const long pid = std::strtol(pid_text.c_str(), &stop, 10);
@@ -819,7 +859,8 @@ void Archiver::RecoverOrphans() {
     const Journal journal = ReadJournal(dir);
     const std::string dead = BaseName(dir);
     if (!Entries(dir).empty()) {
-      log_.Event("recovering", {{"from", dir}, {"phase", journal.phase.empty() ? "none" : journal.phase}});
+      log_.Event("recovering",
+                 {{"from", dir}, {"phase", journal.phase.empty() ? "none" : journal.phase}});
     }
     if (journal.phase == "archive") {
       FinishArchive(dir, journal.dest, journal.del);
@@ -828,7 +869,8 @@ void Archiver::RecoverOrphans() {
     } else if (journal.phase == "encode") {
       bool recovered = false;
       for (const Input& in : GroupParts(dir)) {
-        if (in.parts[0] != journal.primary || !in.rejected.empty() || journal.targets.empty()) continue;
+        if (in.parts[0] != journal.primary || !in.rejected.empty() || journal.targets.empty())
+          continue;
         // Only the archives the journal names, reserved by the dead
         // instance, can be this input's (another input's, even one that
         // decodes alike, is never taken).
@@ -843,7 +885,9 @@ void Archiver::RecoverOrphans() {
           done = ReservedBy(t.stem) == dead && PathExists(out);
           if (done) {
             Status same = MadeFromThis(in, dir, t, out);
-            if (!same.ok()) log_.Event("redo", {{"input", JoinPath(cfg_.in, in.parts[0])}, {"why", same.message()}});
+            if (!same.ok())
+              log_.Event("redo",
+                         {{"input", JoinPath(cfg_.in, in.parts[0])}, {"why", same.message()}});
             done = same.ok();
           }
           mcw::Metrics m;
@@ -869,7 +913,8 @@ void Archiver::RecoverOrphans() {
                                 {"output", JoinPath(cfg_.out, journal.targets[0].stem + ".mcw")},
                                 {"recovered", LogValue::Bool(true)}});
         Archive(in, dir, journal.targets,
-                in.kind == Input::kGltf && ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size());
+                in.kind == Input::kGltf &&
+                    ClipNames(JoinPath(dir, in.parts[0])).size() > journal.targets.size());
         recovered = true;
       }
       if (!recovered) {
@@ -890,10 +935,12 @@ void Archiver::RecoverOrphans() {
       continue;
     }
     ::unlink(JoinPath(dir, kJournal).c_str());
-    if (DIR* w = ::opendir(dir.c_str())) {  // a journal's temporary, from a kill while it was written
+    if (DIR* w =
+            ::opendir(dir.c_str())) {  // a journal's temporary, from a kill while it was written
       std::vector<std::string> tmps;
       while (dirent* e = ::readdir(w))
-        if (std::string(e->d_name).rfind(std::string(".") + kJournal + ".tmp-", 0) == 0) tmps.push_back(e->d_name);
+        if (std::string(e->d_name).rfind(std::string(".") + kJournal + ".tmp-", 0) == 0)
+          tmps.push_back(e->d_name);
       ::closedir(w);
       for (const std::string& t : tmps) ::unlink(JoinPath(dir, t).c_str());
     }
@@ -910,12 +957,15 @@ StatusOr<std::string> Archiver::Reserve(const std::string& base) {
     const std::string stem = Numbered(base, k), mark = JoinPath(cfg_.out, "." + stem + ".reserved");
     if (stem.size() + 10 > 255) {
       return BadInputError("the name '" + base + "' is " + std::to_string(base.size()) +
-                           " bytes long: too long for its archive's names in " + cfg_.out +
-                           " (." + (k == 1 ? std::string("NAME") : "NAME." + std::to_string(k)) +
-                           ".reserved must fit in 255 bytes: at most " + std::to_string(245 - (stem.size() - base.size())) +
-                           " bytes)");
+                           " bytes long: too long for its archive's names in " + cfg_.out + " (." +
+                           (k == 1 ? std::string("NAME") : "NAME." + std::to_string(k)) +
+                           ".reserved must fit in 255 bytes: at most " +
+                           std::to_string(245 - (stem.size() - base.size())) + " bytes)");
     }
-    auto taken = [&] { return PathExists(JoinPath(cfg_.out, stem + ".mcw")) || PathExists(JoinPath(cfg_.out, stem + ".json")); };
+    auto taken = [&] {
+      return PathExists(JoinPath(cfg_.out, stem + ".mcw")) ||
+             PathExists(JoinPath(cfg_.out, stem + ".json"));
+    };
     if (taken()) continue;
     const int fd = ::open(mark.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     if (fd < 0) {
@@ -948,7 +998,8 @@ void Archiver::ReleaseReservations(const std::string& id) {
   std::vector<std::string> marks;
   while (dirent* e = ::readdir(d)) {
     const std::string n = e->d_name;
-    if (n.size() > 10 && n[0] == '.' && n.compare(n.size() - 9, 9, ".reserved") == 0) marks.push_back(n);
+    if (n.size() > 10 && n[0] == '.' && n.compare(n.size() - 9, 9, ".reserved") == 0)
+      marks.push_back(n);
   }
   ::closedir(d);
   for (const std::string& n : marks) {
@@ -967,7 +1018,8 @@ std::string Archiver::InputPath(const Input& in, const std::string& dir) const {
   return JoinPath(dir, in.kind == Input::kObjFolder ? in.parts[1] : in.parts[0]);
 }
 
-OpenOptions Archiver::InputOptions(const Input& in, const std::string& dir, const std::string& clip) const {
+OpenOptions Archiver::InputOptions(const Input& in, const std::string& dir,
+                                   const std::string& clip) const {
   OpenOptions o;
   o.require_mesh = true;
   o.clip = clip;
@@ -980,9 +1032,8 @@ StatusOr<std::unique_ptr<FrameReader>> Archiver::OpenInput(const Input& in, cons
   return OpenSequence(InputPath(in, dir), InputOptions(in, dir, clip));
 }
 
-StatusOr<std::vector<std::pair<std::string, std::string>>> Archiver::ArchiveMetadata(const Input& in,
-                                                                                     const std::string& dir,
-                                                                                     const std::string& clip) const {
+StatusOr<std::vector<std::pair<std::string, std::string>>> Archiver::ArchiveMetadata(
+    const Input& in, const std::string& dir, const std::string& clip) const {
   const OpenOptions open = InputOptions(in, dir, clip);
   MCW_ASSIGN_OR_RETURN(SourceIdentity id, IdentifySource(InputPath(in, dir), open));
   return SourceMetadata(id, SettingsText(cfg_.encode, open), clip);
@@ -998,10 +1049,12 @@ Status Archiver::MadeFromThis(const Input& in, const std::string& dir, const Tar
 }
 
 // Decodes the written file and checks it against the input and the target.
-Status Archiver::Verify(FrameReader& original, const std::string& mcw_path, mcw::Metrics* measured) const {
+Status Archiver::Verify(FrameReader& original, const std::string& mcw_path,
+                        mcw::Metrics* measured) const {
   auto dec = OpenMcw(mcw_path);
   if (!dec.ok()) return dec.status();
-  if ((*dec)->vertex_count() != original.vertex_count() || (*dec)->frame_count() != original.frame_count()) {
+  if ((*dec)->vertex_count() != original.vertex_count() ||
+      (*dec)->frame_count() != original.frame_count()) {
     return InternalError(mcw_path + ": does not hold the input's frames");
   }
   const EncodeOptions& t = cfg_.encode;
@@ -1012,7 +1065,8 @@ Status Archiver::Verify(FrameReader& original, const std::string& mcw_path, mcw:
       MCW_RETURN_IF_ERROR(original.ReadFrames(f, 1, a.data()));
       MCW_RETURN_IF_ERROR((*dec)->ReadFrames(f, 1, b.data()));
       if (std::memcmp(a.data(), b.data(), lanes * 4) != 0) {
-        return InternalError(mcw_path + ": frame " + std::to_string(f) + " does not decode bit-exact");
+        return InternalError(mcw_path + ": frame " + std::to_string(f) +
+                             " does not decode bit-exact");
       }
     }
     return Status::Ok();
@@ -1021,16 +1075,18 @@ Status Archiver::Verify(FrameReader& original, const std::string& mcw_path, mcw:
   if (!m.ok()) return m.status();
   if (measured) *measured = *m;
   if (t.target == TargetKind::kKg && m->kg_percent > t.target_value) {
-    return InternalError(mcw_path + ": decodes at KG " + std::to_string(m->kg_percent) + " %, above the target");
+    return InternalError(mcw_path + ": decodes at KG " + std::to_string(m->kg_percent) +
+                         " %, above the target");
   }
   if (t.target == TargetKind::kMaxError && m->max_error > t.target_value) {
-    return InternalError(mcw_path + ": a vertex is off by " + std::to_string(m->max_error) + ", above the bound");
+    return InternalError(mcw_path + ": a vertex is off by " + std::to_string(m->max_error) +
+                         ", above the bound");
   }
   return Status::Ok();
 }
 
-Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const Target& target, EncodeStats* st,
-                                 double* verify_s) {
+Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const Target& target,
+                                 EncodeStats* st, double* verify_s) {
   const std::string out = JoinPath(cfg_.out, target.stem + ".mcw");
   MCW_ASSIGN_OR_RETURN(std::unique_ptr<FrameReader> reader, OpenInput(in, work, target.clip));
   EncodeOptions o = cfg_.encode;
@@ -1042,7 +1098,8 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
   const int dir_fd = ::open(cfg_.out.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dir_fd < 0) return IoError(cfg_.out + ": " + ErrnoMessage(errno));
   const std::string tmp = TempName(target.stem + ".mcw");
-  const int fd = ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+  const int fd =
+      ::openat(dir_fd, tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) {
     const int err = errno;
     ::close(dir_fd);
@@ -1054,7 +1111,8 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
     for (size_t at = 0; at < buf.size();) {
       const ssize_t n = ::write(fd, buf.data() + at, buf.size() - at);
       if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) return IoError(JoinPath(cfg_.out, tmp) + ": " + ErrnoMessage(n < 0 ? errno : ENOSPC));
+      if (n <= 0)
+        return IoError(JoinPath(cfg_.out, tmp) + ": " + ErrnoMessage(n < 0 ? errno : ENOSPC));
       at += size_t(n);
     }
     buf.clear();
@@ -1065,9 +1123,11 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
     return buf.size() >= (1 << 20) ? flush() : Status::Ok();
   });
   Status w = enc.ok() ? flush() : enc.status();
-  if (w.ok() && ::fsync(fd) != 0) w = IoError(JoinPath(cfg_.out, tmp) + ": fsync: " + ErrnoMessage(errno));
+  if (w.ok() && ::fsync(fd) != 0)
+    w = IoError(JoinPath(cfg_.out, tmp) + ": fsync: " + ErrnoMessage(errno));
   ::close(fd);
-  if (w.ok() && ::renameat2(dir_fd, tmp.c_str(), dir_fd, (target.stem + ".mcw").c_str(), RENAME_NOREPLACE) != 0) {
+  if (w.ok() && ::renameat2(dir_fd, tmp.c_str(), dir_fd, (target.stem + ".mcw").c_str(),
+                            RENAME_NOREPLACE) != 0) {
     // EEXIST: another program made it meanwhile; tried again later under
     // the next free name.
     w = errno == EEXIST ? UnavailableError(out + ": made by another program meanwhile")
@@ -1088,19 +1148,26 @@ Status Archiver::EncodeAndVerify(const Input& in, const std::string& work, const
   return Status::Ok();
 }
 
-Status Archiver::WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s,
-                             double verify_s, bool reused) const {
+Status Archiver::WriteReport(const Input& in, const Target& target, const EncodeStats& st,
+                             double encode_s, double verify_s, bool reused) const {
   const std::string& stem = target.stem;
   // Names: docs/json.md. A recovered report has no encode or verify time
   // (another instance's): null.
   cli::JsonObject j;
   j.Str("schema", "mcwd.report/1").Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0])));
   j.Str("output", ValidUtf8(JoinPath(cfg_.out, stem + ".mcw")));
-  j.Str("clip", ValidUtf8(target.clip), (in.kind == Input::kGltf || in.kind == Input::kAlembic) && !target.clip.empty());
+  j.Str("clip", ValidUtf8(target.clip),
+        (in.kind == Input::kGltf || in.kind == Input::kAlembic) && !target.clip.empty());
   j.Str("archived_at", Now8601()).Int("source_bytes", static_cast<long long>(in.bytes));
-  j.Int("bytes", static_cast<long long>(st.sizes.total)).Int("vertices", st.vertices).Int("frames", st.frames);
-  j.Num("bpvf", st.bpvf_total).Num("bpvf_geometry", st.bpvf_geometry).Num("kg_percent", st.kg_percent);
-  j.Num("max_error", st.max_error).Num("encode_seconds", encode_s, !reused).Num("verify_seconds", verify_s, !reused);
+  j.Int("bytes", static_cast<long long>(st.sizes.total))
+      .Int("vertices", st.vertices)
+      .Int("frames", st.frames);
+  j.Num("bpvf", st.bpvf_total)
+      .Num("bpvf_geometry", st.bpvf_geometry)
+      .Num("kg_percent", st.kg_percent);
+  j.Num("max_error", st.max_error)
+      .Num("encode_seconds", encode_s, !reused)
+      .Num("verify_seconds", verify_s, !reused);
   j.Str("target", TargetKindName(cfg_.encode.target));
   j.Num("target_value", cfg_.encode.target_value, cfg_.encode.target != TargetKind::kLossless);
   j.Bool("recovered", reused);
@@ -1109,11 +1176,13 @@ Status Archiver::WriteReport(const Input& in, const Target& target, const Encode
   if (fd < 0) return IoError(cfg_.out + ": " + ErrnoMessage(errno));
   Status s = WriteFileAt(fd, cfg_.out, stem + ".json", j.str() + "\n", /*replace=*/false);
   ::close(fd);
-  if (s.code() == StatusCode::kInvalidArgument) return UnavailableError(s.message());  // made meanwhile
+  if (s.code() == StatusCode::kInvalidArgument)
+    return UnavailableError(s.message());  // made meanwhile
   return s;
 }
 
-void Archiver::Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep) {
+void Archiver::Archive(const Input& in, const std::string& work, const std::vector<Target>& targets,
+                       bool keep) {
   // Sources go to done/ under their own names; those of NAME.k.mcw (an
   // earlier input had NAME) into done/NAME.k/, so that no source is
   // replaced and the parts of one input stay together.
@@ -1180,7 +1249,9 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
   cli::JsonObject r;
   r.Str("schema", "mcwd.reason/1").Str("input", ValidUtf8(JoinPath(cfg_.in, in.parts[0])));
   r.Str("code", StatusCodeName(why.code()));
-  r.Int("exit_code", ExitCodeFor(why.code())).Str("message", ValidUtf8(why.ToString())).Str("failed_at", Now8601());
+  r.Int("exit_code", ExitCodeFor(why.code()))
+      .Str("message", ValidUtf8(why.ToString()))
+      .Str("failed_at", Now8601());
   r.Str("moved_to", ValidUtf8(j.dest.empty() ? cfg_.failed : JoinPath(cfg_.failed, j.dest)));
   j.text = r.str() + "\n";
   Status s = WriteJournal(work, j);
@@ -1188,8 +1259,8 @@ void Archiver::Quarantine(const Input& in, const std::string& work, const Status
   FinishQuarantine(work, j.dest, j.reason, j.text);
 }
 
-void Archiver::FinishQuarantine(const std::string& work, const std::string& dest, const std::string& reason,
-                                const std::string& text) {
+void Archiver::FinishQuarantine(const std::string& work, const std::string& dest,
+                                const std::string& reason, const std::string& text) {
   auto fd = OpenOwnFolder(cfg_.failed, true);
   if (!fd.ok()) {
     log_.Event("error", {{"message", fd.status().ToString()}, {"kept", work}});
@@ -1202,7 +1273,8 @@ void Archiver::FinishQuarantine(const std::string& work, const std::string& dest
   // text is there; another instance may have taken the name: the next.
   const std::string stem = reason.substr(0, reason.size() - 12);
   for (int k = 1; k < 100000; ++k) {
-    const std::string name = k == 1 ? reason : Fit(stem + "." + std::to_string(k), 12) + ".reason.json";
+    const std::string name =
+        k == 1 ? reason : Fit(stem + "." + std::to_string(k), 12) + ".reason.json";
     auto have = ReadRegularFile(JoinPath(cfg_.failed, name), 1 << 20);
     if (have.ok() && *have == text) break;
     Status s = WriteFileAt(*fd, cfg_.failed, name, text, /*replace=*/false);
@@ -1236,7 +1308,8 @@ void Archiver::FinishReturn(const std::string& work) {
         ::unlink(from.c_str());
         continue;
       }
-      log_.Event("error", {{"message", "cannot return " + from + ": " + ErrnoMessage(err)}, {"kept", from}});
+      log_.Event("error",
+                 {{"message", "cannot return " + from + ": " + ErrnoMessage(err)}, {"kept", from}});
     }
   }
   SyncDir(cfg_.in);
@@ -1267,7 +1340,8 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   // The folders the input will move to must be real folders (not links)
   // before anything is written: otherwise it waits in IN, retried.
   Status s = Status::Ok();
-  for (const std::string& d : {cfg_.failed, cfg_.delete_source ? std::string() : JoinPath(cfg_.in, "done")}) {
+  for (const std::string& d :
+       {cfg_.failed, cfg_.delete_source ? std::string() : JoinPath(cfg_.in, "done")}) {
     if (d.empty() || !s.ok()) continue;
     auto fd = OpenOwnFolder(d, false);
     if (fd.ok() && *fd >= 0) ::close(*fd);
@@ -1276,21 +1350,23 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
   // What to make: one archive, or one per clip of a glTF with several
   // (NAME.CLIP.mcw), or one per deforming mesh of an Alembic archive with
-  // several (NAME.MESH.mcw, as mcw encode names them). Clips that cannot be asked for by name (unnamed but
-  // the first, or a name used twice) are not archived: the source is then
-  // kept (in done/, even with --delete-source).
+  // several (NAME.MESH.mcw, as mcw encode names them). Clips that cannot be asked for by name
+  // (unnamed but the first, or a name used twice) are not archived: the source is then kept (in
+  // done/, even with --delete-source).
   std::vector<Target> targets;
   std::vector<std::string> skipped;
   if (s.ok() && in.kind == Input::kAlembic) {
     targets = AlembicTargets(in, work);
   } else if (s.ok()) {
-    const std::vector<std::string> clips =
-        in.kind == Input::kGltf ? ClipNames(JoinPath(work, in.parts[0])) : std::vector<std::string>{};
+    const std::vector<std::string> clips = in.kind == Input::kGltf
+                                               ? ClipNames(JoinPath(work, in.parts[0]))
+                                               : std::vector<std::string>{};
     if (clips.size() <= 1) {
       targets.push_back({clips.empty() ? std::string() : clips[0], in.name, true});
     } else {
       for (size_t i = 0; i < clips.size(); ++i) {
-        const bool unique = std::find(clips.begin(), clips.begin() + long(i), clips[i]) == clips.begin() + long(i);
+        const bool unique =
+            std::find(clips.begin(), clips.begin() + long(i), clips[i]) == clips.begin() + long(i);
         if (!unique || (clips[i].empty() && i > 0)) {
           skipped.push_back("#" + std::to_string(i) + " '" + clips[i] + "'");
           continue;
@@ -1349,13 +1425,16 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   }
   st = total;
   std::string out;
-  for (const Target& t : targets) out += (out.empty() ? "" : ",") + JoinPath(cfg_.out, t.stem + ".mcw");
+  for (const Target& t : targets)
+    out += (out.empty() ? "" : ",") + JoinPath(cfg_.out, t.stem + ".mcw");
   if (s.ok()) {
     if (!skipped.empty()) {
       log_.Event("clips-not-archived", {{"input", JoinPath(cfg_.in, in.parts[0])},
-                                        {"clips", [&] {
+                                        {"clips",
+                                         [&] {
                                            std::string c;
-                                           for (const std::string& k : skipped) c += (c.empty() ? "" : ", ") + k;
+                                           for (const std::string& k : skipped)
+                                             c += (c.empty() ? "" : ", ") + k;
                                            return c;
                                          }()},
                                         {"source", "kept in done/"}});
@@ -1376,7 +1455,8 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   }
   ReleaseReservations(BaseName(work));
   // A name too long for a folder is the input's fault: no retry mends it.
-  if (s.code() == StatusCode::kIoError && s.message().find(ErrnoMessage(ENAMETOOLONG)) != std::string::npos) {
+  if (s.code() == StatusCode::kIoError &&
+      s.message().find(ErrnoMessage(ENAMETOOLONG)) != std::string::npos) {
     s = BadInputError(s.message() + " (the input's name is too long)");
   }
   if (stop_.load() || !IsDataError(s.code())) {
@@ -1399,7 +1479,8 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   }
   // Messages name the input where the user put it, not our working folder.
   std::string msg = s.message();
-  for (size_t at; (at = msg.find(work + "/")) != std::string::npos;) msg.replace(at, work.size(), cfg_.in);
+  for (size_t at; (at = msg.find(work + "/")) != std::string::npos;)
+    msg.replace(at, work.size(), cfg_.in);
   s = Status(s.code(), msg);
   Quarantine(in, work, s);
   ::unlink(JoinPath(work, kJournal).c_str());
@@ -1435,8 +1516,9 @@ bool Archiver::Process(const Input& in) {
     const std::string& p = in.parts[i];
     const std::string from = JoinPath(cfg_.in, p), to = JoinPath(work_, p);
     const bool copy = i > 0 && in.kind == Input::kGltf && SharedWithOthers(cfg_.in, in.parts[0], p);
-    const bool ok = copy ? LinkOrCopy(from, to)
-                         : ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0;
+    const bool ok =
+        copy ? LinkOrCopy(from, to)
+             : ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0;
     if (!ok) {
       if (claimed.empty()) {  // taken by another process
         drop_journal();
@@ -1447,7 +1529,8 @@ bool Archiver::Process(const Input& in) {
         if (copied) {
           ::unlink(JoinPath(work_, c).c_str());
         } else {
-          ::renameat2(AT_FDCWD, JoinPath(work_, c).c_str(), AT_FDCWD, JoinPath(cfg_.in, c).c_str(), RENAME_NOREPLACE);
+          ::renameat2(AT_FDCWD, JoinPath(work_, c).c_str(), AT_FDCWD, JoinPath(cfg_.in, c).c_str(),
+                      RENAME_NOREPLACE);
         }
       }
       drop_journal();
@@ -1464,7 +1547,8 @@ bool Archiver::Process(const Input& in) {
   for (size_t i = 0; i < mine.parts.size() && mine.rejected.empty(); ++i) {
     uint64_t bytes = 0;
     std::string sig;
-    Stat(JoinPath(work_, mine.parts[i]), mine.kind == Input::kObjFolder && i == 1, &bytes, &sig, &mine.rejected);
+    Stat(JoinPath(work_, mine.parts[i]), mine.kind == Input::kObjFolder && i == 1, &bytes, &sig,
+         &mine.rejected);
   }
   Handle(mine, work_);
   LeaveIfNotEmpty();

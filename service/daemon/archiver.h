@@ -96,17 +96,19 @@ class Archiver {
  private:
   enum class Outcome { kArchived, kFailed, kRetry };
   Outcome Handle(const Input& in, const std::string& work);
-  Status EncodeAndVerify(const Input& in, const std::string& work, const Target& target, EncodeStats* st,
-                         double* verify_s);
+  Status EncodeAndVerify(const Input& in, const std::string& work, const Target& target,
+                         EncodeStats* st, double* verify_s);
   // The first free name of BASE, BASE.2, ... in OUT, marked as ours.
   StatusOr<std::string> Reserve(const std::string& base);
   std::string ReservedBy(const std::string& stem) const;  // the instance id, "" = none
   void ReleaseReservations(const std::string& id);
   // measured: the errors found (lossy targets; 0 for lossless).
-  Status Verify(FrameReader& original, const std::string& mcw_path, mcw::Metrics* measured = nullptr) const;
+  Status Verify(FrameReader& original, const std::string& mcw_path,
+                mcw::Metrics* measured = nullptr) const;
   // Moves (or deletes) the sources once every target is archived; keep: to
   // done/ even with --delete-source (clips that could not be archived).
-  void Archive(const Input& in, const std::string& work, const std::vector<Target>& targets, bool keep);
+  void Archive(const Input& in, const std::string& work, const std::vector<Target>& targets,
+               bool keep);
   void Quarantine(const Input& in, const std::string& work, const Status& why);
   void Return(const Input& in, const std::string& work);
   // The second halves of those, driven by the journal: they move (or
@@ -123,14 +125,14 @@ class Archiver {
   OpenOptions InputOptions(const Input& in, const std::string& dir, const std::string& clip) const;
   // The metadata an archive of `in` records (source identity, settings), as
   // mcw encode and mcw batch write it; reads every part once.
-  StatusOr<std::vector<std::pair<std::string, std::string>>> ArchiveMetadata(const Input& in, const std::string& dir,
-                                                                           const std::string& clip) const;
+  StatusOr<std::vector<std::pair<std::string, std::string>>> ArchiveMetadata(
+      const Input& in, const std::string& dir, const std::string& clip) const;
   // Ok when the archive at mcw_path records `in`'s bytes and this
   // watch's settings (see MatchesSource); else says what differs.
   Status MadeFromThis(const Input& in, const std::string& dir, const Target& target,
                       const std::string& mcw_path) const;
-  Status WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s, double verify_s,
-                     bool reused) const;
+  Status WriteReport(const Input& in, const Target& target, const EncodeStats& st, double encode_s,
+                     double verify_s, bool reused) const;
 
   WatchConfig cfg_;
   Log& log_;

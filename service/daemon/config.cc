@@ -39,8 +39,8 @@ bool ValidListen(const std::string& listen, std::string* why) {
     *why = "\"" + addr + "\" in \"" + listen + "\" is not an IPv4 address (as 127.0.0.1)";
     return false;
   }
-  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
-      std::stoul(port) > 65535) {
+  if (port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos || std::stoul(port) > 65535) {
     *why = "\"" + port + "\" in \"" + listen + "\" is not a port (0..65535)";
     return false;
   }
@@ -76,14 +76,16 @@ class Checker {
   }
 
   // Unknown keys of a table, in file order.
-  void OnlyKeys(const toml::table& t, std::initializer_list<const char*> known, const std::string& table) {
+  void OnlyKeys(const toml::table& t, std::initializer_list<const char*> known,
+                const std::string& table) {
     for (auto&& [k, v] : t) {
       bool found = false;
       for (const char* name : known) found = found || k.str() == name;
       if (!found) {
         std::string list;
         for (const char* name : known) list += std::string(list.empty() ? "" : ", ") + name;
-        Fail(k.source(), std::string(k.str()), "unknown key in " + table + " (known: " + list + ")");
+        Fail(k.source(), std::string(k.str()),
+             "unknown key in " + table + " (known: " + list + ")");
       }
     }
   }
@@ -108,15 +110,16 @@ class Checker {
   }
 
   // A number (integer or float) in (lo, hi] when lo_open, else [lo, hi].
-  std::optional<double> Number(const toml::table& t, const char* key, double lo, bool lo_open, double hi,
-                               const std::string& range) {
+  std::optional<double> Number(const toml::table& t, const char* key, double lo, bool lo_open,
+                               double hi, const std::string& range) {
     const toml::node* n = t.get(key);
     if (!n) return std::nullopt;
     if (!n->is_number()) {
       Fail(n->source(), key, "must be " + range + ", got " + Show(*n));
       return std::nullopt;
     }
-    const double v = n->is_integer() ? double(*n->value_exact<int64_t>()) : *n->value_exact<double>();
+    const double v =
+        n->is_integer() ? double(*n->value_exact<int64_t>()) : *n->value_exact<double>();
     if (!std::isfinite(v) || v < lo || (lo_open && v == lo) || v > hi) {
       Fail(n->source(), key, "must be " + range + ", got " + Show(*n));
       return std::nullopt;
@@ -152,8 +155,8 @@ class Checker {
 
 void ReadWatch(Checker& c, const toml::table& t, WatchConfig* w) {
   c.OnlyKeys(t,
-             {"in", "out", "failed", "kg", "bpvf", "max_error", "lossless", "threads", "gof", "poll", "delete_source",
-              "stable_seconds", "rescan_seconds"},
+             {"in", "out", "failed", "kg", "bpvf", "max_error", "lossless", "threads", "gof",
+              "poll", "delete_source", "stable_seconds", "rescan_seconds"},
              "[[watch]]");
   if (!c.ok()) return;
   if (auto v = c.String(t, "in")) w->in = *v;
@@ -172,7 +175,8 @@ void ReadWatch(Checker& c, const toml::table& t, WatchConfig* w) {
   auto target = [&](const char* key, TargetKind kind, std::optional<double> v) {
     if (!v) return;
     if (targets++ > 0) {
-      c.Fail(t.get(key)->source(), key, std::string("give one target, ") + first_target + " is given too");
+      c.Fail(t.get(key)->source(), key,
+             std::string("give one target, ") + first_target + " is given too");
       return;
     }
     first_target = key;
@@ -186,10 +190,13 @@ void ReadWatch(Checker& c, const toml::table& t, WatchConfig* w) {
   if (auto lossless = c.Bool(t, "lossless"); lossless && *lossless) {
     target("lossless", TargetKind::kLossless, 0.0);
   }
-  if (auto v = c.Integer(t, "threads", 0, kMaxThreads, "an integer from 0 (all cores) to " + std::to_string(kMaxThreads)))
+  if (auto v = c.Integer(t, "threads", 0, kMaxThreads,
+                         "an integer from 0 (all cores) to " + std::to_string(kMaxThreads)))
     o.threads = int(*v);
   if (auto v = c.Integer(t, "gof", 0, 256, "an integer from 4 to 256, or 0 (the default, 64)")) {
-    if (*v != 0 && *v < 4) c.Fail(t.get("gof")->source(), "gof", "must be an integer from 4 to 256, or 0 (the default, 64), got " + std::to_string(*v));
+    if (*v != 0 && *v < 4)
+      c.Fail(t.get("gof")->source(), "gof",
+             "must be an integer from 4 to 256, or 0 (the default, 64), got " + std::to_string(*v));
     o.gof = uint32_t(*v);
   }
   if (auto v = c.Bool(t, "poll")) w->poll = *v;
@@ -205,7 +212,8 @@ void ReadWatch(Checker& c, const toml::table& t, WatchConfig* w) {
 // and no watch writes into a watched folder (its out, its failed folder or
 // its IN/done/), which would archive its outputs again or pass failures back
 // and forth for ever.
-void CheckFolders(Checker& c, const std::vector<WatchConfig>& ws, const std::vector<const toml::table*>& tables) {
+void CheckFolders(Checker& c, const std::vector<WatchConfig>& ws,
+                  const std::vector<const toml::table*>& tables) {
   std::map<std::string, size_t> ins;
   for (size_t i = 0; i < ws.size() && c.ok(); ++i) {
     const std::string key = FolderKey(ws[i].in);
@@ -229,11 +237,13 @@ void CheckFolders(Checker& c, const std::vector<WatchConfig>& ws, const std::vec
       if (it == ins.end()) continue;
       const toml::source_region& at = tables[i]->get(x.key)->source();
       if (it->second == i) {
-        c.Fail(at, x.key, "\"" + x.folder + "\" is this watch's in folder too: it must be another folder");
+        c.Fail(at, x.key,
+               "\"" + x.folder + "\" is this watch's in folder too: it must be another folder");
       } else {
         c.Fail(at, x.key,
                "\"" + x.folder + "\" is watched by the [[watch]] at line " +
-                   Line(tables[it->second]->get("in")->source()) + ": its files would be taken again");
+                   Line(tables[it->second]->get("in")->source()) +
+                   ": its files would be taken again");
       }
     }
     // IN/done/ and the default IN/failed/ are where this watch moves its inputs.
@@ -243,8 +253,9 @@ void CheckFolders(Checker& c, const std::vector<WatchConfig>& ws, const std::vec
       auto it = ins.find(FolderKey(w.in + "/" + sub));
       if (it != ins.end() && it->second != i) {
         c.Fail(tables[it->second]->get("in")->source(), "in",
-               "\"" + ws[it->second].in + "\" is where the [[watch]] at line " + Line(tables[i]->get("in")->source()) +
-                   " moves its inputs (" + sub + "/): they would be taken again");
+               "\"" + ws[it->second].in + "\" is where the [[watch]] at line " +
+                   Line(tables[i]->get("in")->source()) + " moves its inputs (" + sub +
+                   "/): they would be taken again");
       }
     }
   }
@@ -258,7 +269,8 @@ StatusOr<Config> LoadConfig(const std::string& path) {
   try {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    return BadInputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    return BadInputError(path + ":" + std::to_string(e.source().begin.line) + ": " +
+                         std::string(e.description()));
   } catch (const std::exception& e) {
     return BadInputError(path + ": " + e.what());
   }
@@ -268,7 +280,9 @@ StatusOr<Config> LoadConfig(const std::string& path) {
   auto table = [&](const char* key) -> const toml::table* {
     const toml::node* n = root.get(key);
     if (!n) return nullptr;
-    if (!n->is_table()) c.Fail(n->source(), key, std::string("must be a table ([") + key + "]), got " + Checker::Show(*n));
+    if (!n->is_table())
+      c.Fail(n->source(), key,
+             std::string("must be a table ([") + key + "]), got " + Checker::Show(*n));
     return n->as_table();
   };
   if (const toml::table* m = table("metrics"); m && c.ok()) {

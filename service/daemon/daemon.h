@@ -56,8 +56,8 @@ struct LogValue {
   LogValue(std::string v) : kind(Kind::kText), text(std::move(v)) {}
   LogValue(const char* v) : kind(Kind::kText), text(v) {}
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  LogValue(T v) : kind(Kind::kInteger), integer(static_cast<long long>(v)) {}
+  requires(!std::same_as<T, bool>) LogValue(T v)
+      : kind(Kind::kInteger), integer(static_cast<long long>(v)) {}
   LogValue(double v) : kind(Kind::kNumber), number(v) {}
   static LogValue Bool(bool v) {
     LogValue l(v ? "true" : "false");

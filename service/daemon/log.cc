@@ -20,14 +20,16 @@ size_t Utf8Length(const std::string& s, size_t i) {
   if (n == 0 || i + n > s.size()) return 0;
   for (size_t k = 1; k < n; ++k)
     if ((uint8_t(s[i + k]) & 0xc0) != 0x80) return 0;
-  const uint32_t cp = n == 1 ? c
-                      : n == 2 ? ((c & 0x1fu) << 6) | (uint8_t(s[i + 1]) & 0x3fu)
-                      : n == 3 ? ((c & 0x0fu) << 12) | ((uint8_t(s[i + 1]) & 0x3fu) << 6) | (uint8_t(s[i + 2]) & 0x3fu)
-                               : ((c & 0x07u) << 18) | ((uint8_t(s[i + 1]) & 0x3fu) << 12) |
-                                     ((uint8_t(s[i + 2]) & 0x3fu) << 6) | (uint8_t(s[i + 3]) & 0x3fu);
+  const uint32_t cp =
+      n == 1   ? c
+      : n == 2 ? ((c & 0x1fu) << 6) | (uint8_t(s[i + 1]) & 0x3fu)
+      : n == 3
+          ? ((c & 0x0fu) << 12) | ((uint8_t(s[i + 1]) & 0x3fu) << 6) | (uint8_t(s[i + 2]) & 0x3fu)
+          : ((c & 0x07u) << 18) | ((uint8_t(s[i + 1]) & 0x3fu) << 12) |
+                ((uint8_t(s[i + 2]) & 0x3fu) << 6) | (uint8_t(s[i + 3]) & 0x3fu);
   // No overlong forms, no surrogates, nothing past U+10FFFF.
-  if ((n == 2 && cp < 0x80) || (n == 3 && cp < 0x800) || (n == 4 && (cp < 0x10000 || cp > 0x10ffff)) ||
-      (cp >= 0xd800 && cp <= 0xdfff)) {
+  if ((n == 2 && cp < 0x80) || (n == 3 && cp < 0x800) ||
+      (n == 4 && (cp < 0x10000 || cp > 0x10ffff)) || (cp >= 0xd800 && cp <= 0xdfff)) {
     return 0;
   }
   return n;
@@ -93,25 +95,35 @@ std::string NumberText(double v) {
 
 }  // namespace
 
-void Log::Event(const std::string& event, const std::vector<std::pair<std::string, LogValue>>& fields) {
+void Log::Event(const std::string& event,
+                const std::vector<std::pair<std::string, LogValue>>& fields) {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  const int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  const int ms = int(
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
   std::tm tm;
   gmtime_r(&t, &tm);
   char stamp[96];
-  std::snprintf(stamp, sizeof stamp, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
-                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  std::snprintf(stamp, sizeof stamp, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
   std::string line;
   if (json_) {
     cli::JsonObject j;
     j.Str("time", stamp).Str("event", event);
     for (const auto& [k, v] : fields) {
       switch (v.kind) {
-        case LogValue::Kind::kText: j.Str(k, ValidUtf8(v.text)); break;
-        case LogValue::Kind::kInteger: j.Int(k, v.integer); break;
-        case LogValue::Kind::kNumber: j.Num(k, v.number); break;
-        case LogValue::Kind::kBool: j.Bool(k, v.text == "true"); break;
+        case LogValue::Kind::kText:
+          j.Str(k, ValidUtf8(v.text));
+          break;
+        case LogValue::Kind::kInteger:
+          j.Int(k, v.integer);
+          break;
+        case LogValue::Kind::kNumber:
+          j.Num(k, v.number);
+          break;
+        case LogValue::Kind::kBool:
+          j.Bool(k, v.text == "true");
+          break;
       }
     }
     line = j.str();
@@ -120,10 +132,18 @@ void Log::Event(const std::string& event, const std::vector<std::pair<std::strin
     for (const auto& [k, v] : fields) {
       line += " " + k + "=";
       switch (v.kind) {
-        case LogValue::Kind::kText: line += PlainValue(v.text); break;
-        case LogValue::Kind::kInteger: line += std::to_string(v.integer); break;
-        case LogValue::Kind::kNumber: line += NumberText(v.number); break;
-        case LogValue::Kind::kBool: line += v.text; break;
+        case LogValue::Kind::kText:
+          line += PlainValue(v.text);
+          break;
+        case LogValue::Kind::kInteger:
+          line += std::to_string(v.integer);
+          break;
+        case LogValue::Kind::kNumber:
+          line += NumberText(v.number);
+          break;
+        case LogValue::Kind::kBool:
+          line += v.text;
+          break;
       }
     }
   }

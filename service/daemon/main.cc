@@ -30,7 +30,8 @@ const CLI::Validator& kPositiveFinite = mcw::cli::PositiveFinite();
 int CheckFolder(const std::string& what, const std::string& path) {
   struct stat st;
   if (::stat(path.c_str(), &st) != 0) {
-    std::fprintf(stderr, "mcwd: error: %s folder %s: %s\n", what.c_str(), path.c_str(), mcw::ErrnoMessage(errno).c_str());
+    std::fprintf(stderr, "mcwd: error: %s folder %s: %s\n", what.c_str(), path.c_str(),
+                 mcw::ErrnoMessage(errno).c_str());
     return 2;
   }
   if (!S_ISDIR(st.st_mode)) {
@@ -38,8 +39,8 @@ int CheckFolder(const std::string& what, const std::string& path) {
     return 2;
   }
   if (::access(path.c_str(), W_OK | X_OK) != 0) {
-    std::fprintf(stderr, "mcwd: error: %s folder %s: not writable: %s\n", what.c_str(), path.c_str(),
-                 mcw::ErrnoMessage(errno).c_str());
+    std::fprintf(stderr, "mcwd: error: %s folder %s: not writable: %s\n", what.c_str(),
+                 path.c_str(), mcw::ErrnoMessage(errno).c_str());
     return 74;
   }
   return 0;
@@ -68,14 +69,21 @@ int main(int argc, char** argv) {
   watch->add_option("--failed", w.failed, "Folder for bad inputs (default IN/failed)");
   watch->add_option("--kg", kg, "Target KG error in percent (default 0.5)")->check(kPositiveFinite);
   watch->add_option("--bpvf", bpvf, "Target bits per vertex per frame")->check(kPositiveFinite);
-  watch->add_option("--max-error", max_error, "Largest vertex error (input units)")->check(kPositiveFinite);
+  watch->add_option("--max-error", max_error, "Largest vertex error (input units)")
+      ->check(kPositiveFinite);
   watch->add_flag("--lossless", lossless, "Bit-exact archives");
-  watch->add_option("--threads", threads, "Encoder threads (default: all cores)")->check(CLI::Range(0, 65536));
+  watch->add_option("--threads", threads, "Encoder threads (default: all cores)")
+      ->check(CLI::Range(0, 65536));
   watch->add_flag("--poll", w.poll, "No inotify: scan periodically (network file systems)");
-  watch->add_flag("--delete-source", w.delete_source, "Delete inputs once archived and verified (default: IN/done/)");
-  watch->add_option("--stable-seconds", w.stable_seconds, "Seconds an input must stay unchanged, 0..86400 (default 1)")
+  watch->add_flag("--delete-source", w.delete_source,
+                  "Delete inputs once archived and verified (default: IN/done/)");
+  watch
+      ->add_option("--stable-seconds", w.stable_seconds,
+                   "Seconds an input must stay unchanged, 0..86400 (default 1)")
       ->check(CLI::Range(0.0, 86400.0));
-  watch->add_option("--rescan-seconds", w.rescan_seconds, "Backstop / polling scan period, up to 86400 (default 30)")
+  watch
+      ->add_option("--rescan-seconds", w.rescan_seconds,
+                   "Backstop / polling scan period, up to 86400 (default 30)")
       ->check(kPositiveFinite & CLI::Range(0.0, 86400.0));
   watch->add_flag("--once", cfg.once, "Archive what is there, then exit");
   app.add_option("--metrics", cfg.metrics_listen, "Serve /metrics and /healthz on ADDR:PORT");
@@ -124,7 +132,8 @@ int main(int argc, char** argv) {
       w.encode.target_value = kg > 0 ? kg : 0.5;
     }
     w.encode.threads = threads;
-    if (FolderKey(w.in) == FolderKey(w.out) || (!w.failed.empty() && FolderKey(w.in) == FolderKey(w.failed))) {
+    if (FolderKey(w.in) == FolderKey(w.out) ||
+        (!w.failed.empty() && FolderKey(w.in) == FolderKey(w.failed))) {
       std::fprintf(stderr, "mcwd: error: %s %s is the watched folder: give another folder\n",
                    FolderKey(w.in) == FolderKey(w.out) ? "--out" : "--failed",
                    FolderKey(w.in) == FolderKey(w.out) ? w.out.c_str() : w.failed.c_str());
@@ -132,7 +141,8 @@ int main(int argc, char** argv) {
     }
     cfg.watches.push_back(w);
   } else {
-    std::fprintf(stderr, "mcwd: error: give `watch IN --out OUT` or --config mcwd.toml (see --help)\n");
+    std::fprintf(stderr,
+                 "mcwd: error: give `watch IN --out OUT` or --config mcwd.toml (see --help)\n");
     return 2;
   }
   if (check) {
@@ -143,7 +153,8 @@ int main(int argc, char** argv) {
       // The default IN/failed/ and IN/done/ are made when needed: checked only when there.
       const std::string failed = c.failed.empty() ? mcw::JoinPath(c.in, "failed") : c.failed;
       if (!c.failed.empty() || mcw::PathExists(failed)) folders.push_back({"failed", failed});
-      if (mcw::PathExists(mcw::JoinPath(c.in, "done"))) folders.push_back({"done", mcw::JoinPath(c.in, "done")});
+      if (mcw::PathExists(mcw::JoinPath(c.in, "done")))
+        folders.push_back({"done", mcw::JoinPath(c.in, "done")});
       for (const auto& [what, path] : folders) {
         const int r = CheckFolder(what, path);
         if (r != 0 && code == 0) code = r;
@@ -151,11 +162,13 @@ int main(int argc, char** argv) {
     }
     if (code != 0) return code;
     for (const WatchConfig& c : cfg.watches) {
-      std::printf("watch %s -> %s (failed: %s) target %s %g, threads %d, %s, %s, stable %gs, rescan %gs\n",
-                  c.in.c_str(), c.out.c_str(), c.failed.empty() ? (c.in + "/failed").c_str() : c.failed.c_str(),
-                  mcw::TargetKindName(c.encode.target), c.encode.target_value, c.encode.threads,
-                  c.poll ? "poll" : "inotify", c.delete_source ? "delete source" : "source to done/",
-                  c.stable_seconds, c.rescan_seconds);
+      std::printf(
+          "watch %s -> %s (failed: %s) target %s %g, threads %d, %s, %s, stable %gs, rescan %gs\n",
+          c.in.c_str(), c.out.c_str(),
+          c.failed.empty() ? (c.in + "/failed").c_str() : c.failed.c_str(),
+          mcw::TargetKindName(c.encode.target), c.encode.target_value, c.encode.threads,
+          c.poll ? "poll" : "inotify", c.delete_source ? "delete source" : "source to done/",
+          c.stable_seconds, c.rescan_seconds);
     }
     if (!cfg.metrics_listen.empty()) std::printf("metrics on %s\n", cfg.metrics_listen.c_str());
     return 0;

@@ -41,17 +41,42 @@ struct Metrics::Impl {
   std::thread thread;
 
   Impl() {
-    done = &prometheus::BuildCounter().Name("mcwd_files_done_total").Help("Inputs archived and verified").Register(*registry).Add({});
-    failed = &prometheus::BuildCounter().Name("mcwd_files_failed_total").Help("Inputs moved to the failed folder").Register(*registry).Add({});
-    retried = &prometheus::BuildCounter().Name("mcwd_retries_total").Help("Transient failures, retried later").Register(*registry).Add({});
-    bytes_in = &prometheus::BuildCounter().Name("mcwd_bytes_in_total").Help("Bytes of archived inputs").Register(*registry).Add({});
-    bytes_out = &prometheus::BuildCounter().Name("mcwd_bytes_out_total").Help("Bytes of .mcw written").Register(*registry).Add({});
+    done = &prometheus::BuildCounter()
+                .Name("mcwd_files_done_total")
+                .Help("Inputs archived and verified")
+                .Register(*registry)
+                .Add({});
+    failed = &prometheus::BuildCounter()
+                  .Name("mcwd_files_failed_total")
+                  .Help("Inputs moved to the failed folder")
+                  .Register(*registry)
+                  .Add({});
+    retried = &prometheus::BuildCounter()
+                   .Name("mcwd_retries_total")
+                   .Help("Transient failures, retried later")
+                   .Register(*registry)
+                   .Add({});
+    bytes_in = &prometheus::BuildCounter()
+                    .Name("mcwd_bytes_in_total")
+                    .Help("Bytes of archived inputs")
+                    .Register(*registry)
+                    .Add({});
+    bytes_out = &prometheus::BuildCounter()
+                     .Name("mcwd_bytes_out_total")
+                     .Help("Bytes of .mcw written")
+                     .Register(*registry)
+                     .Add({});
     encode_seconds = &prometheus::BuildHistogram()
                           .Name("mcwd_encode_seconds")
                           .Help("Time to encode and verify one input")
                           .Register(*registry)
-                          .Add({}, prometheus::Histogram::BucketBoundaries{0.1, 0.3, 1, 3, 10, 30, 100, 300, 1000});
-    queue = &prometheus::BuildGauge().Name("mcwd_queue_depth").Help("Complete inputs waiting").Register(*registry).Add({});
+                          .Add({}, prometheus::Histogram::BucketBoundaries{0.1, 0.3, 1, 3, 10, 30,
+                                                                           100, 300, 1000});
+    queue = &prometheus::BuildGauge()
+                 .Name("mcwd_queue_depth")
+                 .Help("Complete inputs waiting")
+                 .Register(*registry)
+                 .Add({});
   }
 };
 
@@ -148,7 +173,8 @@ Status Metrics::Serve(const std::string& listen, Log* log) {
         body = "not found\n";
       }
       const std::string head = "HTTP/1.0 " + status + "\r\nContent-Type: " + type +
-                               "\r\nContent-Length: " + std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n";
+                               "\r\nContent-Length: " + std::to_string(body.size()) +
+                               "\r\nConnection: close\r\n\r\n";
       const std::string all = head + body;
       (void)::send(c, all.data(), all.size(), MSG_NOSIGNAL);
       ::close(c);

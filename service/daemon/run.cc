@@ -58,9 +58,11 @@ int Run(const Config& config) {
     }
     if (!wc.poll) {
       w.inotify = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-      if (w.inotify < 0 || inotify_add_watch(w.inotify, wc.in.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO | IN_CREATE |
-                                                                       IN_DELETE | IN_MOVED_FROM | IN_ATTRIB) < 0) {
-        log.Event("fatal", {{"message", wc.in + ": inotify: " + ErrnoMessage(errno) + " (try --poll)"}});
+      if (w.inotify < 0 || inotify_add_watch(w.inotify, wc.in.c_str(),
+                                             IN_CLOSE_WRITE | IN_MOVED_TO | IN_CREATE | IN_DELETE |
+                                                 IN_MOVED_FROM | IN_ATTRIB) < 0) {
+        log.Event("fatal",
+                  {{"message", wc.in + ": inotify: " + ErrnoMessage(errno) + " (try --poll)"}});
         return 74;
       }
     }
@@ -101,7 +103,8 @@ int Run(const Config& config) {
         for (char* p = buf; p < buf + n;) {
           const auto* ev = reinterpret_cast<const inotify_event*>(p);
           if (ev->mask & IN_Q_OVERFLOW) {
-            log.Event("inotify-overflow", {{"in", w.archiver->config().in}, {"action", "full rescan"}});
+            log.Event("inotify-overflow",
+                      {{"in", w.archiver->config().in}, {"action", "full rescan"}});
           }
           w.dirty = true;
           p += sizeof(inotify_event) + ev->len;
@@ -126,7 +129,8 @@ int Run(const Config& config) {
         Watch::Seen s{in.signature, now};
         if (it != w.seen.end() && it->second.signature == in.signature) s.since = it->second.since;
         seen[in.parts[0]] = s;
-        if (now - s.since >= wc.stable_seconds && w.archiver->RetryDelay(in.parts[0]) <= 0) ready.push_back(&in);
+        if (now - s.since >= wc.stable_seconds && w.archiver->RetryDelay(in.parts[0]) <= 0)
+          ready.push_back(&in);
       }
       w.seen = std::move(seen);
       queued += ready.size();

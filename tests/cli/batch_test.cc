@@ -65,14 +65,16 @@ TEST(Batch, ParallelShardsDoEveryInputExactlyOnce) {
   auto inputs = MakeInputs(dir, 7);
   std::string script = "cd " + ShellQuote(dir.path()) + "; ";
   for (int s = 0; s < 3; ++s) {
-    script += ShellQuote(MCW_BINARY) + " batch -q --files-from list.txt --out out --threads 1 --shard " +
-              std::to_string(s) + "/3 --report r" + std::to_string(s) + ".jsonl & ";
+    script += ShellQuote(MCW_BINARY) +
+              " batch -q --files-from list.txt --out out --threads 1 --shard " + std::to_string(s) +
+              "/3 --report r" + std::to_string(s) + ".jsonl & ";
   }
   script += "wait";
   ASSERT_EQ(std::system(("sh -c " + ShellQuote(script)).c_str()), 0);
   std::map<std::string, int> seen;
   for (int s = 0; s < 3; ++s) {
-    for (const std::string& line : Lines(test::ReadBytes(dir / ("r" + std::to_string(s) + ".jsonl")))) {
+    for (const std::string& line :
+         Lines(test::ReadBytes(dir / ("r" + std::to_string(s) + ".jsonl")))) {
       EXPECT_EQ(Field(line, "status"), "done") << line;
       ++seen[Field(line, "input")];
     }
@@ -93,29 +95,33 @@ TEST(Batch, ShardFromTheSchedulersEnvironment) {
   MakeInputs(dir, 5);
   const std::string base = "cd " + ShellQuote(dir.path()) + " && ";
   // Slurm array 10..12: task 11 is shard 1 of 3; the sorted list gives it in01 and in04.
-  std::string cmd = base + "SLURM_ARRAY_TASK_ID=11 SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_COUNT=3 " +
+  std::string cmd = base +
+                    "SLURM_ARRAY_TASK_ID=11 SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_COUNT=3 " +
                     ShellQuote(MCW_BINARY) + " batch -q --files-from list.txt --out out";
   ASSERT_EQ(std::system(("sh -c " + ShellQuote(cmd)).c_str()), 0);
   std::set<std::string> made;
   for (auto& e : fs::directory_iterator(dir / "out")) made.insert(e.path().filename().string());
   EXPECT_EQ(made, (std::set<std::string>{"in01.mcw", "in04.mcw"}));
   // Kubernetes Indexed Job: JOB_COMPLETION_INDEX with the count given.
-  cmd = base + "JOB_COMPLETION_INDEX=0 " + ShellQuote(MCW_BINARY) + " batch -q --shard-count 3 --files-from list.txt --out out";
+  cmd = base + "JOB_COMPLETION_INDEX=0 " + ShellQuote(MCW_BINARY) +
+        " batch -q --shard-count 3 --files-from list.txt --out out";
   ASSERT_EQ(std::system(("sh -c " + ShellQuote(cmd)).c_str()), 0);
   EXPECT_TRUE(fs::exists(dir / "out/in00.mcw"));
   EXPECT_TRUE(fs::exists(dir / "out/in03.mcw"));
   // Without the count the index alone is refused.
-  cmd = base + "JOB_COMPLETION_INDEX=0 " + ShellQuote(MCW_BINARY) + " batch -q --files-from list.txt --out out 2>/dev/null";
+  cmd = base + "JOB_COMPLETION_INDEX=0 " + ShellQuote(MCW_BINARY) +
+        " batch -q --files-from list.txt --out out 2>/dev/null";
   EXPECT_EQ(WEXITSTATUS(std::system(("sh -c " + ShellQuote(cmd)).c_str())), 2);
 }
 
 TEST(Batch, IdempotentAndBadInputsReported) {
   TempDir dir;
   auto inputs = MakeInputs(dir, 3);
-  test::WriteBytes(dir / "in/broken.pc2", test::ReadBytes(test::SamplePath("fox.pc2")).substr(0, 500));
+  test::WriteBytes(dir / "in/broken.pc2",
+                   test::ReadBytes(test::SamplePath("fox.pc2")).substr(0, 500));
   fs::copy_file(test::SamplePath("fox.obj"), dir / "in/broken.obj");
-  const std::string args = ShellQuote(dir / "in") + "/*.pc2 --out " + ShellQuote(dir / "out") + " --report " +
-                           ShellQuote(dir / "r.jsonl") + " -q";
+  const std::string args = ShellQuote(dir / "in") + "/*.pc2 --out " + ShellQuote(dir / "out") +
+                           " --report " + ShellQuote(dir / "r.jsonl") + " -q";
   CliResult r = RunCli("batch " + args);
   EXPECT_EQ(r.exit_code, 65) << r.err;
   EXPECT_NE(r.err.find("broken.pc2"), std::string::npos);
@@ -135,9 +141,10 @@ TEST(Batch, IdempotentAndBadInputsReported) {
 TEST(Batch, SigtermStopsCleanlyAndARerunFinishes) {
   TempDir dir;
   auto inputs = MakeInputs(dir, 24);
-  const std::string script = "cd " + ShellQuote(dir.path()) + "; " + ShellQuote(MCW_BINARY) +
-                             " batch -q --files-from list.txt --out out --threads 1 --report r.jsonl & pid=$!; "
-                             "sleep 0.7; kill -TERM $pid; wait $pid; echo $? > rc";
+  const std::string script =
+      "cd " + ShellQuote(dir.path()) + "; " + ShellQuote(MCW_BINARY) +
+      " batch -q --files-from list.txt --out out --threads 1 --report r.jsonl & pid=$!; "
+      "sleep 0.7; kill -TERM $pid; wait $pid; echo $? > rc";
   std::system(("sh -c " + ShellQuote(script)).c_str());
   const int rc = std::atoi(test::ReadBytes(dir / "rc").c_str());
   size_t made = 0;
@@ -151,9 +158,11 @@ TEST(Batch, SigtermStopsCleanlyAndARerunFinishes) {
     EXPECT_EQ(rc, 75) << "stopped early must say: retry";
     EXPECT_NE(test::ReadBytes(dir / "r.jsonl").find("cancelled"), std::string::npos);
   }
-  CliResult r = RunCli("batch -q --files-from " + ShellQuote(dir / "list.txt") + " --out " + ShellQuote(dir / "out"));
+  CliResult r = RunCli("batch -q --files-from " + ShellQuote(dir / "list.txt") + " --out " +
+                       ShellQuote(dir / "out"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(size_t(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{})), inputs.size());
+  EXPECT_EQ(size_t(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{})),
+            inputs.size());
 }
 
 // The rerun matrix: an output is skipped only when it verifies and records
@@ -167,11 +176,13 @@ TEST(Batch, RerunSkipsOnlyTheSameInputWithTheSameSettings) {
   auto run = [&](const std::string& extra) {
     const std::string report = dir / "r.jsonl";
     fs::remove(report);
-    CliResult r = RunCli("batch -q --threads 1 --files-from " + ShellQuote(dir / "list.txt") + " --out " +
-                         ShellQuote(dir / "out") + " --report " + ShellQuote(report) + " " + extra);
+    CliResult r =
+        RunCli("batch -q --threads 1 --files-from " + ShellQuote(dir / "list.txt") + " --out " +
+               ShellQuote(dir / "out") + " --report " + ShellQuote(report) + " " + extra);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     std::map<std::string, std::string> status;
-    for (const std::string& line : Lines(test::ReadBytes(report))) status[Field(line, "input")] = Field(line, "status");
+    for (const std::string& line : Lines(test::ReadBytes(report)))
+      status[Field(line, "input")] = Field(line, "status");
     return status;
   };
   auto st = run("--kg 1");
@@ -232,10 +243,11 @@ TEST(Batch, SameNameInTwoFoldersFailsEveryShardUpFront) {
   fs::create_directories(dir / "other");
   fs::copy_file(test::SamplePath("fox.pc2"), dir / "other/in00.pc2");
   fs::copy_file(test::SamplePath("fox.obj"), dir / "other/in00.obj");
-  test::WriteBytes(dir / "list.txt", test::ReadBytes(dir / "list.txt") + (dir / "other/in00.pc2") + "\n");
+  test::WriteBytes(dir / "list.txt",
+                   test::ReadBytes(dir / "list.txt") + (dir / "other/in00.pc2") + "\n");
   for (int s = 0; s < 3; ++s) {
-    CliResult r = RunCli("batch -q --files-from " + ShellQuote(dir / "list.txt") + " --out " + ShellQuote(dir / "out") +
-                         " --shard " + std::to_string(s) + "/3");
+    CliResult r = RunCli("batch -q --files-from " + ShellQuote(dir / "list.txt") + " --out " +
+                         ShellQuote(dir / "out") + " --shard " + std::to_string(s) + "/3");
     EXPECT_EQ(r.exit_code, 65) << "shard " << s << ": " << r.err;
     EXPECT_NE(r.err.find("would both write"), std::string::npos) << r.err;
   }
@@ -255,7 +267,8 @@ bool WriteTwoMeshAbc(const std::string& out, bool break_second) {
   if (break_second) {
     for (abc::WProperty& geom : tree->children[1].children[0].properties) {
       for (abc::WProperty& p : geom.children) {
-        if (p.header.name == ".faceIndices" && !p.samples.empty() && p.samples[0].bytes.size() >= 4) {
+        if (p.header.name == ".faceIndices" && !p.samples.empty() &&
+            p.samples[0].bytes.size() >= 4) {
           p.samples[0].bytes[0] = p.samples[0].bytes[1] = char(0x7f);
         }
       }
@@ -271,8 +284,8 @@ TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   TempDir dir;
   fs::create_directories(dir / "out");
   ASSERT_TRUE(WriteTwoMeshAbc(dir / "two.abc", false));
-  const std::string args = ShellQuote(dir / "two.abc") + " --out " + ShellQuote(dir / "out") + " --kg 1 --report " +
-                           ShellQuote(dir / "r.jsonl") + " -q";
+  const std::string args = ShellQuote(dir / "two.abc") + " --out " + ShellQuote(dir / "out") +
+                           " --kg 1 --report " + ShellQuote(dir / "r.jsonl") + " -q";
   CliResult r = RunCli("batch " + args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* mesh : {"sphere1", "sphere2"}) {
@@ -295,7 +308,8 @@ TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   EXPECT_EQ(Field(lines[3], "status"), "skipped");
   // One bad mesh: that output alone is bad, the other is made.
   ASSERT_TRUE(WriteTwoMeshAbc(dir / "bad.abc", true));
-  r = RunCli("batch " + ShellQuote(dir / "bad.abc") + " --out " + ShellQuote(dir / "out") + " --kg 1 -q");
+  r = RunCli("batch " + ShellQuote(dir / "bad.abc") + " --out " + ShellQuote(dir / "out") +
+             " --kg 1 -q");
   EXPECT_EQ(r.exit_code, 65) << r.err;
   EXPECT_TRUE(Verifies(dir / "out/bad.sphere1_OUT.mcw"));
   EXPECT_FALSE(fs::exists(dir / "out/bad.sphere2_OUT.mcw"));

@@ -37,7 +37,8 @@ class CliCodec : public ::testing::Test {
 };
 
 TEST_F(CliCodec, EncodeReportsSizeBpvfKgAndTime) {
-  EXPECT_NEAR(JsonNumber(encode_json_, "bpvf") * 290 * 479 / 8, JsonNumber(encode_json_, "bytes"), 1.0);
+  EXPECT_NEAR(JsonNumber(encode_json_, "bpvf") * 290 * 479 / 8, JsonNumber(encode_json_, "bytes"),
+              1.0);
   EXPECT_LE(JsonNumber(encode_json_, "kg_percent"), 0.5);
   EXPECT_GT(JsonNumber(encode_json_, "encode_seconds"), 0);
   CliResult r = RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "b.mcw") + " --bpvf 3");
@@ -72,15 +73,19 @@ TEST_F(CliCodec, DecodeAllAndAFrameRangeThenEval) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(JsonNumber(r.out, "frames"), 10);
   size_t files = 0;
-  for (auto& e : std::filesystem::directory_iterator(dir_ / "part")) files += e.path().extension() == ".obj";
+  for (auto& e : std::filesystem::directory_iterator(dir_ / "part"))
+    files += e.path().extension() == ".obj";
   EXPECT_EQ(files, 10u);
-  EXPECT_EQ(RunCli("decode " + mcw_ + " -o " + ShellQuote(dir_ / "x.pc2") + " --frames 400:900").exit_code, 2);
+  EXPECT_EQ(RunCli("decode " + mcw_ + " -o " + ShellQuote(dir_ / "x.pc2") + " --frames 400:900")
+                .exit_code,
+            2);
 }
 
 TEST_F(CliCodec, BadInputsGetTheDocumentedExitCodes) {
   // A cache without its mesh: a usage problem (give --mesh).
   std::filesystem::copy_file(test::SamplePath("fox.pc2"), dir_ / "bare.pc2");
-  CliResult r = RunCli("encode " + ShellQuote(dir_ / "bare.pc2") + " -o " + ShellQuote(dir_ / "bare.mcw"));
+  CliResult r =
+      RunCli("encode " + ShellQuote(dir_ / "bare.pc2") + " -o " + ShellQuote(dir_ / "bare.mcw"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--mesh"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir_ / "bare.mcw"));
@@ -100,10 +105,12 @@ TEST_F(CliCodec, BadInputsGetTheDocumentedExitCodes) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(RunCli("encode " + sample_ + " -o " + mcw_ + " --force -q").exit_code, 0);
   // Conflicting targets.
-  EXPECT_EQ(RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "y.mcw") + " --kg 1 --bpvf 2").exit_code, 2);
-  EXPECT_EQ(RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "y.mcw") + " --gof 2").exit_code, 2);
+  EXPECT_EQ(RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "y.mcw") + " --kg 1 --bpvf 2")
+                .exit_code,
+            2);
+  EXPECT_EQ(
+      RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "y.mcw") + " --gof 2").exit_code, 2);
 }
-
 
 // Common mistakes get a message that says what is wrong (issue #21).
 TEST_F(CliCodec, CommonMistakesAreNamed) {
@@ -125,10 +132,10 @@ TEST_F(CliCodec, CommonMistakesAreNamed) {
   EXPECT_NE(r.err.find("the file has frames 0:479"), std::string::npos) << r.err;
 }
 
-
 // -q prints nothing but errors: warnings too (issue #21).
 TEST_F(CliCodec, QuietSilencesWarnings) {
-  const std::string args = "encode " + sample_ + " -o " + ShellQuote(dir_ / "w.mcw") + " --force --bpvf 0.001";
+  const std::string args =
+      "encode " + sample_ + " -o " + ShellQuote(dir_ / "w.mcw") + " --force --bpvf 0.001";
   CliResult loud = RunCli(args);
   ASSERT_EQ(loud.exit_code, 0) << loud.err;
   EXPECT_NE(loud.err.find("warning"), std::string::npos) << "a rate out of reach is warned about";
@@ -137,7 +144,6 @@ TEST_F(CliCodec, QuietSilencesWarnings) {
   EXPECT_EQ(quiet.err, "");
   EXPECT_EQ(quiet.out, "");
 }
-
 
 // The lines of an OBJ text but comments.
 std::string WithoutComments(const std::string& text) {
@@ -162,30 +168,37 @@ TEST(CliAttributes, ObjFramesKeepUvsNormalsAndGroupsThroughEncodeAndDecode) {
   const std::string f2 = "mtllib m.mtl\no Card\nv 0 0 0.5\nv 1 0 0.25\nv 1 1 0\nv 0 1 0\n" + tail;
   test::WriteBytes(dir / "src/0001.obj", f1 + "l 1 2\n");
   test::WriteBytes(dir / "src/0002.obj", f2 + "l 1 2\n");
-  CliResult r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "a.mcw") + " --lossless");
+  CliResult r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "a.mcw") +
+                       " --lossless");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("warning: " + (dir / "src/0001.obj") + ": 1 `l` statement (first at line 20) not kept"),
+  EXPECT_NE(r.err.find("warning: " + (dir / "src/0001.obj") +
+                       ": 1 `l` statement (first at line 20) not kept"),
             std::string::npos)
       << r.err;
   r = RunCli("info " + ShellQuote(dir / "a.mcw"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("mcw format 1.1"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, lossless (float32 bits)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, lossless (float32 bits)"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("normals  2 values, 6 corners, lossless"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("statements 8: 1 mtllib, 1 o, 2 g, 2 usemtl, 2 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("statements 8: 1 mtllib, 1 o, 2 g, 2 usemtl, 2 s"), std::string::npos)
+      << r.out;
   // Decoded: the same files but for the comment and the line not kept.
   r = RunCli("decode " + ShellQuote(dir / "a.mcw") + " -o " + ShellQuote(dir / "out/"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(WithoutComments(test::ReadBytes(dir / "out/0001.obj")), f1);
   EXPECT_EQ(WithoutComments(test::ReadBytes(dir / "out/0002.obj")), f2);
   // Quantized: the precision is stated.
-  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "q.mcw") + " --attributes-bits 12 -q");
+  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "q.mcw") +
+             " --attributes-bits 12 -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunCli("info " + ShellQuote(dir / "q.mcw"));
-  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, 12 bits per coordinate (step <= 0.000244, error <= 0.000122)"),
+  EXPECT_NE(r.out.find("UVs      3 values, 5 corners, 12 bits per coordinate (step <= 0.000244, "
+                       "error <= 0.000122)"),
             std::string::npos)
       << r.out;
-  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "x.mcw") + " --attributes-bits 25");
+  r = RunCli("encode " + ShellQuote(dir / "src") + " -o " + ShellQuote(dir / "x.mcw") +
+             " --attributes-bits 25");
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 

@@ -17,17 +17,21 @@ using test::RunCli;
 using test::ShellQuote;
 using test::TempDir;
 
-size_t Lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
+size_t Lines(const std::string& s) {
+  return static_cast<size_t>(std::count(s.begin(), s.end(), '\n'));
+}
 
 TEST(CliConvert, SampleToMddAndBack) {
   TempDir dir;
-  CliResult r = RunCli("convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(dir / "fox.mdd"));
+  CliResult r = RunCli("convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                       ShellQuote(dir / "fox.mdd"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("479 frames x 290 vertices"), std::string::npos) << r.out;
   r = RunCli("convert " + ShellQuote(dir / "fox.mdd") + " -o " + ShellQuote(dir / "fox.pc2"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // MDD has no place for PC2's start frame and sample rate: frames must match exactly.
-  EXPECT_EQ(test::ReadBytes(dir / "fox.pc2").substr(28), test::ReadBytes(test::SamplePath("fox.pc2")).substr(28));
+  EXPECT_EQ(test::ReadBytes(dir / "fox.pc2").substr(28),
+            test::ReadBytes(test::SamplePath("fox.pc2")).substr(28));
   r = RunCli("convert " + ShellQuote(dir / "fox.pc2") + " -o " + ShellQuote(dir / "frames/"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(PathExists(dir / "frames/0479.obj"));
@@ -39,7 +43,8 @@ TEST(CliConvert, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCli("frobnicate x").exit_code, 2);
   EXPECT_EQ(RunCli("--help").exit_code, 0);
   TempDir dir;
-  CliResult r = RunCli("convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(dir / "x.txt"));
+  CliResult r = RunCli("convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                       ShellQuote(dir / "x.txt"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
@@ -47,7 +52,8 @@ TEST(CliConvert, BadInputExits65WithOneLineNamingTheFile) {
   TempDir dir;
   std::string good = test::ReadBytes(test::SamplePath("fox.pc2"));
   test::WriteBytes(dir / "cut.pc2", good.substr(0, good.size() / 2));
-  CliResult r = RunCli("convert " + ShellQuote(dir / "cut.pc2") + " -o " + ShellQuote(dir / "out.mdd"));
+  CliResult r =
+      RunCli("convert " + ShellQuote(dir / "cut.pc2") + " -o " + ShellQuote(dir / "out.mdd"));
   EXPECT_EQ(r.exit_code, 65);
   EXPECT_EQ(Lines(r.err), 1u) << r.err;
   EXPECT_NE(r.err.find("cut.pc2"), std::string::npos);
@@ -58,8 +64,8 @@ TEST(CliConvert, BadInputExits65WithOneLineNamingTheFile) {
   const float q = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(&nan[nan.size() - 8], &q, 4);
   test::WriteBytes(dir / "nan.pc2", nan);
-  r = RunCli("convert --mesh " + ShellQuote(test::SamplePath("fox.obj")) + " " + ShellQuote(dir / "nan.pc2") + " -o " +
-             ShellQuote(dir / "out.mdd"));
+  r = RunCli("convert --mesh " + ShellQuote(test::SamplePath("fox.obj")) + " " +
+             ShellQuote(dir / "nan.pc2") + " -o " + ShellQuote(dir / "out.mdd"));
   EXPECT_EQ(r.exit_code, 65) << r.err;
   EXPECT_NE(r.err.find("NaN"), std::string::npos) << r.err;
   EXPECT_EQ(dir.List(), (std::vector<std::string>{"cut.pc2", "nan.pc2"}));
@@ -68,7 +74,8 @@ TEST(CliConvert, BadInputExits65WithOneLineNamingTheFile) {
 TEST(CliConvert, ExistingOutputIsKeptUnlessForced) {
   TempDir dir;
   test::WriteBytes(dir / "out.mdd", "precious");
-  const std::string args = "convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(dir / "out.mdd");
+  const std::string args =
+      "convert " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(dir / "out.mdd");
   CliResult r = RunCli(args);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(test::ReadBytes(dir / "out.mdd"), "precious");
@@ -80,8 +87,9 @@ TEST(CliConvert, ExistingOutputIsKeptUnlessForced) {
 TEST(CliConvert, GltfBakeWithClipAndWeld) {
   MCW_REQUIRE_DATA();
   TempDir dir;
-  CliResult r = RunCli("convert --clip Walk --weld " + ShellQuote(test::DataPath("gltf/Soldier.glb")) + " -o " +
-                       ShellQuote(dir / "s.pc2"));
+  CliResult r =
+      RunCli("convert --clip Walk --weld " + ShellQuote(test::DataPath("gltf/Soldier.glb")) +
+             " -o " + ShellQuote(dir / "s.pc2"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("31 frames x 5890 vertices"), std::string::npos) << r.out;
   test::WriteBytes(dir / "bad.glb", "not a glb");

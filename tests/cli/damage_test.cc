@@ -31,7 +31,8 @@ using test::TempDir;
 TEST(CliDamage, ACorruptGofIsReportedOnlyByADecodeThatNeedsIt) {
   TempDir dir;
   const std::string mcw = dir / "fox.mcw";
-  CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(mcw) + " --kg 1 -q");
+  CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                       ShellQuote(mcw) + " --kg 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto info = ReadInfo(mcw);
   ASSERT_TRUE(info.ok()) << info.status().ToString();
@@ -43,15 +44,18 @@ TEST(CliDamage, ACorruptGofIsReportedOnlyByADecodeThatNeedsIt) {
   test::WriteBytes(mcw, bytes);
   for (const char* threads : {"1", "2", "16"}) {
     SCOPED_TRACE(std::string("--threads ") + threads);
-    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "head.pc2") + " --frames 0:10 --force --threads " +
-               threads);
+    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "head.pc2") +
+               " --frames 0:10 --force --threads " + threads);
     EXPECT_EQ(r.exit_code, 0) << r.err;
-    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "mid.pc2") + " --frames 64:200 --force --threads " +
-               threads);
+    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "mid.pc2") +
+               " --frames 64:200 --force --threads " + threads);
     EXPECT_EQ(r.exit_code, 0) << r.err;
-    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "all.pc2") + " --threads " + threads);
+    r = RunCli("decode " + ShellQuote(mcw) + " -o " + ShellQuote(dir / "all.pc2") + " --threads " +
+               threads);
     EXPECT_EQ(r.exit_code, 65) << r.err;
-    EXPECT_NE(r.err.find("GOF " + std::to_string(last) + " (frames " + std::to_string(g.first_frame)), std::string::npos)
+    EXPECT_NE(
+        r.err.find("GOF " + std::to_string(last) + " (frames " + std::to_string(g.first_frame)),
+        std::string::npos)
         << r.err;
     EXPECT_FALSE(fs::exists(dir / "all.pc2"));
   }
@@ -94,7 +98,8 @@ std::string WithVertexCount(const std::string& file, uint32_t vertices) {
 TEST(CliDamage, ACraftedVertexCountCostsNeitherMemoryNorATemporary) {
   TempDir dir;
   const std::string mcw = dir / "fox.mcw";
-  CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(mcw) + " --kg 1 -q");
+  CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                       ShellQuote(mcw) + " --kg 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string good = test::ReadBytes(mcw);
   const std::string crafted = WithVertexCount(good, uint32_t(60 * good.size()));
@@ -113,18 +118,20 @@ TEST(CliDamage, ACraftedVertexCountCostsNeitherMemoryNorATemporary) {
   const long rss_bound_kb = 1024 * 1024;
 #endif
   for (const uint64_t limit : limits)
-  for (const char* output : {"x.pc2", "x.mdd", "frames/"}) {
-    SCOPED_TRACE(std::string(output) + " under " + std::to_string(limit >> 20) + " MiB");
-    Measured l = RunMeasured({"decode", dir / "crafted.mcw", "-o", dir / "out/" + output, "--threads", "2"},
-                             dir / "err", limit);
-    EXPECT_TRUE(l.exit_code == 65 || l.exit_code == 74) << l.exit_code << ": " << l.err;
-    EXPECT_NE(l.err.find("crafted.mcw"), std::string::npos) << l.err;
-    EXPECT_EQ(std::count(l.err.begin(), l.err.end(), '\n'), 1) << l.err;
-    EXPECT_LT(l.max_rss_kb, rss_bound_kb) << "peak RSS " << l.max_rss_kb << " KiB";
-    std::vector<std::string> left;
-    for (auto& e : fs::directory_iterator(dir / "out")) left.push_back(e.path().filename().string());
-    EXPECT_EQ(left, std::vector<std::string>{}) << "nothing left in out/";
-  }
+    for (const char* output : {"x.pc2", "x.mdd", "frames/"}) {
+      SCOPED_TRACE(std::string(output) + " under " + std::to_string(limit >> 20) + " MiB");
+      Measured l = RunMeasured(
+          {"decode", dir / "crafted.mcw", "-o", dir / "out/" + output, "--threads", "2"},
+          dir / "err", limit);
+      EXPECT_TRUE(l.exit_code == 65 || l.exit_code == 74) << l.exit_code << ": " << l.err;
+      EXPECT_NE(l.err.find("crafted.mcw"), std::string::npos) << l.err;
+      EXPECT_EQ(std::count(l.err.begin(), l.err.end(), '\n'), 1) << l.err;
+      EXPECT_LT(l.max_rss_kb, rss_bound_kb) << "peak RSS " << l.max_rss_kb << " KiB";
+      std::vector<std::string> left;
+      for (auto& e : fs::directory_iterator(dir / "out"))
+        left.push_back(e.path().filename().string());
+      EXPECT_EQ(left, std::vector<std::string>{}) << "nothing left in out/";
+    }
 }
 
 }  // namespace

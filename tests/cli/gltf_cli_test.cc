@@ -28,7 +28,8 @@ TEST(CliGltf, InfoListsScenesMeshesSkinsAndClips) {
   EXPECT_EQ(j["scene_list"].size(), 1u);
   ASSERT_EQ(j["mesh_list"].size(), 2u);
   EXPECT_EQ(j["mesh_list"][0]["name"], "vanguard_Mesh");
-  EXPECT_EQ(j["mesh_list"][0]["vertices"].get<int>() + j["mesh_list"][1]["vertices"].get<int>(), 7434);
+  EXPECT_EQ(j["mesh_list"][0]["vertices"].get<int>() + j["mesh_list"][1]["vertices"].get<int>(),
+            7434);
   EXPECT_EQ(j["skin_list"].size(), 1u);
   ASSERT_EQ(j["clip_list"].size(), 4u);
   std::vector<std::string> names;
@@ -46,7 +47,8 @@ TEST(CliGltf, EncodeClipAllArchivesEveryClipOfSoldier) {
   MCW_REQUIRE_DATA();
   TempDir dir;
   const std::string soldier = test::DataPath("gltf/Soldier.glb");
-  CliResult r = RunCli("encode --clip all --kg 1 --json -q " + ShellQuote(soldier) + " -o " + ShellQuote(dir / "s.mcw"));
+  CliResult r = RunCli("encode --clip all --kg 1 --json -q " + ShellQuote(soldier) + " -o " +
+                       ShellQuote(dir / "s.mcw"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   CliResult info = RunCli("info --json " + ShellQuote(soldier));
   const nlohmann::json clips = nlohmann::json::parse(info.out)["clip_list"];
@@ -76,10 +78,12 @@ TEST(CliGltf, EncodeClipAllArchivesEveryClipOfSoldier) {
   }
   EXPECT_FALSE(PathExists(dir / "s.mcw"));
   // A second run does not clobber the archives without --force.
-  r = RunCli("encode --clip all --kg 1 -q " + ShellQuote(soldier) + " -o " + ShellQuote(dir / "s.mcw"));
+  r = RunCli("encode --clip all --kg 1 -q " + ShellQuote(soldier) + " -o " +
+             ShellQuote(dir / "s.mcw"));
   EXPECT_NE(r.exit_code, 0);
   // --clip all needs a glTF.
-  r = RunCli("encode --clip all " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(dir / "f.mcw"));
+  r = RunCli("encode --clip all " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+             ShellQuote(dir / "f.mcw"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 

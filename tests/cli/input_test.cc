@@ -54,7 +54,8 @@ TEST(CliInput, APc2WithANonFiniteStartOrRateIsRefusedAtOpen) {
     test::WriteBytes(dir / "t.pc2", Pc2(c.start, c.rate));
     for (const std::string cmd : {"convert", "encode"}) {
       const std::string out = dir / (cmd == "convert" ? "o.mdd" : "o.mcw");
-      CliResult r = RunCli(cmd + " " + ShellQuote(dir / "t.pc2") + " -o " + ShellQuote(out) + " -q");
+      CliResult r =
+          RunCli(cmd + " " + ShellQuote(dir / "t.pc2") + " -o " + ShellQuote(out) + " -q");
       EXPECT_EQ(r.exit_code, 65) << cmd << ": " << r.err;
       EXPECT_NE(r.err.find(dir / "t.pc2"), std::string::npos) << r.err;
       EXPECT_NE(r.err.find(c.what), std::string::npos) << r.err;
@@ -62,7 +63,8 @@ TEST(CliInput, APc2WithANonFiniteStartOrRateIsRefusedAtOpen) {
     }
   }
   test::WriteBytes(dir / "t.pc2", Pc2(-5, 0.5));
-  CliResult r = RunCli("convert " + ShellQuote(dir / "t.pc2") + " -o " + ShellQuote(dir / "ok.pc2") + " -q");
+  CliResult r =
+      RunCli("convert " + ShellQuote(dir / "t.pc2") + " -o " + ShellQuote(dir / "ok.pc2") + " -q");
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
@@ -74,9 +76,9 @@ TEST(CliInput, APc2WithANonFiniteStartOrRateIsRefusedAtOpen) {
 struct GltfParts {
   std::string json, bin;
 };
-GltfParts MakeGltf(uint32_t triangles, double last_key, uint32_t chain, const std::string& buffer_uri,
-                   const std::string& extra_buffers = "", const std::string& extra_views = "",
-                   const std::string& extra = "") {
+GltfParts MakeGltf(uint32_t triangles, double last_key, uint32_t chain,
+                   const std::string& buffer_uri, const std::string& extra_buffers = "",
+                   const std::string& extra_views = "", const std::string& extra = "") {
   GltfParts g;
   const uint32_t V = 3 * triangles;
   for (uint32_t t = 0; t < triangles; ++t) {
@@ -88,21 +90,34 @@ GltfParts MakeGltf(uint32_t triangles, double last_key, uint32_t chain, const st
   for (float p : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f}) g.bin += LeF(p);
   const std::string n = std::to_string(V);
   std::string nodes;
-  for (uint32_t i = 0; i + 1 < chain; ++i) nodes += "{\"children\":[" + std::to_string(i + 1) + "]},";
+  for (uint32_t i = 0; i + 1 < chain; ++i)
+    nodes += "{\"children\":[" + std::to_string(i + 1) + "]},";
   nodes += "{\"mesh\":0}";
   const std::string leaf = std::to_string(chain - 1);
-  g.json = "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[" + nodes +
+  g.json = "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[" +
+           nodes +
            "],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
-           "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":" + n + ",\"type\":\"VEC3\"},"
+           "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":" +
+           n +
+           ",\"type\":\"VEC3\"},"
            "{\"bufferView\":1,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
            "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
-           "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" + std::to_string(pos_bytes) + "},"
-           "{\"buffer\":0,\"byteOffset\":" + std::to_string(pos_bytes) + ",\"byteLength\":8},"
-           "{\"buffer\":0,\"byteOffset\":" + std::to_string(pos_bytes + 8) + ",\"byteLength\":24}" + extra_views + "],"
-           "\"buffers\":[{" + (buffer_uri.empty() ? "" : "\"uri\":\"" + buffer_uri + "\",") +
+           "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":" +
+           std::to_string(pos_bytes) +
+           "},"
+           "{\"buffer\":0,\"byteOffset\":" +
+           std::to_string(pos_bytes) +
+           ",\"byteLength\":8},"
+           "{\"buffer\":0,\"byteOffset\":" +
+           std::to_string(pos_bytes + 8) + ",\"byteLength\":24}" + extra_views +
+           "],"
+           "\"buffers\":[{" +
+           (buffer_uri.empty() ? "" : "\"uri\":\"" + buffer_uri + "\",") +
            "\"byteLength\":" + std::to_string(g.bin.size()) + "}" + extra_buffers + "]" +
-           (last_key > 0 ? ",\"animations\":[{\"samplers\":[{\"input\":1,\"output\":2}],\"channels\":[{\"sampler\":0,"
-                           "\"target\":{\"node\":" + leaf + ",\"path\":\"translation\"}}]}]"
+           (last_key > 0 ? ",\"animations\":[{\"samplers\":[{\"input\":1,\"output\":2}],"
+                           "\"channels\":[{\"sampler\":0,"
+                           "\"target\":{\"node\":" +
+                               leaf + ",\"path\":\"translation\"}}]}]"
                          : "") +
            extra + "}";
   return g;
@@ -111,8 +126,8 @@ GltfParts MakeGltf(uint32_t triangles, double last_key, uint32_t chain, const st
 std::string Glb(std::string json, std::string bin) {
   while (json.size() % 4) json += ' ';
   while (bin.size() % 4) bin += '\0';
-  const std::string chunks = Le32(uint32_t(json.size())) + "JSON" + json + Le32(uint32_t(bin.size())) +
-                             std::string("BIN\0", 4) + bin;
+  const std::string chunks = Le32(uint32_t(json.size())) + "JSON" + json +
+                             Le32(uint32_t(bin.size())) + std::string("BIN\0", 4) + bin;
   return "glTF" + Le32(2) + Le32(uint32_t(12 + chunks.size())) + chunks;
 }
 
@@ -130,8 +145,9 @@ TEST(CliInput, AGltfsImagesAndUnusedBuffersAreNotRead) {
   MakeSparse(dir / "big.bin", uint64_t(1) << 30);
   const std::string big_buffer = ",{\"uri\":\"big.bin\",\"byteLength\":1073741824}";
   const std::string big_view = ",{\"buffer\":1,\"byteOffset\":0,\"byteLength\":1073741824}";
-  const std::string images = ",\"images\":[{\"uri\":\"big.png\"},{\"bufferView\":3,\"mimeType\":\"image/png\"}],"
-                             "\"textures\":[{\"source\":0},{\"source\":1}]";
+  const std::string images =
+      ",\"images\":[{\"uri\":\"big.png\"},{\"bufferView\":3,\"mimeType\":\"image/png\"}],"
+      "\"textures\":[{\"source\":0},{\"source\":1}]";
   GltfParts g = MakeGltf(2, 1, 1, "mesh.bin", big_buffer, big_view, images);
   test::WriteBytes(dir / "mesh.bin", g.bin);
   test::WriteBytes(dir / "a.gltf", g.json);
@@ -163,16 +179,20 @@ TEST(CliInput, AGltfBakeBeyondTheLimitsIsRefusedAtOnce) {
   TempDir dir;
   GltfParts g = MakeGltf(1, 300000, 1, "");
   test::WriteBytes(dir / "long.glb", Glb(g.json, g.bin));
-  Measured m = RunMeasured({"convert", dir / "long.glb", "-o", dir / "long.pc2", "-q"}, dir / "err");
+  Measured m =
+      RunMeasured({"convert", dir / "long.glb", "-o", dir / "long.pc2", "-q"}, dir / "err");
   EXPECT_EQ(m.exit_code, 65) << m.err;
-  EXPECT_NE(m.err.find("too long to bake: 9000001 frames at 30 fps (the limit is 1000000)"), std::string::npos) << m.err;
+  EXPECT_NE(m.err.find("too long to bake: 9000001 frames at 30 fps (the limit is 1000000)"),
+            std::string::npos)
+      << m.err;
   EXPECT_LT(m.seconds, 20);
   g = MakeGltf(1000, 30000, 1, "");
   test::WriteBytes(dir / "wide.glb", Glb(g.json, g.bin));
   m = RunMeasured({"convert", dir / "wide.glb", "-o", dir / "wide.pc2", "-q"}, dir / "err");
   EXPECT_EQ(m.exit_code, 65) << m.err;
-  EXPECT_NE(m.err.find("900001 frames x 3000 vertices at 30 fps (the limit is 2147483648 vertex-frames)"),
-            std::string::npos)
+  EXPECT_NE(
+      m.err.find("900001 frames x 3000 vertices at 30 fps (the limit is 2147483648 vertex-frames)"),
+      std::string::npos)
       << m.err;
   EXPECT_LT(m.seconds, 20);
   EXPECT_FALSE(fs::exists(dir / "wide.pc2"));
@@ -183,7 +203,8 @@ TEST(CliInput, AGltfChainOfNestedNodesIsReadInLinearTime) {
   TempDir dir;
   GltfParts g = MakeGltf(1, 0.1, 200000, "");
   test::WriteBytes(dir / "chain.glb", Glb(g.json, g.bin));
-  Measured m = RunMeasured({"convert", dir / "chain.glb", "-o", dir / "chain.pc2", "-q"}, dir / "err");
+  Measured m =
+      RunMeasured({"convert", dir / "chain.glb", "-o", dir / "chain.pc2", "-q"}, dir / "err");
   EXPECT_EQ(m.exit_code, 0) << m.err;
   EXPECT_LT(m.seconds, 20) << "a chain of 200,000 nodes";
   EXPECT_EQ(test::ReadBytes(dir / "chain.pc2").size(), 32u + 4 * 3 * 12);
@@ -195,11 +216,14 @@ TEST(CliInput, UpperCaseExtensionsFindTheMeshBeside) {
   TempDir dir;
   std::filesystem::copy_file(test::SamplePath("fox.pc2"), dir / "Fox.PC2");
   std::filesystem::copy_file(test::SamplePath("fox.obj"), dir / "Fox.OBJ");
-  CliResult r = RunCli("encode " + ShellQuote(dir / "Fox.PC2") + " -o " + ShellQuote(dir / "Fox.mcw") + " --kg 1 -q");
+  CliResult r = RunCli("encode " + ShellQuote(dir / "Fox.PC2") + " -o " +
+                       ShellQuote(dir / "Fox.mcw") + " --kg 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  CliResult dec = RunCli("decode " + ShellQuote(dir / "Fox.mcw") + " -o " + ShellQuote(dir / "back.pc2") + " -q");
+  CliResult dec = RunCli("decode " + ShellQuote(dir / "Fox.mcw") + " -o " +
+                         ShellQuote(dir / "back.pc2") + " -q");
   ASSERT_EQ(dec.exit_code, 0) << dec.err;
-  EXPECT_TRUE(std::filesystem::exists(dir / "back.obj")) << "the decode has the mesh to write beside";
+  EXPECT_TRUE(std::filesystem::exists(dir / "back.obj"))
+      << "the decode has the mesh to write beside";
 }
 
 std::string AbcDir() { return test::DataDir() + "/abc"; }
@@ -215,11 +239,13 @@ TEST(CliInput, MalformedAlembicFilesExit65WithBoundedMemory) {
     const std::string in = e.path().string(), name = e.path().filename().string();
     SCOPED_TRACE(name);
     const long limit_kb = base.max_rss_kb + 16 * long(fs::file_size(in) / 1024) + 16 * 1024;
-    for (const std::vector<std::string>& args : {std::vector<std::string>{"info", in},
-                                                  std::vector<std::string>{"convert", in, "-o", dir / "o.pc2", "-q"},
-                                                  std::vector<std::string>{"encode", in, "-o", dir / "o.mcw", "-q"}}) {
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"info", in},
+          std::vector<std::string>{"convert", in, "-o", dir / "o.pc2", "-q"},
+          std::vector<std::string>{"encode", in, "-o", dir / "o.mcw", "-q"}}) {
       Measured m = RunMeasured(args, dir / "err");
-      if (args[0] == "info" && m.exit_code == 0) continue;  // a tree that parses; its damage is in a sample
+      if (args[0] == "info" && m.exit_code == 0)
+        continue;  // a tree that parses; its damage is in a sample
       EXPECT_EQ(m.exit_code, 65) << args[0] << ": " << m.err;
       EXPECT_NE(m.err.find(name), std::string::npos) << m.err;
       EXPECT_LT(m.seconds, 20) << args[0];
@@ -238,18 +264,23 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
   for (const char* name : {"animatedcube_maya", "deformingsubd_houdini", "cloth300_unity"}) {
     SCOPED_TRACE(name);
     const std::string in = AbcDir() + "/" + name + ".abc";
-    CliResult r = RunCli("convert " + ShellQuote(in) + " -o " + ShellQuote(dir / "ref.pc2") + " -q --force");
+    CliResult r =
+        RunCli("convert " + ShellQuote(in) + " -o " + ShellQuote(dir / "ref.pc2") + " -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "x.mcw") + " --lossless -q --force");
+    r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "x.mcw") +
+               " --lossless -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.pc2") + " -q --force");
+    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.pc2") +
+               " -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const std::string ref = test::ReadBytes(dir / "ref.pc2"), dec = test::ReadBytes(dir / "x.pc2");
     ASSERT_EQ(ref.size(), dec.size());
     EXPECT_EQ(ref.compare(32, std::string::npos, dec, 32, std::string::npos), 0);
-    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.abc") + " -q --force");
+    r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.abc") +
+               " -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    r = RunCli("convert " + ShellQuote(dir / "x.abc") + " -o " + ShellQuote(dir / "y.pc2") + " -q --force");
+    r = RunCli("convert " + ShellQuote(dir / "x.abc") + " -o " + ShellQuote(dir / "y.pc2") +
+               " -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const std::string again = test::ReadBytes(dir / "y.pc2");
     ASSERT_EQ(again.size(), ref.size());
@@ -263,21 +294,28 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
   ASSERT_TRUE(tree.ok());
   tree->children.push_back(tree->children[0]);
   tree->children[1].name = "sphere2";
-  ASSERT_TRUE(abc::WriteArchive(dir / "two.abc", false, a->metadata(), a->time_samplings(), *tree).ok());
-  CliResult two = RunCli("encode " + ShellQuote(dir / "two.abc") + " -o " + ShellQuote(dir / "two.mcw") + " -q");
+  ASSERT_TRUE(
+      abc::WriteArchive(dir / "two.abc", false, a->metadata(), a->time_samplings(), *tree).ok());
+  CliResult two = RunCli("encode " + ShellQuote(dir / "two.abc") + " -o " +
+                         ShellQuote(dir / "two.mcw") + " -q");
   EXPECT_EQ(two.exit_code, 0) << two.err;
   EXPECT_TRUE(fs::exists(dir / "two.sphere1_OUT.mcw"));
   EXPECT_TRUE(fs::exists(dir / "two.sphere2_OUT.mcw"));
-  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " -o " + ShellQuote(dir / "two.pc2") + " -q");
+  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " -o " + ShellQuote(dir / "two.pc2") +
+               " -q");
   EXPECT_EQ(two.exit_code, 2) << two.err;
   EXPECT_NE(two.err.find("--object"), std::string::npos) << two.err;
-  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " --object /sphere2/OUT -o " + ShellQuote(dir / "two.pc2") + " -q");
+  two = RunCli("convert " + ShellQuote(dir / "two.abc") + " --object /sphere2/OUT -o " +
+               ShellQuote(dir / "two.pc2") + " -q");
   EXPECT_EQ(two.exit_code, 0) << two.err;
 
   CliResult info = RunCli("info " + ShellQuote(AbcDir() + "/mvpcloth_maya.abc"));
   EXPECT_EQ(info.exit_code, 0) << info.err;
-  EXPECT_NE(info.out.find("/pPlane1/outputCloth1  PolyMesh, 110 samples, deforming"), std::string::npos) << info.out;
-  EXPECT_NE(info.out.find("skipped: /nCloth1/nClothShape1 (AbcGeom_Points_v1)"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("/pPlane1/outputCloth1  PolyMesh, 110 samples, deforming"),
+            std::string::npos)
+      << info.out;
+  EXPECT_NE(info.out.find("skipped: /nCloth1/nClothShape1 (AbcGeom_Points_v1)"), std::string::npos)
+      << info.out;
 }
 
 // P's time sampling in an archive written here: the first mesh's.
@@ -302,7 +340,10 @@ TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
   ASSERT_TRUE(a.ok()) << a.status().ToString();
   auto tree = abc::CopyTree(*a);
   ASSERT_TRUE(tree.ok());
-  struct Case { const char* name; abc::TimeSampling ts; };
+  struct Case {
+    const char* name;
+    abc::TimeSampling ts;
+  };
   abc::TimeSampling acyclic{F, abc::kAcyclicTimePerCycle, {}};
   for (uint32_t f = 0; f < F; ++f) acyclic.times.push_back(0.1 + f * f / 3.0);
   const Case cases[] = {{"acyclic", acyclic},
@@ -314,15 +355,19 @@ TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
     std::vector<abc::TimeSampling> samplings = a->time_samplings();
     samplings[1] = c.ts;
     ASSERT_TRUE(abc::WriteArchive(base + ".abc", false, a->metadata(), samplings, *tree).ok());
-    CliResult r = RunCli("encode " + ShellQuote(base + ".abc") + " -o " + ShellQuote(base + ".mcw") + " --lossless -q");
+    CliResult r = RunCli("encode " + ShellQuote(base + ".abc") + " -o " +
+                         ShellQuote(base + ".mcw") + " --lossless -q");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     r = RunCli("info " + ShellQuote(base + ".mcw"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const bool uniform = c.ts.uniform();
-    EXPECT_NE(r.out.find(uniform ? "source.time_sampling: uniform, every 0.041666666666666664 s from 2.5 s"
-                                 : "source.time_sampling: 9 frame times"),
-              std::string::npos) << r.out;
-    r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".back.abc") + " -q");
+    EXPECT_NE(r.out.find(
+                  uniform ? "source.time_sampling: uniform, every 0.041666666666666664 s from 2.5 s"
+                          : "source.time_sampling: 9 frame times"),
+              std::string::npos)
+        << r.out;
+    r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".back.abc") +
+               " -q");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto b = abc::Archive::Open(base + ".back.abc");
     ASSERT_TRUE(b.ok()) << b.status().ToString();
@@ -338,19 +383,22 @@ TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
     ASSERT_TRUE(seq.ok()) << seq.status().ToString();
     if (!uniform) {
       ASSERT_EQ((*seq)->info().frame_times.size(), F);
-      r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".mdd") + " -q");
+      r = RunCli("decode " + ShellQuote(base + ".mcw") + " -o " + ShellQuote(base + ".mdd") +
+                 " -q");
       ASSERT_EQ(r.exit_code, 0) << r.err;
       auto mdd = OpenSequence(base + ".mdd");
       ASSERT_TRUE(mdd.ok()) << mdd.status().ToString();
       ASSERT_EQ((*mdd)->info().mdd_times.size(), F);
-      for (uint32_t f = 0; f < F; ++f) EXPECT_EQ((*mdd)->info().mdd_times[f], float(c.ts.TimeOf(f))) << "frame " << f;
+      for (uint32_t f = 0; f < F; ++f)
+        EXPECT_EQ((*mdd)->info().mdd_times[f], float(c.ts.TimeOf(f))) << "frame " << f;
     } else {
       EXPECT_EQ((*seq)->info().time_start, 2.5);
       EXPECT_EQ((*seq)->info().time_step, 1.0 / 24);
     }
   }
   // A frame range keeps the times of the frames it holds.
-  CliResult r = RunCli("decode " + ShellQuote(dir / "acyclic.mcw") + " --frames 3:7 -o " + ShellQuote(dir / "part.abc") + " -q");
+  CliResult r = RunCli("decode " + ShellQuote(dir / "acyclic.mcw") + " --frames 3:7 -o " +
+                       ShellQuote(dir / "part.abc") + " -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto part = abc::Archive::Open(dir / "part.abc");
   ASSERT_TRUE(part.ok());
@@ -365,7 +413,8 @@ TEST(CliInput, AlembicFrameTimesSurviveEncodeAndDecode) {
 TEST(CliInput, AlembicLocalToAbcWarnsOfTheDroppedTransforms) {
   if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
   TempDir dir;
-  const std::string in = ShellQuote(AbcDir() + "/mvpcloth_maya.abc") + " --object /pPlane1/outputCloth1";
+  const std::string in =
+      ShellQuote(AbcDir() + "/mvpcloth_maya.abc") + " --object /pPlane1/outputCloth1";
   CliResult r = RunCli("convert " + in + " --local -o " + ShellQuote(dir / "local.abc"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("without their parent transforms"), std::string::npos) << r.err;

@@ -42,8 +42,9 @@ TEST(CliMetadata, EncodeRecordsSourceSettingsTimeAndStudioPairs) {
   // SOURCE_DATE_EPOCH fixes the time, so two encodes give the same bytes.
   const std::string a = dir / "a.mcw", b = dir / "b.mcw";
   for (const std::string& o : {a, b}) {
-    const std::string cmd = "SOURCE_DATE_EPOCH=1700000000 " + ShellQuote(MCW_BINARY) + " encode -q " +
-                            ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(o);
+    const std::string cmd = "SOURCE_DATE_EPOCH=1700000000 " + ShellQuote(MCW_BINARY) +
+                            " encode -q " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                            ShellQuote(o);
     ASSERT_EQ(std::system(cmd.c_str()), 0);
   }
   EXPECT_EQ(test::ReadBytes(a), test::ReadBytes(b));
@@ -55,16 +56,18 @@ TEST(CliMetadata, EncodeRecordsSourceSettingsTimeAndStudioPairs) {
 
 TEST(CliMetadata, ReservedOrMalformedMetaIsAUsageError) {
   TempDir dir;
-  for (const char* bad : {"source.name=x", "encoder=y", "settings=z", "format.minor=9", "created=now", "novalue",
-                          "=v", "bad key=v"}) {
-    CliResult r = RunCli("encode --meta " + ShellQuote(bad) + " " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
-                         ShellQuote(dir / "x.mcw") + " -q");
+  for (const char* bad : {"source.name=x", "encoder=y", "settings=z", "format.minor=9",
+                          "created=now", "novalue", "=v", "bad key=v"}) {
+    CliResult r =
+        RunCli("encode --meta " + ShellQuote(bad) + " " + ShellQuote(test::SamplePath("fox.pc2")) +
+               " -o " + ShellQuote(dir / "x.mcw") + " -q");
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("--meta"), std::string::npos) << r.err;
   }
   // A key has one value.
-  CliResult twice = RunCli("encode --meta shot=a --meta shot=b " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
-                           ShellQuote(dir / "x.mcw") + " -q");
+  CliResult twice =
+      RunCli("encode --meta shot=a --meta shot=b " + ShellQuote(test::SamplePath("fox.pc2")) +
+             " -o " + ShellQuote(dir / "x.mcw") + " -q");
   EXPECT_EQ(twice.exit_code, 2) << twice.err;
   EXPECT_NE(twice.err.find("given twice"), std::string::npos) << twice.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.mcw"));

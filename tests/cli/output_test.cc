@@ -23,15 +23,16 @@ class CliOutput : public ::testing::Test {
  protected:
   void SetUp() override {
     mcw_ = dir_ / "fox.mcw";
-    CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " + ShellQuote(mcw_) +
-                         " --kg 1 --gof 16 -q");
+    CliResult r = RunCli("encode " + ShellQuote(test::SamplePath("fox.pc2")) + " -o " +
+                         ShellQuote(mcw_) + " --kg 1 --gof 16 -q");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   // Names in a folder other than mcw's hidden temporaries.
   static std::vector<std::string> Temporaries(const std::string& dir) {
     std::vector<std::string> t;
     for (auto& e : fs::directory_iterator(dir))
-      if (e.path().filename().string().find(".tmp-") != std::string::npos) t.push_back(e.path().string());
+      if (e.path().filename().string().find(".tmp-") != std::string::npos)
+        t.push_back(e.path().string());
     return t;
   }
   TempDir dir_;
@@ -45,10 +46,12 @@ TEST_F(CliOutput, DecodeForceIntoAFolderReplacesOnlyItsFrameFiles) {
   test::WriteBytes(out + "/notes/keep.obj", "v 0 0 0\n");
   test::WriteBytes(out + "/0001.obj", "stale\n");
   // Without --force the folder is refused as it is.
-  CliResult r = RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(out + "/") + " --frames 0:3");
+  CliResult r =
+      RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(out + "/") + " --frames 0:3");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(test::ReadBytes(out + "/0001.obj"), "stale\n");
-  r = RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(out + "/") + " --frames 0:3 --force");
+  r = RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(out + "/") +
+             " --frames 0:3 --force");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(test::ReadBytes(out + "/README.txt"), "not mine\n");
   EXPECT_EQ(test::ReadBytes(out + "/notes/keep.obj"), "v 0 0 0\n");
@@ -72,17 +75,21 @@ TEST_F(CliOutput, DecodeToStdoutWritesTheCacheIntoAPipe) {
   struct Case {
     std::string args, file;
   };
-  for (const Case& c : {Case{"", "all.pc2"}, Case{"--frames 10:40", "part.pc2"}, Case{"--format mdd", "all.mdd"},
-                        Case{"--format mdd --frames 3:5", "part.mdd"}}) {
+  for (const Case& c :
+       {Case{"", "all.pc2"}, Case{"--frames 10:40", "part.pc2"}, Case{"--format mdd", "all.mdd"},
+        Case{"--format mdd --frames 3:5", "part.mdd"}}) {
     SCOPED_TRACE(c.args);
-    CliResult f = RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(dir_ / c.file) + " " + c.args);
+    CliResult f =
+        RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(dir_ / c.file) + " " + c.args);
     ASSERT_EQ(f.exit_code, 0) << f.err;
     const std::string piped = dir_ / ("piped-" + c.file), err = dir_ / "err", rc = dir_ / "rc";
     // Run in dir_ (where a file or folder "-" would appear); bash: the exit
     // code of mcw itself, not of the cat behind it.
-    const std::string cmd = "cd " + ShellQuote(dir_.path()) + " && bash -c " + ShellQuote(ShellQuote(MCW_BINARY) + " decode " + ShellQuote(mcw_) + " -o - " +
-                                                     c.args + " 2>" + ShellQuote(err) + " | cat >" + ShellQuote(piped) +
-                                                     "; echo ${PIPESTATUS[0]} >" + ShellQuote(rc));
+    const std::string cmd =
+        "cd " + ShellQuote(dir_.path()) + " && bash -c " +
+        ShellQuote(ShellQuote(MCW_BINARY) + " decode " + ShellQuote(mcw_) + " -o - " + c.args +
+                   " 2>" + ShellQuote(err) + " | cat >" + ShellQuote(piped) +
+                   "; echo ${PIPESTATUS[0]} >" + ShellQuote(rc));
     ASSERT_EQ(std::system(cmd.c_str()), 0);
     EXPECT_EQ(test::ReadBytes(rc), "0\n") << test::ReadBytes(err);
     const std::string want = test::ReadBytes(dir_ / c.file), got = test::ReadBytes(piped);
@@ -93,7 +100,10 @@ TEST_F(CliOutput, DecodeToStdoutWritesTheCacheIntoAPipe) {
   }
   EXPECT_FALSE(fs::exists(dir_ / "-")) << "no file or folder named -";
   EXPECT_EQ(RunCli("decode " + ShellQuote(mcw_) + " -o - --format obj").exit_code, 2);
-  EXPECT_EQ(RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(dir_ / "x.pc2") + " --format mdd").exit_code, 2);
+  EXPECT_EQ(
+      RunCli("decode " + ShellQuote(mcw_) + " -o " + ShellQuote(dir_ / "x.pc2") + " --format mdd")
+          .exit_code,
+      2);
 }
 
 TEST_F(CliOutput, EncodeRefusesAnOutputNameNotEndingInMcw) {

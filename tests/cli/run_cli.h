@@ -26,8 +26,10 @@ struct CliResult {
 inline std::string ShellQuote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
-    if (c == '\'') q += "'\\''";
-    else q += c;
+    if (c == '\'')
+      q += "'\\''";
+    else
+      q += c;
   }
   return q + "'";
 }
@@ -54,7 +56,8 @@ struct Measured {
   double seconds = 0;
   std::string err;
 };
-inline Measured RunMeasured(const std::vector<std::string>& args, const std::string& err_path, uint64_t as_bytes = 0) {
+inline Measured RunMeasured(const std::vector<std::string>& args, const std::string& err_path,
+                            uint64_t as_bytes = 0) {
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = fork();
   if (pid == 0) {

@@ -27,7 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto r = mcw::OpenSequence(in.path(), o);
   if (!r.ok()) return 0;
   const uint64_t vf = uint64_t((*r)->vertex_count()) * (*r)->frame_count();
-  if (vf > (uint64_t(1) << 22)) return 0;  // a valid header for a huge cache: reading it all proves nothing more
+  if (vf > (uint64_t(1) << 22))
+    return 0;  // a valid header for a huge cache: reading it all proves nothing more
   std::vector<float> frame(size_t((*r)->vertex_count()) * 3);
   for (uint32_t f = 0; f < (*r)->frame_count(); ++f)
     if (!(*r)->ReadFrames(f, 1, frame.data()).ok()) break;

@@ -24,7 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   s.mesh.vertex_count = s.vertex_count;
   for (uint32_t y = 0; y + 1 < side; ++y)
     for (uint32_t x = 0; x + 1 < side; ++x) {
-      const uint32_t a = y * side + x, t1[3] = {a, a + 1, a + side + 1}, t2[3] = {a, a + side + 1, a + side};
+      const uint32_t a = y * side + x, t1[3] = {a, a + 1, a + side + 1},
+                     t2[3] = {a, a + side + 1, a + side};
       s.mesh.AddFace(t1, 3);
       s.mesh.AddFace(t2, 3);
     }
@@ -43,7 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   auto in = mcw::MakeMemoryReader(s);
   mcw::EncodeOptions o;
-  o.target = target == 0 ? mcw::TargetKind::kKg : (target == 1 ? mcw::TargetKind::kMaxError : mcw::TargetKind::kLossless);
+  o.target = target == 0 ? mcw::TargetKind::kKg
+                         : (target == 1 ? mcw::TargetKind::kMaxError : mcw::TargetKind::kLossless);
   o.target_value = value;
   o.scheme = static_cast<mcw::kernels::Scheme>(data[5] % 3);
   o.gof = 4 + data[6] % 30;

@@ -25,13 +25,15 @@ namespace fs = std::filesystem;
 
 std::string AbcDir() { return test::DataDir() + "/abc"; }
 
-#define MCW_REQUIRE_ABC()                                                                  \
-  do {                                                                                     \
-    if (!std::filesystem::is_directory(AbcDir()))                                          \
-      GTEST_SKIP() << "Alembic data folder " << AbcDir() << " is missing: skipped";       \
+#define MCW_REQUIRE_ABC()                                                           \
+  do {                                                                              \
+    if (!std::filesystem::is_directory(AbcDir()))                                   \
+      GTEST_SKIP() << "Alembic data folder " << AbcDir() << " is missing: skipped"; \
   } while (0)
 
-bool IsBadInput(const Status& s) { return s.code() == StatusCode::kBadInput || s.code() == StatusCode::kTruncated; }
+bool IsBadInput(const Status& s) {
+  return s.code() == StatusCode::kBadInput || s.code() == StatusCode::kTruncated;
+}
 
 const char* kGoodFiles[] = {"abctest_houdini.abc", "animatedcube_maya.abc", "cloth300_unity.abc",
                             "deformingsubd_houdini.abc", "mvpcloth_maya.abc"};
@@ -109,14 +111,16 @@ TEST(Alembic, SharedSubtreesAreBounded) {
   for (int k = 0; k < 40; ++k) level = group({level, level, headers});
   const uint64_t top = group({level, data(std::string(32, '\0'))});
   const uint64_t v = data(std::string(4, '\0'));
-  const uint64_t root = group({v, v, top, 0x8000000000000000ull, 0x8000000000000000ull, 0x8000000000000000ull});
+  const uint64_t root =
+      group({v, v, top, 0x8000000000000000ull, 0x8000000000000000ull, 0x8000000000000000ull});
   for (int i = 0; i < 8; ++i) f[8 + i] = char(root >> (8 * i));
   test::TempDir dir;
   test::WriteBytes(dir / "dag.abc", f);
   auto a = abc::Archive::Open(dir / "dag.abc");
   ASSERT_FALSE(a.ok());
   EXPECT_TRUE(IsBadInput(a.status()));
-  EXPECT_NE(a.status().message().find("shared too often"), std::string::npos) << a.status().message();
+  EXPECT_NE(a.status().message().find("shared too often"), std::string::npos)
+      << a.status().message();
 }
 
 // Every malformed file gives a bad-input error (exit 65) on open, on read and
@@ -147,7 +151,8 @@ TEST(Alembic, MalformedFilesGiveCleanErrors) {
 void Bounds(const float* p, uint32_t v, double lo[3], double hi[3]) {
   for (int k = 0; k < 3; ++k) lo[k] = INFINITY, hi[k] = -INFINITY;
   for (uint32_t i = 0; i < v; ++i)
-    for (int k = 0; k < 3; ++k) lo[k] = std::min<double>(lo[k], p[3 * i + k]), hi[k] = std::max<double>(hi[k], p[3 * i + k]);
+    for (int k = 0; k < 3; ++k)
+      lo[k] = std::min<double>(lo[k], p[3 * i + k]), hi[k] = std::max<double>(hi[k], p[3 * i + k]);
 }
 
 // Every mesh of every exporter file: P's keys are the hashes of its samples,
@@ -181,7 +186,8 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
         ASSERT_TRUE(s.ok()) << s.status().ToString();
         ASSERT_EQ(s->bytes.size(), size_t(all->vertex_count) * 12);
         EXPECT_EQ(s->key, abc::Murmur3x64_128(s->bytes.data(), s->bytes.size())) << "sample " << f;
-        EXPECT_EQ(std::memcmp(s->bytes.data(), all->frame(f), s->bytes.size()), 0) << "sample " << f;
+        EXPECT_EQ(std::memcmp(s->bytes.data(), all->frame(f), s->bytes.size()), 0)
+            << "sample " << f;
         if (!bnds) continue;
         auto b = a->ReadSample(*bnds, std::min(f, bnds->num_samples - 1));
         ASSERT_TRUE(b.ok());
@@ -190,8 +196,10 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
         double lo[3], hi[3];
         Bounds(all->frame(f), all->vertex_count, lo, hi);
         for (int k = 0; k < 3; ++k) {
-          EXPECT_EQ(lo[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 8 * k))) << "sample " << f;
-          EXPECT_EQ(hi[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 24 + 8 * k))) << "sample " << f;
+          EXPECT_EQ(lo[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 8 * k)))
+              << "sample " << f;
+          EXPECT_EQ(hi[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 24 + 8 * k)))
+              << "sample " << f;
         }
       }
     }
@@ -200,8 +208,8 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
 
 // Compares two trees node by node: headers, every stored sample's key,
 // bytes and dimensions.
-void ExpectSameProperty(const abc::Archive& a, const abc::Property& p, const abc::Archive& b, const abc::Property& q,
-                        const std::string& where) {
+void ExpectSameProperty(const abc::Archive& a, const abc::Property& p, const abc::Archive& b,
+                        const abc::Property& q, const std::string& where) {
   SCOPED_TRACE(where);
   ASSERT_EQ(p.name, q.name);
   EXPECT_EQ(p.metadata, q.metadata);
@@ -228,13 +236,15 @@ void ExpectSameProperty(const abc::Archive& a, const abc::Property& p, const abc
   }
 }
 
-void ExpectSameObject(const abc::Archive& a, const abc::Object& o, const abc::Archive& b, const abc::Object& p) {
+void ExpectSameObject(const abc::Archive& a, const abc::Object& o, const abc::Archive& b,
+                      const abc::Object& p) {
   SCOPED_TRACE(o.full_name);
   ASSERT_EQ(o.full_name, p.full_name);
   EXPECT_EQ(o.metadata, p.metadata);
   ExpectSameProperty(a, o.properties, b, p.properties, o.full_name);
   ASSERT_EQ(o.children.size(), p.children.size());
-  for (size_t i = 0; i < o.children.size(); ++i) ExpectSameObject(a, o.children[i], b, p.children[i]);
+  for (size_t i = 0; i < o.children.size(); ++i)
+    ExpectSameObject(a, o.children[i], b, p.children[i]);
 }
 
 // Every stored sample of a tree in file order, labelled by the first stored
@@ -293,8 +303,8 @@ TEST(AlembicWriter, ReEmitsEveryExporterFile) {
     ExpectSameObject(*a, a->top(), *b, b->top());
     const std::vector<size_t> before = SharingLabels(*a), after = SharingLabels(*b);
     EXPECT_EQ(before, after);
-    std::printf("re-emit %s: %zu stored samples in %zu blocks; %llu bytes, re-emitted %llu\n", name.c_str(),
-                before.size(), std::set<size_t>(before.begin(), before.end()).size(),
+    std::printf("re-emit %s: %zu stored samples in %zu blocks; %llu bytes, re-emitted %llu\n",
+                name.c_str(), before.size(), std::set<size_t>(before.begin(), before.end()).size(),
                 static_cast<unsigned long long>(fs::file_size(AbcDir() + "/" + name)),
                 static_cast<unsigned long long>(fs::file_size(out)));
   }
@@ -403,10 +413,15 @@ TEST(AlembicWriter, AttributesRoundTrip) {
 // The exporters' UVs (indexed, face-varying) and normals (indexed, plain) are read.
 TEST(Alembic, ExporterAttributesAreRead) {
   MCW_REQUIRE_ABC();
-  struct Case { const char* file; const char* object; bool uvs, normals; };
-  for (const Case& c : {Case{"abctest_houdini.abc", "/sphere1/OUT", true, true},
-                        Case{"cloth300_unity.abc", "/Sphere (000033D0)/Sphere", true, true},
-                        Case{"mvpcloth_maya.abc", "/pCube1/pCubeShape1", true, true}}) {  // N plain there
+  struct Case {
+    const char* file;
+    const char* object;
+    bool uvs, normals;
+  };
+  for (const Case& c :
+       {Case{"abctest_houdini.abc", "/sphere1/OUT", true, true},
+        Case{"cloth300_unity.abc", "/Sphere (000033D0)/Sphere", true, true},
+        Case{"mvpcloth_maya.abc", "/pCube1/pCubeShape1", true, true}}) {  // N plain there
     SCOPED_TRACE(c.file);
     auto r = OpenAlembic(AbcDir() + "/" + c.file, {}, AlembicOptions{c.object, false});
     ASSERT_TRUE(r.ok()) << r.status().ToString();

@@ -129,7 +129,8 @@ TEST(BadInput, UnreadableGltf) {
   EXPECT_NE(s.message().find("x.glb: unreadable glTF"), std::string::npos) << s.message();
   test::WriteBytes(dir / "y.gltf", "{ not json");
   EXPECT_EQ(OpenAndRead(dir / "y.gltf").code(), StatusCode::kBadInput);
-  test::WriteBytes(dir / "z.gltf", R"({"asset":{"version":"2.0"},"nodes":[{"mesh":3}],"scenes":[{"nodes":[0]}]})");
+  test::WriteBytes(dir / "z.gltf",
+                   R"({"asset":{"version":"2.0"},"nodes":[{"mesh":3}],"scenes":[{"nodes":[0]}]})");
   EXPECT_EQ(OpenAndRead(dir / "z.gltf").code(), StatusCode::kBadInput);
 }
 

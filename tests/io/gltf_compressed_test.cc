@@ -42,8 +42,8 @@ struct Glb {
     std::string b = bin;
     while (b.size() % 4) b += '\0';
     auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
-    return "glTF" + u32(2) + u32(uint32_t(28 + j.size() + b.size())) + u32(uint32_t(j.size())) + "JSON" + j +
-           u32(uint32_t(b.size())) + "BIN" + std::string(1, '\0') + b;
+    return "glTF" + u32(2) + u32(uint32_t(28 + j.size() + b.size())) + u32(uint32_t(j.size())) +
+           "JSON" + j + u32(uint32_t(b.size())) + "BIN" + std::string(1, '\0') + b;
   }
 
   // Appends bytes to BIN (4-aligned) and a view over them; returns the view.
@@ -95,7 +95,8 @@ Sequence Bake(const std::string& path) {
 // The largest coordinate difference over every frame, and the rest pose's bbox diagonal.
 double MaxDifference(const Sequence& a, const Sequence& b) {
   double d = 0;
-  for (size_t i = 0; i < a.positions.size(); ++i) d = std::max(d, std::abs(double(a.positions[i]) - b.positions[i]));
+  for (size_t i = 0; i < a.positions.size(); ++i)
+    d = std::max(d, std::abs(double(a.positions[i]) - b.positions[i]));
   return d;
 }
 double Diagonal(const Sequence& s) {
@@ -105,7 +106,8 @@ double Diagonal(const Sequence& s) {
       lo[c] = std::min<double>(lo[c], s.frame(0)[3 * v + c]);
       hi[c] = std::max<double>(hi[c], s.frame(0)[3 * v + c]);
     }
-  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                   (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
 void RequireExtension(json* doc, const char* name) {
@@ -133,10 +135,14 @@ std::string DracoFox(const Glb& fox) {
       const int ct = a["componentType"];
       const size_t n = size_t(V) * comps;
       for (size_t i = 0; i < n; ++i) {
-        if (ct == 5126) out.push_back(As<float>(raw)[i]);
-        else if (ct == 5121) out.push_back(float(uint8_t(raw[i])));
-        else if (ct == 5123) out.push_back(float(As<uint16_t>(raw)[i]));
-        else ADD_FAILURE() << name << ": component type " << ct;
+        if (ct == 5126)
+          out.push_back(As<float>(raw)[i]);
+        else if (ct == 5121)
+          out.push_back(float(uint8_t(raw[i])));
+        else if (ct == 5123)
+          out.push_back(float(As<uint16_t>(raw)[i]));
+        else
+          ADD_FAILURE() << name << ": component type " << ct;
       }
       return out;
     }();
@@ -144,7 +150,8 @@ std::string DracoFox(const Glb& fox) {
     ga.Init(type, nullptr, comps, draco::DT_FLOAT32, false, sizeof(float) * comps, 0);
     const int id = mesh.AddAttribute(ga, true, V);
     for (uint32_t v = 0; v < V; ++v)
-      mesh.attribute(id)->SetAttributeValue(draco::AttributeValueIndex(v), &values[size_t(v) * comps]);
+      mesh.attribute(id)->SetAttributeValue(draco::AttributeValueIndex(v),
+                                            &values[size_t(v) * comps]);
     ids[name] = mesh.attribute(id)->unique_id();
     g.doc["accessors"][acc].erase("bufferView");
     g.doc["accessors"][acc].erase("byteOffset");
@@ -171,7 +178,8 @@ std::string DracoFox(const Glb& fox) {
   enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, 16);
   enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, 12);
   enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, 14);
-  enc.SetAttributeQuantization(draco::GeometryAttribute::GENERIC, 0);  // joints and weights as they are
+  enc.SetAttributeQuantization(draco::GeometryAttribute::GENERIC,
+                               0);  // joints and weights as they are
   draco::EncoderBuffer buf;
   const draco::Status st = enc.EncodeMeshToBuffer(mesh, &buf);
   EXPECT_TRUE(st.ok()) << st.error_msg();
@@ -190,10 +198,12 @@ std::string MeshoptFox(const Glb& fox) {
   json& prim = g.doc["meshes"][0]["primitives"][0];
   const int pos_acc = prim["attributes"]["POSITION"];
   const size_t V = g.doc["accessors"][pos_acc]["count"];
-  g.doc["buffers"].push_back({{"byteLength", 1 << 24}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+  g.doc["buffers"].push_back({{"byteLength", 1 << 24},
+                              {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
   const int fallback = int(g.doc["buffers"].size() - 1);
   // A view of `stride`-byte elements, compressed, over the fallback buffer.
-  auto compressed_view = [&](const std::string& raw, size_t stride, const char* mode, const char* filter) {
+  auto compressed_view = [&](const std::string& raw, size_t stride, const char* mode,
+                             const char* filter) {
     const size_t count = raw.size() / stride;
     std::vector<unsigned char> enc;
     size_t bytes = 0;
@@ -209,10 +219,17 @@ std::string MeshoptFox(const Glb& fox) {
     while (g.bin.size() % 4) g.bin += '\0';
     const size_t at = g.bin.size();
     g.bin.append(reinterpret_cast<const char*>(enc.data()), bytes);
-    json v = {{"buffer", fallback}, {"byteLength", raw.size()},
-              {"extensions", {{"EXT_meshopt_compression",
-                               {{"buffer", 0}, {"byteOffset", at}, {"byteLength", bytes}, {"byteStride", stride},
-                                {"count", count}, {"mode", mode}, {"filter", filter}}}}}};
+    json v = {{"buffer", fallback},
+              {"byteLength", raw.size()},
+              {"extensions",
+               {{"EXT_meshopt_compression",
+                 {{"buffer", 0},
+                  {"byteOffset", at},
+                  {"byteLength", bytes},
+                  {"byteStride", stride},
+                  {"count", count},
+                  {"mode", mode},
+                  {"filter", filter}}}}}};
     if (std::string(mode) == "ATTRIBUTES") v["byteStride"] = stride;
     g.doc["bufferViews"].push_back(v);
     return int(g.doc["bufferViews"].size() - 1);
@@ -222,26 +239,32 @@ std::string MeshoptFox(const Glb& fox) {
     a["bufferView"] = view;
     a["byteOffset"] = 0;
     a["componentType"] = component_type;
-    if (normalized) a["normalized"] = true;
-    else a.erase("normalized");
+    if (normalized)
+      a["normalized"] = true;
+    else
+      a.erase("normalized");
   };
   const int pa = prim["attributes"]["POSITION"], na = prim["attributes"]["NORMAL"];
-  const int ta = prim["attributes"]["TEXCOORD_0"], ja = prim["attributes"]["JOINTS_0"], wa = prim["attributes"]["WEIGHTS_0"];
+  const int ta = prim["attributes"]["TEXCOORD_0"], ja = prim["attributes"]["JOINTS_0"],
+            wa = prim["attributes"]["WEIGHTS_0"];
   point("POSITION", compressed_view(g.Elements(pa), 12, "ATTRIBUTES", "NONE"), 5126, false);
   // Normals: 4 floats per vector in, 4 signed bytes out (x, y, z, w=0).
   std::vector<float> n4;
   const std::vector<float> n3 = As<float>(g.Elements(na));
-  for (size_t v = 0; v < V; ++v) n4.insert(n4.end(), {n3[3 * v], n3[3 * v + 1], n3[3 * v + 2], 0.f});
+  for (size_t v = 0; v < V; ++v)
+    n4.insert(n4.end(), {n3[3 * v], n3[3 * v + 1], n3[3 * v + 2], 0.f});
   std::vector<int8_t> oct(V * 4);
   meshopt_encodeFilterOct(oct.data(), V, 4, 8, n4.data());
   point("NORMAL", compressed_view(Bytes(oct), 4, "ATTRIBUTES", "OCTAHEDRAL"), 5120, true);
   std::vector<uint16_t> uv;
-  for (float x : As<float>(g.Elements(ta))) uv.push_back(uint16_t(std::lround(std::clamp(x, 0.f, 1.f) * 65535)));
+  for (float x : As<float>(g.Elements(ta)))
+    uv.push_back(uint16_t(std::lround(std::clamp(x, 0.f, 1.f) * 65535)));
   point("TEXCOORD_0", compressed_view(Bytes(uv), 4, "ATTRIBUTES", "NONE"), 5123, true);
   const std::string joints = g.Elements(ja);
   EXPECT_EQ(joints.size() % 4, 0u);
   const size_t jstride = joints.size() / V;
-  point("JOINTS_0", compressed_view(joints, jstride, "ATTRIBUTES", "NONE"), g.doc["accessors"][ja]["componentType"], false);
+  point("JOINTS_0", compressed_view(joints, jstride, "ATTRIBUTES", "NONE"),
+        g.doc["accessors"][ja]["componentType"], false);
   const std::vector<float> w = As<float>(g.Elements(wa));
   std::vector<uint32_t> wexp(w.size());
   meshopt_encodeFilterExp(wexp.data(), V, 16, 24, w.data());
@@ -294,7 +317,8 @@ TEST(CompressedGltf, MeshoptFoxBakesAsThePlainFox) {
   // rotated: compare corner sets); only the weights lost bits (24-bit mantissas).
   ASSERT_EQ(mo.mesh.face_count(), plain.mesh.face_count());
   for (size_t f = 0; f < plain.mesh.face_count(); ++f) {
-    std::vector<uint32_t> a(plain.mesh.face(f), plain.mesh.face(f) + 3), b(mo.mesh.face(f), mo.mesh.face(f) + 3);
+    std::vector<uint32_t> a(plain.mesh.face(f), plain.mesh.face(f) + 3),
+        b(mo.mesh.face(f), mo.mesh.face(f) + 3);
     std::rotate(b.begin(), std::find(b.begin(), b.end(), a[0]), b.end());
     ASSERT_EQ(a, b) << "face " << f;
   }
@@ -317,7 +341,8 @@ TEST(CompressedGltf, ACorruptDracoStreamIsBadInput) {
   auto r = OpenSequence(dir / "bad.glb");
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kBadInput) << r.status().ToString();
-  EXPECT_NE(r.status().message().find("KHR_draco_mesh_compression"), std::string::npos) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("KHR_draco_mesh_compression"), std::string::npos)
+      << r.status().ToString();
 }
 
 }  // namespace

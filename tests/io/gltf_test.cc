@@ -16,10 +16,11 @@ namespace {
 struct Bake {
   const char* glb;
   const char* clip;
-  uint32_t frames;       // floor(duration * 30) + 1 of the clip (the duration within a float32 step)
+  uint32_t frames;  // floor(duration * 30) + 1 of the clip (the duration within a float32 step)
   uint32_t raw_vertices;  // the GLB's vertices
   const char* reference;  // the welded bake in ../shared/data
-  uint32_t reference_frames;  // its frames: RobotExpressive's was baked without its last key's frame
+  uint32_t
+      reference_frames;  // its frames: RobotExpressive's was baked without its last key's frame
 };
 
 const Bake kBakes[] = {
@@ -112,13 +113,13 @@ class SyntheticGltf : public ::testing::Test {
  protected:
   void SetUp() override {
     std::vector<float> f = {
-        0, 0, 0, 1, 0, 0, 0, 1, 0,  // 0: positions (3 x VEC3)
-        0, 0, 1, 0, 0, 1, 0, 0, 1,  // 36: morph target POSITION deltas
-        0, 1,                       // 72: key times
-        0, 0, 0, 10, 0, 0,          // 80: STEP translations
-        0, 1,                       // 104: weights (1 target, 2 keys)
-        0, 0, 0, 0, 0, 0, 2, 0, 0,  // 112: cubic key 0: in, value, out
-        0, 0, 0, 1, 0, 0, 0, 0, 0,  // 148: cubic key 1: in, value, out
+        0, 0, 0, 1,  0, 0, 0, 1, 0,  // 0: positions (3 x VEC3)
+        0, 0, 1, 0,  0, 1, 0, 0, 1,  // 36: morph target POSITION deltas
+        0, 1,                        // 72: key times
+        0, 0, 0, 10, 0, 0,           // 80: STEP translations
+        0, 1,                        // 104: weights (1 target, 2 keys)
+        0, 0, 0, 0,  0, 0, 2, 0, 0,  // 112: cubic key 0: in, value, out
+        0, 0, 0, 1,  0, 0, 0, 0, 0,  // 148: cubic key 1: in, value, out
     };
     std::string bin(reinterpret_cast<const char*>(f.data()), f.size() * 4);
     test::WriteBytes(dir_ / "buf.bin", bin);
@@ -173,7 +174,7 @@ class SyntheticGltf : public ::testing::Test {
 
 TEST_F(SyntheticGltf, StepTranslationAndLinearMorphWeights) {
   Sequence s = Bake("step");
-  ASSERT_EQ(s.frame_count, 5u);  // t = 0, .25, .5, .75, 1
+  ASSERT_EQ(s.frame_count, 5u);          // t = 0, .25, .5, .75, 1
   EXPECT_FLOAT_EQ(s.frame(2)[0], 0.f);   // STEP holds the first key before t = 1
   EXPECT_FLOAT_EQ(s.frame(2)[2], 0.5f);  // weight 0.5 of the +z target
   EXPECT_FLOAT_EQ(s.frame(4)[0], 10.f);
@@ -316,7 +317,8 @@ TEST(RealData, GltfStaticAttributesFollowTheFacesWeldedOrNot) {
     const float* n = &a.normals[3 * size_t(a.normal_corners[0])];
     EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-3);
     if (!weld) {
-      for (size_t c = 0; c < m.face_vertices.size(); ++c) ASSERT_EQ(a.uv_corners[c], m.face_vertices[c]);
+      for (size_t c = 0; c < m.face_vertices.size(); ++c)
+        ASSERT_EQ(a.uv_corners[c], m.face_vertices[c]);
     }
     std::string warnings;
     for (const std::string& w : (*r)->warnings()) warnings += w + "\n";

@@ -142,10 +142,12 @@ TEST(GltfWrite, GlbHoldsTheMeshItsAttributesAndEveryFrameAsMorphTargets) {
   }
   const std::vector<size_t> corners = FanCorners(s.mesh);
   ASSERT_EQ(idx.size(), corners.size());
-  EXPECT_EQ(Read(g, prims[0]["indices"]).size(), 18u);  // faces 0..4: the quad as 2 triangles, then 4
+  EXPECT_EQ(Read(g, prims[0]["indices"]).size(),
+            18u);  // faces 0..4: the quad as 2 triangles, then 4
   // Every frame of every corner: base + target k-1 = frame k (float precision).
   for (uint32_t k = 0; k < s.frame_count; ++k) {
-    const std::vector<double> d = k ? Read(g, prims[0]["targets"][k - 1]["POSITION"]) : std::vector<double>(base.size(), 0);
+    const std::vector<double> d =
+        k ? Read(g, prims[0]["targets"][k - 1]["POSITION"]) : std::vector<double>(base.size(), 0);
     ASSERT_EQ(d.size(), base.size());
     for (size_t i = 0; i < idx.size(); ++i) {
       const size_t o = size_t(idx[i]);
@@ -209,7 +211,8 @@ TEST(GltfWrite, MeshoptGlbReadsBackAsTheSequence) {
     const json& e = v["extensions"]["EXT_meshopt_compression"];
     EXPECT_EQ(v["buffer"], 1);
     EXPECT_LE(e["byteOffset"].get<size_t>() + e["byteLength"].get<size_t>(), m.bin.size());
-    EXPECT_EQ(e["count"].get<size_t>() * e["byteStride"].get<size_t>(), v["byteLength"].get<size_t>());
+    EXPECT_EQ(e["count"].get<size_t>() * e["byteStride"].get<size_t>(),
+              v["byteLength"].get<size_t>());
   }
   EXPECT_EQ(compressed, 4u + (s.frame_count - 1));  // positions, normals, UVs, indices, targets
   for (const char* name : {"m.glb", "p.glb"}) {
@@ -220,7 +223,8 @@ TEST(GltfWrite, MeshoptGlbReadsBackAsTheSequence) {
     auto back = ReadAll(**r);
     ASSERT_TRUE(back.ok()) << back.status().ToString();
     ASSERT_EQ(back->frame_count, s.frame_count) << name;
-    ASSERT_EQ(back->vertex_count, 2 * 17u);  // mcw reads each primitive's vertices apart (here: shared)
+    ASSERT_EQ(back->vertex_count,
+              2 * 17u);  // mcw reads each primitive's vertices apart (here: shared)
     const std::vector<size_t> corners = FanCorners(s.mesh);
     ASSERT_EQ(back->mesh.face_vertices.size(), corners.size());
     // meshopt's index codec may rotate a triangle's corners: each triangle
@@ -234,7 +238,8 @@ TEST(GltfWrite, MeshoptGlbReadsBackAsTheSequence) {
         double e = 0;
         for (int i = 0; i < 3; ++i)
           for (int c = 0; c < 3; ++c)
-            e = std::max(e, std::abs(double(back->frame(k)[3 * back->mesh.face_vertices[back_corner(r, i)] + c]) -
+            e = std::max(e, std::abs(double(back->frame(
+                                         k)[3 * back->mesh.face_vertices[back_corner(r, i)] + c]) -
                                      s.frame(k)[3 * s.mesh.face_vertices[corners[3 * t + i]] + c]));
         return e;
       };
@@ -245,7 +250,8 @@ TEST(GltfWrite, MeshoptGlbReadsBackAsTheSequence) {
       if (std::string(name) == "p.glb") {
         ASSERT_EQ(rot, 0);  // stored as it is: no rotation
       }
-      for (uint32_t k = 0; k < s.frame_count; ++k) ASSERT_LE(error(k, rot), 1e-6) << name << " frame " << k;
+      for (uint32_t k = 0; k < s.frame_count; ++k)
+        ASSERT_LE(error(k, rot), 1e-6) << name << " frame " << k;
       for (int i = 0; i < 3; ++i)
         ASSERT_EQ(a.uvs[2 * a.uv_corners[back_corner(rot, i)]],
                   s.attributes.uvs[2 * s.attributes.uv_corners[corners[3 * t + i]]]);
@@ -281,7 +287,8 @@ TEST(GltfWrite, GltfWritesItsBinBeside) {
   EXPECT_EQ((*r)->vertex_count(), s.vertex_count);  // no attributes: the vertices as they are
   auto back = ReadAll(**r);
   ASSERT_TRUE(back.ok());
-  for (size_t i = 0; i < s.positions.size(); ++i) ASSERT_NEAR(back->positions[i], s.positions[i], 1e-6);
+  for (size_t i = 0; i < s.positions.size(); ++i)
+    ASSERT_NEAR(back->positions[i], s.positions[i], 1e-6);
 }
 
 }  // namespace

@@ -52,7 +52,8 @@ TEST(ObjFrames, NaturalSortAndRoundTrip) {
   for (uint32_t f = 0; f < 12; ++f) {
     char src[32];
     std::snprintf(src, sizeof src, "%04u.obj", f + 1);
-    std::filesystem::copy_file(dir / ("frames/" + std::string(src)), dir / ("nat/mesh_" + std::to_string(f + 1) + ".obj"));
+    std::filesystem::copy_file(dir / ("frames/" + std::string(src)),
+                               dir / ("nat/mesh_" + std::to_string(f + 1) + ".obj"));
   }
   test::WriteBytes(dir / "nat/.hidden.obj", "garbage");
   test::WriteBytes(dir / "nat/notes.txt", "not a frame");
@@ -161,10 +162,14 @@ TEST(ObjAttributes, ReadKeepsTablesCornersAndStatementsInOrder) {
   EXPECT_EQ(a.normal_corners[12], MeshAttributes::kNone);
   EXPECT_EQ(a.uv_corners[15], MeshAttributes::kNone);
   using K = MeshAttributes::Kind;
-  const std::vector<MeshAttributes::Statement> want = {
-      {0, K::kMaterialLibrary, "things.mtl"}, {0, K::kObject, "Thing"}, {0, K::kGroup, "base"},
-      {0, K::kMaterial, "stone"},             {0, K::kSmoothing, "off"}, {1, K::kGroup, "roof"},
-      {1, K::kMaterial, "slate"},             {1, K::kSmoothing, "1"}};
+  const std::vector<MeshAttributes::Statement> want = {{0, K::kMaterialLibrary, "things.mtl"},
+                                                       {0, K::kObject, "Thing"},
+                                                       {0, K::kGroup, "base"},
+                                                       {0, K::kMaterial, "stone"},
+                                                       {0, K::kSmoothing, "off"},
+                                                       {1, K::kGroup, "roof"},
+                                                       {1, K::kMaterial, "slate"},
+                                                       {1, K::kSmoothing, "1"}};
   EXPECT_EQ(a.statements, want);
 }
 
@@ -205,7 +210,9 @@ TEST(ObjAttributes, StatementsItCannotKeepAreNamedInWarnings) {
   std::string all;
   for (const std::string& w : m->warnings) all += w + "\n";
   EXPECT_EQ(m->warnings.size(), 5u) << all;
-  EXPECT_NE(all.find("m.obj: 1 `vt` with a third coordinate w other than 0 (first at line 4)"), std::string::npos) << all;
+  EXPECT_NE(all.find("m.obj: 1 `vt` with a third coordinate w other than 0 (first at line 4)"),
+            std::string::npos)
+      << all;
   EXPECT_NE(all.find("2 `l` statements (first at line 7) not kept"), std::string::npos) << all;
   EXPECT_NE(all.find("1 `p` statement (first at line 9)"), std::string::npos) << all;
   EXPECT_NE(all.find("`vp`"), std::string::npos) << all;
@@ -213,8 +220,10 @@ TEST(ObjAttributes, StatementsItCannotKeepAreNamedInWarnings) {
   EXPECT_EQ(all.find("comment"), std::string::npos) << all;
   // A PC2's mesh passes its warnings on to the reader.
   Sequence s = test::MakeWaveSequence(3, 3);  // 9 vertices
-  test::WriteBytes(dir / "c.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 0 0\nv 2 1 0\nv 0 2 0\nv 1 2 0\nv 2 2 0\n"
-                                  "f 1 2 3\nl 1 4\n");
+  test::WriteBytes(
+      dir / "c.obj",
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 0 0\nv 2 1 0\nv 0 2 0\nv 1 2 0\nv 2 2 0\n"
+      "f 1 2 3\nl 1 4\n");
   auto r = MakeMemoryReader(s);
   ASSERT_TRUE(WriteSequence(*r, dir / "c.pc2", {.overwrite = false, .write_mesh = false}).ok());
   auto pc2 = OpenSequence(dir / "c.pc2");
@@ -229,12 +238,14 @@ TEST(ObjAttributes, CornerIndexBeyondItsTableIsAnErrorNamingTheFile) {
   auto m = ReadObj(dir / "m.obj");
   ASSERT_FALSE(m.ok());
   EXPECT_EQ(m.status().code(), StatusCode::kBadInput);
-  EXPECT_NE(m.status().message().find("m.obj: a face corner uses `vt` 2, the file has 1"), std::string::npos)
+  EXPECT_NE(m.status().message().find("m.obj: a face corner uses `vt` 2, the file has 1"),
+            std::string::npos)
       << m.status().message();
   test::WriteBytes(dir / "n.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//-2 3//1\n");
   auto n = ReadObj(dir / "n.obj");
   ASSERT_FALSE(n.ok());
-  EXPECT_NE(n.status().message().find("n.obj:5: `vn` index"), std::string::npos) << n.status().message();
+  EXPECT_NE(n.status().message().find("n.obj:5: `vn` index"), std::string::npos)
+      << n.status().message();
 }
 
 TEST(ObjAttributes, CacheMeshAndFrameFoldersCarryTheAttributes) {
@@ -249,7 +260,8 @@ TEST(ObjAttributes, CacheMeshAndFrameFoldersCarryTheAttributes) {
   s.attributes = m->attributes;
   s.vertex_count = m->mesh.vertex_count;
   s.frame_count = 3;
-  for (int f = 0; f < 3; ++f) s.positions.insert(s.positions.end(), m->positions.begin(), m->positions.end());
+  for (int f = 0; f < 3; ++f)
+    s.positions.insert(s.positions.end(), m->positions.begin(), m->positions.end());
   auto r = MakeMemoryReader(s);
   ASSERT_TRUE(WriteSequence(*r, dir / "a.pc2").ok());
   auto pc2 = OpenSequence(dir / "a.pc2");
@@ -257,7 +269,8 @@ TEST(ObjAttributes, CacheMeshAndFrameFoldersCarryTheAttributes) {
   EXPECT_EQ((*pc2)->attributes(), m->attributes);
   // OBJ frames: every frame written with them; read back, the first frame's.
   ASSERT_TRUE(WriteSequence(*r, dir / "frames/").ok());
-  EXPECT_EQ(AttributeLines(test::ReadBytes(dir / "frames/0002.obj")), AttributeLines(kAttributedObj));
+  EXPECT_EQ(AttributeLines(test::ReadBytes(dir / "frames/0002.obj")),
+            AttributeLines(kAttributedObj));
   auto frames = OpenSequence(dir / "frames");
   ASSERT_TRUE(frames.ok()) << frames.status().ToString();
   EXPECT_EQ((*frames)->attributes(), m->attributes);
@@ -271,7 +284,8 @@ TEST(ObjAttributes, CacheMeshAndFrameFoldersCarryTheAttributes) {
   auto all = ReadAll(**again);
   ASSERT_TRUE(all.ok()) << all.status().ToString();
   ASSERT_EQ((*again)->warnings().size(), 1u);
-  EXPECT_NE((*again)->warnings()[0].find("0003.obj: its vt/vn/statement counts (6/3/8) differ from 0001.obj's (5/3/8)"),
+  EXPECT_NE((*again)->warnings()[0].find(
+                "0003.obj: its vt/vn/statement counts (6/3/8) differ from 0001.obj's (5/3/8)"),
             std::string::npos)
       << (*again)->warnings()[0];
 }

@@ -22,7 +22,8 @@ using test::TempDir;
 // A memory reader that records its reads and states a preferred read.
 class RecordingReader : public test::WrappedMemoryReader {
  public:
-  RecordingReader(const Sequence& s, uint32_t preferred) : WrappedMemoryReader(s), preferred_(preferred) {}
+  RecordingReader(const Sequence& s, uint32_t preferred)
+      : WrappedMemoryReader(s), preferred_(preferred) {}
   uint32_t preferred_frames_per_read() const override { return preferred_; }
   Status ReadFrames(uint32_t first, uint32_t count, float* out) override {
     reads.emplace_back(first, count);
@@ -43,7 +44,8 @@ TEST(Streaming, WriterReadsInTheReadersPreferredChunksAndWritesTheSameBytes) {
     w.frames_per_read = 4;
     ASSERT_TRUE(WriteSequence(plain, dir / (std::string("plain") + ext), w).ok());
     ASSERT_TRUE(WriteSequence(chunked, dir / (std::string("chunked") + ext), w).ok());
-    EXPECT_EQ(test::ReadBytes(dir / (std::string("plain") + ext)), test::ReadBytes(dir / (std::string("chunked") + ext)));
+    EXPECT_EQ(test::ReadBytes(dir / (std::string("plain") + ext)),
+              test::ReadBytes(dir / (std::string("chunked") + ext)));
     EXPECT_EQ(test::ReadBytes(dir / "plain.obj"), test::ReadBytes(dir / "chunked.obj"));
     // 7, 7, 7, then the 2 left; frame 0 (the mesh's positions) is not read again.
     const std::vector<std::pair<uint32_t, uint32_t>> want = {{0, 7}, {7, 7}, {14, 7}, {21, 2}};
@@ -62,7 +64,8 @@ TEST(Streaming, LargeAndSmallWritesInterleavedKeepTheirOrder) {
   ASSERT_TRUE(out.ok());
   // Small pieces (buffered), pieces larger than the 1 MiB buffer (written
   // straight from the caller's memory), and a piece that overflows the buffer.
-  for (size_t n : {size_t(10), size_t(3) << 20, size_t(5), size_t(1) << 20, (size_t(1) << 20) - 3, size_t(7)}) {
+  for (size_t n : {size_t(10), size_t(3) << 20, size_t(5), size_t(1) << 20, (size_t(1) << 20) - 3,
+                   size_t(7)}) {
     std::string piece(n, '\0');
     for (size_t i = 0; i < n; ++i) piece[i] = char('a' + (want.size() + i) % 23);
     ASSERT_TRUE(out->Write(piece.data(), piece.size()).ok());

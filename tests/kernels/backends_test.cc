@@ -31,7 +31,8 @@ void ForEachBackend(const std::function<void(const Kernels&, const std::string&)
   if (!cl) {
     // CI installs PoCL: there the OpenCL backend must be tested, not skipped.
     if (std::getenv("CI")) FAIL() << "OpenCL unavailable in CI: " << why;
-    std::fprintf(stderr, "OpenCL unavailable here (%s): only the Highway targets were compared\n", why.c_str());
+    std::fprintf(stderr, "OpenCL unavailable here (%s): only the Highway targets were compared\n",
+                 why.c_str());
     return;
   }
   body(*cl, "opencl");
@@ -67,16 +68,25 @@ TEST(Backends, LiftingMatchesTheScalarReference) {
             auto bnd = Random(lanes, 99);
             const auto orig = data;
             auto expect = data;
-            LiftArgs a{s, data.data(), lanes, n, step, (variant & 2) ? bnd.data() : nullptr, (variant & 3) == 3, pitch};
+            LiftArgs a{s,
+                       data.data(),
+                       lanes,
+                       n,
+                       step,
+                       (variant & 2) ? bnd.data() : nullptr,
+                       (variant & 3) == 3,
+                       pitch};
             LiftArgs e = a;
             e.base = expect.data();
-            const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) + " lanes=" +
-                                     std::to_string(lanes) + " pitch=" + std::to_string(pitch);
+            const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) +
+                                     " lanes=" + std::to_string(lanes) +
+                                     " pitch=" + std::to_string(pitch);
             k.lift_forward(a);
             ref.lift_forward(e);
             ASSERT_EQ(data, expect) << "forward " << what;
             for (size_t i = 0; i < data.size(); ++i) {
-              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i]) << "padding at " << i << " written: " << what;
+              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i])
+                  << "padding at " << i << " written: " << what;
             }
             k.lift_inverse(a);
             ref.lift_inverse(e);
@@ -146,7 +156,8 @@ TEST(Backends, GatherKernelsMatchTheScalarReference) {
       std::vector<double> o(V * kAffineNormalsStride), orf(V * kAffineNormalsStride);
       k.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, o.data());
       ref.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, orf.data());
-      ASSERT_EQ(0, std::memcmp(o.data(), orf.data(), o.size() * sizeof(double))) << name << " affine V=" << V;
+      ASSERT_EQ(0, std::memcmp(o.data(), orf.data(), o.size() * sizeof(double)))
+          << name << " affine V=" << V;
     }
   });
 }
@@ -157,10 +168,12 @@ void ReferenceForward(const GofArgs& a) {
   const Kernels& ref = ScalarKernels();
   if (a.lane_index)
     for (size_t t = 1; t < a.n; ++t)
-      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride, a.lanes, -1);
+      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride,
+                             a.lanes, -1);
   size_t count = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) {
-    ref.lift_forward({a.scheme, a.data, a.lanes, count, size_t(1) << (l - 1), a.boundary, a.fixed_first, a.pitch});
+    ref.lift_forward({a.scheme, a.data, a.lanes, count, size_t(1) << (l - 1), a.boundary,
+                      a.fixed_first, a.pitch});
     count = (count + 1) / 2;
   }
 }
@@ -172,10 +185,12 @@ void ReferenceInverse(const GofArgs& a) {
   std::vector<size_t> counts = {a.n};
   for (uint32_t l = 1; l <= a.levels; ++l) counts.push_back((counts.back() + 1) / 2);
   for (uint32_t l = a.levels; l >= 1; --l)
-    ref.lift_inverse({a.scheme, a.data, a.lanes, counts[l - 1], size_t(1) << (l - 1), a.boundary, a.fixed_first, a.pitch});
+    ref.lift_inverse({a.scheme, a.data, a.lanes, counts[l - 1], size_t(1) << (l - 1), a.boundary,
+                      a.fixed_first, a.pitch});
   if (a.lane_index)
     for (size_t t = 1; t < a.n; ++t)
-      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride, a.lanes, +1);
+      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride,
+                             a.lanes, +1);
 }
 
 // Levels whose sample counts are all 2 or more.
@@ -202,13 +217,15 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
           for (int variant = 0; variant < 32; ++variant) {
             const bool boundary = variant & 1, fixed_first = variant & 2, compensate = variant & 4;
             const size_t pitch = (variant & 8) ? FramePitch(lanes) + 16 : lanes;
-            const uint32_t levels = (variant & 16) ? std::min<uint32_t>(1, MaxLevels(n)) : MaxLevels(n);
+            const uint32_t levels =
+                (variant & 16) ? std::min<uint32_t>(1, MaxLevels(n)) : MaxLevels(n);
             const uint32_t seed = uint32_t(n * 1000 + lanes * 10 + variant);
             auto data = Random(n * pitch, seed);
             const auto bnd = Random(lanes, seed + 1);
             // Compensation: 5 clusters, lane index 3 * label + c.
             std::vector<int32_t> lane_index(lanes), disp = Random(n * 15, seed + 2);
-            for (size_t i = 0; i < lanes; ++i) lane_index[i] = int32_t(3 * ((i / 3 * 7) % 5) + i % 3);
+            for (size_t i = 0; i < lanes; ++i)
+              lane_index[i] = int32_t(3 * ((i / 3 * 7) % 5) + i % 3);
             const auto orig = data;
             auto expect = data;
             GofArgs a{s, levels, n, lanes, data.data(), pitch};
@@ -222,12 +239,14 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
             GofArgs e = a;
             e.data = expect.data();
             const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) +
-                                     " lanes=" + std::to_string(lanes) + " variant=" + std::to_string(variant);
+                                     " lanes=" + std::to_string(lanes) +
+                                     " variant=" + std::to_string(variant);
             k.forward_gof(a);
             ReferenceForward(e);
             ASSERT_EQ(data, expect) << "forward " << what;
             for (size_t i = 0; i < data.size(); ++i)
-              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i]) << "padding at " << i << " written: " << what;
+              ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i])
+                  << "padding at " << i << " written: " << what;
             // Inverse in place, then from a separate source into other frames.
             const auto coeff = data;
             k.inverse_gof(a);
@@ -248,7 +267,8 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
             ASSERT_EQ(out, out_ref) << "inverse from src " << what;
             ASSERT_EQ(src, coeff) << "src written: " << what;
             for (size_t t = 0; t < n; ++t)
-              for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(out[t * out_pitch + i], orig[t * pitch + i]) << what;
+              for (size_t i = 0; i < lanes; ++i)
+                ASSERT_EQ(out[t * out_pitch + i], orig[t * pitch + i]) << what;
           }
         }
       }
@@ -271,11 +291,18 @@ TEST(Backends, BatchedQuantizeFramesMatchesTheReference) {
         roundings.push_back(std::min<int32_t>(int32_t(e * 11), step - 1));
       }
       const std::vector<int32_t> fill(n * pitch, -3);
-      for (int mode = 0; mode < 3; ++mode) {  // quantize and dequantize; quantize only; dequantize only
+      for (int mode = 0; mode < 3;
+           ++mode) {  // quantize and dequantize; quantize only; dequantize only
         auto q = fill, dq = fill, q_ref = fill, dq_ref = fill;
         if (mode == 2) q = q_ref = Random(n * pitch, uint32_t(lanes + 5), false);
-        const QuantizeFramesArgs a{lanes, pitch, mode == 2 ? nullptr : c.data(), q.data(),
-                                   mode == 1 ? nullptr : dq.data(), frames.size(), frames.data(), steps.data(),
+        const QuantizeFramesArgs a{lanes,
+                                   pitch,
+                                   mode == 2 ? nullptr : c.data(),
+                                   q.data(),
+                                   mode == 1 ? nullptr : dq.data(),
+                                   frames.size(),
+                                   frames.data(),
+                                   steps.data(),
                                    mode == 2 ? nullptr : roundings.data()};
         QuantizeFramesArgs e = a;
         e.q = q_ref.data();
@@ -287,12 +314,14 @@ TEST(Backends, BatchedQuantizeFramesMatchesTheReference) {
           if (e.c) ref.quantize(e.c + at, e.q + at, lanes, steps[i], roundings[i]);
           if (e.dq) ref.dequantize(e.q + at, e.dq + at, lanes, steps[i]);
         }
-        const std::string what = name + " lanes=" + std::to_string(lanes) + " mode=" + std::to_string(mode);
+        const std::string what =
+            name + " lanes=" + std::to_string(lanes) + " mode=" + std::to_string(mode);
         ASSERT_EQ(q, q_ref) << what;
         ASSERT_EQ(dq, dq_ref) << what;
         // Unlisted frames and the padding are untouched.
         for (uint32_t t : {0u, 4u, 9u, 10u})
-          for (size_t i = 0; i < pitch; ++i) ASSERT_EQ(dq[t * pitch + i], -3) << what << " frame " << t;
+          for (size_t i = 0; i < pitch; ++i)
+            ASSERT_EQ(dq[t * pitch + i], -3) << what << " frame " << t;
       }
     }
   });
@@ -308,7 +337,8 @@ TEST(Backends, OpenClDevicesAreListedAndAnUnknownOneIsAnError) {
     if (b.backend != Backend::kOpenCL || b.device < 0) continue;
     EXPECT_EQ(b.device, next++);
     std::string w;
-    EXPECT_EQ(GetKernels(Backend::kOpenCL, &w, b.device) != nullptr, b.available) << b.detail << " " << w;
+    EXPECT_EQ(GetKernels(Backend::kOpenCL, &w, b.device) != nullptr, b.available)
+        << b.detail << " " << w;
   }
 }
 
@@ -317,8 +347,10 @@ TEST(Backends, OpenClReportsWhatItIs) {
   for (const BackendInfo& b : ListBackends()) {
     if (b.backend != Backend::kOpenCL) continue;
     found = true;
-    if (b.available) EXPECT_FALSE(b.detail.empty());
-    else if (std::getenv("CI")) ADD_FAILURE() << "OpenCL unavailable in CI: " << b.detail;
+    if (b.available)
+      EXPECT_FALSE(b.detail.empty());
+    else if (std::getenv("CI"))
+      ADD_FAILURE() << "OpenCL unavailable in CI: " << b.detail;
   }
   EXPECT_TRUE(found);
 }

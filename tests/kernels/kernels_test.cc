@@ -61,7 +61,8 @@ TEST(Lifting, EverySchemeIsExactlyInvertible) {
       for (int variant = 0; variant < 4; ++variant) {
         const bool boundary = variant & 1, fixed = variant & 2;
         for (size_t step : {1u, 2u}) {
-          std::vector<int32_t> data = Random(n * step * lanes, -1000000, 1000000, uint32_t(n * 31 + variant));
+          std::vector<int32_t> data =
+              Random(n * step * lanes, -1000000, 1000000, uint32_t(n * 31 + variant));
           std::vector<int32_t> b = Random(lanes, -1000000, 1000000, 7);
           const std::vector<int32_t> orig = data;
           LiftArgs a{s, data.data(), lanes, n, step, boundary ? b.data() : nullptr, fixed};
@@ -70,7 +71,8 @@ TEST(Lifting, EverySchemeIsExactlyInvertible) {
             EXPECT_NE(data, orig) << SchemeName(s) << " n=" << n;
           }
           k.lift_inverse(a);
-          EXPECT_EQ(data, orig) << SchemeName(s) << " n=" << n << " variant=" << variant << " step=" << step;
+          EXPECT_EQ(data, orig) << SchemeName(s) << " n=" << n << " variant=" << variant
+                                << " step=" << step;
         }
       }
     }
@@ -81,7 +83,8 @@ TEST(Lifting, WrapsInsteadOfOverflowing) {
   // Values at the int32 limits: the wrapping arithmetic keeps it invertible.
   const Kernels& k = ScalarKernels();
   for (Scheme s : kSchemes) {
-    std::vector<int32_t> data = {INT32_MAX, INT32_MIN, INT32_MAX, INT32_MIN + 1, -1, INT32_MAX, 0, INT32_MIN};
+    std::vector<int32_t> data = {INT32_MAX, INT32_MIN, INT32_MAX, INT32_MIN + 1,
+                                 -1,        INT32_MAX, 0,         INT32_MIN};
     const auto orig = data;
     LiftArgs a{s, data.data(), 1, data.size(), 1, nullptr, false};
     k.lift_forward(a);
@@ -103,7 +106,7 @@ TEST(Lifting, MatchesTheDocumentedFormulas) {
   const int32_t ny = 64;
   LiftArgs b{Scheme::k42, y.data(), 1, y.size(), 1, &ny, true};
   k.lift_forward(b);
-  const int32_t p3 = (9 * (4 + 16) - (0 + 36) + 8) >> 4;  // = 10
+  const int32_t p3 = (9 * (4 + 16) - (0 + 36) + 8) >> 4;       // = 10
   const int32_t d1 = 1 - ((9 * (0 + 4) - (4 + 16) + 8) >> 4);  // left mirror: x_-2 = x_2
   const int32_t d3 = 9 - p3;
   EXPECT_EQ(y[3], d3);
@@ -115,7 +118,8 @@ TEST(Lifting, MatchesTheDocumentedFormulas) {
 
 TEST(Quantize, DeadzoneAndSymmetry) {
   const Kernels& k = ScalarKernels();
-  std::vector<int32_t> c = {0, 3, 4, 5, -5, 15, -16, INT32_MIN, INT32_MAX}, q(c.size()), r(c.size());
+  std::vector<int32_t> c = {0, 3, 4, 5, -5, 15, -16, INT32_MIN, INT32_MAX}, q(c.size()),
+                       r(c.size());
   k.quantize(c.data(), q.data(), c.size(), 10, 5);
   EXPECT_EQ(q, (std::vector<int32_t>{0, 0, 0, 1, -1, 2, -2, -214748365, 214748365}));
   k.dequantize(q.data(), r.data(), q.size(), 10);
@@ -145,11 +149,11 @@ TEST(MeanResiduals, RoundedMeanOfPriorNeighbours) {
   const std::vector<int32_t> q = {4, -3, 9, 5, 1, 1, 0, 0, -2};
   std::vector<int32_t> r(9);
   k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), 3);
-  EXPECT_EQ(r[0], 4);           // no neighbours: predicted 0
-  EXPECT_EQ(r[3], 5 - 4);       // one neighbour
-  EXPECT_EQ(r[6], 0 - 5);       // mean(4, 5) = 4.5 -> 5 (half up)
-  EXPECT_EQ(r[7], 0 - (-1));    // mean(-3, 1) = -1
-  EXPECT_EQ(r[8], -2 - 5);      // mean(9, 1) = 5
+  EXPECT_EQ(r[0], 4);         // no neighbours: predicted 0
+  EXPECT_EQ(r[3], 5 - 4);     // one neighbour
+  EXPECT_EQ(r[6], 0 - 5);     // mean(4, 5) = 4.5 -> 5 (half up)
+  EXPECT_EQ(r[7], 0 - (-1));  // mean(-3, 1) = -1
+  EXPECT_EQ(r[8], -2 - 5);    // mean(9, 1) = 5
 }
 
 TEST(AffineNormals, SumsOverTheClosedRing) {

@@ -119,7 +119,8 @@ TEST(Affine, ParametersRoundTripAndTruncationIsRefused) {
   EXPECT_EQ(back, p);
   // Truncated: every prefix shorter than half is an error.
   for (size_t n = 0; n < bytes.size() / 2; ++n)
-    EXPECT_FALSE(DecodeAffineParams(bytes.data(), n, frames, clusters, &back).ok()) << n << " bytes";
+    EXPECT_FALSE(DecodeAffineParams(bytes.data(), n, frames, clusters, &back).ok())
+        << n << " bytes";
   // A linear part beyond the limit.
   std::vector<int32_t> big(kAffineParams, 0);
   big[0] = kMaxAffineLinear + 1;
@@ -153,7 +154,8 @@ TEST(Affine, TheFitRecoversExactAffineMotions) {
   double worst = 0, moved = 0;
   for (uint32_t v = 0; v < s.topo.V; ++v) {
     for (int c = 0; c < 3; ++c) {
-      worst = std::max(worst, std::fabs(double(s.key[3 * v + c] + d[3 * v + c] - target[3 * v + c])));
+      worst =
+          std::max(worst, std::fabs(double(s.key[3 * v + c] + d[3 * v + c] - target[3 * v + c])));
       moved = std::max(moved, std::fabs(double(target[3 * v + c] - s.key[3 * v + c])));
     }
   }
@@ -187,7 +189,8 @@ TEST(Affine, RoundTripIsExactOnEveryBackendAndMeetsTheTarget) {
     EXPECT_EQ(info->compensation, Compensation::kAffine);
     EXPECT_GT(info->sizes.displacements, 0u);
     std::vector<float> first;
-    for (kernels::Backend be : {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
+    for (kernels::Backend be :
+         {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
       std::string why;
       if (!kernels::GetKernels(be, &why)) continue;
       DecodeOptions d;
@@ -202,8 +205,11 @@ TEST(Affine, RoundTripIsExactOnEveryBackendAndMeetsTheTarget) {
       auto dec2 = OpenMcwBytes(*bytes, d);
       auto frames = ReadAll(**dec2);
       ASSERT_TRUE(frames.ok());
-      if (first.empty()) first = frames->positions;
-      else EXPECT_TRUE(frames->positions == first) << kernels::BackendName(be) << " differs from scalar";
+      if (first.empty())
+        first = frames->positions;
+      else
+        EXPECT_TRUE(frames->positions == first)
+            << kernels::BackendName(be) << " differs from scalar";
     }
   }
 }
@@ -296,7 +302,8 @@ GofFields Split(const std::vector<uint8_t>& p) {
 std::vector<uint8_t> Join(const GofFields& f) {
   ByteWriter w;
   w.U8(uint8_t(f.flags));
-  for (uint64_t v : {f.n, f.levels, f.clusters, f.disp_step, f.key_step, f.radius, f.shift}) w.Var(v);
+  for (uint64_t v : {f.n, f.levels, f.clusters, f.disp_step, f.key_step, f.radius, f.shift})
+    w.Var(v);
   std::vector<uint8_t> out = std::move(w.data());
   out.insert(out.end(), f.rest.begin(), f.rest.end());
   return out;
@@ -342,7 +349,8 @@ TEST(Affine, ReaderRefusesMalformedAffineGofs) {
     for (uint64_t s = 0; s < S; ++s) r.Var();
     const uint8_t *key, *labels, *disp, *coef;
     size_t ks, ls, ds, cs;
-    ASSERT_TRUE(r.Blob(&key, &ks) && r.Blob(&labels, &ls) && r.Blob(&disp, &ds) && r.Blob(&coef, &cs));
+    ASSERT_TRUE(r.Blob(&key, &ks) && r.Blob(&labels, &ls) && r.Blob(&disp, &ds) &&
+                r.Blob(&coef, &cs));
     ASSERT_GT(ds, 8u);
     ByteWriter w;
     w.Var(S);

@@ -118,12 +118,14 @@ TEST(Attributes, QuantizedTablesStayWithinHalfTheirStatedStep) {
     EXPECT_EQ(a.uv_corners, s.attributes.uv_corners);
     EXPECT_EQ(a.normal_corners, s.attributes.normal_corners);
     EXPECT_EQ(a.statements, s.attributes.statements);
-    auto check = [&](const std::vector<float>& got, const std::vector<float>& want, size_t dims, const double* step) {
+    auto check = [&](const std::vector<float>& got, const std::vector<float>& want, size_t dims,
+                     const double* step) {
       ASSERT_EQ(got.size(), want.size());
       for (size_t i = 0; i < got.size(); ++i) {
         // Half a step, and the rounding of the result to float32.
         const double bound = step[i % dims] / 2 + std::abs(double(want[i])) * 0x1p-24 + 1e-30;
-        ASSERT_LE(std::abs(double(got[i]) - double(want[i])), bound) << bits << " bits, value " << i;
+        ASSERT_LE(std::abs(double(got[i]) - double(want[i])), bound)
+            << bits << " bits, value " << i;
       }
     };
     check(a.uvs, s.attributes.uvs, 2, info->uvs.step);
@@ -167,9 +169,11 @@ TEST(Attributes, ObjFramesRoundTripThroughEncodeAndDecodeGiveTheSameFiles) {
   ASSERT_TRUE(dec.ok()) << dec.status().ToString();
   ASSERT_TRUE(WriteSequence(**dec, dir / "out/").ok());
   // Lossless positions and attributes: the decoded files are the source's, byte for byte.
-  for (const std::string& name : s.info.frame_names.empty() ? std::vector<std::string>{"0001.obj", "0012.obj"}
-                                                             : s.info.frame_names) {
-    EXPECT_EQ(test::ReadBytes(dir / ("out/" + name)), test::ReadBytes(dir / ("src/" + name))) << name;
+  for (const std::string& name : s.info.frame_names.empty()
+                                     ? std::vector<std::string>{"0001.obj", "0012.obj"}
+                                     : s.info.frame_names) {
+    EXPECT_EQ(test::ReadBytes(dir / ("out/" + name)), test::ReadBytes(dir / ("src/" + name)))
+        << name;
   }
   // The mesh beside a decoded PC2 has them too.
   ASSERT_TRUE(WriteSequence(**dec, dir / "out.pc2").ok());
@@ -205,31 +209,38 @@ TEST(Attributes, EveryCutOffOrDamagedPayloadIsRefused) {
   // A byte after the last table; unknown flags.
   std::vector<uint8_t> longer = payload;
   longer.push_back(0);
-  EXPECT_NE(ParseAttributes(longer.data(), longer.size(), s.mesh, &a, &layout).message().find("bytes after"),
+  EXPECT_NE(ParseAttributes(longer.data(), longer.size(), s.mesh, &a, &layout)
+                .message()
+                .find("bytes after"),
             std::string::npos);
   std::vector<uint8_t> flags = payload;
   flags[0] |= 0x80;
-  EXPECT_NE(ParseAttributes(flags.data(), flags.size(), s.mesh, &a, &layout).message().find("unknown flags"),
+  EXPECT_NE(ParseAttributes(flags.data(), flags.size(), s.mesh, &a, &layout)
+                .message()
+                .find("unknown flags"),
             std::string::npos);
 }
 
 TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
   Sequence s = FoxWithAttributes();
   MeshAttributes bad = s.attributes;
-  bad.uv_corners[7] = uint32_t(bad.uvs.size() / 2);  // one past the table (SerializeAttributes does not check)
+  bad.uv_corners[7] =
+      uint32_t(bad.uvs.size() / 2);  // one past the table (SerializeAttributes does not check)
   const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, bad, 0);
   MeshAttributes a;
   AttributesLayout layout;
   Status st = ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout);
   EXPECT_EQ(st.code(), StatusCode::kCorrupt);
-  EXPECT_NE(st.message().find("UV: corner 7 uses value 290 of 290 (index out of range)"), std::string::npos)
+  EXPECT_NE(st.message().find("UV: corner 7 uses value 290 of 290 (index out of range)"),
+            std::string::npos)
       << st.message();
   // The encoder refuses such attributes before writing anything.
   s.attributes = bad;
   auto r = MakeMemoryReader(s, "bad-source");
   auto bytes = EncodeToMemory(*r, EncodeOptions());
   ASSERT_FALSE(bytes.ok());
-  EXPECT_NE(bytes.status().message().find("bad-source: a corner uses UV 290 of 290"), std::string::npos)
+  EXPECT_NE(bytes.status().message().find("bad-source: a corner uses UV 290 of 290"),
+            std::string::npos)
       << bytes.status().message();
 }
 
@@ -250,12 +261,14 @@ TEST(Attributes, TheReaderNamesTheFileAndTheChunkOfADamagedPayload) {
   const auto payload = AttrPayload(bytes);
   ASSERT_FALSE(payload.empty());
   // Flags with an unknown bit; the first statement of kind 9.
-  for (auto [at, value, what] : {std::tuple<size_t, uint8_t, const char*>{0, 0x83, "unknown flags"},
-                                 std::tuple<size_t, uint8_t, const char*>{3, 9, "of unknown kind"}}) {
+  for (auto [at, value, what] :
+       {std::tuple<size_t, uint8_t, const char*>{0, 0x83, "unknown flags"},
+        std::tuple<size_t, uint8_t, const char*>{3, 9, "of unknown kind"}}) {
     auto r = OpenMcwBytes(DamageAttr(bytes, at, value), {}, "shot.mcw");
     ASSERT_FALSE(r.ok()) << what;
     EXPECT_EQ(r.status().code(), StatusCode::kCorrupt);
-    EXPECT_NE(r.status().message().find("shot.mcw: ATTR chunk at byte "), std::string::npos) << r.status().message();
+    EXPECT_NE(r.status().message().find("shot.mcw: ATTR chunk at byte "), std::string::npos)
+        << r.status().message();
     EXPECT_NE(r.status().message().find(what), std::string::npos) << r.status().message();
   }
   // A damaged byte without a new CRC: the CRC check refuses it first.

@@ -22,19 +22,22 @@ std::vector<kernels::Backend> Backends() {
   } else if (std::getenv("CI")) {
     ADD_FAILURE() << "OpenCL unavailable in CI: " << why;
   } else {
-    std::fprintf(stderr, "OpenCL unavailable here (%s): compared scalar and highway only\n", why.c_str());
+    std::fprintf(stderr, "OpenCL unavailable here (%s): compared scalar and highway only\n",
+                 why.c_str());
   }
   return out;
 }
 
-void ExpectIdenticalAcrossBackends(FrameReader& in, const std::string& name, const EncodeOptions& base) {
+void ExpectIdenticalAcrossBackends(FrameReader& in, const std::string& name,
+                                   const EncodeOptions& base) {
   std::vector<uint8_t> reference;
   std::vector<float> decoded;
   for (kernels::Backend b : Backends()) {
     EncodeOptions o = base;
     o.backend = b;
     auto bytes = EncodeToMemory(in, o);
-    ASSERT_TRUE(bytes.ok()) << name << " " << kernels::BackendName(b) << ": " << bytes.status().ToString();
+    ASSERT_TRUE(bytes.ok()) << name << " " << kernels::BackendName(b) << ": "
+                            << bytes.status().ToString();
     DecodeOptions d;
     d.backend = b;
     auto dec = OpenMcwBytes(reference.empty() ? *bytes : reference, d);
@@ -46,7 +49,8 @@ void ExpectIdenticalAcrossBackends(FrameReader& in, const std::string& name, con
       decoded = seq->positions;
       continue;
     }
-    EXPECT_EQ(*bytes, reference) << name << ": " << kernels::BackendName(b) << " encodes other bytes than scalar";
+    EXPECT_EQ(*bytes, reference) << name << ": " << kernels::BackendName(b)
+                                 << " encodes other bytes than scalar";
     ASSERT_EQ(seq->positions.size(), decoded.size());
     EXPECT_EQ(0, std::memcmp(seq->positions.data(), decoded.data(), decoded.size() * 4))
         << name << ": " << kernels::BackendName(b) << " decodes other frames than scalar";

@@ -25,8 +25,10 @@ void ExpectPartition(const Clustering& cl, const Topology& topo) {
   // Canonical numbering: first appearances in traversal order are 0, 1, 2, ...
   uint32_t next = 0;
   for (uint32_t v : topo.order) {
-    if (cl.label[v] == next) ++next;
-    else EXPECT_LT(cl.label[v], next);
+    if (cl.label[v] == next)
+      ++next;
+    else
+      EXPECT_LT(cl.label[v], next);
   }
   EXPECT_EQ(next, cl.count);
 }
@@ -135,8 +137,8 @@ TEST(Cluster, CeresRefinementLowersTheRobustCostOnNoisyNeighbourhoods) {
     idx[i] = uint32_t(i);
     for (int c = 0; c < 3; ++c) p0[3 * i + c] = u(rng);
     for (int r = 0; r < 3; ++r) {
-      p1[3 * i + r] = truth[4 * r] * p0[3 * i] + truth[4 * r + 1] * p0[3 * i + 1] + truth[4 * r + 2] * p0[3 * i + 2] +
-                      truth[4 * r + 3] + noise(rng);
+      p1[3 * i + r] = truth[4 * r] * p0[3 * i] + truth[4 * r + 1] * p0[3 * i + 1] +
+                      truth[4 * r + 2] * p0[3 * i + 2] + truth[4 * r + 3] + noise(rng);
       if (i % 5 == 0) p1[3 * i + r] += 2 * u(rng);  // outlier
     }
   }

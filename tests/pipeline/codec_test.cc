@@ -23,7 +23,8 @@ std::unique_ptr<FrameReader> Sample() {
   return std::move(*r);
 }
 
-std::vector<uint8_t> MustEncode(FrameReader& in, const EncodeOptions& o, EncodeStats* st = nullptr) {
+std::vector<uint8_t> MustEncode(FrameReader& in, const EncodeOptions& o,
+                                EncodeStats* st = nullptr) {
   auto bytes = EncodeToMemory(in, o, st);
   EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
   return bytes.ok() ? std::move(*bytes) : std::vector<uint8_t>{};
@@ -51,7 +52,8 @@ TEST(Transform, ForwardInverseIsExactForEveryLayout) {
           const auto orig = x;
           ForwardTransform(k, L, x.data(), lanes, pitch, b.data());
           for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(x[i], orig[i]) << "key frame must stay";
-          for (size_t i = 0; i < x.size(); ++i) ASSERT_TRUE(i % pitch < lanes || x[i] == orig[i]) << "padding at " << i;
+          for (size_t i = 0; i < x.size(); ++i)
+            ASSERT_TRUE(i % pitch < lanes || x[i] == orig[i]) << "padding at " << i;
           ASSERT_TRUE(n < 2 || L.levels == 0 || x != orig) << "the transform changed nothing";
           InverseTransform(k, L, x.data(), lanes, pitch, b.data());
           ASSERT_EQ(x, orig) << kernels::SchemeName(s) << " n=" << n << " L=" << levels;
@@ -79,7 +81,8 @@ TEST(Codec, SampleRoundTripsMeetTheKgTargetForEveryScheme) {
       auto bytes = MustEncode(*in, o, &st);
       const Metrics m = MustEvaluate(*in, bytes);
       EXPECT_LE(m.kg_percent, kg) << kernels::SchemeName(s);
-      EXPECT_GE(m.kg_percent, 0.85 * kg) << kernels::SchemeName(s) << ": far under the target wastes bits";
+      EXPECT_GE(m.kg_percent, 0.85 * kg)
+          << kernels::SchemeName(s) << ": far under the target wastes bits";
       EXPECT_NEAR(st.kg_percent, m.kg_percent, 1e-6 * kg) << "the encoder's own figure is exact";
     }
   }
@@ -134,20 +137,27 @@ TEST(Codec, OneFrameLastGofRoundTripsForEveryTarget) {
   for (uint32_t frames : {17u, 33u, 65u}) {
     Sequence cut = FirstFrames(*all, frames);
     auto reader = MakeMemoryReader(cut);
-    for (TargetKind t : {TargetKind::kKg, TargetKind::kBpvf, TargetKind::kMaxError, TargetKind::kLossless}) {
+    for (TargetKind t :
+         {TargetKind::kKg, TargetKind::kBpvf, TargetKind::kMaxError, TargetKind::kLossless}) {
       EncodeOptions o;
       o.gof = frames == 65 ? 0 : 16;  // 65: the default GOF of 64
       o.target = t;
-      o.target_value = t == TargetKind::kKg ? 0.5 : t == TargetKind::kBpvf ? 4.0 : t == TargetKind::kMaxError ? 0.02 : 0;
+      o.target_value = t == TargetKind::kKg         ? 0.5
+                       : t == TargetKind::kBpvf     ? 4.0
+                       : t == TargetKind::kMaxError ? 0.02
+                                                    : 0;
       auto bytes = MustEncode(*reader, o);
       ASSERT_FALSE(bytes.empty()) << frames << " frames, " << TargetKindName(t);
       auto dec = OpenMcwBytes(bytes);
       ASSERT_TRUE(dec.ok()) << dec.status().ToString();
       auto out = ReadAll(**dec);
-      ASSERT_TRUE(out.ok()) << frames << " frames, " << TargetKindName(t) << ": " << out.status().ToString();
+      ASSERT_TRUE(out.ok()) << frames << " frames, " << TargetKindName(t) << ": "
+                            << out.status().ToString();
       ASSERT_EQ(out->frame_count, frames);
       if (t == TargetKind::kLossless) {
-        EXPECT_EQ(std::memcmp(out->positions.data(), cut.positions.data(), cut.positions.size() * sizeof(float)), 0);
+        EXPECT_EQ(std::memcmp(out->positions.data(), cut.positions.data(),
+                              cut.positions.size() * sizeof(float)),
+                  0);
       }
       if (t == TargetKind::kKg) {
         EXPECT_LE(MustEvaluate(*reader, bytes).kg_percent, 0.5);
@@ -172,7 +182,8 @@ TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
       grid.mesh.AddFace(t1, 3);
       grid.mesh.AddFace(t2, 3);
     }
-  for (uint32_t v = 0; v < 36; ++v) grid.positions.insert(grid.positions.end(), {float(v % 6), float(v / 6), float(v / 6)});
+  for (uint32_t v = 0; v < 36; ++v)
+    grid.positions.insert(grid.positions.end(), {float(v % 6), float(v / 6), float(v / 6)});
   auto grid_reader = MakeMemoryReader(grid);
   EncodeOptions g;
   g.gof = 4;
@@ -230,12 +241,14 @@ TEST(Codec, FrameRangeEqualsTheSameFramesOfAFullDecode) {
   for (int threads : {1, 2}) {
     DecodeOptions d;
     d.threads = threads;
-    for (auto [a, b] : {std::pair{0u, 1u}, {15u, 17u}, {100u, 163u}, {5u, 90u}, {32u, 96u}, {470u, 479u}}) {
+    for (auto [a, b] :
+         {std::pair{0u, 1u}, {15u, 17u}, {100u, 163u}, {5u, 90u}, {32u, 96u}, {470u, 479u}}) {
       auto fresh = OpenMcwBytes(bytes, d);  // nothing cached
       ASSERT_TRUE(fresh.ok());
       std::vector<float> part((b - a) * lanes);
       ASSERT_TRUE((*fresh)->ReadFrames(a, b - a, part.data()).ok());
-      EXPECT_EQ(0, std::memcmp(part.data(), all->frame(a), part.size() * 4)) << a << ":" << b << " threads " << threads;
+      EXPECT_EQ(0, std::memcmp(part.data(), all->frame(a), part.size() * 4))
+          << a << ":" << b << " threads " << threads;
     }
   }
 }
@@ -250,7 +263,8 @@ TEST(Codec, DecodingRestoresTheSourceMetadata) {
   test::TempDir dir;
   ASSERT_TRUE(WriteSequence(**dec, dir / "out.pc2").ok());
   // Same PC2 header as the source.
-  EXPECT_EQ(test::ReadBytes(dir / "out.pc2").substr(0, 32), test::ReadBytes(test::SamplePath("fox.pc2")).substr(0, 32));
+  EXPECT_EQ(test::ReadBytes(dir / "out.pc2").substr(0, 32),
+            test::ReadBytes(test::SamplePath("fox.pc2")).substr(0, 32));
 }
 
 TEST(Container, FlippedByteIsCaughtByTheCrc) {
@@ -268,18 +282,21 @@ TEST(Container, FlippedByteIsCaughtByTheCrc) {
   Status s = (*dec)->ReadFrames(64, 64, f.data());
   EXPECT_EQ(s.code(), StatusCode::kCorrupt);
   EXPECT_NE(s.message().find("GOF 1"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find("byte " + std::to_string(info->gofs[1].offset)), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("byte " + std::to_string(info->gofs[1].offset)), std::string::npos)
+      << s.message();
   EXPECT_NE(s.message().find("CRC"), std::string::npos) << s.message();
 }
 
 TEST(Container, TruncatedFilesAreErrorsNotCrashes) {
   auto in = Sample();
   auto bytes = MustEncode(*in, EncodeOptions{});
-  for (size_t len : {size_t(0), size_t(5), size_t(8), size_t(30), bytes.size() / 3, bytes.size() - 17, bytes.size() - 1}) {
+  for (size_t len : {size_t(0), size_t(5), size_t(8), size_t(30), bytes.size() / 3,
+                     bytes.size() - 17, bytes.size() - 1}) {
     std::vector<uint8_t> cut(bytes.begin(), bytes.begin() + len);
     auto dec = OpenMcwBytes(cut);
     ASSERT_FALSE(dec.ok()) << len;
-    EXPECT_TRUE(dec.status().code() == StatusCode::kTruncated || dec.status().code() == StatusCode::kCorrupt ||
+    EXPECT_TRUE(dec.status().code() == StatusCode::kTruncated ||
+                dec.status().code() == StatusCode::kCorrupt ||
                 dec.status().code() == StatusCode::kBadInput)
         << dec.status().ToString();
   }
@@ -293,7 +310,8 @@ TEST(Container, NewerFormatVersionIsRejected) {
   auto dec = OpenMcwBytes(bytes);
   ASSERT_FALSE(dec.ok());
   // The CRC fails first unless it is fixed: rebuild the chunk with a valid CRC.
-  std::vector<uint8_t> payload(bytes.begin() + 20, bytes.begin() + 20 + (bytes[12] | bytes[13] << 8));
+  std::vector<uint8_t> payload(bytes.begin() + 20,
+                               bytes.begin() + 20 + (bytes[12] | bytes[13] << 8));
   std::vector<uint8_t> rebuilt(bytes.begin(), bytes.begin() + 8);
   AppendChunk(&rebuilt, kChunkHeader, payload);
   rebuilt.insert(rebuilt.end(), bytes.begin() + 8 + rebuilt.size() - 8, bytes.end());
@@ -324,12 +342,12 @@ INSTANTIATE_TEST_SUITE_P(Codec, RealSequences,
                                            std::pair{"samba", 0.5}, std::pair{"soldier-walk", 0.5},
                                            std::pair{"robot-dance", 0.1}),
                          [](const auto& info) {
-                           std::string n = std::string(info.param.first) + "_" + std::to_string(int(info.param.second * 100));
+                           std::string n = std::string(info.param.first) + "_" +
+                                           std::to_string(int(info.param.second * 100));
                            for (char& c : n)
                              if (c == '-') c = '_';
                            return n;
                          });
-
 
 // Both PSNR definitions against the bounding-box diagonal (issue #19): an
 // error of d along x on every vertex is an RMSE of d per vertex distance and

@@ -23,8 +23,10 @@ TEST(RangeCoder, RoundTripsSkewedAndRawBits) {
   RangeEncoder enc;
   BitModel m[2];
   for (size_t i = 0; i < bits.size(); ++i) {
-    if (i % 7 == 0) enc.EncodeBits(uint32_t(bits[i]), 1);
-    else enc.Encode(m[i % 3 == 0], bits[i]);
+    if (i % 7 == 0)
+      enc.EncodeBits(uint32_t(bits[i]), 1);
+    else
+      enc.Encode(m[i % 3 == 0], bits[i]);
   }
   std::vector<uint8_t> out = enc.Finish();
   RangeDecoder dec(out.data(), out.size());
@@ -39,7 +41,8 @@ TEST(RangeCoder, RoundTripsSkewedAndRawBits) {
 }
 
 TEST(RangeCoder, IntegerModelsRoundTripExtremes) {
-  const std::vector<uint32_t> u = {0, 1, 2, 3, 255, 256, 65535, 1u << 31, UINT32_MAX, UINT32_MAX - 1, 7, 0};
+  const std::vector<uint32_t> u = {
+      0, 1, 2, 3, 255, 256, 65535, 1u << 31, UINT32_MAX, UINT32_MAX - 1, 7, 0};
   const std::vector<int32_t> s = {0, -1, 1, INT32_MIN + 1, INT32_MAX, -1000, 1000, 0, 5};
   RangeEncoder enc;
   UIntModel um;
@@ -94,10 +97,13 @@ TEST(RoundedMean, EqualsTheDivisionItReplaces) {
   for (int64_t count = 1; count <= 2 * kFastCounts + 3; ++count) {
     std::vector<int64_t> sums;
     for (int64_t s = -300; s <= 300; ++s) sums.push_back(s);
-    for (int64_t edge : {int64_t(1) << 31, (int64_t(1) << 32) / 2 - count, int64_t(INT32_MAX) * 3}) {
-      for (int64_t d = -3 * count; d <= 3 * count; ++d) sums.push_back(edge + d), sums.push_back(-edge + d);
+    for (int64_t edge :
+         {int64_t(1) << 31, (int64_t(1) << 32) / 2 - count, int64_t(INT32_MAX) * 3}) {
+      for (int64_t d = -3 * count; d <= 3 * count; ++d)
+        sums.push_back(edge + d), sums.push_back(-edge + d);
     }
-    for (int i = 0; i < 2000; ++i) sums.push_back(int64_t(rng() % (uint64_t(1) << 40)) - (int64_t(1) << 39));
+    for (int i = 0; i < 2000; ++i)
+      sums.push_back(int64_t(rng() % (uint64_t(1) << 40)) - (int64_t(1) << 39));
     for (int64_t s : sums) {
       ASSERT_EQ(RoundedMean(s, count), plain(s, count)) << "sum " << s << " count " << count;
       ++checked;
@@ -117,9 +123,11 @@ TEST(RoundedMean, ThreeAtOnceEqualsOneByOne) {
     const int64_t lo = int64_t(count) * INT32_MIN, hi = int64_t(count) * INT32_MAX;
     std::vector<int64_t> sums;
     for (int64_t s = -300; s <= 300; ++s) sums.push_back(s);
-    for (int64_t d = 0; d <= 3 * int64_t(count); ++d) sums.push_back(lo + d), sums.push_back(hi - d);
+    for (int64_t d = 0; d <= 3 * int64_t(count); ++d)
+      sums.push_back(lo + d), sums.push_back(hi - d);
     for (int64_t edge : {int64_t(1) << 31, int64_t(1) << 32}) {
-      for (int64_t d = -3 * int64_t(count); d <= 3 * int64_t(count); ++d) sums.push_back(edge + d), sums.push_back(-edge + d);
+      for (int64_t d = -3 * int64_t(count); d <= 3 * int64_t(count); ++d)
+        sums.push_back(edge + d), sums.push_back(-edge + d);
     }
     for (int i = 0; i < 2000; ++i) sums.push_back(lo + int64_t(rng() % uint64_t(hi - lo + 1)));
     for (size_t i = 0; i + 2 < sums.size(); i += 1) {
@@ -134,7 +142,6 @@ TEST(RoundedMean, ThreeAtOnceEqualsOneByOne) {
   }
   EXPECT_GT(checked, 300000);
 }
-
 
 // Random subbands of every kind the coder meets (all-zero samples, sparse
 // small residuals, smooth fields that the spatial predictors pick up, the
@@ -153,10 +160,19 @@ TEST(CoefficientCoder, DecodeInvertsEncode) {
     std::uniform_int_distribution<int> pick(0, 9);
     for (size_t i = 0; i < lanes; ++i) {
       switch (t % 4) {
-        case 0: f[i] = 0; break;                                    // an all-zero sample
-        case 1: f[i] = pick(rng) == 0 ? small(rng) : 0; break;      // sparse
-        case 2: f[i] = int32_t(std::lround(400 * std::sin(0.05 * double(i / 3) + double(i % 3)))) + small(rng); break;
-        default: f[i] = pick(rng) < 3 ? any(rng) : small(rng); break;  // extremes
+        case 0:
+          f[i] = 0;
+          break;  // an all-zero sample
+        case 1:
+          f[i] = pick(rng) == 0 ? small(rng) : 0;
+          break;  // sparse
+        case 2:
+          f[i] = int32_t(std::lround(400 * std::sin(0.05 * double(i / 3) + double(i % 3)))) +
+                 small(rng);
+          break;
+        default:
+          f[i] = pick(rng) < 3 ? any(rng) : small(rng);
+          break;  // extremes
       }
     }
   }

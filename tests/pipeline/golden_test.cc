@@ -7,8 +7,9 @@
 // needs a version bump and a note in docs/format.md, and the files and pins
 // are regenerated on purpose, never silently:
 //   MCW_WRITE_GOLDEN=1 build/pipeline_test --gtest_filter='Golden.*'   writes tests/golden/ first
-//   MCW_WRITE_GOLDEN=NAME ...   writes only case NAME (a new file), its line (re)placed at the end of checksums.txt
-//   MCW_PRINT_PINS=1  build/pipeline_test --gtest_filter='Pinned.*'    prints the pin table
+//   MCW_WRITE_GOLDEN=NAME ...   writes only case NAME (a new file), its line (re)placed at the end
+//   of checksums.txt MCW_PRINT_PINS=1  build/pipeline_test --gtest_filter='Pinned.*'    prints the
+//   pin table
 // The pins hash the codec's chunks (CoreBytes): not the metadata chunk (it
 // names the encoder's version, which changes with every release without
 // changing the codec) nor the index and footer offsets that move with it.
@@ -83,33 +84,50 @@ struct GoldenCase {
 
 std::vector<GoldenCase> Cases() {
   return {
-      {"fox20-default", "defaults: lifting (4,2), KG 0.5, spatial predictor, auto compensation", [] { return Fox(20); },
-       [](EncodeOptions*) {}},
+      {"fox20-default", "defaults: lifting (4,2), KG 0.5, spatial predictor, auto compensation",
+       [] { return Fox(20); }, [](EncodeOptions*) {}},
       {"fox20-lift20-kg1", "lifting (2,0), KG 1", [] { return Fox(20); },
-       [](EncodeOptions* o) { o->scheme = kernels::Scheme::k20; o->target_value = 1.0; }},
+       [](EncodeOptions* o) {
+         o->scheme = kernels::Scheme::k20;
+         o->target_value = 1.0;
+       }},
       {"fox20-lift22-bpvf4", "lifting (2,2), bit rate target 4 bpvf", [] { return Fox(20); },
-       [](EncodeOptions* o) { o->scheme = kernels::Scheme::k22; o->target = TargetKind::kBpvf; o->target_value = 4; }},
+       [](EncodeOptions* o) {
+         o->scheme = kernels::Scheme::k22;
+         o->target = TargetKind::kBpvf;
+         o->target_value = 4;
+       }},
       {"fox20-maxerr", "max-error 0.05 (corrections layer)", [] { return Fox(20); },
-       [](EncodeOptions* o) { o->target = TargetKind::kMaxError; o->target_value = 0.05; }},
+       [](EncodeOptions* o) {
+         o->target = TargetKind::kMaxError;
+         o->target_value = 0.05;
+       }},
       {"fox20-lossless", "lossless (corrections to the exact floats)", [] { return Fox(20); },
        [](EncodeOptions* o) { o->target = TargetKind::kLossless; }},
-      {"fox40-paper-gof8", "the paper's coder: compensation on, predictor none, GOF 8, 5 GOFs", [] { return Fox(40); },
+      {"fox40-paper-gof8", "the paper's coder: compensation on, predictor none, GOF 8, 5 GOFs",
+       [] { return Fox(40); },
        [](EncodeOptions* o) {
          o->compensation = Compensation::kOn;
          o->predictor = Predictor::kNone;
          o->gof = 8;
        }},
-      {"twoparts-gof8", "a mesh of two parts, a polygon face, GOF 8 (last GOF shorter)", [] { return TwoParts(); },
-       [](EncodeOptions* o) { o->gof = 8; o->target_value = 1.0; }},
+      {"twoparts-gof8", "a mesh of two parts, a polygon face, GOF 8 (last GOF shorter)",
+       [] { return TwoParts(); },
+       [](EncodeOptions* o) {
+         o->gof = 8;
+         o->target_value = 1.0;
+       }},
       {"objframes12", "an OBJ frame folder source (frame names restored)", [] { return Fox(12); },
        [](EncodeOptions*) {}, true},
-      {"fox20-affine", "format version 2: blended affine compensation, GOF 8 (3 GOFs, one boundary-free)",
+      {"fox20-affine",
+       "format version 2: blended affine compensation, GOF 8 (3 GOFs, one boundary-free)",
        [] { return Fox(20); },
        [](EncodeOptions* o) {
          o->compensation = Compensation::kAffine;
          o->gof = 8;
        }},
-      {"objframes-attributes12", "OBJ frames with UVs, normals, groups (format 1.1 ATTR chunk, lossless)",
+      {"objframes-attributes12",
+       "OBJ frames with UVs, normals, groups (format 1.1 ATTR chunk, lossless)",
        [] {
          Sequence s = Fox(12);
          test::AddTestAttributes(&s);
@@ -145,7 +163,8 @@ Decoded DecodeHash(const std::vector<uint8_t>& bytes, kernels::Backend backend, 
   d.vertices = s->vertex_count;
   d.frames = s->frame_count;
   d.hash = Fnv1a(s->positions.data(), s->positions.size() * sizeof(float));
-  for (const std::string& name : s->info.frame_names) d.hash = Fnv1a(name.data(), name.size(), d.hash);
+  for (const std::string& name : s->info.frame_names)
+    d.hash = Fnv1a(name.data(), name.size(), d.hash);
   // Then the static attributes, when the file has them (format 1.1).
   const MeshAttributes& a = s->attributes;
   if (!a.empty()) {
@@ -185,9 +204,11 @@ std::map<std::string, std::string> Checksums() {
 // Writes tests/golden/ anew (only with MCW_WRITE_GOLDEN set).
 void WriteGolden(const std::string& only) {
   std::string table =
-      "# Golden .mcw files (format versions 1 and 2) and their decoded frames: NAME VERTICES FRAMES FNV1A64\n"
+      "# Golden .mcw files (format versions 1 and 2) and their decoded frames: NAME VERTICES "
+      "FRAMES FNV1A64\n"
       "# FNV-1a 64 over the decoded float32 frames (little-endian, frame after frame, x y z),\n"
-      "# then the OBJ frame names, if any, then the static attributes, if any (uvs, uv_corners, normals,\n"
+      "# then the OBJ frame names, if any, then the static attributes, if any (uvs, uv_corners, "
+      "normals,\n"
       "# normal_corners, each statement's u32 before_face, u32 kind and value bytes).\n"
       "# Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
   if (only != "1") {
@@ -216,11 +237,12 @@ void WriteGolden(const std::string& only) {
     }
     auto bytes = EncodeToMemory(*reader, o);
     ASSERT_TRUE(bytes.ok()) << c.name << ": " << bytes.status().ToString();
-    test::WriteBytes(GoldenDir() + "/" + c.name + ".mcw", std::string(bytes->begin(), bytes->end()));
+    test::WriteBytes(GoldenDir() + "/" + c.name + ".mcw",
+                     std::string(bytes->begin(), bytes->end()));
     const Decoded d = DecodeHash(*bytes, kernels::Backend::kScalar, 1);
     ASSERT_TRUE(d.error.empty()) << d.error;
-    table += std::string(c.name) + " " + std::to_string(d.vertices) + " " + std::to_string(d.frames) + " " +
-             Hex(d.hash) + "  # " + c.covers + "\n";
+    table += std::string(c.name) + " " + std::to_string(d.vertices) + " " +
+             std::to_string(d.frames) + " " + Hex(d.hash) + "  # " + c.covers + "\n";
   }
   test::WriteBytes(GoldenDir() + "/checksums.txt", table);
 }
@@ -238,20 +260,26 @@ TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) 
     const auto bytes = ReadFile(path);
     auto info = ReadInfoBytes(bytes);
     ASSERT_TRUE(info.ok()) << c.name << ": " << info.status().ToString();
-    EXPECT_EQ(info->has_attributes, std::string(c.name).find("attributes") != std::string::npos) << c.name;
+    EXPECT_EQ(info->has_attributes, std::string(c.name).find("attributes") != std::string::npos)
+        << c.name;
     EXPECT_EQ(info->format_minor, info->has_attributes ? 1u : 0u) << c.name;
     if (info->target == TargetKind::kMaxError || info->target == TargetKind::kLossless) {
-      EXPECT_GT(info->sizes.corrections, 0u) << c.name << " does not exercise the corrections layer";
+      EXPECT_GT(info->sizes.corrections, 0u)
+          << c.name << " does not exercise the corrections layer";
     }
-    std::vector<kernels::Backend> backends = {kernels::Backend::kScalar, kernels::Backend::kHighway};
+    std::vector<kernels::Backend> backends = {kernels::Backend::kScalar,
+                                              kernels::Backend::kHighway};
     std::string why;
-    if (kernels::GetKernels(kernels::Backend::kOpenCL, &why)) backends.push_back(kernels::Backend::kOpenCL);
+    if (kernels::GetKernels(kernels::Backend::kOpenCL, &why))
+      backends.push_back(kernels::Backend::kOpenCL);
     for (kernels::Backend b : backends) {
       for (int threads : {1, 2}) {
         const Decoded d = DecodeHash(bytes, b, threads);
         ASSERT_TRUE(d.error.empty()) << c.name << ": " << d.error;
-        EXPECT_EQ(std::to_string(d.vertices) + " " + std::to_string(d.frames) + " " + Hex(d.hash), sums.at(c.name))
-            << c.name << " (" << kernels::BackendName(b) << ", " << threads << " threads) decodes to other frames: "
+        EXPECT_EQ(std::to_string(d.vertices) + " " + std::to_string(d.frames) + " " + Hex(d.hash),
+                  sums.at(c.name))
+            << c.name << " (" << kernels::BackendName(b) << ", " << threads
+            << " threads) decodes to other frames: "
             << "a format change?";
       }
     }
@@ -312,18 +340,38 @@ struct Pin {
 std::vector<Pin> Pins() {
   using kernels::Backend;
   return {
-      {"samba-default-2t", "samba", 64, [](EncodeOptions* o) { o->threads = 2; }, "e526308301f7e986-150186"},
-      {"samba-default-1t-scalar", "samba", 64, [](EncodeOptions* o) { o->threads = 1; o->backend = Backend::kScalar; },
+      {"samba-default-2t", "samba", 64, [](EncodeOptions* o) { o->threads = 2; },
        "e526308301f7e986-150186"},
-      {"cow-predictor-none", "cow", 48, [](EncodeOptions* o) { o->predictor = Predictor::kNone; }, "b41956c28e91b98b-95773"},
-      {"horse-lift20", "horse-gallop", 48, [](EncodeOptions* o) { o->scheme = kernels::Scheme::k20; }, "a4ec886ae6f75a6b-152578"},
+      {"samba-default-1t-scalar", "samba", 64,
+       [](EncodeOptions* o) {
+         o->threads = 1;
+         o->backend = Backend::kScalar;
+       },
+       "e526308301f7e986-150186"},
+      {"cow-predictor-none", "cow", 48, [](EncodeOptions* o) { o->predictor = Predictor::kNone; },
+       "b41956c28e91b98b-95773"},
+      {"horse-lift20", "horse-gallop", 48,
+       [](EncodeOptions* o) { o->scheme = kernels::Scheme::k20; }, "a4ec886ae6f75a6b-152578"},
       {"horse-lift22-opencl", "horse-gallop", 48,
-       [](EncodeOptions* o) { o->scheme = kernels::Scheme::k22; o->backend = Backend::kOpenCL; }, "a1aeb256ff918ade-142387"},
+       [](EncodeOptions* o) {
+         o->scheme = kernels::Scheme::k22;
+         o->backend = Backend::kOpenCL;
+       },
+       "a1aeb256ff918ade-142387"},
       {"soldier-maxerr", "soldier-walk", 48,
-       [](EncodeOptions* o) { o->target = TargetKind::kMaxError; o->target_value = 1e-3; }, "11d2857e20426d57-70213"},
-      {"fox-lossless", "fox", 64, [](EncodeOptions* o) { o->target = TargetKind::kLossless; }, "f2c5455c1270e991-91642"},
+       [](EncodeOptions* o) {
+         o->target = TargetKind::kMaxError;
+         o->target_value = 1e-3;
+       },
+       "11d2857e20426d57-70213"},
+      {"fox-lossless", "fox", 64, [](EncodeOptions* o) { o->target = TargetKind::kLossless; },
+       "f2c5455c1270e991-91642"},
       {"robot-bpvf3-comp-on", "robot-dance", 48,
-       [](EncodeOptions* o) { o->target = TargetKind::kBpvf; o->target_value = 3; o->compensation = Compensation::kOn; },
+       [](EncodeOptions* o) {
+         o->target = TargetKind::kBpvf;
+         o->target_value = 3;
+         o->compensation = Compensation::kOn;
+       },
        "04ecdd0cb4f91e87-32709"},
   };
 }
@@ -349,10 +397,12 @@ TEST(Pinned, ReferenceEncodesOfRealSequencesKeepTheirBytes) {
     auto bytes = EncodeToMemory(*r, o);
     ASSERT_TRUE(bytes.ok()) << p.name << ": " << bytes.status().ToString();
     const auto core = CoreBytes(*bytes);
-    const std::string got = Hex(Fnv1a(core.data(), core.size())) + "-" + std::to_string(core.size());
+    const std::string got =
+        Hex(Fnv1a(core.data(), core.size())) + "-" + std::to_string(core.size());
     if (print) std::printf("      {\"%s\", ... \"%s\"},\n", p.name, got.c_str());
-    EXPECT_EQ(got, p.hash) << p.name << ": the bytes of this reference encode changed (a format or encoder change: "
-                           << "rerun with MCW_PRINT_PINS=1 only when it is meant)";
+    EXPECT_EQ(got, p.hash)
+        << p.name << ": the bytes of this reference encode changed (a format or encoder change: "
+        << "rerun with MCW_PRINT_PINS=1 only when it is meant)";
   }
 }
 

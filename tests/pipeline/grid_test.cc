@@ -16,7 +16,8 @@ namespace {
 
 TEST(Grid, RoundHalfEvenIsNearbyint) {
   // Ties go to even, as std::nearbyint does in the default rounding mode.
-  for (double x : {0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49999999999999994, 1e15 + 0.5, -1e15 - 0.5, 0.0, -0.0})
+  for (double x :
+       {0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49999999999999994, 1e15 + 0.5, -1e15 - 0.5, 0.0, -0.0})
     EXPECT_EQ(RoundHalfEven(x), std::nearbyint(x)) << x;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> wide(-double(1 << 30), double(1 << 30)), unit(-4, 4);
@@ -38,9 +39,9 @@ TEST(Grid, ToIntClampsAndRounds) {
   Grid g;
   g.origin[0] = 1.0;
   g.step = 0.5;
-  EXPECT_EQ(g.ToInt(1.25f, 0), 0);   // 0.5 steps: tie to even
-  EXPECT_EQ(g.ToInt(1.75f, 0), 2);   // 1.5 steps
-  EXPECT_EQ(g.ToInt(0.75f, 0), 0);   // -0.5 steps
+  EXPECT_EQ(g.ToInt(1.25f, 0), 0);  // 0.5 steps: tie to even
+  EXPECT_EQ(g.ToInt(1.75f, 0), 2);  // 1.5 steps
+  EXPECT_EQ(g.ToInt(0.75f, 0), 0);  // -0.5 steps
   EXPECT_EQ(g.ToInt(3e38f, 0), Grid::kMaxMagnitude);
   EXPECT_EQ(g.ToInt(-3e38f, 0), -Grid::kMaxMagnitude);
 }
@@ -59,7 +60,8 @@ TEST(Grid, ToIntsIsToIntPerLane) {
     in[0] = 3e38f;  // clamped
     std::vector<int32_t> out(lanes);
     g.ToInts(in.data(), out.data(), lanes);
-    for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(out[i], g.ToInt(in[i], int(i % 3))) << lanes << " lane " << i;
+    for (size_t i = 0; i < lanes; ++i)
+      ASSERT_EQ(out[i], g.ToInt(in[i], int(i % 3))) << lanes << " lane " << i;
   }
 }
 

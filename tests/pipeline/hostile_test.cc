@@ -47,7 +47,8 @@ Status DecodeAll(const std::vector<uint8_t>& bytes, std::vector<float>* out) {
 }
 
 bool IsDataError(const Status& s) {
-  return s.code() == StatusCode::kTruncated || s.code() == StatusCode::kCorrupt || s.code() == StatusCode::kBadInput;
+  return s.code() == StatusCode::kTruncated || s.code() == StatusCode::kCorrupt ||
+         s.code() == StatusCode::kBadInput;
 }
 
 TEST(Hostile, EveryPrefixIsAnErrorNotACrash) {
@@ -101,7 +102,6 @@ TEST(Hostile, HeaderSizesAreCheckedBeforeAllocating) {
   std::vector<uint8_t> tiny(forged.begin(), forged.begin() + std::min<size_t>(100, forged.size()));
   EXPECT_FALSE(DecodeAll(tiny, &out).ok());
 }
-
 
 // A varint is at most 64 bits: its 10th byte holds bit 63 only (spec
 // section 1); anything above it is refused, not dropped.

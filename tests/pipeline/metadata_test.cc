@@ -72,13 +72,15 @@ TEST(Metadata, VersionIsTheProjectVersionAndEveryFileRecordsIt) {
 }
 
 TEST(Metadata, RoundTripsAnyPairs) {
-  const Metadata m = {{"encoder", "mcw 9.9.9"}, {"shot", "sq010_sh0200"}, {"", ""}, {"utf8", "\xc3\xa9t\xc3\xa9"}};
+  const Metadata m = {
+      {"encoder", "mcw 9.9.9"}, {"shot", "sq010_sh0200"}, {"", ""}, {"utf8", "\xc3\xa9t\xc3\xa9"}};
   const auto bytes = SerializeMetadata(m);
   Metadata back;
   ASSERT_TRUE(ParseMetadata(bytes.data(), bytes.size(), &back).ok());
   EXPECT_EQ(back, m);
   // Cut anywhere, or with bytes after the last pair: an error.
-  for (size_t n = 0; n < bytes.size(); ++n) EXPECT_FALSE(ParseMetadata(bytes.data(), n, &back).ok()) << n;
+  for (size_t n = 0; n < bytes.size(); ++n)
+    EXPECT_FALSE(ParseMetadata(bytes.data(), n, &back).ok()) << n;
   auto longer = bytes;
   longer.push_back(0);
   EXPECT_FALSE(ParseMetadata(longer.data(), longer.size(), &back).ok());
@@ -139,13 +141,13 @@ TEST(Metadata, NewerMajorIsRefusedNewerMinorIsRead) {
   auto bad = OpenMcwBytes(g);
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), StatusCode::kBadInput);
-  EXPECT_NE(bad.status().message().find("format version 3 is newer"), std::string::npos) << bad.status().ToString();
+  EXPECT_NE(bad.status().message().find("format version 3 is newer"), std::string::npos)
+      << bad.status().ToString();
   // A file without the key is minor 0.
   auto plain = ReadInfoBytes(WaveFile());
   ASSERT_TRUE(plain.ok());
   EXPECT_EQ(plain->format_minor, 0u);
 }
-
 
 // The source's timing is repeated in the metadata, readable without the
 // spec: frame rate where the source gives one, the PC2 start frame.
@@ -172,8 +174,9 @@ TEST(Metadata, FrameRateAndStartFrameAreRecorded) {
 // that sets a key it writes itself.
 TEST(Metadata, RepeatedOrReservedKeysAreRefused) {
   Sequence s = test::MakeWaveSequence(40, 12);
-  for (const Metadata& m : {Metadata{{"shot", "a"}, {"shot", "b"}}, Metadata{{"encoder", "other 1.0"}},
-                            Metadata{{"source.frame_rate", "25"}}}) {
+  for (const Metadata& m :
+       {Metadata{{"shot", "a"}, {"shot", "b"}}, Metadata{{"encoder", "other 1.0"}},
+        Metadata{{"source.frame_rate", "25"}}}) {
     auto r = MakeMemoryReader(s);
     EncodeOptions o;
     o.gof = 4;

@@ -47,7 +47,8 @@ std::vector<HeapMapping> HeapMappings() {
       continue;
     }
     const size_t dash = line.find('-'), space = line.find(' ');
-    if (dash == std::string::npos || space == std::string::npos || dash > space) continue;  // a "Key: value" line
+    if (dash == std::string::npos || space == std::string::npos || dash > space)
+      continue;  // a "Key: value" line
     in_heap = line.size() >= 6 && line.compare(line.size() - 6, 6, "[heap]") == 0;
     if (in_heap) {
       HeapMapping m;
@@ -63,7 +64,8 @@ std::vector<HeapMapping> HeapMappings() {
 // the heap marked for huge pages, and a worker thread's allocation served
 // from that one heap (not from an arena of its own, on 4 KiB pages).
 TEST(Parallel, ProgramsBuffersComeFromOneHeapOnHugePages) {
-  if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled")) GTEST_SKIP() << "no THP in this kernel";
+  if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled"))
+    GTEST_SKIP() << "no THP in this kernel";
   KeepBuffersAllocated();
   uint64_t huge_bytes = 0;
   for (const HeapMapping& m : HeapMappings())
@@ -76,7 +78,8 @@ TEST(Parallel, ProgramsBuffersComeFromOneHeapOnHugePages) {
     std::free(p);
   }).join();
   bool in_heap = false;
-  for (const HeapMapping& m : HeapMappings()) in_heap = in_heap || (from_thread >= m.begin && from_thread < m.end);
+  for (const HeapMapping& m : HeapMappings())
+    in_heap = in_heap || (from_thread >= m.begin && from_thread < m.end);
   EXPECT_TRUE(in_heap) << std::hex << from_thread;
 }
 
@@ -92,8 +95,10 @@ TEST(Parallel, SameBytesWhateverTheThreadCount) {
       o.threads = threads;
       auto bytes = EncodeToMemory(*in, o);
       ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
-      if (first.empty()) first = *bytes;
-      else EXPECT_EQ(*bytes, first) << TargetKindName(t) << " with " << threads << " threads";
+      if (first.empty())
+        first = *bytes;
+      else
+        EXPECT_EQ(*bytes, first) << TargetKindName(t) << " with " << threads << " threads";
     }
   }
 }
@@ -143,7 +148,8 @@ TEST(Parallel, DecodedFramesComeInOrderWhateverTheThreadCount) {
       reference = seq->positions;
     } else {
       ASSERT_EQ(seq->positions.size(), reference.size());
-      EXPECT_EQ(0, std::memcmp(seq->positions.data(), reference.data(), reference.size() * 4)) << threads;
+      EXPECT_EQ(0, std::memcmp(seq->positions.data(), reference.data(), reference.size() * 4))
+          << threads;
     }
     // Frame by frame, as a streaming writer reads, gives the same.
     auto dec2 = OpenMcwBytes(*bytes, d);
@@ -151,7 +157,9 @@ TEST(Parallel, DecodedFramesComeInOrderWhateverTheThreadCount) {
     std::vector<float> frame(size_t(in->vertex_count()) * 3);
     for (uint32_t f = 0; f < in->frame_count(); f += 37) {
       ASSERT_TRUE((*dec2)->ReadFrames(f, 1, frame.data()).ok());
-      EXPECT_EQ(0, std::memcmp(frame.data(), &reference[size_t(f) * frame.size()], frame.size() * 4)) << f;
+      EXPECT_EQ(0,
+                std::memcmp(frame.data(), &reference[size_t(f) * frame.size()], frame.size() * 4))
+          << f;
     }
   }
 }

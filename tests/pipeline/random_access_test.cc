@@ -97,7 +97,8 @@ TEST(RandomAccess, WrittenCacheEqualsTheFullDecode) {
     ASSERT_TRUE(WriteSequence(**reader, dir / name, w).ok());
     auto full = MakeMemoryReader(e.all);
     ASSERT_TRUE(WriteSequence(*full, dir / (std::string("want-") + name), w).ok());
-    EXPECT_EQ(test::ReadBytes(dir / name), test::ReadBytes(dir / (std::string("want-") + name))) << name;
+    EXPECT_EQ(test::ReadBytes(dir / name), test::ReadBytes(dir / (std::string("want-") + name)))
+        << name;
     EXPECT_EQ(test::ReadBytes(dir / "a.obj"), test::ReadBytes(dir / "want-a.obj")) << name;
   }
 }

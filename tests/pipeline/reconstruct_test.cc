@@ -58,25 +58,31 @@ TEST(ReconstructGof, ByLaneRangesEqualsAllLanesAtOnce) {
   std::vector<int32_t> next_key(lanes);
   for (int32_t& c : next_key) c = value(rng);
 
-  for (kernels::Backend b : {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
+  for (kernels::Backend b :
+       {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
     std::string why;
     const kernels::Kernels* k = kernels::GetKernels(b, &why);
     if (!k) {
       // CI installs PoCL: there the OpenCL backend must be tested, not skipped.
-      if (std::getenv("CI")) ADD_FAILURE() << kernels::BackendName(b) << " unavailable in CI: " << why;
-      else std::fprintf(stderr, "%s unavailable here (%s): not compared\n", kernels::BackendName(b), why.c_str());
+      if (std::getenv("CI"))
+        ADD_FAILURE() << kernels::BackendName(b) << " unavailable in CI: " << why;
+      else
+        std::fprintf(stderr, "%s unavailable here (%s): not compared\n", kernels::BackendName(b),
+                     why.c_str());
       continue;
     }
     const CodecContext ctx{cfg, topo, *k};
     const int32_t* const keys[] = {next_key.data(), nullptr};
     for (const int32_t* key : keys) {
       Buffer whole(size_t(g.n) * pitch, 0), ranged(size_t(g.n) * pitch, 0);
-      ReconstructLanes(ctx, g, PlanReconstruction(ctx, g, key), LaneRange{0, lanes}, whole.data(), pitch);
+      ReconstructLanes(ctx, g, PlanReconstruction(ctx, g, key), LaneRange{0, lanes}, whole.data(),
+                       pitch);
       ReconstructGof(ctx, g, key, ranged.data());
       for (uint32_t t = 0; t < g.n; ++t)
         for (size_t i = 0; i < lanes; ++i)
           ASSERT_EQ(ranged[t * pitch + i], whole[t * pitch + i])
-              << kernels::BackendName(b) << " frame " << t << " lane " << i << (key ? " (boundary)" : "");
+              << kernels::BackendName(b) << " frame " << t << " lane " << i
+              << (key ? " (boundary)" : "");
       EXPECT_TRUE(KernelStatus(*k).ok());
     }
   }

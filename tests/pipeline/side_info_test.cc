@@ -56,7 +56,8 @@ TEST(Topology, RingsTraversalAndParallelograms) {
   const Topology t = BuildTopology(m);
   // Rings: sorted, without duplicates; the quad adds its sides, not its diagonal.
   auto ring_is = [&](uint32_t v, std::initializer_list<uint32_t> want) {
-    return t.ring_size(v) == want.size() && std::equal(want.begin(), want.end(), t.ring.begin() + t.ring_offsets[v]);
+    return t.ring_size(v) == want.size() &&
+           std::equal(want.begin(), want.end(), t.ring.begin() + t.ring_offsets[v]);
   };
   EXPECT_TRUE(ring_is(1, {0, 2, 3, 4}));
   EXPECT_TRUE(ring_is(3, {1, 2, 5}));
@@ -89,28 +90,29 @@ TEST(Connectivity, PolygonsAndOrderKept) {
   Sequence s = test::MakeWaveSequence(9, 1);  // has a quad
   auto bytes = EncodeConnectivity(s.mesh);
   Mesh back;
-  ASSERT_TRUE(DecodeConnectivity(bytes.data(), bytes.size(), s.mesh.vertex_count, s.mesh.face_count(),
-                                 s.mesh.face_vertices.size(), &back)
+  ASSERT_TRUE(DecodeConnectivity(bytes.data(), bytes.size(), s.mesh.vertex_count,
+                                 s.mesh.face_count(), s.mesh.face_vertices.size(), &back)
                   .ok());
   EXPECT_EQ(back, s.mesh);
   // Header counts that disagree with the stream are errors, not crashes.
-  EXPECT_FALSE(DecodeConnectivity(bytes.data(), bytes.size(), s.mesh.vertex_count, s.mesh.face_count() + 1,
-                                  s.mesh.face_vertices.size() + 3, &back)
+  EXPECT_FALSE(DecodeConnectivity(bytes.data(), bytes.size(), s.mesh.vertex_count,
+                                  s.mesh.face_count() + 1, s.mesh.face_vertices.size() + 3, &back)
                    .ok());
-  EXPECT_FALSE(DecodeConnectivity(bytes.data(), bytes.size() / 2, s.mesh.vertex_count, s.mesh.face_count(),
-                                  s.mesh.face_vertices.size(), &back)
+  EXPECT_FALSE(DecodeConnectivity(bytes.data(), bytes.size() / 2, s.mesh.vertex_count,
+                                  s.mesh.face_count(), s.mesh.face_vertices.size(), &back)
                    .ok());
 }
 
 TEST(Connectivity, RealMeshesRoundTrip) {
   MCW_REQUIRE_DATA();
-  for (const char* name : {"cow.obj", "horse-gallop.obj", "samba.obj", "soldier-walk.obj", "robot-dance.obj", "fox.obj"}) {
+  for (const char* name : {"cow.obj", "horse-gallop.obj", "samba.obj", "soldier-walk.obj",
+                           "robot-dance.obj", "fox.obj"}) {
     auto m = ReadObj(test::DataPath(name));
     ASSERT_TRUE(m.ok());
     auto bytes = EncodeConnectivity(m->mesh);
     Mesh back;
-    ASSERT_TRUE(DecodeConnectivity(bytes.data(), bytes.size(), m->mesh.vertex_count, m->mesh.face_count(),
-                                   m->mesh.face_vertices.size(), &back)
+    ASSERT_TRUE(DecodeConnectivity(bytes.data(), bytes.size(), m->mesh.vertex_count,
+                                   m->mesh.face_count(), m->mesh.face_vertices.size(), &back)
                     .ok())
         << name;
     EXPECT_EQ(back, m->mesh) << name;

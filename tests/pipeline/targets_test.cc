@@ -13,7 +13,8 @@
 namespace mcw {
 namespace {
 
-const char* kDevSequences[] = {"cow", "horse-gallop", "samba", "soldier-walk", "robot-dance", "fox"};
+const char* kDevSequences[] = {"cow",          "horse-gallop", "samba",
+                               "soldier-walk", "robot-dance",  "fox"};
 
 std::unique_ptr<FrameReader> Open(const std::string& path) {
   auto r = OpenSequence(path);
@@ -61,8 +62,9 @@ void ExpectMaxErrorHolds(FrameReader& in, double relative, const std::string& na
     lo[i % 3] = std::min<double>(lo[i % 3], seq->positions[i]);
     hi[i % 3] = std::max<double>(hi[i % 3], seq->positions[i]);
   }
-  const double diag = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const double diag =
+      std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                (hi[2] - lo[2]) * (hi[2] - lo[2]));
   const double E = relative * diag;
   EncodeOptions o;
   o.target = TargetKind::kMaxError;
@@ -156,7 +158,6 @@ TEST(MaxError, BoundHoldsWhereFloatIsCoarserThanTheGrid) {
     }
 }
 
-
 // --bpvf over its whole range (issue #19): a sequence that travels far
 // compared with its detail needs a grid finer than the first choice (2^18
 // steps across the box) to reach a high rate; a rate out of reach either
@@ -199,7 +200,8 @@ TEST(Bpvf, HighRatesOfATravellingSequenceAreReached) {
     const double got = BpvfOf(s, asked, &st, &step);
     EXPECT_NEAR(got, asked, 0.05 * asked) << "asked " << asked;
     EXPECT_TRUE(st.warnings.empty()) << st.warnings[0];
-    EXPECT_LT(step, 0.99 * std::ldexp(hi - lo, -18)) << "asked " << asked << ": reached on a finer grid than the first";
+    EXPECT_LT(step, 0.99 * std::ldexp(hi - lo, -18))
+        << "asked " << asked << ": reached on a finer grid than the first";
   }
 }
 
@@ -235,7 +237,6 @@ TEST(Bpvf, ARateOutOfReachIsSaidNotSilent) {
   ASSERT_EQ(high.warnings.size(), 1u) << "4x the lossless rate cannot be reached";
   EXPECT_NE(high.warnings[0].find("--lossless"), std::string::npos) << high.warnings[0];
 }
-
 
 // --max-error is never larger than --lossless (issue #19): near float32's
 // resolution the encoder codes sample GOFs both ways and keeps the smaller.
@@ -293,7 +294,8 @@ TEST(Kg, OneToThreeFramesLandNearTheTarget) {
       auto m = Evaluate(*orig, **dec);
       ASSERT_TRUE(m.ok());
       EXPECT_LE(m->kg_percent, kg) << frames << " frames at KG " << kg;
-      EXPECT_GE(m->kg_percent, 0.85 * kg) << frames << " frames at KG " << kg << ": far under the target";
+      EXPECT_GE(m->kg_percent, 0.85 * kg)
+          << frames << " frames at KG " << kg << ": far under the target";
     }
   }
 }

@@ -26,9 +26,13 @@ class ConfigCheck : public ::testing::Test {
     for (const char* d : {"in", "out", "in2", "out2"}) fs::create_directory(dir_ / d);
   }
   std::string Expand(std::string text) const {
-    for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-             {"IN2", dir_ / "in2"}, {"OUT2", dir_ / "out2"}, {"IN", dir_ / "in"}, {"OUT", dir_ / "out"}}) {
-      for (size_t at; (at = text.find(from)) != std::string::npos;) text.replace(at, from.size(), to);
+    for (const auto& [from, to] :
+         std::vector<std::pair<std::string, std::string>>{{"IN2", dir_ / "in2"},
+                                                          {"OUT2", dir_ / "out2"},
+                                                          {"IN", dir_ / "in"},
+                                                          {"OUT", dir_ / "out"}}) {
+      for (size_t at; (at = text.find(from)) != std::string::npos;)
+        text.replace(at, from.size(), to);
     }
     return text;
   }
@@ -53,48 +57,62 @@ struct BadCase {
 TEST_F(ConfigCheck, EveryTypoWrongTypeAndRangeIsRefusedWithFileLineAndKey) {
   const std::string head = kHead;
   const std::vector<BadCase> cases = {
-      {"misspelt lossless with delete_source", head + "losless = true\ndelete_source = true\n", 4, "losless",
-       "unknown key in [[watch]]"},
-      {"lossless as a string", head + "lossless = \"yes\"\n", 4, "lossless", "must be true or false"},
-      {"kg as a string", head + "kg = \"abc\"\n", 4, "kg", "must be a positive number, got \"abc\""},
+      {"misspelt lossless with delete_source", head + "losless = true\ndelete_source = true\n", 4,
+       "losless", "unknown key in [[watch]]"},
+      {"lossless as a string", head + "lossless = \"yes\"\n", 4, "lossless",
+       "must be true or false"},
+      {"kg as a string", head + "kg = \"abc\"\n", 4, "kg",
+       "must be a positive number, got \"abc\""},
       {"kg negative", head + "kg = -1\n", 4, "kg", "must be a positive number"},
       {"kg zero", head + "kg = 0\n", 4, "kg", "must be a positive number"},
       {"kg infinite", head + "kg = inf\n", 4, "kg", "must be a positive number"},
       {"kg not a number", head + "kg = nan\n", 4, "kg", "must be a positive number"},
       {"bpvf zero", head + "bpvf = 0.0\n", 4, "bpvf", "must be a positive number"},
-      {"max_error as a bool", head + "max_error = true\n", 4, "max_error", "must be a positive number"},
+      {"max_error as a bool", head + "max_error = true\n", 4, "max_error",
+       "must be a positive number"},
       {"two targets", head + "kg = 1\nbpvf = 2\n", 5, "bpvf", "give one target, kg is given too"},
       {"lossless and kg", head + "kg = 1\nlossless = true\n", 5, "lossless", "give one target"},
       {"gof 3", head + "gof = 3\n", 4, "gof", "from 4 to 256"},
       {"gof 300", head + "gof = 300\n", 4, "gof", "from 4 to 256"},
       {"gof fractional", head + "gof = 8.5\n", 4, "gof", "from 4 to 256"},
       {"threads negative", head + "threads = -2\n", 4, "threads", "from 0"},
-      {"stable_seconds negative", head + "stable_seconds = -1\n", 4, "stable_seconds", "from 0 to 86400"},
+      {"stable_seconds negative", head + "stable_seconds = -1\n", 4, "stable_seconds",
+       "from 0 to 86400"},
       {"rescan_seconds zero", head + "rescan_seconds = 0\n", 4, "rescan_seconds", "above 0"},
       {"poll as a number", head + "poll = 1\n", 4, "poll", "must be true or false"},
       {"in as a number", "[[watch]]\nin = 3\nout = \"OUT\"\n", 2, "in", "must be a string"},
       {"no out", "[[watch]]\nin = \"IN\"\n", 1, "out", "missing"},
-      {"listen nonsense", "[metrics]\nlisten = \"nonsense\"\n" + head, 2, "listen", "must be ADDR:PORT"},
-      {"listen hostname", "[metrics]\nlisten = \"localhost:9466\"\n" + head, 2, "listen", "not an IPv4 address"},
-      {"listen port too big", "[metrics]\nlisten = \"127.0.0.1:70000\"\n" + head, 2, "listen", "not a port"},
+      {"listen nonsense", "[metrics]\nlisten = \"nonsense\"\n" + head, 2, "listen",
+       "must be ADDR:PORT"},
+      {"listen hostname", "[metrics]\nlisten = \"localhost:9466\"\n" + head, 2, "listen",
+       "not an IPv4 address"},
+      {"listen port too big", "[metrics]\nlisten = \"127.0.0.1:70000\"\n" + head, 2, "listen",
+       "not a port"},
       {"listen no port", "[metrics]\nlisten = \"127.0.0.1:\"\n" + head, 2, "listen", "not a port"},
-      {"unknown key in [metrics]", "[metrics]\nlisten = \"127.0.0.1:0\"\nport = 9466\n" + head, 3, "port",
-       "unknown key in [metrics]"},
+      {"unknown key in [metrics]", "[metrics]\nlisten = \"127.0.0.1:0\"\nport = 9466\n" + head, 3,
+       "port", "unknown key in [metrics]"},
       {"unknown key in [log]", "[log]\njosn = true\n" + head, 2, "josn", "unknown key in [log]"},
-      {"log json as a string", "[log]\njson = \"yes\"\n" + head, 2, "json", "must be true or false"},
-      {"unknown top-level key", "threads = 4\n" + head, 1, "threads", "unknown key in the top level"},
-      {"unknown table", "[watches]\nin = \"IN\"\n" + head, 1, "watches", "unknown key in the top level"},
-      {"watch as a table", "[watch]\nin = \"IN\"\nout = \"OUT\"\n", 1, "watch", "must be [[watch]] tables"},
-      {"in equals out", "[[watch]]\nin = \"IN\"\nout = \"IN/\"\n", 3, "out", "is this watch's in folder too"},
-      {"in equals failed", head + "failed = \"IN\"\n", 4, "failed", "is this watch's in folder too"},
+      {"log json as a string", "[log]\njson = \"yes\"\n" + head, 2, "json",
+       "must be true or false"},
+      {"unknown top-level key", "threads = 4\n" + head, 1, "threads",
+       "unknown key in the top level"},
+      {"unknown table", "[watches]\nin = \"IN\"\n" + head, 1, "watches",
+       "unknown key in the top level"},
+      {"watch as a table", "[watch]\nin = \"IN\"\nout = \"OUT\"\n", 1, "watch",
+       "must be [[watch]] tables"},
+      {"in equals out", "[[watch]]\nin = \"IN\"\nout = \"IN/\"\n", 3, "out",
+       "is this watch's in folder too"},
+      {"in equals failed", head + "failed = \"IN\"\n", 4, "failed",
+       "is this watch's in folder too"},
       {"the same in twice", head + "[[watch]]\nin = \"IN/.\"\nout = \"OUT2\"\n", 5, "in",
        "is already watched by the [[watch]] at line 2"},
-      {"failures fed to another watch", head + "failed = \"IN2\"\n[[watch]]\nin = \"IN2\"\nout = \"OUT2\"\n", 4,
-       "failed", "is watched by the [[watch]] at line 6"},
+      {"failures fed to another watch",
+       head + "failed = \"IN2\"\n[[watch]]\nin = \"IN2\"\nout = \"OUT2\"\n", 4, "failed",
+       "is watched by the [[watch]] at line 6"},
       {"archives fed to another watch", head + "[[watch]]\nin = \"IN2\"\nout = \"IN\"\n", 6, "out",
        "is watched by the [[watch]] at line 2"},
-      {"another watch's done folder", head + "[[watch]]\nin = \"IN/done\"\nout = \"OUT2\"\n", 5, "in",
-       "moves its inputs (done/)"},
+      {"another watch's done folder", head + "[[watch]]\nin = \"IN/done\"\nout = \"OUT2\"\n", 5,
+       "in", "moves its inputs (done/)"},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.name);
@@ -109,10 +127,11 @@ TEST_F(ConfigCheck, EveryTypoWrongTypeAndRangeIsRefusedWithFileLineAndKey) {
 }
 
 TEST_F(ConfigCheck, AValidConfigPassesAndIsPrinted) {
-  CliResult r = Check(
-      "[metrics]\nlisten = \"127.0.0.1:0\"\n[log]\njson = false\n" + std::string(kHead) +
-      "kg = 1\nthreads = 2\ngof = 16\npoll = false\ndelete_source = false\nstable_seconds = 0\nrescan_seconds = 5\n"
-      "lossless = false\n[[watch]]\nin = \"IN2\"\nout = \"OUT2\"\nlossless = true\n");
+  CliResult r =
+      Check("[metrics]\nlisten = \"127.0.0.1:0\"\n[log]\njson = false\n" + std::string(kHead) +
+            "kg = 1\nthreads = 2\ngof = 16\npoll = false\ndelete_source = false\nstable_seconds = "
+            "0\nrescan_seconds = 5\n"
+            "lossless = false\n[[watch]]\nin = \"IN2\"\nout = \"OUT2\"\nlossless = true\n");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("target kg 1, threads 2"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("target lossless"), std::string::npos) << r.out;
@@ -122,12 +141,14 @@ TEST_F(ConfigCheck, AValidConfigPassesAndIsPrinted) {
 TEST_F(ConfigCheck, CheckNamesAMissingFolder) {
   CliResult r = Check("[[watch]]\nin = \"IN\"\nout = \"OUT/missing\"\n");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("out folder " + (dir_ / "out/missing") + ": No such file or directory"), std::string::npos)
+  EXPECT_NE(r.err.find("out folder " + (dir_ / "out/missing") + ": No such file or directory"),
+            std::string::npos)
       << r.err;
   test::WriteBytes(dir_ / "afile", "x");
   r = Check("[[watch]]\nin = \"IN\"\nout = \"OUT\"\nfailed = \"" + (dir_ / "afile") + "\"\n");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("failed folder " + (dir_ / "afile") + ": not a folder"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("failed folder " + (dir_ / "afile") + ": not a folder"), std::string::npos)
+      << r.err;
 }
 
 // service/deploy/mcwd.toml, with its /srv/caches folders made under a temporary folder.
@@ -148,7 +169,8 @@ TEST_F(ConfigCheck, ExampleConfigPassesWhereItsFoldersExist) {
   test::WriteBytes(config_, text);
   CliResult r = RunCli("--config " + ShellQuote(config_) + " --check", MCWD_BINARY);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("watch " + root + "/incoming -> " + root + "/archive"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("watch " + root + "/incoming -> " + root + "/archive"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("lossless"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("poll"), std::string::npos) << r.out;
   // Without the folders, --check says which is missing.
@@ -159,16 +181,19 @@ TEST_F(ConfigCheck, ExampleConfigPassesWhereItsFoldersExist) {
 }
 
 TEST_F(ConfigCheck, BadCommandLineValuesAreUsageErrors) {
-  const std::string base = "watch " + ShellQuote(dir_ / "in") + " --out " + ShellQuote(dir_ / "out") + " --check ";
-  for (const char* bad : {"--kg -1", "--kg 0", "--kg abc", "--kg inf", "--bpvf 0", "--max-error -3", "--threads -2",
-                          "--stable-seconds -1", "--rescan-seconds 0", "--metrics nonsense",
-                          "--metrics 127.0.0.1:70000", "--kg 1 --bpvf 2"}) {
+  const std::string base =
+      "watch " + ShellQuote(dir_ / "in") + " --out " + ShellQuote(dir_ / "out") + " --check ";
+  for (const char* bad : {"--kg -1", "--kg 0", "--kg abc", "--kg inf", "--bpvf 0", "--max-error -3",
+                          "--threads -2", "--stable-seconds -1", "--rescan-seconds 0",
+                          "--metrics nonsense", "--metrics 127.0.0.1:70000", "--kg 1 --bpvf 2"}) {
     SCOPED_TRACE(bad);
     CliResult r = RunCli(base + bad, MCWD_BINARY);
     EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
     EXPECT_EQ(r.out.find("watch "), std::string::npos) << r.out;
   }
-  CliResult r = RunCli("watch " + ShellQuote(dir_ / "in") + " --out " + ShellQuote(dir_ / "in/") + " --check", MCWD_BINARY);
+  CliResult r =
+      RunCli("watch " + ShellQuote(dir_ / "in") + " --out " + ShellQuote(dir_ / "in/") + " --check",
+             MCWD_BINARY);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("is the watched folder"), std::string::npos) << r.err;
   r = RunCli(base + "--kg 1.5 --threads 2", MCWD_BINARY);

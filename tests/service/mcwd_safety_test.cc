@@ -32,8 +32,9 @@ class McwdSafety : public ::testing::Test {
     fs::create_directories(out_);
   }
   std::vector<std::string> Args(std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {"watch", in_, "--out", out_, "--kg", "1", "--stable-seconds", "0.2",
-                                  "--threads", "1", "--once"};
+    std::vector<std::string> a = {
+        "watch", in_,         "--out", out_,    "--kg", "1", "--stable-seconds",
+        "0.2",   "--threads", "1",     "--once"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }
@@ -56,8 +57,9 @@ class McwdSafety : public ::testing::Test {
     fs::create_directories(work);
     WriteBytes(work + ".lock", "");
     DropFox(work, name);
-    WriteBytes(work + "/.journal", R"({"phase":"encode","primary":")" + name + R"(.pc2","parts":[")" + name +
-                                       R"(.pc2",")" + name + R"(.obj"],"targets":[{"stem":")" + name +
+    WriteBytes(work + "/.journal", R"({"phase":"encode","primary":")" + name +
+                                       R"(.pc2","parts":[")" + name + R"(.pc2",")" + name +
+                                       R"(.obj"],"targets":[{"stem":")" + name +
                                        R"(","clip":"","first":true}]})");
     WriteBytes(out_ + "/." + name + ".reserved", id);
     return work;
@@ -116,7 +118,8 @@ TEST_F(McwdSafety, LinksAndSpecialFilesAreQuarantinedWithoutBeingOpened) {
   EXPECT_TRUE(IsLink(failed + "/link.pc2")) << Joined(Names(failed));
   EXPECT_TRUE(IsLink(failed + "/ln.obj")) << Joined(Names(failed));
   struct stat st;
-  EXPECT_TRUE(::lstat((failed + "/pipe.pc2").c_str(), &st) == 0 && S_ISFIFO(st.st_mode)) << Joined(Names(failed));
+  EXPECT_TRUE(::lstat((failed + "/pipe.pc2").c_str(), &st) == 0 && S_ISFIFO(st.st_mode))
+      << Joined(Names(failed));
   const std::string r1 = ReadBytes(failed + "/link.pc2.reason.json");
   EXPECT_NE(r1.find("symbolic link"), std::string::npos) << r1;
   EXPECT_NE(r1.find(in_ + "/link.pc2"), std::string::npos) << r1;
@@ -154,7 +157,8 @@ TEST_F(McwdSafety, LinkInsideAnObjFolderQuarantinesTheFolder) {
   WriteBytes(in_ + "/frames.done", "");
   ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
   EXPECT_FALSE(fs::exists(out_ + "/frames.mcw"));
-  EXPECT_TRUE(fs::exists(in_ + "/failed/frames/" + first) || IsLink(in_ + "/failed/frames/" + first));
+  EXPECT_TRUE(fs::exists(in_ + "/failed/frames/" + first) ||
+              IsLink(in_ + "/failed/frames/" + first));
   const std::string why = ReadBytes(in_ + "/failed/frames.reason.json");
   EXPECT_NE(why.find("symbolic link"), std::string::npos) << why;
   EXPECT_NE(why.find(first), std::string::npos) << why;
@@ -178,7 +182,8 @@ TEST_F(McwdSafety, SymlinkedDoneOrFailedFolderIsRefused) {
     fs::copy_file(SamplePath("fox.obj"), in_ + "/bad.obj");
     const std::string log = dir_ / (std::string(which) + ".log");
     EXPECT_EQ(RunMcwd(Args(), log, 40), 74) << ReadBytes(log);
-    EXPECT_NE(ReadBytes(log).find(in_ + "/" + which + ": a symbolic link"), std::string::npos) << ReadBytes(log);
+    EXPECT_NE(ReadBytes(log).find(in_ + "/" + which + ": a symbolic link"), std::string::npos)
+        << ReadBytes(log);
     EXPECT_TRUE(Names(outside).empty()) << Joined(Names(outside));
     EXPECT_TRUE(fs::exists(in_ + "/a.pc2"));
   }
@@ -197,7 +202,8 @@ TEST_F(McwdSafety, SameNameAgainIsArchivedUnderADistinctName) {
   DropFox(in_, "a");
   ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << Joined(Names(in_ + "/failed")) << Log();
-  EXPECT_EQ(Names(out_), (std::vector<std::string>{"a.2.json", "a.2.mcw", "a.3.json", "a.3.mcw", "a.json", "a.mcw"}));
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"a.2.json", "a.2.mcw", "a.3.json", "a.3.mcw",
+                                                   "a.json", "a.mcw"}));
   EXPECT_EQ(ReadBytes(out_ + "/a.mcw"), first);
   EXPECT_EQ(ReadBytes(out_ + "/a.json"), first_report);
   auto two = ReadInfo(out_ + "/a.2.mcw");
@@ -208,7 +214,8 @@ TEST_F(McwdSafety, SameNameAgainIsArchivedUnderADistinctName) {
   EXPECT_EQ(report["frames"], 12);
   // Each source kept in done/, beside its archive's name.
   EXPECT_EQ(ReadBytes(in_ + "/done/a.pc2"), ReadBytes(SamplePath("fox.pc2")));
-  EXPECT_TRUE(fs::exists(in_ + "/done/a.2/a.pc2") && fs::exists(in_ + "/done/a.2/a.obj")) << Joined(Names(in_ + "/done"));
+  EXPECT_TRUE(fs::exists(in_ + "/done/a.2/a.pc2") && fs::exists(in_ + "/done/a.2/a.obj"))
+      << Joined(Names(in_ + "/done"));
   EXPECT_TRUE(fs::exists(in_ + "/done/a.3/a.pc2")) << Joined(Names(in_ + "/done"));
   auto orig = OpenSequence(in_ + "/done/a.2/a.pc2");
   ASSERT_TRUE(orig.ok());
@@ -238,7 +245,8 @@ TEST_F(McwdSafety, PcTwoAndGlbOfOneNameAreBothArchived) {
   fs::copy_file(DataPath("gltf/Fox.glb"), in_ + "/fox.glb");
   ASSERT_EQ(RunMcwd(Args(), log_, 60), 0) << Log();
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << Joined(Names(in_ + "/failed")) << Log();
-  EXPECT_TRUE(fs::exists(out_ + "/fox.mcw") && fs::exists(out_ + "/fox.2.mcw")) << Joined(Names(out_));
+  EXPECT_TRUE(fs::exists(out_ + "/fox.mcw") && fs::exists(out_ + "/fox.2.mcw"))
+      << Joined(Names(out_));
   EXPECT_TRUE(fs::exists(in_ + "/done/fox.glb") || fs::exists(in_ + "/done/fox.2/fox.glb"));
   EXPECT_TRUE(fs::exists(in_ + "/done/fox.pc2") || fs::exists(in_ + "/done/fox.2/fox.pc2"));
   EXPECT_TRUE(Names(in_) == (std::vector<std::string>{".mcwd", "done"})) << Joined(Names(in_));
@@ -251,7 +259,8 @@ TEST_F(McwdSafety, UpperCaseExtensionsAreOneInput) {
   fs::copy_file(SamplePath("fox.obj"), in_ + "/Fox.OBJ");
   ASSERT_EQ(RunMcwd(Args(), log_, 60), 0) << Log();
   EXPECT_TRUE(fs::exists(out_ + "/Fox.mcw")) << Joined(Names(out_)) << Log();
-  EXPECT_TRUE(fs::exists(in_ + "/done/Fox.PC2") && fs::exists(in_ + "/done/Fox.OBJ")) << Joined(Names(in_ + "/done"));
+  EXPECT_TRUE(fs::exists(in_ + "/done/Fox.PC2") && fs::exists(in_ + "/done/Fox.OBJ"))
+      << Joined(Names(in_ + "/done"));
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
 }
 
@@ -271,7 +280,9 @@ std::pair<std::string, std::string> SplitGlb(const std::string& uri) {
 }
 
 std::string GltfNaming(const std::string& uri) {
-  return nlohmann::json({{"asset", {{"version", "2.0"}}}, {"buffers", {{{"uri", uri}, {"byteLength", 4}}}}}).dump();
+  return nlohmann::json(
+             {{"asset", {{"version", "2.0"}}}, {"buffers", {{{"uri", uri}, {"byteLength", 4}}}}})
+      .dump();
 }
 
 // Item 3: a URI must be a plain file name beside the .gltf, not a folder,
@@ -290,18 +301,23 @@ TEST_F(McwdSafety, GltfUrisCannotClaimFoldersOrOtherInputs) {
   DropFox(in_, "a");
   ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 40), 0) << Log();
   EXPECT_EQ(ReadBytes(in_ + "/done/old.pc2"), "an earlier source") << Joined(Names(in_ + "/done"));
-  EXPECT_TRUE(fs::exists(out_ + "/a.mcw")) << "another input's part was claimed by a .gltf" << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/a.mcw"))
+      << "another input's part was claimed by a .gltf" << Log();
   EXPECT_TRUE(fs::exists(in_ + "/sub/x.bin")) << "a folder was claimed by a .gltf";
   const std::string failed = in_ + "/failed";
-  for (const auto& [name, uri] : std::vector<std::pair<std::string, std::string>>{
-           {"0done", "done/old.pc2"}, {"0whole-done", "done"}, {"0input", "a.pc2"}, {"0up", "../secret.bin"},
-           {"0sub", "sub"}}) {
+  for (const auto& [name, uri] :
+       std::vector<std::pair<std::string, std::string>>{{"0done", "done/old.pc2"},
+                                                        {"0whole-done", "done"},
+                                                        {"0input", "a.pc2"},
+                                                        {"0up", "../secret.bin"},
+                                                        {"0sub", "sub"}}) {
     SCOPED_TRACE(name);
     EXPECT_TRUE(fs::exists(failed + "/" + name + ".gltf")) << Joined(Names(failed));
     const std::string why = ReadBytes(failed + "/" + name + ".reason.json");
     EXPECT_NE(why.find("'" + uri + "'"), std::string::npos) << why;
   }
-  EXPECT_EQ(Names(failed).size(), 10u) << Joined(Names(failed)) << ": only the .gltf files and their reasons";
+  EXPECT_EQ(Names(failed).size(), 10u)
+      << Joined(Names(failed)) << ": only the .gltf files and their reasons";
 }
 
 // Item 3: two .gltf sharing one buffer are both archived; the buffer stays
@@ -318,11 +334,15 @@ TEST_F(McwdSafety, GltfFilesSharingABufferAreAllArchived) {
     WriteBytes(in_ + "/shared.bin", bin);
     WriteBytes(in_ + "/one.gltf", json);
     WriteBytes(in_ + "/two.gltf", json);
-    ASSERT_EQ(RunMcwd(Args(del ? std::vector<std::string>{"--delete-source"} : std::vector<std::string>{}), log_, 60),
+    ASSERT_EQ(RunMcwd(Args(del ? std::vector<std::string>{"--delete-source"}
+                               : std::vector<std::string>{}),
+                      log_, 60),
               0)
         << Log();
-    EXPECT_TRUE(fs::exists(out_ + "/one.mcw") && fs::exists(out_ + "/two.mcw")) << Joined(Names(out_)) << Log();
-    const std::vector<std::string> left = del ? std::vector<std::string>{".mcwd"} : std::vector<std::string>{".mcwd", "done"};
+    EXPECT_TRUE(fs::exists(out_ + "/one.mcw") && fs::exists(out_ + "/two.mcw"))
+        << Joined(Names(out_)) << Log();
+    const std::vector<std::string> left =
+        del ? std::vector<std::string>{".mcwd"} : std::vector<std::string>{".mcwd", "done"};
     EXPECT_EQ(Names(in_), left) << Joined(Names(in_));
     EXPECT_FALSE(fs::exists(in_ + "/failed"));
     if (!del) {
@@ -376,7 +396,8 @@ bool WriteTwoMeshAbc(const std::string& out, bool break_second) {
   if (break_second) {
     for (abc::WProperty& geom : tree->children[1].children[0].properties) {
       for (abc::WProperty& p : geom.children) {
-        if (p.header.name == ".faceIndices" && !p.samples.empty() && p.samples[0].bytes.size() >= 4) {
+        if (p.header.name == ".faceIndices" && !p.samples.empty() &&
+            p.samples[0].bytes.size() >= 4) {
           p.samples[0].bytes[0] = p.samples[0].bytes[1] = char(0x7f);
         }
       }
@@ -438,11 +459,12 @@ TEST_F(McwdSafety, LongNamesAreArchivedOrFailedNeverRetriedForever) {
 // as soon as it sees the instance is dead, and a temporary of another host
 // (its name says which) is never removed.
 TEST_F(McwdSafety, DeadInstancesTemporariesAreRemovedOtherHostsAreKept) {
-  const std::string dead_instance = DeadInstance();                           // HOST-PID
+  const std::string dead_instance = DeadInstance();                             // HOST-PID
   const std::string dead = dead_instance.substr(dead_instance.rfind('-') + 1);  // PID
   const std::string other = out_ + "/.x.mcw.tmp-some-other-host-" + dead + "-0";
   WriteBytes(other, "being written on another host");
-  const pid_t pid = StartMcwd({"watch", in_, "--out", out_, "--stable-seconds", "0.2", "--rescan-seconds", "0.3"}, log_);
+  const pid_t pid = StartMcwd(
+      {"watch", in_, "--out", out_, "--stable-seconds", "0.2", "--rescan-seconds", "0.3"}, log_);
   ASSERT_TRUE(WaitUntil([&] { return Lines(Log(), " ready ") == 1; }, 10)) << Log();
   // An instance of this host dies: its working folder, its free lock, a
   // temporary it left in OUT.
@@ -473,7 +495,8 @@ TEST_F(McwdSafety, LogsEscapeNames) {
   size_t lines = 0;
   for (size_t at = 0; at < text.size(); at = text.find('\n', at) + 1) {
     ++lines;
-    EXPECT_TRUE(std::isdigit(uint8_t(text[at]))) << "a line that is not an event: " << text.substr(at, 40);
+    EXPECT_TRUE(std::isdigit(uint8_t(text[at])))
+        << "a line that is not an event: " << text.substr(at, 40);
     if (text.find('\n', at) == std::string::npos) break;
   }
   EXPECT_GT(lines, 2u);
@@ -522,7 +545,8 @@ TEST_F(McwdSafety, RecoveredReportHasTrueErrors) {
   EXPECT_GT(m->kg_percent, 0);
   EXPECT_NEAR(report["kg_percent"].get<double>(), m->kg_percent, 1e-9);
   EXPECT_NEAR(report["max_error"].get<double>(), m->max_error, 1e-9);
-  EXPECT_EQ(Names(out_), (std::vector<std::string>{"r.json", "r.mcw"})) << "the reservation is released";
+  EXPECT_EQ(Names(out_), (std::vector<std::string>{"r.json", "r.mcw"}))
+      << "the reservation is released";
 }
 
 // Item 6: a dead instance's folder with only some parts of an input (a kill
@@ -555,15 +579,15 @@ TEST_F(McwdSafety, HalfDoneClaimAndArchiveOfADeadInstanceAreCompleted) {
   }
   fs::create_directories(in_ + "/done");
   fs::rename(b + "/y.pc2", in_ + "/done/y.pc2");
-  WriteBytes(b + "/.journal",
-             R"({"phase":"archive","primary":"y.pc2","parts":["y.pc2","y.obj"],"targets":[{"stem":"y","clip":""}],"dest":"","del":false})");
+  WriteBytes(
+      b + "/.journal",
+      R"({"phase":"archive","primary":"y.pc2","parts":["y.pc2","y.obj"],"targets":[{"stem":"y","clip":""}],"dest":"","del":false})");
   ASSERT_EQ(RunMcwd(Args(), log_, 40), 0) << Log();
   EXPECT_EQ(Names(in_ + "/.mcwd"), std::vector<std::string>{}) << Log();
   EXPECT_EQ(Names(out_), (std::vector<std::string>{"x.json", "x.mcw", "y.json", "y.mcw"}));
   EXPECT_EQ(Names(in_ + "/done"), (std::vector<std::string>{"x.obj", "x.pc2", "y.obj", "y.pc2"}));
   EXPECT_EQ(Names(in_), (std::vector<std::string>{".mcwd", "done"}));
 }
-
 
 // Issue #18: mcwd records the source identity and its settings in every
 // archive, as mcw encode does, and recovery keeps a dead instance's archive
@@ -594,7 +618,8 @@ TEST_F(McwdSafety, ArchivesRecordTheSourceAndRecoveryRedoesOtherSettings) {
   EXPECT_EQ(meta["source.name"], "s");
   EXPECT_EQ(meta["source.kind"], "pc2");
   EXPECT_NE(meta["settings"].find("target=kg:1 "), std::string::npos) << meta["settings"];
-  EXPECT_NE(meta["settings"].find("mesh=\"s.obj\""), std::string::npos) << "by name, not the working folder's path";
+  EXPECT_NE(meta["settings"].find("mesh=\"s.obj\""), std::string::npos)
+      << "by name, not the working folder's path";
   EXPECT_TRUE(MatchesSource(*info, *now, meta["settings"]).ok());
 }
 

@@ -56,7 +56,6 @@ class Daemon {
   pid_t pid_ = -1;
 };
 
-
 size_t Count(const std::string& dir, const std::string& ext) {
   size_t n = 0;
   if (!fs::exists(dir)) return 0;
@@ -104,8 +103,8 @@ class Mcwd : public ::testing::Test {
     fs::create_directories(out_);
   }
   std::vector<std::string> Args(std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {"watch", in_, "--out", out_, "--kg", "1", "--stable-seconds", "0.3",
-                                  "--threads", "1"};
+    std::vector<std::string> a = {
+        "watch", in_, "--out", out_, "--kg", "1", "--stable-seconds", "0.3", "--threads", "1"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }
@@ -139,10 +138,13 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   test::WriteBytes(in_ + "/.hidden.pc2", "x");
   test::WriteBytes(in_ + "/notes.tmp", "x");
   // The sources move to done/ just after their archives land in OUT.
-  ASSERT_TRUE(WaitUntil([&] {
-    return Count(out_, ".mcw") == 2 && fs::exists(in_ + "/failed/bad.reason.json") && fs::exists(in_ + "/done/a.pc2") &&
-           fs::exists(in_ + "/done/frames");
-  }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return Count(out_, ".mcw") == 2 && fs::exists(in_ + "/failed/bad.reason.json") &&
+               fs::exists(in_ + "/done/a.pc2") && fs::exists(in_ + "/done/frames");
+      },
+      30))
+      << test::ReadBytes(log_);
   EXPECT_TRUE(fs::exists(out_ + "/a.json"));
   EXPECT_TRUE(fs::exists(out_ + "/frames.mcw"));
   EXPECT_TRUE(fs::exists(in_ + "/done/a.pc2"));
@@ -150,7 +152,8 @@ TEST_F(Mcwd, ArchivesGoodInputsAndQuarantinesBadOnes) {
   EXPECT_TRUE(fs::exists(in_ + "/failed/bad.pc2"));
   const std::string reason = test::ReadBytes(in_ + "/failed/bad.reason.json");
   EXPECT_NE(reason.find("truncated"), std::string::npos) << reason;
-  EXPECT_NE(reason.find(in_ + "/bad.pc2"), std::string::npos) << "the message names the input where it was";
+  EXPECT_NE(reason.find(in_ + "/bad.pc2"), std::string::npos)
+      << "the message names the input where it was";
   EXPECT_TRUE(fs::exists(in_ + "/.hidden.pc2"));
   EXPECT_TRUE(fs::exists(in_ + "/notes.tmp"));
   // The archive decodes within the target.
@@ -181,7 +184,11 @@ TEST_F(Mcwd, ArchivesGlbAndGltfWithExternalBuffers) {
   const std::string glb = test::ReadBytes(test::DataPath("gltf/Fox.glb"));
   ASSERT_GT(glb.size(), 28u);
   // GLB: 12-byte header, then chunks of (length, type, bytes): JSON, BIN.
-  auto u32 = [&](size_t o) { uint32_t v; std::memcpy(&v, glb.data() + o, 4); return v; };
+  auto u32 = [&](size_t o) {
+    uint32_t v;
+    std::memcpy(&v, glb.data() + o, 4);
+    return v;
+  };
   const uint32_t json_len = u32(12);
   nlohmann::json j = nlohmann::json::parse(glb.substr(20, json_len));
   const size_t bin_at = 20 + json_len;
@@ -192,12 +199,14 @@ TEST_F(Mcwd, ArchivesGlbAndGltfWithExternalBuffers) {
   test::WriteBytes(in_ + "/whole.glb", glb);
   test::WriteBytes(in_ + "/split.gltf", j.dump());
   // The .gltf waits for its buffer.
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/whole.mcw"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/whole.mcw"); }, 60))
+      << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   EXPECT_FALSE(fs::exists(out_ + "/split.mcw")) << "taken before its buffer was there";
   EXPECT_TRUE(fs::exists(in_ + "/split.gltf"));
   test::WriteBytes(in_ + "/fox data.bin", bin);
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/split.mcw"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/split.mcw"); }, 60))
+      << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_TRUE(fs::exists(in_ + "/done/split.gltf"));
   EXPECT_TRUE(fs::exists(in_ + "/done/fox data.bin")) << "the buffer moves with its .gltf";
@@ -216,16 +225,19 @@ TEST_F(Mcwd, KillNineAtAnyMomentLosesNothingAndArchivesOnce) {
     Daemon d(Args(), log_);
     std::this_thread::sleep_for(std::chrono::milliseconds(400 + 250 * round));
     d.Stop(SIGKILL);
-    EXPECT_TRUE(NoTemporaries(out_) || true);  // temporaries may remain until the next start cleans them
+    EXPECT_TRUE(NoTemporaries(out_) ||
+                true);  // temporaries may remain until the next start cleans them
   }
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60))
+      << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
   EXPECT_EQ(Count(out_, ".json"), size_t(n));
   EXPECT_TRUE(NoTemporaries(out_));
-  for (int i = 0; i < n; ++i) EXPECT_TRUE(ReadInfo(out_ + "/in" + std::to_string(i) + ".mcw").ok()) << i;
+  for (int i = 0; i < n; ++i)
+    EXPECT_TRUE(ReadInfo(out_ + "/in" + std::to_string(i) + ".mcw").ok()) << i;
   EXPECT_EQ(Count(in_, ".pc2"), 0u);  // nothing pending, nothing lost
   EXPECT_FALSE(fs::exists(in_ + "/failed"));
 }
@@ -235,7 +247,8 @@ TEST_F(Mcwd, TwoInstancesOnOneFolderTakeEachInputOnce) {
   Daemon a(Args(), log_), b(Args(), log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   for (int i = 0; i < n; ++i) Drop(in_, "x" + std::to_string(i));
-  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Count(in_ + "/done", ".pc2") == size_t(n); }, 60))
+      << test::ReadBytes(log_);
   EXPECT_EQ(a.Stop(), 0) << test::ReadBytes(log_);
   EXPECT_EQ(b.Stop(), 0) << test::ReadBytes(log_);
   EXPECT_EQ(Count(out_, ".mcw"), size_t(n));
@@ -252,7 +265,8 @@ TEST_F(Mcwd, InstancesStartedTogetherAllStart) {
   for (int round = 1; round <= rounds; ++round) {
     std::vector<std::unique_ptr<Daemon>> all;
     for (int i = 0; i < n; ++i) all.push_back(std::make_unique<Daemon>(Args(), log_));
-    ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") + Lines(log_, " fatal ") >= size_t(n * round); }, 60))
+    ASSERT_TRUE(WaitUntil(
+        [&] { return Lines(log_, " ready ") + Lines(log_, " fatal ") >= size_t(n * round); }, 60))
         << test::ReadBytes(log_);
     for (auto& d : all) EXPECT_EQ(d->Stop(), 0) << test::ReadBytes(log_);
   }
@@ -269,18 +283,21 @@ TEST_F(Mcwd, InotifyQueueOverflowTriggersARescan) {
     if (std::fscanf(f, "%zu", &limit) != 1) limit = 16384;
     std::fclose(f);
   }
-  if (limit > 200000) GTEST_SKIP() << "max_queued_events is " << limit << ": too many files to overflow it here";
+  if (limit > 200000)
+    GTEST_SKIP() << "max_queued_events is " << limit << ": too many files to overflow it here";
   Daemon d(Args(), log_);
   ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " ready ") == 1; }, 10));
   DropBig(in_, "big");  // keeps mcwd busy, not reading its events
-  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30))
+      << test::ReadBytes(log_);
   // Each touched file is two events (create, close): overflow the queue.
   const std::string noise = dir_ / "noise.sh";
   test::WriteBytes(noise, "cd " + in_ + " && for i in $(seq " + std::to_string(limit / 2 + 2000) +
                               "); do : > .noise$i; done");
   ASSERT_EQ(std::system(("sh " + noise).c_str()), 0);
   Drop(in_, "late");
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/late.mcw"); }, 120)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/late.mcw"); }, 120))
+      << test::ReadBytes(log_);
   EXPECT_GE(Lines(log_, "inotify-overflow"), 1u) << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
 }
@@ -288,7 +305,8 @@ TEST_F(Mcwd, InotifyQueueOverflowTriggersARescan) {
 TEST_F(Mcwd, SigtermMidFileRollsBackAndExitsZero) {
   Daemon d(Args(), log_);
   DropBig(in_, "big");
-  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return Lines(log_, " claimed ") == 1; }, 30))
+      << test::ReadBytes(log_);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_EQ(d.Stop(SIGTERM), 0);
   EXPECT_TRUE(NoTemporaries(out_));
@@ -296,7 +314,8 @@ TEST_F(Mcwd, SigtermMidFileRollsBackAndExitsZero) {
   const bool archived = fs::exists(out_ + "/big.mcw"), pending = fs::exists(in_ + "/big.pc2");
   EXPECT_TRUE(archived != pending) << "archived " << archived << ", pending " << pending;
   Daemon again(Args(), log_);
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/big.pc2"); }, 60)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/big.pc2"); }, 60))
+      << test::ReadBytes(log_);
   EXPECT_EQ(again.Stop(), 0);
   EXPECT_TRUE(ReadInfo(out_ + "/big.mcw").ok());
 }
@@ -306,14 +325,16 @@ TEST_F(Mcwd, FullDiskIsRetriedAndNothingIsLost) {
   {
     // A 20 KB file-size limit: the archive cannot be written (EFBIG).
     Daemon d(Args(), log_, 20 * 1024);
-    ASSERT_TRUE(WaitUntil([&] { return Lines(log_, "retry-later") >= 1; }, 30)) << test::ReadBytes(log_);
+    ASSERT_TRUE(WaitUntil([&] { return Lines(log_, "retry-later") >= 1; }, 30))
+        << test::ReadBytes(log_);
     EXPECT_EQ(d.Stop(), 0);
   }
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << "a full disk never puts a good input into failed";
   EXPECT_TRUE(fs::exists(in_ + "/a.pc2")) << "returned to IN";
   EXPECT_TRUE(NoTemporaries(out_));
   Daemon d(Args(), log_);
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/a.pc2"); }, 30)) << test::ReadBytes(log_);
+  ASSERT_TRUE(WaitUntil([&] { return fs::exists(in_ + "/done/a.pc2"); }, 30))
+      << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   EXPECT_TRUE(ReadInfo(out_ + "/a.mcw").ok());
 }
@@ -322,14 +343,17 @@ TEST_F(Mcwd, PollingAndConfigFileWithTwoFolders) {
   const std::string in2 = dir_ / "in2", out2 = dir_ / "out2";
   fs::create_directories(in2);
   fs::create_directories(out2);
-  test::WriteBytes(dir_ / "mcwd.toml", "[log]\njson = true\n\n[[watch]]\nin = \"" + in_ + "\"\nout = \"" + out_ +
-                                           "\"\nkg = 2.0\nstable_seconds = 0.3\nthreads = 1\n\n[[watch]]\nin = \"" + in2 +
-                                           "\"\nout = \"" + out2 +
-                                           "\"\nlossless = true\npoll = true\nrescan_seconds = 0.5\nstable_seconds = 0.3\n");
+  test::WriteBytes(
+      dir_ / "mcwd.toml",
+      "[log]\njson = true\n\n[[watch]]\nin = \"" + in_ + "\"\nout = \"" + out_ +
+          "\"\nkg = 2.0\nstable_seconds = 0.3\nthreads = 1\n\n[[watch]]\nin = \"" + in2 +
+          "\"\nout = \"" + out2 +
+          "\"\nlossless = true\npoll = true\nrescan_seconds = 0.5\nstable_seconds = 0.3\n");
   Daemon d({"--config", dir_ / "mcwd.toml"}, log_);
   Drop(in_, "lossy");
   Drop(in2, "exact");
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(out_ + "/lossy.mcw") && fs::exists(out2 + "/exact.mcw"); }, 60))
+  ASSERT_TRUE(WaitUntil(
+      [&] { return fs::exists(out_ + "/lossy.mcw") && fs::exists(out2 + "/exact.mcw"); }, 60))
       << test::ReadBytes(log_);
   EXPECT_EQ(d.Stop(), 0);
   auto a = ReadInfo(out_ + "/lossy.mcw"), b = ReadInfo(out2 + "/exact.mcw");
@@ -342,7 +366,9 @@ TEST_F(Mcwd, PollingAndConfigFileWithTwoFolders) {
   Daemon bad({"--config", dir_ / "bad.toml"}, dir_ / "bad.log");
   // (Waited for, not slept: under a sanitizer on a loaded machine the
   // daemon's start took longer than a fixed 300 ms.)
-  EXPECT_TRUE(WaitUntil([&] { return test::ReadBytes(dir_ / "bad.log").find("bad.toml:2") != std::string::npos; }, 20))
+  EXPECT_TRUE(WaitUntil(
+      [&] { return test::ReadBytes(dir_ / "bad.log").find("bad.toml:2") != std::string::npos; },
+      20))
       << test::ReadBytes(dir_ / "bad.log");
 }
 
@@ -356,27 +382,33 @@ TEST_F(Mcwd, TellsSystemdWhenReadyAndStopping) {
   // WATCHDOG_USEC turns the watchdog on (systemd sets it from WatchdogSec).
   Daemon d(Args(), log_, 0, {"NOTIFY_SOCKET=" + sock, "WATCHDOG_USEC=400000"});
   std::string got;
-  WaitUntil([&] {
-    char buf[512];
-    const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
-    if (n > 0) got.append(buf, size_t(n)).append("|");
-    return got.find("READY=1") != std::string::npos;
-  }, 10);
+  WaitUntil(
+      [&] {
+        char buf[512];
+        const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+        if (n > 0) got.append(buf, size_t(n)).append("|");
+        return got.find("READY=1") != std::string::npos;
+      },
+      10);
   EXPECT_NE(got.find("READY=1"), std::string::npos);
-  WaitUntil([&] {
-    char buf[512];
-    const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
-    if (n > 0) got.append(buf, size_t(n)).append("|");
-    return got.find("WATCHDOG=1") != std::string::npos;
-  }, 5);
+  WaitUntil(
+      [&] {
+        char buf[512];
+        const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+        if (n > 0) got.append(buf, size_t(n)).append("|");
+        return got.find("WATCHDOG=1") != std::string::npos;
+      },
+      5);
   EXPECT_NE(got.find("WATCHDOG=1"), std::string::npos) << got;
   EXPECT_EQ(d.Stop(), 0);
-  WaitUntil([&] {
-    char buf[512];
-    const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
-    if (n > 0) got.append(buf, size_t(n)).append("|");
-    return got.find("STOPPING=1") != std::string::npos;
-  }, 5);
+  WaitUntil(
+      [&] {
+        char buf[512];
+        const ssize_t n = recv(fd, buf, sizeof buf, MSG_DONTWAIT);
+        if (n > 0) got.append(buf, size_t(n)).append("|");
+        return got.find("STOPPING=1") != std::string::npos;
+      },
+      5);
   EXPECT_NE(got.find("STOPPING=1"), std::string::npos) << got;
   close(fd);
 }

@@ -25,8 +25,8 @@ namespace mfs = std::filesystem;
 
 // Starts mcwd with ARGS, stderr appended to `log`; `fsize_limit` > 0 sets
 // RLIMIT_FSIZE (a full disk), `env` adds NAME=VALUE entries.
-inline pid_t StartMcwd(const std::vector<std::string>& args, const std::string& log, long fsize_limit = 0,
-                       const std::vector<std::string>& env = {}) {
+inline pid_t StartMcwd(const std::vector<std::string>& args, const std::string& log,
+                       long fsize_limit = 0, const std::vector<std::string>& env = {}) {
   const pid_t pid = fork();
   if (pid == 0) {
     if (fsize_limit > 0) {
@@ -54,7 +54,8 @@ inline int RunMcwd(const std::vector<std::string>& args, const std::string& log,
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   int st = 0;
   while (std::chrono::steady_clock::now() < end) {
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    if (waitpid(pid, &st, WNOHANG) == pid)
+      return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill(pid, SIGKILL);

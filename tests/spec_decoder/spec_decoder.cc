@@ -42,8 +42,12 @@ using Frame = std::vector<int32_t>;  // 3V lanes, lane 3v+c
 [[noreturn]] void Fail(const std::string& what) { throw std::runtime_error(what); }
 
 // 1.2: two's-complement wrap-around to int32.
-int32_t Wrap32(int64_t x) { return static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(x))); }
-uint32_t Abs32(int32_t x) { return x < 0 ? 0u - static_cast<uint32_t>(x) : static_cast<uint32_t>(x); }
+int32_t Wrap32(int64_t x) {
+  return static_cast<int32_t>(static_cast<uint32_t>(static_cast<uint64_t>(x)));
+}
+uint32_t Abs32(int32_t x) {
+  return x < 0 ? 0u - static_cast<uint32_t>(x) : static_cast<uint32_t>(x);
+}
 
 // ---------------------------------------------------------------------------
 // 1.1: little-endian fields and varints.
@@ -214,9 +218,12 @@ struct UIntModel {  // 8.3
     uint64_t w = 1;
     for (int k = 0; k < b; k++) {
       int bit;
-      if (k == 0) bit = rd.Bit(suffix[b][0]);
-      else if (k == 1) bit = rd.Bit(suffix[b][1 + (w & 1)]);
-      else bit = static_cast<int>(rd.Direct(1));
+      if (k == 0)
+        bit = rd.Bit(suffix[b][0]);
+      else if (k == 1)
+        bit = rd.Bit(suffix[b][1 + (w & 1)]);
+      else
+        bit = static_cast<int>(rd.Direct(1));
       w = (w << 1) | static_cast<uint64_t>(bit);
     }
     return static_cast<uint32_t>(w - 1);
@@ -264,8 +271,10 @@ Faces DecodeConnectivity(Span stream, uint64_t V, uint64_t faces, uint64_t corne
   std::vector<int64_t> cache(32, kEmpty);
   auto touch = [&](uint32_t v) {
     auto it = std::find(cache.begin(), cache.end(), static_cast<int64_t>(v));
-    if (it != cache.end()) cache.erase(it);
-    else cache.pop_back();
+    if (it != cache.end())
+      cache.erase(it);
+    else
+      cache.pop_back();
     cache.insert(cache.begin(), v);
   };
   int64_t prev_new = 0;
@@ -360,11 +369,11 @@ struct Para {
 };
 
 struct Topology {
-  std::vector<uint32_t> order;                // traversal order
-  std::vector<uint32_t> rank;                 // position in order
-  std::vector<std::vector<uint32_t>> prior;   // traversed neighbours, increasing index
-  std::vector<std::vector<Para>> para;        // at most 4 per vertex
-  std::vector<std::vector<uint32_t>> ring;    // all neighbours, increasing index (9.1)
+  std::vector<uint32_t> order;               // traversal order
+  std::vector<uint32_t> rank;                // position in order
+  std::vector<std::vector<uint32_t>> prior;  // traversed neighbours, increasing index
+  std::vector<std::vector<Para>> para;       // at most 4 per vertex
+  std::vector<std::vector<uint32_t>> ring;   // all neighbours, increasing index (9.1)
 };
 
 Topology BuildTopology(const Faces& faces, uint32_t V) {
@@ -466,22 +475,31 @@ std::vector<Frame> DecodeStream(Span bytes, size_t samples, const Topology& topo
         const auto& pr = topo.prior[v];
         // 9.4 spatial context
         int s = 0;
-        if (!spatial) s = 0;
-        else if (pr.empty()) s = 6;
+        if (!spatial)
+          s = 0;
+        else if (pr.empty())
+          s = 6;
         else {
           uint64_t S = 0, C = pr.size();
           for (uint32_t u : pr) S += act[u];
-          if (2 * S < 1 * C) s = 0;
-          else if (2 * S < 3 * C) s = 1;
-          else if (2 * S < 5 * C) s = 2;
-          else if (2 * S < 9 * C) s = 3;
-          else if (2 * S < 17 * C) s = 4;
-          else s = 5;
+          if (2 * S < 1 * C)
+            s = 0;
+          else if (2 * S < 3 * C)
+            s = 1;
+          else if (2 * S < 5 * C)
+            s = 2;
+          else if (2 * S < 9 * C)
+            s = 3;
+          else if (2 * S < 17 * C)
+            s = 4;
+          else
+            s = 5;
         }
         // 9.4 temporal context
         int t = 3;
         if (prev) {
-          uint32_t A = Abs32((*prev)[3 * v]) + Abs32((*prev)[3 * v + 1]) + Abs32((*prev)[3 * v + 2]);
+          uint32_t A =
+              Abs32((*prev)[3 * v]) + Abs32((*prev)[3 * v + 1]) + Abs32((*prev)[3 * v + 2]);
           t = A == 0 ? 0 : (A <= 2 ? 1 : 2);
         }
         // 9.3 prediction
@@ -506,8 +524,10 @@ std::vector<Frame> DecodeStream(Span bytes, size_t samples, const Topology& topo
           int mc = std::min(s, 3);
           for (int c = 0; c < 3; c++) {
             int nonzero;
-            if (c == 2 && r[0] == 0 && r[1] == 0) nonzero = 1;
-            else nonzero = rd.Bit(M.zero[c][s][t]);
+            if (c == 2 && r[0] == 0 && r[1] == 0)
+              nonzero = 1;
+            else
+              nonzero = rd.Bit(M.zero[c][s][t]);
             if (nonzero) {
               int sc = pred[c] == 0 ? 0 : (pred[c] > 0 ? 1 : 2);
               int neg = rd.Bit(M.sign[c][sc]);
@@ -545,8 +565,10 @@ struct Chunk {
 };
 
 uint32_t FourCC(const char* s) {
-  return static_cast<uint32_t>(static_cast<uint8_t>(s[0])) | static_cast<uint32_t>(static_cast<uint8_t>(s[1])) << 8 |
-         static_cast<uint32_t>(static_cast<uint8_t>(s[2])) << 16 | static_cast<uint32_t>(static_cast<uint8_t>(s[3])) << 24;
+  return static_cast<uint32_t>(static_cast<uint8_t>(s[0])) |
+         static_cast<uint32_t>(static_cast<uint8_t>(s[1])) << 8 |
+         static_cast<uint32_t>(static_cast<uint8_t>(s[2])) << 16 |
+         static_cast<uint32_t>(static_cast<uint8_t>(s[3])) << 24;
 }
 
 // 2.1: read and check a chunk at `offset`; `expected` 0 accepts any type.
@@ -560,7 +582,8 @@ Chunk ReadChunk(const Bytes& file, uint64_t offset, uint32_t expected, const cha
   if (expected != 0 && c.type != expected) Fail(std::string("corrupt: expected chunk ") + what);
   if (length > size - offset - 16) Fail(std::string("truncated: chunk ") + what);
   uint32_t crc = Reader(file.data() + offset + 12 + length, 4).U32("crc");
-  if (Crc32c(file.data() + offset, 12 + length) != crc) Fail(std::string("corrupt: CRC of chunk ") + what);
+  if (Crc32c(file.data() + offset, 12 + length) != crc)
+    Fail(std::string("corrupt: CRC of chunk ") + what);
   c.offset = offset;
   c.end = offset + 16 + length;
   c.payload = Span{file.data() + offset + 12, static_cast<size_t>(length)};
@@ -590,7 +613,8 @@ Head ParseHead(Span payload) {
   if (h.V < 1 || h.V > (1u << 26)) Fail("corrupt: V out of range");
   if (h.F < 1 || h.F > (1ull << 31)) Fail("corrupt: F out of range");
   if (h.T < 1 || h.T > 256) Fail("corrupt: T out of range");
-  if (h.scheme > 2 || h.levels > 8 || compensation > (version >= 2 ? 3 : 2) || h.predictor > 1 || target > 3)
+  if (h.scheme > 2 || h.levels > 8 || compensation > (version >= 2 ? 3 : 2) || h.predictor > 1 ||
+      target > 3)
     Fail("corrupt: HEAD enum out of range");
   if (!std::isfinite(target_value) || !(target_value >= 0)) Fail("corrupt: target_value");
   if (!(h.step > 0) || !std::isfinite(h.step)) Fail("corrupt: grid step");
@@ -603,7 +627,8 @@ Head ParseHead(Span payload) {
   float pc2_start_frame = r.F32("pc2_start_frame");
   float pc2_sample_rate = r.F32("pc2_sample_rate");
   if (!std::isfinite(frame_rate) || !(frame_rate >= 0)) Fail("corrupt: frame_rate");
-  if (!std::isfinite(pc2_start_frame) || !std::isfinite(pc2_sample_rate)) Fail("corrupt: PC2 fields");
+  if (!std::isfinite(pc2_start_frame) || !std::isfinite(pc2_sample_rate))
+    Fail("corrupt: PC2 fields");
   uint64_t time_count = r.Var("time_count");
   if (time_count != 0 && time_count != h.F) Fail("corrupt: time count");
   if (time_count > r.Remaining() / 4) Fail("corrupt: frame times");
@@ -659,7 +684,8 @@ AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
     for (int d = 0; d < D; d++) origin[d] = r.F64("ATTR origin");
     for (int d = 0; d < D; d++) step[d] = r.F64("ATTR step");
     for (int d = 0; d < D; d++)
-      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0)) Fail("corrupt: ATTR grid");
+      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0))
+        Fail("corrupt: ATTR grid");
   }
   Span vblob = r.Blob("ATTR values");
   Span cblob = r.Blob("ATTR corners");
@@ -702,7 +728,8 @@ AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
             idx = last[v];
           } else {
             idx = next_new + delta.Decode(rd);
-            if (idx < 0 || static_cast<uint64_t>(idx) >= t.N) Fail("corrupt: ATTR index out of range");
+            if (idx < 0 || static_cast<uint64_t>(idx) >= t.N)
+              Fail("corrupt: ATTR index out of range");
           }
           t.corner.push_back(static_cast<uint32_t>(idx));
           last[v] = static_cast<uint32_t>(idx);
@@ -731,7 +758,8 @@ Attributes ParseAttributes(Span payload, const Faces& faces, uint64_t V) {
     if (kind > 4) Fail("corrupt: ATTR kind");
     if (face < before || face > faces.size()) Fail("corrupt: ATTR before_face");
     before = face;
-    a.statements.emplace_back(face, kind, std::string(reinterpret_cast<const char*>(value.data), value.size));
+    a.statements.emplace_back(face, kind,
+                              std::string(reinterpret_cast<const char*>(value.data), value.size));
   }
   if (flags & 1) a.uv = ParseAttrTable(r, 2, faces, V);
   if (flags & 2) a.normal = ParseAttrTable(r, 3, faces, V);
@@ -773,7 +801,7 @@ struct Gof {
   bool boundary = false;
   size_t n = 0;
   uint64_t levels = 0, clusters = 0, disp_step = 0, key_step = 0;
-  bool affine = false;                        // 6.8 (version 2)
+  bool affine = false;  // 6.8 (version 2)
   uint64_t blend_radius = 0, affine_shift = 0;
   std::vector<uint64_t> steps;
   Span key_section, labels_section, disp_section, coeff_section, corr_section;
@@ -797,7 +825,8 @@ class Decoder {
   std::vector<uint32_t> DecodeLabels(const Gof& gof);
   std::vector<int32_t> DecodeDisplacements(const Gof& gof, size_t nd);  // [t][c][a] flattened
   // 6.8: the per-lane displacements D[t][3v+c] of an affine GOF, flattened [t][lane].
-  std::vector<int32_t> AffineDisplacements(const Gof& gof, size_t nd, const std::vector<uint32_t>& label);
+  std::vector<int32_t> AffineDisplacements(const Gof& gof, size_t nd,
+                                           const std::vector<uint32_t>& label);
   std::vector<Frame> Reconstruct(const Gof& gof, const Frame* k_next, std::vector<uint32_t>& label);
   float ToFloat(int64_t q, int c) const {
     double t = static_cast<double>(q) * head_.step;
@@ -855,7 +884,8 @@ void Decoder::Open() {  // 2.3
     Chunk c = ReadChunk(file_, at, 0, "extra");
     if (c.end > stop) Fail("corrupt: extra chunk overlaps the first GOF");
     // 15 item 2: the known types belong elsewhere.
-    if (c.type == FourCC("HEAD") || c.type == FourCC("CONN") || c.type == FourCC("GOF ") || c.type == FourCC("INDX"))
+    if (c.type == FourCC("HEAD") || c.type == FourCC("CONN") || c.type == FourCC("GOF ") ||
+        c.type == FourCC("INDX"))
       Fail("corrupt: known chunk type in the extra region");
     if (c.type == FourCC("META")) ParseMeta(c.payload);
     if (c.type == FourCC("ATTR")) {
@@ -901,7 +931,8 @@ Gof Decoder::ReadGof(size_t g) {  // 6.1
   if (n < 1 || n > 65536 || n != index_[g].frames) Fail("corrupt: GOF frame count");
   gof.n = static_cast<size_t>(n);
   gof.levels = r.Var("GOF levels");
-  if (gof.levels > 16 || gof.levels != EffectiveLevels(n, head_.levels)) Fail("corrupt: GOF levels");
+  if (gof.levels > 16 || gof.levels != EffectiveLevels(n, head_.levels))
+    Fail("corrupt: GOF levels");
   gof.clusters = r.Var("GOF clusters");
   if (gof.clusters < 1 || gof.clusters > head_.V) Fail("corrupt: GOF clusters");
   const uint64_t kMaxStep = 1u << 30;
@@ -915,7 +946,8 @@ Gof Decoder::ReadGof(size_t g) {  // 6.1
     if (gof.blend_radius > 7 || gof.affine_shift > 24) Fail("corrupt: affine GOF fields");
   }
   uint64_t S = r.Var("GOF S");
-  if (S > gof.levels + 1 || S != Layout(gof.n, gof.levels).size()) Fail("corrupt: GOF subband count");
+  if (S > gof.levels + 1 || S != Layout(gof.n, gof.levels).size())
+    Fail("corrupt: GOF subband count");
   for (uint64_t s = 0; s < S; s++) {
     uint64_t step = r.Var("subband step");
     if (step < 1 || step > kMaxStep) Fail("corrupt: subband step");
@@ -1006,7 +1038,8 @@ std::vector<int32_t> Decoder::DecodeDisplacements(const Gof& gof, size_t nd) {  
   return disp;
 }
 
-std::vector<int32_t> Decoder::AffineDisplacements(const Gof& gof, size_t nd, const std::vector<uint32_t>& label) {
+std::vector<int32_t> Decoder::AffineDisplacements(const Gof& gof, size_t nd,
+                                                  const std::vector<uint32_t>& label) {
   const size_t K = gof.clusters, V = head_.V;
   // The parameters P[t][k][j].
   std::vector<int64_t> P(nd * K * 12, 0);
@@ -1040,7 +1073,8 @@ std::vector<int32_t> Decoder::AffineDisplacements(const Gof& gof, size_t nd, con
   }
   auto floor_div = [](int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   for (size_t k = 0; k < K; k++)
-    for (int c = 0; c < 3; c++) centre[k * 3 + c] = floor_div(2 * sum[k * 3 + c] + cnt[k], 2 * cnt[k]);
+    for (int c = 0; c < 3; c++)
+      centre[k * 3 + c] = floor_div(2 * sum[k * 3 + c] + cnt[k], 2 * cnt[k]);
   // Near clusters: R rounds over the 1-ring.
   const uint64_t R = gof.blend_radius;
   using HK = std::pair<uint64_t, uint64_t>;  // (hops, cluster)
@@ -1064,7 +1098,9 @@ std::vector<int32_t> Decoder::AffineDisplacements(const Gof& gof, size_t nd, con
   }
   // Displacements.
   const uint64_t shift = gof.affine_shift;
-  auto round_shift = [&](int64_t x) { return shift == 0 ? x : (x + (int64_t{1} << (shift - 1))) >> shift; };
+  auto round_shift = [&](int64_t x) {
+    return shift == 0 ? x : (x + (int64_t{1} << (shift - 1))) >> shift;
+  };
   std::vector<int32_t> D(nd * 3 * V, 0);
   for (size_t t = 0; t < nd; t++)
     for (size_t v = 0; v < V; v++) {
@@ -1107,7 +1143,9 @@ void InverseLevel(std::vector<Frame>& X, size_t N, size_t stride, int scheme, co
     int64_t k = mirror(j, M);
     return k == m ? (*B)[i] : sample(2 * k)[i];
   };
-  auto D = [&](int64_t k, size_t i) -> int32_t { return sample(2 * std::clamp<int64_t>(k, 0, h - 1) + 1)[i]; };
+  auto D = [&](int64_t k, size_t i) -> int32_t {
+    return sample(2 * std::clamp<int64_t>(k, 0, h - 1) + 1)[i];
+  };
   auto wrap = [](uint32_t x) { return static_cast<int32_t>(x); };
   auto u = [](int32_t x) { return static_cast<uint32_t>(x); };
   // 1. undo the update
@@ -1132,13 +1170,16 @@ void InverseLevel(std::vector<Frame>& X, size_t N, size_t stride, int scheme, co
     }
 }
 
-std::vector<Frame> Decoder::Reconstruct(const Gof& gof, const Frame* k_next, std::vector<uint32_t>& label) {
+std::vector<Frame> Decoder::Reconstruct(const Gof& gof, const Frame* k_next,
+                                        std::vector<uint32_t>& label) {
   const size_t n = gof.n, lanes = 3 * head_.V;
   label = DecodeLabels(gof);
   const size_t nd = n - 1 + (gof.boundary ? 1 : 0);
-  std::vector<int32_t> disp = gof.affine ? AffineDisplacements(gof, nd, label) : DecodeDisplacements(gof, nd);
+  std::vector<int32_t> disp =
+      gof.affine ? AffineDisplacements(gof, nd, label) : DecodeDisplacements(gof, nd);
   auto D = [&](size_t t_minus_1, size_t i) {
-    return gof.affine ? disp[t_minus_1 * lanes + i] : disp[(t_minus_1 * gof.clusters + label[i / 3]) * 3 + i % 3];
+    return gof.affine ? disp[t_minus_1 * lanes + i]
+                      : disp[(t_minus_1 * gof.clusters + label[i / 3]) * 3 + i % 3];
   };
 
   // 6.6: coefficients.
@@ -1180,12 +1221,14 @@ std::vector<Frame> Decoder::Reconstruct(const Gof& gof, const Frame* k_next, std
   for (uint64_t l = gof.levels; l >= 1; l--)
     InverseLevel(X, N[l - 1], size_t{1} << (l - 1), head_.scheme, gof.boundary ? &B : nullptr);
   for (size_t t = 1; t < n; t++)
-    for (size_t i = 0; i < lanes; i++) X[t][i] = Wrap32(static_cast<int64_t>(X[t][i]) + D(t - 1, i));
+    for (size_t i = 0; i < lanes; i++)
+      X[t][i] = Wrap32(static_cast<int64_t>(X[t][i]) + D(t - 1, i));
   return X;
 }
 
 // 10: the corrections layer.
-std::vector<std::vector<float>> Decoder::Corrections(const Gof& gof, const std::vector<Frame>& rec) {
+std::vector<std::vector<float>> Decoder::Corrections(const Gof& gof,
+                                                     const std::vector<Frame>& rec) {
   const size_t n = gof.n, V = head_.V;
   std::vector<std::vector<float>> out(n, std::vector<float>(3 * V));
   Reader r(gof.corr_section);
@@ -1227,20 +1270,24 @@ std::vector<std::vector<float>> Decoder::Corrections(const Gof& gof, const std::
           uint32_t bits;
           std::memcpy(&bits, &g, 4);
           int ctx;
-          if (g == 0.0f) ctx = 31;
+          if (g == 0.0f)
+            ctx = 31;
           else {
             int eb = static_cast<int>((bits >> 23) & 0xFF);
             int ulp_exp = std::max(eb, 1) - 150;
             ctx = std::clamp(ge - ulp_exp, 0, 30);
           }
-          int64_t o = (bits & 0x80000000u) ? -static_cast<int64_t>(bits & 0x7FFFFFFFu) - 1 : static_cast<int64_t>(bits);
+          int64_t o = (bits & 0x80000000u) ? -static_cast<int64_t>(bits & 0x7FFFFFFFu) - 1
+                                           : static_cast<int64_t>(bits);
           if (rd.Bit(zero[ctx]) == 1) {
             int neg = rd.Bit(sign[ctx]);
             int64_t m = static_cast<int64_t>(mag[ctx].Decode(rd)) + 1;
             o = neg ? o - m : o + m;
           }
-          if (o < -(int64_t{1} << 31) || o > (int64_t{1} << 31) - 1) Fail("corrupt: float residual");
-          uint32_t ob = o < 0 ? (static_cast<uint32_t>(-(o + 1)) | 0x80000000u) : static_cast<uint32_t>(o);
+          if (o < -(int64_t{1} << 31) || o > (int64_t{1} << 31) - 1)
+            Fail("corrupt: float residual");
+          uint32_t ob =
+              o < 0 ? (static_cast<uint32_t>(-(o + 1)) | 0x80000000u) : static_cast<uint32_t>(o);
           std::memcpy(&out[t][3 * v + a], &ob, 4);
         }
   }
@@ -1317,7 +1364,9 @@ int Main(int argc, char** argv) {
   dec.DecodeAll([&](const std::vector<float>& f) {
     FloatBytes(f, bytes);
     fnv.Add(bytes.data(), bytes.size());
-    if (raw) out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (raw)
+      out.write(reinterpret_cast<const char*>(bytes.data()),
+                static_cast<std::streamsize>(bytes.size()));
     frames++;
   });
   if (frames != dec.head().F) Fail("internal: frame count");

@@ -27,9 +27,10 @@ int main(int argc, char** argv) {
   }
   mcw::FrameReader& a = **mcw_file;
   mcw::FrameReader& b = **pc2;
-  if (a.vertex_count() != b.vertex_count() || a.frame_count() != b.frame_count() || a.frame_count() == 0) {
-    std::fprintf(stderr, "shape differs: %u x %u against %u x %u\n", a.vertex_count(), a.frame_count(),
-                 b.vertex_count(), b.frame_count());
+  if (a.vertex_count() != b.vertex_count() || a.frame_count() != b.frame_count() ||
+      a.frame_count() == 0) {
+    std::fprintf(stderr, "shape differs: %u x %u against %u x %u\n", a.vertex_count(),
+                 a.frame_count(), b.vertex_count(), b.frame_count());
     return 1;
   }
   std::vector<float> fa(size_t(a.vertex_count()) * 3), fb(fa.size());
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf("mcw %s: %u vertices, %u frames, identical\n", mcw::Version(), a.vertex_count(), a.frame_count());
+  std::printf("mcw %s: %u vertices, %u frames, identical\n", mcw::Version(), a.vertex_count(),
+              a.frame_count());
   return 0;
 }
