@@ -92,6 +92,11 @@ set_tests_properties(cli.progress PROPERTIES TIMEOUT 300)
 # Release: the licence headers, and the installed tree (programs, libmcw.so.0,
 # headers, CMake and pkg-config packages, a program built against them).
 add_test(NAME release.spdx_headers COMMAND ${PROJECT_SOURCE_DIR}/tests/release/spdx_check.sh ${PROJECT_SOURCE_DIR})
+# The C++ sources are as .clang-format lays them out (clang-format is one of
+# the packages scripts/lib/common.sh installs).
+find_program(MCW_CLANG_FORMAT NAMES clang-format-14 clang-format REQUIRED)
+add_test(NAME release.clang_format
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/release/format_check.sh ${PROJECT_SOURCE_DIR} ${MCW_CLANG_FORMAT})
 # (With the Python module built, the installed module is imported from P too.)
 if(MCW_PYTHON_MODULE)
   set(_installed_python ${MCW_PYTHON_INSTALL_DIR} ${MCW_PYTHON_EXECUTABLE})

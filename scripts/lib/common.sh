@@ -16,7 +16,7 @@ MCW_PACKAGES=(
   libdraco-dev libmeshoptimizer-dev libxxhash-dev
   slurm-wlm munge python3 python3-yaml
   pybind11-dev python3-dev python3-numpy
-  systemd groff-base man-db mandoc strace file
+  systemd groff-base man-db mandoc strace file clang-format
 )
 
 mcw_log() { printf '== %s\n' "$*" >&2; }
