@@ -9,6 +9,7 @@
 
 #include "io/alembic.h"
 #include "pipeline/mcw.h"
+#include "tests/abc_util.h"
 #include "tests/cli/run_cli.h"
 
 namespace mcw {
@@ -254,36 +255,13 @@ TEST(Batch, SameNameInTwoFoldersFailsEveryShardUpFront) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{}), 0);
 }
 
-// The Houdini sphere twice (/sphere1/OUT, /sphere2/OUT): an archive with two
-// deforming meshes. `break_second`: the second's first face names a vertex
-// that does not exist (that mesh alone is bad input).
-bool WriteTwoMeshAbc(const std::string& out, bool break_second) {
-  auto a = abc::Archive::Open(test::DataDir() + "/abc/abctest_houdini.abc");
-  if (!a.ok()) return false;
-  auto tree = abc::CopyTree(*a);
-  if (!tree.ok() || tree->children.size() != 1 || tree->children[0].children.empty()) return false;
-  tree->children.push_back(tree->children[0]);
-  tree->children[1].name = "sphere2";
-  if (break_second) {
-    for (abc::WProperty& geom : tree->children[1].children[0].properties) {
-      for (abc::WProperty& p : geom.children) {
-        if (p.header.name == ".faceIndices" && !p.samples.empty() &&
-            p.samples[0].bytes.size() >= 4) {
-          p.samples[0].bytes[0] = p.samples[0].bytes[1] = char(0x7f);
-        }
-      }
-    }
-  }
-  return abc::WriteArchive(out, false, a->metadata(), a->time_samplings(), *tree).ok();
-}
-
 // An Alembic archive with two deforming meshes: one output each, named as
 // mcw encode names them, each recording its mesh; a rerun skips both.
 TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   if (!fs::is_directory(test::DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
   TempDir dir;
   fs::create_directories(dir / "out");
-  ASSERT_TRUE(WriteTwoMeshAbc(dir / "two.abc", false));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "two.abc", false));
   const std::string args = ShellQuote(dir / "two.abc") + " --out " + ShellQuote(dir / "out") +
                            " --kg 1 --report " + ShellQuote(dir / "r.jsonl") + " -q";
   CliResult r = RunCli("batch " + args);
@@ -307,7 +285,7 @@ TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   EXPECT_EQ(Field(lines[2], "status"), "skipped");
   EXPECT_EQ(Field(lines[3], "status"), "skipped");
   // One bad mesh: that output alone is bad, the other is made.
-  ASSERT_TRUE(WriteTwoMeshAbc(dir / "bad.abc", true));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "bad.abc", true));
   r = RunCli("batch " + ShellQuote(dir / "bad.abc") + " --out " + ShellQuote(dir / "out") +
              " --kg 1 -q");
   EXPECT_EQ(r.exit_code, 65) << r.err;

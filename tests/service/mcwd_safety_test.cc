@@ -14,6 +14,7 @@
 
 #include "io/alembic.h"
 #include "pipeline/mcw.h"
+#include "tests/abc_util.h"
 #include "tests/service/mcwd_util.h"
 
 namespace mcw {
@@ -383,36 +384,13 @@ TEST_F(McwdSafety, EveryClipOfAGltfIsArchived) {
   EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
 }
 
-// The Houdini sphere twice (/sphere1/OUT, /sphere2/OUT): an archive with two
-// deforming meshes. `break_second`: the second's first face names a vertex
-// that does not exist (that mesh alone is bad input).
-bool WriteTwoMeshAbc(const std::string& out, bool break_second) {
-  auto a = abc::Archive::Open(DataDir() + "/abc/abctest_houdini.abc");
-  if (!a.ok()) return false;
-  auto tree = abc::CopyTree(*a);
-  if (!tree.ok() || tree->children.size() != 1 || tree->children[0].children.empty()) return false;
-  tree->children.push_back(tree->children[0]);
-  tree->children[1].name = "sphere2";
-  if (break_second) {
-    for (abc::WProperty& geom : tree->children[1].children[0].properties) {
-      for (abc::WProperty& p : geom.children) {
-        if (p.header.name == ".faceIndices" && !p.samples.empty() &&
-            p.samples[0].bytes.size() >= 4) {
-          p.samples[0].bytes[0] = p.samples[0].bytes[1] = char(0x7f);
-        }
-      }
-    }
-  }
-  return abc::WriteArchive(out, false, a->metadata(), a->time_samplings(), *tree).ok();
-}
-
 // Every deforming mesh of an Alembic archive is archived (NAME.MESH.mcw as
 // mcw encode names it, its report naming the mesh) and the source is
 // deleted only once all are; when one mesh is bad, neither archive is
 // kept and the source is quarantined whole.
 TEST_F(McwdSafety, EveryDeformingMeshOfAnAlembicArchiveIsArchived) {
   if (!fs::is_directory(DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
-  ASSERT_TRUE(WriteTwoMeshAbc(in_ + "/two.abc", false));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/two.abc", false));
   ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
   EXPECT_EQ(Names(out_), (std::vector<std::string>{"two.sphere1_OUT.json", "two.sphere1_OUT.mcw",
@@ -429,7 +407,7 @@ TEST_F(McwdSafety, EveryDeformingMeshOfAnAlembicArchiveIsArchived) {
   }
   EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
 
-  ASSERT_TRUE(WriteTwoMeshAbc(in_ + "/bad.abc", true));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/bad.abc", true));
   ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
   EXPECT_TRUE(fs::exists(in_ + "/failed/bad.abc")) << Log();
   EXPECT_FALSE(fs::exists(out_ + "/bad.sphere1_OUT.mcw")) << Log();
