@@ -115,16 +115,34 @@ class PingPongReader final : public FrameReader {
   SourceInfo info_;
 };
 
-int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
-          kernels::Backend backend) {
+struct Loaded {
+  Sequence seq;
+  std::unique_ptr<FrameReader> mem;
+};
+
+// The whole sequence in memory (which also leaves its file in the page cache).
+bool Load(const std::string& path, Loaded* out) {
   auto in = OpenSequence(path);
   if (!in.ok()) {
     std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
-    return 65;
+    return false;
   }
   auto seq = ReadAll(**in);
-  if (!seq.ok()) return 65;
-  auto mem = MakeMemoryReader(*seq, path);
+  if (!seq.ok()) {
+    std::fprintf(stderr, "%s\n", seq.status().ToString().c_str());
+    return false;
+  }
+  out->seq = std::move(*seq);
+  out->mem = MakeMemoryReader(out->seq, path);
+  return true;
+}
+
+int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
+          kernels::Backend backend) {
+  Loaded loaded;
+  if (!Load(path, &loaded)) return 65;
+  const Sequence* seq = &loaded.seq;
+  std::unique_ptr<FrameReader>& mem = loaded.mem;
   const double vf = double(seq->vertex_count) * seq->frame_count;
   std::printf(
       "sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_"
@@ -184,14 +202,10 @@ kernels::Backend ParseBackend(const std::string& v) {
 
 int DecodeOnly(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
                const std::vector<kernels::Backend>& backends) {
-  auto in = OpenSequence(path);
-  if (!in.ok()) {
-    std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
-    return 65;
-  }
-  auto seq = ReadAll(**in);
-  if (!seq.ok()) return 65;
-  auto mem = MakeMemoryReader(*seq, path);
+  Loaded loaded;
+  if (!Load(path, &loaded)) return 65;
+  const Sequence* seq = &loaded.seq;
+  std::unique_ptr<FrameReader>& mem = loaded.mem;
   const double vf = double(seq->vertex_count) * seq->frame_count;
   EncodeOptions o;
   o.target_value = kg;
@@ -330,28 +344,6 @@ int Memory(const std::string& path, const std::vector<int>& lengths, const std::
   ::unlink((dir + "/mcw_bench_memory.pc2").c_str());
   ::unlink((dir + "/mcw_bench_memory.obj").c_str());
   return 0;
-}
-
-struct Loaded {
-  Sequence seq;
-  std::unique_ptr<FrameReader> mem;
-};
-
-// The whole sequence in memory (which also leaves its file in the page cache).
-bool Load(const std::string& path, Loaded* out) {
-  auto in = OpenSequence(path);
-  if (!in.ok()) {
-    std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
-    return false;
-  }
-  auto seq = ReadAll(**in);
-  if (!seq.ok()) {
-    std::fprintf(stderr, "%s\n", seq.status().ToString().c_str());
-    return false;
-  }
-  out->seq = std::move(*seq);
-  out->mem = MakeMemoryReader(out->seq, path);
-  return true;
 }
 
 // Seconds of one in-memory decode of `bytes` (every frame into `out`).
