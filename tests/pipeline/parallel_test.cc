@@ -21,6 +21,12 @@
 #include "pipeline/pool.h"
 #include "tests/test_util.h"
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MCW_CLANG_ASAN 1
+#endif
+#endif
+
 namespace mcw {
 namespace {
 
@@ -66,6 +72,12 @@ std::vector<HeapMapping> HeapMappings() {
 TEST(Parallel, ProgramsBuffersComeFromOneHeapOnHugePages) {
   if (!std::filesystem::exists("/sys/kernel/mm/transparent_hugepage/enabled"))
     GTEST_SKIP() << "no THP in this kernel";
+#if defined(__SANITIZE_ADDRESS__) || defined(MCW_CLANG_ASAN)
+  // AddressSanitizer replaces malloc: glibc's heap, which KeepBuffersAllocated
+  // sets up, is not the one the programs use in this build (the Release
+  // build runs this test).
+  GTEST_SKIP() << "AddressSanitizer build: malloc is not glibc's";
+#endif
   KeepBuffersAllocated();
   uint64_t huge_bytes = 0;
   for (const HeapMapping& m : HeapMappings())
