@@ -2,12 +2,12 @@
 // SPDX-License-Identifier: Apache-2.0
 // Process-wide allocator settings for the programs (see mcw.h).
 #include <malloc.h>
-#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstdint>
 #include <cstdlib>
 
+#include "kernels/kernels.h"
 #include "pipeline/mcw.h"
 
 namespace mcw {
@@ -21,8 +21,6 @@ namespace {
 // untouched until used (RSS grows only with use); where brk cannot grow or
 // the kernel has no THP, nothing changes.
 void GrowHeapOnHugePages(size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
   const uintptr_t before = reinterpret_cast<uintptr_t>(::sbrk(0));
   mallopt(M_TOP_PAD, int(bytes));  // the next heap growth takes `bytes` more...
   void* volatile p =
@@ -30,12 +28,8 @@ void GrowHeapOnHugePages(size_t bytes) {
   mallopt(M_TOP_PAD, 128 << 10);  // glibc's default again
   std::free(p);                   // back to the top chunk, below the trim threshold: kept
   const uintptr_t after = reinterpret_cast<uintptr_t>(::sbrk(0));
-  const uintptr_t begin = (before + kHuge - 1) / kHuge * kHuge, end = after / kHuge * kHuge;
-  if (before != uintptr_t(-1) && end > begin)
-    (void)::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-  (void)bytes;
-#endif
+  if (before != uintptr_t(-1) && after > before)
+    kernels::AdviseHugePages(reinterpret_cast<void*>(before), after - before);
 }
 
 }  // namespace
