@@ -50,9 +50,15 @@ class Cache {
     return -1;
   }
   uint32_t At(int i) const { return slots_[i]; }
+  // v to the front, the others behind it in their order (least recently
+  // touched falls out).
   void Touch(uint32_t v) {
-    int i = Find(v);
-    if (i < 0) i = kCacheSize - 1;
+    const int i = Find(v);
+    MoveToFront(i < 0 ? kCacheSize - 1 : i, v);
+  }
+  // Touch(v) for a v known to be at slot i, or (i = kCacheSize - 1) known to be
+  // absent: the same result without looking for it.
+  void MoveToFront(int i, uint32_t v) {
     for (; i > 0; --i) slots_[i] = slots_[i - 1];
     slots_[0] = v;
   }
@@ -123,20 +129,24 @@ class HalfEdgeMap {
 class Adjacency {
  public:
   explicit Adjacency(uint32_t V) : count_(V, 0), inline_(size_t(V) * kInline) {}
-  void Link(uint32_t x, uint32_t y) {
+  // Inlined into the face loop (two calls per corner); the spill lists out of it.
+  [[gnu::always_inline]] void Link(uint32_t x, uint32_t y) {
     const uint32_t n = count_[x];
-    const uint32_t* in = &inline_[size_t(x) * kInline];
+    uint32_t* in = &inline_[size_t(x) * kInline];
     const uint32_t* in_end = in + std::min(n, kInline);
-    if (std::find(in, in_end, y) != in_end) return;
-    if (n > kInline) {
-      const std::vector<uint32_t>& more = spill_.at(x);
-      if (std::find(more.begin(), more.end(), y) != more.end()) return;
+    if (std::find(static_cast<const uint32_t*>(in), in_end, y) != in_end) return;
+    if (n >= kInline) [[unlikely]] {
+      LinkSpilled(x, y);
+      return;
     }
-    if (n < kInline) {
-      inline_[size_t(x) * kInline + n] = y;
-    } else {
-      spill_[x].push_back(y);
-    }
+    in[n] = y;
+    count_[x] = n + 1;
+  }
+  // Link(x, y) for an x whose inline entries are full and do not hold y.
+  [[gnu::noinline]] void LinkSpilled(uint32_t x, uint32_t y) {
+    std::vector<uint32_t>& more = spill_[x];
+    if (std::find(more.begin(), more.end(), y) != more.end()) return;
+    more.push_back(y);
     ++count_[x];
   }
   void AppendTo(uint32_t x, std::vector<uint32_t>* out) const {
@@ -155,17 +165,21 @@ class Adjacency {
 };
 
 // State shared by encoder and decoder: what the faces so far tell.
+// `faces` holds the faces so far in order (the encoder's input mesh, whose
+// first faces they are; the decoder's output mesh, filled as it goes): face
+// f of it is read only after Add has seen it.
 struct State {
-  explicit State(uint32_t V) : adjacency(V), seen(V, 0) {}
+  State(uint32_t V, const Mesh* faces) : adjacency(V), seen(V, 0), faces(faces) {}
   Adjacency adjacency;
   std::vector<uint8_t> seen;
-  HalfEdgeMap owner;                          // half-edge -> latest face holding it
-  std::vector<uint32_t> offsets{0}, corners;  // the faces so far
+  HalfEdgeMap owner;  // half-edge -> latest face holding it
+  const Mesh* faces;
+  uint32_t added = 0;  // faces so far
   Cache cache;
   uint32_t prev_new = 0;
 
-  const uint32_t* face(uint32_t f) const { return corners.data() + offsets[f]; }
-  uint32_t face_size(uint32_t f) const { return offsets[f + 1] - offsets[f]; }
+  const uint32_t* face(uint32_t f) const { return faces->face(f); }
+  uint32_t face_size(uint32_t f) const { return faces->face_size(f); }
 
   // Sorted known neighbours of the given corners.
   void Candidates(const uint32_t* done, size_t n, std::vector<uint32_t>* out) const {
@@ -176,11 +190,9 @@ struct State {
   }
 
   void Add(const uint32_t* f, uint32_t n) {
-    const uint32_t index = static_cast<uint32_t>(offsets.size() - 1);
-    corners.insert(corners.end(), f, f + n);
-    offsets.push_back(static_cast<uint32_t>(corners.size()));
+    const uint32_t index = added++;
     for (uint32_t k = 0; k < n; ++k) {
-      const uint32_t a = f[k], b = f[(k + 1) % n];
+      const uint32_t a = f[k], b = f[k + 1 < n ? k + 1 : 0];
       owner.set(HalfEdge(a, b), index);
       if (a != b) {
         adjacency.Link(a, b);
@@ -241,6 +253,8 @@ void EncodeVertex(C& rc, Models& m, State& st, uint32_t v, const uint32_t* done,
   }
 }
 
+// Decodes a vertex of the face into *out and touches it in the cache (as
+// Cache::Touch would, without looking for it where its slot is known).
 Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const uint32_t* done,
                     size_t ndone, int ctx, std::vector<uint32_t>& cand, uint32_t* out) {
   if (rd.Decode(m.hit[ctx])) {
@@ -248,6 +262,7 @@ Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const ui
     for (int b = 0; b < kCacheBits; ++b) node = 2 * node + rd.Decode(m.slot[node]);
     const uint32_t v = st.cache.At(node - kCacheSize);
     if (v == UINT32_MAX) return CorruptError("connectivity: empty cache slot");
+    st.cache.MoveToFront(node - kCacheSize, v);
     *out = v;
     return Status::Ok();
   }
@@ -266,6 +281,11 @@ Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const ui
     v = int64_t(ref) + m.far_delta.Decode(rd);
     if (v < 0 || v >= int64_t(V)) return CorruptError("connectivity: vertex index out of range");
   }
+  // A vertex never touched is in no slot (the usual new vertex).
+  if (st.seen[v])
+    st.cache.Touch(static_cast<uint32_t>(v));
+  else
+    st.cache.MoveToFront(kCacheSize - 1, static_cast<uint32_t>(v));
   *out = static_cast<uint32_t>(v);
   return Status::Ok();
 }
@@ -275,7 +295,7 @@ Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const ui
 std::vector<uint8_t> EncodeConnectivity(const Mesh& mesh) {
   RangeEncoder rc;
   auto m = std::make_unique<Models>();
-  State st(mesh.vertex_count);
+  State st(mesh.vertex_count, &mesh);
   st.owner.reserve(mesh.face_vertices.size());
   std::vector<uint32_t> done, cand;
   for (size_t fi = 0; fi < mesh.face_count(); ++fi) {
@@ -335,15 +355,13 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
     return CorruptError("connectivity: fewer corners than faces need");
   RangeDecoder rd(data, size);
   auto m = std::make_unique<Models>();
-  State st(vertex_count);
+  State st(vertex_count, mesh);
   // Sized for the corners a real stream of this size holds (a few per byte:
   // storage grows past that if need be), not for what a (possibly hostile)
   // header claims.
   const size_t expected_corners = size_t(std::min<uint64_t>(corner_count, 8 * uint64_t(size)));
   st.owner.reserve(expected_corners);
   // The faces' storage too (growing it a face at a time cost more than a fifth of the set-up).
-  st.corners.reserve(expected_corners);
-  st.offsets.reserve(expected_corners / 3 + 1);
   mesh->face_vertices.reserve(expected_corners);
   mesh->face_offsets.reserve(expected_corners / 3 + 1);
   std::vector<uint32_t> done, cand, face;
@@ -381,17 +399,17 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
       start = 2;
     }
     const int ctx = has_edge ? 1 : 0;
-    for (uint32_t i = start; i < n; ++i) {
+    uint32_t at = k + start < n ? k + start : k + start - n;  // (k + i) % n, without dividing
+    for (uint32_t i = start; i < n; ++i, at = at + 1 < n ? at + 1 : 0) {
       uint32_t v = 0;
       MCW_RETURN_IF_ERROR(
           DecodeVertex(rd, *m, st, vertex_count, done.data(), done.size(), ctx, cand, &v));
-      face[(k + i) % n] = v;
-      st.cache.Touch(v);
+      face[at] = v;
       st.seen[v] = 1;
       done.push_back(v);
     }
-    st.Add(face.data(), n);
     mesh->AddFace(face.data(), n);
+    st.Add(face.data(), n);
     corners += n;
     if (rd.overrun() > 4) return CorruptError("connectivity stream ends early");
   }
