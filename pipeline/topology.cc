@@ -25,6 +25,31 @@ void Bucket(size_t keys, Each each, std::vector<uint32_t>* offsets, std::vector<
   each([&](uint32_t key, uint32_t value) { (*values)[fill[key]++] = value; });
 }
 
+// Each bucket of a CSR list (values < offsets.size() - 1) sorted and without
+// repeats, in place. The repeats go first (last[u] == k: u is in bucket k
+// already; an edge comes from each of its faces), which halves what is sorted.
+void SortUniqueBuckets(std::vector<uint32_t>* offsets, std::vector<uint32_t>* values) {
+  const size_t keys = offsets->size() - 1;
+  std::vector<uint32_t> last(keys, UINT32_MAX);
+  uint32_t* o = offsets->data();
+  uint32_t* val = values->data();
+  uint32_t out = 0, from = o[0];
+  for (size_t k = 0; k < keys; ++k) {
+    const uint32_t begin = out, to = o[k + 1];
+    for (uint32_t i = from; i < to; ++i) {
+      const uint32_t u = val[i];
+      if (last[u] == k) continue;
+      last[u] = uint32_t(k);
+      val[out++] = u;
+    }
+    std::sort(val + begin, val + out);
+    o[k] = begin;
+    from = to;
+  }
+  o[keys] = out;
+  values->resize(out);
+}
+
 // Rings, traversal and traversed neighbours.
 void BuildRings(const Mesh& mesh, Topology& t) {
   const uint32_t V = mesh.vertex_count;
@@ -38,7 +63,7 @@ void BuildRings(const Mesh& mesh, Topology& t) {
           const uint32_t* c = mesh.face(f);
           const uint32_t n = mesh.face_size(f);
           for (uint32_t k = 0; k < n; ++k) {
-            const uint32_t a = c[k], b = c[(k + 1) % n];
+            const uint32_t a = c[k], b = c[k + 1 < n ? k + 1 : 0];
             if (a == b) continue;
             fn(a, b);
             fn(b, a);
@@ -46,18 +71,9 @@ void BuildRings(const Mesh& mesh, Topology& t) {
         }
       },
       &start, &all);
-  t.ring_offsets.assign(V + 1, 0);
-  t.ring.resize(all.size());
-  uint32_t out = 0;
-  for (uint32_t v = 0; v < V; ++v) {
-    uint32_t* b = all.data() + start[v];
-    uint32_t* e = all.data() + start[v + 1];
-    std::sort(b, e);
-    e = std::unique(b, e);
-    for (; b != e; ++b) t.ring[out++] = *b;
-    t.ring_offsets[v + 1] = out;
-  }
-  t.ring.resize(out);
+  SortUniqueBuckets(&start, &all);
+  t.ring_offsets = std::move(start);
+  t.ring = std::move(all);
 
   // Breadth-first traversal per component.
   t.rank.assign(V, UINT32_MAX);
@@ -118,8 +134,8 @@ OppositeCorners FindOppositeCorners(const Mesh& mesh) {
     for (uint32_t k = 1; k + 1 < mesh.face_size(f); ++k) tris.push_back({c[0], c[k], c[k + 1]});
   }
   // Triangle edges (the ring's, plus the fan diagonals of polygons) as
-  // lists per lower vertex, sorted; an edge's number is the place of its
-  // first entry there.
+  // lists per lower vertex, sorted, each once; an edge's number is its place
+  // there.
   std::vector<uint32_t> tri_start, tri_adj;
   Bucket(
       V,
@@ -131,8 +147,7 @@ OppositeCorners FindOppositeCorners(const Mesh& mesh) {
           }
       },
       &tri_start, &tri_adj);
-  for (uint32_t v = 0; v < V; ++v)
-    std::sort(tri_adj.begin() + tri_start[v], tri_adj.begin() + tri_start[v + 1]);
+  SortUniqueBuckets(&tri_start, &tri_adj);
   // The edge opposite each corner (none for a degenerate one, a == b: those
   // are skipped below too), and the corners opposite each edge in triangle order.
   auto& tri_edges = oc.tri_edges;
