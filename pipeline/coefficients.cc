@@ -121,6 +121,22 @@ inline bool CodeResiduals(Coder& rc, SubbandModels& m, int sctx, int tctx, Predi
   return true;
 }
 
+// The parallelogram prediction of v (the rounded mean of a + b - c over its
+// parallelograms) into pred, when v has any; false (pred untouched) when not.
+inline bool Parallelogram3(const Topology& topo, const int32_t* q, uint32_t v, int32_t pred[3]) {
+  const uint32_t b = topo.para_offsets[v], e = topo.para_offsets[v + 1];
+  if (e == b) return false;
+  int64_t sum[3] = {0, 0, 0};
+  for (uint32_t i = b; i < e; ++i) {
+    const uint32_t* t = &topo.para[3 * size_t(i)];
+    const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]),
+                  *qc = q + 3 * size_t(t[2]);
+    for (int c = 0; c < 3; ++c) sum[c] += int64_t(qa[c]) + qb[c] - qc[c];
+  }
+  RoundedMean3(sum, e - b, pred);
+  return true;
+}
+
 }  // namespace
 
 CoefficientCoder::CoefficientCoder(const Topology& topo, Predictor predictor,
@@ -153,20 +169,7 @@ CoefficientCoder::~CoefficientCoder() = default;
 void CoefficientCoder::Predict3(const int32_t* q, uint32_t v, int mode, int32_t pred[3]) const {
   pred[0] = pred[1] = pred[2] = 0;
   if (mode == 0) return;
-  if (mode == 2) {
-    const uint32_t b = topo_.para_offsets[v], e = topo_.para_offsets[v + 1];
-    if (e > b) {
-      int64_t sum[3] = {0, 0, 0};
-      for (uint32_t i = b; i < e; ++i) {
-        const uint32_t* t = &topo_.para[3 * size_t(i)];
-        const int32_t *qa = q + 3 * size_t(t[0]), *qb = q + 3 * size_t(t[1]),
-                      *qc = q + 3 * size_t(t[2]);
-        for (int c = 0; c < 3; ++c) sum[c] += int64_t(qa[c]) + qb[c] - qc[c];
-      }
-      RoundedMean3(sum, e - b, pred);
-      return;
-    }
-  }
+  if (mode == 2 && Parallelogram3(topo_, q, v, pred)) return;
   const uint32_t b = topo_.prior_offsets[v], e = topo_.prior_offsets[v + 1];
   if (e == b) return;
   int64_t sum[3] = {0, 0, 0};
@@ -389,7 +392,10 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
         sctx = SpatialBucketFast(activity, e - b);
         if constexpr (kMode == 1) RoundedMean3(sum, e - b, pred);
       }
-      if constexpr (kMode == 2) Predict3(q, v, 2, pred);
+      // The parallelogram inline (most vertices have one), else the mean.
+      if constexpr (kMode == 2) {
+        if (!Parallelogram3(topo_, q, v, pred)) Predict3(q, v, 1, pred);
+      }
     }
     const int tctx = tctx_of[v];
     int32_t* qv = q + 3 * size_t(v);
