@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <type_traits>
+#include <unordered_map>
 
 #include "pipeline/bytes.h"
 #include "pipeline/entropy/range_coder.h"
@@ -25,6 +27,7 @@ using entropy::BitModel;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
 using entropy::SIntModel;
+using entropy::UIntModel;
 
 constexpr uint8_t kFlagUvs = 1, kFlagNormals = 2;
 constexpr uint32_t kMaxValues = 1u << 26;
@@ -113,9 +116,9 @@ std::vector<uint8_t> EncodeCorners(const Mesh& mesh, const std::vector<uint32_t>
   return rc.Finish();
 }
 
-void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& values,
-                const std::vector<uint32_t>& corners, size_t dims, uint32_t bits,
-                AttributeTableInfo* info) {
+// A table's N, bits and grid (both codings).
+TableCode WriteTableHead(ByteWriter* w, const std::vector<float>& values, size_t dims,
+                         uint32_t bits) {
   const TableCode t = ChooseTableGrid(values, dims, bits);
   w->Var(values.size() / dims);
   w->U8(static_cast<uint8_t>(t.bits));
@@ -123,20 +126,11 @@ void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& value
     for (size_t d = 0; d < dims; ++d) w->F64(t.origin[d]);
     for (size_t d = 0; d < dims; ++d) w->F64(t.step[d]);
   }
-  w->Blob(EncodeValues(values, dims, t));
-  w->Blob(corners.empty() ? std::vector<uint8_t>() : EncodeCorners(mesh, corners));
-  info->values = static_cast<uint32_t>(values.size() / dims);
-  info->corners = static_cast<uint32_t>(std::count_if(
-      corners.begin(), corners.end(), [](uint32_t i) { return i != MeshAttributes::kNone; }));
-  info->bits = t.bits;
-  std::copy(t.origin, t.origin + 3, info->origin);
-  std::copy(t.step, t.step + 3, info->step);
+  return t;
 }
 
-Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
-                 std::vector<float>* values, std::vector<uint32_t>* corners,
-                 AttributeTableInfo* info) {
-  const std::string name = std::string("attributes: ") + what;
+Status ReadTableHead(ByteReader* r, size_t dims, const std::string& name, uint64_t* count,
+                     TableCode* code) {
   const uint64_t n = r->Var();
   TableCode t;
   t.bits = r->U8();
@@ -154,6 +148,37 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
       }
     }
   }
+  *count = n;
+  *code = t;
+  return Status::Ok();
+}
+
+void FillTableInfo(const TableCode& t, uint64_t n, const std::vector<uint32_t>& corners,
+                   AttributeTableInfo* info) {
+  info->values = static_cast<uint32_t>(n);
+  info->corners = static_cast<uint32_t>(std::count_if(
+      corners.begin(), corners.end(), [](uint32_t i) { return i != MeshAttributes::kNone; }));
+  info->bits = t.bits;
+  std::copy(t.origin, t.origin + 3, info->origin);
+  std::copy(t.step, t.step + 3, info->step);
+}
+
+void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& values,
+                const std::vector<uint32_t>& corners, size_t dims, uint32_t bits,
+                AttributeTableInfo* info) {
+  const TableCode t = WriteTableHead(w, values, dims, bits);
+  w->Blob(EncodeValues(values, dims, t));
+  w->Blob(corners.empty() ? std::vector<uint8_t>() : EncodeCorners(mesh, corners));
+  FillTableInfo(t, values.size() / dims, corners, info);
+}
+
+Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
+                 std::vector<float>* values, std::vector<uint32_t>* corners,
+                 AttributeTableInfo* info) {
+  const std::string name = std::string("attributes: ") + what;
+  TableCode t;
+  uint64_t n = 0;
+  MCW_RETURN_IF_ERROR(ReadTableHead(r, dims, name, &n, &t));
   const uint8_t *vdata = nullptr, *cdata = nullptr;
   size_t vsize = 0, csize = 0;
   if (!r->Blob(&vdata, &vsize) || !r->Blob(&cdata, &csize))
@@ -182,7 +207,6 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
   }
   // Corners.
   corners->clear();
-  uint32_t valued = 0;
   if (csize > 0) {
     const size_t C = mesh.face_vertices.size();
     corners->resize(C);
@@ -210,16 +234,330 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
         (*corners)[c] = static_cast<uint32_t>(idx);
         last[v] = static_cast<uint32_t>(idx);
         next_new = std::max<int64_t>(next_new, idx + 1);
-        ++valued;
       }
       if (rd.overrun() > kMaxOverrun) return CorruptError(name + ": corner stream ends early");
     }
   }
-  info->values = static_cast<uint32_t>(n);
-  info->corners = valued;
-  info->bits = t.bits;
-  std::copy(t.origin, t.origin + 3, info->origin);
-  std::copy(t.step, t.step + 3, info->step);
+  FillTableInfo(t, n, *corners, info);
+  return Status::Ok();
+}
+
+// ---------------------------------------------------------------------------
+// Coding 1 (chunk ATR2, format 1.2): values predicted in traversal order.
+//
+// Each syntax below is written once for both directions, as a template over
+// the coder (entropy::RangeEncoder or RangeDecoder): the encoder passes the
+// true value and gets it back, the decoder passes a placeholder and gets the
+// decoded one. Only the decoder checks what it decodes (kDecode).
+
+constexpr size_t kMaxVertexIndices = 16;  // indices remembered per vertex (corners)
+constexpr size_t kMaxVertexValues = 4;    // values remembered per vertex (value candidates)
+constexpr size_t kMaxCandidates = 8;      // value candidates per coded value
+constexpr uint8_t kCornersCoded = 0, kCornersOfUvs = 1;
+
+template <class Coder>
+constexpr bool kDecode = std::is_same_v<Coder, RangeDecoder>;
+
+// Moves `idx` to the front of `list` (most recent first), inserting it when
+// absent and dropping the last entry past `cap`.
+void UseIndex(std::vector<uint32_t>* list, uint32_t idx, size_t cap) {
+  auto it = std::find(list->begin(), list->end(), idx);
+  if (it == list->end()) {
+    if (list->size() < cap) list->push_back(idx);
+    it = list->end() - 1;
+  }
+  std::rotate(list->begin(), it, it + 1);
+  (*list)[0] = idx;
+}
+
+// The corner indices of one table (coding 1): per corner, "no value", one of
+// the indices its vertex had at earlier corners (most recent first), the
+// vertex's own index (a glTF source: one value per vertex), or the
+// difference from the next index not used yet. `corners` holds the encoder's
+// indices, or C placeholders that the decoder overwrites.
+template <class Coder>
+Status CodeCornerIndices(Coder& rc, const Mesh& mesh, uint64_t n, const std::string& name,
+                         std::vector<uint32_t>* corners) {
+  BitModel none, hit, own;
+  UIntModel which;
+  SIntModel delta;
+  std::vector<std::vector<uint32_t>> seen(mesh.vertex_count);
+  int64_t next_new = 0;
+  for (size_t k = 0; k < corners->size(); ++k) {
+    uint32_t& idx = (*corners)[k];
+    if (rc.Code(none, idx == MeshAttributes::kNone)) {
+      idx = MeshAttributes::kNone;
+    } else {
+      const uint32_t vertex = mesh.face_vertices[k];
+      std::vector<uint32_t>& list = seen[vertex];
+      const size_t at =
+          kDecode<Coder> ? 0 : size_t(std::find(list.begin(), list.end(), idx) - list.begin());
+      if (!list.empty() && rc.Code(hit, at < list.size())) {
+        const uint32_t i = list.size() > 1 ? which.Code(rc, uint32_t(at)) : 0;
+        if (kDecode<Coder> && i >= list.size()) {
+          return CorruptError(name + ": corner " + std::to_string(k) + " names index " +
+                              std::to_string(i) + " of its vertex's " +
+                              std::to_string(list.size()));
+        }
+        idx = list[i];
+      } else if (vertex < n && rc.Code(own, idx == vertex)) {
+        idx = vertex;
+      } else {
+        const int64_t v = next_new + delta.Code(rc, static_cast<int32_t>(int64_t(idx) - next_new));
+        if (kDecode<Coder> && (v < 0 || uint64_t(v) >= n)) {
+          return CorruptError(name + ": corner " + std::to_string(k) + " uses value " +
+                              std::to_string(v) + " of " + std::to_string(n) +
+                              " (index out of range)");
+        }
+        idx = static_cast<uint32_t>(v);
+      }
+      UseIndex(&list, idx, kMaxVertexIndices);
+      next_new = std::max<int64_t>(next_new, int64_t(idx) + 1);
+    }
+    if constexpr (kDecode<Coder>) {
+      if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": corner stream ends early");
+    }
+  }
+  return Status::Ok();
+}
+
+// The models of a value stream (coding 1).
+struct ValueModels {
+  BitModel copy, near;
+  UIntModel which;
+  SIntModel far;
+  SIntModel coord[3];
+  BitModel axis[2], sign;
+  SIntModel magnitude;
+};
+
+// The magnitude a unit normal's third coordinate has given the other two:
+// sqrt(1 - a^2 - b^2) in f64 (each operation rounded to nearest), then
+// rounded to f32; 0 when that is not a positive number.
+uint32_t DerivedMagnitudeBits(uint32_t a_bits, uint32_t b_bits) {
+  const double a = std::bit_cast<float>(a_bits), b = std::bit_cast<float>(b_bits);
+  const double aa = a * a, bb = b * b;
+  const double sum = aa + bb;
+  const double s = 1.0 - sum;
+  return s > 0 ? std::bit_cast<uint32_t>(static_cast<float>(std::sqrt(s))) : 0u;
+}
+
+// The coordinate that a lossless normal derives: the largest in magnitude
+// (the first of equals), which makes the derived magnitude exact to an ulp
+// or two for a unit normal. Any choice decodes; this one codes smallest.
+int LargestAxis(const uint32_t* code) {
+  int a = 0;
+  float best = -1;
+  for (int d = 0; d < 3; ++d) {
+    const float x = std::fabs(std::bit_cast<float>(static_cast<uint32_t>(OrderedBits(code[d]))));
+    if (x > best) {
+      best = x;
+      a = d;
+    }
+  }
+  return a;
+}
+
+// One value that is not a copy: each coordinate's code minus the
+// prediction's; a lossless normal codes two coordinates so, then the third's
+// sign and its magnitude's bits minus those the other two imply.
+template <class Coder>
+Status CodeNewValue(Coder& rc, ValueModels& m, const uint32_t* pred, size_t dims,
+                    const TableCode& t, const std::string& name, uint32_t* code) {
+  const uint32_t max_q = t.bits > 0 ? uint32_t((uint64_t(1) << t.bits) - 1) : 0;
+  int derived = -1;
+  if (dims == 3 && t.bits == 0) {
+    const int a = kDecode<Coder> ? 0 : LargestAxis(code);
+    derived = rc.Code(m.axis[0], a != 0) ? 1 + rc.Code(m.axis[1], a == 2) : 0;
+  }
+  for (size_t d = 0; d < dims; ++d) {
+    if (int(d) == derived) continue;
+    code[d] = Wrap(pred[d], m.coord[d].Code(rc, static_cast<int32_t>(code[d] - pred[d])));
+    if (kDecode<Coder> && t.bits > 0 && code[d] > max_q)
+      return CorruptError(name + ": a value is off its grid");
+  }
+  if (derived < 0) return Status::Ok();
+  const int b = derived == 0 ? 1 : 0, c = derived == 2 ? 1 : 2;
+  const uint32_t implied = DerivedMagnitudeBits(static_cast<uint32_t>(OrderedBits(code[b])),
+                                                static_cast<uint32_t>(OrderedBits(code[c])));
+  const uint32_t raw = static_cast<uint32_t>(OrderedBits(code[derived]));
+  const uint32_t sign = static_cast<uint32_t>(rc.Code(m.sign, int(raw >> 31)));
+  const uint32_t mag =
+      Wrap(implied, m.magnitude.Code(rc, static_cast<int32_t>((raw & 0x7FFFFFFFu) - implied)));
+  if (kDecode<Coder> && mag > 0x7FFFFFFFu)
+    return CorruptError(name + ": a normal's derived coordinate is out of range");
+  code[derived] = static_cast<uint32_t>(OrderedBits((sign << 31) | mag));
+  return Status::Ok();
+}
+
+// A value table's codes (ordered float bits or grid integers, `dims` per
+// value), coded in the order the corners first use them, then the unused
+// ones in index order. Each is a copy of a value coded before (one of a few
+// candidates: the value after the last copy's source, those of the face's
+// other corners, those the vertex had; or any, by position) or new,
+// predicted from the first face corner's value, else the previous value.
+template <class Coder>
+Status CodeValueTable(Coder& rc, const Mesh& mesh, const std::vector<uint32_t>& corners,
+                      size_t dims, const TableCode& t, uint64_t n, const std::string& name,
+                      std::vector<uint32_t>* codes) {
+  ValueModels m;
+  std::vector<uint32_t> position(n, MeshAttributes::kNone);  // value -> coding position
+  std::vector<uint32_t> order;                               // coding position -> value
+  order.reserve(n);
+  std::vector<std::vector<uint32_t>> at_vertex(corners.empty() ? 0 : mesh.vertex_count);
+  std::unordered_map<std::string, uint32_t> first;  // encoder: value bits -> first position
+  int64_t last_source = -1;
+  auto value_key = [&](uint32_t idx) {
+    return std::string(reinterpret_cast<const char*>(codes->data() + idx * dims),
+                       dims * sizeof(uint32_t));
+  };
+  auto same = [&](uint32_t a, uint32_t b) {
+    return std::equal(codes->begin() + a * dims, codes->begin() + (a + 1) * dims,
+                      codes->begin() + b * dims);
+  };
+  // Codes value `idx`; `k` is the corner that first uses it (or C: none).
+  auto code_value = [&](uint32_t idx, size_t k, size_t face_begin, size_t face_end) -> Status {
+    const uint32_t p = static_cast<uint32_t>(order.size());
+    // Candidates, in this order, at most kMaxCandidates.
+    uint32_t cand[kMaxCandidates];
+    size_t nc = 0, face_first = kMaxCandidates;
+    auto add = [&](uint32_t pos) {
+      if (nc < kMaxCandidates) cand[nc++] = pos;
+    };
+    if (last_source + 1 < int64_t(p)) add(static_cast<uint32_t>(last_source + 1));
+    for (size_t j = face_begin; j < face_end; ++j) {
+      const uint32_t o = corners[j];
+      if (j == k || o == MeshAttributes::kNone || position[o] == MeshAttributes::kNone) continue;
+      if (face_first == kMaxCandidates && nc < kMaxCandidates) face_first = nc;
+      add(position[o]);
+    }
+    if (k < corners.size())
+      for (uint32_t o : at_vertex[mesh.face_vertices[k]]) add(position[o]);
+    // Encoder: the first candidate equal to the value, else any earlier equal value.
+    size_t hit = nc;
+    int64_t source = -1;
+    if constexpr (!kDecode<Coder>) {
+      for (size_t i = 0; i < nc && hit == nc; ++i)
+        if (same(order[cand[i]], idx)) hit = i;
+      if (hit < nc) {
+        source = cand[hit];
+      } else if (auto it = first.find(value_key(idx)); it != first.end()) {
+        source = it->second;
+      }
+    }
+    if (rc.Code(m.copy, source >= 0)) {
+      if (nc > 0 && rc.Code(m.near, hit < nc)) {
+        const uint32_t i = nc > 1 ? m.which.Code(rc, uint32_t(hit)) : 0;
+        if (kDecode<Coder> && i >= nc)
+          return CorruptError(name + ": value " + std::to_string(idx) + " copies candidate " +
+                              std::to_string(i) + " of " + std::to_string(nc));
+        source = cand[i];
+      } else {
+        source = last_source + 1 + m.far.Code(rc, static_cast<int32_t>(source - (last_source + 1)));
+        if (kDecode<Coder> && (source < 0 || source >= int64_t(p)))
+          return CorruptError(name + ": value " + std::to_string(idx) + " copies position " +
+                              std::to_string(source) + " of " + std::to_string(p));
+      }
+      const uint32_t from = order[size_t(source)];
+      std::copy(codes->begin() + from * dims, codes->begin() + (from + 1) * dims,
+                codes->begin() + idx * dims);
+      last_source = source;
+    } else {
+      uint32_t pred[3] = {0, 0, 0};
+      const int64_t base = face_first < nc ? int64_t(cand[face_first]) : int64_t(p) - 1;
+      if (base >= 0)
+        std::copy(codes->begin() + order[size_t(base)] * dims,
+                  codes->begin() + (order[size_t(base)] + 1) * dims, pred);
+      MCW_RETURN_IF_ERROR(CodeNewValue(rc, m, pred, dims, t, name, codes->data() + idx * dims));
+      if constexpr (!kDecode<Coder>) first.emplace(value_key(idx), p);
+    }
+    position[idx] = p;
+    order.push_back(idx);
+    if constexpr (kDecode<Coder>) {
+      if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": value stream ends early");
+    }
+    return Status::Ok();
+  };
+  // Traversal: faces in order, their corners in order.
+  for (size_t f = 0; f + 1 < mesh.face_offsets.size() && !corners.empty(); ++f) {
+    const size_t begin = mesh.face_offsets[f], end = mesh.face_offsets[f + 1];
+    for (size_t k = begin; k < end; ++k) {
+      const uint32_t idx = corners[k];
+      if (idx == MeshAttributes::kNone) continue;
+      if (position[idx] == MeshAttributes::kNone)
+        MCW_RETURN_IF_ERROR(code_value(idx, k, begin, end));
+      UseIndex(&at_vertex[mesh.face_vertices[k]], idx, kMaxVertexValues);
+    }
+  }
+  for (uint32_t idx = 0; idx < n; ++idx) {
+    if (position[idx] == MeshAttributes::kNone)
+      MCW_RETURN_IF_ERROR(code_value(idx, corners.size(), 0, 0));
+  }
+  return Status::Ok();
+}
+
+void WriteTable1(ByteWriter* w, const Mesh& mesh, const std::vector<float>& values,
+                 const std::vector<uint32_t>& corners, const std::vector<uint32_t>* uv_corners,
+                 size_t dims, uint32_t bits, AttributeTableInfo* info) {
+  const TableCode t = WriteTableHead(w, values, dims, bits);
+  const uint64_t n = values.size() / dims;
+  const bool of_uvs = uv_corners && !corners.empty() && corners == *uv_corners;
+  w->U8(of_uvs ? kCornersOfUvs : kCornersCoded);
+  if (!of_uvs) {
+    std::vector<uint32_t> copy = corners;
+    RangeEncoder rc;
+    if (!corners.empty()) (void)CodeCornerIndices(rc, mesh, n, "", &copy);
+    w->Blob(corners.empty() ? std::vector<uint8_t>() : rc.Finish());
+  }
+  std::vector<uint32_t> codes(values.size());
+  for (size_t i = 0; i < values.size(); ++i)
+    codes[i] = uint32_t(CodedValue(t, i % dims, values[i]));
+  RangeEncoder rc;
+  (void)CodeValueTable(rc, mesh, corners, dims, t, n, "", &codes);
+  w->Blob(rc.Finish());
+  FillTableInfo(t, n, corners, info);
+}
+
+Status ReadTable1(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
+                  const std::vector<uint32_t>* uv_corners, std::vector<float>* values,
+                  std::vector<uint32_t>* corners, AttributeTableInfo* info) {
+  const std::string name = std::string("attributes: ") + what;
+  TableCode t;
+  uint64_t n = 0;
+  MCW_RETURN_IF_ERROR(ReadTableHead(r, dims, name, &n, &t));
+  const uint8_t source = r->U8();
+  const uint8_t *vdata = nullptr, *cdata = nullptr;
+  size_t vsize = 0, csize = 0;
+  if (!r->ok()) return CorruptError(name + " table is cut off");
+  if (source > kCornersOfUvs || (source == kCornersOfUvs && (!uv_corners || uv_corners->empty())))
+    return CorruptError(name + ": corner source " + std::to_string(source) + " is not known here");
+  if ((source == kCornersCoded && !r->Blob(&cdata, &csize)) || !r->Blob(&vdata, &vsize))
+    return CorruptError(name + " table is cut off");
+  if (n > kMaxValuesPerStreamByte * vsize) {
+    return CorruptError(name + ": " + std::to_string(n) + " values cannot be in a stream of " +
+                        std::to_string(vsize) + " bytes");
+  }
+  // Corners.
+  corners->clear();
+  if (source == kCornersOfUvs) {
+    for (uint32_t i : *uv_corners) {
+      if (i != MeshAttributes::kNone && i >= n)
+        return CorruptError(name + ": a UV corner index is out of this table's range");
+    }
+    *corners = *uv_corners;
+  } else if (csize > 0) {
+    corners->assign(mesh.face_vertices.size(), 0);
+    RangeDecoder rd(cdata, csize);
+    MCW_RETURN_IF_ERROR(CodeCornerIndices(rd, mesh, n, name, corners));
+  }
+  // Values.
+  std::vector<uint32_t> codes(n * dims, 0);
+  RangeDecoder rd(vdata, vsize);
+  MCW_RETURN_IF_ERROR(CodeValueTable(rd, mesh, *corners, dims, t, n, name, &codes));
+  values->resize(codes.size());
+  for (size_t i = 0; i < codes.size(); ++i)
+    (*values)[i] = DecodedValue(t, i % dims, static_cast<int32_t>(codes[i]));
+  FillTableInfo(t, n, *corners, info);
   return Status::Ok();
 }
 
@@ -265,7 +603,7 @@ Status ValidateAttributes(const Mesh& mesh, const MeshAttributes& a, const std::
 }
 
 std::vector<uint8_t> SerializeAttributes(const Mesh& mesh, const MeshAttributes& a, uint32_t bits,
-                                         AttributesLayout* layout) {
+                                         AttributesLayout* layout, AttributeCoding coding) {
   AttributesLayout local;
   AttributesLayout& l = layout ? *layout : local;
   l = AttributesLayout();
@@ -279,13 +617,21 @@ std::vector<uint8_t> SerializeAttributes(const Mesh& mesh, const MeshAttributes&
     w.Str(s.value);
   }
   l.statements = static_cast<uint32_t>(a.statements.size());
-  if (!a.uvs.empty()) WriteTable(&w, mesh, a.uvs, a.uv_corners, 2, bits, &l.uvs);
-  if (!a.normals.empty()) WriteTable(&w, mesh, a.normals, a.normal_corners, 3, bits, &l.normals);
+  if (coding == AttributeCoding::kDelta) {
+    if (!a.uvs.empty()) WriteTable(&w, mesh, a.uvs, a.uv_corners, 2, bits, &l.uvs);
+    if (!a.normals.empty()) WriteTable(&w, mesh, a.normals, a.normal_corners, 3, bits, &l.normals);
+  } else {
+    if (!a.uvs.empty()) WriteTable1(&w, mesh, a.uvs, a.uv_corners, nullptr, 2, bits, &l.uvs);
+    if (!a.normals.empty()) {
+      WriteTable1(&w, mesh, a.normals, a.normal_corners, a.uvs.empty() ? nullptr : &a.uv_corners, 3,
+                  bits, &l.normals);
+    }
+  }
   return std::move(w.data());
 }
 
 Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshAttributes* a,
-                       AttributesLayout* layout) {
+                       AttributesLayout* layout, AttributeCoding coding) {
   *a = MeshAttributes();
   *layout = AttributesLayout();
   ByteReader r(data, size);
@@ -318,11 +664,23 @@ Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshA
     a->statements.push_back(std::move(s));
   }
   layout->statements = static_cast<uint32_t>(count);
-  if (flags & kFlagUvs)
-    MCW_RETURN_IF_ERROR(ReadTable(&r, mesh, 2, "UV", &a->uvs, &a->uv_corners, &layout->uvs));
-  if (flags & kFlagNormals) {
-    MCW_RETURN_IF_ERROR(
-        ReadTable(&r, mesh, 3, "normal", &a->normals, &a->normal_corners, &layout->normals));
+  if (coding == AttributeCoding::kDelta) {
+    if (flags & kFlagUvs)
+      MCW_RETURN_IF_ERROR(ReadTable(&r, mesh, 2, "UV", &a->uvs, &a->uv_corners, &layout->uvs));
+    if (flags & kFlagNormals) {
+      MCW_RETURN_IF_ERROR(
+          ReadTable(&r, mesh, 3, "normal", &a->normals, &a->normal_corners, &layout->normals));
+    }
+  } else {
+    if (flags & kFlagUvs) {
+      MCW_RETURN_IF_ERROR(
+          ReadTable1(&r, mesh, 2, "UV", nullptr, &a->uvs, &a->uv_corners, &layout->uvs));
+    }
+    if (flags & kFlagNormals) {
+      MCW_RETURN_IF_ERROR(ReadTable1(&r, mesh, 3, "normal",
+                                     (flags & kFlagUvs) ? &a->uv_corners : nullptr, &a->normals,
+                                     &a->normal_corners, &layout->normals));
+    }
   }
   if (!r.ok() || r.remaining() != 0) return CorruptError("attributes: bytes after the last table");
   return Status::Ok();

@@ -2,9 +2,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The ATTR chunk: a mesh's static attributes (io's MeshAttributes: UVs,
 // normals, their per-corner indices, the named statements between faces),
-// stored once per file in the extra-chunk region. Lossless (float32 bits) by
-// default, or each table quantized to a uniform grid of 2^bits - 1 steps over
-// its bounding box. docs/format.md, section 5.4, gives its bytes.
+// stored once per file in the extra-chunk region (chunk ATTR or ATR2, one
+// per coding). Lossless (float32 bits) by default, or each table quantized
+// to a uniform grid of 2^bits - 1 steps over its bounding box.
+// docs/format.md, sections 5.4 and 5.5, give their bytes.
 #pragma once
 
 #include <cstdint>
@@ -30,15 +31,26 @@ struct AttributesLayout {
   uint32_t statements = 0;
 };
 
-// The ATTR payload of `a` for `mesh`; bits = 0 keeps every float bit,
+// How the value tables and corner indices are coded; each coding has its
+// own chunk type (docs/format.md, 5.4 and 5.5), so that a reader of an
+// earlier minor version skips a coding it does not know.
+enum class AttributeCoding : uint8_t {
+  kDelta = 0,      // chunk ATTR (format 1.1): differences from the previous value
+  kPredicted = 1,  // chunk ATR2 (format 1.2): copies and predictions in traversal order
+};
+
+// The payload of `a` for `mesh`; bits = 0 keeps every float bit,
 // 1..24 quantizes each table to that many bits per coordinate. `a` must fit
 // the mesh (per-corner arrays empty or one per corner, indices in range).
 std::vector<uint8_t> SerializeAttributes(const Mesh& mesh, const MeshAttributes& a, uint32_t bits,
-                                         AttributesLayout* layout = nullptr);
-// Parses an ATTR payload against the decoded mesh; a corrupt, cut off or
-// out-of-range payload fails with kCorrupt saying what is wrong.
+                                         AttributesLayout* layout = nullptr,
+                                         AttributeCoding coding = AttributeCoding::kPredicted);
+// Parses a payload of the given coding against the decoded mesh; a
+// corrupt, cut off or out-of-range payload fails with kCorrupt saying what
+// is wrong.
 Status ParseAttributes(const uint8_t* data, size_t size, const Mesh& mesh, MeshAttributes* a,
-                       AttributesLayout* layout);
+                       AttributesLayout* layout,
+                       AttributeCoding coding = AttributeCoding::kPredicted);
 // Checks that `a` fits `mesh` (what SerializeAttributes needs).
 Status ValidateAttributes(const Mesh& mesh, const MeshAttributes& a, const std::string& name);
 

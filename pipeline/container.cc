@@ -380,12 +380,15 @@ Status OpenContainer(const ByteSource& src, Container* c) {
       Status ms = ParseMetadata(payload.data(), payload.size(), &c->metadata);
       if (!ms.ok()) return ms.WithContext(name);
     }
-    if (type == kChunkAttributes) {
+    if (type == kChunkAttributes || type == kChunkAttributesDelta) {
+      const std::string what = TypeName(type) + " chunk at byte " + std::to_string(at);
       if (c->has_attributes)
-        return CorruptError(name + ": a second ATTR chunk at byte " + std::to_string(at));
+        return CorruptError(name + ": a second attributes chunk (" + what + ")");
+      const AttributeCoding coding =
+          type == kChunkAttributes ? AttributeCoding::kPredicted : AttributeCoding::kDelta;
       Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes,
-                                  &c->attributes_layout);
-      if (!as.ok()) return as.WithContext(name + ": ATTR chunk at byte " + std::to_string(at));
+                                  &c->attributes_layout, coding);
+      if (!as.ok()) return as.WithContext(name + ": " + what);
       c->has_attributes = true;
       c->attributes_bytes = next - at;
       at = next;

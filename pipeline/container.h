@@ -14,7 +14,7 @@
 // Between the connectivity and the first GOF come optional chunks: the
 // metadata chunk (META: var count, then count x (str key, str value), each str
 // a var length and its bytes), the mesh's static attributes (ATTR, format
-// 1.1, attributes.h), and chunks of types a reader does not know,
+// 1.1, or ATR2, format 1.2: attributes.h), and chunks of types a reader does not know,
 // which it checks (framing, CRC) and skips, so later versions can add some.
 // Versions: HEAD's u16 is the major version (a reader refuses a newer one);
 // the minor version is META's "format.minor" (absent: 0), raised by a change
@@ -48,11 +48,17 @@ constexpr uint32_t kChunkConnectivity = FourCC('C', 'O', 'N', 'N');
 constexpr uint32_t kChunkGof = FourCC('G', 'O', 'F', ' ');
 constexpr uint32_t kChunkIndex = FourCC('I', 'N', 'D', 'X');
 constexpr uint32_t kChunkMetadata = FourCC('M', 'E', 'T', 'A');
-// The mesh's static attributes (attributes.h), format 1.1; older readers skip it.
-constexpr uint32_t kChunkAttributes = FourCC('A', 'T', 'T', 'R');
-// The minor version (META "format.minor") of a file with an ATTR chunk;
-// files without one stay 1.0, byte for byte.
-constexpr uint32_t kAttributesFormatMinor = 1;
+// The mesh's static attributes (attributes.h), one chunk type per coding,
+// at most one such chunk per file; older readers skip a type they do not
+// know. The encoder writes kChunkAttributes (AttributeCoding::kPredicted,
+// format 1.2); kChunkAttributesDelta (kDelta, format 1.1) is read only.
+constexpr uint32_t kChunkAttributes = FourCC('A', 'T', 'R', '2');
+constexpr uint32_t kChunkAttributesDelta = FourCC('A', 'T', 'T', 'R');
+// The minor version (META "format.minor") of a file the encoder writes with
+// attributes (1.2; an ATTR file of 1.1 stays readable); files without
+// attributes stay 1.0, byte for byte.
+constexpr uint32_t kAttributesFormatMinor = 2;
+constexpr uint32_t kDeltaAttributesFormatMinor = 1;
 constexpr uint32_t kFooterMagic = FourCC('M', 'C', 'W', 'E');
 constexpr size_t kChunkFraming = 4 + 8 + 4;
 constexpr size_t kFooterSize = 16;

@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <sstream>
 
 #include "pipeline/attributes.h"
@@ -88,7 +89,7 @@ TEST(Attributes, LosslessRoundTripThroughTheArchiveIsBitExact) {
   // What info says about it.
   auto info = ReadInfoBytes(bytes);
   ASSERT_TRUE(info.ok()) << info.status().ToString();
-  EXPECT_EQ(info->format_minor, 1u);
+  EXPECT_EQ(info->format_minor, kAttributesFormatMinor);
   EXPECT_TRUE(info->has_attributes);
   EXPECT_EQ(info->uvs.values, s.vertex_count);
   EXPECT_EQ(info->uvs.corners, s.mesh.face_vertices.size());
@@ -192,33 +193,48 @@ std::vector<uint8_t> AttrPayload(const std::vector<uint8_t>& f) {
   return {};
 }
 
+constexpr AttributeCoding kCodings[] = {AttributeCoding::kDelta, AttributeCoding::kPredicted};
+
 TEST(Attributes, EveryCutOffOrDamagedPayloadIsRefused) {
   const Sequence s = FoxWithAttributes();
-  const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, s.attributes, 0);
-  MeshAttributes a;
-  AttributesLayout layout;
-  ASSERT_TRUE(ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout).ok());
-  EXPECT_EQ(a, s.attributes);
-  // Cut off anywhere: refused as corrupt, never read past its end.
-  for (size_t n = 0; n < payload.size(); ++n) {
-    std::vector<uint8_t> cut(payload.begin(), payload.begin() + n);
-    Status st = ParseAttributes(cut.data(), cut.size(), s.mesh, &a, &layout);
-    ASSERT_FALSE(st.ok()) << "cut at " << n;
-    ASSERT_EQ(st.code(), StatusCode::kCorrupt) << st.ToString();
+  for (AttributeCoding coding : kCodings) {
+    SCOPED_TRACE(int(coding));
+    const std::vector<uint8_t> payload =
+        SerializeAttributes(s.mesh, s.attributes, 0, nullptr, coding);
+    MeshAttributes a;
+    AttributesLayout layout;
+    ASSERT_TRUE(ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout, coding).ok());
+    EXPECT_EQ(a, s.attributes);
+    // Cut off anywhere: refused as corrupt, never read past its end.
+    for (size_t n = 0; n < payload.size(); ++n) {
+      std::vector<uint8_t> cut(payload.begin(), payload.begin() + n);
+      Status st = ParseAttributes(cut.data(), cut.size(), s.mesh, &a, &layout, coding);
+      ASSERT_FALSE(st.ok()) << "cut at " << n;
+      ASSERT_EQ(st.code(), StatusCode::kCorrupt) << st.ToString();
+    }
+    // A byte after the last table; unknown flags.
+    std::vector<uint8_t> longer = payload;
+    longer.push_back(0);
+    EXPECT_NE(ParseAttributes(longer.data(), longer.size(), s.mesh, &a, &layout, coding)
+                  .message()
+                  .find("bytes after"),
+              std::string::npos);
+    std::vector<uint8_t> flags = payload;
+    flags[0] |= 0x80;
+    EXPECT_NE(ParseAttributes(flags.data(), flags.size(), s.mesh, &a, &layout, coding)
+                  .message()
+                  .find("unknown flags"),
+              std::string::npos);
+    // A damaged byte (every 7th): refused or decoded, never a crash or an
+    // index past a table (what ParseAttributes returns is checked).
+    for (size_t at = 0; at < payload.size(); at += 7) {
+      std::vector<uint8_t> bad = payload;
+      bad[at] ^= uint8_t(0x5A);
+      if (ParseAttributes(bad.data(), bad.size(), s.mesh, &a, &layout, coding).ok()) {
+        EXPECT_TRUE(ValidateAttributes(s.mesh, a, "decoded").ok()) << "byte " << at;
+      }
+    }
   }
-  // A byte after the last table; unknown flags.
-  std::vector<uint8_t> longer = payload;
-  longer.push_back(0);
-  EXPECT_NE(ParseAttributes(longer.data(), longer.size(), s.mesh, &a, &layout)
-                .message()
-                .find("bytes after"),
-            std::string::npos);
-  std::vector<uint8_t> flags = payload;
-  flags[0] |= 0x80;
-  EXPECT_NE(ParseAttributes(flags.data(), flags.size(), s.mesh, &a, &layout)
-                .message()
-                .find("unknown flags"),
-            std::string::npos);
 }
 
 TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
@@ -226,14 +242,16 @@ TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
   MeshAttributes bad = s.attributes;
   bad.uv_corners[7] =
       uint32_t(bad.uvs.size() / 2);  // one past the table (SerializeAttributes does not check)
-  const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, bad, 0);
-  MeshAttributes a;
-  AttributesLayout layout;
-  Status st = ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout);
-  EXPECT_EQ(st.code(), StatusCode::kCorrupt);
-  EXPECT_NE(st.message().find("UV: corner 7 uses value 290 of 290 (index out of range)"),
-            std::string::npos)
-      << st.message();
+  for (AttributeCoding coding : kCodings) {
+    const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, bad, 0, nullptr, coding);
+    MeshAttributes a;
+    AttributesLayout layout;
+    Status st = ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout, coding);
+    EXPECT_EQ(st.code(), StatusCode::kCorrupt);
+    EXPECT_NE(st.message().find("UV: corner 7 uses value 290 of 290 (index out of range)"),
+              std::string::npos)
+        << st.message();
+  }
   // The encoder refuses such attributes before writing anything.
   s.attributes = bad;
   auto r = MakeMemoryReader(s, "bad-source");
@@ -242,6 +260,180 @@ TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
   EXPECT_NE(bytes.status().message().find("bad-source: a corner uses UV 290 of 290"),
             std::string::npos)
       << bytes.status().message();
+}
+
+// Random float bit patterns, NaNs (quiet, signalling, with payloads, of
+// either sign), -0.0, infinities, subnormals and repeats among them.
+float RandomFloat(std::mt19937& rng, const std::vector<float>& earlier) {
+  const uint32_t special[] = {0x00000000u, 0x80000000u, 0x7F800000u, 0xFF800000u,
+                              0x7FC00000u, 0xFFC00000u, 0x7F800001u, 0x7FC12345u,
+                              0xFFBFFFFFu, 0x00000001u, 0x807FFFFFu, 0x3F800000u};
+  switch (rng() % 8) {
+    case 0:
+      return std::bit_cast<float>(special[rng() % std::size(special)]);
+    case 1:
+      if (!earlier.empty()) return earlier[rng() % earlier.size()];
+      [[fallthrough]];
+    case 2:
+      return std::bit_cast<float>(static_cast<uint32_t>(rng()));
+    default:
+      return std::uniform_real_distribution<float>(-1.0f, 1.0f)(rng);
+  }
+}
+
+// A random mesh of triangles and polygons, and random tables over it: some
+// values repeated whole, some unused, some corners without a value.
+Sequence RandomAttributes(uint32_t seed) {
+  std::mt19937 rng(seed);
+  Sequence s = test::MakeWaveSequence(4 + seed % 5, 2);
+  MeshAttributes& a = s.attributes;
+  a = MeshAttributes();
+  const size_t C = s.mesh.face_vertices.size();
+  auto table = [&](size_t dims, std::vector<float>* values, std::vector<uint32_t>* corners) {
+    const uint32_t n = 1 + rng() % (C + 8);
+    for (uint32_t i = 0; i < n; ++i) {
+      if (i > 0 && rng() % 4 == 0) {  // a whole earlier value again
+        const size_t j = rng() % i;
+        for (size_t d = 0; d < dims; ++d) values->push_back((*values)[j * dims + d]);
+      } else {
+        for (size_t d = 0; d < dims; ++d) values->push_back(RandomFloat(rng, *values));
+      }
+    }
+    if (rng() % 6 == 0) return;  // values no corner uses
+    for (size_t k = 0; k < C; ++k) {
+      const uint32_t v = s.mesh.face_vertices[k];
+      const uint32_t r = rng() % 10;
+      corners->push_back(r == 0  ? MeshAttributes::kNone
+                         : r < 4 ? (v < n ? v : 0)
+                         : r < 6 && k > 0
+                             ? (*corners)[k - 1] == MeshAttributes::kNone ? 0 : (*corners)[k - 1]
+                             : uint32_t(rng() % n));
+    }
+  };
+  if (seed % 7 != 1) table(2, &a.uvs, &a.uv_corners);
+  if (seed % 7 != 2) table(3, &a.normals, &a.normal_corners);
+  // Often one index per corner for both (a glTF source).
+  if (seed % 3 == 0 && !a.uv_corners.empty() && !a.normals.empty()) {
+    a.normal_corners = a.uv_corners;
+    a.normals.resize(a.uvs.size() / 2 * 3, -0.0f);
+  }
+  if (seed % 5 == 0) a.statements = {{0, MeshAttributes::Kind::kGroup, "g"}};
+  return s;
+}
+
+bool BitsEqual(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+TEST(Attributes, RandomTablesRoundTripBitForBitInBothCodings) {
+  for (uint32_t seed = 0; seed < 60; ++seed) {
+    const Sequence s = RandomAttributes(seed);
+    ASSERT_TRUE(ValidateAttributes(s.mesh, s.attributes, "random").ok()) << seed;
+    for (AttributeCoding coding : kCodings) {
+      const auto payload = SerializeAttributes(s.mesh, s.attributes, 0, nullptr, coding);
+      MeshAttributes a;
+      AttributesLayout layout;
+      Status st = ParseAttributes(payload.data(), payload.size(), s.mesh, &a, &layout, coding);
+      ASSERT_TRUE(st.ok()) << seed << ": " << st.ToString();
+      EXPECT_TRUE(BitsEqual(a.uvs, s.attributes.uvs)) << seed << " coding " << int(coding);
+      EXPECT_TRUE(BitsEqual(a.normals, s.attributes.normals)) << seed << " coding " << int(coding);
+      EXPECT_EQ(a.uv_corners, s.attributes.uv_corners) << seed;
+      EXPECT_EQ(a.normal_corners, s.attributes.normal_corners) << seed;
+      EXPECT_EQ(a.statements, s.attributes.statements) << seed;
+    }
+  }
+}
+
+TEST(Attributes, QuantizedTablesDecodeToTheSameFloatsInBothCodings) {
+  for (uint32_t seed = 0; seed < 30; ++seed) {
+    Sequence s = RandomAttributes(seed);
+    // Finite values only: a quantized table's grid spans its box.
+    for (std::vector<float>* t : {&s.attributes.uvs, &s.attributes.normals})
+      for (float& x : *t)
+        if (!std::isfinite(x) || std::abs(x) > 1e6f) x = 0.25f;
+    for (uint32_t bits : {1u, 7u, 16u, 24u}) {
+      MeshAttributes got[2];
+      for (AttributeCoding coding : kCodings) {
+        const auto payload = SerializeAttributes(s.mesh, s.attributes, bits, nullptr, coding);
+        AttributesLayout layout;
+        ASSERT_TRUE(ParseAttributes(payload.data(), payload.size(), s.mesh, &got[int(coding)],
+                                    &layout, coding)
+                        .ok())
+            << seed;
+      }
+      EXPECT_TRUE(BitsEqual(got[0].uvs, got[1].uvs)) << seed << " " << bits;
+      EXPECT_TRUE(BitsEqual(got[0].normals, got[1].normals)) << seed << " " << bits;
+      EXPECT_EQ(got[1].uv_corners, s.attributes.uv_corners);
+      EXPECT_EQ(got[1].normal_corners, s.attributes.normal_corners);
+    }
+  }
+}
+
+// The glTF assets' own tables: bit for bit back, and in fewer bytes than
+// coding 0 wrote.
+TEST(Attributes, RealGltfTablesRoundTripBitForBitInFewerBytes) {
+  MCW_REQUIRE_DATA();
+  for (const char* name : {"Soldier.glb", "RobotExpressive.glb", "Fox.glb"}) {
+    auto in = OpenSequence(test::DataPath(std::string("gltf/") + name));
+    ASSERT_TRUE(in.ok()) << name << ": " << in.status().ToString();
+    const Mesh& mesh = (*in)->mesh();
+    const MeshAttributes& want = (*in)->attributes();
+    ASSERT_FALSE(want.normals.empty()) << name;
+    size_t size[2] = {0, 0};
+    for (AttributeCoding coding : kCodings) {
+      const auto payload = SerializeAttributes(mesh, want, 0, nullptr, coding);
+      size[int(coding)] = payload.size();
+      MeshAttributes a;
+      AttributesLayout layout;
+      ASSERT_TRUE(ParseAttributes(payload.data(), payload.size(), mesh, &a, &layout, coding).ok());
+      EXPECT_TRUE(BitsEqual(a.uvs, want.uvs)) << name;
+      EXPECT_TRUE(BitsEqual(a.normals, want.normals)) << name;
+      EXPECT_EQ(a.uv_corners, want.uv_corners) << name;
+      EXPECT_EQ(a.normal_corners, want.normal_corners) << name;
+      EXPECT_EQ(a.statements, want.statements) << name;
+    }
+    EXPECT_LT(size[1], size[0] * 3 / 4) << name << ": coding 1 saves less than a quarter";
+  }
+}
+
+// The worked example of docs/format.md, section 5.5: a quad after `g side`
+// and `usemtl red`, four UVs, one normal.
+TEST(Attributes, TheSpecificationsExamplePayloadDecodes) {
+  const std::vector<uint8_t> payload = {
+      0x03, 0x02, 0x00, 0x02, 0x04, 0x73, 0x69, 0x64, 0x65, 0x00, 0x03, 0x03, 0x72, 0x65, 0x64,
+      0x04, 0x00, 0x00, 0x05, 0x00, 0x54, 0xbe, 0x17, 0x00, 0x1f, 0x00, 0x14, 0xff, 0x9f, 0xff,
+      0xf3, 0xd0, 0x00, 0x00, 0x34, 0x19, 0xad, 0x17, 0x00, 0x0e, 0x56, 0x1f, 0xff, 0xf9, 0xfa,
+      0x48, 0x00, 0x12, 0x1b, 0x25, 0xb6, 0x7c, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x06,
+      0x00, 0x66, 0xb7, 0x48, 0x00, 0x00, 0x05, 0x00, 0x5f, 0xff, 0xc0, 0x00};
+  Mesh quad;
+  quad.vertex_count = 4;
+  quad.face_vertices = {0, 1, 2, 3};
+  quad.face_offsets = {0, 4};
+  MeshAttributes want;
+  want.uvs = {0, 0, 1, 0, 1, 1, 0, 1};
+  want.uv_corners = {0, 1, 2, 3};
+  want.normals = {0, 0, 1};
+  want.normal_corners = {0, 0, 0, 0};
+  want.statements = {{0, MeshAttributes::Kind::kGroup, "side"},
+                     {0, MeshAttributes::Kind::kMaterial, "red"}};
+  MeshAttributes a;
+  AttributesLayout layout;
+  Status st = ParseAttributes(payload.data(), payload.size(), quad, &a, &layout,
+                              AttributeCoding::kPredicted);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  EXPECT_EQ(a, want);
+  EXPECT_EQ(layout.uvs.values, 4u);
+  EXPECT_EQ(layout.normals.corners, 4u);
+  // And the encoder writes exactly these bytes.
+  EXPECT_EQ(SerializeAttributes(quad, want, 0), payload);
+  // corner_source 2 (unknown), or 1 in the UV table: refused.
+  for (size_t at : {size_t(17), size_t(58)}) {
+    std::vector<uint8_t> bad = payload;
+    bad[at] = at == 17 ? 1 : 2;
+    st = ParseAttributes(bad.data(), bad.size(), quad, &a, &layout, AttributeCoding::kPredicted);
+    EXPECT_EQ(st.code(), StatusCode::kCorrupt) << at;
+    EXPECT_NE(st.message().find("corner source"), std::string::npos) << st.message();
+  }
 }
 
 // The file with its ATTR payload's byte `at` replaced (the CRC made again,
@@ -267,7 +459,7 @@ TEST(Attributes, TheReaderNamesTheFileAndTheChunkOfADamagedPayload) {
     auto r = OpenMcwBytes(DamageAttr(bytes, at, value), {}, "shot.mcw");
     ASSERT_FALSE(r.ok()) << what;
     EXPECT_EQ(r.status().code(), StatusCode::kCorrupt);
-    EXPECT_NE(r.status().message().find("shot.mcw: ATTR chunk at byte "), std::string::npos)
+    EXPECT_NE(r.status().message().find("shot.mcw: ATR2 chunk at byte "), std::string::npos)
         << r.status().message();
     EXPECT_NE(r.status().message().find(what), std::string::npos) << r.status().message();
   }
