@@ -5,8 +5,9 @@
 // docs/format.md alone, to check that the specification is complete. It
 // shares no code with the reference decoder and is deliberately simple:
 // scalar, single-threaded, standard library only. It reads the ATTR chunk
-// of format 1.1 (section 5.4) too, and hashes its content after the frames
-// as tests/golden/checksums.txt describes.
+// of format 1.1 (section 5.4) and the ATR2 chunk of format 1.2 (5.5) too,
+// and hashes their content after the frames as tests/golden/checksums.txt
+// describes.
 //
 //   spec_decoder FILE.mcw              prints "VERTICES FRAMES FNV1A64"
 //   spec_decoder --raw FILE.mcw OUT    writes the decoded float32 frames
@@ -660,7 +661,7 @@ void ParseMeta(Span payload) {  // 5.2: only validated; metadata never affects d
   r.ExpectEnd("META");
 }
 
-// 5.4: the ATTR chunk (format 1.1): the mesh's static attributes.
+// 5.4: the ATTR chunk (format 1.1): the mesh's static attributes (5.5: ATR2).
 struct AttrTable {
   uint64_t N = 0;
   std::vector<float> values;     // N x D
@@ -742,7 +743,196 @@ AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
   return t;
 }
 
-Attributes ParseAttributes(Span payload, const Faces& faces, uint64_t V) {
+// 5.5: the ATR2 chunk (format 1.2): the same content, predicted streams.
+// use(list, x, cap) of 5.5: x to the front, the list at most cap long.
+void UseFront(std::vector<uint32_t>& list, uint32_t x, size_t cap) {
+  auto it = std::find(list.begin(), list.end(), x);
+  if (it != list.end()) list.erase(it);
+  list.insert(list.begin(), x);
+  if (list.size() > cap) list.pop_back();
+}
+
+std::vector<uint32_t> DecodeAtr2Corners(Span blob, const Faces& faces, uint64_t V, uint64_t N) {
+  RangeDecoder rd(blob);
+  BitModel none, hit, own;
+  UIntModel which;
+  SIntModel delta;
+  std::vector<std::vector<uint32_t>> seen(V);
+  int64_t next_new = 0;
+  std::vector<uint32_t> corner;
+  for (const auto& face : faces) {
+    for (uint32_t v : face) {
+      if (rd.Bit(none) == 1) {
+        corner.push_back(kNoValue);
+      } else {
+        int64_t idx;
+        if (!seen[v].empty() && rd.Bit(hit) == 1) {
+          const uint32_t i = seen[v].size() > 1 ? which.Decode(rd) : 0;
+          if (i >= seen[v].size()) Fail("corrupt: ATR2 corner list index");
+          idx = seen[v][i];
+        } else if (v < N && rd.Bit(own) == 1) {
+          idx = v;
+        } else {
+          idx = next_new + delta.Decode(rd);
+          if (idx < 0 || static_cast<uint64_t>(idx) >= N) Fail("corrupt: ATR2 index out of range");
+        }
+        corner.push_back(static_cast<uint32_t>(idx));
+        UseFront(seen[v], static_cast<uint32_t>(idx), 16);
+        next_new = std::max(next_new, idx + 1);
+      }
+      rd.CheckOverrun("ATR2 corners");
+    }
+  }
+  return corner;
+}
+
+uint32_t Ordered(uint32_t b) { return b >= 0x80000000u ? b ^ 0x7FFFFFFFu : b; }
+
+uint32_t Derived(uint32_t u, uint32_t w) {
+  float fu, fw;
+  std::memcpy(&fu, &u, 4);
+  std::memcpy(&fw, &w, 4);
+  const double x = fu, y = fw;
+  const double xx = x * x;
+  const double yy = y * y;
+  const double sum = xx + yy;
+  const double s = 1.0 - sum;
+  if (!(s > 0)) return 0;
+  const float r = static_cast<float>(std::sqrt(s));
+  uint32_t b;
+  std::memcpy(&b, &r, 4);
+  return b;
+}
+
+AttrTable ParseAtr2Table(Reader& r, int D, const Faces& faces, uint64_t V,
+                         const AttrTable* uv_table) {
+  AttrTable t;
+  t.N = r.Var("ATR2 N");
+  const uint8_t bits = r.U8("ATR2 bits");
+  if (t.N < 1 || t.N > (1ull << 26)) Fail("corrupt: ATR2 N");
+  if (bits > 24) Fail("corrupt: ATR2 bits");
+  double origin[3] = {0, 0, 0}, step[3] = {0, 0, 0};
+  if (bits > 0) {
+    for (int d = 0; d < D; d++) origin[d] = r.F64("ATR2 origin");
+    for (int d = 0; d < D; d++) step[d] = r.F64("ATR2 step");
+    for (int d = 0; d < D; d++)
+      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0))
+        Fail("corrupt: ATR2 grid");
+  }
+  const uint8_t corner_source = r.U8("ATR2 corner_source");
+  if (corner_source > 1) Fail("corrupt: ATR2 corner_source");
+  if (corner_source == 1) {
+    if (D != 3 || uv_table == nullptr || uv_table->corner.empty())
+      Fail("corrupt: ATR2 corner_source 1 without UV corners");
+    for (uint32_t c : uv_table->corner)
+      if (c != kNoValue && c >= t.N) Fail("corrupt: ATR2 UV corner out of the normals' range");
+    t.corner = uv_table->corner;
+  } else {
+    Span cblob = r.Blob("ATR2 corners");
+    if (cblob.size > 0) t.corner = DecodeAtr2Corners(cblob, faces, V, t.N);
+  }
+  Span vblob = r.Blob("ATR2 values");
+  if (t.N > 2048 * static_cast<uint64_t>(vblob.size)) Fail("corrupt: ATR2 N for its values stream");
+  // Values: codes in traversal order (5.5).
+  RangeDecoder rd(vblob);
+  BitModel copy, near, axis0, axis1, sign;
+  UIntModel which;
+  SIntModel far, coord[3], magnitude;
+  std::vector<uint32_t> codes(t.N * D, 0);
+  std::vector<int64_t> position(t.N, -1);
+  std::vector<uint64_t> order;
+  int64_t last_source = -1;
+  std::vector<std::vector<uint32_t>> at_vertex(V);
+  // Codes value x; face and k (a corner index into that face) when coded at a corner.
+  auto code_value = [&](uint64_t x, const std::vector<uint32_t>* face_corner_values, size_t k,
+                        uint32_t vertex) {
+    const int64_t p = static_cast<int64_t>(order.size());
+    std::vector<int64_t> candidates;
+    auto add = [&](int64_t pos) {
+      if (candidates.size() < 8) candidates.push_back(pos);
+    };
+    if (last_source + 1 < p) add(last_source + 1);
+    int64_t face_first = -1;
+    if (face_corner_values) {
+      for (size_t j = 0; j < face_corner_values->size(); j++) {
+        const uint32_t y = (*face_corner_values)[j];
+        if (j == k || y == kNoValue || position[y] < 0) continue;
+        if (face_first < 0 && candidates.size() < 8) face_first = int64_t(candidates.size());
+        add(position[y]);
+      }
+      for (uint32_t y : at_vertex[vertex]) add(position[y]);
+    }
+    if (rd.Bit(copy) == 1) {
+      int64_t src;
+      if (!candidates.empty() && rd.Bit(near) == 1) {
+        const uint32_t i = candidates.size() > 1 ? which.Decode(rd) : 0;
+        if (i >= candidates.size()) Fail("corrupt: ATR2 candidate index");
+        src = candidates[i];
+      } else {
+        src = last_source + 1 + far.Decode(rd);
+        if (src < 0 || src >= p) Fail("corrupt: ATR2 far position");
+      }
+      for (int d = 0; d < D; d++) codes[x * D + d] = codes[order[src] * D + d];
+      last_source = src;
+    } else {
+      uint32_t pred[3] = {0, 0, 0};
+      const int64_t base = face_first >= 0 ? candidates[face_first] : p - 1;
+      if (base >= 0)
+        for (int d = 0; d < D; d++) pred[d] = codes[order[base] * D + d];
+      uint32_t* code = &codes[x * D];
+      int a = -1;
+      if (D == 3 && bits == 0) a = rd.Bit(axis0) == 0 ? 0 : 1 + rd.Bit(axis1);
+      for (int d = 0; d < D; d++) {
+        if (d == a) continue;
+        code[d] = static_cast<uint32_t>(pred[d] + static_cast<uint32_t>(coord[d].Decode(rd)));
+        if (bits > 0 && code[d] > (1u << bits) - 1) Fail("corrupt: ATR2 value off its grid");
+      }
+      if (a >= 0) {
+        const int b = a == 0 ? 1 : 0, c = a == 2 ? 1 : 2;
+        const uint32_t implied = Derived(Ordered(code[b]), Ordered(code[c]));
+        const uint32_t sgn = static_cast<uint32_t>(rd.Bit(sign));
+        const uint32_t mag =
+            static_cast<uint32_t>(implied + static_cast<uint32_t>(magnitude.Decode(rd)));
+        if (mag > 0x7FFFFFFFu) Fail("corrupt: ATR2 derived magnitude");
+        code[a] = Ordered((sgn << 31) | mag);
+      }
+    }
+    position[x] = p;
+    order.push_back(x);
+    rd.CheckOverrun("ATR2 values");
+  };
+  if (!t.corner.empty()) {
+    size_t at = 0;
+    for (const auto& face : faces) {
+      std::vector<uint32_t> fv(t.corner.begin() + at, t.corner.begin() + at + face.size());
+      for (size_t k = 0; k < face.size(); k++) {
+        const uint32_t x = fv[k];
+        if (x == kNoValue) continue;
+        if (position[x] < 0) code_value(x, &fv, k, face[k]);
+        UseFront(at_vertex[face[k]], x, 4);
+      }
+      at += face.size();
+    }
+  }
+  for (uint64_t x = 0; x < t.N; x++)
+    if (position[x] < 0) code_value(x, nullptr, 0, 0);
+  for (uint64_t i = 0; i < t.N * D; i++) {
+    const int d = static_cast<int>(i % D);
+    float v;
+    if (bits == 0) {
+      const uint32_t b = Ordered(codes[i]);
+      std::memcpy(&v, &b, 4);
+    } else {
+      const double prod = static_cast<double>(codes[i]) * step[d];
+      const double sum = origin[d] + prod;
+      v = static_cast<float>(sum);
+    }
+    t.values.push_back(v);
+  }
+  return t;
+}
+
+Attributes ParseAttributes(Span payload, const Faces& faces, uint64_t V, bool atr2) {
   Attributes a;
   a.present = true;
   Reader r(payload);
@@ -761,8 +951,13 @@ Attributes ParseAttributes(Span payload, const Faces& faces, uint64_t V) {
     a.statements.emplace_back(face, kind,
                               std::string(reinterpret_cast<const char*>(value.data), value.size));
   }
-  if (flags & 1) a.uv = ParseAttrTable(r, 2, faces, V);
-  if (flags & 2) a.normal = ParseAttrTable(r, 3, faces, V);
+  if (atr2) {
+    if (flags & 1) a.uv = ParseAtr2Table(r, 2, faces, V, nullptr);
+    if (flags & 2) a.normal = ParseAtr2Table(r, 3, faces, V, (flags & 1) ? &a.uv : nullptr);
+  } else {
+    if (flags & 1) a.uv = ParseAttrTable(r, 2, faces, V);
+    if (flags & 2) a.normal = ParseAttrTable(r, 3, faces, V);
+  }
   r.ExpectEnd("ATTR");
   return a;
 }
@@ -888,9 +1083,9 @@ void Decoder::Open() {  // 2.3
         c.type == FourCC("INDX"))
       Fail("corrupt: known chunk type in the extra region");
     if (c.type == FourCC("META")) ParseMeta(c.payload);
-    if (c.type == FourCC("ATTR")) {
-      if (attributes_.present) Fail("corrupt: a second ATTR chunk");
-      attributes_ = ParseAttributes(c.payload, faces_, head_.V);
+    if (c.type == FourCC("ATTR") || c.type == FourCC("ATR2")) {
+      if (attributes_.present) Fail("corrupt: a second attributes chunk");
+      attributes_ = ParseAttributes(c.payload, faces_, head_.V, c.type == FourCC("ATR2"));
     }
     at = c.end;
   }
