@@ -15,6 +15,7 @@
 // changing the codec) nor the index and footer offsets that move with it.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -134,6 +135,16 @@ std::vector<GoldenCase> Cases() {
          return s;
        },
        [](EncodeOptions*) {}, true},
+      {"fox12-attributes-atr2",
+       "UVs, normals, groups in the format 1.2 ATR2 chunk (lossless; a -0.0 UV, a NaN normal)",
+       [] {
+         Sequence s = Fox(12);
+         test::AddTestAttributes(&s);
+         s.attributes.uvs[2] = -0.0f;
+         s.attributes.normals[4] = std::bit_cast<float>(0x7FC01234u);
+         return s;
+       },
+       [](EncodeOptions*) {}},
   };
 }
 
@@ -262,7 +273,11 @@ TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) 
     ASSERT_TRUE(info.ok()) << c.name << ": " << info.status().ToString();
     EXPECT_EQ(info->has_attributes, std::string(c.name).find("attributes") != std::string::npos)
         << c.name;
-    EXPECT_EQ(info->format_minor, info->has_attributes ? 1u : 0u) << c.name;
+    const bool atr2 = std::string(c.name).find("atr2") != std::string::npos;
+    EXPECT_EQ(info->format_minor, atr2                   ? kAttributesFormatMinor
+                                  : info->has_attributes ? kDeltaAttributesFormatMinor
+                                                         : 0u)
+        << c.name;
     if (info->target == TargetKind::kMaxError || info->target == TargetKind::kLossless) {
       EXPECT_GT(info->sizes.corrections, 0u)
           << c.name << " does not exercise the corrections layer";
