@@ -674,20 +674,45 @@ struct Attributes {
 };
 constexpr uint32_t kNoValue = 0xFFFFFFFFu;
 
-AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
-  AttrTable t;
-  t.N = r.Var("ATTR N");
-  const uint8_t bits = r.U8("ATTR bits");
-  if (t.N < 1 || t.N > (1ull << 26)) Fail("corrupt: ATTR N");
-  if (bits > 24) Fail("corrupt: ATTR bits");
+// 5.4 / 5.5: a table's N, bits and grid; a code's float (ordered bits, or
+// the grid point).
+struct Grid {
+  uint8_t bits = 0;
   double origin[3] = {0, 0, 0}, step[3] = {0, 0, 0};
-  if (bits > 0) {
-    for (int d = 0; d < D; d++) origin[d] = r.F64("ATTR origin");
-    for (int d = 0; d < D; d++) step[d] = r.F64("ATTR step");
+};
+
+Grid ParseTableHead(Reader& r, int D, AttrTable* t) {
+  Grid g;
+  t->N = r.Var("ATTR N");
+  g.bits = r.U8("ATTR bits");
+  if (t->N < 1 || t->N > (1ull << 26)) Fail("corrupt: ATTR N");
+  if (g.bits > 24) Fail("corrupt: ATTR bits");
+  if (g.bits > 0) {
+    for (int d = 0; d < D; d++) g.origin[d] = r.F64("ATTR origin");
+    for (int d = 0; d < D; d++) g.step[d] = r.F64("ATTR step");
     for (int d = 0; d < D; d++)
-      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0))
+      if (!std::isfinite(g.origin[d]) || !std::isfinite(g.step[d]) || !(g.step[d] >= 0))
         Fail("corrupt: ATTR grid");
   }
+  return g;
+}
+
+float CodeToFloat(const Grid& g, int d, uint32_t code) {
+  float x;
+  if (g.bits == 0) {
+    const uint32_t b = code >= 0x80000000u ? code ^ 0x7FFFFFFFu : code;
+    std::memcpy(&x, &b, 4);
+  } else {
+    const double prod = static_cast<double>(code) * g.step[d];
+    const double sum = g.origin[d] + prod;
+    x = static_cast<float>(sum);
+  }
+  return x;
+}
+
+AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
+  AttrTable t;
+  const Grid g = ParseTableHead(r, D, &t);
   Span vblob = r.Blob("ATTR values");
   Span cblob = r.Blob("ATTR corners");
   if (t.N > 2048 * static_cast<uint64_t>(vblob.size)) Fail("corrupt: ATTR N for its values stream");
@@ -698,17 +723,8 @@ AttrTable ParseAttrTable(Reader& r, int D, const Faces& faces, uint64_t V) {
     for (uint64_t i = 0; i < t.N; i++) {
       for (int d = 0; d < D; d++) {
         prev[d] = static_cast<uint32_t>(prev[d] + static_cast<uint32_t>(m[d].Decode(rd)));
-        float x;
-        if (bits == 0) {
-          const uint32_t b = prev[d] >= 0x80000000u ? prev[d] ^ 0x7FFFFFFFu : prev[d];
-          std::memcpy(&x, &b, 4);
-        } else {
-          if (prev[d] > (1u << bits) - 1) Fail("corrupt: ATTR value off its grid");
-          const double prod = static_cast<double>(prev[d]) * step[d];
-          const double sum = origin[d] + prod;
-          x = static_cast<float>(sum);
-        }
-        t.values.push_back(x);
+        if (g.bits > 0 && prev[d] > (1u << g.bits) - 1) Fail("corrupt: ATTR value off its grid");
+        t.values.push_back(CodeToFloat(g, d, prev[d]));
       }
       rd.CheckOverrun("ATTR values");
     }
@@ -807,18 +823,7 @@ uint32_t Derived(uint32_t u, uint32_t w) {
 AttrTable ParseAtr2Table(Reader& r, int D, const Faces& faces, uint64_t V,
                          const AttrTable* uv_table) {
   AttrTable t;
-  t.N = r.Var("ATR2 N");
-  const uint8_t bits = r.U8("ATR2 bits");
-  if (t.N < 1 || t.N > (1ull << 26)) Fail("corrupt: ATR2 N");
-  if (bits > 24) Fail("corrupt: ATR2 bits");
-  double origin[3] = {0, 0, 0}, step[3] = {0, 0, 0};
-  if (bits > 0) {
-    for (int d = 0; d < D; d++) origin[d] = r.F64("ATR2 origin");
-    for (int d = 0; d < D; d++) step[d] = r.F64("ATR2 step");
-    for (int d = 0; d < D; d++)
-      if (!std::isfinite(origin[d]) || !std::isfinite(step[d]) || !(step[d] >= 0))
-        Fail("corrupt: ATR2 grid");
-  }
+  const Grid g = ParseTableHead(r, D, &t);
   const uint8_t corner_source = r.U8("ATR2 corner_source");
   if (corner_source > 1) Fail("corrupt: ATR2 corner_source");
   if (corner_source == 1) {
@@ -881,11 +886,11 @@ AttrTable ParseAtr2Table(Reader& r, int D, const Faces& faces, uint64_t V,
         for (int d = 0; d < D; d++) pred[d] = codes[order[base] * D + d];
       uint32_t* code = &codes[x * D];
       int a = -1;
-      if (D == 3 && bits == 0) a = rd.Bit(axis0) == 0 ? 0 : 1 + rd.Bit(axis1);
+      if (D == 3 && g.bits == 0) a = rd.Bit(axis0) == 0 ? 0 : 1 + rd.Bit(axis1);
       for (int d = 0; d < D; d++) {
         if (d == a) continue;
         code[d] = static_cast<uint32_t>(pred[d] + static_cast<uint32_t>(coord[d].Decode(rd)));
-        if (bits > 0 && code[d] > (1u << bits) - 1) Fail("corrupt: ATR2 value off its grid");
+        if (g.bits > 0 && code[d] > (1u << g.bits) - 1) Fail("corrupt: ATR2 value off its grid");
       }
       if (a >= 0) {
         const int b = a == 0 ? 1 : 0, c = a == 2 ? 1 : 2;
@@ -916,19 +921,8 @@ AttrTable ParseAtr2Table(Reader& r, int D, const Faces& faces, uint64_t V,
   }
   for (uint64_t x = 0; x < t.N; x++)
     if (position[x] < 0) code_value(x, nullptr, 0, 0);
-  for (uint64_t i = 0; i < t.N * D; i++) {
-    const int d = static_cast<int>(i % D);
-    float v;
-    if (bits == 0) {
-      const uint32_t b = Ordered(codes[i]);
-      std::memcpy(&v, &b, 4);
-    } else {
-      const double prod = static_cast<double>(codes[i]) * step[d];
-      const double sum = origin[d] + prod;
-      v = static_cast<float>(sum);
-    }
-    t.values.push_back(v);
-  }
+  for (uint64_t i = 0; i < t.N * D; i++)
+    t.values.push_back(CodeToFloat(g, static_cast<int>(i % D), codes[i]));
   return t;
 }
 
