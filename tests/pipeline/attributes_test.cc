@@ -472,6 +472,31 @@ TEST(Attributes, TheReaderNamesTheFileAndTheChunkOfADamagedPayload) {
   EXPECT_EQ(r.status().code(), StatusCode::kCorrupt);
 }
 
+// What a format 1.1 reader sees in a 1.2 file: a chunk type it does not
+// know where ATR2 stands. It skips the chunk and decodes the same frames.
+TEST(Attributes, AReaderThatDoesNotKnowTheAtr2TypeSkipsItAndDecodesTheSameFrames) {
+  const auto bytes = Encode(FoxWithAttributes());
+  std::vector<uint8_t> retyped = bytes;
+  bool found = false;
+  for (const Chunk& c : Chunks(retyped)) {
+    if (c.type != kChunkAttributes) continue;
+    found = true;
+    const uint32_t unknown = FourCC('A', 'T', 'R', '9');
+    std::memcpy(retyped.data() + c.offset, &unknown, 4);
+    const uint32_t crc = Crc32c(retyped.data() + c.offset, 12 + c.length);
+    std::memcpy(retyped.data() + c.offset + 12 + c.length, &crc, 4);
+  }
+  ASSERT_TRUE(found);
+  auto with = OpenMcwBytes(bytes);
+  auto without = OpenMcwBytes(retyped);
+  ASSERT_TRUE(with.ok() && without.ok()) << without.status().ToString();
+  EXPECT_FALSE((*with)->attributes().empty());
+  EXPECT_TRUE((*without)->attributes().empty());
+  auto a = ReadAll(**with), b = ReadAll(**without);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(BitsEqual(a->positions, b->positions));
+}
+
 TEST(Attributes, AttributeBitsAreRangeCheckedAndNamedInTheSettings) {
   const Sequence s = FoxWithAttributes();
   EncodeOptions o;

@@ -81,6 +81,10 @@ struct GoldenCase {
   std::function<Sequence()> source;
   std::function<void(EncodeOptions*)> set;
   bool obj_frames = false;  // encode from an OBJ frame folder written from the source
+  // Written by an earlier encoder that this one cannot stand in for (format
+  // 1.1's ATTR chunk; the encoder writes ATR2 since 1.2): WriteGolden keeps
+  // its file and line as they are.
+  bool frozen = false;
 };
 
 std::vector<GoldenCase> Cases() {
@@ -134,7 +138,7 @@ std::vector<GoldenCase> Cases() {
          test::AddTestAttributes(&s);
          return s;
        },
-       [](EncodeOptions*) {}, true},
+       [](EncodeOptions*) {}, true, true},
       {"fox12-attributes-atr2",
        "UVs, normals, groups in the format 1.2 ATR2 chunk (lossless; a -0.0 UV, a NaN normal)",
        [] {
@@ -222,7 +226,13 @@ void WriteGolden(const std::string& only) {
       "normals,\n"
       "# normal_corners, each statement's u32 before_face, u32 kind and value bytes).\n"
       "# Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
-  if (only != "1") {
+  if (only == "1") {
+    // The frozen cases' lines as they are.
+    std::istringstream in(test::ReadBytes(GoldenDir() + "/checksums.txt"));
+    for (std::string line; std::getline(in, line);)
+      for (const GoldenCase& c : Cases())
+        if (c.frozen && line.rfind(std::string(c.name) + " ", 0) == 0) table += line + "\n";
+  } else {
     // The other cases' lines as they are; the case's own line, if any, replaced.
     std::istringstream in(test::ReadBytes(GoldenDir() + "/checksums.txt"));
     table.clear();
@@ -230,7 +240,7 @@ void WriteGolden(const std::string& only) {
       if (line.rfind(only + " ", 0) != 0) table += line + "\n";
   }
   for (const GoldenCase& c : Cases()) {
-    if (only != "1" && only != c.name) continue;
+    if ((only != "1" && only != c.name) || c.frozen) continue;
     Sequence s = c.source();
     EncodeOptions o;
     o.threads = 1;
