@@ -1,9 +1,10 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// The ATTR chunk (see attributes.h and docs/format.md, section 5.4).
+// The attributes chunks (see attributes.h and docs/format.md, 5.4 and 5.5).
 //
-// A value table is coded coordinate by coordinate as the difference from
-// the previous value's same coordinate, with one adaptive signed model per
+// Coding 0 (ATTR, read only since format 1.2; coding 1 is further down). A
+// value table is coded coordinate by coordinate as the difference from the
+// previous value's same coordinate, with one adaptive signed model per
 // coordinate: of the float32 bit patterns mapped to ordered integers
 // (lossless), or of the grid integers (quantized). A per-corner index is
 // coded as "no value", "the value this vertex had at its last corner", or

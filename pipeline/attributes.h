@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// The ATTR chunk: a mesh's static attributes (io's MeshAttributes: UVs,
+// The attributes chunk: a mesh's static attributes (io's MeshAttributes: UVs,
 // normals, their per-corner indices, the named statements between faces),
 // stored once per file in the extra-chunk region (chunk ATTR or ATR2, one
 // per coding). Lossless (float32 bits) by default, or each table quantized
@@ -25,7 +25,7 @@ struct AttributeTableInfo {
   double origin[3] = {0, 0, 0};  // quantized: the box's low corner
 };
 
-// What an ATTR chunk holds.
+// What an attributes chunk holds.
 struct AttributesLayout {
   AttributeTableInfo uvs, normals;
   uint32_t statements = 0;

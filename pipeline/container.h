@@ -120,10 +120,10 @@ struct Container {
   Mesh mesh;
   std::vector<IndexEntry> index;
   Metadata metadata;
-  MeshAttributes attributes;  // from the ATTR chunk; empty without one
+  MeshAttributes attributes;  // from the ATTR or ATR2 chunk; empty without one
   AttributesLayout attributes_layout;
   bool has_attributes = false;  // an ATTR chunk was read
-  // header_bytes includes the extra chunks but ATTR, whose chunk is attributes_bytes.
+  // header_bytes includes the extra chunks but ATTR / ATR2, whose chunk is attributes_bytes.
   uint64_t header_bytes = 0, connectivity_bytes = 0, index_bytes = 0, attributes_bytes = 0;
 };
 Status OpenContainer(const ByteSource& src, Container* c);

@@ -177,7 +177,7 @@ TEST(CliAttributes, ObjFramesKeepUvsNormalsAndGroupsThroughEncodeAndDecode) {
       << r.err;
   r = RunCli("info " + ShellQuote(dir / "a.mcw"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("mcw format 1.1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mcw format 1.2"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("UVs      3 values, 5 corners, lossless (float32 bits)"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("normals  2 values, 6 corners, lossless"), std::string::npos) << r.out;

@@ -230,8 +230,8 @@ def main():
         sa = ic.get("stored_attributes") or {}
         if (sa.get("uvs"), sa.get("uv_corners"), sa.get("uv_bits"), sa.get("normals"), sa.get("groups")) != (3, 5, 12, 1, 2):
             c.errors.append(f"info: stored_attributes wrong: {sa}")
-        if ic.get("format_minor") != 1 or not ea["parts"].get("attributes"):
-            c.errors.append(f"a file with attributes is format 1.1 and counts their bytes: {ic}")
+        if ic.get("format_minor") != 2 or not ea["parts"].get("attributes"):
+            c.errors.append(f"a file with attributes is format 1.2 and counts their bytes: {ic}")
         if ia.get("stored_attributes") is not None:
             c.errors.append("info of a file without attributes: stored_attributes must be null")
 
