@@ -32,6 +32,13 @@
 //       (warm), every frame played in order one at a time (sequential),
 //       against the whole-file decode; and the one-shot CLI
 //       `mcw decode --frames A:A+1` as a child process; medians
+//   mcw_bench attributes ASSET [--repeats 5]
+//       the static attributes (UVs, normals, corner indices) of ASSET (a
+//       glTF, OBJ, ...: its first clip) coded into an attributes chunk's
+//       payload and parsed back in memory, per coding (0: ATTR, 1: ATR2):
+//       payload bytes, medians of the encode and decode CPU milliseconds
+//       (the thread's CPU time: on a shared machine its wall time is mostly
+//       waiting)
 //   mcw_bench subdivide SEQ.pc2 OUT.pc2
 //       a denser sequence made of a real one: every triangle split in four
 //       at its edge midpoints (other polygons fanned into triangles first),
@@ -48,6 +55,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <map>
 #include <random>
 #include <string>
@@ -56,6 +64,7 @@
 
 #include "bench/peak_rss.h"
 #include "io/io.h"
+#include "pipeline/attributes.h"
 #include "pipeline/mcw.h"
 
 extern char** environ;
@@ -572,16 +581,59 @@ int Subdivide(const std::string& path, const std::string& out_path) {
   return 0;
 }
 
+// CPU seconds of the calling thread (a shared machine's waits do not count).
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// The attributes of `path` coded and parsed `repeats` times per coding.
+int Attributes(const std::string& path, int repeats) {
+  auto in = OpenSequence(path);
+  if (!in.ok()) {
+    std::fprintf(stderr, "%s\n", in.status().ToString().c_str());
+    return 66;
+  }
+  const Mesh& mesh = (*in)->mesh();
+  const MeshAttributes& a = (*in)->attributes();
+  std::printf("asset,coding,uvs,normals,corners,bytes,encode_cpu_ms,decode_cpu_ms\n");
+  for (AttributeCoding coding : {AttributeCoding::kDelta, AttributeCoding::kPredicted}) {
+    std::vector<double> enc_s, dec_s;
+    std::vector<uint8_t> payload;
+    for (int r = 0; r < repeats; ++r) {
+      const double t0 = ThreadCpuSeconds();
+      payload = SerializeAttributes(mesh, a, 0, nullptr, coding);
+      const double t1 = ThreadCpuSeconds();
+      MeshAttributes back;
+      AttributesLayout layout;
+      Status s = ParseAttributes(payload.data(), payload.size(), mesh, &back, &layout, coding);
+      const double t2 = ThreadCpuSeconds();
+      if (!s.ok() || !(back == a)) {
+        std::fprintf(stderr, "%s: coding %d does not round-trip\n", path.c_str(), int(coding));
+        return 70;
+      }
+      enc_s.push_back(t1 - t0);
+      dec_s.push_back(t2 - t1);
+    }
+    std::printf("%s,%d,%zu,%zu,%zu,%zu,%.3f,%.3f\n", path.c_str(), int(coding), a.uvs.size() / 2,
+                a.normals.size() / 3, mesh.face_vertices.size(), payload.size(),
+                1e3 * Median(enc_s), 1e3 * Median(dec_s));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   mcw::KeepBuffersAllocated();  // as mcw does
   if (argc < 3) {
-    std::fprintf(stderr,
-                 "usage: mcw_bench speed|decode|memory|files|seek SEQ.pc2 [--threads 1,2] "
-                 "[--repeats N] [--kg P] [--lengths 1,4,8]\n"
-                 "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide "
-                 "SEQ.pc2 OUT.pc2\n");
+    std::fprintf(
+        stderr,
+        "usage: mcw_bench speed|decode|memory|files|seek|attributes SEQ.pc2 [--threads 1,2] "
+        "[--repeats N] [--kg P] [--lengths 1,4,8]\n"
+        "          [--gof T] [--mcw build/mcw] [--dir /dev/shm]; mcw_bench subdivide "
+        "SEQ.pc2 OUT.pc2\n");
     return 2;
   }
   const std::string mode = argv[1], path = argv[2];
@@ -627,6 +679,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (mode == "attributes") return Attributes(path, repeats);
   if (mode == "speed") return Speed(path, threads, repeats, kg, backend);
   if (mode == "decode") return DecodeOnly(path, threads, repeats, kg, backends);
   if (mode == "memory") return Memory(path, lengths, mcw, dir);
