@@ -15,6 +15,7 @@
 // changing the codec) nor the index and footer offsets that move with it.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -80,6 +81,10 @@ struct GoldenCase {
   std::function<Sequence()> source;
   std::function<void(EncodeOptions*)> set;
   bool obj_frames = false;  // encode from an OBJ frame folder written from the source
+  // Written by an earlier encoder that this one cannot stand in for (format
+  // 1.1's ATTR chunk; the encoder writes ATR2 since 1.2): WriteGolden keeps
+  // its file and line as they are.
+  bool frozen = false;
 };
 
 std::vector<GoldenCase> Cases() {
@@ -133,7 +138,17 @@ std::vector<GoldenCase> Cases() {
          test::AddTestAttributes(&s);
          return s;
        },
-       [](EncodeOptions*) {}, true},
+       [](EncodeOptions*) {}, true, true},
+      {"fox12-attributes-atr2",
+       "UVs, normals, groups in the format 1.2 ATR2 chunk (lossless; a -0.0 UV, a NaN normal)",
+       [] {
+         Sequence s = Fox(12);
+         test::AddTestAttributes(&s);
+         s.attributes.uvs[2] = -0.0f;
+         s.attributes.normals[4] = std::bit_cast<float>(0x7FC01234u);
+         return s;
+       },
+       [](EncodeOptions*) {}},
   };
 }
 
@@ -211,7 +226,13 @@ void WriteGolden(const std::string& only) {
       "normals,\n"
       "# normal_corners, each statement's u32 before_face, u32 kind and value bytes).\n"
       "# Made by tests/pipeline/golden_test.cc; never regenerated silently.\n";
-  if (only != "1") {
+  if (only == "1") {
+    // The frozen cases' lines as they are.
+    std::istringstream in(test::ReadBytes(GoldenDir() + "/checksums.txt"));
+    for (std::string line; std::getline(in, line);)
+      for (const GoldenCase& c : Cases())
+        if (c.frozen && line.rfind(std::string(c.name) + " ", 0) == 0) table += line + "\n";
+  } else {
     // The other cases' lines as they are; the case's own line, if any, replaced.
     std::istringstream in(test::ReadBytes(GoldenDir() + "/checksums.txt"));
     table.clear();
@@ -219,7 +240,7 @@ void WriteGolden(const std::string& only) {
       if (line.rfind(only + " ", 0) != 0) table += line + "\n";
   }
   for (const GoldenCase& c : Cases()) {
-    if (only != "1" && only != c.name) continue;
+    if ((only != "1" && only != c.name) || c.frozen) continue;
     Sequence s = c.source();
     EncodeOptions o;
     o.threads = 1;
@@ -262,7 +283,11 @@ TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) 
     ASSERT_TRUE(info.ok()) << c.name << ": " << info.status().ToString();
     EXPECT_EQ(info->has_attributes, std::string(c.name).find("attributes") != std::string::npos)
         << c.name;
-    EXPECT_EQ(info->format_minor, info->has_attributes ? 1u : 0u) << c.name;
+    const bool atr2 = std::string(c.name).find("atr2") != std::string::npos;
+    EXPECT_EQ(info->format_minor, atr2                   ? kAttributesFormatMinor
+                                  : info->has_attributes ? kDeltaAttributesFormatMinor
+                                                         : 0u)
+        << c.name;
     if (info->target == TargetKind::kMaxError || info->target == TargetKind::kLossless) {
       EXPECT_GT(info->sizes.corrections, 0u)
           << c.name << " does not exercise the corrections layer";
