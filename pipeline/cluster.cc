@@ -9,6 +9,8 @@
 #include <chrono>
 #include <numeric>
 
+#include <tbb/parallel_for.h>
+
 namespace mcw {
 namespace {
 
@@ -140,13 +142,16 @@ void RefineStep(const Topology& topo, const double* p0, const double* p1, double
   for (uint32_t v = 0; v < V; ++v) members[cl.label[v]].push_back(v);
   std::vector<Affine> CM(cl.count);
   const double scale = std::sqrt(eps);
-  for (uint32_t c = 0; c < cl.count; ++c) {
+  // The clusters' solves are independent (each writes its own CM[c]), so
+  // they run in parallel: where a GOF's search waits on its refinement,
+  // the other threads take clusters instead of idling.
+  tbb::parallel_for(uint32_t(0), cl.count, [&](uint32_t c) {
     const auto& mem = members[c];
     Affine init = FitAffine(p0, p1, mem.data(), mem.size(), 0);
     // Small clusters have too few points for a meaningful robust fit.
     CM[c] =
         mem.size() >= 8 ? RefineAffineRobust(p0, p1, mem.data(), mem.size(), init, scale) : init;
-  }
+  });
   uint32_t moved = 0;
   // Clusters too small to carry a motion of their own (a few border
   // vertices) join the neighbouring cluster that predicts them best.
@@ -214,56 +219,70 @@ void Renumber(const Topology& topo, Clustering* clp) {
 
 }  // namespace
 
+VertexMotions FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
+                               const kernels::Kernels* kernels) {
+  const uint32_t V = topo.V;
+  const kernels::Kernels& k = kernels ? *kernels : kernels::ScalarKernels();
+  VertexMotions m;
+  // 1. Per-vertex affine motion over the closed 1-ring.
+  std::vector<double> normals(size_t(V) * kernels::kAffineNormalsStride);
+  k.affine_normals(p0, p1, topo.ring_offsets.data(), topo.ring.data(), V, normals.data());
+  m.M.resize(V);
+  for (uint32_t v = 0; v < V; ++v) {
+    const double* a = &normals[size_t(v) * kernels::kAffineNormalsStride];
+    m.M[v] = SolveNormals(a, a + 10, RidgeFor(a));
+  }
+  // The residual of each vertex's own fit over its ring (the seeds' order).
+  m.fit.assign(V, 0);
+  for (uint32_t v = 0; v < V; ++v) {
+    double e = AffineError(m.M[v], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
+    for (uint32_t k2 = topo.ring_offsets[v]; k2 < topo.ring_offsets[v + 1]; ++k2)
+      e += AffineError(m.M[v], p0 + 3 * size_t(topo.ring[k2]), p1 + 3 * size_t(topo.ring[k2]));
+    m.fit[v] = e / (1 + topo.ring_size(v));
+  }
+  // Default threshold: (0.1 * mean edge length)^2 in frame 0, at least 4
+  // squared grid steps so that grid rounding never splits a rigid part.
+  double sum = 0;
+  size_t edges = 0;
+  for (uint32_t v = 0; v < V; ++v) {
+    for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
+      const uint32_t u = topo.ring[e];
+      if (u < v) continue;
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c)
+        d2 += (p0[3 * v + c] - p0[3 * u + c]) * (p0[3 * v + c] - p0[3 * u + c]);
+      sum += std::sqrt(d2);
+      ++edges;
+    }
+  }
+  const double mean_edge = edges ? sum / edges : 1.0;
+  m.default_eps = std::max(4.0, (0.1 * mean_edge) * (0.1 * mean_edge));
+  return m;
+}
+
 Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
                            const ClusterOptions& options, ClusterReport* report) {
+  if (topo.V == 0) return Clustering();
+  return ClusterFromMotions(topo, p0, p1, FitVertexMotions(topo, p0, p1, options.kernels), options,
+                            report);
+}
+
+Clustering ClusterFromMotions(const Topology& topo, const double* p0, const double* p1,
+                              const VertexMotions& motions, const ClusterOptions& options,
+                              ClusterReport* report) {
   const uint32_t V = topo.V;
   Clustering cl;
   cl.label.assign(V, UINT32_MAX);
   if (V == 0) return cl;
-  const kernels::Kernels& k = options.kernels ? *options.kernels : kernels::ScalarKernels();
-
-  // 1. Per-vertex affine motion over the closed 1-ring.
-  std::vector<double> normals(size_t(V) * kernels::kAffineNormalsStride);
-  k.affine_normals(p0, p1, topo.ring_offsets.data(), topo.ring.data(), V, normals.data());
-  std::vector<Affine> M(V);
-  for (uint32_t v = 0; v < V; ++v) {
-    const double* a = &normals[size_t(v) * kernels::kAffineNormalsStride];
-    M[v] = SolveNormals(a, a + 10, RidgeFor(a));
-  }
-
-  // Default threshold: (0.1 * mean edge length)^2 in frame 0, at least 4
-  // squared grid steps so that grid rounding never splits a rigid part.
-  double eps = options.eps;
-  if (!(eps > 0)) {
-    double sum = 0;
-    size_t edges = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      for (uint32_t e = topo.ring_offsets[v]; e < topo.ring_offsets[v + 1]; ++e) {
-        const uint32_t u = topo.ring[e];
-        if (u < v) continue;
-        double d2 = 0;
-        for (int c = 0; c < 3; ++c)
-          d2 += (p0[3 * v + c] - p0[3 * u + c]) * (p0[3 * v + c] - p0[3 * u + c]);
-        sum += std::sqrt(d2);
-        ++edges;
-      }
-    }
-    const double mean_edge = edges ? sum / edges : 1.0;
-    eps = std::max(4.0, (0.1 * mean_edge) * (0.1 * mean_edge));
-  }
+  const std::vector<Affine>& M = motions.M;
+  const std::vector<double>& fit = motions.fit;
+  const double eps = options.eps > 0 ? options.eps : motions.default_eps;
   if (report) report->eps = eps;
 
   // 2. Region growing (eq. 11). Seeds are taken by increasing residual of
   // their own fit, so clusters start inside regions that move coherently and
   // vertices on motion borders (whose 1-ring mixes two motions) are absorbed
   // by a neighbouring cluster instead of seeding one of their own.
-  std::vector<double> fit(V, 0);
-  for (uint32_t v = 0; v < V; ++v) {
-    double e = AffineError(M[v], p0 + 3 * size_t(v), p1 + 3 * size_t(v));
-    for (uint32_t k2 = topo.ring_offsets[v]; k2 < topo.ring_offsets[v + 1]; ++k2)
-      e += AffineError(M[v], p0 + 3 * size_t(topo.ring[k2]), p1 + 3 * size_t(topo.ring[k2]));
-    fit[v] = e / (1 + topo.ring_size(v));
-  }
   std::vector<uint32_t> seeds = topo.order;
   std::stable_sort(seeds.begin(), seeds.end(),
                    [&](uint32_t a, uint32_t b) { return fit[a] < fit[b]; });

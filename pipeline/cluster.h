@@ -57,6 +57,21 @@ struct ClusterReport {
 Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
                            const ClusterOptions& options, ClusterReport* report = nullptr);
 
+// Step 1 alone: what does not depend on the threshold, so that clusterings
+// of the same frames at several thresholds share it.
+struct VertexMotions {
+  std::vector<Affine> M;    // per vertex, its motion over the closed 1-ring
+  std::vector<double> fit;  // per vertex, that motion's mean residual over the ring
+  double default_eps = 0;   // the threshold used where options.eps <= 0
+};
+VertexMotions FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
+                               const kernels::Kernels* kernels);
+// Steps 2 and 3 (where options.refine) from them: the same clustering as
+// ClusterVertices with the same frames and options (options.kernels unused).
+Clustering ClusterFromMotions(const Topology& topo, const double* p0, const double* p1,
+                              const VertexMotions& motions, const ClusterOptions& options,
+                              ClusterReport* report = nullptr);
+
 // Step 3 alone, on a clustering made without it (options.refine false; eps:
 // the threshold it used, ClusterReport::eps): the same labels as one call
 // with refinement would have given.
