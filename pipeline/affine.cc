@@ -101,25 +101,25 @@ BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& lab
       s.cluster.push_back(n.cluster);
       s.weight.push_back(int32_t(radius + 1 - n.hops));
       s.total[v] += radius + 1 - n.hops;
+      for (int c = 0; c < 3; ++c)
+        s.offset.push_back(int64_t(key[3 * size_t(v) + c]) - s.center[3 * size_t(n.cluster) + c]);
     }
     s.offsets[v + 1] = uint32_t(s.cluster.size());
   }
   return s;
 }
 
-bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t* params,
-                         int32_t disp_step, uint32_t shift, int32_t* out) {
+bool BlendedDisplacement(const BlendSetup& s, const int32_t* params, int32_t disp_step,
+                         uint32_t shift, int32_t* out) {
   const uint32_t V = uint32_t(s.offsets.size() - 1);
   bool ok = true;
   for (uint32_t v = 0; v < V; ++v) {
-    const int32_t* x = key + 3 * size_t(v);
     if (s.offsets[v + 1] == s.offsets[v] + 1) {
       // One cluster: the blend of a single motion is that motion, exactly
       // (w d rounded over w is d), so neither weight nor division.
       const uint32_t k = s.cluster[s.offsets[v]];
       const int32_t* p = params + size_t(k) * kAffineParams;
-      const int64_t u[3] = {int64_t(x[0]) - s.center[3 * k], int64_t(x[1]) - s.center[3 * k + 1],
-                            int64_t(x[2]) - s.center[3 * k + 2]};
+      const int64_t* u = &s.offset[3 * size_t(s.offsets[v])];
       for (int c = 0; c < 3; ++c) {
         const int64_t lin = p[3 * c] * u[0] + p[3 * c + 1] * u[1] + p[3 * c + 2] * u[2];
         const int64_t d = int64_t(p[9 + c]) * disp_step + RoundShift(lin, shift);
@@ -132,8 +132,7 @@ bool BlendedDisplacement(const BlendSetup& s, const int32_t* key, const int32_t*
     for (uint32_t e = s.offsets[v]; e < s.offsets[v + 1]; ++e) {
       const uint32_t k = s.cluster[e];
       const int32_t* p = params + size_t(k) * kAffineParams;
-      const int64_t u[3] = {int64_t(x[0]) - s.center[3 * k], int64_t(x[1]) - s.center[3 * k + 1],
-                            int64_t(x[2]) - s.center[3 * k + 2]};
+      const int64_t* u = &s.offset[3 * size_t(e)];
       for (int c = 0; c < 3; ++c) {
         const int64_t lin = p[3 * c] * u[0] + p[3 * c + 1] * u[1] + p[3 * c + 2] * u[2];
         acc[c] += s.weight[e] * (int64_t(p[9 + c]) * disp_step + RoundShift(lin, shift));

@@ -38,6 +38,7 @@ struct BlendSetup {
   std::vector<int32_t> weight;    // per entry, 1 .. radius + 1
   std::vector<int64_t> total;     // per vertex, the sum of its weights
   std::vector<int32_t> center;    // clusters x 3
+  std::vector<int64_t> offset;    // per entry x 3: the vertex's key position minus the centre
 };
 
 // `key`: the GOF's decoded key frame (3V grid ints); labels in 0 .. clusters-1.
@@ -45,10 +46,11 @@ BlendSetup MakeBlendSetup(const Topology& topo, const std::vector<uint32_t>& lab
                           uint32_t clusters, uint32_t radius, const int32_t* key);
 
 // Per-lane displacements (3V, grid units) of one frame from its parameters
-// (clusters x 12: L in units of 2^-shift, b in units of disp_step). False
-// if a displacement falls outside -2^30 .. 2^30 (corrupt data).
-bool BlendedDisplacement(const BlendSetup& setup, const int32_t* key, const int32_t* params,
-                         int32_t disp_step, uint32_t shift, int32_t* out);
+// (clusters x 12: L in units of 2^-shift, b in units of disp_step), about
+// the key frame given to MakeBlendSetup (setup.offset). False if a
+// displacement falls outside -2^30 .. 2^30 (corrupt data).
+bool BlendedDisplacement(const BlendSetup& setup, const int32_t* params, int32_t disp_step,
+                         uint32_t shift, int32_t* out);
 
 // Parameters frames x clusters x 12, coded per cluster and parameter along
 // time with the displacements' second-order predictor (2 p_{t-1} - p_{t-2},

@@ -94,7 +94,7 @@ Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofD
   const BlendSetup setup = MakeBlendSetup(ctx.topo, g->label, g->clusters, g->blend_radius, key);
   g->lane_disp.resize(size_t(nd) * lanes);
   for (uint32_t t = 0; t < nd; ++t) {
-    if (!BlendedDisplacement(setup, key, &g->affine_params[size_t(t) * g->clusters * kAffineParams],
+    if (!BlendedDisplacement(setup, &g->affine_params[size_t(t) * g->clusters * kAffineParams],
                              g->disp_step, g->affine_shift, &g->lane_disp[size_t(t) * lanes])) {
       return CorruptError("affine displacement out of range");
     }

@@ -3,6 +3,7 @@
 // Encoder side of a GOF: key frame, clustering, compensation, lifting,
 // allocation, quantization and entropy coding (see gof.h for the data flow).
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,7 @@
 #include "pipeline/gof.h"
 #include "pipeline/side_info.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
@@ -71,7 +73,7 @@ struct Variant {
   // Blended affine compensation (then disp is empty; see affine.h).
   bool affine = false;
   uint32_t blend_radius = 0, affine_shift = 0;
-  std::vector<int32_t> affine_params, lane_disp;
+  std::vector<int32_t> affine_params;  // the per-lane displacements: CodeGofVariant
 };
 
 // Hops over which neighbouring clusters' motions blend (affine.h). Fixed a
@@ -85,6 +87,7 @@ constexpr uint32_t kBlendRadius = 3;
 // separate step, run only where compensation may be used.
 struct GofClusters {
   std::vector<double> p0, p1;  // frames 0 and 1, grid units
+  VertexMotions motions;       // shared by the clusterings at other thresholds
   Clustering cl;
   double eps = 0;
 };
@@ -102,7 +105,8 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
   co.refine = false;
   co.kernels = &ctx.kernels;
   ClusterReport report;
-  c.cl = ClusterVertices(ctx.topo, c.p0.data(), c.p1.data(), co, &report);
+  c.motions = FitVertexMotions(ctx.topo, c.p0.data(), c.p1.data(), &ctx.kernels);
+  c.cl = ClusterFromMotions(ctx.topo, c.p0.data(), c.p1.data(), c.motions, co, &report);
   c.eps = report.eps;
   return c;
 }
@@ -240,35 +244,43 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
   AffineFit fit = QuantizeBlendedAffine(model.solution, disp_step);
   v.affine_shift = fit.shift;
   v.affine_params = std::move(fit.params);
-  // Step 2: the per-lane displacements, as the decoder derives them (all
-  // zero parameters if some fell out of range: a fit gone wrong).
-  v.lane_disp.assign(size_t(nd) * lanes, 0);
-  for (uint32_t t = 0; t < nd; ++t) {
-    if (!BlendedDisplacement(setup, key.decoded.data(),
-                             &v.affine_params[size_t(t) * v.clusters * kAffineParams], disp_step,
-                             v.affine_shift, &v.lane_disp[size_t(t) * lanes])) {
-      std::fill(v.affine_params.begin(), v.affine_params.end(), 0);
-      std::fill(v.lane_disp.begin(), v.lane_disp.end(), 0);
-      break;
-    }
-  }
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
-  v.disp_bytes = EncodeAffineParams(v.affine_params, nd, v.clusters);
-  // Step 3: both lifting ends are the decoded key frames, the next one
-  // compensated onto this GOF; frames 1 .. n-1 compensated, then lifted by
-  // lane ranges in parallel.
+  // Step 2: both lifting ends are the decoded key frames, the next one
+  // compensated onto this GOF.
   std::copy(key.decoded.begin(), key.decoded.end(), X.begin());
   std::vector<int32_t> B;
-  if (boundary) {
-    B = next_key->decoded;
-    SubtractLanes(B.data(), &v.lane_disp[size_t(n - 1) * lanes], lanes);
+  if (boundary) B = next_key->decoded;
+  // Step 3: the per-lane displacements, as the decoder derives them,
+  // subtracted from their frames (displacement t from X's frame t + 1, the
+  // last from B) as each is computed, frames in parallel: no GOF-sized
+  // buffer of them is kept. If one falls out of range (a fit gone wrong),
+  // the same displacements are computed again and added back, and the
+  // parameters are all zero.
+  auto frame = [&](uint32_t t) { return t + 1 < n ? &X[size_t(t + 1) * pitch] : B.data(); };
+  std::atomic<bool> in_range{true};
+  auto compensate = [&](bool undo) {
+    tbb::parallel_for(
+        tbb::blocked_range<uint32_t>(0, nd), [&](const tbb::blocked_range<uint32_t>& r) {
+          Buffer d(lanes);
+          for (uint32_t t = r.begin(); t < r.end(); ++t) {
+            if (!BlendedDisplacement(setup,
+                                     &v.affine_params[size_t(t) * v.clusters * kAffineParams],
+                                     disp_step, v.affine_shift, d.data()))
+              in_range = false;
+            (undo ? AddLanes : SubtractLanes)(frame(t), d.data(), lanes);
+          }
+        });
+  };
+  compensate(false);
+  if (!in_range) {
+    compensate(true);
+    std::fill(v.affine_params.begin(), v.affine_params.end(), 0);
   }
+  v.disp_bytes = EncodeAffineParams(v.affine_params, nd, v.clusters);
+  // Step 4: the temporal lifting by lane ranges in parallel.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
-    for (uint32_t t = 1; t < n; ++t)
-      SubtractLanes(&X[size_t(t) * pitch + r.begin], &v.lane_disp[size_t(t - 1) * lanes + r.begin],
-                    r.size());
     k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
                                 boundary ? B.data() + r.begin : nullptr));
   });
@@ -318,16 +330,18 @@ size_t SearchAxis(size_t count, Cost&& cost, size_t start = SIZE_MAX) {
 // rate: measured per GOF, not fixed. With --cluster-eps given, only that
 // threshold. Each axis is searched locally (SearchAxis), not exhaustively.
 // known: the GOF's least-squares clusters at the given threshold
-// (ClusterGof of X), where the caller has them already.
+// (ClusterGof of X), where the caller has them already. cost: the chosen
+// variant's estimate (EstimateCost), where the caller wants it.
 Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::vector<int32_t>& B,
                           const EncodedKey& key, const EncodedKey* next_key, int32_t disp_step,
                           const EncodeOptions& options, const GofLayout& layout, double rms_grid,
-                          const GofClusters* known = nullptr) {
+                          const GofClusters* known = nullptr, double* cost = nullptr) {
   const CodecConfig& cfg = ctx.config;
   const GofClusters base = known ? *known : ClusterGof(ctx, X, options);
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
+  std::vector<double> v_cost(scales.size(), INFINITY);
   std::vector<Clustering> clusterings(scales.size());
   std::vector<AffineModel> models(scales.size());
   auto estimate = [&](const Variant& x) {
@@ -340,26 +354,29 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     return Xc;
   };
   // Step 1: the granularity, at the displacement step.
+  // Each threshold's clusters grow from the same per-vertex motions.
   const size_t best = SearchAxis(scales.size(), [&](size_t i) {
-    GofClusters c = base;
+    const double eps = base.eps * scales[i];
+    Clustering cl = base.cl;
     if (scales[i] != 1) {
-      EncodeOptions o = options;
-      o.cluster_eps = base.eps * scales[i];
-      c = ClusterGof(ctx, X, o);
+      ClusterOptions co;
+      co.eps = eps;
+      co.refine = false;
+      cl = ClusterFromMotions(ctx.topo, base.p0.data(), base.p1.data(), base.motions, co);
     }
     // The Ceres refinement (robust per-cluster motions, border vertices
     // reassigned): measured on horse-gallop at KG 0.5, 16x threshold, it
     // took the file from 1.73 to 1.49 bpvf.
-    if (options.refine_clusters) RefineClusters(ctx.topo, c.p0.data(), c.p1.data(), c.eps, &c.cl);
-    clusterings[i] = c.cl;
+    if (options.refine_clusters) RefineClusters(ctx.topo, base.p0.data(), base.p1.data(), eps, &cl);
+    clusterings[i] = std::move(cl);
     models[i] = FitAffineModel(ctx, X, B, key, clusterings[i]);
     v[i] =
         PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
-    const double cost = estimate(v[i]);
+    v_cost[i] = estimate(v[i]);
     if (std::getenv("MCW_DEBUG"))
       std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters,
-                   cost);
-    return cost;
+                   v_cost[i]);
+    return v_cost[i];
   });
   for (size_t i = 0; i < scales.size(); ++i)
     if (i != best) PutBuffer(ctx.buffers, std::move(v[i].coeff));
@@ -370,27 +387,29 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   // error target does not need.
   const std::vector<int32_t> factor = {1, 2, 4, 8};
   std::vector<Variant> w(factor.size());
+  std::vector<double> w_cost(factor.size(), INFINITY);
   const size_t pick = SearchAxis(
       factor.size(),
       [&](size_t i) {
         if (i == 0) {
           w[0] = std::move(v[best]);
-          return estimate(w[0]);
+          return w_cost[0] = v_cost[best];
         }
         const int64_t step = int64_t(disp_step) * factor[i];
         if (step > (int64_t(1) << 30)) return double(INFINITY);
         w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best],
                                     models[best], int32_t(step));
-        const double cost = estimate(w[i]);
+        w_cost[i] = estimate(w[i]);
         if (std::getenv("MCW_DEBUG"))
-          std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], cost);
-        return cost;
+          std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], w_cost[i]);
+        return w_cost[i];
       },
       0);
   if (std::getenv("MCW_DEBUG"))
     std::fprintf(stderr, "  affine chosen: eps x%g, step x%d\n", scales[best], factor[pick]);
   for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
+  if (cost) *cost = w_cost[pick];
   return std::move(w[pick]);
 }
 
@@ -816,7 +835,10 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   g.blend_radius = chosen.blend_radius;
   g.affine_shift = chosen.affine_shift;
   g.affine_params = std::move(chosen.affine_params);
-  g.lane_disp = std::move(chosen.lane_disp);
+  if (g.affine) {  // the displacements as the decoder derives them, for the reconstruction
+    g.lane_disp = GetBuffer(ctx.buffers, 0);
+    MCW_RETURN_IF_ERROR(AffineLaneDisplacements(ctx, key.decoded.data(), &g));
+  }
   enc.labels = std::move(chosen.labels_bytes);
   enc.displacements = std::move(chosen.disp_bytes);
   X = std::move(chosen.coeff);
@@ -838,6 +860,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   auto release = [&] {
     PutBuffer(ctx.buffers, std::move(X));
     PutBuffer(ctx.buffers, std::move(g.coeff));
+    PutBuffer(ctx.buffers, std::move(g.lane_disp));
   };
 
   // Quantizing the GOF at a set of steps (into q, and dequantized into
@@ -1262,10 +1285,11 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
     // Version 2 files: the affine variant too, kept if its estimate is lower still.
     if (cfg.format_version >= 2) {
-      Variant affine = BestAffineVariant(ctx, grid_ints(), B, key, next_key, disp_step, options,
-                                         g.layout, rms_grid, &unrefined);
-      CoefficientCoder probe3(ctx.topo, cfg.predictor, k);
-      const double a = EstimateCost(k, probe3, g.layout, affine, rms_grid, lanes, pitch);
+      double a = 0;  // its estimate, as EstimateCost gives it
+      Buffer Xa = grid_ints();
+      Variant affine = BestAffineVariant(ctx, Xa, B, key, next_key, disp_step, options, g.layout,
+                                         rms_grid, &unrefined, &a);
+      PutBuffer(ctx.buffers, std::move(Xa));
       if (std::getenv("MCW_DEBUG"))
         std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with,
                      a);

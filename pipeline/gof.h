@@ -81,7 +81,7 @@ struct GofData {
   bool affine = false;
   uint32_t blend_radius = 0, affine_shift = 0;
   std::vector<int32_t> affine_params;
-  std::vector<int32_t> lane_disp;
+  Buffer lane_disp;            // affine GOFs: nd frames x lanes (AffineLaneDisplacements)
   std::vector<int32_t> steps;  // per subband of layout.subbands
   Buffer coeff;  // n frames pitch() apart, dequantized wavelet coefficients; sample 0 = decoded key
                  // frame

@@ -83,7 +83,7 @@ TEST(Affine, DisplacementIsTheWeightedMeanOfTheClustersMotions) {
   p[kAffineParams + 10] = -4;
   p[kAffineParams + 1] = 1 << 3;
   std::vector<int32_t> d(s.key.size());
-  ASSERT_TRUE(BlendedDisplacement(b, s.key.data(), p.data(), 3, 4, d.data()));
+  ASSERT_TRUE(BlendedDisplacement(b, p.data(), 3, 4, d.data()));
   for (uint32_t v = 0; v < s.topo.V; ++v) {
     int64_t acc[3] = {0, 0, 0};
     for (uint32_t e = b.offsets[v]; e < b.offsets[v + 1]; ++e) {
@@ -104,7 +104,7 @@ TEST(Affine, DisplacementIsTheWeightedMeanOfTheClustersMotions) {
   }
   // Out of range: refused.
   p[9] = 1 << 29;
-  EXPECT_FALSE(BlendedDisplacement(b, s.key.data(), p.data(), 8, 4, d.data()));
+  EXPECT_FALSE(BlendedDisplacement(b, p.data(), 8, 4, d.data()));
 }
 
 TEST(Affine, ParametersRoundTripAndTruncationIsRefused) {
@@ -150,7 +150,7 @@ TEST(Affine, TheFitRecoversExactAffineMotions) {
   const int32_t step = 2;
   AffineFit fit = FitBlendedAffine(b, s.key.data(), {target.data()}, step);
   std::vector<int32_t> d(s.key.size());
-  ASSERT_TRUE(BlendedDisplacement(b, s.key.data(), fit.params.data(), step, fit.shift, d.data()));
+  ASSERT_TRUE(BlendedDisplacement(b, fit.params.data(), step, fit.shift, d.data()));
   double worst = 0, moved = 0;
   for (uint32_t v = 0; v < s.topo.V; ++v) {
     for (int c = 0; c < 3; ++c) {
