@@ -124,6 +124,33 @@ TEST(Cluster, RefiningLaterGivesTheSameLabelsAsRefiningAtOnce) {
   EXPECT_GT(changed, 0);
 }
 
+// The encoder's search fits the per-vertex motions once and grows clusters
+// from them at several thresholds: each must equal a clustering from scratch.
+TEST(Cluster, OneSetOfVertexMotionsServesEveryThreshold) {
+  MCW_REQUIRE_DATA();
+  const auto [p0, p1, topo] = ReadTwoFrames("cow.pc2", 10);
+  ASSERT_FALSE(p0.empty());
+  const VertexMotions motions = FitVertexMotions(topo, p0.data(), p1.data(), nullptr);
+  std::vector<uint32_t> counts;
+  for (bool refine : {false, true}) {
+    for (double eps : {0.0, 1e-6, 1e-4}) {
+      ClusterOptions o;
+      o.eps = eps;
+      o.refine = refine;
+      ClusterReport shared_report, fresh_report;
+      const Clustering shared =
+          ClusterFromMotions(topo, p0.data(), p1.data(), motions, o, &shared_report);
+      const Clustering fresh = ClusterVertices(topo, p0.data(), p1.data(), o, &fresh_report);
+      ExpectPartition(shared, topo);
+      EXPECT_EQ(shared.label, fresh.label) << "eps " << eps << " refine " << refine;
+      EXPECT_EQ(shared_report.eps, fresh_report.eps) << "eps " << eps;
+      counts.push_back(shared.count);
+    }
+  }
+  // The thresholds give different clusterings (else the check says little).
+  EXPECT_NE(counts[1], counts[2]);
+}
+
 TEST(Cluster, CeresRefinementLowersTheRobustCostOnNoisyNeighbourhoods) {
   // Points moved by a known affine map, with noise and 20% gross outliers.
   std::mt19937 rng(3);
