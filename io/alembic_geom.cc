@@ -7,12 +7,15 @@
 // so every face is read in reverse corner order (and written back reversed).
 // Positions are in world space unless AlembicOptions::local: the ancestors'
 // Xforms are evaluated at each P sample's time (the Xform sample at or before
-// it) and applied in double precision, then rounded to float32.
+// it) and applied in double precision, then rounded to float32. A static
+// mesh (P and every ancestor Xform store one sample) is one frame: its sample
+// 0, at that sample's time, however many times P repeats it.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "io/alembic.h"
+#include "io/alembic_plan.h"
 #include "io/endian.h"
 #include "io/reader_base.h"
 
@@ -446,7 +449,7 @@ class AlembicReader final : public BasicReader {
     if (v == 0 || v > 0xFFFFFFF0u)
       return Bad(name + "/P sample 0 has " + std::to_string(v) + " points");
     vertex_count_ = uint32_t(v);
-    frame_count_ = p_->num_samples;
+    frame_count_ = entry_.deforming ? p_->num_samples : 1;  // a static mesh: once
     mesh_.vertex_count = vertex_count_;
     uint64_t used = 0;
     for (uint32_t n : counts) used += n;
@@ -638,6 +641,105 @@ StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path,
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
+namespace {
+
+// Point and face counts of a mesh's sample 0 (0 where P or .faceCounts is
+// missing or has no sample).
+Status MeshSize(const abc::Archive& a, const abc::MeshEntry& e, uint64_t* points, uint64_t* faces) {
+  using abc::Property;
+  *points = *faces = 0;
+  const Property* p = e.geom ? e.geom->Find("P") : nullptr;
+  const Property* counts = e.geom ? e.geom->Find(".faceCounts") : nullptr;
+  if (p && p->type == Property::Type::kArray && p->num_samples) {
+    MCW_ASSIGN_OR_RETURN(abc::Sample s, a.ReadSample(*p, 0));
+    *points = s.bytes.size() / (uint64_t(abc::PodBytes(p->pod)) * std::max<uint8_t>(p->extent, 1));
+  }
+  if (counts && counts->type == Property::Type::kArray && counts->num_samples) {
+    MCW_ASSIGN_OR_RETURN(abc::Sample s, a.ReadSample(*counts, 0));
+    *faces = s.bytes.size() / abc::PodBytes(counts->pod);
+  }
+  return Status::Ok();
+}
+
+// The mesh as an encode sees it; `skip` says why it is not archived.
+StatusOr<AlembicMesh> SeeMesh(const abc::Archive& a, const abc::MeshEntry& e, bool deforming_only) {
+  AlembicMesh m;
+  m.object = e.object->full_name;
+  m.deforming = e.deforming;
+  m.frames = e.deforming ? e.samples : std::min<uint32_t>(e.samples, 1);
+  MCW_RETURN_IF_ERROR(MeshSize(a, e, &m.points, &m.faces));
+  m.skip = m.points == 0                    ? "no points"
+           : m.faces == 0                   ? "no faces"
+           : deforming_only && !m.deforming ? "static (--deforming-only)"
+                                            : "";
+  return m;
+}
+
+// Why nothing of the archive is written.
+Status NothingToWrite(const std::string& path, const std::vector<AlembicMesh>& meshes) {
+  if (meshes.empty()) return BadInputError(path + ": Alembic: no PolyMesh or SubD in the archive");
+  std::string why;
+  for (const AlembicMesh& m : meshes) why += (why.empty() ? "" : ", ") + m.object + ": " + m.skip;
+  return BadInputError(path + ": Alembic: no mesh to archive (" + why + ")");
+}
+
+// The name of each output: AlembicMeshFileName, ".I" added where an earlier
+// output has it; none when there is one output.
+void NameOutputs(AlembicPlan* plan) {
+  if (plan->outputs.size() < 2) return;
+  std::vector<std::string> names;
+  for (AlembicOutput& o : plan->outputs) {
+    o.name = AlembicMeshFileName(o.object, o.mesh);
+    if (std::find(names.begin(), names.end(), o.name) != names.end())
+      o.name += "." + std::to_string(o.mesh);
+    names.push_back(o.name);
+  }
+}
+
+// What an encode with no --object writes, as text.
+std::string DescribePlan(const std::string& path) {
+  auto plan = PlanAlembic(path, false);
+  if (!plan.ok())
+    return "an encode with no --object writes nothing: " + plan.status().message() + "\n";
+  std::string out =
+      "an encode with no --object writes (-o OUT.mcw; mcw batch and mcwd: NAME for OUT):\n";
+  for (const AlembicOutput& o : plan->outputs) {
+    const AlembicMesh& m = plan->meshes[o.mesh];
+    out += "  OUT" + (o.name.empty() ? std::string() : "." + o.name) + ".mcw  " + m.object + ", " +
+           (m.deforming ? "deforming, " : "static, ") + std::to_string(m.frames) +
+           (m.frames == 1 ? " frame\n" : " frames\n");
+  }
+  for (const AlembicMesh& m : plan->meshes)
+    if (!m.skip.empty()) out += "  skipped: " + m.object + " (" + m.skip + ")\n";
+  return out;
+}
+
+}  // namespace
+
+StatusOr<AlembicPlan> PlanAlembic(const std::string& path, bool deforming_only) {
+  MCW_ASSIGN_OR_RETURN(abc::Archive archive, abc::Archive::Open(path));
+  std::vector<abc::MeshEntry> entries;
+  std::vector<std::string> other;
+  abc::ListMeshes(archive, &entries, &other);
+  AlembicPlan plan;
+  size_t deforming = 0;
+  for (const abc::MeshEntry& e : entries) {
+    MCW_ASSIGN_OR_RETURN(AlembicMesh m, SeeMesh(archive, e, deforming_only));
+    if (!m.skip.empty()) plan.notes.push_back(path + ": " + m.object + ": skipped, " + m.skip);
+    if (m.skip.empty()) plan.outputs.push_back({m.object, std::string(), plan.meshes.size()});
+    deforming += m.deforming;
+    plan.meshes.push_back(std::move(m));
+  }
+  if (plan.outputs.empty()) return NothingToWrite(path, plan.meshes);
+  // One output that a plain open reads anyway (the only mesh, or the only
+  // deforming one) is read as such: its archive records no mesh path.
+  const AlembicMesh& first = plan.meshes[plan.outputs[0].mesh];
+  if (plan.outputs.size() == 1 && (plan.meshes.size() == 1 || (first.deforming && deforming == 1)))
+    plan.outputs[0].object.clear();
+  NameOutputs(&plan);
+  return plan;
+}
+
 StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path) {
   MCW_ASSIGN_OR_RETURN(abc::Archive archive, abc::Archive::Open(path));
   std::vector<abc::MeshEntry> meshes;
@@ -677,10 +779,14 @@ StatusOr<std::string> DescribeAlembic(const std::string& path) {
   ListMeshes(a, &meshes, &skipped);
   out += "meshes:\n";
   for (const MeshEntry& e : meshes) {
+    uint64_t points = 0, faces = 0;
+    MCW_RETURN_IF_ERROR(MeshSize(a, e, &points, &faces));
     out += "  " + e.object->full_name + "  " + e.schema + ", " + std::to_string(e.samples) +
-           " samples, " + (e.deforming ? "deforming" : "static") + "\n";
+           " samples, " + (e.deforming ? "deforming" : "static (one frame)") + ", " +
+           std::to_string(points) + " points, " + std::to_string(faces) + " faces\n";
   }
   for (const std::string& s : skipped) out += "  skipped: " + s + "\n";
+  out += DescribePlan(path);
   out += "objects:\n";
   for (const Object& c : a.top().children) DescribeObject(a, c, 1, &out);
   return out;

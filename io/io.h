@@ -232,8 +232,8 @@ StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
 std::string ClipFileName(const std::string& clip, size_t index);
 
 // The full object paths of an Alembic archive's deforming PolyMesh and SubD
-// meshes, in the archive's order. With two or more, `mcw encode`, `mcw
-// batch` and mcwd make one NAME.MESH.mcw of each (MESH: AlembicMeshFileName).
+// meshes, in the archive's order. What encode, batch and mcwd write of an
+// archive (every mesh, static ones too): PlanAlembic, io/alembic_plan.h.
 StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path);
 // An Alembic object path as part of a file name: ClipFileName of the path
 // without its leading '/' ("/sphere1/OUT" -> "sphere1_OUT").

@@ -14,6 +14,7 @@
 #include <map>
 #include <mutex>
 
+#include "io/alembic_plan.h"
 #include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -98,31 +99,40 @@ std::string OutputName(const std::string& input) {
   return base + ".mcw";
 }
 
-// One output of an input: NAME.mcw, or, for an Alembic archive with several
-// deforming meshes (and no --object), NAME.MESH.mcw of each mesh (named as
-// mcw encode names them), its object path as the open options' clip.
+// The outputs of an input: NAME.mcw, or, for an Alembic archive (and no
+// --object), what PlanAlembic says: NAME.MESH.mcw of each mesh when there
+// are several (named as mcw encode names them), its object path as the
+// open options' clip. `error`: nothing can be planned (the input is then
+// recorded with it, not encoded); `notes`: the meshes skipped.
 struct Planned {
   std::string output;
   OpenOptions open;
 };
-std::vector<Planned> PlanOutputs(const std::string& input, const std::string& out,
-                                 const OpenOptions& open) {
+struct InputPlan {
+  std::vector<Planned> outputs;
+  Status error = Status::Ok();
+  std::vector<std::string> notes;
+};
+InputPlan PlanOutputs(const std::string& input, const std::string& out, const OpenOptions& open,
+                      bool deforming_only) {
   const std::string name = OutputName(input);
-  if (Extension(input) == ".abc" && open.clip.empty()) {
-    auto meshes = AlembicDeformingMeshes(input);
-    if (meshes.ok() && meshes->size() >= 2) {
-      std::vector<Planned> plan;
-      for (size_t i = 0; i < meshes->size(); ++i) {
-        Planned p{JoinPath(out, StripExtension(name) + "." + AlembicMeshFileName((*meshes)[i], i) +
-                                    ".mcw"),
-                  open};
-        p.open.clip = (*meshes)[i];
-        plan.push_back(p);
-      }
-      return plan;
-    }
+  if (Extension(input) != ".abc" || !open.clip.empty())
+    return {{Planned{JoinPath(out, name), open}}, Status::Ok(), {}};
+  InputPlan plan;
+  auto abc = PlanAlembic(input, deforming_only);
+  if (!abc.ok()) {
+    plan.outputs.push_back(Planned{JoinPath(out, name), open});
+    plan.error = abc.status();
+    return plan;
   }
-  return {Planned{JoinPath(out, name), open}};  // an unreadable archive: the encode says why
+  for (const AlembicOutput& o : abc->outputs) {
+    Planned p{JoinPath(out, o.name.empty() ? name : StripExtension(name) + "." + o.name + ".mcw"),
+              open};
+    p.open.clip = o.object;
+    plan.outputs.push_back(p);
+  }
+  plan.notes = abc->notes;
+  return plan;
 }
 
 const char* Outcome(StatusCode c) {
@@ -167,11 +177,11 @@ int RunBatch(BatchArgs a) {
   // Two inputs of one name would write one output, perhaps from two shards
   // that never meet: the whole list is checked, so every shard fails alike.
   const OpenOptions base_open = a.in.ToOpenOptions(true);
-  std::vector<std::vector<Planned>> plans;
+  std::vector<InputPlan> plans;
   std::map<std::string, std::string> names;
   for (const std::string& input : inputs) {
-    plans.push_back(PlanOutputs(input, a.out, base_open));
-    for (const Planned& p : plans.back()) {
+    plans.push_back(PlanOutputs(input, a.out, base_open, a.in.deforming_only));
+    for (const Planned& p : plans.back().outputs) {
       auto [pos, fresh] = names.emplace(p.output, input);
       if (!fresh) {
         return Fail(BadInputError("the input list names " + pos->second + " and " + input +
@@ -187,8 +197,11 @@ int RunBatch(BatchArgs a) {
   if (!ms.ok()) return Fail(ms);
   std::vector<BatchItem> items;
   std::vector<std::string> item_settings;  // the settings line each item's archive records
+  std::vector<Status> item_errors;         // why an item cannot be planned (not encoded then)
   for (size_t i = shard; i < inputs.size(); i += shards) {
-    for (const Planned& p : plans[i]) {
+    if (!a.quiet)
+      for (const std::string& note : plans[i].notes) Warn(note);
+    for (const Planned& p : plans[i].outputs) {
       BatchItem it;
       it.input = inputs[i];
       it.output = p.output;
@@ -206,6 +219,7 @@ int RunBatch(BatchArgs a) {
       };
       items.push_back(it);
       item_settings.push_back(settings);
+      item_errors.push_back(plans[i].error);
     }
   }
 
@@ -266,6 +280,11 @@ int RunBatch(BatchArgs a) {
   for (size_t k = 0; k < items.size(); ++k) {
     BatchItem it = items[k];
     const std::string& settings = item_settings[k];
+    if (!item_errors[k].ok()) {
+      ++(Outcome(item_errors[k].code()) == std::string("bad") ? bad : failed);
+      record(it, Outcome(item_errors[k].code()), item_errors[k], nullptr);
+      continue;
+    }
     if (!PathExists(it.output) || a.force) {
       todo.push_back(it);
       why_redo.emplace_back();
@@ -337,8 +356,7 @@ Runner AddBatchCommand(CLI::App& app) {
       app.add_subcommand("batch", "Encode many inputs into a folder, sharded for job arrays");
   cmd->add_option("INPUTS", a->inputs,
                   "Inputs (.pc2/.mdd with NAME.obj beside, OBJ frame folders, .glb/.gltf, .abc: "
-                  "NAME.MESH.mcw of each "
-                  "deforming mesh when it has several)");
+                  "NAME.MESH.mcw of each mesh when it has several, a static one as one frame)");
   cmd->add_option("--files-from", a->files_from,
                   "Read the inputs from LIST, one per line ('-' = stdin)");
   cmd->add_option("--out", a->out, "Existing folder for the outputs (NAME.mcw)")->required();
@@ -349,6 +367,7 @@ Runner AddBatchCommand(CLI::App& app) {
                   "Number of shards when the index comes from JOB_COMPLETION_INDEX");
   cmd->add_option("--report", a->report, "Append one JSON line per input to FILE");
   a->in.Add(cmd);
+  a->in.AddDeformingOnly(cmd);
   a->codec.Add(cmd);
   cmd->add_flag("-f,--force", a->force, "Redo inputs whose output exists");
   cmd->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");

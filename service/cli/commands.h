@@ -34,9 +34,11 @@ struct InputOptions {
   std::string clip;
   double fps = 30;
   bool weld = false;
-  std::string object;  // Alembic --object PATH
-  bool local = false;  // Alembic --local
+  std::string object;           // Alembic --object PATH
+  bool local = false;           // Alembic --local
+  bool deforming_only = false;  // Alembic --deforming-only (no --object: static meshes skipped)
   void Add(CLI::App* cmd);
+  void AddDeformingOnly(CLI::App* cmd);  // encode and batch
   OpenOptions ToOpenOptions(bool require_mesh) const;
 };
 

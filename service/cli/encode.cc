@@ -8,6 +8,7 @@
 #include <new>
 #include <stdexcept>
 
+#include "io/alembic_plan.h"
 #include "io/file.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -37,27 +38,31 @@ std::string HumanBytes(double b) {
   return buf;
 }
 
-int RunEncodeOrThrow(const EncodeArgs& a);
+// `planned`: an Alembic output PlanAlembic gave (not planned again).
+int RunEncodeOrThrow(const EncodeArgs& a, bool planned = false);
 
-// An Alembic archive with several deforming meshes and no --object: one
-// .mcw per mesh, OUT_STEM.MESH.mcw (MESH: AlembicMeshFileName of its
-// path), in the archive's order; the first failure stops. 0 when it does
-// not apply (one deforming mesh at most: the ordinary path reads it).
+// An Alembic archive with no --object: what PlanAlembic says, each output
+// encoded as if its mesh were named with --object, OUT_STEM.MESH.mcw when
+// there are several (the one output: the -o name), in the archive's order;
+// each mesh skipped is noted. Every output is tried; the exit code is the
+// first failure's. 0 when it does not apply (not an .abc, or --object).
 int EncodeEachAlembicMesh(const EncodeArgs& a, bool* handled) {
   *handled = false;
   if (Extension(a.input) != ".abc" || !a.in.object.empty()) return 0;
-  auto deforming = AlembicDeformingMeshes(a.input);
-  if (!deforming.ok() || deforming->size() < 2)
-    return 0;  // the ordinary path reads it or says why not
   *handled = true;
-  for (size_t i = 0; i < deforming->size(); ++i) {
+  auto plan = PlanAlembic(a.input, a.in.deforming_only);
+  if (!plan.ok()) return Fail(plan.status());
+  if (!a.quiet)
+    for (const std::string& note : plan->notes) Warn(note);
+  int rc = 0;
+  for (const AlembicOutput& o : plan->outputs) {
     EncodeArgs one = a;
-    one.in.object = (*deforming)[i];
-    one.output = StripExtension(a.output) + "." + AlembicMeshFileName(one.in.object, i) + ".mcw";
-    const int rc = RunEncodeOrThrow(one);
-    if (rc != 0) return rc;
+    one.in.object = o.object;
+    if (!o.name.empty()) one.output = StripExtension(a.output) + "." + o.name + ".mcw";
+    const int r = RunEncodeOrThrow(one, true);
+    if (rc == 0) rc = r;
   }
-  return 0;
+  return rc;
 }
 
 // One clip of a glTF to encode: its position, its name and the .mcw it goes to.
@@ -112,7 +117,9 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
   if (a.json) {
     JsonObject j;
     j.Str("schema", "mcw.encode/1").Str("input", a.input).Str("output", output);
-    j.Str("clip", clip ? clip->name : std::string(), clip != nullptr).Int("vertices", s.vertices);
+    // "clip": the glTF clip, or the Alembic mesh path (as META source.clip and mcwd's report).
+    j.Str("clip", clip ? clip->name : in.object, clip || !in.object.empty());
+    j.Int("vertices", s.vertices);
     j.Int("frames", s.frames)
         .Int("gofs", s.gofs)
         .Int("bytes", static_cast<long long>(s.sizes.total));
@@ -145,6 +152,9 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
   } else if (!a.quiet) {
     if (clip)
       std::printf("encoded %s (clip '%s') -> %s\n", a.input.c_str(), clip->name.c_str(),
+                  output.c_str());
+    else if (!in.object.empty())
+      std::printf("encoded %s (mesh '%s') -> %s\n", a.input.c_str(), in.object.c_str(),
                   output.c_str());
     else
       std::printf("encoded %s -> %s\n", a.input.c_str(), output.c_str());
@@ -195,9 +205,9 @@ StatusOr<std::vector<ClipTarget>> ClipTargets(const EncodeArgs& a) {
   return out;
 }
 
-int RunEncodeOrThrow(const EncodeArgs& a) {
+int RunEncodeOrThrow(const EncodeArgs& a, bool planned) {
   bool each = false;
-  const int each_rc = EncodeEachAlembicMesh(a, &each);
+  const int each_rc = planned ? 0 : EncodeEachAlembicMesh(a, &each);
   if (each) return each_rc;
   // An .mcw under another name (-o x.pc2, a slip for decode) would pass for
   // a cache it is not: only with --force.
@@ -241,6 +251,7 @@ Runner AddEncodeCommand(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--output", a->output, "The .mcw to write")->required();
   a->in.Add(cmd);
+  a->in.AddDeformingOnly(cmd);
   a->codec.Add(cmd);
   cmd->add_flag("--json", a->json, "Print the result as one JSON object");
   cmd->add_flag("-f,--force", a->force,

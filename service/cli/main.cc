@@ -40,10 +40,17 @@ void InputOptions::Add(CLI::App* cmd) {
   cmd->add_flag("--weld", weld,
                 "glTF: merge vertices whose whole trajectory is bit-identical (seam duplicates)");
   cmd->add_option("--object", object,
-                  "Alembic: full path of the mesh to read (default: the only deforming mesh)");
+                  "Alembic: full path of the mesh to read (default: the only deforming mesh; "
+                  "encode, batch: every mesh, NAME.MESH.mcw each when there are several)");
   cmd->add_flag(
       "--local", local,
       "Alembic: keep positions object-local (default: world space, parent Xforms applied)");
+}
+
+void InputOptions::AddDeformingOnly(CLI::App* cmd) {
+  cmd->add_flag("--deforming-only", deforming_only,
+                "Alembic without --object: archive the deforming meshes only (default: the "
+                "static ones too, one frame each)");
 }
 
 OpenOptions InputOptions::ToOpenOptions(bool require_mesh) const {

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "io/alembic_plan.h"
 #include "io/file.h"
 #include "service/cli/json.h"
 
@@ -704,7 +705,7 @@ std::vector<Input> ScanFolder(const std::string& dir) {
         }
       }
     } else if (ext == ".abc") {
-      // An Alembic archive: one part; each deforming mesh is one archive (Handle).
+      // An Alembic archive: one part; each mesh is one archive (Handle).
       in.kind = Input::kAlembic;
       in.parts = {n};
     } else if (ext == ".done" && is_dir(base)) {
@@ -1317,17 +1318,18 @@ void Archiver::FinishReturn(const std::string& work) {
 
 namespace {
 
-// The archives of an Alembic input: one per deforming mesh when it has
-// several (the mesh's object path as the target's clip: OpenSequence then
-// reads that mesh), else one that reads its only mesh (or says why not).
-std::vector<Target> AlembicTargets(const Input& in, const std::string& work) {
-  auto meshes = AlembicDeformingMeshes(JoinPath(work, in.parts[0]));
-  if (!meshes.ok() || meshes->size() < 2) return {{std::string(), in.name, true}};
-  std::vector<Target> targets;
-  for (size_t i = 0; i < meshes->size(); ++i) {
-    targets.push_back({(*meshes)[i], in.name + "." + AlembicMeshFileName((*meshes)[i], i), true});
-  }
-  return targets;
+// The archives of an Alembic input, as PlanAlembic says: one per mesh when
+// it has several (the mesh's object path as the target's clip: OpenSequence
+// then reads that mesh), else one; each mesh skipped (no points or faces)
+// goes to `skipped`. An archive that cannot be planned is the input's error.
+Status AlembicTargets(const Input& in, const std::string& work, std::vector<Target>* targets,
+                      std::vector<std::string>* skipped) {
+  MCW_ASSIGN_OR_RETURN(AlembicPlan plan, PlanAlembic(JoinPath(work, in.parts[0]), false));
+  for (const AlembicOutput& o : plan.outputs)
+    targets->push_back({o.object, o.name.empty() ? in.name : in.name + "." + o.name, true});
+  for (const AlembicMesh& m : plan.meshes)
+    if (!m.skip.empty()) skipped->push_back(m.object + " (" + m.skip + ")");
+  return Status::Ok();
 }
 
 }  // namespace
@@ -1349,14 +1351,15 @@ Archiver::Outcome Archiver::Handle(const Input& in, const std::string& work) {
   }
   if (s.ok() && !in.rejected.empty()) s = BadInputError(in.rejected);
   // What to make: one archive, or one per clip of a glTF with several
-  // (NAME.CLIP.mcw), or one per deforming mesh of an Alembic archive with
-  // several (NAME.MESH.mcw, as mcw encode names them). Clips that cannot be asked for by name
-  // (unnamed but the first, or a name used twice) are not archived: the source is then kept (in
-  // done/, even with --delete-source).
+  // (NAME.CLIP.mcw), or one per mesh of an Alembic archive with several
+  // (NAME.MESH.mcw, as mcw encode names them; a static mesh as one frame).
+  // Clips that cannot be asked for by name (unnamed but the first, or a name
+  // used twice) and meshes without points or faces are not archived: the
+  // source is then kept (in done/, even with --delete-source).
   std::vector<Target> targets;
   std::vector<std::string> skipped;
   if (s.ok() && in.kind == Input::kAlembic) {
-    targets = AlembicTargets(in, work);
+    s = AlembicTargets(in, work, &targets, &skipped);
   } else if (s.ok()) {
     const std::vector<std::string> clips = in.kind == Input::kGltf
                                                ? ClipNames(JoinPath(work, in.parts[0]))

@@ -3,6 +3,7 @@
 // mcw batch: shards, idempotence, bad inputs, and stopping by SIGTERM.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -255,13 +256,24 @@ TEST(Batch, SameNameInTwoFoldersFailsEveryShardUpFront) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{}), 0);
 }
 
+// `mcw batch ARGS` run a second time over two outputs made by a first run
+// that reported to REPORT: both are skipped.
+void ExpectRerunSkipsBoth(const std::string& args, const std::string& report) {
+  CliResult r = RunCli("batch " + args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(test::ReadBytes(report));
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(Field(lines[2], "status"), "skipped");
+  EXPECT_EQ(Field(lines[3], "status"), "skipped");
+}
+
 // An Alembic archive with two deforming meshes: one output each, named as
 // mcw encode names them, each recording its mesh; a rerun skips both.
 TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   if (!fs::is_directory(test::DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
   TempDir dir;
   fs::create_directories(dir / "out");
-  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "two.abc", false));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "two.abc", test::SecondMesh::kDeforming));
   const std::string args = ShellQuote(dir / "two.abc") + " --out " + ShellQuote(dir / "out") +
                            " --kg 1 --report " + ShellQuote(dir / "r.jsonl") + " -q";
   CliResult r = RunCli("batch " + args);
@@ -278,19 +290,49 @@ TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
     EXPECT_EQ(clip, "/" + std::string(mesh) + "/OUT");
   }
   EXPECT_FALSE(fs::exists(dir / "out/two.mcw"));
-  r = RunCli("batch " + args);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto lines = Lines(test::ReadBytes(dir / "r.jsonl"));
-  ASSERT_EQ(lines.size(), 4u);
-  EXPECT_EQ(Field(lines[2], "status"), "skipped");
-  EXPECT_EQ(Field(lines[3], "status"), "skipped");
+  ExpectRerunSkipsBoth(args, dir / "r.jsonl");
   // One bad mesh: that output alone is bad, the other is made.
-  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "bad.abc", true));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "bad.abc", test::SecondMesh::kBroken));
   r = RunCli("batch " + ShellQuote(dir / "bad.abc") + " --out " + ShellQuote(dir / "out") +
              " --kg 1 -q");
   EXPECT_EQ(r.exit_code, 65) << r.err;
   EXPECT_TRUE(Verifies(dir / "out/bad.sphere1_OUT.mcw"));
   EXPECT_FALSE(fs::exists(dir / "out/bad.sphere2_OUT.mcw"));
+}
+
+// A static mesh beside a deforming one: batch archives both, the static one
+// as one frame that decodes (--lossless) to its positions bit for bit; a
+// rerun skips both; --deforming-only archives the deforming one alone.
+TEST(Batch, StaticMeshOfAnAlembicArchiveIsKeptOnce) {
+  if (!fs::is_directory(test::DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
+  TempDir dir;
+  fs::create_directories(dir / "out");
+  fs::create_directories(dir / "only");
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "scene.abc", test::SecondMesh::kStatic));
+  const std::string args = ShellQuote(dir / "scene.abc") + " --out " + ShellQuote(dir / "out") +
+                           " --lossless --report " + ShellQuote(dir / "r.jsonl") + " -q";
+  CliResult r = RunCli("batch " + args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto moving = ReadInfo(dir / "out/scene.sphere1_OUT.mcw");
+  ASSERT_TRUE(moving.ok()) << moving.status().ToString();
+  EXPECT_EQ(moving->frames, 60u);
+  auto still = OpenMcw(dir / "out/scene.sphere2_OUT.mcw");
+  ASSERT_TRUE(still.ok()) << still.status().ToString();
+  ASSERT_EQ((*still)->frame_count(), 1u);
+  const std::vector<float> first = test::AbcFirstFrame(dir / "scene.abc", "/sphere1/OUT");
+  ASSERT_EQ(first.size(), size_t((*still)->vertex_count()) * 3);
+  std::vector<float> got(first.size());
+  ASSERT_TRUE((*still)->ReadFrames(0, 1, got.data()).ok());
+  EXPECT_EQ(std::memcmp(got.data(), first.data(), first.size() * 4), 0);
+  EXPECT_FALSE(fs::exists(dir / "out/scene.mcw"));
+  ExpectRerunSkipsBoth(args, dir / "r.jsonl");
+  r = RunCli("batch " + ShellQuote(dir / "scene.abc") + " --out " + ShellQuote(dir / "only") +
+             " --kg 1 --deforming-only -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto only = ReadInfo(dir / "only/scene.mcw");
+  ASSERT_TRUE(only.ok()) << only.status().ToString();
+  EXPECT_EQ(only->frames, 60u);
+  EXPECT_FALSE(fs::exists(dir / "only/scene.sphere2_OUT.mcw"));
 }
 
 }  // namespace

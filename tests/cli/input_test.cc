@@ -14,6 +14,9 @@
 #include <filesystem>
 
 #include "io/alembic.h"
+#include "io/json_text.h"
+#include "pipeline/mcw.h"
+#include "tests/abc_util.h"
 #include "tests/cli/run_cli.h"
 
 namespace mcw {
@@ -267,8 +270,9 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
     CliResult r =
         RunCli("convert " + ShellQuote(in) + " -o " + ShellQuote(dir / "ref.pc2") + " -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
+    // --deforming-only: the one mesh convert reads (cloth300 has a static sphere too).
     r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "x.mcw") +
-               " --lossless -q --force");
+               " --lossless --deforming-only -q --force");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     r = RunCli("decode " + ShellQuote(dir / "x.mcw") + " -o " + ShellQuote(dir / "x.pc2") +
                " -q --force");
@@ -288,14 +292,7 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
   }
   // Two deforming meshes (the Houdini sphere twice): one .mcw each, named
   // after the object path; --object picks one; convert needs --object.
-  auto a = abc::Archive::Open(AbcDir() + "/abctest_houdini.abc");
-  ASSERT_TRUE(a.ok());
-  auto tree = abc::CopyTree(*a);
-  ASSERT_TRUE(tree.ok());
-  tree->children.push_back(tree->children[0]);
-  tree->children[1].name = "sphere2";
-  ASSERT_TRUE(
-      abc::WriteArchive(dir / "two.abc", false, a->metadata(), a->time_samplings(), *tree).ok());
+  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "two.abc", test::SecondMesh::kDeforming));
   CliResult two = RunCli("encode " + ShellQuote(dir / "two.abc") + " -o " +
                          ShellQuote(dir / "two.mcw") + " -q");
   EXPECT_EQ(two.exit_code, 0) << two.err;
@@ -316,6 +313,95 @@ TEST(CliInput, AlembicLosslessEncodeDecodesBitForBit) {
       << info.out;
   EXPECT_NE(info.out.find("skipped: /nCloth1/nClothShape1 (AbcGeom_Points_v1)"), std::string::npos)
       << info.out;
+}
+
+// `mcw info IN.abc` succeeds and prints each of `lines`.
+void ExpectInfoLines(const std::string& in, std::initializer_list<const char*> lines) {
+  CliResult info = RunCli("info " + ShellQuote(in));
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  for (const char* line : lines)
+    EXPECT_NE(info.out.find(line), std::string::npos) << line << "\n" << info.out;
+}
+
+// A static mesh beside a deforming one (issue #23: static meshes are kept
+// once): info says which is static and what an encode writes; encode writes
+// both, listing each, the static one as one frame at its sample's time that
+// decodes (--lossless) to its positions bit for bit: the deforming sphere's
+// first frame (the same sample under the same Xform). --deforming-only
+// writes the deforming one alone, as before.
+TEST(CliInput, AlembicStaticMeshIsKeptOnceAsOneFrame) {
+  if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
+  TempDir dir;
+  const std::string in = dir / "scene.abc";
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in, test::SecondMesh::kStatic));
+  ExpectInfoLines(in,
+                  {"/sphere1/OUT  PolyMesh, 60 samples, deforming, 252 points, 500 faces",
+                   "/sphere2/OUT  PolyMesh, 1 samples, static (one frame), 252 points, 500 faces",
+                   "OUT.sphere1_OUT.mcw  /sphere1/OUT, deforming, 60 frames",
+                   "OUT.sphere2_OUT.mcw  /sphere2/OUT, static, 1 frame"});
+  CliResult r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "scene.mcw") +
+                       " --lossless --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"output\":" + JsonQuoted(dir / "scene.sphere1_OUT.mcw")),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("\"output\":" + JsonQuoted(dir / "scene.sphere2_OUT.mcw") +
+                       ",\"clip\":\"/sphere2/OUT\",\"vertices\":252,\"frames\":1,"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(dir / "scene.mcw"));
+  auto still = ReadInfo(dir / "scene.sphere2_OUT.mcw");
+  ASSERT_TRUE(still.ok()) << still.status().ToString();
+  EXPECT_EQ(still->frames, 1u);
+  auto a = abc::Archive::Open(in);
+  ASSERT_TRUE(a.ok());
+  const abc::Property* p = a->top().children[1].children[0].properties.Find(".geom")->Find("P");
+  EXPECT_EQ(still->source.time_start, a->SamplingOf(*p).TimeOf(0));  // its one sample's time
+  r = RunCli("decode " + ShellQuote(dir / "scene.sphere2_OUT.mcw") + " -o " +
+             ShellQuote(dir / "still.pc2") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<float> first = test::AbcFirstFrame(in, "/sphere1/OUT");
+  ASSERT_EQ(first.size(), 252u * 3);
+  const std::string dec = test::ReadBytes(dir / "still.pc2");
+  ASSERT_EQ(dec.size(), 32 + first.size() * 4);
+  EXPECT_EQ(std::memcmp(dec.data() + 32, first.data(), first.size() * 4), 0);
+  // --deforming-only: the old output, the deforming mesh alone.
+  r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "only.mcw") +
+             " --deforming-only --kg 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("/sphere2/OUT: skipped, static (--deforming-only)"), std::string::npos)
+      << r.err;
+  auto only = ReadInfo(dir / "only.mcw");
+  ASSERT_TRUE(only.ok()) << only.status().ToString();
+  EXPECT_EQ(only->frames, 60u);
+  EXPECT_FALSE(fs::exists(dir / "only.sphere2_OUT.mcw"));
+}
+
+// A mesh without faces is listed and skipped with a note (never a crash);
+// the other is written alone, as the archive's only output.
+TEST(CliInput, AlembicMeshWithoutFacesIsSkippedWithANote) {
+  if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
+  TempDir dir;
+  const std::string in = dir / "holes.abc";
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in, test::SecondMesh::kNoFaces));
+  ExpectInfoLines(
+      in, {"/sphere2/OUT  PolyMesh, 60 samples, deforming, 252 points, 0 faces",
+           "  OUT.mcw  /sphere1/OUT, deforming, 60 frames", "skipped: /sphere2/OUT (no faces)"});
+  CliResult r =
+      RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "holes.mcw") + " --kg 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("/sphere2/OUT: skipped, no faces"), std::string::npos) << r.err;
+  auto written = ReadInfo(dir / "holes.mcw");
+  ASSERT_TRUE(written.ok()) << written.status().ToString();
+  EXPECT_EQ(written->frames, 60u);
+  // Named with --object it is read as it was: points without faces.
+  r = RunCli("encode " + ShellQuote(in) + " -o " + ShellQuote(dir / "points.mcw") +
+             " --object /sphere2/OUT --kg 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto points = ReadInfo(dir / "points.mcw");
+  ASSERT_TRUE(points.ok()) << points.status().ToString();
+  EXPECT_EQ(points->faces, 0u);
+  EXPECT_EQ(points->vertices, 252u);
 }
 
 // P's time sampling in an archive written here: the first mesh's.

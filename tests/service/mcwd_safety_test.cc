@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 
@@ -390,7 +391,7 @@ TEST_F(McwdSafety, EveryClipOfAGltfIsArchived) {
 // kept and the source is quarantined whole.
 TEST_F(McwdSafety, EveryDeformingMeshOfAnAlembicArchiveIsArchived) {
   if (!fs::is_directory(DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
-  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/two.abc", false));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/two.abc", test::SecondMesh::kDeforming));
   ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
   EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
   EXPECT_EQ(Names(out_), (std::vector<std::string>{"two.sphere1_OUT.json", "two.sphere1_OUT.mcw",
@@ -407,12 +408,48 @@ TEST_F(McwdSafety, EveryDeformingMeshOfAnAlembicArchiveIsArchived) {
   }
   EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
 
-  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/bad.abc", true));
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/bad.abc", test::SecondMesh::kBroken));
   ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
   EXPECT_TRUE(fs::exists(in_ + "/failed/bad.abc")) << Log();
   EXPECT_FALSE(fs::exists(out_ + "/bad.sphere1_OUT.mcw")) << Log();
   EXPECT_FALSE(fs::exists(out_ + "/bad.sphere2_OUT.mcw")) << Log();
   EXPECT_EQ(Names(out_).size(), 4u) << Log();
+}
+
+// A static mesh beside a deforming one: both archived (the static one as one
+// frame, its positions bit for bit under --lossless), the source deleted
+// once both are; a mesh without faces is not archived: the other is, and
+// the source is kept in done/ even with --delete-source.
+TEST_F(McwdSafety, StaticMeshesOfAnAlembicArchiveAreArchivedOnce) {
+  if (!fs::is_directory(DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/scene.abc", test::SecondMesh::kStatic));
+  const std::vector<float> first = test::AbcFirstFrame(in_ + "/scene.abc", "/sphere1/OUT");
+  ASSERT_EQ(first.size(), 252u * 3);
+  std::vector<std::string> lossless = Args({"--delete-source", "--lossless"});
+  const auto kg = std::find(lossless.begin(), lossless.end(), "--kg");
+  lossless.erase(kg, kg + 2);  // one target only
+  ASSERT_EQ(RunMcwd(lossless, log_, 300), 0) << Log();
+  EXPECT_FALSE(fs::exists(in_ + "/failed")) << Log();
+  EXPECT_EQ(Names(out_),
+            (std::vector<std::string>{"scene.sphere1_OUT.json", "scene.sphere1_OUT.mcw",
+                                      "scene.sphere2_OUT.json", "scene.sphere2_OUT.mcw"}))
+      << Log();
+  auto still = OpenMcw(out_ + "/scene.sphere2_OUT.mcw");
+  ASSERT_TRUE(still.ok()) << still.status().ToString();
+  ASSERT_EQ((*still)->frame_count(), 1u);
+  std::vector<float> got(first.size());
+  ASSERT_TRUE((*still)->ReadFrames(0, 1, got.data()).ok());
+  EXPECT_EQ(std::memcmp(got.data(), first.data(), first.size() * 4), 0);
+  const auto report = nlohmann::json::parse(ReadBytes(out_ + "/scene.sphere2_OUT.json"));
+  EXPECT_EQ(report["clip"], "/sphere2/OUT");
+  EXPECT_EQ(report["frames"], 1);
+  EXPECT_EQ(Names(in_), std::vector<std::string>{".mcwd"});
+
+  ASSERT_TRUE(test::WriteTwoMeshAbc(in_ + "/holes.abc", test::SecondMesh::kNoFaces));
+  ASSERT_EQ(RunMcwd(Args({"--delete-source"}), log_, 300), 0) << Log();
+  EXPECT_TRUE(fs::exists(out_ + "/holes.mcw")) << Log();
+  EXPECT_TRUE(fs::exists(in_ + "/done/holes.abc")) << Log();
+  EXPECT_NE(Log().find("/sphere2/OUT (no faces)"), std::string::npos) << Log();
 }
 
 // Item 5: a long base name is archived when its names fit, and failed with
