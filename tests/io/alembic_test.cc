@@ -156,7 +156,9 @@ void Bounds(const float* p, uint32_t v, double lo[3], double hi[3]) {
 }
 
 // Every mesh of every exporter file: P's keys are the hashes of its samples,
-// each sample's bounding box is .selfBnds, counts agree with the file.
+// each sample's bounding box is .selfBnds, counts agree with the file; a
+// static mesh (the cloth files' sphere and collider) is one frame, which
+// every one of its samples repeats.
 TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
   MCW_REQUIRE_ABC();
   for (const char* name : kGoodFiles) {
@@ -175,26 +177,27 @@ TEST(Alembic, ExporterFilesAgreeWithWhatTheyStore) {
       ASSERT_NE(p, nullptr);
       auto r = OpenAlembic(path, {}, AlembicOptions{m.object->full_name, true});
       ASSERT_TRUE(r.ok()) << r.status().ToString();
-      ASSERT_EQ((*r)->frame_count(), p->num_samples);
+      const uint32_t frames = m.deforming ? p->num_samples : 1;
+      ASSERT_EQ((*r)->frame_count(), frames);
       auto all = ReadAll(**r);
       ASSERT_TRUE(all.ok()) << all.status().ToString();
       auto counts = a->ReadSample(*m.geom->Find(".faceCounts"), 0);
       ASSERT_TRUE(counts.ok());
       EXPECT_EQ(all->mesh.face_count(), counts->bytes.size() / 4);
       for (uint32_t f = 0; f < p->num_samples; ++f) {
+        const float* frame = all->frame(std::min(f, frames - 1));
         auto s = a->ReadSample(*p, f);
         ASSERT_TRUE(s.ok()) << s.status().ToString();
         ASSERT_EQ(s->bytes.size(), size_t(all->vertex_count) * 12);
         EXPECT_EQ(s->key, abc::Murmur3x64_128(s->bytes.data(), s->bytes.size())) << "sample " << f;
-        EXPECT_EQ(std::memcmp(s->bytes.data(), all->frame(f), s->bytes.size()), 0)
-            << "sample " << f;
+        EXPECT_EQ(std::memcmp(s->bytes.data(), frame, s->bytes.size()), 0) << "sample " << f;
         if (!bnds) continue;
         auto b = a->ReadSample(*bnds, std::min(f, bnds->num_samples - 1));
         ASSERT_TRUE(b.ok());
         ASSERT_EQ(b->bytes.size(), 48u);
         EXPECT_EQ(b->key, abc::Murmur3x64_128(b->bytes.data(), b->bytes.size()));
         double lo[3], hi[3];
-        Bounds(all->frame(f), all->vertex_count, lo, hi);
+        Bounds(frame, all->vertex_count, lo, hi);
         for (int k = 0; k < 3; ++k) {
           EXPECT_EQ(lo[k], std::bit_cast<double>(abc::LoadLE64(b->bytes.data() + 8 * k)))
               << "sample " << f;
