@@ -256,6 +256,18 @@ TEST(Batch, SameNameInTwoFoldersFailsEveryShardUpFront) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator{}), 0);
 }
 
+// DIR/NAME.abc written by WriteTwoMeshAbc and DIR/out made; the batch
+// arguments that encode it into out/ with TARGET, reporting to DIR/r.jsonl
+// ("" when the archive cannot be written).
+std::string TwoMeshBatch(const TempDir& dir, const std::string& name, test::SecondMesh second,
+                         const std::string& target) {
+  fs::create_directories(dir / "out");
+  const std::string in = dir / (name + ".abc");
+  if (!test::WriteTwoMeshAbc(in, second)) return "";
+  return ShellQuote(in) + " --out " + ShellQuote(dir / "out") + " " + target + " --report " +
+         ShellQuote(dir / "r.jsonl") + " -q";
+}
+
 // `mcw batch ARGS` run a second time over two outputs made by a first run
 // that reported to REPORT: both are skipped.
 void ExpectRerunSkipsBoth(const std::string& args, const std::string& report) {
@@ -272,10 +284,8 @@ void ExpectRerunSkipsBoth(const std::string& args, const std::string& report) {
 TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
   if (!fs::is_directory(test::DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
   TempDir dir;
-  fs::create_directories(dir / "out");
-  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "two.abc", test::SecondMesh::kDeforming));
-  const std::string args = ShellQuote(dir / "two.abc") + " --out " + ShellQuote(dir / "out") +
-                           " --kg 1 --report " + ShellQuote(dir / "r.jsonl") + " -q";
+  const std::string args = TwoMeshBatch(dir, "two", test::SecondMesh::kDeforming, "--kg 1");
+  ASSERT_FALSE(args.empty());
   CliResult r = RunCli("batch " + args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* mesh : {"sphere1", "sphere2"}) {
@@ -306,11 +316,9 @@ TEST(Batch, EveryDeformingMeshOfAnAlembicArchive) {
 TEST(Batch, StaticMeshOfAnAlembicArchiveIsKeptOnce) {
   if (!fs::is_directory(test::DataDir() + "/abc")) GTEST_SKIP() << "no Alembic data: skipped";
   TempDir dir;
-  fs::create_directories(dir / "out");
+  const std::string args = TwoMeshBatch(dir, "scene", test::SecondMesh::kStatic, "--lossless");
+  ASSERT_FALSE(args.empty());
   fs::create_directories(dir / "only");
-  ASSERT_TRUE(test::WriteTwoMeshAbc(dir / "scene.abc", test::SecondMesh::kStatic));
-  const std::string args = ShellQuote(dir / "scene.abc") + " --out " + ShellQuote(dir / "out") +
-                           " --lossless --report " + ShellQuote(dir / "r.jsonl") + " -q";
   CliResult r = RunCli("batch " + args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto moving = ReadInfo(dir / "out/scene.sphere1_OUT.mcw");
