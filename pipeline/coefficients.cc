@@ -484,4 +484,120 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   return Status::Ok();
 }
 
+// Rate-distortion optimised quantization (encoder only; see coefficients.h).
+//
+// The samples are visited as CodeSample codes them, with the models a
+// CostCounter adapts as it prices the chosen values: the residual of each
+// coordinate is the plain quantizer's, one nearer the prediction, or zero,
+// and a vertex may also take all three residuals zero; the choice minimises
+// (x / step - q)^2 + kappa * bits, kappa = lambda / step^2. Predictions and
+// contexts come from the values already chosen, as the decoder will have
+// them.
+void CoefficientCoder::OptimiseSubband(const Subband& s, const int32_t* c, int32_t* q, int32_t step,
+                                       double kappa) {
+  PrepareEncoder();
+  auto m = std::make_unique<SubbandModels>();
+  CostCounter cc;
+  const int32_t* prev = nullptr;
+  for (uint32_t p : s.positions) {
+    int32_t* qs = q + size_t(p) * pitch_;
+    OptimiseSample(cc, *m, c + size_t(p) * pitch_, qs, prev, step, kappa);
+    prev = qs;
+  }
+}
+
+namespace {
+
+// The candidate residuals of one coordinate: the plain quantizer's r, one
+// nearer zero, and zero (fewer where they coincide).
+inline int Candidates(int32_t r, int32_t out[3]) {
+  out[0] = r;
+  if (r == 0) return 1;
+  const int32_t nearer = r > 0 ? r - 1 : r + 1;
+  if (nearer == 0) {
+    out[1] = 0;
+    return 2;
+  }
+  out[1] = nearer;
+  out[2] = 0;
+  return 3;
+}
+
+}  // namespace
+
+void CoefficientCoder::OptimiseSample(CostCounter& cc, SubbandModels& m, const int32_t* c,
+                                      int32_t* q, const int32_t* prev_q, int32_t step,
+                                      double kappa) {
+  // Step 1: the sample flag and the predictor, chosen on the plain values.
+  const size_t lanes = size_t(topo_.V) * 3;
+  const bool nonzero = !AllZero(q, lanes);
+  cc.Code(m.sample, nonzero);
+  if (!nonzero) return;
+  int mode = 0;
+  ChooseMode(q, &mode);
+  const bool spatial = predictor_ == Predictor::kSpatial;
+  if (spatial) CodeMode(cc, m, mode);
+  // Step 2: the contexts the decoder will derive.
+  uint64_t* act = activity_.data();
+  uint8_t* tctx_of = tctx_.data();
+  TemporalContexts(prev_q, tctx_of);
+  const double inv_step = 1.0 / double(step);
+  const double k = kappa / 256.0;  // costs are in 1/256 bit
+  // Step 3: every vertex in coding order, its residuals chosen and priced.
+  for (uint32_t v : topo_.order) {
+    const int sctx = spatial ? SpatialContext(act, v) : 0;
+    int32_t pred[3] = {0, 0, 0};
+    if (spatial) Predict3(q, v, mode, pred);
+    const int tctx = tctx_of[v];
+    const int mctx = std::min(sctx, kMagCtx - 1);
+    int32_t* qv = q + 3 * size_t(v);
+    // Plain residuals all zero (the usual case): nothing nearer to try, and
+    // moving a residual away from its prediction is not a choice.
+    if (qv[0] == pred[0] && qv[1] == pred[1] && qv[2] == pred[2]) {
+      act[v] = 0;
+      cc.Code(m.vzero[sctx][tctx], 0);
+      continue;
+    }
+    double x[3];
+    for (int i = 0; i < 3; ++i) x[i] = double(c[3 * size_t(v) + i]) * inv_step;
+    // All three residuals zero: one flag.
+    double j_zero = k * m.vzero[sctx][tctx].Cost(0);
+    for (int i = 0; i < 3; ++i) j_zero += (x[i] - pred[i]) * (x[i] - pred[i]);
+    // Otherwise each coordinate's best candidate in turn (the last one's
+    // zero flag is implied when the first two are zero, and then it cannot
+    // be zero).
+    double j_some = k * m.vzero[sctx][tctx].Cost(1);
+    int32_t rv[3];
+    for (int i = 0; i < 3; ++i) {
+      const int32_t r0 = static_cast<int32_t>(uint32_t(qv[i]) - uint32_t(pred[i]));
+      const bool last_forced = i == 2 && rv[0] == 0 && rv[1] == 0;
+      const int sc = pred[i] == 0 ? 0 : (pred[i] > 0 ? 1 : 2);
+      int32_t cand[3];
+      int n = Candidates(r0, cand);
+      if (last_forced && r0 == 0) cand[0] = x[i] >= pred[i] ? 1 : -1, n = 1;  // must be non-zero
+      double best = INFINITY;
+      int32_t best_r = r0;
+      for (int j = 0; j < n; ++j) {
+        const int32_t r = cand[j];
+        if (last_forced && r == 0) continue;
+        uint32_t bits = last_forced ? 0u : m.zero[i][sctx][tctx].Cost(r != 0);
+        if (r != 0) bits += m.sign[i][sc].Cost(r < 0) + m.mag[i][mctx].Cost(Abs(r) - 1);
+        const double e = x[i] - double(int64_t(pred[i]) + r);
+        const double jc = e * e + k * bits;
+        if (jc < best) {
+          best = jc;
+          best_r = r;
+        }
+      }
+      rv[i] = best_r;
+      j_some += best;
+    }
+    if (j_zero <= j_some) rv[0] = rv[1] = rv[2] = 0;
+    // Step 4: the chosen values, and the models adapted to them.
+    for (int i = 0; i < 3; ++i) qv[i] = static_cast<int32_t>(uint32_t(pred[i]) + uint32_t(rv[i]));
+    act[v] = uint64_t(Abs(rv[0])) + Abs(rv[1]) + Abs(rv[2]);
+    CodeResiduals(cc, m, sctx, tctx, static_cast<const int32_t*>(pred), rv);
+  }
+}
+
 }  // namespace mcw

@@ -90,6 +90,14 @@ class CoefficientCoder {
   // models, as Encode would (used by the bit allocation).
   double EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q);
 
+  // Rate-distortion optimised quantization of one subband (encoder only):
+  // q holds c (the coefficients, frames as q's) quantized at `step`, and is
+  // rewritten, sample by sample in coding order, with the values minimising
+  // squared error + lambda * bits, lambda = kappa * step^2, as this coder's
+  // adaptive models price them. Each residual stays, moves one toward the
+  // prediction or becomes zero; the format is untouched.
+  void OptimiseSubband(const Subband& s, const int32_t* c, int32_t* q, int32_t step, double kappa);
+
  private:
   void PrepareEncoder();
   void PrepareDecoder(bool dequantize);
@@ -97,6 +105,8 @@ class CoefficientCoder {
   // step 0: no dequantization.
   Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q,
                        int32_t step);
+  void OptimiseSample(entropy::CostCounter& cc, SubbandModels& m, const int32_t* c, int32_t* q,
+                      const int32_t* prev_q, int32_t step, double kappa);
   template <class Coder>
   void CodeSample(Coder& rc, SubbandModels& m, const int32_t* q, const int32_t* prev_q);
   // Picks the sample's predictor; returns its residuals (q itself for mode 0).

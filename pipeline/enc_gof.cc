@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 
 #include "pipeline/affine.h"
 #include "pipeline/allocate.h"
@@ -17,6 +18,7 @@
 #include "pipeline/coefficients.h"
 #include "pipeline/corrections.h"
 #include "pipeline/gof.h"
+#include "pipeline/rdoq.h"
 #include "pipeline/side_info.h"
 
 #include <tbb/parallel_for.h>
@@ -860,6 +862,11 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   bool quantized = false;
   std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
   std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
+  // With MCW_RDOQ=1, error targets quantize with RDOQ (rdoq.h): the closed
+  // loop below measures its error like any other.
+  std::unique_ptr<RdoqQuantizer> rdoq;
+  if (budget.kind == GofBudget::kDistortion && RdoqRequested())
+    rdoq = std::make_unique<RdoqQuantizer>(ctx.topo, cfg.predictor, k, subbands, C.data());
   // `steps`: quantize at them first (null: measure g.coeff as it is);
   // `rebuild`: rebuild and measure (else quantize only). Returns the error.
   auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool rebuild) {
@@ -878,13 +885,20 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         }
       }
     }
+    auto quantize_range = [&](const LaneRange& r) {
+      k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
+                         g.coeff.data() + r.begin, positions.size(), positions.data(),
+                         frame_steps.data(), frame_roundings.data()});
+    };
+    // RDOQ goes by subband, over whole samples, before any range is rebuilt.
+    if (steps && rdoq) {
+      std::vector<int32_t> roundings(S);
+      for (size_t s = 0; s < S; ++s) roundings[s] = RoundingFor(subbands[s], (*steps)[s]);
+      rdoq->Quantize(*steps, roundings, q.data(), g.coeff.data());
+    }
     tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
       const LaneRange r = ranges[i];
-      if (steps) {
-        k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
-                           g.coeff.data() + r.begin, positions.size(), positions.data(),
-                           frame_steps.data(), frame_roundings.data()});
-      }
+      if (steps && !rdoq) quantize_range(r);
       if (!rebuild) return;
       const size_t rp = kernels::FramePitch(r.size());
       Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);

@@ -16,6 +16,7 @@
 #include "pipeline/connectivity.h"
 #include "pipeline/container.h"
 #include "pipeline/gof.h"
+#include "pipeline/rdoq.h"
 #include "pipeline/encoder.h"
 
 #include <tbb/flow_graph.h>
@@ -331,6 +332,7 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
   // was before attributes were stored, so archives made then still match.
   std::string attributes;
   if (o.attributes_bits != 0) attributes = " attributes_bits=" + std::to_string(o.attributes_bits);
+  if (RdoqRequested()) attributes += " rdoq=1";  // likewise: off leaves the line as it was
   // Names last, quoted: they may hold spaces.
   // The mesh by its name only: its bytes are in the source identity, and
   // the same mesh reached by another path (./x.obj, /abs/x.obj, a daemon's

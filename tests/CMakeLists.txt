@@ -55,7 +55,8 @@ mcw_test(pipeline_test
   pipeline/reconstruct_test.cc
   pipeline/side_info_test.cc
   pipeline/targets_test.cc
-  pipeline/random_access_test.cc)
+  pipeline/random_access_test.cc
+  pipeline/rdoq_test.cc)
 target_link_libraries(pipeline_test PRIVATE mcw_pipeline)
 target_compile_definitions(pipeline_test PRIVATE MCW_PROJECT_VERSION="${PROJECT_VERSION}"
   MCW_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
