@@ -56,6 +56,7 @@
 
 #include "bench/peak_rss.h"
 #include "io/io.h"
+#include "pipeline/heap.h"
 #include "pipeline/mcw.h"
 
 extern char** environ;
@@ -138,7 +139,7 @@ bool Load(const std::string& path, Loaded* out) {
 }
 
 int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
-          kernels::Backend backend) {
+          Backend backend) {
   Loaded loaded;
   if (!Load(path, &loaded)) return 65;
   const Sequence* seq = &loaded.seq;
@@ -187,21 +188,21 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
     // MB/s of raw float32 frames.
     const double mb = vf * 12 / 1e6;
     std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
-                kernels::BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d,
+                BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d,
                 bytes.size(), st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
     std::fflush(stdout);
   }
   return 0;
 }
 
-kernels::Backend ParseBackend(const std::string& v) {
-  if (v == "scalar") return kernels::Backend::kScalar;
-  if (v == "opencl") return kernels::Backend::kOpenCL;
-  return kernels::Backend::kHighway;
+Backend ParseBackend(const std::string& v) {
+  if (v == "scalar") return Backend::kScalar;
+  if (v == "opencl") return Backend::kOpenCL;
+  return Backend::kHighway;
 }
 
 int DecodeOnly(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
-               const std::vector<kernels::Backend>& backends) {
+               const std::vector<Backend>& backends) {
   Loaded loaded;
   if (!Load(path, &loaded)) return 65;
   const Sequence* seq = &loaded.seq;
@@ -232,7 +233,7 @@ int DecodeOnly(const std::string& path, const std::vector<int>& threads, int rep
     const double first = Median(dec_s[0]);
     for (size_t b = 0; b < backends.size(); ++b) {
       const double d = Median(dec_s[b]);
-      std::printf("%s,%s,%d,%.3f,%.4f,%.3f\n", path.c_str(), kernels::BackendName(backends[b]), t,
+      std::printf("%s,%s,%d,%.3f,%.4f,%.3f\n", path.c_str(), BackendName(backends[b]), t,
                   vf / d / 1e6, d, d / first);
     }
     std::fflush(stdout);
@@ -431,7 +432,7 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
   o.target_value = kg;
   o.threads = threads;
   o.gof = gof;
-  if (!EncodeToFile(*in.mem, archive, o, true).ok()) return 70;
+  if (!EncodeToFile(*in.mem, archive, o, {.overwrite = true}).ok()) return 70;
   auto info = ReadInfo(archive);
   if (!info.ok()) return 70;
   const uint32_t T = info->gof_size;
@@ -596,8 +597,8 @@ int main(int argc, char** argv) {
   std::string mcw = "build/mcw", dir = "/dev/shm";
   uint32_t gof = 0;  // seek: frames per GOF of the archive (0 = the encoder's default)
   double kg = 0.5;
-  kernels::Backend backend = kernels::Backend::kHighway;
-  std::vector<kernels::Backend> backends = {backend};
+  Backend backend = Backend::kHighway;
+  std::vector<Backend> backends = {backend};
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--threads")

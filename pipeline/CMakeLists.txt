@@ -20,6 +20,7 @@ add_library(mcw_pipeline
   grid.cc
   memory.cc
   metrics.cc
+  names.cc
   side_info.cc
   source_metadata.cc
   topology.cc

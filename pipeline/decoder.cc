@@ -16,6 +16,7 @@
 #include "io/file.h"
 #include "pipeline/container.h"
 #include "pipeline/corrections.h"
+#include "pipeline/kernel_enums.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -35,9 +36,9 @@ class McwReader final : public FrameReader {
     path_ = src_->name();
     MCW_RETURN_IF_ERROR(OpenContainer(*src_, &c_));
     std::string why;
-    kernels_ = kernels::GetKernels(options.backend, &why, options.device);
+    kernels_ = kernels::GetKernels(ToKernels(options.backend), &why, options.device);
     if (!kernels_) {
-      return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) +
+      return UnavailableError(std::string("backend ") + BackendName(options.backend) +
                               " is not available: " + why);
     }
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
@@ -335,7 +336,7 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.faces = static_cast<uint32_t>(c.mesh.face_count());
   info.gof_size = cfg.gof_size;
   info.levels = cfg.levels;
-  info.scheme = cfg.scheme;
+  info.scheme = FromKernels(cfg.scheme);
   info.compensation = cfg.compensation;
   info.predictor = cfg.predictor;
   info.target = cfg.target;

@@ -17,6 +17,7 @@
 #include "pipeline/container.h"
 #include "pipeline/gof.h"
 #include "pipeline/encoder.h"
+#include "pipeline/kernel_enums.h"
 
 #include <tbb/flow_graph.h>
 #include <tbb/parallel_invoke.h>
@@ -47,16 +48,18 @@ double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
   return total;
 }
 
-Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
+}  // namespace
+
+Status ValidateEncodeOptions(const EncodeOptions& o) {
   if (o.gof != 0 && (o.gof < 4 || o.gof > kMaxGofSize))
-    return InvalidArgumentError("--gof must be in 4..256");
-  if (o.levels > kMaxLevels) return InvalidArgumentError("--levels must be in 0..8");
+    return InvalidArgumentError("gof must be in 4..256 (or 0: the default)");
+  if (o.levels > kMaxLevels) return InvalidArgumentError("levels must be in 0..8");
   if (o.format_version > kMcwFormatVersion)
-    return InvalidArgumentError("--format-version must be 1 or 2");
+    return InvalidArgumentError("format_version must be 0, 1 or 2");
   if (o.format_version == 1 && o.compensation == Compensation::kAffine)
-    return InvalidArgumentError("--compensation affine needs format version 2");
+    return InvalidArgumentError("compensation kAffine needs format_version 2");
   if (o.attributes_bits > kMaxAttributeBits)
-    return InvalidArgumentError("--attributes-bits must be in 0..24");
+    return InvalidArgumentError("attributes_bits must be in 0..24");
   // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
   for (size_t i = 0; i < o.metadata.size(); ++i) {
     const std::string& key = o.metadata[i].first;
@@ -70,22 +73,23 @@ Status ValidateOptions(const EncodeOptions& o, uint32_t frames) {
   switch (o.target) {
     case TargetKind::kKg:
       if (!(o.target_value > 0) || o.target_value > 100)
-        return InvalidArgumentError("--kg must be in (0, 100]");
+        return InvalidArgumentError("target_value must be in (0, 100] for a kg target");
       break;
     case TargetKind::kBpvf:
       if (!(o.target_value > 0) || o.target_value > 1000)
-        return InvalidArgumentError("--bpvf must be in (0, 1000]");
+        return InvalidArgumentError("target_value must be in (0, 1000] for a bpvf target");
       break;
     case TargetKind::kMaxError:
       if (!(o.target_value > 0) || !std::isfinite(o.target_value))
-        return InvalidArgumentError("--max-error must be > 0");
+        return InvalidArgumentError("target_value must be > 0 and finite for a max-error target");
       break;
     case TargetKind::kLossless:
       break;
   }
-  (void)frames;
   return Status::Ok();
 }
+
+namespace {
 
 // Up to four GOFs spread evenly over the file (each the middle of its
 // quarter), with the frames each codes: its own and the next GOF's key
@@ -324,9 +328,9 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
       "target=%s:%.17g gof=%u lifting=%s levels=%u compensation=%s predictor=%s cluster_eps=%.17g "
       "refine=%d fps=%.17g weld=%d",
       TargetKindName(o.target), o.target == TargetKind::kLossless ? 0.0 : o.target_value,
-      o.gof ? o.gof : kDefaultGof, kernels::SchemeName(o.scheme), o.levels,
-      CompensationName(o.compensation), PredictorName(o.predictor), o.cluster_eps,
-      o.refine_clusters ? 1 : 0, open.fps, open.weld ? 1 : 0);
+      o.gof ? o.gof : kDefaultGof, SchemeName(o.scheme), o.levels, CompensationName(o.compensation),
+      PredictorName(o.predictor), o.cluster_eps, o.refine_clusters ? 1 : 0, open.fps,
+      open.weld ? 1 : 0);
   // Quantized attributes only: the default (lossless) leaves the line as it
   // was before attributes were stored, so archives made then still match.
   std::string attributes;
@@ -397,12 +401,13 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   auto plan = std::make_unique<FilePlan>();
   plan->t_start = Now();
   if (!input.has_mesh())
-    return InvalidArgumentError(input.path() + ": encoding needs the mesh: give --mesh MESH.obj");
-  MCW_RETURN_IF_ERROR(ValidateOptions(options, input.frame_count()));
+    return InvalidArgumentError(input.path() +
+                                ": encoding needs the mesh (OpenOptions::mesh_path)");
+  MCW_RETURN_IF_ERROR(ValidateEncodeOptions(options));
   std::string why;
-  plan->kernels = kernels::GetKernels(options.backend, &why, options.device);
+  plan->kernels = kernels::GetKernels(ToKernels(options.backend), &why, options.device);
   if (!plan->kernels) {
-    return UnavailableError(std::string("backend ") + kernels::BackendName(options.backend) +
+    return UnavailableError(std::string("backend ") + BackendName(options.backend) +
                             " is not available: " + why);
   }
   if (input.vertex_count() > kMaxVertices)
@@ -422,7 +427,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   cfg.vertices = V;
   cfg.frames = F;
   cfg.gof_size = options.gof ? options.gof : kDefaultGof;
-  cfg.scheme = options.scheme;
+  cfg.scheme = ToKernels(options.scheme);
   cfg.levels = options.levels;
   cfg.compensation = options.compensation;
   // Affine GOFs need format version 2; every other file stays version 1.
@@ -1012,15 +1017,17 @@ class FileSink final : public OutputSink {
 }  // namespace
 
 StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path,
-                                   const EncodeOptions& options, bool overwrite) {
-  MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(path, overwrite));
+                                   const EncodeOptions& options,
+                                   const OutputOptions& output_options) {
+  MCW_ASSIGN_OR_RETURN(AtomicFile f, AtomicFile::Create(path, output_options.overwrite));
   FileSink sink(std::move(f));
   MCW_ASSIGN_OR_RETURN(EncodeStats st, Encode(input, sink, options));
   MCW_RETURN_IF_ERROR(sink.file.Commit());
   return st;
 }
 
-void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& options, bool overwrite,
+void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& options,
+                 const OutputOptions& output_options,
                  const std::function<void(size_t, const BatchResult&)>& on_done) {
   struct Item {
     EncodeJob job;
@@ -1042,8 +1049,9 @@ void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& optio
                                   items[i].metadata.end());
       if (items[i].more_metadata)
         MCW_RETURN_IF_ERROR(items[i].more_metadata(&job.options.metadata));
-      MCW_ASSIGN_OR_RETURN(AtomicFile f,
-                           AtomicFile::Create(items[i].output, overwrite || items[i].overwrite));
+      MCW_ASSIGN_OR_RETURN(
+          AtomicFile f,
+          AtomicFile::Create(items[i].output, output_options.overwrite || items[i].overwrite));
       me.sink = std::make_unique<FileSink>(std::move(f));
       job.input = me.reader.get();
       job.sink = me.sink.get();

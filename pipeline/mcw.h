@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "io/io.h"
-#include "kernels/kernels.h"
 
 namespace mcw {
 
@@ -51,6 +50,26 @@ enum class Predictor : uint8_t {
 };
 const char* PredictorName(Predictor p);
 
+// The temporal lifting scheme, in the (N, N~) notation of
+// Calderbank-Daubechies-Sweldens-Yeo (docs/format.md gives the steps).
+enum class Scheme : uint8_t {
+  k20 = 0,  // 2-tap prediction, no update
+  k22 = 1,  // 2-tap prediction, 2-tap update
+  k42 = 2,  // 4-tap prediction, 2-tap update
+};
+// "2,0", "2,2" or "4,2".
+const char* SchemeName(Scheme s);
+
+// Where the codec's kernels run. Every backend gives the same bytes (encode)
+// and the same frames (decode); only the speed differs.
+enum class Backend : uint8_t {
+  kScalar = 0,   // the plain C++ reference
+  kHighway = 1,  // SIMD on the host CPU (the default)
+  kOpenCL = 2,   // an OpenCL device; may be unavailable (kUnavailable)
+};
+// "scalar", "highway" or "opencl".
+const char* BackendName(Backend b);
+
 struct Progress {
   uint32_t gofs_done = 0, gofs_total = 0;
   uint64_t vertex_frames_done = 0;
@@ -61,7 +80,7 @@ struct EncodeOptions {
   TargetKind target = TargetKind::kKg;
   double target_value = 0.5;
   uint32_t gof = 0;  // frames per group of frames, 4..256; 0 = default
-  kernels::Scheme scheme = kernels::Scheme::k42;
+  Scheme scheme = Scheme::k42;
   uint32_t levels = 0;  // lifting levels; 0 = as many as the GOF allows
   Compensation compensation = Compensation::kAuto;
   // Format version written: 0 = the lowest the settings need (1; 2 for
@@ -72,7 +91,7 @@ struct EncodeOptions {
   double cluster_eps =
       0;  // clustering threshold (eq. 11) in squared grid units; 0 = scaled to the mesh
   bool refine_clusters = true;  // Ceres robust refinement of the cluster motions
-  kernels::Backend backend = kernels::Backend::kHighway;
+  Backend backend = Backend::kHighway;
   int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
   int threads = 0;  // 0 = all cores
   uint32_t max_gofs_in_flight = 0;  // GOFs being coded or waiting to be written (the reader holds
@@ -88,6 +107,11 @@ struct EncodeOptions {
   // SourceMetadata: the source's identity and the settings).
   std::vector<std::pair<std::string, std::string>> metadata;
 };
+
+// Ok when every field of `options` is in range (the check the Encode* calls
+// make first); otherwise kInvalidArgument, the message starting with the
+// field's name: "gof must be in 4..256 (or 0: the default)".
+Status ValidateEncodeOptions(const EncodeOptions& options);
 
 // The settings that shape a file's bytes, as one canonical line: target,
 // GOF, lifting, levels, compensation, predictor, clustering, and how the
@@ -134,23 +158,44 @@ struct EncodeStats {
   std::vector<std::string> warnings;
 };
 
-// Encodes every frame of `input` (which must have a mesh) into a .mcw.
+// How an encode's output file appears at its path: atomically (written
+// beside it, then renamed into place) once complete.
+struct OutputOptions {
+  bool overwrite = false;  // replace an existing file; otherwise its existence is kInvalidArgument
+};
+
+// Encodes every frame of `input` into a .mcw at `path`. `input` must have a
+// mesh and is read from its first frame to its last (it is not rewound
+// after). The bytes depend on `options` and the input only: every backend
+// and thread count gives the same file. Errors: kInvalidArgument for
+// options out of range (see ValidateEncodeOptions), an input without a
+// mesh, or an existing file without output_options.overwrite; kUnavailable when
+// options.backend cannot run here or options.cancel was set; the input's
+// own errors as they are. On an error nothing appears at `path` (an
+// existing file is left as it was).
 StatusOr<EncodeStats> EncodeToFile(FrameReader& input, const std::string& path,
-                                   const EncodeOptions& options, bool overwrite = false);
+                                   const EncodeOptions& options,
+                                   const OutputOptions& output_options = {});
+// As EncodeToFile, the file's bytes returned; `stats`, when not null, gets
+// the figures EncodeToFile returns.
 StatusOr<std::vector<uint8_t>> EncodeToMemory(FrameReader& input, const EncodeOptions& options,
                                               EncodeStats* stats = nullptr);
-// Streams the file's bytes, in order, to `write` (e.g. a socket or a counter).
+// As EncodeToFile, the file's bytes streamed in order to `write` (e.g. a
+// socket or a counter), from one thread at a time. An error `write`
+// returns stops the encode and is returned; what was written stays written.
 StatusOr<EncodeStats> EncodeToCallback(FrameReader& input, const EncodeOptions& options,
                                        const std::function<Status(const uint8_t*, size_t)>& write);
 
 // Many files in one parallel graph (files and their GOFs overlap). Each item
-// is opened when the graph reaches it and its output appears atomically when
-// complete; `on_done` (called from one thread at a time) hears about every
-// item exactly once, in any order.
+// is opened when the graph reaches it (open.require_mesh is set) and its
+// output appears atomically when complete; `on_done` (called from one thread
+// at a time) hears about every item exactly once, in any order, with the
+// status EncodeToFile would have returned for it. One item's failure does
+// not stop the others; options.cancel stops items not yet started.
 struct BatchItem {
   std::string input, output;
   OpenOptions open;
-  bool overwrite = false;  // replace an existing output (as the call's `overwrite` does for all)
+  bool overwrite = false;  // replace an existing output (as output_options.overwrite does for all)
   std::vector<std::pair<std::string, std::string>> metadata;  // added to the options' metadata
   // Called when the item is opened, from the graph: more metadata (e.g. the
   // source's identity, read then rather than before the graph starts).
@@ -160,11 +205,12 @@ struct BatchResult {
   Status status;
   EncodeStats stats;
 };
-void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& options, bool overwrite,
+void EncodeBatch(const std::vector<BatchItem>& items, const EncodeOptions& options,
+                 const OutputOptions& output_options,
                  const std::function<void(size_t, const BatchResult&)>& on_done);
 
 struct DecodeOptions {
-  kernels::Backend backend = kernels::Backend::kHighway;
+  Backend backend = Backend::kHighway;
   int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
   int threads = 0;
 };
@@ -190,7 +236,7 @@ struct FileInfo {
   uint32_t format_version = 0;  // the major version (HEAD); a reader refuses a newer one
   uint32_t format_minor = 0;  // META "format.minor" (absent: 0); every minor of a major is readable
   uint32_t vertices = 0, frames = 0, faces = 0, gof_size = 0, levels = 0;
-  kernels::Scheme scheme = kernels::Scheme::k42;
+  Scheme scheme = Scheme::k42;
   Compensation compensation = Compensation::kAuto;
   Predictor predictor = Predictor::kSpatial;
   TargetKind target = TargetKind::kKg;
@@ -253,16 +299,5 @@ struct Metrics {
 };
 // `mesh` gives the edges for STED (defaults to the original's mesh).
 StatusOr<Metrics> Evaluate(FrameReader& original, FrameReader& decoded, const Mesh* mesh = nullptr);
-
-}  // namespace mcw
-
-namespace mcw {
-
-// For programs, not libraries (it sets process-wide malloc options): keeps
-// freed buffers of up to 64 MiB in the heap instead of returning them to
-// the kernel. Every GOF allocates and frees several n x 3V int buffers;
-// without this each is a fresh mmap whose pages are faulted in and zeroed
-// again (measured 17% of a 1-thread samba encode).
-void KeepBuffersAllocated();
 
 }  // namespace mcw

@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// Process-wide allocator settings for the programs (see mcw.h).
+// Process-wide allocator settings for the programs (see heap.h).
 #include <malloc.h>
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "kernels/kernels.h"
-#include "pipeline/mcw.h"
+#include "pipeline/heap.h"
 
 namespace mcw {
 namespace {

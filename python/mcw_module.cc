@@ -35,6 +35,7 @@
 
 #include "io/io.h"
 #include "io/reader_base.h"  // CheckFinite: the readers' own check and message
+#include "pipeline/heap.h"
 #include "pipeline/mcw.h"
 
 namespace py = pybind11;
@@ -296,7 +297,7 @@ py::dict InfoDict(const FileInfo& f) {
   d["faces"] = f.faces;
   d["gof_size"] = f.gof_size;
   d["gofs"] = f.gofs.size();
-  d["lifting"] = kernels::SchemeName(f.scheme);
+  d["lifting"] = SchemeName(f.scheme);
   d["levels"] = f.levels ? py::object(py::int_(f.levels)) : py::object(py::none());
   d["compensation"] = CompensationName(f.compensation);
   d["predictor"] = PredictorName(f.predictor);
@@ -333,10 +334,9 @@ py::dict MetricsDict(const Metrics& m) {
 
 // ---- options ----------------------------------------------------------------
 
-kernels::Backend TakeBackend(const std::string& name) {
-  for (kernels::Backend b :
-       {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
-    if (name == kernels::BackendName(b)) return b;
+Backend TakeBackend(const std::string& name) {
+  for (Backend b : {Backend::kScalar, Backend::kHighway, Backend::kOpenCL}) {
+    if (name == BackendName(b)) return b;
   }
   throw py::value_error("backend must be 'scalar', 'highway' or 'opencl', not " +
                         py::repr(py::str(name)).cast<std::string>());
@@ -413,7 +413,7 @@ py::object Encode(const py::handle& frames, const py::handle& faces, const Encod
     const std::string out = PathOf(path);
     StatusOr<EncodeStats> stats = [&] {
       py::gil_scoped_release nogil;
-      return EncodeToFile(*input, out, options, overwrite);
+      return EncodeToFile(*input, out, options, {.overwrite = overwrite});
     }();
     return StatsDict(Take(std::move(stats)), options, out);
   }

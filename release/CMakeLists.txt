@@ -5,7 +5,8 @@
 #
 #   bin/mcw, bin/mcwd                 the programs (RPATH $ORIGIN/../lib)
 #   lib/libmcw.so.0[.x.y]             the codec (SONAME libmcw.so.0)
-#   include/mcw/mcw.h (+ io/, kernels/) its public header and what it includes
+#   include/mcw/mcw.h (+ io/)       its public header and what it includes
+#   include/mcw/heap.h                process set-up for programs (KeepBuffersAllocated)
 #   lib/cmake/mcw/                    find_package(mcw) -> mcw::mcw
 #   lib/pkgconfig/mcw.pc              pkg-config --cflags --libs mcw
 #   lib/python3/dist-packages/mcw.*.so  the Python module (python/; when built)
@@ -33,10 +34,9 @@ set(MCW_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/mcw)
 install(TARGETS mcw mcwd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT mcw)
 install(TARGETS mcw_shared EXPORT mcwTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT mcw NAMELINK_COMPONENT mcw)
-install(FILES ${PROJECT_SOURCE_DIR}/pipeline/mcw.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw COMPONENT mcw)
+install(FILES ${PROJECT_SOURCE_DIR}/pipeline/mcw.h ${PROJECT_SOURCE_DIR}/pipeline/heap.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/io/io.h ${PROJECT_SOURCE_DIR}/io/status.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw/io COMPONENT mcw)
-install(FILES ${PROJECT_SOURCE_DIR}/kernels/kernels.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw/kernels COMPONENT mcw)
 
 include(CMakePackageConfigHelpers)
 install(EXPORT mcwTargets NAMESPACE mcw:: DESTINATION ${MCW_INSTALL_CMAKEDIR} FILE mcwTargets.cmake COMPONENT mcw)

@@ -300,7 +300,7 @@ int RunBatch(BatchArgs a) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   options.cancel = &g_stop;
-  EncodeBatch(todo, options, a.force, [&](size_t i, const BatchResult& r) {
+  EncodeBatch(todo, options, {.overwrite = a.force}, [&](size_t i, const BatchResult& r) {
     const char* outcome = Outcome(r.status.code());
     if (r.status.code() == StatusCode::kUnavailable && g_stop.load()) outcome = "cancelled";
     {
@@ -312,8 +312,8 @@ int RunBatch(BatchArgs a) {
       else
         ++failed;
     }
-    record(todo[i], r.status.ok() && !why_redo[i].empty() ? "redone" : outcome, r.status,
-           r.status.ok() ? &r.stats : nullptr, why_redo[i]);
+    record(todo[i], r.status.ok() && !why_redo[i].empty() ? "redone" : outcome,
+           InFlagWords(r.status, options.target), r.status.ok() ? &r.stats : nullptr, why_redo[i]);
   });
   if (report) std::fclose(report);
   progress.Clear();

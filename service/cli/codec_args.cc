@@ -2,6 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The codec options shared by mcw encode and mcw batch.
 #include <cctype>
+#include <cstring>
 
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
@@ -65,11 +66,11 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
     o->target_value = kg > 0 ? kg : 0.5;
   }
   if (lifting == "2,0")
-    o->scheme = kernels::Scheme::k20;
+    o->scheme = Scheme::k20;
   else if (lifting == "2,2")
-    o->scheme = kernels::Scheme::k22;
+    o->scheme = Scheme::k22;
   else if (lifting == "4,2")
-    o->scheme = kernels::Scheme::k42;
+    o->scheme = Scheme::k42;
   else
     return InvalidArgumentError("--lifting must be 2,0, 2,2 or 4,2");
   if (predictor == "none")
@@ -89,7 +90,7 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   else
     return InvalidArgumentError("--compensation must be auto, translation (or on), affine or off");
   MCW_RETURN_IF_ERROR(ParseBackend(backend, &o->backend));
-  if (device >= 0 && o->backend != kernels::Backend::kOpenCL)
+  if (device >= 0 && o->backend != Backend::kOpenCL)
     return InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl");
   o->device = device;
   o->gof = gof;
@@ -100,7 +101,27 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   o->refine_clusters = !no_refine;
   o->cluster_eps = cluster_eps;
   o->threads = threads;
-  return Status::Ok();
+  return InFlagWords(ValidateEncodeOptions(*o), o->target);
+}
+
+Status InFlagWords(const Status& status, TargetKind target) {
+  if (status.code() != StatusCode::kInvalidArgument) return status;
+  const std::string target_flag = std::string("--") + TargetKindName(target);
+  const std::pair<const char*, std::string> kFlags[] = {
+      {"gof ", "--gof "},
+      {"levels ", "--levels "},
+      {"format_version ", "--format-version "},
+      {"attributes_bits ", "--attributes-bits "},
+      {"compensation kAffine needs format_version 2",
+       "--compensation affine needs --format-version 2"},
+      {"target_value ", target_flag + " "}};
+  std::string m = status.message();
+  for (const auto& [field, flag] : kFlags)
+    if (m.rfind(field, 0) == 0) return Status(status.code(), flag + m.substr(std::strlen(field)));
+  const std::string mesh = " (OpenOptions::mesh_path)";
+  if (const size_t at = m.find(mesh); at != std::string::npos)
+    return Status(status.code(), m.replace(at, mesh.size(), ": give --mesh MESH.obj"));
+  return status;
 }
 
 Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const {
@@ -131,10 +152,9 @@ Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>*
   return Status::Ok();
 }
 
-Status ParseBackend(const std::string& name, kernels::Backend* out) {
-  for (kernels::Backend b :
-       {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
-    if (name == kernels::BackendName(b)) {
+Status ParseBackend(const std::string& name, Backend* out) {
+  for (Backend b : {Backend::kScalar, Backend::kHighway, Backend::kOpenCL}) {
+    if (name == BackendName(b)) {
       *out = b;
       return Status::Ok();
     }

@@ -58,7 +58,12 @@ struct CodecArgs {
   // format.*, source.*); a value of at most 4096 bytes.
   Status UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const;
 };
-Status ParseBackend(const std::string& name, kernels::Backend* out);
+Status ParseBackend(const std::string& name, Backend* out);
+// An encoder error in the CLI's words: the EncodeOptions field a
+// validation message starts with becomes its flag ("gof must be ..." ->
+// "--gof must be ..."; target_value: the flag of `target`), and a missing
+// mesh says to give --mesh. Other errors are returned as they are.
+Status InFlagWords(const Status& status, TargetKind target);
 
 // Opens an animation cache (an .abc with --object and --local).
 StatusOr<std::unique_ptr<FrameReader>> OpenSource(const std::string& path, const InputOptions& in,

@@ -227,7 +227,7 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
   Status bs = ParseBackend(a.backend, &o.backend);
   if (!bs.ok()) return Fail(bs);
   o.threads = a.threads;
-  if (a.device >= 0 && o.backend != kernels::Backend::kOpenCL)
+  if (a.device >= 0 && o.backend != Backend::kOpenCL)
     return Fail(
         InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl"));
   o.device = a.device;

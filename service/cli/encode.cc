@@ -98,9 +98,9 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
   o.metadata = SourceMetadata(*id, SettingsText(o, open), open.clip);
   Status ms = a.codec.UserMetadata(&o.metadata);
   if (!ms.ok()) return Fail(ms);
-  auto st = EncodeToFile(r, output, o, a.force);
+  auto st = EncodeToFile(r, output, o, {.overwrite = a.force});
   progress->Clear();
-  if (!st.ok()) return Fail(st.status());
+  if (!st.ok()) return Fail(InFlagWords(st.status(), o.target));
   const EncodeStats& s = *st;
   if (!a.quiet) {
     // What the reader found while the frames streamed (e.g. an OBJ frame

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "io/file.h"
+#include "kernels/kernels.h"  // ListBackends: what --backends shows
 #include "pipeline/mcw.h"
 #include "io/alembic.h"
 #include "io/file.h"
@@ -120,7 +121,7 @@ int RunBackends(bool json) {
     std::string arr = "[";
     for (size_t i = 0; i < list.size(); ++i) {
       JsonObject o;
-      o.Str("backend", kernels::BackendName(list[i].backend))
+      o.Str("backend", BackendName(list[i].backend))
           .Bool("available", list[i].available)
           .Str("detail", list[i].detail);
       o.Int("device", list[i].device, list[i].device >= 0);
@@ -133,9 +134,9 @@ int RunBackends(bool json) {
   }
   // OpenCL: one line per device of every platform, with the index --device takes.
   for (const auto& b : list) {
-    const std::string name = b.device >= 0 ? std::string(kernels::BackendName(b.backend)) + " " +
-                                                 std::to_string(b.device)
-                                           : kernels::BackendName(b.backend);
+    const std::string name =
+        b.device >= 0 ? std::string(BackendName(b.backend)) + " " + std::to_string(b.device)
+                      : BackendName(b.backend);
     std::printf("%-9s %-13s %s\n", name.c_str(), b.available ? "available" : "not available",
                 b.detail.c_str());
   }
@@ -249,7 +250,7 @@ int RunInfo(const InfoArgs& a) {
     j.Int("faces", f.faces)
         .Int("gof_size", f.gof_size)
         .Int("gofs", static_cast<long long>(f.gofs.size()));
-    j.Str("lifting", kernels::SchemeName(f.scheme)).Int("levels", f.levels, f.levels != 0);
+    j.Str("lifting", SchemeName(f.scheme)).Int("levels", f.levels, f.levels != 0);
     j.Str("compensation", CompensationName(f.compensation))
         .Str("predictor", PredictorName(f.predictor));
     j.Str("target", TargetKindName(f.target))
@@ -301,7 +302,7 @@ int RunInfo(const InfoArgs& a) {
   const std::string levels = f.levels == 0 ? std::string("all") : std::to_string(f.levels);
   std::printf(
       "\n  GOF %u frames (%zu GOFs), lifting (%s), levels %s, compensation %s, predictor %s\n",
-      f.gof_size, f.gofs.size(), kernels::SchemeName(f.scheme), levels.c_str(),
+      f.gof_size, f.gofs.size(), SchemeName(f.scheme), levels.c_str(),
       CompensationName(f.compensation), PredictorName(f.predictor));
   std::printf("  target %s, grid step %.6g\n", TargetText(f).c_str(), f.grid_step);
   for (const auto& [key, value] : f.metadata) {

@@ -9,6 +9,7 @@
 
 #include "io/alembic.h"
 #include "io/file.h"
+#include "pipeline/heap.h"
 #include "pipeline/mcw.h"
 #include "service/cli/commands.h"
 #include "service/cli/validators.h"

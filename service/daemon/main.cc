@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "io/file.h"
+#include "pipeline/heap.h"
 #include "service/cli/validators.h"
 #include "service/daemon/daemon.h"
 

@@ -124,6 +124,18 @@ TEST_F(CliCodec, CommonMistakesAreNamed) {
     EXPECT_NE(r.err.find("must be a positive number"), std::string::npos) << bad << ": " << r.err;
     EXPECT_LT(r.err.size(), 200u) << bad << ": " << r.err;
   }
+  // The encoder's range checks name EncodeOptions fields; the CLI says its flags.
+  const std::pair<const char*, const char*> kRanges[] = {
+      {"--gof 3", "--gof must be in 4..256"},
+      {"--levels 9", "--levels must be in 0..8"},
+      {"--kg 101", "--kg must be in (0, 100]"},
+      {"--format-version 1 --compensation affine",
+       "--compensation affine needs --format-version 2"}};
+  for (const auto& [bad, message] : kRanges) {
+    r = RunCli("encode " + sample_ + " -o " + ShellQuote(dir_ / "x.mcw") + " " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find(message), std::string::npos) << bad << ": " << r.err;
+  }
   r = RunCli("decode " + mcw_ + " -o " + ShellQuote(dir_ / "y.pc2") + " --frames 10:5");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("empty or reversed"), std::string::npos) << r.err;

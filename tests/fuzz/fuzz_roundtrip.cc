@@ -47,7 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   o.target = target == 0 ? mcw::TargetKind::kKg
                          : (target == 1 ? mcw::TargetKind::kMaxError : mcw::TargetKind::kLossless);
   o.target_value = value;
-  o.scheme = static_cast<mcw::kernels::Scheme>(data[5] % 3);
+  o.scheme = static_cast<mcw::Scheme>(data[5] % 3);
   o.gof = 4 + data[6] % 30;
   o.threads = 1;
   o.compensation = static_cast<mcw::Compensation>(data[7] % 3);

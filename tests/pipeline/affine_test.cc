@@ -12,6 +12,7 @@
 #include "pipeline/bytes.h"
 #include "pipeline/container.h"
 #include "pipeline/gof.h"
+#include "pipeline/kernel_enums.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
 
@@ -189,27 +190,25 @@ TEST(Affine, RoundTripIsExactOnEveryBackendAndMeetsTheTarget) {
     EXPECT_EQ(info->compensation, Compensation::kAffine);
     EXPECT_GT(info->sizes.displacements, 0u);
     std::vector<float> first;
-    for (kernels::Backend be :
-         {kernels::Backend::kScalar, kernels::Backend::kHighway, kernels::Backend::kOpenCL}) {
+    for (Backend be : {Backend::kScalar, Backend::kHighway, Backend::kOpenCL}) {
       std::string why;
-      if (!kernels::GetKernels(be, &why)) continue;
+      if (!kernels::GetKernels(ToKernels(be), &why)) continue;
       DecodeOptions d;
       d.backend = be;
       auto dec = OpenMcwBytes(*bytes, d);
       ASSERT_TRUE(dec.ok()) << dec.status().ToString();
       auto m = Evaluate(*in, **dec);
       ASSERT_TRUE(m.ok());
-      EXPECT_LE(m->kg_percent, kg) << kernels::BackendName(be);
+      EXPECT_LE(m->kg_percent, kg) << BackendName(be);
       // The encoder measured the decoder's own reconstruction.
-      EXPECT_NEAR(st.kg_percent, m->kg_percent, 1e-6 * kg) << kernels::BackendName(be);
+      EXPECT_NEAR(st.kg_percent, m->kg_percent, 1e-6 * kg) << BackendName(be);
       auto dec2 = OpenMcwBytes(*bytes, d);
       auto frames = ReadAll(**dec2);
       ASSERT_TRUE(frames.ok());
       if (first.empty())
         first = frames->positions;
       else
-        EXPECT_TRUE(frames->positions == first)
-            << kernels::BackendName(be) << " differs from scalar";
+        EXPECT_TRUE(frames->positions == first) << BackendName(be) << " differs from scalar";
     }
   }
 }

@@ -287,7 +287,7 @@ TEST(Attributes, AttributeBitsAreRangeCheckedAndNamedInTheSettings) {
   auto r = MakeMemoryReader(s);
   auto bytes = EncodeToMemory(*r, o);
   ASSERT_FALSE(bytes.ok());
-  EXPECT_NE(bytes.status().message().find("--attributes-bits must be in 0..24"), std::string::npos);
+  EXPECT_NE(bytes.status().message().find("attributes_bits must be in 0..24"), std::string::npos);
   EncodeOptions d;
   EXPECT_EQ(SettingsText(d, OpenOptions()).find("attributes_bits"), std::string::npos);
   d.attributes_bits = 12;

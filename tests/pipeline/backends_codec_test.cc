@@ -14,11 +14,11 @@
 namespace mcw {
 namespace {
 
-std::vector<kernels::Backend> Backends() {
-  std::vector<kernels::Backend> out = {kernels::Backend::kScalar, kernels::Backend::kHighway};
+std::vector<Backend> Backends() {
+  std::vector<Backend> out = {Backend::kScalar, Backend::kHighway};
   std::string why;
   if (kernels::GetKernels(kernels::Backend::kOpenCL, &why)) {
-    out.push_back(kernels::Backend::kOpenCL);
+    out.push_back(Backend::kOpenCL);
   } else if (std::getenv("CI")) {
     ADD_FAILURE() << "OpenCL unavailable in CI: " << why;
   } else {
@@ -32,12 +32,11 @@ void ExpectIdenticalAcrossBackends(FrameReader& in, const std::string& name,
                                    const EncodeOptions& base) {
   std::vector<uint8_t> reference;
   std::vector<float> decoded;
-  for (kernels::Backend b : Backends()) {
+  for (Backend b : Backends()) {
     EncodeOptions o = base;
     o.backend = b;
     auto bytes = EncodeToMemory(in, o);
-    ASSERT_TRUE(bytes.ok()) << name << " " << kernels::BackendName(b) << ": "
-                            << bytes.status().ToString();
+    ASSERT_TRUE(bytes.ok()) << name << " " << BackendName(b) << ": " << bytes.status().ToString();
     DecodeOptions d;
     d.backend = b;
     auto dec = OpenMcwBytes(reference.empty() ? *bytes : reference, d);
@@ -49,11 +48,11 @@ void ExpectIdenticalAcrossBackends(FrameReader& in, const std::string& name,
       decoded = seq->positions;
       continue;
     }
-    EXPECT_EQ(*bytes, reference) << name << ": " << kernels::BackendName(b)
+    EXPECT_EQ(*bytes, reference) << name << ": " << BackendName(b)
                                  << " encodes other bytes than scalar";
     ASSERT_EQ(seq->positions.size(), decoded.size());
     EXPECT_EQ(0, std::memcmp(seq->positions.data(), decoded.data(), decoded.size() * 4))
-        << name << ": " << kernels::BackendName(b) << " decodes other frames than scalar";
+        << name << ": " << BackendName(b) << " decodes other frames than scalar";
   }
 }
 

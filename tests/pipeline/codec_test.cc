@@ -71,7 +71,7 @@ TEST(Transform, ForwardInverseIsExactForEveryLayout) {
 
 TEST(Codec, SampleRoundTripsMeetTheKgTargetForEveryScheme) {
   auto in = Sample();
-  for (kernels::Scheme s : {kernels::Scheme::k20, kernels::Scheme::k22, kernels::Scheme::k42}) {
+  for (Scheme s : {Scheme::k20, Scheme::k22, Scheme::k42}) {
     for (double kg : {1.0, 0.2}) {
       EncodeOptions o;
       o.scheme = s;
@@ -80,9 +80,8 @@ TEST(Codec, SampleRoundTripsMeetTheKgTargetForEveryScheme) {
       EncodeStats st;
       auto bytes = MustEncode(*in, o, &st);
       const Metrics m = MustEvaluate(*in, bytes);
-      EXPECT_LE(m.kg_percent, kg) << kernels::SchemeName(s);
-      EXPECT_GE(m.kg_percent, 0.85 * kg)
-          << kernels::SchemeName(s) << ": far under the target wastes bits";
+      EXPECT_LE(m.kg_percent, kg) << SchemeName(s);
+      EXPECT_GE(m.kg_percent, 0.85 * kg) << SchemeName(s) << ": far under the target wastes bits";
       EXPECT_NEAR(st.kg_percent, m.kg_percent, 1e-6 * kg) << "the encoder's own figure is exact";
     }
   }
@@ -187,7 +186,7 @@ TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
   auto grid_reader = MakeMemoryReader(grid);
   EncodeOptions g;
   g.gof = 4;
-  g.scheme = kernels::Scheme::k20;
+  g.scheme = Scheme::k20;
   g.compensation = Compensation::kOff;
   g.target_value = 0.97;
   EXPECT_LE(MustEvaluate(*grid_reader, MustEncode(*grid_reader, g)).kg_percent, 0.97);
@@ -198,7 +197,7 @@ TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
     Sequence cut = FirstFrames(*all, frames);
     auto reader = MakeMemoryReader(cut);
     for (uint32_t gof : {4u, 0u})
-      for (kernels::Scheme scheme : {kernels::Scheme::k20, kernels::Scheme::k42})
+      for (Scheme scheme : {Scheme::k20, Scheme::k42})
         for (double kg : {0.2, 1.0, 3.0}) {
           EncodeOptions o;
           o.gof = gof;
@@ -208,6 +207,31 @@ TEST(Codec, KgTargetHoldsWhenKeyFramesAreMostOfTheSequence) {
               << frames << " frames, GOF " << gof << ", scheme " << int(scheme) << ", KG " << kg;
         }
   }
+}
+
+// Validation errors are in the library's words: the EncodeOptions field.
+TEST(Codec, OptionsOutOfRangeNameTheirField) {
+  EXPECT_TRUE(ValidateEncodeOptions(EncodeOptions()).ok());
+  EncodeOptions o;
+  o.gof = 3;
+  EXPECT_EQ(ValidateEncodeOptions(o).message().rfind("gof must be in 4..256", 0), 0u);
+  o = EncodeOptions();
+  o.target = TargetKind::kBpvf;
+  o.target_value = 0;
+  const Status s = ValidateEncodeOptions(o);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(s.message().rfind("target_value must be in (0, 1000]", 0), 0u) << s.message();
+  o = EncodeOptions();
+  o.format_version = 1;
+  o.compensation = Compensation::kAffine;
+  EXPECT_EQ(ValidateEncodeOptions(o).message(), "compensation kAffine needs format_version 2");
+  // The same check is what an encode makes first.
+  auto in = Sample();
+  o = EncodeOptions();
+  o.levels = 9;
+  auto bytes = EncodeToMemory(*in, o);
+  ASSERT_FALSE(bytes.ok());
+  EXPECT_EQ(bytes.status().message(), "levels must be in 0..8");
 }
 
 TEST(Codec, EncodingTwiceGivesTheSameBytes) {

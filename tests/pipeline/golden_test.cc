@@ -88,12 +88,12 @@ std::vector<GoldenCase> Cases() {
        [] { return Fox(20); }, [](EncodeOptions*) {}},
       {"fox20-lift20-kg1", "lifting (2,0), KG 1", [] { return Fox(20); },
        [](EncodeOptions* o) {
-         o->scheme = kernels::Scheme::k20;
+         o->scheme = Scheme::k20;
          o->target_value = 1.0;
        }},
       {"fox20-lift22-bpvf4", "lifting (2,2), bit rate target 4 bpvf", [] { return Fox(20); },
        [](EncodeOptions* o) {
-         o->scheme = kernels::Scheme::k22;
+         o->scheme = Scheme::k22;
          o->target = TargetKind::kBpvf;
          o->target_value = 4;
        }},
@@ -145,7 +145,7 @@ struct Decoded {
   std::string error;
 };
 
-Decoded DecodeHash(const std::vector<uint8_t>& bytes, kernels::Backend backend, int threads) {
+Decoded DecodeHash(const std::vector<uint8_t>& bytes, Backend backend, int threads) {
   Decoded d;
   DecodeOptions o;
   o.backend = backend;
@@ -239,7 +239,7 @@ void WriteGolden(const std::string& only) {
     ASSERT_TRUE(bytes.ok()) << c.name << ": " << bytes.status().ToString();
     test::WriteBytes(GoldenDir() + "/" + c.name + ".mcw",
                      std::string(bytes->begin(), bytes->end()));
-    const Decoded d = DecodeHash(*bytes, kernels::Backend::kScalar, 1);
+    const Decoded d = DecodeHash(*bytes, Backend::kScalar, 1);
     ASSERT_TRUE(d.error.empty()) << d.error;
     table += std::string(c.name) + " " + std::to_string(d.vertices) + " " +
              std::to_string(d.frames) + " " + Hex(d.hash) + "  # " + c.covers + "\n";
@@ -267,18 +267,16 @@ TEST(Golden, EveryGoldenFileDecodesToItsChecksumWithEveryBackendAndThreadCount) 
       EXPECT_GT(info->sizes.corrections, 0u)
           << c.name << " does not exercise the corrections layer";
     }
-    std::vector<kernels::Backend> backends = {kernels::Backend::kScalar,
-                                              kernels::Backend::kHighway};
+    std::vector<Backend> backends = {Backend::kScalar, Backend::kHighway};
     std::string why;
-    if (kernels::GetKernels(kernels::Backend::kOpenCL, &why))
-      backends.push_back(kernels::Backend::kOpenCL);
-    for (kernels::Backend b : backends) {
+    if (kernels::GetKernels(kernels::Backend::kOpenCL, &why)) backends.push_back(Backend::kOpenCL);
+    for (Backend b : backends) {
       for (int threads : {1, 2}) {
         const Decoded d = DecodeHash(bytes, b, threads);
         ASSERT_TRUE(d.error.empty()) << c.name << ": " << d.error;
         EXPECT_EQ(std::to_string(d.vertices) + " " + std::to_string(d.frames) + " " + Hex(d.hash),
                   sums.at(c.name))
-            << c.name << " (" << kernels::BackendName(b) << ", " << threads
+            << c.name << " (" << BackendName(b) << ", " << threads
             << " threads) decodes to other frames: "
             << "a format change?";
       }
@@ -338,7 +336,6 @@ struct Pin {
 };
 
 std::vector<Pin> Pins() {
-  using kernels::Backend;
   return {
       {"samba-default-2t", "samba", 64, [](EncodeOptions* o) { o->threads = 2; },
        "e526308301f7e986-150186"},
@@ -350,11 +347,11 @@ std::vector<Pin> Pins() {
        "e526308301f7e986-150186"},
       {"cow-predictor-none", "cow", 48, [](EncodeOptions* o) { o->predictor = Predictor::kNone; },
        "b41956c28e91b98b-95773"},
-      {"horse-lift20", "horse-gallop", 48,
-       [](EncodeOptions* o) { o->scheme = kernels::Scheme::k20; }, "a4ec886ae6f75a6b-152578"},
+      {"horse-lift20", "horse-gallop", 48, [](EncodeOptions* o) { o->scheme = Scheme::k20; },
+       "a4ec886ae6f75a6b-152578"},
       {"horse-lift22-opencl", "horse-gallop", 48,
        [](EncodeOptions* o) {
-         o->scheme = kernels::Scheme::k22;
+         o->scheme = Scheme::k22;
          o->backend = Backend::kOpenCL;
        },
        "a1aeb256ff918ade-142387"},
@@ -389,7 +386,7 @@ TEST(Pinned, ReferenceEncodesOfRealSequencesKeepTheirBytes) {
     s.positions.resize(size_t(s.frame_count) * s.vertex_count * 3);
     EncodeOptions o;
     p.set(&o);
-    if (o.backend == kernels::Backend::kOpenCL && !opencl) {
+    if (o.backend == Backend::kOpenCL && !opencl) {
       ADD_FAILURE() << p.name << ": OpenCL unavailable: " << why;
       continue;
     }

@@ -17,6 +17,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "pipeline/heap.h"
 #include "pipeline/mcw.h"
 #include "pipeline/pool.h"
 #include "tests/test_util.h"

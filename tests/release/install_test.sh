@@ -33,7 +33,7 @@ cmake --install "$build" --prefix "$p" >"$tmp/install.log" 2>&1 || { cat "$tmp/i
 
 echo "== the installed files"
 for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/io/status.h \
-         include/mcw/kernels/kernels.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
+         include/mcw/heap.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
          lib/cmake/mcw/mcwTargets.cmake lib/pkgconfig/mcw.pc share/man/man1/mcw.1 share/man/man8/mcwd.8 \
          lib/systemd/system/mcwd.service lib/sysusers.d/mcwd.conf etc/mcwd/mcwd.toml share/doc/mcw/LICENSE \
          share/doc/mcw/sample/ATTRIBUTION.md share/doc/mcw/examples/mcwd.tmpfiles.conf; do
