@@ -15,6 +15,12 @@ add_library(mcw_pipeline
   dec_gof.cc
   decoder.cc
   enc_gof.cc
+  enc_graph.cc
+  enc_options.cc
+  enc_plan.cc
+  enc_planned_gof.cc
+  enc_rate.cc
+  enc_writer.cc
   encoder.cc
   gof.cc
   grid.cc

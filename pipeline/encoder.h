@@ -1,6 +1,8 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// Internal interface of the whole-sequence encoder (pipeline/encoder.cc).
+// Internal interface of the whole-sequence encoder: the output sinks and the
+// jobs of its flow graph (pipeline/enc_graph.cc; the entry points of mcw.h
+// in pipeline/encoder.cc).
 #pragma once
 
 #include <atomic>

@@ -7,6 +7,44 @@
 
 namespace mcw {
 
+const char* TargetKindName(TargetKind k) {
+  switch (k) {
+    case TargetKind::kKg:
+      return "kg";
+    case TargetKind::kBpvf:
+      return "bpvf";
+    case TargetKind::kMaxError:
+      return "max-error";
+    case TargetKind::kLossless:
+      return "lossless";
+  }
+  return "?";
+}
+
+const char* CompensationName(Compensation c) {
+  switch (c) {
+    case Compensation::kOff:
+      return "off";
+    case Compensation::kOn:
+      return "on";
+    case Compensation::kAuto:
+      return "auto";
+    case Compensation::kAffine:
+      return "affine";
+  }
+  return "?";
+}
+
+const char* PredictorName(Predictor p) {
+  switch (p) {
+    case Predictor::kNone:
+      return "none";
+    case Predictor::kSpatial:
+      return "spatial";
+  }
+  return "?";
+}
+
 const char* SchemeName(Scheme s) { return kernels::SchemeName(ToKernels(s)); }
 
 const char* BackendName(Backend b) { return kernels::BackendName(ToKernels(b)); }

@@ -1,0 +1,194 @@
+// SPDX-FileCopyrightText: 2026 The mcw authors
+// SPDX-License-Identifier: Apache-2.0
+// One GOF of a planned file (see enc_plan.h): its key frames at the planned
+// step, its budget from the target, and the searches a target needs (the
+// main layer's level for --max-error, the key step of a lone short GOF).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "pipeline/container.h"
+#include "pipeline/enc_plan.h"
+#include "pipeline/transform.h"
+
+#include <tbb/parallel_invoke.h>
+
+namespace mcw {
+namespace {
+
+// ||A_g - E(A_g)||^2 over the frames of one GOF.
+double KgDenominator(const float* frames, uint32_t n, uint32_t V) {
+  double total = 0;
+  for (uint32_t f = 0; f < n; ++f) {
+    const float* p = frames + size_t(f) * V * 3;
+    double sum[3] = {0, 0, 0}, sq = 0;
+    for (uint32_t v = 0; v < V; ++v)
+      for (int c = 0; c < 3; ++c) {
+        sum[c] += p[3 * v + c];
+        sq += double(p[3 * v + c]) * p[3 * v + c];
+      }
+    double csq = 0;
+    for (int c = 0; c < 3; ++c) csq += (sum[c] / V) * (sum[c] / V);
+    total += std::max(0.0, sq - V * csq);
+  }
+  return total;
+}
+
+// A key frame at the planned step (KeyFrameStep), or for a --kg target at
+// the step described below; n: the frames of the GOF it opens.
+//
+// For a --kg target: the planned step suits long GOFs, where a key frame's error is a small part of
+// the frames it reaches; in a short GOF (a short sequence, a one-frame last GOF, --gof 4) the key
+// frame's own error can exceed the GOF's whole budget, which no detail allocation repairs (the
+// round-trip fuzzer found a one-frame sequence at KG 1.21 for a target of 0.97). So the step is
+// made finer until
+//   W(n) * E_key <= kKeyShare * aim^2 * n * den(key)
+// with E_key the frame's measured squared error, den(key) its KG denominator
+// (so the right side is a share of the budget of n such frames), n the frames
+// of the GOF it opens and W(n) its synthesis weight there. A quarter leaves
+// room for key errors that add up where they meet (twice their energies at
+// worst). Decided from the frame and n alone, so the GOF that ends at this
+// key frame codes it the same way.
+constexpr double kKeyShare = 0.25;
+
+// A file of one GOF: its key frame opens no other GOF, and no other key
+// frame's error meets it, so the step chosen above (for long sequences) is
+// only where a search starts: the GOF is coded again with the key frame's
+// step made coarser by these factors until the whole GOF no longer meets
+// the target, then between the last two, and the smallest result is kept.
+// A one-frame file is then its key frame near the target (issue #19: one
+// frame of fox asked KG 0.5 got 0.140 at 75.6 bpvf). The search codes the
+// GOF up to 13 times, so it runs only for sets of fewer than
+// kLoneGofMaxFrames frames (the short inputs of issue #19) of at most
+// kLoneGofMaxWork vertex-frames, which bounds the time it adds.
+constexpr double kLoneKeyCoarsening[] = {1.5, 2, 3, 4, 6, 8, 12, 16};
+constexpr int kLoneKeyBisections = 4;
+constexpr uint32_t kLoneGofMaxFrames = 16;
+constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
+
+EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
+                                 const float* frame, uint32_t n) {
+  const CodecContext& ctx = *plan.ctx;
+  const CodecConfig& cfg = ctx.config;
+  if (options.target != TargetKind::kKg) return EncodeKeyFrame(ctx, frame, plan.key_step);
+  const double aim = plan.kg_aim / 100;
+  const double allowed = kKeyShare * aim * aim * n * KgDenominator(frame, 1, cfg.vertices) /
+                         KeyFrameWeight(n, cfg.levels, cfg.scheme);
+  int32_t step = plan.key_step;
+  for (;;) {
+    EncodedKey key = EncodeKeyFrame(ctx, frame, step);
+    if (step == 1) return key;
+    const double e = KeyFrameError(cfg, key, frame);
+    if (e <= allowed) return key;
+    // The squared error goes with step^2: jump near the step that fits, at
+    // least one finer.
+    const double fit = std::floor(step * std::sqrt(allowed / e));
+    step = std::min<int32_t>(step - 1, static_cast<int32_t>(std::max(1.0, fit)));
+  }
+}
+
+}  // namespace
+
+StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vector<float>& frames,
+                                const EncodeOptions& options) {
+  const CodecContext& ctx = *plan.ctx;
+  const CodecConfig& cfg = ctx.config;
+  const size_t lanes = cfg.lanes();
+  const uint32_t n = cfg.gof_frames(g), V = cfg.vertices;
+  const bool has_next = g + 1 < cfg.gof_count();
+  // This GOF's key frame and the next one (which that GOF codes too, the
+  // same way), at once: a GOF alone at the end of a file keeps two cores busy.
+  EncodedKey key, next;
+  tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
+                       [&] {
+                         if (has_next)
+                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes],
+                                                        cfg.gof_frames(g + 1));
+                       });
+  GofBudget budget;
+  budget.rms_hint = plan.key_rms;
+  if (options.target == TargetKind::kKg) {
+    budget.kind = GofBudget::kDistortion;
+    budget.value = (plan.kg_aim / 100) * (plan.kg_aim / 100) * KgDenominator(frames.data(), n, V);
+  } else if (options.target == TargetKind::kBpvf) {
+    budget.kind = GofBudget::kBits;
+    budget.value = plan.bpvf_geometry_target * double(V) * n;
+  } else if (options.target == TargetKind::kMaxError) {
+    budget.kind = GofBudget::kMaxError;
+    budget.value = options.target_value;
+  } else {
+    budget.kind = GofBudget::kExact;
+  }
+  EncodedGof enc;
+  if (budget.kind == GofBudget::kMaxError) {
+    // The smallest total the allocator finds: the main layer at a few RMS
+    // levels, the corrections making up the rest.
+    size_t best = SIZE_MAX;
+    for (double f : kMaxErrorRms) {
+      budget.rms_hint = f * options.target_value;
+      MCW_ASSIGN_OR_RETURN(
+          EncodedGof trial,
+          EncodeGof(ctx, frames.data(), n, key, has_next ? &next : nullptr, budget, options));
+      const size_t size = trial.Serialize().size();
+      if (size < best) {
+        best = size;
+        enc = std::move(trial);
+      }
+    }
+  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 &&
+             n < kLoneGofMaxFrames && uint64_t(n) * V <= kLoneGofMaxWork) {
+    const int32_t step = key.step;
+    MCW_ASSIGN_OR_RETURN(
+        enc, EncodeGof(ctx, frames.data(), n, std::move(key), nullptr, budget, options));
+    size_t best = enc.Serialize().size();
+    // Codes the GOF with the key frame's step times f; true when it meets
+    // the target (and keeps it when it is the smallest so far).
+    auto try_factor = [&](double f) -> StatusOr<bool> {
+      const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
+      EncodedKey wider = EncodeKeyFrame(ctx, frames.data(), coarser);
+      MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider),
+                                                       nullptr, budget, options));
+      if (trial.error > budget.value) return false;
+      const size_t size = trial.Serialize().size();
+      if (size < best) {
+        best = size;
+        enc = std::move(trial);
+      }
+      return true;
+    };
+    // Bracket: the coarsest factor of the ladder that meets the target and
+    // the next one, which does not; then halve that bracket (geometrically)
+    // kLoneKeyBisections times.
+    double good = 1, bad = 0;
+    for (double f : kLoneKeyCoarsening) {
+      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(f));
+      if (!meets) {
+        bad = f;
+        break;
+      }
+      good = f;
+    }
+    for (int i = 0; bad > 0 && i < kLoneKeyBisections; ++i) {
+      const double mid = std::sqrt(good * bad);
+      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(mid));
+      (meets ? good : bad) = mid;
+    }
+  } else {
+    MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key),
+                                        has_next ? &next : nullptr, budget, options));
+  }
+  GofOutput out;
+  AppendChunk(&out.chunk, kChunkGof, enc.Serialize());
+  out.key = enc.key.size();
+  out.labels = enc.labels.size();
+  out.displacements = enc.displacements.size();
+  out.coefficients = enc.coefficients.size();
+  out.corrections = enc.corrections.size();
+  out.error = enc.error;
+  out.max_error2 = enc.max_error2;
+  out.refine_seconds = enc.refine_seconds;
+  out.clusters = enc.data.clusters;
+  return out;
+}
+
+}  // namespace mcw
