@@ -23,6 +23,7 @@ add_library(mcw_pipeline
   enc_writer.cc
   encoder.cc
   gof.cc
+  gof_header.cc
   grid.cc
   memory.cc
   metrics.cc

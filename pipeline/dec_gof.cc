@@ -9,54 +9,11 @@
 #include "pipeline/bytes.h"
 #include "pipeline/coefficients.h"
 #include "pipeline/gof.h"
+#include "pipeline/gof_header.h"
 #include "pipeline/side_info.h"
 
 namespace mcw {
 namespace {
-
-struct Header {
-  uint8_t flags = 0;
-  uint64_t n = 0, levels = 0, clusters = 0, disp_step = 0, key_step = 0, blend_radius = 0,
-           affine_shift = 0;
-  std::vector<int32_t> steps;
-  const uint8_t *key = nullptr, *labels = nullptr, *disp = nullptr, *coef = nullptr,
-                *corr = nullptr;
-  size_t key_size = 0, labels_size = 0, disp_size = 0, coef_size = 0, corr_size = 0;
-};
-
-Status ParseHeader(const uint8_t* payload, size_t size, Header* h) {
-  ByteReader r(payload, size);
-  h->flags = r.U8();
-  h->n = r.Var();
-  h->levels = r.Var();
-  h->clusters = r.Var();
-  h->disp_step = r.Var();
-  h->key_step = r.Var();
-  if (h->flags & 4) {
-    h->blend_radius = r.Var();
-    h->affine_shift = r.Var();
-  }
-  const uint64_t S = r.Var();
-  if (!r.ok() || h->n == 0 || h->n > 65536 || h->levels > 16 || S > h->levels + 1 ||
-      h->clusters == 0 || h->disp_step == 0 || h->disp_step > (1u << 30) || h->key_step == 0 ||
-      h->key_step > (1u << 30) || (h->flags & ~7u) || h->blend_radius > kMaxBlendRadius ||
-      h->affine_shift > kMaxAffineShift) {
-    return CorruptError("GOF header fields out of range");
-  }
-  for (uint64_t s = 0; s < S; ++s) {
-    const uint64_t step = r.Var();
-    if (step == 0 || step > (1u << 30)) return CorruptError("GOF quantization step out of range");
-    h->steps.push_back(static_cast<int32_t>(step));
-  }
-  if (!r.Blob(&h->key, &h->key_size) || !r.Blob(&h->labels, &h->labels_size) ||
-      !r.Blob(&h->disp, &h->disp_size) || !r.Blob(&h->coef, &h->coef_size)) {
-    return CorruptError("GOF sections run past the chunk");
-  }
-  if ((h->flags & 2) && !r.Blob(&h->corr, &h->corr_size))
-    return CorruptError("GOF corrections run past the chunk");
-  if (!r.ok() || r.remaining() != 0) return CorruptError("GOF chunk has trailing bytes");
-  return Status::Ok();
-}
 
 // The affine section (6.8): the parameters, each translation within
 // -2^30 .. 2^30 grid units once scaled, and the per-lane displacements they
@@ -74,7 +31,7 @@ Status DecodeAffineDisplacements(const CodecContext& ctx, const uint8_t* data, s
 }
 
 // The key frame: one sample of quantized values, dequantized with its step.
-Status DecodeKey(const CodecContext& ctx, const Header& h, int32_t* out) {
+Status DecodeKey(const CodecContext& ctx, const GofHeader& h, int32_t* out) {
   const size_t lanes = ctx.config.lanes();
   Subband ks;
   ks.key = true;
@@ -104,8 +61,8 @@ Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofD
 
 Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32_t* clusters,
                      uint32_t* levels) {
-  Header h;
-  MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
+  GofHeader h;
+  MCW_RETURN_IF_ERROR(ParseGofHeader(payload, size, &h));
   out->key_bytes = h.key_size;
   out->label_bytes = h.labels_size;
   out->disp_bytes = h.disp_size;
@@ -119,15 +76,15 @@ Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32
 Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary,
                  const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out) {
   const CodecConfig& cfg = ctx.config;
-  Header h;
-  MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
+  GofHeader h;
+  MCW_RETURN_IF_ERROR(ParseGofHeader(payload, size, &h));
   if (h.n != expected_n) return CorruptError("GOF frame count disagrees with the file header");
-  if (bool(h.flags & 1) != expected_boundary)
+  if (bool(h.flags & GofHeader::kBoundary) != expected_boundary)
     return CorruptError("GOF boundary flag disagrees with its position");
   if (h.levels != EffectiveLevels(expected_n, cfg.levels))
     return CorruptError("GOF level count disagrees with the header");
   if (h.clusters > cfg.vertices) return CorruptError("more clusters than vertices");
-  if ((h.flags & 4) && cfg.format_version < 2)
+  if ((h.flags & GofHeader::kAffine) && cfg.format_version < 2)
     return CorruptError("affine GOF in a format version 1 file");
   GofData& g = out->data;
   g.n = expected_n;
@@ -150,7 +107,7 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   }
   MCW_RETURN_IF_ERROR(DecodeLabels(ctx.topo, h.labels, h.labels_size, g.clusters, &g.label));
   const uint32_t nd = g.n - 1 + (g.boundary ? 1 : 0);
-  g.affine = (h.flags & 4) != 0;
+  g.affine = (h.flags & GofHeader::kAffine) != 0;
   g.blend_radius = static_cast<uint32_t>(h.blend_radius);
   g.affine_shift = static_cast<uint32_t>(h.affine_shift);
   if (g.affine) {
@@ -198,8 +155,8 @@ void GridToFloats(const Grid& grid, const int32_t* q, float* out, size_t lanes) 
 
 Status DecodeGofKeyFrame(const CodecContext& ctx, const uint8_t* payload, size_t size,
                          int32_t* out) {
-  Header h;
-  MCW_RETURN_IF_ERROR(ParseHeader(payload, size, &h));
+  GofHeader h;
+  MCW_RETURN_IF_ERROR(ParseGofHeader(payload, size, &h));
   return DecodeKey(ctx, h, out);
 }
 

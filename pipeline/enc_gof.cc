@@ -13,6 +13,7 @@
 #include "pipeline/affine.h"
 #include "pipeline/allocate.h"
 #include "pipeline/bytes.h"
+#include "pipeline/gof_header.h"
 #include "pipeline/cluster.h"
 #include "pipeline/coefficients.h"
 #include "pipeline/corrections.h"
@@ -767,29 +768,29 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
 }
 
 std::vector<uint8_t> EncodedGof::Serialize() const {
-  ByteWriter w;
-  uint8_t flags = 0;
-  if (data.boundary) flags |= 1;
-  if (!corrections.empty()) flags |= 2;
-  if (data.affine) flags |= 4;
-  w.U8(flags);
-  w.Var(data.n);
-  w.Var(data.layout.levels);
-  w.Var(data.clusters);
-  w.Var(uint32_t(data.disp_step));
-  w.Var(uint32_t(data.key_step));
-  if (data.affine) {
-    w.Var(data.blend_radius);
-    w.Var(data.affine_shift);
-  }
-  w.Var(data.steps.size());
-  for (int32_t s : data.steps) w.Var(uint32_t(s));
-  w.Blob(key);
-  w.Blob(labels);
-  w.Blob(displacements);
-  w.Blob(coefficients);
-  if (!corrections.empty()) w.Blob(corrections);
-  return std::move(w.data());
+  GofHeader h;
+  h.flags = (data.boundary ? GofHeader::kBoundary : 0) |
+            (!corrections.empty() ? GofHeader::kCorrections : 0) |
+            (data.affine ? GofHeader::kAffine : 0);
+  h.n = data.n;
+  h.levels = data.layout.levels;
+  h.clusters = data.clusters;
+  h.disp_step = uint32_t(data.disp_step);
+  h.key_step = uint32_t(data.key_step);
+  h.blend_radius = data.blend_radius;
+  h.affine_shift = data.affine_shift;
+  h.steps = data.steps;
+  h.key = key.data();
+  h.key_size = key.size();
+  h.labels = labels.data();
+  h.labels_size = labels.size();
+  h.disp = displacements.data();
+  h.disp_size = displacements.size();
+  h.coef = coefficients.data();
+  h.coef_size = coefficients.size();
+  h.corr = corrections.data();
+  h.corr_size = corrections.size();
+  return SerializeGofHeader(h);
 }
 
 // Single-subband coarsenings tried after the closed loop (see there).

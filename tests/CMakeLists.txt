@@ -47,6 +47,7 @@ mcw_test(pipeline_test
   pipeline/cluster_test.cc
   pipeline/codec_test.cc
   pipeline/entropy_test.cc
+  pipeline/gof_header_test.cc
   pipeline/golden_test.cc
   pipeline/grid_test.cc
   pipeline/hostile_test.cc
