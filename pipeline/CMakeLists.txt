@@ -15,12 +15,20 @@ add_library(mcw_pipeline
   dec_gof.cc
   decoder.cc
   enc_gof.cc
+  enc_graph.cc
+  enc_options.cc
+  enc_plan.cc
+  enc_planned_gof.cc
+  enc_rate.cc
+  enc_writer.cc
   encoder.cc
   gof.cc
+  gof_header.cc
   grid.cc
   memory.cc
   metrics.cc
   rdoq.cc
+  names.cc
   side_info.cc
   source_metadata.cc
   topology.cc
