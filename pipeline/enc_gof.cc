@@ -886,10 +886,10 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   bool quantized = false;
   std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
   std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
-  // With MCW_RDOQ=1, error targets quantize with RDOQ (rdoq.h): the closed
+  // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h): the closed
   // loop below measures its error like any other.
   std::unique_ptr<RdoqQuantizer> rdoq;
-  if (budget.kind == GofBudget::kDistortion && RdoqRequested())
+  if (budget.kind == GofBudget::kDistortion && cfg.rdoq)
     rdoq = std::make_unique<RdoqQuantizer>(ctx.topo, cfg.predictor, k, subbands, C.data());
   // `steps`: quantize at them first (null: measure g.coeff as it is);
   // `rebuild`: rebuild and measure (else quantize only). Returns the error.

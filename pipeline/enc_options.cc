@@ -24,6 +24,8 @@ Status ValidateEncodeOptions(const EncodeOptions& o) {
     return InvalidArgumentError("compensation kAffine needs format_version 2");
   if (o.attributes_bits > kMaxAttributeBits)
     return InvalidArgumentError("attributes_bits must be in 0..24");
+  if (o.rdoq && o.target != TargetKind::kKg)
+    return InvalidArgumentError("rdoq applies to kg targets only");
   // One value per key (docs/format.md 5.2); the encoder's own keys are its own.
   for (size_t i = 0; i < o.metadata.size(); ++i) {
     const std::string& key = o.metadata[i].first;
@@ -67,6 +69,7 @@ std::string SettingsText(const EncodeOptions& o, const OpenOptions& open) {
   // was before attributes were stored, so archives made then still match.
   std::string attributes;
   if (o.attributes_bits != 0) attributes = " attributes_bits=" + std::to_string(o.attributes_bits);
+  if (o.rdoq) attributes += " rdoq=1";  // likewise: off leaves the line as it was
   // Names last, quoted: they may hold spaces.
   // The mesh by its name only: its bytes are in the source identity, and
   // the same mesh reached by another path (./x.obj, /abs/x.obj, a daemon's

@@ -94,6 +94,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
                        : kMcwBaseFormatVersion;
   cfg.format_version = header.version;
   cfg.predictor = options.predictor;
+  cfg.rdoq = options.rdoq;
   cfg.target = options.target;
   cfg.target_value = options.target_value;
   double rms = 0;

@@ -42,6 +42,7 @@ struct CodecConfig {
   Compensation compensation = Compensation::kAuto;
   uint16_t format_version = 1;  // HEAD's major version: 2 allows affine GOFs
   Predictor predictor = Predictor::kSpatial;
+  bool rdoq = false;  // encoder only (EncodeOptions::rdoq); never in the bitstream
   TargetKind target = TargetKind::kKg;
   double target_value = 0;
   Grid grid;

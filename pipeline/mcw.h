@@ -103,6 +103,12 @@ struct EncodeOptions {
   // table quantized to this many bits per coordinate (1..24) on a uniform
   // grid over its bounding box. They are outside a --bpvf budget.
   uint32_t attributes_bits = 0;
+  // Rate-distortion optimised quantization of the wavelet coefficients for
+  // error targets (--kg): fewer bits at the same measured error, for more
+  // encode time (bench/README.md, "Rate-distortion optimised quantization").
+  // Encoder only: the bytes are an ordinary file that every reader decodes.
+  // Off by default; on, the settings line of the metadata says rdoq=1.
+  bool rdoq = false;
   // Pairs written to the file's metadata chunk after "encoder" (see
   // SourceMetadata: the source's identity and the settings).
   std::vector<std::pair<std::string, std::string>> metadata;

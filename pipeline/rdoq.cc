@@ -13,11 +13,6 @@
 
 namespace mcw {
 
-bool RdoqRequested() {
-  const char* e = std::getenv("MCW_RDOQ");
-  return e && std::strcmp(e, "1") == 0;
-}
-
 RdoqQuantizer::RdoqQuantizer(const Topology& topo, Predictor predictor, const kernels::Kernels& k,
                              const std::vector<Subband>& subbands, const int32_t* c)
     : topo_(topo),

@@ -15,9 +15,9 @@
 // subbands (weights cancel: both terms of a subband scale by its weight).
 //
 // Experimental and off by default: it costs encode time (bench/README.md,
-// "Rate-distortion optimised quantization"). MCW_RDOQ=1 in the environment
-// turns it on for error targets (--kg); the settings line in the file's
-// metadata then says rdoq=1.
+// "Rate-distortion optimised quantization"). EncodeOptions::rdoq (`mcw
+// encode --rdoq`) turns it on for error targets (--kg); the settings line in
+// the file's metadata then says rdoq=1.
 #pragma once
 
 #include <cstddef>
@@ -31,9 +31,6 @@
 #include "pipeline/transform.h"
 
 namespace mcw {
-
-// Whether RDOQ is asked for (MCW_RDOQ=1), read at each call.
-bool RdoqRequested();
 
 // The subbands of one GOF quantized with RDOQ, at any steps asked for. A
 // subband's result depends on its own step alone (its models and contexts

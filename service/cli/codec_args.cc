@@ -34,6 +34,9 @@ void CodecArgs::Add(CLI::App* cmd) {
   cmd->add_option("--cluster-eps", cluster_eps,
                   "Clustering threshold, squared grid units (default: from the mesh)");
   cmd->add_flag("--no-refine", no_refine, "Skip the Ceres refinement of the clusters");
+  cmd->add_flag("--rdoq", rdoq,
+                "Rate-distortion optimised quantization for --kg targets: fewer bits, more "
+                "encode time (off by default)");
   cmd->add_option("--attributes-bits", attributes_bits,
                   "Store the mesh's UVs and normals quantized to N bits per coordinate, 1..24 "
                   "(default 0: lossless)")
@@ -99,6 +102,7 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   o->format_version = static_cast<uint16_t>(format_version);
   o->attributes_bits = attributes_bits;
   o->refine_clusters = !no_refine;
+  o->rdoq = rdoq;
   o->cluster_eps = cluster_eps;
   o->threads = threads;
   return InFlagWords(ValidateEncodeOptions(*o), o->target);
@@ -112,6 +116,7 @@ Status InFlagWords(const Status& status, TargetKind target) {
       {"levels ", "--levels "},
       {"format_version ", "--format-version "},
       {"attributes_bits ", "--attributes-bits "},
+      {"rdoq applies to kg targets only", "--rdoq applies to --kg targets only"},
       {"compensation kAffine needs format_version 2",
        "--compensation affine needs --format-version 2"},
       {"target_value ", target_flag + " "}};

@@ -48,7 +48,7 @@ struct CodecArgs {
   bool lossless = false;
   uint32_t gof = 0, levels = 0, format_version = 0, attributes_bits = 0;
   std::string lifting = "4,2", backend = "highway", predictor = "spatial", compensation = "auto";
-  bool no_compensation = false, no_refine = false;
+  bool no_compensation = false, no_refine = false, rdoq = false;
   double cluster_eps = 0;
   int threads = 0;
   int device = -1;                // --device N (OpenCL), -1: not given

@@ -2,7 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Rate-distortion optimised quantization: what it may change, that its
 // values code and decode as they are, that a (subband, step) met again gives
-// the same values, and end to end that MCW_RDOQ=1 meets the KG target in
+// the same values, and end to end that EncodeOptions::rdoq meets the KG target in
 // fewer bits.
 #include <gtest/gtest.h>
 
@@ -124,11 +124,9 @@ TEST(Rdoq, KgTargetHoldsInFewerBits) {
     EncodeOptions o;
     o.target_value = kg;
     EncodeStats plain, rdoq;
-    ASSERT_EQ(unsetenv("MCW_RDOQ"), 0);
     auto a = EncodeToMemory(**in, o, &plain);
-    ASSERT_EQ(setenv("MCW_RDOQ", "1", 1), 0);
+    o.rdoq = true;
     auto b = EncodeToMemory(**in, o, &rdoq);
-    ASSERT_EQ(unsetenv("MCW_RDOQ"), 0);
     ASSERT_TRUE(a.ok() && b.ok());
     auto dec = OpenMcwBytes(*b);
     ASSERT_TRUE(dec.ok());
@@ -138,6 +136,19 @@ TEST(Rdoq, KgTargetHoldsInFewerBits) {
     EXPECT_GE(m->kg_percent, 0.85 * kg) << "far under the target wastes bits";
     EXPECT_LT(b->size(), a->size()) << "kg " << kg;
   }
+}
+
+// RDOQ is an error-target tool: asked with any other target it is refused,
+// not silently ignored.
+TEST(Rdoq, OnlyForKgTargets) {
+  EncodeOptions o;
+  o.rdoq = true;
+  EXPECT_TRUE(ValidateEncodeOptions(o).ok());
+  o.target = TargetKind::kBpvf;
+  o.target_value = 2;
+  Status s = ValidateEncodeOptions(o);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("rdoq"), std::string::npos) << s.message();
 }
 
 }  // namespace
