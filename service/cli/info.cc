@@ -9,6 +9,7 @@
 #include "kernels/kernels.h"  // ListBackends: what --backends shows
 #include "pipeline/mcw.h"
 #include "io/alembic.h"
+#include "io/alembic_plan.h"
 #include "io/file.h"
 #include "service/cli/commands.h"
 #include "service/cli/json.h"
@@ -204,11 +205,22 @@ void PrintStoredAttributes(const FileInfo& f) {
               n[1], n[2], n[3], n[4]);
 }
 
-// An Alembic archive: its tree, meshes, samples and time samplings.
+// An Alembic archive: its tree, meshes, samples and time samplings. Each
+// mesh an encode would write is then opened as that encode would open it
+// (faces, indices, every sample's size), so a mesh info lists but an encode
+// would refuse fails info too, with the same error (exit 65), after the tree.
 int RunAlembicInfo(const std::string& path) {
   auto text = DescribeAlembic(path);
   if (!text.ok()) return Fail(text.status());
   std::fputs(text->c_str(), stdout);
+  auto plan = PlanAlembic(path, false);
+  if (!plan.ok()) return 0;  // the text above says why nothing would be written
+  for (const AlembicOutput& o : plan->outputs) {
+    InputOptions in;
+    in.object = o.object;
+    auto reader = OpenInput(path, in, true);
+    if (!reader.ok()) return Fail(reader.status());
+  }
   return 0;
 }
 

@@ -234,6 +234,8 @@ std::string AbcDir() { return test::DataDir() + "/abc"; }
 // Each of the reference library's 44 malformed Alembic files: exit 65 from
 // info, convert and encode, a message naming the file, no output, no hang,
 // and memory bounded by the file's size (a fixed base plus 16 times it).
+// info may succeed only on an archive with nothing to encode (its damage is
+// in a sample no mesh uses): info opens every mesh an encode would write.
 TEST(CliInput, MalformedAlembicFilesExit65WithBoundedMemory) {
   if (!fs::is_directory(AbcDir())) GTEST_SKIP() << AbcDir() << " is missing: skipped";
   TempDir dir;
@@ -241,14 +243,21 @@ TEST(CliInput, MalformedAlembicFilesExit65WithBoundedMemory) {
   for (const auto& e : fs::directory_iterator(AbcDir() + "/malformed")) {
     const std::string in = e.path().string(), name = e.path().filename().string();
     SCOPED_TRACE(name);
+    bool info_ok = false;
     const long limit_kb = base.max_rss_kb + 16 * long(fs::file_size(in) / 1024) + 16 * 1024;
     for (const std::vector<std::string>& args :
          {std::vector<std::string>{"info", in},
           std::vector<std::string>{"convert", in, "-o", dir / "o.pc2", "-q"},
           std::vector<std::string>{"encode", in, "-o", dir / "o.mcw", "-q"}}) {
       Measured m = RunMeasured(args, dir / "err");
-      if (args[0] == "info" && m.exit_code == 0)
-        continue;  // a tree that parses; its damage is in a sample
+      if (args[0] == "info" && m.exit_code == 0) {
+        info_ok = true;  // a tree that parses, and no mesh to encode (checked below)
+        continue;
+      }
+      if (args[0] == "encode" && info_ok) {
+        EXPECT_NE(m.err.find("Alembic: no "), std::string::npos)
+            << "info passed an archive whose encode fails: " << m.err;
+      }
       EXPECT_EQ(m.exit_code, 65) << args[0] << ": " << m.err;
       EXPECT_NE(m.err.find(name), std::string::npos) << m.err;
       EXPECT_LT(m.seconds, 20) << args[0];
