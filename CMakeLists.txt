@@ -67,6 +67,7 @@ find_package(OpenCL REQUIRED)
 # Programs land in build/ itself: build/mcw, build/mcwd.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+add_subdirectory(base)
 add_subdirectory(io)
 add_subdirectory(kernels)
 add_subdirectory(pipeline)

@@ -1,6 +1,6 @@
 # SPDX-FileCopyrightText: 2026 The mcw authors
 # SPDX-License-Identifier: Apache-2.0
-# io: the sequence model, readers and writers of animation caches, Status.
+# io: the sequence model, readers and writers of animation caches.
 add_library(mcw_io
   alembic_archive.cc
   alembic_geom.cc
@@ -14,9 +14,9 @@ add_library(mcw_io
   pc2.cc
   sequence.cc
   source_id.cc
-  status.cc
   write.cc)
 target_include_directories(mcw_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(mcw_io PUBLIC mcw_base)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 # glTF geometry compressed with KHR_draco_mesh_compression / EXT_meshopt_compression.

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "io/status.h"
+#include "base/status.h"
 
 namespace mcw {
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "status.h"  // beside this header, in the source tree and installed
+#include "../base/status.h"  // relative: resolves in the source tree and installed
 
 namespace mcw {
 

@@ -14,7 +14,7 @@ add_library(mcw_kernels
   scalar/elementwise.cc
   scalar/lifting.cc)
 target_include_directories(mcw_kernels PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(mcw_kernels PUBLIC hwy::hwy OpenCL::OpenCL)
+target_link_libraries(mcw_kernels PUBLIC mcw_base hwy::hwy OpenCL::OpenCL)
 # Bit-exact doubles across backends: no fused multiply-add contraction.
 target_compile_options(mcw_kernels PRIVATE -ffp-contract=off)
 # The scalar reference stays scalar: without this the compiler vectorizes its

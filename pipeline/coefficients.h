@@ -28,7 +28,7 @@
 #include <memory>
 #include <vector>
 
-#include "io/status.h"
+#include "base/status.h"
 #include "kernels/kernels.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/mcw.h"

@@ -19,7 +19,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "io/status.h"
+#include "base/status.h"
 #include "pipeline/grid.h"
 #include "pipeline/topology.h"
 

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "io/status.h"
+#include "base/status.h"
 #include "pipeline/topology.h"
 
 namespace mcw {

@@ -17,9 +17,9 @@
 #   share/doc/mcw/                    README, LICENSE, the sample and its attribution,
 #                                     examples/ (mcwd.toml, a tmpfiles.d entry for its folders)
 
-# The shared library: the objects of the three static libraries.
-add_library(mcw_shared SHARED $<TARGET_OBJECTS:mcw_io> $<TARGET_OBJECTS:mcw_kernels> $<TARGET_OBJECTS:mcw_pipeline>)
-target_link_libraries(mcw_shared PRIVATE mcw_pipeline mcw_io mcw_kernels)
+# The shared library: the objects of the four static libraries.
+add_library(mcw_shared SHARED $<TARGET_OBJECTS:mcw_base> $<TARGET_OBJECTS:mcw_io> $<TARGET_OBJECTS:mcw_kernels> $<TARGET_OBJECTS:mcw_pipeline>)
+target_link_libraries(mcw_shared PRIVATE mcw_pipeline mcw_io mcw_kernels mcw_base)
 target_include_directories(mcw_shared INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(mcw_shared PROPERTIES
@@ -35,7 +35,8 @@ install(TARGETS mcw mcwd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT m
 install(TARGETS mcw_shared EXPORT mcwTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT mcw NAMELINK_COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/pipeline/mcw.h ${PROJECT_SOURCE_DIR}/pipeline/heap.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw COMPONENT mcw)
-install(FILES ${PROJECT_SOURCE_DIR}/io/io.h ${PROJECT_SOURCE_DIR}/io/status.h
+install(FILES ${PROJECT_SOURCE_DIR}/base/status.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw/base COMPONENT mcw)
+install(FILES ${PROJECT_SOURCE_DIR}/io/io.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw/io COMPONENT mcw)
 
 include(CMakePackageConfigHelpers)

@@ -32,7 +32,7 @@ echo "== cmake --install $build --prefix $p"
 cmake --install "$build" --prefix "$p" >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log" >&2; fail "cmake --install"; }
 
 echo "== the installed files"
-for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/io/status.h \
+for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/base/status.h \
          include/mcw/heap.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
          lib/cmake/mcw/mcwTargets.cmake lib/pkgconfig/mcw.pc share/man/man1/mcw.1 share/man/man8/mcwd.8 \
          lib/systemd/system/mcwd.service lib/sysusers.d/mcwd.conf etc/mcwd/mcwd.toml share/doc/mcw/LICENSE \
