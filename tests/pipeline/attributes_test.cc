@@ -242,7 +242,11 @@ TEST(Attributes, ACornerIndexOutOfRangeIsRefused) {
   MeshAttributes bad = s.attributes;
   bad.uv_corners[7] =
       uint32_t(bad.uvs.size() / 2);  // one past the table (SerializeAttributes does not check)
-  for (AttributeCoding coding : kCodings) {
+  // Only the delta coding can be made to carry it: SerializeAttributes needs
+  // attributes that fit the mesh (its contract), and the predicted coding
+  // looks values up by index while it writes (AddressSanitizer caught the
+  // read past the table). Cut and corrupt ATR2 payloads have their own tests.
+  for (AttributeCoding coding : {AttributeCoding::kDelta}) {
     const std::vector<uint8_t> payload = SerializeAttributes(s.mesh, bad, 0, nullptr, coding);
     MeshAttributes a;
     AttributesLayout layout;
@@ -322,7 +326,8 @@ Sequence RandomAttributes(uint32_t seed) {
 }
 
 bool BitsEqual(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
 }
 
 TEST(Attributes, RandomTablesRoundTripBitForBitInBothCodings) {
