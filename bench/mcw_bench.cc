@@ -64,7 +64,7 @@
 
 #include "bench/peak_rss.h"
 #include "io/io.h"
-#include "pipeline/attributes.h"
+#include "pipeline/entropy/attributes.h"
 #include "pipeline/heap.h"
 #include "pipeline/mcw.h"
 

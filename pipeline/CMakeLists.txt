@@ -3,15 +3,15 @@
 # pipeline: the codec (clustering, compensation, lifting, allocation, entropy
 # coding, container) over io and kernels.
 add_library(mcw_pipeline
-  affine.cc
-  allocate.cc
-  attributes.cc
-  cluster.cc
-  coefficients.cc
-  connectivity.cc
-  corrections.cc
-  container.cc
-  crc32c.cc
+  model/affine.cc
+  rate/allocate.cc
+  entropy/attributes.cc
+  model/cluster.cc
+  entropy/coefficients.cc
+  entropy/connectivity.cc
+  entropy/corrections.cc
+  format/container.cc
+  format/crc32c.cc
   dec_gof.cc
   decoder.cc
   enc_gof.cc
@@ -19,20 +19,20 @@ add_library(mcw_pipeline
   enc_options.cc
   enc_plan.cc
   enc_planned_gof.cc
-  enc_rate.cc
+  rate/enc_rate.cc
   enc_writer.cc
   encoder.cc
   gof.cc
-  gof_header.cc
-  grid.cc
+  format/gof_header.cc
+  model/grid.cc
   memory.cc
   metrics.cc
-  rdoq.cc
+  rate/rdoq.cc
   names.cc
-  side_info.cc
-  source_metadata.cc
-  topology.cc
-  transform.cc
+  entropy/side_info.cc
+  format/source_metadata.cc
+  model/topology.cc
+  model/transform.cc
   version.cc)
 target_include_directories(mcw_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mcw_pipeline PUBLIC mcw_io mcw_kernels PRIVATE Ceres::ceres Eigen3::Eigen TBB::tbb)

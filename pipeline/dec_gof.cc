@@ -5,12 +5,12 @@
 // before it sizes anything.
 #include <cstring>
 
-#include "pipeline/affine.h"
-#include "pipeline/bytes.h"
-#include "pipeline/coefficients.h"
+#include "pipeline/model/affine.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/entropy/coefficients.h"
 #include "pipeline/gof.h"
-#include "pipeline/gof_header.h"
-#include "pipeline/side_info.h"
+#include "pipeline/format/gof_header.h"
+#include "pipeline/entropy/side_info.h"
 
 namespace mcw {
 namespace {

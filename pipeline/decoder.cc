@@ -14,8 +14,8 @@
 #include <map>
 
 #include "io/file.h"
-#include "pipeline/container.h"
-#include "pipeline/corrections.h"
+#include "pipeline/format/container.h"
+#include "pipeline/entropy/corrections.h"
 #include "pipeline/kernel_enums.h"
 
 #include <tbb/parallel_for.h>

@@ -12,16 +12,16 @@
 #include <cstring>
 #include <memory>
 
-#include "pipeline/affine.h"
-#include "pipeline/allocate.h"
-#include "pipeline/bytes.h"
-#include "pipeline/gof_header.h"
-#include "pipeline/cluster.h"
-#include "pipeline/coefficients.h"
-#include "pipeline/corrections.h"
+#include "pipeline/model/affine.h"
+#include "pipeline/rate/allocate.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/format/gof_header.h"
+#include "pipeline/model/cluster.h"
+#include "pipeline/entropy/coefficients.h"
+#include "pipeline/entropy/corrections.h"
 #include "pipeline/gof.h"
-#include "pipeline/rdoq.h"
-#include "pipeline/side_info.h"
+#include "pipeline/rate/rdoq.h"
+#include "pipeline/entropy/side_info.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "io/file.h"
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/enc_plan.h"
 #include "pipeline/gof.h"
 #include "pipeline/mcw.h"

@@ -9,9 +9,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "pipeline/attributes.h"
-#include "pipeline/connectivity.h"
-#include "pipeline/enc_rate.h"
+#include "pipeline/entropy/attributes.h"
+#include "pipeline/entropy/connectivity.h"
+#include "pipeline/rate/enc_rate.h"
 #include "pipeline/kernel_enums.h"
 
 #include <tbb/parallel_invoke.h>

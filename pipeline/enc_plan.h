@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/gof.h"
 #include "pipeline/mcw.h"
 #include "pipeline/pool.h"

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <cstdint>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/enc_plan.h"
-#include "pipeline/transform.h"
+#include "pipeline/model/transform.h"
 
 #include <tbb/parallel_invoke.h>
 

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/enc_plan.h"
 #include "pipeline/encoder.h"
 

@@ -17,11 +17,11 @@
 #include <vector>
 
 #include "kernels/kernels.h"
-#include "pipeline/grid.h"
+#include "pipeline/model/grid.h"
 #include "pipeline/mcw.h"
 #include "pipeline/pool.h"
-#include "pipeline/topology.h"
-#include "pipeline/transform.h"
+#include "pipeline/model/topology.h"
+#include "pipeline/model/transform.h"
 
 namespace mcw {
 

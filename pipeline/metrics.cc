@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "pipeline/mcw.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/topology.h"
 
 namespace mcw {
 

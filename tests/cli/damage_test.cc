@@ -10,7 +10,7 @@
 
 #include <filesystem>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/mcw.h"
 #include "tests/cli/run_cli.h"
 

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <random>
 
-#include "pipeline/affine.h"
-#include "pipeline/bytes.h"
-#include "pipeline/container.h"
+#include "pipeline/model/affine.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/format/container.h"
 #include "pipeline/gof.h"
 #include "pipeline/kernel_enums.h"
 #include "pipeline/mcw.h"

@@ -10,9 +10,9 @@
 #include <random>
 #include <sstream>
 
-#include "pipeline/attributes.h"
-#include "pipeline/container.h"
-#include "pipeline/crc32c.h"
+#include "pipeline/entropy/attributes.h"
+#include "pipeline/format/container.h"
+#include "pipeline/format/crc32c.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
 

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <random>
 
-#include "pipeline/cluster.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/cluster.h"
+#include "pipeline/model/topology.h"
 #include "tests/test_util.h"
 
 namespace mcw {

@@ -9,9 +9,9 @@
 
 #include <cstring>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/mcw.h"
-#include "pipeline/transform.h"
+#include "pipeline/model/transform.h"
 #include "tests/test_util.h"
 
 namespace mcw {

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <random>
 
-#include "pipeline/coefficients.h"
+#include "pipeline/entropy/coefficients.h"
 #include "pipeline/entropy/range_coder.h"
-#include "pipeline/rounded_mean.h"
+#include "pipeline/model/rounded_mean.h"
 #include "tests/test_util.h"
 
 namespace mcw::entropy {

@@ -1,9 +1,9 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// The GOF payload's one definition (pipeline/gof_header.h): what the writer
+// The GOF payload's one definition (pipeline/format/gof_header.h): what the writer
 // writes the reader reads back, and a fixed byte array reads as the format
 // says, so that neither direction can drift.
-#include "pipeline/gof_header.h"
+#include "pipeline/format/gof_header.h"
 
 #include <gtest/gtest.h>
 

@@ -22,7 +22,7 @@
 #include <map>
 #include <sstream>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "pipeline/gof.h"
-#include "pipeline/grid.h"
+#include "pipeline/model/grid.h"
 
 namespace mcw {
 namespace {

@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cstring>
 
-#include "pipeline/bytes.h"
-#include "pipeline/container.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/format/container.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
 

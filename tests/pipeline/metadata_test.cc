@@ -7,9 +7,9 @@
 
 #include <cstring>
 
-#include "pipeline/bytes.h"
-#include "pipeline/container.h"
-#include "pipeline/crc32c.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/format/container.h"
+#include "pipeline/format/crc32c.h"
 #include "pipeline/mcw.h"
 #include "tests/test_util.h"
 

@@ -10,9 +10,9 @@
 #include <cstdlib>
 #include <random>
 
-#include "pipeline/coefficients.h"
+#include "pipeline/entropy/coefficients.h"
 #include "pipeline/mcw.h"
-#include "pipeline/rdoq.h"
+#include "pipeline/rate/rdoq.h"
 #include "tests/test_util.h"
 
 namespace mcw {

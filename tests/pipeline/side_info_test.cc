@@ -6,9 +6,9 @@
 #include <array>
 #include <random>
 
-#include "pipeline/connectivity.h"
-#include "pipeline/side_info.h"
-#include "pipeline/topology.h"
+#include "pipeline/entropy/connectivity.h"
+#include "pipeline/entropy/side_info.h"
+#include "pipeline/model/topology.h"
 #include "tests/test_util.h"
 
 namespace mcw {

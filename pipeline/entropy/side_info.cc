@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/side_info.h"
+#include "pipeline/entropy/side_info.h"
 
 #include <algorithm>
 

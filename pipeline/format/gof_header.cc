@@ -2,10 +2,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // A GOF chunk's payload (see gof_header.h): the fields in order once
 // (GofFields), with a writer and a reader to walk them.
-#include "pipeline/gof_header.h"
+#include "pipeline/format/gof_header.h"
 
-#include "pipeline/affine.h"
-#include "pipeline/bytes.h"
+#include "pipeline/model/affine.h"
+#include "pipeline/format/bytes.h"
 
 namespace mcw {
 namespace {

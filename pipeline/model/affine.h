@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "base/status.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/topology.h"
 
 namespace mcw {
 

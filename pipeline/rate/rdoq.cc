@@ -1,13 +1,13 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/rdoq.h"
+#include "pipeline/rate/rdoq.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <tbb/parallel_for.h>
 
-#include "pipeline/coefficients.h"
+#include "pipeline/entropy/coefficients.h"
 
 namespace mcw {
 

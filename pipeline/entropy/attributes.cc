@@ -10,7 +10,7 @@
 // coded as "no value", "the value this vertex had at its last corner", or
 // the difference from the next value not used yet, which is what exporters
 // write for a new corner.
-#include "pipeline/attributes.h"
+#include "pipeline/entropy/attributes.h"
 
 #include <algorithm>
 #include <bit>
@@ -18,7 +18,7 @@
 #include <type_traits>
 #include <unordered_map>
 
-#include "pipeline/bytes.h"
+#include "pipeline/format/bytes.h"
 #include "pipeline/entropy/range_coder.h"
 
 namespace mcw {

@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "io/io.h"
-#include "pipeline/attributes.h"
+#include "pipeline/entropy/attributes.h"
 #include "pipeline/gof.h"
 
 namespace mcw {

@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "base/status.h"
-#include "pipeline/grid.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/grid.h"
+#include "pipeline/model/topology.h"
 
 namespace mcw {
 

@@ -1,14 +1,14 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
 // The rate calibration of a --bpvf encode (see enc_rate.h).
-#include "pipeline/enc_rate.h"
+#include "pipeline/rate/enc_rate.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 
 namespace mcw {
 namespace {

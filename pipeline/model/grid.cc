@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/grid.h"
+#include "pipeline/model/grid.h"
 
 #include <algorithm>
 #include <vector>

@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/affine.h"
+#include "pipeline/model/affine.h"
 
 #include <Eigen/Sparse>
 #include <algorithm>

@@ -1,14 +1,14 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/container.h"
+#include "pipeline/format/container.h"
 
 #include <cmath>
 #include <cstring>
 
 #include "io/file.h"
-#include "pipeline/bytes.h"
-#include "pipeline/connectivity.h"
-#include "pipeline/crc32c.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/entropy/connectivity.h"
+#include "pipeline/format/crc32c.h"
 
 namespace mcw {
 

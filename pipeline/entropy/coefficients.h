@@ -32,9 +32,9 @@
 #include "kernels/kernels.h"
 #include "pipeline/entropy/range_coder.h"
 #include "pipeline/mcw.h"
-#include "pipeline/rounded_mean.h"
-#include "pipeline/topology.h"
-#include "pipeline/transform.h"
+#include "pipeline/model/rounded_mean.h"
+#include "pipeline/model/topology.h"
+#include "pipeline/model/transform.h"
 
 namespace mcw {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "base/status.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/topology.h"
 
 namespace mcw {
 

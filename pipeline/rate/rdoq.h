@@ -27,8 +27,8 @@
 
 #include "kernels/kernels.h"
 #include "pipeline/mcw.h"
-#include "pipeline/topology.h"
-#include "pipeline/transform.h"
+#include "pipeline/model/topology.h"
+#include "pipeline/model/transform.h"
 
 namespace mcw {
 

@@ -1,11 +1,11 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/corrections.h"
+#include "pipeline/entropy/corrections.h"
 
 #include <algorithm>
 #include <memory>
 
-#include "pipeline/bytes.h"
+#include "pipeline/format/bytes.h"
 #include "pipeline/entropy/range_coder.h"
 
 namespace mcw {

@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-// The encoder's rate calibration for a --bpvf target (pipeline/enc_rate.cc):
+// The encoder's rate calibration for a --bpvf target (pipeline/rate/enc_rate.cc):
 // the error level whose rate matches, found by coding sample GOFs. Internal
 // to the encoder.
 #pragma once

@@ -2,7 +2,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Table-driven CRC-32C, reflected polynomial 0x82F63B78 (iSCSI, ext4, zstd's
 // xxhash sibling in Btrfs). Slicing by 8 bytes keeps it well above disk speed.
-#include "pipeline/crc32c.h"
+#include "pipeline/format/crc32c.h"
 
 #include <array>
 

@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/coefficients.h"
+#include "pipeline/entropy/coefficients.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,8 +10,8 @@
 
 #include <tbb/parallel_for.h>
 
-#include "pipeline/bytes.h"
-#include "pipeline/rounded_mean.h"
+#include "pipeline/format/bytes.h"
+#include "pipeline/model/rounded_mean.h"
 
 namespace mcw {
 

@@ -1,6 +1,6 @@
 // SPDX-FileCopyrightText: 2026 The mcw authors
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline/topology.h"
+#include "pipeline/model/topology.h"
 
 #include <algorithm>
 #include <array>

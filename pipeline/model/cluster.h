@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "kernels/kernels.h"
-#include "pipeline/topology.h"
+#include "pipeline/model/topology.h"
 
 namespace mcw {
 
