@@ -13,6 +13,7 @@
 #include "pipeline/entropy/connectivity.h"
 #include "pipeline/rate/enc_rate.h"
 #include "pipeline/kernel_enums.h"
+#include "pipeline/model/cluster.h"
 
 #include <tbb/parallel_invoke.h>
 
@@ -62,6 +63,9 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
     return InvalidArgumentError(input.path() +
                                 ": encoding needs the mesh (OpenOptions::mesh_path)");
   MCW_RETURN_IF_ERROR(ValidateEncodeOptions(options));
+  // The Ceres refinement is a module of its own, loaded by the first encode
+  // that needs it (a decode never does).
+  if (options.refine_clusters) MCW_RETURN_IF_ERROR(LoadRefiner());
   std::string why;
   plan->kernels = kernels::GetKernels(ToKernels(options.backend), &why, options.device);
   if (!plan->kernels) {

@@ -5,6 +5,7 @@
 #
 #   bin/mcw, bin/mcwd                 the programs (RPATH $ORIGIN/../lib)
 #   lib/libmcw.so.0[.x.y]             the codec (SONAME libmcw.so.0)
+#   lib/libmcw_ceres.so               its Ceres refinement, loaded by encodes only
 #   include/mcw/mcw.h (+ io/)       its public header and what it includes
 #   include/mcw/heap.h                process set-up for programs (KeepBuffersAllocated)
 #   lib/cmake/mcw/                    find_package(mcw) -> mcw::mcw
@@ -34,6 +35,9 @@ set(MCW_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/mcw)
 install(TARGETS mcw mcwd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT mcw)
 install(TARGETS mcw_shared EXPORT mcwTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT mcw NAMELINK_COMPONENT mcw)
+# The Ceres refinement module, beside libmcw.so: loaded from there by the
+# first encode that refines clusters (pipeline/model/refiner.h).
+install(TARGETS mcw_ceres LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/pipeline/mcw.h ${PROJECT_SOURCE_DIR}/pipeline/heap.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/base/status.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mcw/base COMPONENT mcw)
 install(FILES ${PROJECT_SOURCE_DIR}/io/io.h

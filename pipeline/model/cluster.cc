@@ -2,12 +2,19 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pipeline/model/cluster.h"
 
-#include <ceres/ceres.h>
+#include <dlfcn.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <mutex>
 #include <numeric>
+#include <string>
+#include <vector>
+
+#include "pipeline/model/refiner.h"
 
 #include <tbb/parallel_for.h>
 
@@ -60,23 +67,6 @@ double RidgeFor(const double* a10) {
   return 1e-3 * std::max(spread, 0.0) + 1e-9;
 }
 
-struct AffineResidual {
-  AffineResidual(const double* p0, const double* p1) : p0_(p0), p1_(p1) {}
-  template <typename T>
-  bool operator()(const T* const m, T* residual) const {
-    for (int r = 0; r < 3; ++r) {
-      residual[r] =
-          m[4 * r] * p0_[0] + m[4 * r + 1] * p0_[1] + m[4 * r + 2] * p0_[2] + m[4 * r + 3] - p1_[r];
-    }
-    return true;
-  }
-  static ceres::CostFunction* Create(const double* p0, const double* p1) {
-    return new ceres::AutoDiffCostFunction<AffineResidual, 3, 12>(new AffineResidual(p0, p1));
-  }
-  const double* p0_;
-  const double* p1_;
-};
-
 void Accumulate(const double* p0, const double* p1, uint32_t j, double* a10, double* b12) {
   const double h[4] = {p0[3 * j], p0[3 * j + 1], p0[3 * j + 2], 1.0};
   int k = 0;
@@ -105,27 +95,81 @@ double RobustAffineCost(const Affine& m, const double* p0, const double* p1, con
   return 0.5 * cost;
 }
 
+namespace {
+
+// The refinement module's entry point, once LoadRefiner found it.
+struct Refiner {
+  std::once_flag once;
+  McwRefineAffineFn fn = nullptr;
+  std::string why;  // what failed, when fn is null
+};
+Refiner& TheRefiner() {
+  static Refiner r;
+  return r;
+}
+
+// The folder of the file this code was loaded from (libmcw.so, or the
+// program it is linked into), with a trailing '/'; empty if unknown.
+std::string OwnFolder() {
+  Dl_info info;
+  if (dladdr(reinterpret_cast<void*>(&TheRefiner), &info) == 0 || !info.dli_fname) return {};
+  const std::string self = info.dli_fname;
+  const size_t slash = self.rfind('/');
+  return slash == std::string::npos ? std::string() : self.substr(0, slash + 1);
+}
+
+// Candidates, first found wins: beside the code's own file (an installed
+// or built libmcw.so: the module is installed and built beside it), then
+// where the build tree puts it (programs linking the static libraries, as
+// the tests and benchmarks).
+void FindRefiner(Refiner* r) {
+  std::vector<std::string> paths;
+  if (const std::string dir = OwnFolder(); !dir.empty()) paths.push_back(dir + MCW_REFINER_MODULE);
+#ifdef MCW_REFINER_BUILD_PATH
+  paths.push_back(MCW_REFINER_BUILD_PATH);
+#endif
+  for (const std::string& path : paths) {
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      r->why += (r->why.empty() ? "" : "; ") + std::string(dlerror());
+      continue;
+    }
+    // Kept loaded for the life of the process (the pointer is used until exit).
+    r->fn = reinterpret_cast<McwRefineAffineFn>(dlsym(handle, MCW_REFINER_SYMBOL_NAME));
+    if (r->fn) return;
+    r->why += (r->why.empty() ? "" : "; ") + path + ": no " + MCW_REFINER_SYMBOL_NAME;
+    dlclose(handle);
+  }
+  if (paths.empty()) r->why = "no place to look for " MCW_REFINER_MODULE;
+}
+
+// The module, looked for by the first call only (later calls wait for it).
+const Refiner& LoadedRefiner() {
+  Refiner& r = TheRefiner();
+  std::call_once(r.once, [&] { FindRefiner(&r); });
+  return r;
+}
+
+}  // namespace
+
+Status LoadRefiner() {
+  const Refiner& r = LoadedRefiner();
+  if (r.fn) return Status::Ok();
+  return UnavailableError("the cluster refinement needs " MCW_REFINER_MODULE
+                          " (Ceres), which cannot be loaded: " +
+                          r.why);
+}
+
 Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n,
                           const Affine& init, double scale) {
-  Affine m = init;
-  ceres::Problem::Options po;
-  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  ceres::LossFunction* loss = new ceres::CauchyLoss(scale);
-  for (size_t i = 0; i < n; ++i) {
-    problem.AddResidualBlock(
-        AffineResidual::Create(p0 + 3 * size_t(idx[i]), p1 + 3 * size_t(idx[i])), loss, m.data());
+  const McwRefineAffineFn refine = LoadedRefiner().fn;
+  if (!refine) {
+    // The contract (cluster.h) is broken: an encode checks LoadRefiner first.
+    std::fprintf(stderr, "mcw: RefineAffineRobust called without %s\n", MCW_REFINER_MODULE);
+    std::abort();
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 25;
-  so.num_threads = 1;  // clusters are already solved in parallel with other GOFs
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) return init;
-  return m;
+  Affine m;
+  return refine(p0, p1, idx, n, init.data(), scale, m.data()) ? m : init;
 }
 
 namespace {

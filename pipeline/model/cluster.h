@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/status.h"
 #include "kernels/kernels.h"
 #include "pipeline/model/topology.h"
 
@@ -80,8 +81,15 @@ void RefineClusters(const Topology& topo, const double* p0, const double* p1, do
 
 // The pieces, for tests and tools.
 Affine FitAffine(const double* p0, const double* p1, const uint32_t* idx, size_t n, double ridge);
+// Loads libmcw_ceres.so (pipeline/model/refiner.h), the module holding the
+// Ceres solve, once per process: Ok when it is loaded, else kUnavailable
+// saying why. Every encode that refines clusters calls it first (PlanFile),
+// so that only encodes load Ceres and its libraries.
+Status LoadRefiner();
 // Minimises 1/2 sum_j rho(||M h0_j - p1_j||^2), rho the Cauchy loss of
-// scale `scale` (rho(s) = scale^2 log(1 + s / scale^2)), from `init`, with Ceres.
+// scale `scale` (rho(s) = scale^2 log(1 + s / scale^2)), from `init`, with
+// Ceres (in libmcw_ceres.so). Needs LoadRefiner() to have succeeded (else
+// the process aborts: a broken contract, not a runtime condition).
 Affine RefineAffineRobust(const double* p0, const double* p1, const uint32_t* idx, size_t n,
                           const Affine& init, double scale);
 // The robust cost that RefineAffineRobust minimises (same 1/2 factor as Ceres).

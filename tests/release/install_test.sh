@@ -32,7 +32,7 @@ echo "== cmake --install $build --prefix $p"
 cmake --install "$build" --prefix "$p" >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log" >&2; fail "cmake --install"; }
 
 echo "== the installed files"
-for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/base/status.h \
+for f in bin/mcw bin/mcwd lib/libmcw.so.0 lib/libmcw.so lib/libmcw_ceres.so include/mcw/mcw.h include/mcw/io/io.h include/mcw/base/status.h \
          include/mcw/heap.h lib/cmake/mcw/mcwConfig.cmake lib/cmake/mcw/mcwConfigVersion.cmake \
          lib/cmake/mcw/mcwTargets.cmake lib/pkgconfig/mcw.pc share/man/man1/mcw.1 share/man/man8/mcwd.8 \
          lib/systemd/system/mcwd.service lib/sysusers.d/mcwd.conf etc/mcwd/mcwd.toml share/doc/mcw/LICENSE \
@@ -47,6 +47,9 @@ echo "SONAME $soname"
 # exit of grep would fail the writer with SIGPIPE)
 libs=$(ldd "$p/bin/mcw")
 grep -qE "libmcw.so.0 => $p/(bin/\.\./)?lib/libmcw.so.0" <<<"$libs" || { echo "$libs"; fail "bin/mcw does not load the installed libmcw.so.0"; }
+# Ceres (and glog, SuiteSparse, LAPACK, BLAS) sit in lib/libmcw_ceres.so,
+# which only an encode loads: the programs start without them.
+grep -qE "libceres|libglog|libcholmod|liblapack" <<<"$libs" && { echo "$libs"; fail "bin/mcw loads Ceres' libraries at start"; }
 grep -q "ExecStart=$p/bin/mcwd " "$p/lib/systemd/system/mcwd.service" || fail "the unit does not start $p/bin/mcwd"
 grep -q "@MCW_" "$p/lib/systemd/system/mcwd.service" && fail "the unit still has placeholders"
 
@@ -57,7 +60,10 @@ echo "== versions"
 "$p/bin/mcwd" --version
 
 echo "== the installed mcw encodes and decodes the sample"
-"$p/bin/mcw" encode "$src/tests/data/fox.pc2" -o "$tmp/fox.mcw" --kg 1 -q
+# (LD_DEBUG=files names every file the loader opens: the refinement module
+# must come from the prefix, not from the build tree.)
+LD_DEBUG=files "$p/bin/mcw" encode "$src/tests/data/fox.pc2" -o "$tmp/fox.mcw" --kg 1 -q 2>"$tmp/encode.ld"
+grep -qE "file=$p/(bin/\.\./)?lib/libmcw_ceres.so " "$tmp/encode.ld" || { grep libmcw_ceres "$tmp/encode.ld" >&2; fail "the installed mcw did not load $p/lib/libmcw_ceres.so"; }
 info=$("$p/bin/mcw" info "$tmp/fox.mcw")
 grep -q "written by mcw $version" <<<"$info" || fail "the file does not record mcw $version"
 info=$("$p/bin/mcw" info --json "$tmp/fox.mcw")
