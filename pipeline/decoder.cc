@@ -158,16 +158,39 @@ class McwReader final : public FrameReader {
   Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-    ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
-    ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
+    const int32_t* next = next_key.empty() ? nullptr : next_key.data();
     if (cur.corrections.empty()) {
-      for (uint32_t t = 0; t < cur.data.n; ++t)
-        GridToFloats(cfg.grid, &rec[size_t(t) * pitch], frames + size_t(t) * lanes, lanes);
+      RebuildFloats(cur.data, next, frames);
       return Status::Ok();
     }
+    // The correction layer works on whole packed frames of grid ints.
+    ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
+    ReconstructGof(*ctx_, cur.data, next, rec.data());
     PackFrames(rec.data(), cur.data.n, lanes, pitch);
     return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(),
                             cur.corrections.size(), rec.data(), frames);
+  }
+
+  // The frames of a GOF without corrections, from its coefficients, as
+  // ReconstructGof and GridToFloats give them, a lane range at a time (in
+  // parallel): each range rebuilt into a buffer of its own size, which
+  // stays in cache while it becomes floats. No GOF-sized buffer of grid
+  // ints is written and read back (in a fresh process, one to fault in).
+  void RebuildFloats(const GofData& gof, const int32_t* next_key, float* frames) const {
+    const CodecConfig& cfg = c_.header.config;
+    const size_t lanes = cfg.lanes();
+    const ReconstructionPlan plan = PlanReconstruction(*ctx_, gof, next_key);
+    const std::vector<LaneRange> ranges = LaneRanges(cfg);
+    tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+      const LaneRange r = ranges[i];
+      const size_t rp = kernels::FramePitch(r.size());
+      ScopedBuffer rec(&range_buffers_, size_t(gof.n) * rp);
+      ReconstructLanes(*ctx_, gof, plan, r, rec.data(), rp);
+      // Ranges start on whole vertices: lane j of a range has axis j % 3.
+      for (uint32_t t = 0; t < gof.n; ++t)
+        GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t) * lanes + r.begin,
+                     r.size());
+    });
   }
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
@@ -288,6 +311,7 @@ class McwReader final : public FrameReader {
   // Reused between GOFs (and safe for GOFs decoded at once): GOF buffers,
   // chunk payloads, parsed GOFs.
   mutable BufferPool buffers_;
+  mutable BufferPool range_buffers_;  // lane-range buffers of RebuildFloats (kept apart: smaller)
   mutable Pool<std::vector<uint8_t>> payloads_;
   mutable Pool<ParsedGof> parsed_;
   std::unique_ptr<CodecContext> ctx_;
