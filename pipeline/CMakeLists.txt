@@ -23,6 +23,7 @@ add_library(mcw_pipeline
   enc_writer.cc
   encoder.cc
   gof.cc
+  gof_quantizer.cc
   format/gof_header.cc
   model/grid.cc
   memory.cc

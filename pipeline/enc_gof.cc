@@ -20,6 +20,7 @@
 #include "pipeline/entropy/coefficients.h"
 #include "pipeline/entropy/corrections.h"
 #include "pipeline/gof.h"
+#include "pipeline/gof_quantizer.h"
 #include "pipeline/rate/rdoq.h"
 #include "pipeline/entropy/side_info.h"
 
@@ -36,15 +37,6 @@ int64_t RoundDiv(int64_t a, int64_t b) {
   return num >= 0 ? num / den : -((-num + den - 1) / den);
 }
 
-// Rounding offset of the deadzone quantizer, in 1/16 of the step: plain
-// rounding for the key frame and low band, a slight deadzone for the details
-// (7/16, measured best of 4..8/16 on all six development sequences: with
-// spatial prediction, a wider deadzone costs more error than it saves bits).
-int32_t RoundingFor(const Subband& s, int32_t step) {
-  const int64_t num = (s.key || s.low) ? 8 : 7;
-  return static_cast<int32_t>(std::min<int64_t>(step - 1, (int64_t(step) * num) / 16));
-}
-
 // Displacement step in grid units: about half the per-coordinate error
 // budget, so rounding the displacements costs a few percent of the budget
 // while keeping them cheap to send.
@@ -53,15 +45,6 @@ int32_t DisplacementStep(const CodecConfig& cfg, double budget_rms_grid) {
   if (budget_rms_grid > 0)
     return static_cast<int32_t>(std::clamp(budget_rms_grid / 2, 1.0, double(1 << 20)));
   return 8;
-}
-
-// c and q: frames `pitch` apart.
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
-                     int32_t* q, size_t lanes, size_t pitch,
-                     const std::vector<uint32_t>& positions) {
-  const int32_t r = RoundingFor(s, step);
-  for (uint32_t p : positions)
-    k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
 }
 
 // One way of preparing a GOF for coding: clusters and displacements (or a
@@ -849,11 +832,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
                                   10 + 2 * g.layout.subbands.size());
   const Buffer& C = X;
 
-  CoefficientCoder coder(ctx.topo, cfg.predictor, k);
   const std::vector<Subband>& subbands = g.layout.subbands;
   const size_t S = subbands.size();
-  // Only the subbands' positions are quantized and coded (sample 0 is the key frame).
-  ScopedBuffer q(ctx.buffers, size_t(n) * pitch);
   g.steps.assign(S, 1);
   // Every frame is written before it is read: the key frame here, the
   // others (each in one subband) whenever steps are chosen.
@@ -865,126 +845,14 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     PutBuffer(ctx.buffers, std::move(g.coeff));
     PutBuffer(ctx.buffers, std::move(g.lane_disp));
   };
-
-  // Quantizing the GOF at a set of steps (into q, and dequantized into
-  // g.coeff: what the decoder will have) and measuring the error of its
-  // reconstruction go by lane ranges, in parallel (see LaneRanges): each
-  // range is quantized, rebuilt and measured while it is in cache. Coding q
-  // into enc.coefficients is a separate step, done only where the size is
-  // needed. The error is the squared error (input units^2) of the decoded
-  // GOF, exact, since both lifting ends are the decoder's own key frames;
-  // partial sums are added in range order, the same whatever the threads.
-  const std::vector<LaneRange> ranges = LaneRanges(cfg);
-  const ReconstructionPlan plan =
-      PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
-  Pool<Buffer>
-      range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
-  std::vector<double> lane_origin(
-      ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
-  for (size_t j = 0; j < lane_origin.size(); ++j) lane_origin[j] = cfg.grid.origin[j % 3];
-  std::vector<double> range_e(ranges.size()), range_m(ranges.size());
-  bool quantized = false;
-  std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
-  std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
   // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h): the closed
   // loop below measures its error like any other.
-  std::unique_ptr<RdoqQuantizer> rdoq;
-  if (budget.kind == GofBudget::kDistortion && cfg.rdoq)
-    rdoq = std::make_unique<RdoqQuantizer>(ctx.topo, cfg.predictor, k, subbands, C.data());
-  // `steps`: quantize at them first (null: measure g.coeff as it is);
-  // `rebuild`: rebuild and measure (else quantize only). Returns the error.
-  auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool rebuild) {
-    // Every subband position with its step and rounding: one batched call per range.
-    std::vector<uint32_t> positions;
-    std::vector<int32_t> frame_steps, frame_roundings;
-    if (steps) {
-      g.steps = *steps;
-      quantized = true;
-      for (size_t s = 0; s < S; ++s) {
-        const int32_t step = (*steps)[s], rounding = RoundingFor(subbands[s], step);
-        for (uint32_t p : subbands[s].positions) {
-          positions.push_back(p);
-          frame_steps.push_back(step);
-          frame_roundings.push_back(rounding);
-        }
-      }
-    }
-    auto quantize_range = [&](const LaneRange& r) {
-      k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
-                         g.coeff.data() + r.begin, positions.size(), positions.data(),
-                         frame_steps.data(), frame_roundings.data()});
-    };
-    // RDOQ goes by subband, over whole samples, before any range is rebuilt.
-    if (steps && rdoq) {
-      std::vector<int32_t> roundings(S);
-      for (size_t s = 0; s < S; ++s) roundings[s] = RoundingFor(subbands[s], (*steps)[s]);
-      rdoq->Quantize(*steps, roundings, q.data(), g.coeff.data());
-    }
-    tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
-      const LaneRange r = ranges[i];
-      if (steps && !rdoq) quantize_range(r);
-      if (!rebuild) return;
-      const size_t rp = kernels::FramePitch(r.size());
-      Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
-      ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
-      // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
-      // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
-      // on whole vertices); then per vertex, for the sum and the largest.
-      double es[4] = {0, 0, 0, 0}, ms[4] = {0, 0, 0, 0};
-      std::vector<double> sq(r.size());
-      const double gs = cfg.grid.step;
-      for (uint32_t t = 0; t < n; ++t) {
-        const int32_t* rt = &rec[size_t(t) * rp];
-        const float* ft = frames + size_t(t) * lanes + r.begin;
-        for (size_t j = 0; j < r.size(); ++j) {
-          const double d =
-              double(static_cast<float>(lane_origin[j] + double(rt[j]) * gs)) - double(ft[j]);
-          sq[j] = d * d;
-        }
-        // Four partial sums and maxima: one chain through every vertex was a
-        // twentieth of the encoder's time.
-        size_t j = 0;
-        for (; j + 12 <= r.size(); j += 12) {
-          for (int u = 0; u < 4; ++u) {
-            const double d2 = (sq[j + 3 * u] + sq[j + 3 * u + 1]) + sq[j + 3 * u + 2];
-            es[u] += d2;
-            ms[u] = ms[u] > d2 ? ms[u] : d2;
-          }
-        }
-        for (; j < r.size(); j += 3) {
-          const double d2 = (sq[j] + sq[j + 1]) + sq[j + 2];
-          es[0] += d2;
-          ms[0] = ms[0] > d2 ? ms[0] : d2;
-        }
-      }
-      PutBuffer(&range_buffers, std::move(rec));
-      range_e[i] = (es[0] + es[1]) + (es[2] + es[3]);
-      range_m[i] = std::max(std::max(ms[0], ms[1]), std::max(ms[2], ms[3]));
-    });
-    if (!rebuild) return -1.0;
-    double e = 0, m = 0;
-    for (size_t i = 0; i < ranges.size(); ++i) {
-      e += range_e[i];
-      m = std::max(m, range_m[i]);
-    }
-    enc.error = e;
-    enc.max_error2 = m;
-    measured_steps = g.steps;
-    return e;
-  };
-  auto code_with_steps = [&](const std::vector<int32_t>& steps) {
-    if (!quantized || g.steps != steps) quantize_and_measure(&steps, false);
-    enc.coefficients = coder.Encode(subbands, q.data());
-    coded_steps = steps;
-  };
-  // The error of what was coded last (measured only if it was not yet).
-  auto measure = [&]() {
-    if (measured_steps.empty() || measured_steps != g.steps) quantize_and_measure(nullptr, true);
-  };
+  GofQuantizer quantizer(ctx, frames, next_key, C,
+                         budget.kind == GofBudget::kDistortion && cfg.rdoq, &enc);
 
   if (budget.kind == GofBudget::kExact || S == 0) {
-    code_with_steps(std::vector<int32_t>(S, 1));
-    measure();
+    quantizer.Code(std::vector<int32_t>(S, 1));
+    quantizer.Measure();
     MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
     MCW_RETURN_IF_ERROR(KernelStatus(k));
     release();
@@ -1031,7 +899,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       for (const auto& [st, err] : measured)
         if (st == steps) e = err;
       if (e < 0) {
-        e = quantize_and_measure(&steps, true);  // the error needs no entropy coding
+        e = quantizer.MeasuredError(steps);  // the error needs no entropy coding
         ++coded;
         measured.push_back({steps, e});
         if (std::getenv("MCW_DEBUG")) {
@@ -1088,7 +956,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
         if (pick == S) break;
         std::vector<int32_t> steps = best_steps;
         steps[pick] = rd[pick].points[at[pick] + 1].step;
-        const double e = quantize_and_measure(&steps, true);
+        const double e = quantizer.MeasuredError(steps);
         if (e > target) {
           blocked[pick] = true;
           continue;
@@ -1103,7 +971,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       // Not reachable by allocation (the key frame alone is over): finest steps.
       for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points[0].step);
     }
-    code_with_steps(best_steps);
+    quantizer.Code(best_steps);
   } else {
     // Closed loop on the actual coded size: keep the allocation that lands
     // nearest the budget.
@@ -1127,8 +995,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       for (const auto& [st, size] : sizes)
         if (st == steps) actual = size;
       if (actual < 0) {
-        code_with_steps(steps);
-        actual = 8.0 * enc.coefficients.size();
+        actual = quantizer.CodedBits(steps);
         sizes.push_back({steps, actual});
       }
       ++coded;
@@ -1144,9 +1011,9 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       // No room for coefficients at all (side information over the budget): coarsest steps.
       for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points.back().step);
     }
-    if (best_steps != coded_steps) code_with_steps(best_steps);
+    quantizer.Code(best_steps);  // unless the loop coded them last
   }
-  measure();
+  quantizer.Measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
   MCW_RETURN_IF_ERROR(KernelStatus(k));
   release();
