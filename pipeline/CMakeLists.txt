@@ -5,6 +5,8 @@
 add_library(mcw_pipeline
   model/affine.cc
   rate/allocate.cc
+  rate/closed_loop.cc
+  rate/rd_curve.cc
   entropy/attributes.cc
   model/cluster.cc
   entropy/coefficients.cc

@@ -21,6 +21,8 @@
 #include "pipeline/entropy/corrections.h"
 #include "pipeline/gof.h"
 #include "pipeline/gof_quantizer.h"
+#include "pipeline/rate/closed_loop.h"
+#include "pipeline/rate/rd_curve.h"
 #include "pipeline/rate/rdoq.h"
 #include "pipeline/entropy/side_info.h"
 
@@ -416,235 +418,6 @@ double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const Go
   return bits;
 }
 
-// What quantizing magnitudes a at `step` with rounding offset r does:
-// k = floor((a + r) / step), error a - k * step. The quotient is taken in
-// double, exact here: a + r < 2^31, so its rounding error stays below the
-// 1 / step that separates it from the next integer.
-//   dist   sum of squared errors;
-//   proxy  an order-0 estimate of the bits of the k, in the coder's own
-//          binarisation: the Elias-gamma class of each k (its bit length b,
-//          0 for k = 0) at its empirical entropy, plus b - 1 bits below the
-//          top bit and a sign per non-zero k. It ignores prediction and
-//          contexts; MeasureRd scales it to the real coder (see there).
-// Magnitudes are sampled up to 2^30 (lifted grid values stay far below it),
-// so (a + r) / step < 2^31 and its quotient converts to int32: that keeps
-// the error loop vectorizable on baseline x86-64.
-constexpr uint32_t kMaxSampledMagnitude = 1u << 30;
-struct QuantizationStats {
-  double dist = 0;
-  double proxy = 0;
-};
-QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32_t step) {
-  const double rd = r, sd = step;
-  QuantizationStats q;
-  // The error over every magnitude: four partial sums break the dependency
-  // chain, and the loop vectorizes.
-  {
-    double sum[4] = {0, 0, 0, 0};
-    const size_t n = mags.size();
-    size_t i = 0;
-    for (; i + 4 <= n; i += 4) {
-      for (int j = 0; j < 4; ++j) {
-        const double a = mags[i + j];
-        const double e = a - double(int32_t((a + rd) / sd)) * sd;
-        sum[j] += e * e;
-      }
-    }
-    for (; i < n; ++i) {
-      const double a = mags[i];
-      const double e = a - double(int32_t((a + rd) / sd)) * sd;
-      sum[0] += e * e;
-    }
-    q.dist = (sum[0] + sum[1]) + (sum[2] + sum[3]);
-  }
-  // The proxy over every 4th (a histogram does not vectorize; 16K values
-  // estimate the entropy of a few dozen classes well), scaled to all.
-  uint32_t hist[34] = {};
-  size_t counted = 0;
-  // (A product with the reciprocal can be off by one at exact multiples of
-  // the step: immaterial to an estimate.)
-  const double inv = 1.0 / sd;
-  for (size_t i = 0; i < mags.size(); i += 4, ++counted)
-    ++hist[std::bit_width(uint32_t(int32_t((mags[i] + rd) * inv)))];
-  for (int b = 0; b < 34; ++b) {
-    if (hist[b] == 0) continue;
-    const double c = hist[b];
-    q.proxy += c * (-std::log2(c / double(counted)) +
-                    (b > 0 ? double(b) : 0.0));  // class, b - 1 bits, sign
-  }
-  q.proxy *= double(mags.size()) / double(counted);
-  return q;
-}
-
-// The ladder entries whose rates are priced with the real coder.
-//
-// With an error target the allocation picks steps between 0.8 and 6.5 est
-// (see MeasureRd), so two anchors sit nearest 1.2 est and 4 est; the rates
-// at the other steps come from the proxy, scaled by its ratio to the real
-// rate at the anchors (log-linear in the step, extrapolated beyond them).
-// Measured on the six development sequences at KG 0.5 and 0.1 against
-// pricing every step: from 0.8 to 6.5 est the rates are off by 0.9 %
-// (median) and 7 % (90th percentile); pricing every other step and
-// interpolating, as before, was off by 0.7 % and 5 % at the unpriced steps
-// for five times the pricing. File sizes at equal KG did not change
-// (-0.07 % over 24 encodes of the six sequences at KG 0.1 to 1); three
-// anchors (1, 2.5 and 6 est) did no better (-0.04 %).
-//
-// A size target only hints at the rms and its steps spread wider: every
-// other entry is priced there, and the rates between are interpolated; so
-// too on short ladders. `*proxy` tells which.
-std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget,
-                              bool* proxy) {
-  std::vector<bool> priced(ladder.size(), false);
-  *proxy = !(bits_budget || ladder.size() <= 6 || !(est > 0));
-  if (!*proxy) {
-    for (size_t i = 0; i < ladder.size(); ++i) priced[i] = i % 2 == 0 || i + 1 == ladder.size();
-    return priced;
-  }
-  for (double f : {1.2, 4.0}) {
-    size_t best = 0;
-    for (size_t i = 1; i < ladder.size(); ++i)
-      if (std::fabs(std::log(ladder[i] / (f * est))) <
-          std::fabs(std::log(ladder[best] / (f * est))))
-        best = i;
-    priced[best] = true;
-  }
-  priced.back() = true;
-  return priced;
-}
-
-// Measured rate-distortion curve of one subband. Rates come from coding up to
-// three samples spread over the subband with fresh models, scaled to all its
-// samples; distortions (and the rate proxy) from a spread sample of up to 64K
-// of its coefficients (quantization depends on |c| alone).
-SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget) {
-  const kernels::Kernels& k = ctx.kernels;
-  SubbandRd rd;
-  rd.weight = sb.weight;
-  const size_t m = sb.positions.size();
-  const size_t picks = std::min<size_t>(3, m);
-  // The picked samples, copied together: quantizing them touches 3 frames,
-  // not the GOF.
-  std::vector<int32_t> local(picks * pitch), scratch(picks * pitch);
-  std::vector<uint32_t> local_pos(picks);
-  for (size_t i = 0; i < picks; ++i) {
-    const uint32_t p = sb.positions[picks == 1 ? 0 : (i * (m - 1)) / (picks - 1)];
-    std::copy(C + size_t(p) * pitch, C + size_t(p) * pitch + lanes, local.begin() + i * pitch);
-    local_pos[i] = uint32_t(i);
-  }
-  const double rate_scale = double(m) / double(picks);
-  const size_t total = m * lanes;
-  const size_t stride = std::max<size_t>(1, total / 65536);
-  // The largest magnitude over every coefficient (a loop that vectorizes),
-  // then every stride-th coefficient of the subband in order (j = sample
-  // index x lanes + lane) sampled.
-  int32_t hi = 0, lo = 0;
-  for (uint32_t p : sb.positions) {
-    const int32_t* row = C + size_t(p) * pitch;
-    for (size_t i = 0; i < lanes; ++i) {
-      hi = std::max(hi, row[i]);
-      lo = std::min(lo, row[i]);
-    }
-  }
-  const uint32_t max_abs = std::max(uint32_t(hi), 0u - uint32_t(lo));
-  std::vector<double> mags;
-  mags.reserve(total / stride + 1);
-  size_t first = 0;  // the first lane of the next row sampled
-  for (uint32_t p : sb.positions) {
-    const int32_t* row = C + size_t(p) * pitch;
-    size_t i = first;
-    for (; i < lanes; i += stride) {
-      const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
-      mags.push_back(std::min(a, kMaxSampledMagnitude));
-    }
-    first = i - lanes;
-  }
-  const double dist_scale = double(total) / double(mags.size());
-  const int32_t max_step =
-      static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
-  // The ladder of steps, around the high-rate estimate est = sqrt(12 / w) * rms.
-  // With an error target the chosen step was between 0.8 and 6.5 est on all
-  // six development sequences at KG 0.05..3 (or the step that zeroes the
-  // whole subband): the ladder spans est / 2 to 16 est, plus that last step.
-  // A size target only hints at the rms, so its ladder spans est / 32 up.
-  const double est = std::sqrt(12.0 / sb.weight) * rms_grid;
-  const int32_t min_step =
-      rms_grid > 0
-          ? static_cast<int32_t>(std::clamp(est / (bits_budget ? 32 : 2), 1.0, double(max_step)))
-          : 1;
-  const int32_t top_step =
-      rms_grid > 0 && !bits_budget
-          ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
-          : max_step;
-  std::vector<int32_t> ladder = StepLadder(min_step, top_step);
-  if (ladder.back() < max_step) ladder.push_back(max_step);  // the whole subband zeroed
-  bool use_proxy = false;
-  const std::vector<bool> price = PricedSteps(ladder, est, bits_budget, &use_proxy);
-  CoefficientCoder coder(ctx.topo, ctx.config.predictor, k);
-  std::vector<bool> priced;
-  std::vector<double> proxy;
-  for (size_t i = 0; i < ladder.size(); ++i) {
-    const int32_t step = ladder[i];
-    RdPoint pt;
-    pt.step = step;
-    // The picks are quantized at every step (cheap next to coding them): a
-    // step that zeroes them all is priced (a flag per sample) and ends the
-    // ladder, since coarser steps change nothing.
-    QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
-    bool zero = true;
-    for (size_t j = 0; j < picks; ++j) zero = zero && AllZero(scratch.data() + j * pitch, lanes);
-    if (price[i] || zero) pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
-    const QuantizationStats qs = Quantization(mags, RoundingFor(sb, step), step);
-    pt.dist = qs.dist * dist_scale;
-    rd.points.push_back(pt);
-    priced.push_back(price[i] || zero);
-    proxy.push_back(qs.proxy * dist_scale);
-    if (zero) break;
-  }
-  // An unpriced last point (the ladder ended on it) takes its neighbour's rate.
-  if (!priced.back())
-    rd.points.back().bits = rd.points[rd.points.size() - 2].bits, priced.back() = true;
-  const size_t P = rd.points.size();
-  if (use_proxy) {
-    // Ratios real / proxy at the anchors (the last, zeroing, step is not
-    // one: the proxy knows nothing of the per-sample flags).
-    std::vector<std::pair<double, double>> anchor;  // (log step, log ratio)
-    for (size_t i = 0; i + 1 < P; ++i)
-      if (priced[i] && proxy[i] > 0 && rd.points[i].bits > 0)
-        anchor.push_back(
-            {std::log(double(rd.points[i].step)), std::log(rd.points[i].bits / proxy[i])});
-    if (!anchor.empty()) {
-      for (size_t i = 0; i + 1 < P; ++i) {
-        if (priced[i]) continue;
-        const double x = std::log(double(rd.points[i].step));
-        double log_ratio = anchor.front().second;
-        if (anchor.size() > 1) {
-          // The bracketing pair, or the nearest pair outside them.
-          size_t a = 1;
-          while (a + 1 < anchor.size() && x > anchor[a].first) ++a;
-          const double t = (x - anchor[a - 1].first) / (anchor[a].first - anchor[a - 1].first);
-          log_ratio = anchor[a - 1].second + (anchor[a].second - anchor[a - 1].second) * t;
-        }
-        const double ratio = std::exp(log_ratio);
-        rd.points[i].bits = ratio * proxy[i];
-        priced[i] = true;
-      }
-    }
-  }
-  // Whatever is left unpriced: log-linear interpolation between its priced neighbours.
-  for (size_t i = 1; i + 1 < P; ++i) {
-    if (priced[i]) continue;
-    size_t lo_i = i - 1, hi_i = i + 1;
-    while (!priced[hi_i]) ++hi_i;
-    const double lo = rd.points[lo_i].bits, hi = rd.points[hi_i].bits;
-    const double t = std::log(double(rd.points[i].step) / rd.points[lo_i].step) /
-                     std::log(double(rd.points[hi_i].step) / rd.points[lo_i].step);
-    rd.points[i].bits = lo > 0 && hi > 0 ? lo * std::pow(hi / lo, t) : lo + (hi - lo) * t;
-  }
-  return rd;
-}
-
 }  // namespace
 
 int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
@@ -797,9 +570,6 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
   return SerializeGofHeader(h);
 }
 
-// Single-subband coarsenings tried after the closed loop (see there).
-constexpr int kFillTries = 6;
-
 // The GOF coded with one prepared variant: the steps chosen for the
 // budget, the coefficients coded. enc: the GOF's key frame and layout
 // (enc.data's n, boundary, layout and key_step) set.
@@ -868,151 +638,21 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
                       budget.kind == GofBudget::kBits);
   });
-  auto steps_of = [&](const Allocation& a) {
-    std::vector<int32_t> steps(S);
-    for (size_t s = 0; s < S; ++s) steps[s] = rd[s].points[a.choice[s]].step;
-    return steps;
-  };
-
+  std::vector<int32_t> steps;
   if (budget.kind == GofBudget::kDistortion || budget.kind == GofBudget::kMaxError) {
     // The main layer of a max-error GOF aims at an RMS error; the corrections
     // take care of the vertices beyond the bound.
     const double target = budget.kind == GofBudget::kDistortion
                               ? budget.value
                               : budget.rms_hint * budget.rms_hint * double(n) * lanes;
-    // Weighted coefficient error allowed (grid units^2) once the key frame's is spent.
-    double allowed = std::max(0.0, target - key_error) / step2;
-    // Closed loop: the weighted model error is close to, not equal to, the
-    // measured one; re-allocate until the measured error sits just under the
-    // budget, keeping the best allocation that meets it.
-    // The allowances known to land under (lo) and over (hi) the budget
-    // bracket the search: a proposal outside them is replaced by their
-    // geometric mean, so two allocations on either side of the budget are
-    // narrowed down instead of alternating. Allocations already measured
-    // are not measured again.
-    std::vector<int32_t> best_steps;
-    double best_error = -1, lo = 0, hi = INFINITY;
-    std::vector<std::pair<std::vector<int32_t>, double>> measured;
-    for (int iter = 0, coded = 0; iter < 40 && coded < 12; ++iter) {
-      std::vector<int32_t> steps = steps_of(AllocateMinRate(rd, allowed));
-      double e = -1;
-      for (const auto& [st, err] : measured)
-        if (st == steps) e = err;
-      if (e < 0) {
-        e = quantizer.MeasuredError(steps);  // the error needs no entropy coding
-        ++coded;
-        measured.push_back({steps, e});
-        if (std::getenv("MCW_DEBUG")) {
-          std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter,
-                       allowed * step2, target, key_error, e);
-          for (int32_t st : steps) std::fprintf(stderr, " %d", st);
-          std::fprintf(stderr, "\n");
-        }
-      }
-      double next;
-      if (e <= target) {
-        if (e > best_error) {
-          best_error = e;
-          best_steps = steps;
-        }
-        if (e >= 0.98 * target) break;
-        lo = std::max(lo, allowed);
-        next = allowed * std::min(4.0, std::max(1.1, target / std::max(e, 1e-30)));
-      } else {
-        // Over: tighten in proportion, and at least by 10% so the discrete
-        // curves cannot stall the search.
-        hi = std::min(hi, allowed);
-        next = allowed * std::min(0.9, 0.99 * target / e);
-      }
-      if (!(next > lo && next < hi)) next = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
-      if (hi < INFINITY && lo > 0 && hi / lo < 1.001)
-        break;  // the allocation jumps here: nothing in between
-      allowed = next;
-    }
-    // The allocation moves in jumps (a whole subband a ladder step at a
-    // time, often several at once), so the loop can end well under the
-    // budget with nothing in between. Then single subbands are coarsened by
-    // one step, the one saving the most bits per modelled error first, each
-    // kept if the measured error stays under the budget.
-    if (!best_steps.empty() && best_error < 0.98 * target) {
-      std::vector<size_t> at(S, 0);
-      for (size_t s = 0; s < S; ++s)
-        while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != best_steps[s])
-          ++at[s];
-      std::vector<bool> blocked(S, false);
-      for (int tries = 0; tries < kFillTries; ++tries) {
-        size_t pick = S;
-        double pick_ratio = 0;
-        for (size_t s = 0; s < S; ++s) {
-          if (blocked[s] || at[s] + 1 >= rd[s].points.size()) continue;
-          const RdPoint &a = rd[s].points[at[s]], &b = rd[s].points[at[s] + 1];
-          const double saved = a.bits - b.bits,
-                       added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
-          if (saved > 0 && saved / added > pick_ratio) {
-            pick_ratio = saved / added;
-            pick = s;
-          }
-        }
-        if (pick == S) break;
-        std::vector<int32_t> steps = best_steps;
-        steps[pick] = rd[pick].points[at[pick] + 1].step;
-        const double e = quantizer.MeasuredError(steps);
-        if (e > target) {
-          blocked[pick] = true;
-          continue;
-        }
-        best_steps = steps;
-        best_error = e;
-        ++at[pick];
-        if (e >= 0.98 * target) break;
-      }
-    }
-    if (best_steps.empty()) {
-      // Not reachable by allocation (the key frame alone is over): finest steps.
-      for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points[0].step);
-    }
-    quantizer.Code(best_steps);
+    steps = StepsForError(rd, target, key_error, step2, quantizer,
+                          std::getenv("MCW_DEBUG") ? PrintDistortionTry : nullptr);
   } else {
     // Closed loop on the actual coded size: keep the allocation that lands
     // nearest the budget.
-    const double target = budget.value - side_bits;
-    // The sizes of the allocations coded so far: a search that comes back to
-    // one (two allocations either side of the budget, alternating) takes
-    // its size from here instead of coding it again. It still counts as a
-    // try, so the search and its result are what they were without this.
-    double allowed = target, best_gap = INFINITY, last_actual = 0;
-    std::vector<int32_t> best_steps, last_steps;
-    std::vector<std::pair<std::vector<int32_t>, double>> sizes;
-    for (int iter = 0, coded = 0; iter < 24 && coded < 8 && target > 0; ++iter) {
-      std::vector<int32_t> steps = steps_of(AllocateMinDistortion(rd, std::max(0.0, allowed)));
-      const double direction = last_steps.empty() ? 1.0 : (last_actual < target ? 1.1 : 0.9);
-      if (steps == last_steps) {
-        allowed *= direction;
-        continue;
-      }
-      last_steps = steps;
-      double actual = -1;
-      for (const auto& [st, size] : sizes)
-        if (st == steps) actual = size;
-      if (actual < 0) {
-        actual = quantizer.CodedBits(steps);
-        sizes.push_back({steps, actual});
-      }
-      ++coded;
-      last_actual = actual;
-      if (std::abs(actual - target) < best_gap) {
-        best_gap = std::abs(actual - target);
-        best_steps = steps;
-      }
-      if (best_gap <= 0.01 * target) break;
-      allowed *= target / std::max(actual, 1.0);
-    }
-    if (best_steps.empty()) {
-      // No room for coefficients at all (side information over the budget): coarsest steps.
-      for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points.back().step);
-    }
-    quantizer.Code(best_steps);  // unless the loop coded them last
+    steps = StepsForBits(rd, budget.value - side_bits, quantizer);
   }
+  quantizer.Code(steps);  // unless the loop coded them last
   quantizer.Measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
   MCW_RETURN_IF_ERROR(KernelStatus(k));

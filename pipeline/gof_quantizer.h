@@ -3,7 +3,8 @@
 // The quantization stage of a GOF's encode: the deadzone quantizer of a
 // subband, and the state that quantizes a whole GOF at a set of steps,
 // rebuilds it as the decoder will and measures its error, or entropy-codes
-// it. Internal to the encoder.
+// it. The rate control (pipeline/rate/closed_loop.h) drives it through
+// StepsTrial. Internal to the encoder.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +13,7 @@
 
 #include "pipeline/entropy/coefficients.h"
 #include "pipeline/gof.h"
+#include "pipeline/rate/closed_loop.h"
 #include "pipeline/rate/rdoq.h"
 
 namespace mcw {
@@ -43,7 +45,7 @@ void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, 
 // cache; the partial sums are added in range order, the same whatever the
 // threads. The error is the squared error (input units^2) of the decoded
 // GOF, exact, since both lifting ends are the decoder's own key frames.
-class GofQuantizer {
+class GofQuantizer final : public StepsTrial {
  public:
   GofQuantizer(const CodecContext& ctx, const float* frames, const EncodedKey* next_key,
                const Buffer& C, bool use_rdoq, EncodedGof* enc);
@@ -58,10 +60,10 @@ class GofQuantizer {
   // The steps enc->coefficients holds (empty before any Code).
   const std::vector<int32_t>& coded_steps() const { return coded_steps_; }
 
-  // Quantized at `steps`, rebuilt and measured: the squared error.
-  double MeasuredError(const std::vector<int32_t>& steps);
-  // Coded at `steps` (Code): the coefficients' bits.
-  double CodedBits(const std::vector<int32_t>& steps);
+  // StepsTrial: quantized at `steps`, rebuilt and measured; the squared error.
+  double MeasuredError(const std::vector<int32_t>& steps) override;
+  // StepsTrial: coded at `steps` (Code); the coefficients' bits.
+  double CodedBits(const std::vector<int32_t>& steps) override;
 
  private:
   // Each subband's samples with their step and rounding, in subband order:

@@ -129,6 +129,12 @@ Allocation AllocateMinDistortion(const std::vector<SubbandRd>& rd, double max_bi
   return a;
 }
 
+std::vector<int32_t> StepsOf(const std::vector<SubbandRd>& rd, const Allocation& a) {
+  std::vector<int32_t> steps(rd.size());
+  for (size_t s = 0; s < rd.size(); ++s) steps[s] = rd[s].points[a.choice[s]].step;
+  return steps;
+}
+
 std::vector<int32_t> StepLadder(int32_t min_step, int32_t max_step) {
   std::vector<int32_t> steps;
   for (int k = 0;; ++k) {

@@ -41,6 +41,9 @@ struct Allocation {
 Allocation AllocateMinRate(const std::vector<SubbandRd>& rd, double max_weighted_dist);
 Allocation AllocateMinDistortion(const std::vector<SubbandRd>& rd, double max_bits);
 
+// The step of each subband's chosen point.
+std::vector<int32_t> StepsOf(const std::vector<SubbandRd>& rd, const Allocation& a);
+
 // The quantization steps tried: round(2^(k/4)), distinct, up to `max_step`.
 std::vector<int32_t> StepLadder(int32_t min_step, int32_t max_step);
 
