@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace mcw {
 namespace {
@@ -77,26 +78,16 @@ Allocation AllocateMinRate(const std::vector<SubbandRd>& rd, double max_weighted
   if (!feasible(a)) return a;
   // Greedy: coarsen the subband with the best bits saved per distortion added
   // while the bound still holds.
-  while (true) {
-    double best_ratio = -1;
-    size_t best_i = rd.size();
-    for (size_t i = 0; i < rd.size(); ++i) {
-      const size_t k = a.choice[i];
-      if (k + 1 >= rd[i].points.size()) continue;
-      const double dbits = rd[i].points[k].bits - rd[i].points[k + 1].bits;
-      const double ddist = rd[i].weight * (rd[i].points[k + 1].dist - rd[i].points[k].dist);
-      if (dbits <= 0) continue;
-      if (a.weighted_dist + ddist > max_weighted_dist) continue;
-      const double ratio = dbits / std::max(ddist, 1e-30);
-      if (ratio > best_ratio) {
-        best_ratio = ratio;
-        best_i = i;
-      }
-    }
-    if (best_i == rd.size()) break;
-    ++a.choice[best_i];
+  auto ratio = [&](size_t i, const RdPoint& from, const RdPoint& to) -> std::optional<double> {
+    const double dbits = from.bits - to.bits;
+    const double ddist = rd[i].weight * (to.dist - from.dist);
+    if (dbits <= 0 || a.weighted_dist + ddist > max_weighted_dist) return std::nullopt;
+    return dbits / std::max(ddist, 1e-30);
+  };
+  GreedySteps(rd, &a.choice, StepDirection::kCoarser, -1, SIZE_MAX, ratio, [&](size_t) {
     Recount(rd, &a);
-  }
+    return GreedyVerdict::kTaken;
+  });
   return a;
 }
 
@@ -106,26 +97,16 @@ Allocation AllocateMinDistortion(const std::vector<SubbandRd>& rd, double max_bi
   if (!feasible(a)) return a;
   // Greedy: refine the subband with the best distortion removed per bit added
   // while the budget still holds.
-  while (true) {
-    double best_ratio = -1;
-    size_t best_i = rd.size();
-    for (size_t i = 0; i < rd.size(); ++i) {
-      const size_t k = a.choice[i];
-      if (k == 0) continue;
-      const double dbits = rd[i].points[k - 1].bits - rd[i].points[k].bits;
-      const double ddist = rd[i].weight * (rd[i].points[k].dist - rd[i].points[k - 1].dist);
-      if (ddist <= 0) continue;
-      if (a.bits + dbits > max_bits) continue;
-      const double ratio = ddist / std::max(dbits, 1e-30);
-      if (ratio > best_ratio) {
-        best_ratio = ratio;
-        best_i = i;
-      }
-    }
-    if (best_i == rd.size()) break;
-    --a.choice[best_i];
+  auto ratio = [&](size_t i, const RdPoint& from, const RdPoint& to) -> std::optional<double> {
+    const double dbits = to.bits - from.bits;
+    const double ddist = rd[i].weight * (from.dist - to.dist);
+    if (ddist <= 0 || a.bits + dbits > max_bits) return std::nullopt;
+    return ddist / std::max(dbits, 1e-30);
+  };
+  GreedySteps(rd, &a.choice, StepDirection::kFiner, -1, SIZE_MAX, ratio, [&](size_t) {
     Recount(rd, &a);
-  }
+    return GreedyVerdict::kTaken;
+  });
   return a;
 }
 

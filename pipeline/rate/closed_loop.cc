@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <utility>
 
 namespace mcw {
@@ -75,35 +76,26 @@ ErrorFit DistortionClosedLoop(const std::vector<SubbandRd>& rd, double target, d
 }
 
 void FillPass(const std::vector<SubbandRd>& rd, double target, StepsTrial& trial, ErrorFit* fit) {
-  const size_t S = rd.size();
-  std::vector<size_t> at(S, 0);
-  for (size_t s = 0; s < S; ++s)
+  std::vector<size_t> at(rd.size(), 0);
+  for (size_t s = 0; s < rd.size(); ++s)
     while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != fit->steps[s]) ++at[s];
-  std::vector<bool> blocked(S, false);
-  for (int tries = 0; tries < kFillTries; ++tries) {
-    size_t pick = S;
-    double pick_ratio = 0;
-    for (size_t s = 0; s < S; ++s) {
-      if (blocked[s] || at[s] + 1 >= rd[s].points.size()) continue;
-      const RdPoint &a = rd[s].points[at[s]], &b = rd[s].points[at[s] + 1];
-      const double saved = a.bits - b.bits, added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
-      if (saved > 0 && saved / added > pick_ratio) {
-        pick_ratio = saved / added;
-        pick = s;
-      }
-    }
-    if (pick == S) break;
+  // The modelled bits saved per weighted error added (the floor before the
+  // weight); each coarsening measured, kept while under the target.
+  auto ratio = [&](size_t s, const RdPoint& from, const RdPoint& to) -> std::optional<double> {
+    const double saved = from.bits - to.bits,
+                 added = rd[s].weight * std::max(to.dist - from.dist, 1e-30);
+    if (!(saved > 0)) return std::nullopt;
+    return saved / added;
+  };
+  auto accept = [&](size_t s) {
     std::vector<int32_t> steps = fit->steps;
-    steps[pick] = rd[pick].points[at[pick] + 1].step;
+    steps[s] = rd[s].points[at[s]].step;
     const double e = trial.MeasuredError(steps);
-    if (e > target) {
-      blocked[pick] = true;
-      continue;
-    }
+    if (e > target) return GreedyVerdict::kRefused;
     *fit = {steps, e};
-    ++at[pick];
-    if (e >= 0.98 * target) break;
-  }
+    return e >= 0.98 * target ? GreedyVerdict::kTakenStop : GreedyVerdict::kTaken;
+  };
+  GreedySteps(rd, &at, StepDirection::kCoarser, 0, kFillTries, ratio, accept);
 }
 
 std::vector<int32_t> StepsForError(const std::vector<SubbandRd>& rd, double target,
