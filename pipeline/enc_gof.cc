@@ -570,19 +570,14 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
   return SerializeGofHeader(h);
 }
 
-// The GOF coded with one prepared variant: the steps chosen for the
-// budget, the coefficients coded. enc: the GOF's key frame and layout
-// (enc.data's n, boundary, layout and key_step) set.
-StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n,
-                                    const EncodedKey& key, const EncodedKey* next_key,
-                                    EncodedGof enc, Variant chosen, const GofBudget& budget,
-                                    double rms_grid) {
-  const CodecConfig& cfg = ctx.config;
-  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-  const kernels::Kernels& k = ctx.kernels;
-  GofData& g = enc.data;
-  const double step2 = cfg.grid.step * cfg.grid.step;
-  Buffer X;
+namespace {
+
+// Stage: the chosen variant adopted into `enc` (its clusters, displacements
+// and their bytes; for an affine GOF the per-lane displacements the decoder
+// will derive); returns its lifted coefficients.
+StatusOr<Buffer> AdoptVariant(const CodecContext& ctx, const EncodedKey& key, Variant chosen,
+                              EncodedGof* enc) {
+  GofData& g = enc->data;
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
   g.disp_step = chosen.disp_step;
@@ -595,68 +590,91 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     g.lane_disp = GetBuffer(ctx.buffers, 0);
     MCW_RETURN_IF_ERROR(AffineLaneDisplacements(ctx, key.decoded.data(), &g));
   }
-  enc.labels = std::move(chosen.labels_bytes);
-  enc.displacements = std::move(chosen.disp_bytes);
-  X = std::move(chosen.coeff);
-  const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() +
-                                  10 + 2 * g.layout.subbands.size());
-  const Buffer& C = X;
+  enc->labels = std::move(chosen.labels_bytes);
+  enc->displacements = std::move(chosen.disp_bytes);
+  return std::move(chosen.coeff);
+}
 
-  const std::vector<Subband>& subbands = g.layout.subbands;
-  const size_t S = subbands.size();
+// Stage: the measured rate-distortion curve of every subband of the lifted
+// coefficients C, in parallel.
+std::vector<SubbandRd> MeasureCurves(const CodecContext& ctx, const GofLayout& layout,
+                                     const Buffer& C, double rms_grid, bool bits_budget) {
+  const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
+  std::vector<SubbandRd> rd(layout.subbands.size());
+  tbb::parallel_for(size_t(0), rd.size(), [&](size_t s) {
+    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget);
+  });
+  return rd;
+}
+
+// Stage: rate control, the steps of every subband for the budget (not
+// kExact): the R-D curves of C, then the closed loop on the measured error
+// (kDistortion, kMaxError) or on the coded size (kBits), through the GOF's
+// quantizer. enc: the GOF with its variant adopted.
+std::vector<int32_t> RateControl(const CodecContext& ctx, const float* frames,
+                                 const EncodedKey& key, const EncodedGof& enc, const Buffer& C,
+                                 const GofBudget& budget, double rms_grid,
+                                 GofQuantizer& quantizer) {
+  const CodecConfig& cfg = ctx.config;
+  const GofData& g = enc.data;
+  const std::vector<SubbandRd> rd =
+      MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits);
+  if (budget.kind == GofBudget::kBits) {
+    // Closed loop on the actual coded size: keep the allocation that lands
+    // nearest the budget, less the GOF's side information.
+    const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() +
+                                    10 + 2 * g.layout.subbands.size());
+    return StepsForBits(rd, budget.value - side_bits, quantizer);
+  }
+  // The main layer of a max-error GOF aims at an RMS error; the corrections
+  // take care of the vertices beyond the bound. The key frame's error is
+  // fixed before the allocation starts.
+  const double target = budget.kind == GofBudget::kDistortion
+                            ? budget.value
+                            : budget.rms_hint * budget.rms_hint * double(g.n) * cfg.lanes();
+  const double key_error = KeyFrameError(cfg, key, frames);
+  return StepsForError(rd, target, key_error, cfg.grid.step * cfg.grid.step, quantizer,
+                       std::getenv("MCW_DEBUG") ? PrintDistortionTry : nullptr);
+}
+
+}  // namespace
+
+// The GOF coded with one prepared variant: the variant adopted, the steps
+// chosen for the budget (rate control; all 1 for kExact), the coefficients
+// quantized and coded, the error measured, the correction layer added.
+// enc: the GOF's key frame and layout (enc.data's n, boundary, layout and
+// key_step) set.
+StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n,
+                                    const EncodedKey& key, const EncodedKey* next_key,
+                                    EncodedGof enc, Variant chosen, const GofBudget& budget,
+                                    double rms_grid) {
+  const CodecConfig& cfg = ctx.config;
+  GofData& g = enc.data;
+  MCW_ASSIGN_OR_RETURN(Buffer C, AdoptVariant(ctx, key, std::move(chosen), &enc));
+  const size_t S = g.layout.subbands.size();
   g.steps.assign(S, 1);
   // Every frame is written before it is read: the key frame here, the
   // others (each in one subband) whenever steps are chosen.
-  g.coeff = GetBuffer(ctx.buffers, size_t(n) * pitch);
+  g.coeff = GetBuffer(ctx.buffers, size_t(n) * cfg.pitch());
   std::copy(key.decoded.begin(), key.decoded.end(), g.coeff.begin());
-  // GOF buffers back to the pool on every way out with a result.
-  auto release = [&] {
-    PutBuffer(ctx.buffers, std::move(X));
-    PutBuffer(ctx.buffers, std::move(g.coeff));
-    PutBuffer(ctx.buffers, std::move(g.lane_disp));
-  };
-  // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h): the closed
-  // loop below measures its error like any other.
-  GofQuantizer quantizer(ctx, frames, next_key, C,
-                         budget.kind == GofBudget::kDistortion && cfg.rdoq, &enc);
-
-  if (budget.kind == GofBudget::kExact || S == 0) {
-    quantizer.Code(std::vector<int32_t>(S, 1));
+  {
+    // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h):
+    // the closed loop measures its error like any other.
+    GofQuantizer quantizer(ctx, frames, next_key, C,
+                           budget.kind == GofBudget::kDistortion && cfg.rdoq, &enc);
+    const std::vector<int32_t> steps =
+        budget.kind == GofBudget::kExact || S == 0
+            ? std::vector<int32_t>(S, 1)
+            : RateControl(ctx, frames, key, enc, C, budget, rms_grid, quantizer);
+    quantizer.Code(steps);  // unless the closed loop coded them last
     quantizer.Measure();
-    MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-    MCW_RETURN_IF_ERROR(KernelStatus(k));
-    release();
-    return enc;
   }
-
-  // Error of the key frame alone: fixed before the allocation starts.
-  const double key_error = KeyFrameError(cfg, key, frames);
-
-  // Measured rate-distortion curve of every subband, in parallel.
-  std::vector<SubbandRd> rd(S);
-  tbb::parallel_for(size_t(0), S, [&](size_t s) {
-    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
-                      budget.kind == GofBudget::kBits);
-  });
-  std::vector<int32_t> steps;
-  if (budget.kind == GofBudget::kDistortion || budget.kind == GofBudget::kMaxError) {
-    // The main layer of a max-error GOF aims at an RMS error; the corrections
-    // take care of the vertices beyond the bound.
-    const double target = budget.kind == GofBudget::kDistortion
-                              ? budget.value
-                              : budget.rms_hint * budget.rms_hint * double(n) * lanes;
-    steps = StepsForError(rd, target, key_error, step2, quantizer,
-                          std::getenv("MCW_DEBUG") ? PrintDistortionTry : nullptr);
-  } else {
-    // Closed loop on the actual coded size: keep the allocation that lands
-    // nearest the budget.
-    steps = StepsForBits(rd, budget.value - side_bits, quantizer);
-  }
-  quantizer.Code(steps);  // unless the loop coded them last
-  quantizer.Measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-  MCW_RETURN_IF_ERROR(KernelStatus(k));
-  release();
+  MCW_RETURN_IF_ERROR(KernelStatus(ctx.kernels));
+  // GOF buffers back to the pool.
+  PutBuffer(ctx.buffers, std::move(C));
+  PutBuffer(ctx.buffers, std::move(g.coeff));
+  PutBuffer(ctx.buffers, std::move(g.lane_disp));
   return enc;
 }
 
@@ -704,138 +722,218 @@ StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames,
   return std::move(coded[best]);
 }
 
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
-                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
-                               const EncodeOptions& options) {
+namespace {
+
+// What every stage of a GOF's encode reads: the GOF's frames (n of them,
+// plus the next key frame's where next_key is given), its key frames, its
+// budget, and what the budget implies.
+struct GofInputs {
+  const CodecContext& ctx;
+  const float* frames;
+  uint32_t n;
+  const EncodedKey& key;
+  const EncodedKey* next_key;
+  const GofBudget& budget;
+  const EncodeOptions& options;
+  GofLayout layout;
+  std::vector<int32_t> B;  // the next key frame's grid ints (empty for none)
+  double rms_grid = 0;     // the per-coordinate error aimed at, grid units
+  int32_t disp_step = 1;
+  bool trial = false;  // every candidate coded, the smallest kept (TrialCoded)
+};
+
+// Stage: the GOF's frames as grid ints, n frames pitch() apart (a variant
+// takes them over and lifts them in place).
+Buffer GridInts(const CodecContext& ctx, const float* frames, uint32_t n) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-  const kernels::Kernels& k = ctx.kernels;
-  EncodedGof enc;
-  GofData& g = enc.data;
+  Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+  tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
+    int32_t* xt = &X[size_t(t) * pitch];
+    const float* ft = frames + size_t(t) * lanes;
+    cfg.grid.ToInts(ft, xt, lanes);
+    std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+  });
+  return X;
+}
+
+// Stage: the encoded GOF started (its frame count, layout and key frame,
+// whose bytes it takes), and the inputs of the stages that follow.
+GofInputs StartGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey& key,
+                   const EncodedKey* next_key, const GofBudget& budget,
+                   const EncodeOptions& options, EncodedGof* enc) {
+  const CodecConfig& cfg = ctx.config;
+  const size_t lanes = cfg.lanes();
+  GofData& g = enc->data;
   g.n = n;
   g.boundary = next_key != nullptr;
   g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
   g.key_step = key.step;
-  enc.key = std::move(key.bytes);
-
-  // Grid ints of the GOF's frames (a variant takes them over and lifts
-  // them in place) and of the next key frame.
-  auto grid_ints = [&] {
-    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
-    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
-      int32_t* xt = &X[size_t(t) * pitch];
-      const float* ft = frames + size_t(t) * lanes;
-      cfg.grid.ToInts(ft, xt, lanes);
-      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-    });
-    return X;
-  };
-  Buffer X = grid_ints();
-  std::vector<int32_t> B;
+  enc->key = std::move(key.bytes);
+  GofInputs in{ctx, frames, n, key, next_key, budget, options, g.layout, {}, 0, 1, false};
   if (g.boundary) {
-    B.resize(lanes);
-    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
+    in.B.resize(lanes);
+    cfg.grid.ToInts(frames + size_t(n) * lanes, in.B.data(), lanes);
   }
-
   const double step2 = cfg.grid.step * cfg.grid.step;
-  double rms_grid = budget.rms_hint / cfg.grid.step;
+  in.rms_grid = budget.rms_hint / cfg.grid.step;
   if (budget.kind == GofBudget::kDistortion)
-    rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
-  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
-
-  // The GOF with and (where asked or worth trying) without compensation.
-  // Both are prepared at once: a file with fewer GOFs than threads still
-  // keeps the cores busy.
-  Variant plain, comp, chosen;
-  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
+    in.rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
+  in.disp_step = DisplacementStep(cfg, in.rms_grid);
   // Version 2, auto, a small GOF: every candidate is coded (TrialCoded).
-  const bool trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  in.trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  return in;
+}
+
+// Stage: the GOF's clusters refined (Ceres), where the options ask for it;
+// the time it took into *seconds.
+void RefineGofClusters(const CodecContext& ctx, const EncodeOptions& options, GofClusters* clusters,
+                       double* seconds) {
+  if (!options.refine_clusters) return;
+  ClusterReport report;
+  RefineClusters(ctx.topo, clusters->p0.data(), clusters->p1.data(), clusters->eps, &clusters->cl,
+                 &report);
+  *seconds = report.refine_seconds;
+}
+
+// Stage (--compensation auto): the plain and the translation variants,
+// prepared at once (a file with fewer GOFs than threads still keeps the
+// cores busy), and the translation's least-squares clusters.
+struct AutoVariants {
+  Variant plain, comp;
   GofClusters clusters;
-  auto refine = [&] {
-    if (!options.refine_clusters) return;
-    ClusterReport report;
-    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl,
-                   &report);
-    enc.refine_seconds = report.refine_seconds;
-  };
-  if (try_comp && cfg.compensation == Compensation::kOn) {
-    clusters = ClusterGof(ctx, X, options);
-    refine();
-    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
-  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
-    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
-    PutBuffer(ctx.buffers, std::move(X));
-  } else if (try_comp) {
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    tbb::parallel_invoke(
-        [&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
-        [&] {
-          clusters = ClusterGof(ctx, Xc, options);
-          comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
-        });
-  } else {
-    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
+};
+AutoVariants PrepareAutoVariants(const GofInputs& in, Buffer X) {
+  const CodecContext& ctx = in.ctx;
+  AutoVariants a;
+  Buffer Xc = GetBuffer(ctx.buffers, X.size());
+  std::copy(X.begin(), X.end(), Xc.begin());
+  tbb::parallel_invoke(
+      [&] {
+        a.plain =
+            PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, nullptr, in.disp_step);
+      },
+      [&] {
+        a.clusters = ClusterGof(ctx, Xc, in.options);
+        a.comp = PrepareVariant(ctx, std::move(Xc), in.B, in.key, in.next_key, &a.clusters.cl,
+                                in.disp_step);
+      });
+  return a;
+}
+
+// Stage (--compensation auto): compensation kept only if its estimated
+// cost, side information included, is lower at the steps the target
+// suggests. It is first judged with the least-squares clusters; only when
+// that comes within kWorthRefining of the plain GOF are they refined
+// (Ceres, about a tenth of the encoder's time) and judged again. Over 319
+// GOFs (six sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
+// clusters won 69 times, each time with least-squares ones at most 1.149 x
+// plain; 139 GOFs were above 1.2, samba's and horse's all. Returns the
+// variant chosen (moved out of `a`) and both estimates.
+struct Judged {
+  Variant chosen;
+  double without = 0, with = 0;  // the plain and translation estimates
+};
+Judged JudgeTranslation(const GofInputs& in, AutoVariants* a, double* refine_seconds) {
+  constexpr double kWorthRefining = 1.2;
+  const CodecContext& ctx = in.ctx;
+  const CodecConfig& cfg = ctx.config;
+  const kernels::Kernels& k = ctx.kernels;
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+  CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
+  Judged j;
+  tbb::parallel_invoke(
+      [&] { j.without = EstimateCost(k, probe, in.layout, a->plain, in.rms_grid, lanes, pitch); },
+      [&] { j.with = EstimateCost(k, probe2, in.layout, a->comp, in.rms_grid, lanes, pitch); });
+  if (in.options.refine_clusters && j.with < kWorthRefining * j.without) {
+    RefineGofClusters(ctx, in.options, &a->clusters, refine_seconds);
+    PutBuffer(ctx.buffers, std::move(a->comp.coeff));
+    a->comp = PrepareVariant(ctx, GridInts(ctx, in.frames, in.n), in.B, in.key, in.next_key,
+                             &a->clusters.cl, in.disp_step);
+    j.with = EstimateCost(k, probe, in.layout, a->comp, in.rms_grid, lanes, pitch);
   }
+  j.chosen = j.with < j.without || a->comp.clusters <= 1 ? std::move(a->comp) : std::move(a->plain);
+  return j;
+}
+
+// Stage: the candidate variants of a GOF, prepared from its grid ints X:
+// one, the variant to code, or (in.trial) several, to be coded and the
+// smallest kept. With compensation auto: plain or translation (judged by
+// estimate), then for version 2 files the affine variant too, kept if its
+// estimate is lower still.
+std::vector<Variant> CandidateVariants(const GofInputs& in, Buffer X, double* refine_seconds) {
+  const CodecContext& ctx = in.ctx;
+  const CodecConfig& cfg = ctx.config;
+  std::vector<Variant> out;
+  const bool try_comp = cfg.compensation != Compensation::kOff && in.n >= 2;
   if (!try_comp) {
-    chosen = std::move(plain);
-  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
-             (comp.clusters <= 1 && !trial)) {
-    chosen = std::move(comp);
-  } else {
-    // Auto: keep compensation only if its estimated cost, side information
-    // included, is lower at the steps the target suggests. It is first
-    // judged with the least-squares clusters; only when that comes within
-    // kWorthRefining of the plain GOF are they refined (Ceres, about a
-    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
-    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
-    // clusters won 69 times, each time with least-squares ones at most
-    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
-    constexpr double kWorthRefining = 1.2;
-    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
-    double without = 0, with = 0;
-    tbb::parallel_invoke(
-        [&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-        [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
-    const GofClusters unrefined = clusters;
-    if (options.refine_clusters && with < kWorthRefining * without) {
-      refine();
-      PutBuffer(ctx.buffers, std::move(comp.coeff));
-      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
-      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    out.push_back(
+        PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, nullptr, in.disp_step));
+    return out;
+  }
+  if (cfg.compensation == Compensation::kOn) {
+    GofClusters clusters = ClusterGof(ctx, X, in.options);
+    RefineGofClusters(ctx, in.options, &clusters, refine_seconds);
+    out.push_back(
+        PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, &clusters.cl, in.disp_step));
+    return out;
+  }
+  if (cfg.compensation == Compensation::kAffine) {
+    out.push_back(BestAffineVariant(ctx, X, in.B, in.key, in.next_key, in.disp_step, in.options,
+                                    in.layout, in.rms_grid));
+    PutBuffer(ctx.buffers, std::move(X));
+    return out;
+  }
+  AutoVariants a = PrepareAutoVariants(in, std::move(X));
+  if (a.comp.clusters <= 1 && !in.trial) {
+    out.push_back(std::move(a.comp));
+    PutBuffer(ctx.buffers, std::move(a.plain.coeff));
+    return out;
+  }
+  const GofClusters unrefined = a.clusters;
+  Judged j = JudgeTranslation(in, &a, refine_seconds);
+  out.push_back(std::move(j.chosen));
+  if (cfg.format_version >= 2) {
+    double cost = 0;  // the affine variant's estimate, as EstimateCost gives it
+    Buffer Xa = GridInts(ctx, in.frames, in.n);
+    Variant affine = BestAffineVariant(ctx, Xa, in.B, in.key, in.next_key, in.disp_step, in.options,
+                                       in.layout, in.rms_grid, &unrefined, &cost);
+    PutBuffer(ctx.buffers, std::move(Xa));
+    if (std::getenv("MCW_DEBUG"))
+      std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", j.without,
+                   j.with, cost);
+    if (in.trial) {
+      for (Variant* other : {&a.plain, &a.comp, &affine})
+        if (!other->coeff.empty()) out.push_back(std::move(*other));
+      return out;
     }
-    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
-    // Version 2 files: the affine variant too, kept if its estimate is lower still.
-    if (cfg.format_version >= 2) {
-      double a = 0;  // its estimate, as EstimateCost gives it
-      Buffer Xa = grid_ints();
-      Variant affine = BestAffineVariant(ctx, Xa, B, key, next_key, disp_step, options, g.layout,
-                                         rms_grid, &unrefined, &a);
-      PutBuffer(ctx.buffers, std::move(Xa));
-      if (std::getenv("MCW_DEBUG"))
-        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with,
-                     a);
-      if (trial) {
-        std::vector<Variant> candidates;
-        candidates.push_back(std::move(chosen));
-        for (Variant* other : {&plain, &comp, &affine})
-          if (!other->coeff.empty()) candidates.push_back(std::move(*other));
-        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates),
-                             budget, rms_grid);
-      }
-      if (a < std::min(with, without)) {
-        PutBuffer(ctx.buffers, std::move(chosen.coeff));
-        chosen = std::move(affine);
-      } else {
-        PutBuffer(ctx.buffers, std::move(affine.coeff));
-      }
+    if (cost < std::min(j.with, j.without)) {
+      PutBuffer(ctx.buffers, std::move(out[0].coeff));
+      out[0] = std::move(affine);
+    } else {
+      PutBuffer(ctx.buffers, std::move(affine.coeff));
     }
   }
-  PutBuffer(ctx.buffers,
-            std::move(plain.coeff));  // the variant not chosen (the other is moved from)
-  PutBuffer(ctx.buffers, std::move(comp.coeff));
-  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget,
-                        rms_grid);
+  // The variant not chosen (the other is moved from).
+  PutBuffer(ctx.buffers, std::move(a.plain.coeff));
+  PutBuffer(ctx.buffers, std::move(a.comp.coeff));
+  return out;
+}
+
+}  // namespace
+
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
+                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
+                               const EncodeOptions& options) {
+  EncodedGof enc;
+  const GofInputs in = StartGof(ctx, frames, n, key, next_key, budget, options, &enc);
+  std::vector<Variant> candidates =
+      CandidateVariants(in, GridInts(ctx, frames, n), &enc.refine_seconds);
+  if (candidates.size() > 1)
+    return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates),
+                         budget, in.rms_grid);
+  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates[0]),
+                        budget, in.rms_grid);
 }
 
 }  // namespace mcw
