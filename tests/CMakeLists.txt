@@ -42,6 +42,7 @@ target_link_libraries(kernels_test PRIVATE mcw_kernels)
 
 mcw_test(pipeline_test
   pipeline/affine_test.cc
+  pipeline/allocate_test.cc
   pipeline/attributes_test.cc
   pipeline/backends_codec_test.cc
   pipeline/cluster_test.cc
