@@ -70,44 +70,54 @@ Allocation Search(const std::vector<SubbandRd>& rd, Feasible feasible, bool want
   return best;
 }
 
-}  // namespace
+// A move of one subband from one point to the next: what it buys and what
+// it spends of the bound.
+struct MoveTerms {
+  double gain = 0, cost = 0;
+};
 
-Allocation AllocateMinRate(const std::vector<SubbandRd>& rd, double max_weighted_dist) {
-  auto feasible = [&](const Allocation& a) { return a.weighted_dist <= max_weighted_dist; };
-  Allocation a = Search(rd, feasible, false);
+// The Lagrangian search for `bound` on the total `spent` (a member of
+// Allocation), then the greedy pass in direction `dir`: every move that
+// gains and keeps the total within the bound is taken, the best gain per
+// cost first (the cost floored at 1e-30), the totals recounted after each.
+// Where the bound cannot be met, the search's closest allocation.
+template <class Terms>
+Allocation SearchThenGreedy(const std::vector<SubbandRd>& rd, double bound,
+                            double Allocation::*spent, StepDirection dir, Terms terms) {
+  auto feasible = [&](const Allocation& a) { return a.*spent <= bound; };
+  Allocation a = Search(rd, feasible, dir == StepDirection::kFiner);
   if (!feasible(a)) return a;
-  // Greedy: coarsen the subband with the best bits saved per distortion added
-  // while the bound still holds.
   auto ratio = [&](size_t i, const RdPoint& from, const RdPoint& to) -> std::optional<double> {
-    const double dbits = from.bits - to.bits;
-    const double ddist = rd[i].weight * (to.dist - from.dist);
-    if (dbits <= 0 || a.weighted_dist + ddist > max_weighted_dist) return std::nullopt;
-    return dbits / std::max(ddist, 1e-30);
+    const MoveTerms m = terms(rd[i].weight, from, to);
+    if (m.gain <= 0 || a.*spent + m.cost > bound) return std::nullopt;
+    return m.gain / std::max(m.cost, 1e-30);
   };
-  GreedySteps(rd, &a.choice, StepDirection::kCoarser, -1, SIZE_MAX, ratio, [&](size_t) {
+  GreedySteps(rd, &a.choice, dir, -1, SIZE_MAX, ratio, [&](size_t) {
     Recount(rd, &a);
     return GreedyVerdict::kTaken;
   });
   return a;
 }
 
+}  // namespace
+
+Allocation AllocateMinRate(const std::vector<SubbandRd>& rd, double max_weighted_dist) {
+  // Greedy: coarsen the subband with the best bits saved per distortion added
+  // while the bound still holds.
+  return SearchThenGreedy(rd, max_weighted_dist, &Allocation::weighted_dist,
+                          StepDirection::kCoarser,
+                          [](double weight, const RdPoint& from, const RdPoint& to) {
+                            return MoveTerms{from.bits - to.bits, weight * (to.dist - from.dist)};
+                          });
+}
+
 Allocation AllocateMinDistortion(const std::vector<SubbandRd>& rd, double max_bits) {
-  auto feasible = [&](const Allocation& a) { return a.bits <= max_bits; };
-  Allocation a = Search(rd, feasible, true);
-  if (!feasible(a)) return a;
   // Greedy: refine the subband with the best distortion removed per bit added
   // while the budget still holds.
-  auto ratio = [&](size_t i, const RdPoint& from, const RdPoint& to) -> std::optional<double> {
-    const double dbits = to.bits - from.bits;
-    const double ddist = rd[i].weight * (from.dist - to.dist);
-    if (ddist <= 0 || a.bits + dbits > max_bits) return std::nullopt;
-    return ddist / std::max(dbits, 1e-30);
-  };
-  GreedySteps(rd, &a.choice, StepDirection::kFiner, -1, SIZE_MAX, ratio, [&](size_t) {
-    Recount(rd, &a);
-    return GreedyVerdict::kTaken;
-  });
-  return a;
+  return SearchThenGreedy(rd, max_bits, &Allocation::bits, StepDirection::kFiner,
+                          [](double weight, const RdPoint& from, const RdPoint& to) {
+                            return MoveTerms{weight * (from.dist - to.dist), to.bits - from.bits};
+                          });
 }
 
 std::vector<int32_t> StepsOf(const std::vector<SubbandRd>& rd, const Allocation& a) {
