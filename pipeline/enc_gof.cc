@@ -2,6 +2,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Encoder side of a GOF: key frame, clustering, compensation, lifting,
 // allocation, quantization and entropy coding (see gof.h for the data flow).
+// EncodeGof and CodeGofVariant read as their stages; the quantization stage
+// is GofQuantizer (gof_quantizer.h), the rate control (R-D curves,
+// allocation, closed loops) lives in rate/.
 #include <algorithm>
 #include <atomic>
 #include <bit>
