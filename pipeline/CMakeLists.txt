@@ -5,6 +5,8 @@
 add_library(mcw_pipeline
   model/affine.cc
   rate/allocate.cc
+  rate/closed_loop.cc
+  rate/rd_curve.cc
   entropy/attributes.cc
   model/cluster.cc
   entropy/coefficients.cc
@@ -23,6 +25,7 @@ add_library(mcw_pipeline
   enc_writer.cc
   encoder.cc
   gof.cc
+  gof_quantizer.cc
   format/gof_header.cc
   model/grid.cc
   memory.cc

@@ -2,6 +2,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Encoder side of a GOF: key frame, clustering, compensation, lifting,
 // allocation, quantization and entropy coding (see gof.h for the data flow).
+// EncodeGof and CodeGofVariant read as their stages; the quantization stage
+// is GofQuantizer (gof_quantizer.h), the rate control (R-D curves,
+// allocation, closed loops) lives in rate/.
 #include <algorithm>
 #include <atomic>
 #include <bit>
@@ -20,6 +23,9 @@
 #include "pipeline/entropy/coefficients.h"
 #include "pipeline/entropy/corrections.h"
 #include "pipeline/gof.h"
+#include "pipeline/gof_quantizer.h"
+#include "pipeline/rate/closed_loop.h"
+#include "pipeline/rate/rd_curve.h"
 #include "pipeline/rate/rdoq.h"
 #include "pipeline/entropy/side_info.h"
 
@@ -36,15 +42,6 @@ int64_t RoundDiv(int64_t a, int64_t b) {
   return num >= 0 ? num / den : -((-num + den - 1) / den);
 }
 
-// Rounding offset of the deadzone quantizer, in 1/16 of the step: plain
-// rounding for the key frame and low band, a slight deadzone for the details
-// (7/16, measured best of 4..8/16 on all six development sequences: with
-// spatial prediction, a wider deadzone costs more error than it saves bits).
-int32_t RoundingFor(const Subband& s, int32_t step) {
-  const int64_t num = (s.key || s.low) ? 8 : 7;
-  return static_cast<int32_t>(std::min<int64_t>(step - 1, (int64_t(step) * num) / 16));
-}
-
 // Displacement step in grid units: about half the per-coordinate error
 // budget, so rounding the displacements costs a few percent of the budget
 // while keeping them cheap to send.
@@ -53,15 +50,6 @@ int32_t DisplacementStep(const CodecConfig& cfg, double budget_rms_grid) {
   if (budget_rms_grid > 0)
     return static_cast<int32_t>(std::clamp(budget_rms_grid / 2, 1.0, double(1 << 20)));
   return 8;
-}
-
-// c and q: frames `pitch` apart.
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
-                     int32_t* q, size_t lanes, size_t pitch,
-                     const std::vector<uint32_t>& positions) {
-  const int32_t r = RoundingFor(s, step);
-  for (uint32_t p : positions)
-    k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
 }
 
 // One way of preparing a GOF for coding: clusters and displacements (or a
@@ -433,235 +421,6 @@ double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const Go
   return bits;
 }
 
-// What quantizing magnitudes a at `step` with rounding offset r does:
-// k = floor((a + r) / step), error a - k * step. The quotient is taken in
-// double, exact here: a + r < 2^31, so its rounding error stays below the
-// 1 / step that separates it from the next integer.
-//   dist   sum of squared errors;
-//   proxy  an order-0 estimate of the bits of the k, in the coder's own
-//          binarisation: the Elias-gamma class of each k (its bit length b,
-//          0 for k = 0) at its empirical entropy, plus b - 1 bits below the
-//          top bit and a sign per non-zero k. It ignores prediction and
-//          contexts; MeasureRd scales it to the real coder (see there).
-// Magnitudes are sampled up to 2^30 (lifted grid values stay far below it),
-// so (a + r) / step < 2^31 and its quotient converts to int32: that keeps
-// the error loop vectorizable on baseline x86-64.
-constexpr uint32_t kMaxSampledMagnitude = 1u << 30;
-struct QuantizationStats {
-  double dist = 0;
-  double proxy = 0;
-};
-QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32_t step) {
-  const double rd = r, sd = step;
-  QuantizationStats q;
-  // The error over every magnitude: four partial sums break the dependency
-  // chain, and the loop vectorizes.
-  {
-    double sum[4] = {0, 0, 0, 0};
-    const size_t n = mags.size();
-    size_t i = 0;
-    for (; i + 4 <= n; i += 4) {
-      for (int j = 0; j < 4; ++j) {
-        const double a = mags[i + j];
-        const double e = a - double(int32_t((a + rd) / sd)) * sd;
-        sum[j] += e * e;
-      }
-    }
-    for (; i < n; ++i) {
-      const double a = mags[i];
-      const double e = a - double(int32_t((a + rd) / sd)) * sd;
-      sum[0] += e * e;
-    }
-    q.dist = (sum[0] + sum[1]) + (sum[2] + sum[3]);
-  }
-  // The proxy over every 4th (a histogram does not vectorize; 16K values
-  // estimate the entropy of a few dozen classes well), scaled to all.
-  uint32_t hist[34] = {};
-  size_t counted = 0;
-  // (A product with the reciprocal can be off by one at exact multiples of
-  // the step: immaterial to an estimate.)
-  const double inv = 1.0 / sd;
-  for (size_t i = 0; i < mags.size(); i += 4, ++counted)
-    ++hist[std::bit_width(uint32_t(int32_t((mags[i] + rd) * inv)))];
-  for (int b = 0; b < 34; ++b) {
-    if (hist[b] == 0) continue;
-    const double c = hist[b];
-    q.proxy += c * (-std::log2(c / double(counted)) +
-                    (b > 0 ? double(b) : 0.0));  // class, b - 1 bits, sign
-  }
-  q.proxy *= double(mags.size()) / double(counted);
-  return q;
-}
-
-// The ladder entries whose rates are priced with the real coder.
-//
-// With an error target the allocation picks steps between 0.8 and 6.5 est
-// (see MeasureRd), so two anchors sit nearest 1.2 est and 4 est; the rates
-// at the other steps come from the proxy, scaled by its ratio to the real
-// rate at the anchors (log-linear in the step, extrapolated beyond them).
-// Measured on the six development sequences at KG 0.5 and 0.1 against
-// pricing every step: from 0.8 to 6.5 est the rates are off by 0.9 %
-// (median) and 7 % (90th percentile); pricing every other step and
-// interpolating, as before, was off by 0.7 % and 5 % at the unpriced steps
-// for five times the pricing. File sizes at equal KG did not change
-// (-0.07 % over 24 encodes of the six sequences at KG 0.1 to 1); three
-// anchors (1, 2.5 and 6 est) did no better (-0.04 %).
-//
-// A size target only hints at the rms and its steps spread wider: every
-// other entry is priced there, and the rates between are interpolated; so
-// too on short ladders. `*proxy` tells which.
-std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget,
-                              bool* proxy) {
-  std::vector<bool> priced(ladder.size(), false);
-  *proxy = !(bits_budget || ladder.size() <= 6 || !(est > 0));
-  if (!*proxy) {
-    for (size_t i = 0; i < ladder.size(); ++i) priced[i] = i % 2 == 0 || i + 1 == ladder.size();
-    return priced;
-  }
-  for (double f : {1.2, 4.0}) {
-    size_t best = 0;
-    for (size_t i = 1; i < ladder.size(); ++i)
-      if (std::fabs(std::log(ladder[i] / (f * est))) <
-          std::fabs(std::log(ladder[best] / (f * est))))
-        best = i;
-    priced[best] = true;
-  }
-  priced.back() = true;
-  return priced;
-}
-
-// Measured rate-distortion curve of one subband. Rates come from coding up to
-// three samples spread over the subband with fresh models, scaled to all its
-// samples; distortions (and the rate proxy) from a spread sample of up to 64K
-// of its coefficients (quantization depends on |c| alone).
-SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget) {
-  const kernels::Kernels& k = ctx.kernels;
-  SubbandRd rd;
-  rd.weight = sb.weight;
-  const size_t m = sb.positions.size();
-  const size_t picks = std::min<size_t>(3, m);
-  // The picked samples, copied together: quantizing them touches 3 frames,
-  // not the GOF.
-  std::vector<int32_t> local(picks * pitch), scratch(picks * pitch);
-  std::vector<uint32_t> local_pos(picks);
-  for (size_t i = 0; i < picks; ++i) {
-    const uint32_t p = sb.positions[picks == 1 ? 0 : (i * (m - 1)) / (picks - 1)];
-    std::copy(C + size_t(p) * pitch, C + size_t(p) * pitch + lanes, local.begin() + i * pitch);
-    local_pos[i] = uint32_t(i);
-  }
-  const double rate_scale = double(m) / double(picks);
-  const size_t total = m * lanes;
-  const size_t stride = std::max<size_t>(1, total / 65536);
-  // The largest magnitude over every coefficient (a loop that vectorizes),
-  // then every stride-th coefficient of the subband in order (j = sample
-  // index x lanes + lane) sampled.
-  int32_t hi = 0, lo = 0;
-  for (uint32_t p : sb.positions) {
-    const int32_t* row = C + size_t(p) * pitch;
-    for (size_t i = 0; i < lanes; ++i) {
-      hi = std::max(hi, row[i]);
-      lo = std::min(lo, row[i]);
-    }
-  }
-  const uint32_t max_abs = std::max(uint32_t(hi), 0u - uint32_t(lo));
-  std::vector<double> mags;
-  mags.reserve(total / stride + 1);
-  size_t first = 0;  // the first lane of the next row sampled
-  for (uint32_t p : sb.positions) {
-    const int32_t* row = C + size_t(p) * pitch;
-    size_t i = first;
-    for (; i < lanes; i += stride) {
-      const uint32_t a = row[i] < 0 ? 0u - uint32_t(row[i]) : uint32_t(row[i]);
-      mags.push_back(std::min(a, kMaxSampledMagnitude));
-    }
-    first = i - lanes;
-  }
-  const double dist_scale = double(total) / double(mags.size());
-  const int32_t max_step =
-      static_cast<int32_t>(std::min<int64_t>(int64_t(1) << 30, 2 * int64_t(max_abs) + 2));
-  // The ladder of steps, around the high-rate estimate est = sqrt(12 / w) * rms.
-  // With an error target the chosen step was between 0.8 and 6.5 est on all
-  // six development sequences at KG 0.05..3 (or the step that zeroes the
-  // whole subband): the ladder spans est / 2 to 16 est, plus that last step.
-  // A size target only hints at the rms, so its ladder spans est / 32 up.
-  const double est = std::sqrt(12.0 / sb.weight) * rms_grid;
-  const int32_t min_step =
-      rms_grid > 0
-          ? static_cast<int32_t>(std::clamp(est / (bits_budget ? 32 : 2), 1.0, double(max_step)))
-          : 1;
-  const int32_t top_step =
-      rms_grid > 0 && !bits_budget
-          ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
-          : max_step;
-  std::vector<int32_t> ladder = StepLadder(min_step, top_step);
-  if (ladder.back() < max_step) ladder.push_back(max_step);  // the whole subband zeroed
-  bool use_proxy = false;
-  const std::vector<bool> price = PricedSteps(ladder, est, bits_budget, &use_proxy);
-  CoefficientCoder coder(ctx.topo, ctx.config.predictor, k);
-  std::vector<bool> priced;
-  std::vector<double> proxy;
-  for (size_t i = 0; i < ladder.size(); ++i) {
-    const int32_t step = ladder[i];
-    RdPoint pt;
-    pt.step = step;
-    // The picks are quantized at every step (cheap next to coding them): a
-    // step that zeroes them all is priced (a flag per sample) and ends the
-    // ladder, since coarser steps change nothing.
-    QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
-    bool zero = true;
-    for (size_t j = 0; j < picks; ++j) zero = zero && AllZero(scratch.data() + j * pitch, lanes);
-    if (price[i] || zero) pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
-    const QuantizationStats qs = Quantization(mags, RoundingFor(sb, step), step);
-    pt.dist = qs.dist * dist_scale;
-    rd.points.push_back(pt);
-    priced.push_back(price[i] || zero);
-    proxy.push_back(qs.proxy * dist_scale);
-    if (zero) break;
-  }
-  // An unpriced last point (the ladder ended on it) takes its neighbour's rate.
-  if (!priced.back())
-    rd.points.back().bits = rd.points[rd.points.size() - 2].bits, priced.back() = true;
-  const size_t P = rd.points.size();
-  if (use_proxy) {
-    // Ratios real / proxy at the anchors (the last, zeroing, step is not
-    // one: the proxy knows nothing of the per-sample flags).
-    std::vector<std::pair<double, double>> anchor;  // (log step, log ratio)
-    for (size_t i = 0; i + 1 < P; ++i)
-      if (priced[i] && proxy[i] > 0 && rd.points[i].bits > 0)
-        anchor.push_back(
-            {std::log(double(rd.points[i].step)), std::log(rd.points[i].bits / proxy[i])});
-    if (!anchor.empty()) {
-      for (size_t i = 0; i + 1 < P; ++i) {
-        if (priced[i]) continue;
-        const double x = std::log(double(rd.points[i].step));
-        double log_ratio = anchor.front().second;
-        if (anchor.size() > 1) {
-          // The bracketing pair, or the nearest pair outside them.
-          size_t a = 1;
-          while (a + 1 < anchor.size() && x > anchor[a].first) ++a;
-          const double t = (x - anchor[a - 1].first) / (anchor[a].first - anchor[a - 1].first);
-          log_ratio = anchor[a - 1].second + (anchor[a].second - anchor[a - 1].second) * t;
-        }
-        const double ratio = std::exp(log_ratio);
-        rd.points[i].bits = ratio * proxy[i];
-        priced[i] = true;
-      }
-    }
-  }
-  // Whatever is left unpriced: log-linear interpolation between its priced neighbours.
-  for (size_t i = 1; i + 1 < P; ++i) {
-    if (priced[i]) continue;
-    size_t lo_i = i - 1, hi_i = i + 1;
-    while (!priced[hi_i]) ++hi_i;
-    const double lo = rd.points[lo_i].bits, hi = rd.points[hi_i].bits;
-    const double t = std::log(double(rd.points[i].step) / rd.points[lo_i].step) /
-                     std::log(double(rd.points[hi_i].step) / rd.points[lo_i].step);
-    rd.points[i].bits = lo > 0 && hi > 0 ? lo * std::pow(hi / lo, t) : lo + (hi - lo) * t;
-  }
-  return rd;
-}
-
 }  // namespace
 
 int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
@@ -814,22 +573,14 @@ std::vector<uint8_t> EncodedGof::Serialize() const {
   return SerializeGofHeader(h);
 }
 
-// Single-subband coarsenings tried after the closed loop (see there).
-constexpr int kFillTries = 6;
+namespace {
 
-// The GOF coded with one prepared variant: the steps chosen for the
-// budget, the coefficients coded. enc: the GOF's key frame and layout
-// (enc.data's n, boundary, layout and key_step) set.
-StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n,
-                                    const EncodedKey& key, const EncodedKey* next_key,
-                                    EncodedGof enc, Variant chosen, const GofBudget& budget,
-                                    double rms_grid) {
-  const CodecConfig& cfg = ctx.config;
-  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-  const kernels::Kernels& k = ctx.kernels;
-  GofData& g = enc.data;
-  const double step2 = cfg.grid.step * cfg.grid.step;
-  Buffer X;
+// Stage: the chosen variant adopted into `enc` (its clusters, displacements
+// and their bytes; for an affine GOF the per-lane displacements the decoder
+// will derive); returns its lifted coefficients.
+StatusOr<Buffer> AdoptVariant(const CodecContext& ctx, const EncodedKey& key, Variant chosen,
+                              EncodedGof* enc) {
+  GofData& g = enc->data;
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
   g.disp_step = chosen.disp_step;
@@ -842,314 +593,91 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     g.lane_disp = GetBuffer(ctx.buffers, 0);
     MCW_RETURN_IF_ERROR(AffineLaneDisplacements(ctx, key.decoded.data(), &g));
   }
-  enc.labels = std::move(chosen.labels_bytes);
-  enc.displacements = std::move(chosen.disp_bytes);
-  X = std::move(chosen.coeff);
-  const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() +
-                                  10 + 2 * g.layout.subbands.size());
-  const Buffer& C = X;
+  enc->labels = std::move(chosen.labels_bytes);
+  enc->displacements = std::move(chosen.disp_bytes);
+  return std::move(chosen.coeff);
+}
 
-  CoefficientCoder coder(ctx.topo, cfg.predictor, k);
-  const std::vector<Subband>& subbands = g.layout.subbands;
-  const size_t S = subbands.size();
-  // Only the subbands' positions are quantized and coded (sample 0 is the key frame).
-  ScopedBuffer q(ctx.buffers, size_t(n) * pitch);
+// Stage: the measured rate-distortion curve of every subband of the lifted
+// coefficients C, in parallel.
+std::vector<SubbandRd> MeasureCurves(const CodecContext& ctx, const GofLayout& layout,
+                                     const Buffer& C, double rms_grid, bool bits_budget) {
+  const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
+  std::vector<SubbandRd> rd(layout.subbands.size());
+  tbb::parallel_for(size_t(0), rd.size(), [&](size_t s) {
+    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget);
+  });
+  return rd;
+}
+
+// Stage: rate control, the steps of every subband for the budget (not
+// kExact): the R-D curves of C, then the closed loop on the measured error
+// (kDistortion, kMaxError) or on the coded size (kBits), through the GOF's
+// quantizer. enc: the GOF with its variant adopted.
+std::vector<int32_t> RateControl(const CodecContext& ctx, const float* frames,
+                                 const EncodedKey& key, const EncodedGof& enc, const Buffer& C,
+                                 const GofBudget& budget, double rms_grid,
+                                 GofQuantizer& quantizer) {
+  const CodecConfig& cfg = ctx.config;
+  const GofData& g = enc.data;
+  const std::vector<SubbandRd> rd =
+      MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits);
+  if (budget.kind == GofBudget::kBits) {
+    // Closed loop on the actual coded size: keep the allocation that lands
+    // nearest the budget, less the GOF's side information.
+    const double side_bits = 8.0 * (enc.key.size() + enc.labels.size() + enc.displacements.size() +
+                                    10 + 2 * g.layout.subbands.size());
+    return StepsForBits(rd, budget.value - side_bits, quantizer);
+  }
+  // The main layer of a max-error GOF aims at an RMS error; the corrections
+  // take care of the vertices beyond the bound. The key frame's error is
+  // fixed before the allocation starts.
+  const double target = budget.kind == GofBudget::kDistortion
+                            ? budget.value
+                            : budget.rms_hint * budget.rms_hint * double(g.n) * cfg.lanes();
+  const double key_error = KeyFrameError(cfg, key, frames);
+  return StepsForError(rd, target, key_error, cfg.grid.step * cfg.grid.step, quantizer,
+                       std::getenv("MCW_DEBUG") ? PrintDistortionTry : nullptr);
+}
+
+}  // namespace
+
+// The GOF coded with one prepared variant: the variant adopted, the steps
+// chosen for the budget (rate control; all 1 for kExact), the coefficients
+// quantized and coded, the error measured, the correction layer added.
+// enc: the GOF's key frame and layout (enc.data's n, boundary, layout and
+// key_step) set.
+StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames, uint32_t n,
+                                    const EncodedKey& key, const EncodedKey* next_key,
+                                    EncodedGof enc, Variant chosen, const GofBudget& budget,
+                                    double rms_grid) {
+  const CodecConfig& cfg = ctx.config;
+  GofData& g = enc.data;
+  MCW_ASSIGN_OR_RETURN(Buffer C, AdoptVariant(ctx, key, std::move(chosen), &enc));
+  const size_t S = g.layout.subbands.size();
   g.steps.assign(S, 1);
   // Every frame is written before it is read: the key frame here, the
   // others (each in one subband) whenever steps are chosen.
-  g.coeff = GetBuffer(ctx.buffers, size_t(n) * pitch);
+  g.coeff = GetBuffer(ctx.buffers, size_t(n) * cfg.pitch());
   std::copy(key.decoded.begin(), key.decoded.end(), g.coeff.begin());
-  // GOF buffers back to the pool on every way out with a result.
-  auto release = [&] {
-    PutBuffer(ctx.buffers, std::move(X));
-    PutBuffer(ctx.buffers, std::move(g.coeff));
-    PutBuffer(ctx.buffers, std::move(g.lane_disp));
-  };
-
-  // Quantizing the GOF at a set of steps (into q, and dequantized into
-  // g.coeff: what the decoder will have) and measuring the error of its
-  // reconstruction go by lane ranges, in parallel (see LaneRanges): each
-  // range is quantized, rebuilt and measured while it is in cache. Coding q
-  // into enc.coefficients is a separate step, done only where the size is
-  // needed. The error is the squared error (input units^2) of the decoded
-  // GOF, exact, since both lifting ends are the decoder's own key frames;
-  // partial sums are added in range order, the same whatever the threads.
-  const std::vector<LaneRange> ranges = LaneRanges(cfg);
-  const ReconstructionPlan plan =
-      PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
-  Pool<Buffer>
-      range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
-  std::vector<double> lane_origin(
-      ranges.empty() ? 0 : ranges[0].size());  // the grid origin of each lane of a range
-  for (size_t j = 0; j < lane_origin.size(); ++j) lane_origin[j] = cfg.grid.origin[j % 3];
-  std::vector<double> range_e(ranges.size()), range_m(ranges.size());
-  bool quantized = false;
-  std::vector<int32_t> coded_steps;     // the steps enc.coefficients holds
-  std::vector<int32_t> measured_steps;  // the steps enc.error was measured at
-  // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h): the closed
-  // loop below measures its error like any other.
-  std::unique_ptr<RdoqQuantizer> rdoq;
-  if (budget.kind == GofBudget::kDistortion && cfg.rdoq)
-    rdoq = std::make_unique<RdoqQuantizer>(ctx.topo, cfg.predictor, k, subbands, C.data());
-  // `steps`: quantize at them first (null: measure g.coeff as it is);
-  // `rebuild`: rebuild and measure (else quantize only). Returns the error.
-  auto quantize_and_measure = [&](const std::vector<int32_t>* steps, bool rebuild) {
-    // Every subband position with its step and rounding: one batched call per range.
-    std::vector<uint32_t> positions;
-    std::vector<int32_t> frame_steps, frame_roundings;
-    if (steps) {
-      g.steps = *steps;
-      quantized = true;
-      for (size_t s = 0; s < S; ++s) {
-        const int32_t step = (*steps)[s], rounding = RoundingFor(subbands[s], step);
-        for (uint32_t p : subbands[s].positions) {
-          positions.push_back(p);
-          frame_steps.push_back(step);
-          frame_roundings.push_back(rounding);
-        }
-      }
-    }
-    auto quantize_range = [&](const LaneRange& r) {
-      k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
-                         g.coeff.data() + r.begin, positions.size(), positions.data(),
-                         frame_steps.data(), frame_roundings.data()});
-    };
-    // RDOQ goes by subband, over whole samples, before any range is rebuilt.
-    if (steps && rdoq) {
-      std::vector<int32_t> roundings(S);
-      for (size_t s = 0; s < S; ++s) roundings[s] = RoundingFor(subbands[s], (*steps)[s]);
-      rdoq->Quantize(*steps, roundings, q.data(), g.coeff.data());
-    }
-    tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
-      const LaneRange r = ranges[i];
-      if (steps && !rdoq) quantize_range(r);
-      if (!rebuild) return;
-      const size_t rp = kernels::FramePitch(r.size());
-      Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
-      ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
-      // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
-      // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
-      // on whole vertices); then per vertex, for the sum and the largest.
-      double es[4] = {0, 0, 0, 0}, ms[4] = {0, 0, 0, 0};
-      std::vector<double> sq(r.size());
-      const double gs = cfg.grid.step;
-      for (uint32_t t = 0; t < n; ++t) {
-        const int32_t* rt = &rec[size_t(t) * rp];
-        const float* ft = frames + size_t(t) * lanes + r.begin;
-        for (size_t j = 0; j < r.size(); ++j) {
-          const double d =
-              double(static_cast<float>(lane_origin[j] + double(rt[j]) * gs)) - double(ft[j]);
-          sq[j] = d * d;
-        }
-        // Four partial sums and maxima: one chain through every vertex was a
-        // twentieth of the encoder's time.
-        size_t j = 0;
-        for (; j + 12 <= r.size(); j += 12) {
-          for (int u = 0; u < 4; ++u) {
-            const double d2 = (sq[j + 3 * u] + sq[j + 3 * u + 1]) + sq[j + 3 * u + 2];
-            es[u] += d2;
-            ms[u] = ms[u] > d2 ? ms[u] : d2;
-          }
-        }
-        for (; j < r.size(); j += 3) {
-          const double d2 = (sq[j] + sq[j + 1]) + sq[j + 2];
-          es[0] += d2;
-          ms[0] = ms[0] > d2 ? ms[0] : d2;
-        }
-      }
-      PutBuffer(&range_buffers, std::move(rec));
-      range_e[i] = (es[0] + es[1]) + (es[2] + es[3]);
-      range_m[i] = std::max(std::max(ms[0], ms[1]), std::max(ms[2], ms[3]));
-    });
-    if (!rebuild) return -1.0;
-    double e = 0, m = 0;
-    for (size_t i = 0; i < ranges.size(); ++i) {
-      e += range_e[i];
-      m = std::max(m, range_m[i]);
-    }
-    enc.error = e;
-    enc.max_error2 = m;
-    measured_steps = g.steps;
-    return e;
-  };
-  auto code_with_steps = [&](const std::vector<int32_t>& steps) {
-    if (!quantized || g.steps != steps) quantize_and_measure(&steps, false);
-    enc.coefficients = coder.Encode(subbands, q.data());
-    coded_steps = steps;
-  };
-  // The error of what was coded last (measured only if it was not yet).
-  auto measure = [&]() {
-    if (measured_steps.empty() || measured_steps != g.steps) quantize_and_measure(nullptr, true);
-  };
-
-  if (budget.kind == GofBudget::kExact || S == 0) {
-    code_with_steps(std::vector<int32_t>(S, 1));
-    measure();
-    MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-    MCW_RETURN_IF_ERROR(KernelStatus(k));
-    release();
-    return enc;
+  {
+    // With EncodeOptions::rdoq, error targets quantize with RDOQ (rdoq.h):
+    // the closed loop measures its error like any other.
+    GofQuantizer quantizer(ctx, frames, next_key, C,
+                           budget.kind == GofBudget::kDistortion && cfg.rdoq, &enc);
+    const std::vector<int32_t> steps =
+        budget.kind == GofBudget::kExact || S == 0
+            ? std::vector<int32_t>(S, 1)
+            : RateControl(ctx, frames, key, enc, C, budget, rms_grid, quantizer);
+    quantizer.Code(steps);  // unless the closed loop coded them last
+    quantizer.Measure();
   }
-
-  // Error of the key frame alone: fixed before the allocation starts.
-  const double key_error = KeyFrameError(cfg, key, frames);
-
-  // Measured rate-distortion curve of every subband, in parallel.
-  std::vector<SubbandRd> rd(S);
-  tbb::parallel_for(size_t(0), S, [&](size_t s) {
-    rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
-                      budget.kind == GofBudget::kBits);
-  });
-  auto steps_of = [&](const Allocation& a) {
-    std::vector<int32_t> steps(S);
-    for (size_t s = 0; s < S; ++s) steps[s] = rd[s].points[a.choice[s]].step;
-    return steps;
-  };
-
-  if (budget.kind == GofBudget::kDistortion || budget.kind == GofBudget::kMaxError) {
-    // The main layer of a max-error GOF aims at an RMS error; the corrections
-    // take care of the vertices beyond the bound.
-    const double target = budget.kind == GofBudget::kDistortion
-                              ? budget.value
-                              : budget.rms_hint * budget.rms_hint * double(n) * lanes;
-    // Weighted coefficient error allowed (grid units^2) once the key frame's is spent.
-    double allowed = std::max(0.0, target - key_error) / step2;
-    // Closed loop: the weighted model error is close to, not equal to, the
-    // measured one; re-allocate until the measured error sits just under the
-    // budget, keeping the best allocation that meets it.
-    // The allowances known to land under (lo) and over (hi) the budget
-    // bracket the search: a proposal outside them is replaced by their
-    // geometric mean, so two allocations on either side of the budget are
-    // narrowed down instead of alternating. Allocations already measured
-    // are not measured again.
-    std::vector<int32_t> best_steps;
-    double best_error = -1, lo = 0, hi = INFINITY;
-    std::vector<std::pair<std::vector<int32_t>, double>> measured;
-    for (int iter = 0, coded = 0; iter < 40 && coded < 12; ++iter) {
-      std::vector<int32_t> steps = steps_of(AllocateMinRate(rd, allowed));
-      double e = -1;
-      for (const auto& [st, err] : measured)
-        if (st == steps) e = err;
-      if (e < 0) {
-        e = quantize_and_measure(&steps, true);  // the error needs no entropy coding
-        ++coded;
-        measured.push_back({steps, e});
-        if (std::getenv("MCW_DEBUG")) {
-          std::fprintf(stderr, "  iter %d allowed %.4g budget %.4g key %.4g e %.4g steps", iter,
-                       allowed * step2, target, key_error, e);
-          for (int32_t st : steps) std::fprintf(stderr, " %d", st);
-          std::fprintf(stderr, "\n");
-        }
-      }
-      double next;
-      if (e <= target) {
-        if (e > best_error) {
-          best_error = e;
-          best_steps = steps;
-        }
-        if (e >= 0.98 * target) break;
-        lo = std::max(lo, allowed);
-        next = allowed * std::min(4.0, std::max(1.1, target / std::max(e, 1e-30)));
-      } else {
-        // Over: tighten in proportion, and at least by 10% so the discrete
-        // curves cannot stall the search.
-        hi = std::min(hi, allowed);
-        next = allowed * std::min(0.9, 0.99 * target / e);
-      }
-      if (!(next > lo && next < hi)) next = lo > 0 ? std::sqrt(lo * hi) : 0.5 * hi;
-      if (hi < INFINITY && lo > 0 && hi / lo < 1.001)
-        break;  // the allocation jumps here: nothing in between
-      allowed = next;
-    }
-    // The allocation moves in jumps (a whole subband a ladder step at a
-    // time, often several at once), so the loop can end well under the
-    // budget with nothing in between. Then single subbands are coarsened by
-    // one step, the one saving the most bits per modelled error first, each
-    // kept if the measured error stays under the budget.
-    if (!best_steps.empty() && best_error < 0.98 * target) {
-      std::vector<size_t> at(S, 0);
-      for (size_t s = 0; s < S; ++s)
-        while (at[s] + 1 < rd[s].points.size() && rd[s].points[at[s]].step != best_steps[s])
-          ++at[s];
-      std::vector<bool> blocked(S, false);
-      for (int tries = 0; tries < kFillTries; ++tries) {
-        size_t pick = S;
-        double pick_ratio = 0;
-        for (size_t s = 0; s < S; ++s) {
-          if (blocked[s] || at[s] + 1 >= rd[s].points.size()) continue;
-          const RdPoint &a = rd[s].points[at[s]], &b = rd[s].points[at[s] + 1];
-          const double saved = a.bits - b.bits,
-                       added = rd[s].weight * std::max(b.dist - a.dist, 1e-30);
-          if (saved > 0 && saved / added > pick_ratio) {
-            pick_ratio = saved / added;
-            pick = s;
-          }
-        }
-        if (pick == S) break;
-        std::vector<int32_t> steps = best_steps;
-        steps[pick] = rd[pick].points[at[pick] + 1].step;
-        const double e = quantize_and_measure(&steps, true);
-        if (e > target) {
-          blocked[pick] = true;
-          continue;
-        }
-        best_steps = steps;
-        best_error = e;
-        ++at[pick];
-        if (e >= 0.98 * target) break;
-      }
-    }
-    if (best_steps.empty()) {
-      // Not reachable by allocation (the key frame alone is over): finest steps.
-      for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points[0].step);
-    }
-    code_with_steps(best_steps);
-  } else {
-    // Closed loop on the actual coded size: keep the allocation that lands
-    // nearest the budget.
-    const double target = budget.value - side_bits;
-    // The sizes of the allocations coded so far: a search that comes back to
-    // one (two allocations either side of the budget, alternating) takes
-    // its size from here instead of coding it again. It still counts as a
-    // try, so the search and its result are what they were without this.
-    double allowed = target, best_gap = INFINITY, last_actual = 0;
-    std::vector<int32_t> best_steps, last_steps;
-    std::vector<std::pair<std::vector<int32_t>, double>> sizes;
-    for (int iter = 0, coded = 0; iter < 24 && coded < 8 && target > 0; ++iter) {
-      std::vector<int32_t> steps = steps_of(AllocateMinDistortion(rd, std::max(0.0, allowed)));
-      const double direction = last_steps.empty() ? 1.0 : (last_actual < target ? 1.1 : 0.9);
-      if (steps == last_steps) {
-        allowed *= direction;
-        continue;
-      }
-      last_steps = steps;
-      double actual = -1;
-      for (const auto& [st, size] : sizes)
-        if (st == steps) actual = size;
-      if (actual < 0) {
-        code_with_steps(steps);
-        actual = 8.0 * enc.coefficients.size();
-        sizes.push_back({steps, actual});
-      }
-      ++coded;
-      last_actual = actual;
-      if (std::abs(actual - target) < best_gap) {
-        best_gap = std::abs(actual - target);
-        best_steps = steps;
-      }
-      if (best_gap <= 0.01 * target) break;
-      allowed *= target / std::max(actual, 1.0);
-    }
-    if (best_steps.empty()) {
-      // No room for coefficients at all (side information over the budget): coarsest steps.
-      for (size_t s = 0; s < S; ++s) best_steps.push_back(rd[s].points.back().step);
-    }
-    if (best_steps != coded_steps) code_with_steps(best_steps);
-  }
-  measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-  MCW_RETURN_IF_ERROR(KernelStatus(k));
-  release();
+  MCW_RETURN_IF_ERROR(KernelStatus(ctx.kernels));
+  // GOF buffers back to the pool.
+  PutBuffer(ctx.buffers, std::move(C));
+  PutBuffer(ctx.buffers, std::move(g.coeff));
+  PutBuffer(ctx.buffers, std::move(g.lane_disp));
   return enc;
 }
 
@@ -1197,138 +725,218 @@ StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames,
   return std::move(coded[best]);
 }
 
-StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
-                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
-                               const EncodeOptions& options) {
+namespace {
+
+// What every stage of a GOF's encode reads: the GOF's frames (n of them,
+// plus the next key frame's where next_key is given), its key frames, its
+// budget, and what the budget implies.
+struct GofInputs {
+  const CodecContext& ctx;
+  const float* frames;
+  uint32_t n;
+  const EncodedKey& key;
+  const EncodedKey* next_key;
+  const GofBudget& budget;
+  const EncodeOptions& options;
+  GofLayout layout;
+  std::vector<int32_t> B;  // the next key frame's grid ints (empty for none)
+  double rms_grid = 0;     // the per-coordinate error aimed at, grid units
+  int32_t disp_step = 1;
+  bool trial = false;  // every candidate coded, the smallest kept (TrialCoded)
+};
+
+// Stage: the GOF's frames as grid ints, n frames pitch() apart (a variant
+// takes them over and lifts them in place).
+Buffer GridInts(const CodecContext& ctx, const float* frames, uint32_t n) {
   const CodecConfig& cfg = ctx.config;
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
-  const kernels::Kernels& k = ctx.kernels;
-  EncodedGof enc;
-  GofData& g = enc.data;
+  Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
+  tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
+    int32_t* xt = &X[size_t(t) * pitch];
+    const float* ft = frames + size_t(t) * lanes;
+    cfg.grid.ToInts(ft, xt, lanes);
+    std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
+  });
+  return X;
+}
+
+// Stage: the encoded GOF started (its frame count, layout and key frame,
+// whose bytes it takes), and the inputs of the stages that follow.
+GofInputs StartGof(const CodecContext& ctx, const float* frames, uint32_t n, EncodedKey& key,
+                   const EncodedKey* next_key, const GofBudget& budget,
+                   const EncodeOptions& options, EncodedGof* enc) {
+  const CodecConfig& cfg = ctx.config;
+  const size_t lanes = cfg.lanes();
+  GofData& g = enc->data;
   g.n = n;
   g.boundary = next_key != nullptr;
   g.layout = MakeLayout(n, g.boundary, cfg.levels, cfg.scheme);
   g.key_step = key.step;
-  enc.key = std::move(key.bytes);
-
-  // Grid ints of the GOF's frames (a variant takes them over and lifts
-  // them in place) and of the next key frame.
-  auto grid_ints = [&] {
-    Buffer X = GetBuffer(ctx.buffers, size_t(n) * pitch);
-    tbb::parallel_for(uint32_t(0), n, [&](uint32_t t) {
-      int32_t* xt = &X[size_t(t) * pitch];
-      const float* ft = frames + size_t(t) * lanes;
-      cfg.grid.ToInts(ft, xt, lanes);
-      std::fill(xt + lanes, xt + pitch, 0);  // the padding, copied with X but never used
-    });
-    return X;
-  };
-  Buffer X = grid_ints();
-  std::vector<int32_t> B;
+  enc->key = std::move(key.bytes);
+  GofInputs in{ctx, frames, n, key, next_key, budget, options, g.layout, {}, 0, 1, false};
   if (g.boundary) {
-    B.resize(lanes);
-    cfg.grid.ToInts(frames + size_t(n) * lanes, B.data(), lanes);
+    in.B.resize(lanes);
+    cfg.grid.ToInts(frames + size_t(n) * lanes, in.B.data(), lanes);
   }
-
   const double step2 = cfg.grid.step * cfg.grid.step;
-  double rms_grid = budget.rms_hint / cfg.grid.step;
+  in.rms_grid = budget.rms_hint / cfg.grid.step;
   if (budget.kind == GofBudget::kDistortion)
-    rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
-  const int32_t disp_step = DisplacementStep(cfg, rms_grid);
-
-  // The GOF with and (where asked or worth trying) without compensation.
-  // Both are prepared at once: a file with fewer GOFs than threads still
-  // keeps the cores busy.
-  Variant plain, comp, chosen;
-  const bool try_comp = cfg.compensation != Compensation::kOff && n >= 2;
+    in.rms_grid = std::sqrt(budget.value / (double(n) * lanes) / step2);
+  in.disp_step = DisplacementStep(cfg, in.rms_grid);
   // Version 2, auto, a small GOF: every candidate is coded (TrialCoded).
-  const bool trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  in.trial = cfg.format_version >= 2 && TrialCoded(cfg, n, budget);
+  return in;
+}
+
+// Stage: the GOF's clusters refined (Ceres), where the options ask for it;
+// the time it took into *seconds.
+void RefineGofClusters(const CodecContext& ctx, const EncodeOptions& options, GofClusters* clusters,
+                       double* seconds) {
+  if (!options.refine_clusters) return;
+  ClusterReport report;
+  RefineClusters(ctx.topo, clusters->p0.data(), clusters->p1.data(), clusters->eps, &clusters->cl,
+                 &report);
+  *seconds = report.refine_seconds;
+}
+
+// Stage (--compensation auto): the plain and the translation variants,
+// prepared at once (a file with fewer GOFs than threads still keeps the
+// cores busy), and the translation's least-squares clusters.
+struct AutoVariants {
+  Variant plain, comp;
   GofClusters clusters;
-  auto refine = [&] {
-    if (!options.refine_clusters) return;
-    ClusterReport report;
-    RefineClusters(ctx.topo, clusters.p0.data(), clusters.p1.data(), clusters.eps, &clusters.cl,
-                   &report);
-    enc.refine_seconds = report.refine_seconds;
-  };
-  if (try_comp && cfg.compensation == Compensation::kOn) {
-    clusters = ClusterGof(ctx, X, options);
-    refine();
-    comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
-  } else if (try_comp && cfg.compensation == Compensation::kAffine) {
-    comp = BestAffineVariant(ctx, X, B, key, next_key, disp_step, options, g.layout, rms_grid);
-    PutBuffer(ctx.buffers, std::move(X));
-  } else if (try_comp) {
-    Buffer Xc = GetBuffer(ctx.buffers, X.size());
-    std::copy(X.begin(), X.end(), Xc.begin());
-    tbb::parallel_invoke(
-        [&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
-        [&] {
-          clusters = ClusterGof(ctx, Xc, options);
-          comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
-        });
-  } else {
-    plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
+};
+AutoVariants PrepareAutoVariants(const GofInputs& in, Buffer X) {
+  const CodecContext& ctx = in.ctx;
+  AutoVariants a;
+  Buffer Xc = GetBuffer(ctx.buffers, X.size());
+  std::copy(X.begin(), X.end(), Xc.begin());
+  tbb::parallel_invoke(
+      [&] {
+        a.plain =
+            PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, nullptr, in.disp_step);
+      },
+      [&] {
+        a.clusters = ClusterGof(ctx, Xc, in.options);
+        a.comp = PrepareVariant(ctx, std::move(Xc), in.B, in.key, in.next_key, &a.clusters.cl,
+                                in.disp_step);
+      });
+  return a;
+}
+
+// Stage (--compensation auto): compensation kept only if its estimated
+// cost, side information included, is lower at the steps the target
+// suggests. It is first judged with the least-squares clusters; only when
+// that comes within kWorthRefining of the plain GOF are they refined
+// (Ceres, about a tenth of the encoder's time) and judged again. Over 319
+// GOFs (six sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
+// clusters won 69 times, each time with least-squares ones at most 1.149 x
+// plain; 139 GOFs were above 1.2, samba's and horse's all. Returns the
+// variant chosen (moved out of `a`) and both estimates.
+struct Judged {
+  Variant chosen;
+  double without = 0, with = 0;  // the plain and translation estimates
+};
+Judged JudgeTranslation(const GofInputs& in, AutoVariants* a, double* refine_seconds) {
+  constexpr double kWorthRefining = 1.2;
+  const CodecContext& ctx = in.ctx;
+  const CodecConfig& cfg = ctx.config;
+  const kernels::Kernels& k = ctx.kernels;
+  const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
+  CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
+  Judged j;
+  tbb::parallel_invoke(
+      [&] { j.without = EstimateCost(k, probe, in.layout, a->plain, in.rms_grid, lanes, pitch); },
+      [&] { j.with = EstimateCost(k, probe2, in.layout, a->comp, in.rms_grid, lanes, pitch); });
+  if (in.options.refine_clusters && j.with < kWorthRefining * j.without) {
+    RefineGofClusters(ctx, in.options, &a->clusters, refine_seconds);
+    PutBuffer(ctx.buffers, std::move(a->comp.coeff));
+    a->comp = PrepareVariant(ctx, GridInts(ctx, in.frames, in.n), in.B, in.key, in.next_key,
+                             &a->clusters.cl, in.disp_step);
+    j.with = EstimateCost(k, probe, in.layout, a->comp, in.rms_grid, lanes, pitch);
   }
+  j.chosen = j.with < j.without || a->comp.clusters <= 1 ? std::move(a->comp) : std::move(a->plain);
+  return j;
+}
+
+// Stage: the candidate variants of a GOF, prepared from its grid ints X:
+// one, the variant to code, or (in.trial) several, to be coded and the
+// smallest kept. With compensation auto: plain or translation (judged by
+// estimate), then for version 2 files the affine variant too, kept if its
+// estimate is lower still.
+std::vector<Variant> CandidateVariants(const GofInputs& in, Buffer X, double* refine_seconds) {
+  const CodecContext& ctx = in.ctx;
+  const CodecConfig& cfg = ctx.config;
+  std::vector<Variant> out;
+  const bool try_comp = cfg.compensation != Compensation::kOff && in.n >= 2;
   if (!try_comp) {
-    chosen = std::move(plain);
-  } else if (cfg.compensation == Compensation::kOn || cfg.compensation == Compensation::kAffine ||
-             (comp.clusters <= 1 && !trial)) {
-    chosen = std::move(comp);
-  } else {
-    // Auto: keep compensation only if its estimated cost, side information
-    // included, is lower at the steps the target suggests. It is first
-    // judged with the least-squares clusters; only when that comes within
-    // kWorthRefining of the plain GOF are they refined (Ceres, about a
-    // tenth of the encoder's time) and judged again. Over 319 GOFs (six
-    // sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
-    // clusters won 69 times, each time with least-squares ones at most
-    // 1.149 x plain; 139 GOFs were above 1.2, samba's and horse's all.
-    constexpr double kWorthRefining = 1.2;
-    CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
-    double without = 0, with = 0;
-    tbb::parallel_invoke(
-        [&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-        [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
-    const GofClusters unrefined = clusters;
-    if (options.refine_clusters && with < kWorthRefining * without) {
-      refine();
-      PutBuffer(ctx.buffers, std::move(comp.coeff));
-      comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
-      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+    out.push_back(
+        PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, nullptr, in.disp_step));
+    return out;
+  }
+  if (cfg.compensation == Compensation::kOn) {
+    GofClusters clusters = ClusterGof(ctx, X, in.options);
+    RefineGofClusters(ctx, in.options, &clusters, refine_seconds);
+    out.push_back(
+        PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, &clusters.cl, in.disp_step));
+    return out;
+  }
+  if (cfg.compensation == Compensation::kAffine) {
+    out.push_back(BestAffineVariant(ctx, X, in.B, in.key, in.next_key, in.disp_step, in.options,
+                                    in.layout, in.rms_grid));
+    PutBuffer(ctx.buffers, std::move(X));
+    return out;
+  }
+  AutoVariants a = PrepareAutoVariants(in, std::move(X));
+  if (a.comp.clusters <= 1 && !in.trial) {
+    out.push_back(std::move(a.comp));
+    PutBuffer(ctx.buffers, std::move(a.plain.coeff));
+    return out;
+  }
+  const GofClusters unrefined = a.clusters;
+  Judged j = JudgeTranslation(in, &a, refine_seconds);
+  out.push_back(std::move(j.chosen));
+  if (cfg.format_version >= 2) {
+    double cost = 0;  // the affine variant's estimate, as EstimateCost gives it
+    Buffer Xa = GridInts(ctx, in.frames, in.n);
+    Variant affine = BestAffineVariant(ctx, Xa, in.B, in.key, in.next_key, in.disp_step, in.options,
+                                       in.layout, in.rms_grid, &unrefined, &cost);
+    PutBuffer(ctx.buffers, std::move(Xa));
+    if (std::getenv("MCW_DEBUG"))
+      std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", j.without,
+                   j.with, cost);
+    if (in.trial) {
+      for (Variant* other : {&a.plain, &a.comp, &affine})
+        if (!other->coeff.empty()) out.push_back(std::move(*other));
+      return out;
     }
-    chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
-    // Version 2 files: the affine variant too, kept if its estimate is lower still.
-    if (cfg.format_version >= 2) {
-      double a = 0;  // its estimate, as EstimateCost gives it
-      Buffer Xa = grid_ints();
-      Variant affine = BestAffineVariant(ctx, Xa, B, key, next_key, disp_step, options, g.layout,
-                                         rms_grid, &unrefined, &a);
-      PutBuffer(ctx.buffers, std::move(Xa));
-      if (std::getenv("MCW_DEBUG"))
-        std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with,
-                     a);
-      if (trial) {
-        std::vector<Variant> candidates;
-        candidates.push_back(std::move(chosen));
-        for (Variant* other : {&plain, &comp, &affine})
-          if (!other->coeff.empty()) candidates.push_back(std::move(*other));
-        return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates),
-                             budget, rms_grid);
-      }
-      if (a < std::min(with, without)) {
-        PutBuffer(ctx.buffers, std::move(chosen.coeff));
-        chosen = std::move(affine);
-      } else {
-        PutBuffer(ctx.buffers, std::move(affine.coeff));
-      }
+    if (cost < std::min(j.with, j.without)) {
+      PutBuffer(ctx.buffers, std::move(out[0].coeff));
+      out[0] = std::move(affine);
+    } else {
+      PutBuffer(ctx.buffers, std::move(affine.coeff));
     }
   }
-  PutBuffer(ctx.buffers,
-            std::move(plain.coeff));  // the variant not chosen (the other is moved from)
-  PutBuffer(ctx.buffers, std::move(comp.coeff));
-  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(chosen), budget,
-                        rms_grid);
+  // The variant not chosen (the other is moved from).
+  PutBuffer(ctx.buffers, std::move(a.plain.coeff));
+  PutBuffer(ctx.buffers, std::move(a.comp.coeff));
+  return out;
+}
+
+}  // namespace
+
+StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uint32_t n,
+                               EncodedKey key, const EncodedKey* next_key, const GofBudget& budget,
+                               const EncodeOptions& options) {
+  EncodedGof enc;
+  const GofInputs in = StartGof(ctx, frames, n, key, next_key, budget, options, &enc);
+  std::vector<Variant> candidates =
+      CandidateVariants(in, GridInts(ctx, frames, n), &enc.refine_seconds);
+  if (candidates.size() > 1)
+    return SmallestCoded(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates),
+                         budget, in.rms_grid);
+  return CodeGofVariant(ctx, frames, n, key, next_key, std::move(enc), std::move(candidates[0]),
+                        budget, in.rms_grid);
 }
 
 }  // namespace mcw
