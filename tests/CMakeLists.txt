@@ -55,6 +55,7 @@ mcw_test(pipeline_test
   pipeline/parallel_test.cc
   pipeline/reconstruct_test.cc
   pipeline/side_info_test.cc
+  pipeline/syntax_test.cc
   pipeline/targets_test.cc
   pipeline/random_access_test.cc
   pipeline/rdoq_test.cc)

@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace mcw::entropy {
@@ -203,6 +204,13 @@ class RangeDecoder {
   uint32_t range_ = 0xFFFFFFFFu;
   size_t overrun_ = 0;
 };
+
+// Whether a syntax written over Coder reads a stream (RangeDecoder) rather
+// than writing one or pricing it: the syntax then receives its values, and
+// checks them (the decoder's input is hostile; the encoder's is valid by
+// contract), where the encoder derives what it codes from its input.
+template <class Coder>
+inline constexpr bool kDecodes = std::is_same_v<Coder, RangeDecoder>;
 
 // Adaptive code for unsigned integers, Elias-gamma shaped: the bit length b
 // of v + 1 in unary (one model per position), then the b bits below its top

@@ -9,6 +9,7 @@
 namespace mcw {
 
 using entropy::BitModel;
+using entropy::kDecodes;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
 using entropy::SIntModel;
@@ -43,30 +44,80 @@ struct LabelModels {
   UIntModel explicit_label;
 };
 
-}  // namespace
-
-std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label,
-                                  uint32_t clusters) {
-  RangeEncoder rc;
-  if (clusters <= 1) return {};
+// The label syntax, one definition for both directions (range_coder.h):
+// label holds topo.V labels, read when encoding and written when decoding
+// (all zero on entry). Per vertex in traversal order: "the predicted
+// label" (when a traversed neighbour has one), else "the next new
+// cluster", else the label explicitly. Decoding checks the canonical
+// numbering and the cluster count.
+template <class Coder, class Labels>
+Status CodeLabels(Coder& rc, const Topology& topo, uint32_t clusters, Labels& label) {
   LabelModels m;
   uint32_t next = 0;
   for (uint32_t v : topo.order) {
     bool unanimous = false;
     const uint32_t pred = PredictLabel(topo, label, v, &unanimous);
     const int ctx = pred == UINT32_MAX ? 0 : (unanimous ? 1 : 2);
-    const uint32_t l = label[v];
-    if (pred != UINT32_MAX) {
-      rc.Encode(m.same[ctx], l != pred);
-      if (l == pred) continue;
+    const uint32_t in = label[v];  // decoding: 0, ignored
+    uint32_t l;
+    if (pred != UINT32_MAX && !rc.Code(m.same[ctx], in != pred)) {
+      l = pred;
+    } else if (!rc.Code(m.fresh[ctx], in != next)) {
+      l = next++;
+    } else {
+      l = m.explicit_label.Code(rc, in);
+      if constexpr (kDecodes<Coder>)
+        if (l >= next) return CorruptError("cluster label out of order");
     }
-    rc.Encode(m.fresh[ctx], l != next);
-    if (l == next) {
-      ++next;
-      continue;
+    if constexpr (kDecodes<Coder>) {
+      if (l >= clusters) return CorruptError("cluster label out of range");
+      label[v] = l;
     }
-    m.explicit_label.Encode(rc, l);
   }
+  if constexpr (kDecodes<Coder>)
+    if (next != clusters) return CorruptError("cluster count does not match the labels");
+  return Status::Ok();
+}
+
+// The displacement syntax, one definition for both directions: disp holds
+// frames x clusters x 3 values, read when encoding and written when
+// decoding. Per cluster and axis along time, the residual to the
+// second-order prediction 2 d_{t-1} - d_{t-2} (d_{-1} = 0: the key frame),
+// clamped to the model's range when encoding (the prediction then follows
+// the input, not what the clamped residual decodes to).
+template <class Coder, class Values>
+Status CodeDisplacements(Coder& rc, uint32_t frames, uint32_t clusters, Values& disp) {
+  SIntModel first[3], rest[3];
+  for (uint32_t c = 0; c < clusters; ++c) {
+    for (int a = 0; a < 3; ++a) {
+      int64_t d1 = 0, d2 = 0;  // d_{t-1}, d_{t-2}
+      for (uint32_t t = 0; t < frames; ++t) {
+        const size_t i = (size_t(t) * clusters + c) * 3 + a;
+        const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
+        const int64_t r_in = std::clamp<int64_t>(int64_t(disp[i]) - pred, INT32_MIN + 1, INT32_MAX);
+        const int32_t r = (t == 0 ? first[a] : rest[a]).Code(rc, static_cast<int32_t>(r_in));
+        int64_t d = disp[i];
+        if constexpr (kDecodes<Coder>) {
+          d = pred + r;
+          if (d < INT32_MIN / 2 || d > INT32_MAX / 2)
+            return CorruptError("displacement out of range");
+          disp[i] = static_cast<int32_t>(d);
+        }
+        d2 = d1;
+        d1 = d;
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+std::vector<uint8_t> EncodeLabels(const Topology& topo, const std::vector<uint32_t>& label,
+                                  uint32_t clusters) {
+  if (clusters <= 1) return {};
+  RangeEncoder rc;
+  CodeLabels(rc, topo, clusters, label).IgnoreError();  // encoding checks nothing
   return rc.Finish();
 }
 
@@ -75,27 +126,7 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
   label->assign(topo.V, 0);
   if (clusters <= 1) return Status::Ok();
   RangeDecoder rd(data, size);
-  LabelModels m;
-  uint32_t next = 0;
-  for (uint32_t v : topo.order) {
-    bool unanimous = false;
-    const uint32_t pred = PredictLabel(topo, *label, v, &unanimous);
-    const int ctx = pred == UINT32_MAX ? 0 : (unanimous ? 1 : 2);
-    if (pred != UINT32_MAX && !rd.Decode(m.same[ctx])) {
-      (*label)[v] = pred;
-      continue;
-    }
-    uint32_t l;
-    if (!rd.Decode(m.fresh[ctx])) {
-      l = next++;
-    } else {
-      l = m.explicit_label.Decode(rd);
-      if (l >= next) return CorruptError("cluster label out of order");
-    }
-    if (l >= clusters) return CorruptError("cluster label out of range");
-    (*label)[v] = l;
-  }
-  if (next != clusters) return CorruptError("cluster count does not match the labels");
+  MCW_RETURN_IF_ERROR(CodeLabels(rd, topo, clusters, *label));
   if (rd.overrun() > 4) return CorruptError("label stream ends early");
   return Status::Ok();
 }
@@ -103,21 +134,7 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
 std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames,
                                          uint32_t clusters) {
   RangeEncoder rc;
-  SIntModel first[3], rest[3];
-  for (uint32_t c = 0; c < clusters; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      int64_t d1 = 0, d2 = 0;  // d_{t-1}, d_{t-2}; d_{-1} = 0 is the key frame
-      for (uint32_t t = 0; t < frames; ++t) {
-        const int64_t d = disp[(size_t(t) * clusters + c) * 3 + a];
-        const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
-        const int64_t r = d - pred;
-        (t == 0 ? first[a] : rest[a])
-            .Encode(rc, static_cast<int32_t>(std::clamp<int64_t>(r, INT32_MIN + 1, INT32_MAX)));
-        d2 = d1;
-        d1 = d;
-      }
-    }
-  }
+  CodeDisplacements(rc, frames, clusters, disp).IgnoreError();  // encoding checks nothing
   return rc.Finish();
 }
 
@@ -125,21 +142,7 @@ Status DecodeDisplacements(const uint8_t* data, size_t size, uint32_t frames, ui
                            std::vector<int32_t>* disp) {
   disp->assign(size_t(frames) * clusters * 3, 0);
   RangeDecoder rd(data, size);
-  SIntModel first[3], rest[3];
-  for (uint32_t c = 0; c < clusters; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      int64_t d1 = 0, d2 = 0;
-      for (uint32_t t = 0; t < frames; ++t) {
-        const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
-        const int64_t d = pred + (t == 0 ? first[a] : rest[a]).Decode(rd);
-        if (d < INT32_MIN / 2 || d > INT32_MAX / 2)
-          return CorruptError("displacement out of range");
-        (*disp)[(size_t(t) * clusters + c) * 3 + a] = static_cast<int32_t>(d);
-        d2 = d1;
-        d1 = d;
-      }
-    }
-  }
+  MCW_RETURN_IF_ERROR(CodeDisplacements(rd, frames, clusters, *disp));
   if (rd.overrun() > 4) return CorruptError("displacement stream ends early");
   return Status::Ok();
 }
