@@ -11,6 +11,7 @@
 namespace mcw {
 
 using entropy::BitModel;
+using entropy::kDecodes;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
 using entropy::SIntModel;
@@ -48,6 +49,75 @@ struct ResidualModels {
   UIntModel mag[32];
 };
 
+// The max-error correction syntax, one definition for both directions
+// (range_coder.h): corr holds n frames of 3 topo.V values (in units), read
+// when encoding and written when decoding (all zero on entry). Per frame,
+// per vertex in traversal order: "corrected" (context: how many of its
+// traversed neighbours are, 0 / 1 / 2+, and whether it was in the previous
+// frame), then, when it is, its three values.
+template <class Coder, class Value>
+void CodeMaxErrorCorrections(Coder& rc, const Topology& topo, uint32_t n, Value* corr) {
+  auto m = std::make_unique<CorrectionModels>();
+  const size_t lanes = size_t(topo.V) * 3;
+  std::vector<uint8_t> flags(topo.V, 0), prev(topo.V, 0);
+  for (uint32_t t = 0; t < n; ++t) {
+    Value* c = corr + size_t(t) * lanes;
+    for (uint32_t v : topo.order) {
+      Value* cv = c + 3 * size_t(v);
+      const bool f = rc.Code(m->flag[FlagContext(topo, flags.data(), v)][prev[v]],
+                             cv[0] != 0 || cv[1] != 0 || cv[2] != 0);
+      flags[v] = f;
+      if (!f) continue;
+      for (int a = 0; a < 3; ++a) {
+        const int32_t value = m->value[a].Code(rc, cv[a]);
+        if constexpr (kDecodes<Coder>) cv[a] = value;
+      }
+    }
+    std::swap(flags, prev);
+    std::fill(flags.begin(), flags.end(), 0);
+  }
+}
+
+// The float residual syntax, one definition for both directions: x holds n
+// frames of 3 topo.V floats, read when encoding and written when decoding;
+// q the grid ints they are coded against. Per frame, vertex in traversal
+// order and axis, r = ord(x) - ord(grid point) (context: UlpContext): "not
+// zero", then its sign and |r| - 1. Decoding checks that ord(x) is an int32.
+template <class Coder, class Float>
+Status CodeFloatResiduals(Coder& rc, const Topology& topo, const Grid& grid, uint32_t n,
+                          const int32_t* q, Float* x) {
+  int ge = 0;
+  std::frexp(grid.step, &ge);
+  ge -= 1;  // grid.step = 2^ge for the lossless grid
+  auto m = std::make_unique<ResidualModels>();
+  const size_t lanes = size_t(topo.V) * 3;
+  for (uint32_t t = 0; t < n; ++t) {
+    for (uint32_t v : topo.order) {
+      for (int a = 0; a < 3; ++a) {
+        const size_t i = size_t(t) * lanes + 3 * size_t(v) + a;
+        const float g = grid.ToFloat(q[i], a);
+        const int ctx = UlpContext(g, ge);
+        const int64_t grid_order = FloatOrder(g);
+        int64_t r_in = 0;  // decoding: ignored
+        if constexpr (!kDecodes<Coder>) r_in = int64_t(FloatOrder(x[i])) - grid_order;
+        int64_t r = 0;
+        if (rc.Code(m->zero[ctx], r_in != 0)) {
+          const bool neg = rc.Code(m->sign[ctx], r_in < 0);
+          const uint32_t mag_in = static_cast<uint32_t>((r_in < 0 ? -r_in : r_in) - 1);
+          const int64_t mag = int64_t(m->mag[ctx].Code(rc, mag_in)) + 1;
+          r = neg ? -mag : mag;
+        }
+        if constexpr (kDecodes<Coder>) {
+          const int64_t o = grid_order + r;
+          if (o < INT32_MIN || o > INT32_MAX) return CorruptError("float residual out of range");
+          x[i] = FloatFromOrder(static_cast<int32_t>(o));
+        }
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n,
@@ -56,21 +126,7 @@ std::vector<uint8_t> EncodeMaxErrorCorrections(const Topology& topo, uint32_t n,
   w.U8(static_cast<uint8_t>(CorrectionKind::kMaxError));
   w.Var(uint32_t(unit));
   RangeEncoder rc;
-  auto m = std::make_unique<CorrectionModels>();
-  const size_t lanes = size_t(topo.V) * 3;
-  std::vector<uint8_t> flags(topo.V, 0), prev(topo.V, 0);
-  for (uint32_t t = 0; t < n; ++t) {
-    const int32_t* c = corr + size_t(t) * lanes;
-    for (uint32_t v : topo.order) {
-      const bool f = c[3 * v] != 0 || c[3 * v + 1] != 0 || c[3 * v + 2] != 0;
-      rc.Encode(m->flag[FlagContext(topo, flags.data(), v)][prev[v]], f);
-      flags[v] = f;
-      if (f)
-        for (int a = 0; a < 3; ++a) m->value[a].Encode(rc, c[3 * v + a]);
-    }
-    std::swap(flags, prev);
-    std::fill(flags.begin(), flags.end(), 0);
-  }
+  CodeMaxErrorCorrections(rc, topo, n, corr);
   std::vector<uint8_t> body = rc.Finish();
   w.Bytes(body.data(), body.size());
   return std::move(w.data());
@@ -81,26 +137,8 @@ std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid
   ByteWriter w;
   w.U8(static_cast<uint8_t>(CorrectionKind::kFloatResidual));
   w.Var(0);
-  int ge = 0;
-  std::frexp(grid.step, &ge);
-  ge -= 1;  // grid.step = 2^ge for the lossless grid
   RangeEncoder rc;
-  auto m = std::make_unique<ResidualModels>();
-  const size_t lanes = size_t(topo.V) * 3;
-  for (uint32_t t = 0; t < n; ++t) {
-    for (uint32_t v : topo.order) {
-      for (int a = 0; a < 3; ++a) {
-        const size_t i = size_t(t) * lanes + 3 * size_t(v) + a;
-        const float g = grid.ToFloat(q[i], a);
-        const int64_t r = int64_t(FloatOrder(x[i])) - FloatOrder(g);
-        const int ctx = UlpContext(g, ge);
-        rc.Encode(m->zero[ctx], r != 0);
-        if (r == 0) continue;
-        rc.Encode(m->sign[ctx], r < 0);
-        m->mag[ctx].Encode(rc, static_cast<uint32_t>((r < 0 ? -r : r) - 1));
-      }
-    }
-  }
+  CodeFloatResiduals(rc, topo, grid, n, q, x).IgnoreError();  // encoding checks nothing
   std::vector<uint8_t> body = rc.Finish();
   w.Bytes(body.data(), body.size());
   return std::move(w.data());
@@ -108,52 +146,23 @@ std::vector<uint8_t> EncodeFloatResiduals(const Topology& topo, const Grid& grid
 
 Status ApplyCorrections(const Topology& topo, const Grid& grid, uint32_t n, const uint8_t* data,
                         size_t size, const int32_t* q, float* out) {
+  // Step 1: the layer's kind and unit.
   ByteReader r(data, size);
   const uint8_t kind = r.U8();
   const uint64_t unit = r.Var();
   if (!r.ok()) return CorruptError("correction layer header cut off");
   RangeDecoder rd(r.position(), r.remaining());
-  const size_t lanes = size_t(topo.V) * 3;
+  const size_t count = size_t(n) * topo.V * 3;
+  // Step 2: its body, decoded into the output floats.
   if (kind == uint8_t(CorrectionKind::kMaxError)) {
     if (unit == 0 || unit > (1u << 24)) return CorruptError("correction unit out of range");
-    auto m = std::make_unique<CorrectionModels>();
-    std::vector<uint8_t> flags(topo.V, 0), prev(topo.V, 0);
-    for (uint32_t t = 0; t < n; ++t) {
-      for (uint32_t v : topo.order) {
-        const bool f = rd.Decode(m->flag[FlagContext(topo, flags.data(), v)][prev[v]]);
-        flags[v] = f;
-        for (int a = 0; a < 3; ++a) {
-          const size_t i = size_t(t) * lanes + 3 * size_t(v) + a;
-          int64_t value = q[i];
-          if (f) value += int64_t(m->value[a].Decode(rd)) * int64_t(unit);
-          out[i] = grid.ToFloat(value, a);
-        }
-      }
-      std::swap(flags, prev);
-      std::fill(flags.begin(), flags.end(), 0);
-    }
+    std::vector<int32_t> corr(count, 0);
+    CodeMaxErrorCorrections(rd, topo, n, corr.data());
+    for (size_t i = 0; i < count; i += 3)
+      for (int a = 0; a < 3; ++a)
+        out[i + a] = grid.ToFloat(int64_t(q[i + a]) + int64_t(corr[i + a]) * int64_t(unit), a);
   } else if (kind == uint8_t(CorrectionKind::kFloatResidual)) {
-    int ge = 0;
-    std::frexp(grid.step, &ge);
-    ge -= 1;
-    auto m = std::make_unique<ResidualModels>();
-    for (uint32_t t = 0; t < n; ++t) {
-      for (uint32_t v : topo.order) {
-        for (int a = 0; a < 3; ++a) {
-          const size_t i = size_t(t) * lanes + 3 * size_t(v) + a;
-          const float g = grid.ToFloat(q[i], a);
-          const int ctx = UlpContext(g, ge);
-          int64_t o = FloatOrder(g);
-          if (rd.Decode(m->zero[ctx])) {
-            const bool neg = rd.Decode(m->sign[ctx]);
-            const int64_t mag = int64_t(m->mag[ctx].Decode(rd)) + 1;
-            o += neg ? -mag : mag;
-          }
-          if (o < INT32_MIN || o > INT32_MAX) return CorruptError("float residual out of range");
-          out[i] = FloatFromOrder(static_cast<int32_t>(o));
-        }
-      }
-    }
+    MCW_RETURN_IF_ERROR(CodeFloatResiduals(rd, topo, grid, n, q, out));
   } else {
     return CorruptError("unknown correction layer kind " + std::to_string(kind));
   }

@@ -194,5 +194,144 @@ TEST(DisplacementSyntax, FixedStreamDecodes) {
   for (size_t i = 0; i < disp.size(); ++i) EXPECT_EQ(back[i], disp[i]) << "value " << i;
 }
 
+// ------------------------------------------------------------- corrections
+
+// The grid ints of x, frames of 3V lanes.
+std::vector<int32_t> ToGrid(const Grid& grid, const std::vector<float>& x) {
+  std::vector<int32_t> q(x.size());
+  grid.ToInts(x.data(), q.data(), x.size());
+  return q;
+}
+
+TEST(CorrectionSyntax, MaxErrorRoundTrips) {
+  const Topology topo = BuildTopology(RandomMesh(12, 9, 4));
+  const uint32_t n = 5;
+  const size_t lanes = size_t(topo.V) * 3;
+  Grid grid;
+  grid.origin[0] = -1.5;
+  grid.step = 0.01;
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int32_t> q_of(-5000, 5000), small(-3, 3), big(-(1 << 20), 1 << 20);
+  std::vector<int32_t> q(n * lanes), corr(n * lanes, 0);
+  for (int32_t& v : q) v = q_of(rng);
+  // Runs of corrected vertices (the flag contexts) and lone ones, with a
+  // zero coordinate among the values now and then.
+  for (size_t i = 0; i < corr.size(); i += 3) {
+    if (rng() % 4 != 0) continue;
+    for (int a = 0; a < 3; ++a) corr[i + a] = rng() % 9 == 0 ? big(rng) : small(rng);
+    if (corr[i] == 0 && corr[i + 1] == 0 && corr[i + 2] == 0) corr[i] = 1;
+  }
+  const int32_t unit = 3;
+  const std::vector<uint8_t> bytes = EncodeMaxErrorCorrections(topo, n, corr.data(), unit);
+  std::vector<float> out(n * lanes);
+  ASSERT_TRUE(
+      ApplyCorrections(topo, grid, n, bytes.data(), bytes.size(), q.data(), out.data()).ok());
+  for (size_t i = 0; i < out.size(); ++i)
+    ASSERT_EQ(out[i], grid.ToFloat(int64_t(q[i]) + int64_t(corr[i]) * unit, int(i % 3))) << i;
+  EXPECT_FALSE(
+      ApplyCorrections(topo, grid, n, bytes.data(), bytes.size() / 2, q.data(), out.data()).ok());
+}
+
+TEST(CorrectionSyntax, FloatResidualsRebuildEveryBit) {
+  const Topology topo = BuildTopology(RandomMesh(10, 8, 5));
+  const uint32_t n = 4;
+  const size_t lanes = size_t(topo.V) * 3;
+  Grid grid;  // a lossless grid: a power of two step
+  grid.origin[1] = 2.0;
+  grid.step = std::ldexp(1.0, -12);
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> pos(-3000.f, 3000.f), near(-1.f, 1.f);
+  std::vector<float> x(n * lanes);
+  for (size_t i = 0; i < x.size(); ++i) {
+    switch (i % 7) {
+      case 0:
+        x[i] = pos(rng);  // coarser than the grid: residual 0
+        break;
+      case 1:
+        x[i] = near(rng) * 1e-3f;  // finer than the grid: large residuals
+        break;
+      default:
+        x[i] = near(rng);
+    }
+  }
+  x[3] = 0.f;
+  x[4] = -0.f;
+  x[5] = std::numeric_limits<float>::denorm_min();
+  x[6] = -std::numeric_limits<float>::infinity();
+  x[7] = std::numeric_limits<float>::max();
+  const std::vector<int32_t> q = ToGrid(grid, x);
+  const std::vector<uint8_t> bytes = EncodeFloatResiduals(topo, grid, n, q.data(), x.data());
+  std::vector<float> out(x.size());
+  ASSERT_TRUE(
+      ApplyCorrections(topo, grid, n, bytes.data(), bytes.size(), q.data(), out.data()).ok());
+  for (size_t i = 0; i < x.size(); ++i)
+    ASSERT_EQ(std::bit_cast<uint32_t>(out[i]), std::bit_cast<uint32_t>(x[i])) << i;
+}
+
+TEST(CorrectionSyntax, BadHeadersAreErrors) {
+  const Topology topo = BuildTopology(SmallMesh());
+  const Grid grid;
+  const std::vector<int32_t> q(size_t(topo.V) * 3, 0);
+  std::vector<float> out(q.size());
+  for (const std::vector<uint8_t>& bad :
+       {std::vector<uint8_t>{}, std::vector<uint8_t>{1}, std::vector<uint8_t>{1, 0, 0, 0, 0, 0, 0},
+        std::vector<uint8_t>{3, 0, 0, 0, 0, 0, 0}})
+    EXPECT_FALSE(
+        ApplyCorrections(topo, grid, 1, bad.data(), bad.size(), q.data(), out.data()).ok());
+}
+
+// Two frames of the small mesh: in frame 0 vertex 2 and its neighbour 3
+// are corrected (the flag's neighbour context), in frame 1 vertex 2 again
+// (the previous-frame context) and the lone vertex 9, by larger values.
+TEST(CorrectionSyntax, FixedMaxErrorStreamDecodes) {
+  const Topology topo = BuildTopology(SmallMesh());
+  const size_t lanes = size_t(topo.V) * 3;
+  std::vector<int32_t> corr(2 * lanes, 0), q(2 * lanes, 0);
+  const auto set = [&](uint32_t t, uint32_t v, int32_t a, int32_t b, int32_t c) {
+    int32_t* p = &corr[t * lanes + 3 * v];
+    p[0] = a, p[1] = b, p[2] = c;
+  };
+  set(0, 2, 1, 0, -2);
+  set(0, 3, 0, 0, 5);
+  set(1, 2, -1, 1, 0);
+  set(1, 9, 300, -300, 7);
+  for (size_t i = 0; i < q.size(); ++i) q[i] = int32_t(i) - 20;
+  Grid grid;
+  grid.step = 0.5;
+  const std::vector<uint8_t> fixed = {0x01, 0x04, 0x00, 0x58, 0x00, 0x6f, 0xe4, 0x3e, 0xbf,
+                                      0x83, 0xe5, 0xa3, 0xfb, 0x3f, 0xee, 0x2a, 0x70, 0x00};
+  const std::vector<uint8_t> bytes = EncodeMaxErrorCorrections(topo, 2, corr.data(), 4);
+  EXPECT_EQ(bytes, fixed) << AsLiteral(bytes);
+  std::vector<float> out(q.size());
+  ASSERT_TRUE(
+      ApplyCorrections(topo, grid, 2, fixed.data(), fixed.size(), q.data(), out.data()).ok());
+  for (size_t i = 0; i < out.size(); ++i)
+    EXPECT_EQ(out[i], float(0.5 * (q[i] + 4 * corr[i]))) << "lane " << i;
+}
+
+TEST(CorrectionSyntax, FixedFloatResidualStreamDecodes) {
+  const Topology topo = BuildTopology(SmallMesh());
+  const size_t lanes = size_t(topo.V) * 3;
+  Grid grid;
+  grid.step = 0.25;
+  std::vector<float> x(lanes);
+  for (size_t i = 0; i < lanes; ++i) x[i] = 0.25f * float(i) - 3.f;  // on the grid: r = 0
+  x[0] = 0.1f;
+  x[7] = -2.3f;
+  x[11] = std::nextafter(0.5f, 1.f);
+  x[29] = 1e-30f;
+  const std::vector<int32_t> q = ToGrid(grid, x);
+  const std::vector<uint8_t> fixed = {0x02, 0x00, 0x00, 0xbf, 0xff, 0xbf, 0xfe, 0xee, 0x66,
+                                      0x66, 0x68, 0xc3, 0x5f, 0xfa, 0xe8, 0x99, 0xaf, 0xb1,
+                                      0xc8, 0x17, 0x04, 0xfd, 0x52, 0x54, 0x00, 0x00};
+  const std::vector<uint8_t> bytes = EncodeFloatResiduals(topo, grid, 1, q.data(), x.data());
+  EXPECT_EQ(bytes, fixed) << AsLiteral(bytes);
+  std::vector<float> out(lanes);
+  ASSERT_TRUE(
+      ApplyCorrections(topo, grid, 1, fixed.data(), fixed.size(), q.data(), out.data()).ok());
+  for (size_t i = 0; i < lanes; ++i)
+    EXPECT_EQ(std::bit_cast<uint32_t>(out[i]), std::bit_cast<uint32_t>(x[i])) << "lane " << i;
+}
+
 }  // namespace
 }  // namespace mcw
