@@ -12,6 +12,7 @@
 namespace mcw {
 
 using entropy::BitModel;
+using entropy::kDecodes;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
 using entropy::SIntModel;
@@ -202,91 +203,168 @@ struct State {
   }
 };
 
+// A value below count, one definition for both directions (range_coder.h:
+// value is read when encoding, ignored when decoding; the value is
+// returned): three symbols as 0 | 10 | 11, larger counts in `big`.
 template <class C>
-void EncodeSmall(C& rc, BitModel* tree, UIntModel& big, uint32_t value, uint32_t count) {
-  if (count == 3) {
-    // Three symbols: 0 | 10 | 11.
-    rc.Encode(tree[0], value != 0);
-    if (value != 0) rc.Encode(tree[1], value == 2);
-  } else {
-    big.Encode(rc, value);
-  }
-}
-uint32_t DecodeSmall(RangeDecoder& rd, BitModel* tree, UIntModel& big, uint32_t count) {
-  if (count == 3) {
-    if (!rd.Decode(tree[0])) return 0;
-    return rd.Decode(tree[1]) ? 2 : 1;
-  }
-  return big.Decode(rd);
+uint32_t CodeSmall(C& rc, BitModel* tree, UIntModel& big, uint32_t value, uint32_t count) {
+  if (count != 3) return big.Code(rc, value);
+  if (!rc.Code(tree[0], value != 0)) return 0;
+  return rc.Code(tree[1], value == 2) ? 2 : 1;
 }
 
+// A corner's vertex, one definition for both directions: *v is read when
+// encoding and written when decoding. In order of preference: a cache hit
+// (its slot, 5 bits most significant first), a vertex never seen (the
+// difference to the previous new one), a known neighbour of the face's
+// corners so far (its index among them), or explicit (the difference to
+// the last corner). Moves the vertex to the front of the cache (as
+// Cache::Touch would, without searching where its slot is known). Decoding
+// checks every index; a valid mesh passes every check when encoding.
 template <class C>
-void EncodeVertex(C& rc, Models& m, State& st, uint32_t v, const uint32_t* done, size_t ndone,
-                  int ctx, std::vector<uint32_t>& cand) {
-  const int slot = st.cache.Find(v);
-  rc.Encode(m.hit[ctx], slot >= 0);
-  if (slot >= 0) {
+Status CodeVertex(C& rc, Models& m, State& st, uint32_t V, const uint32_t* done, size_t ndone,
+                  int ctx, std::vector<uint32_t>& cand, uint32_t* v) {
+  const uint32_t in = kDecodes<C> ? 0 : *v;  // decoding: a constant, ignored
+  // Step 1: a cache hit, and its slot.
+  int slot = -1;
+  if constexpr (!kDecodes<C>) slot = st.cache.Find(in);
+  if (rc.Code(m.hit[ctx], slot >= 0)) {
     int node = 1;
-    for (int b = kCacheBits - 1; b >= 0; --b) {
-      const int bit = (slot >> b) & 1;
-      rc.Encode(m.slot[node], bit);
-      node = 2 * node + bit;
-    }
-    return;
-  }
-  const bool fresh = !st.seen[v];
-  rc.Encode(m.fresh[ctx], fresh);
-  if (fresh) {
-    m.new_delta.Encode(rc, static_cast<int32_t>(int64_t(v) - int64_t(st.prev_new)));
-    st.prev_new = v;
-    return;
-  }
-  st.Candidates(done, ndone, &cand);
-  const auto it = std::lower_bound(cand.begin(), cand.end(), v);
-  const bool in = it != cand.end() && *it == v;
-  rc.Encode(m.cand[ctx], in);
-  if (in) {
-    m.cand_index.Encode(rc, static_cast<uint32_t>(it - cand.begin()));
-  } else {
-    const uint32_t ref = ndone ? done[ndone - 1] : st.prev_new;
-    m.far_delta.Encode(rc, static_cast<int32_t>(int64_t(v) - int64_t(ref)));
-  }
-}
-
-// Decodes a vertex of the face into *out and touches it in the cache (as
-// Cache::Touch would, without looking for it where its slot is known).
-Status DecodeVertex(RangeDecoder& rd, Models& m, State& st, uint32_t V, const uint32_t* done,
-                    size_t ndone, int ctx, std::vector<uint32_t>& cand, uint32_t* out) {
-  if (rd.Decode(m.hit[ctx])) {
-    int node = 1;
-    for (int b = 0; b < kCacheBits; ++b) node = 2 * node + rd.Decode(m.slot[node]);
-    const uint32_t v = st.cache.At(node - kCacheSize);
-    if (v == UINT32_MAX) return CorruptError("connectivity: empty cache slot");
-    st.cache.MoveToFront(node - kCacheSize, v);
-    *out = v;
+    for (int b = kCacheBits - 1; b >= 0; --b)
+      node = 2 * node + rc.Code(m.slot[node], (slot >> b) & 1);
+    const uint32_t hit = st.cache.At(node - kCacheSize);
+    if (hit == UINT32_MAX) return CorruptError("connectivity: empty cache slot");
+    st.cache.MoveToFront(node - kCacheSize, hit);
+    *v = hit;
     return Status::Ok();
   }
-  int64_t v;
-  if (rd.Decode(m.fresh[ctx])) {
-    v = int64_t(st.prev_new) + m.new_delta.Decode(rd);
-    if (v < 0 || v >= int64_t(V)) return CorruptError("connectivity: vertex index out of range");
-    st.prev_new = static_cast<uint32_t>(v);
-  } else if (rd.Decode(m.cand[ctx])) {
-    st.Candidates(done, ndone, &cand);
-    const uint32_t i = m.cand_index.Decode(rd);
-    if (i >= cand.size()) return CorruptError("connectivity: neighbour index out of range");
-    v = cand[i];
+  // Step 2: a new vertex.
+  bool fresh_in = false;
+  if constexpr (!kDecodes<C>) fresh_in = !st.seen[in];
+  int64_t out;
+  if (rc.Code(m.fresh[ctx], fresh_in)) {
+    const int64_t ref = st.prev_new;
+    out = ref + m.new_delta.Code(rc, static_cast<int32_t>(int64_t(in) - ref));
+    if (out < 0 || out >= int64_t(V))
+      return CorruptError("connectivity: vertex index out of range");
+    st.prev_new = static_cast<uint32_t>(out);
   } else {
-    const uint32_t ref = ndone ? done[ndone - 1] : st.prev_new;
-    v = int64_t(ref) + m.far_delta.Decode(rd);
-    if (v < 0 || v >= int64_t(V)) return CorruptError("connectivity: vertex index out of range");
+    // Step 3: a known neighbour (the encoder looks for it among them first), else explicit.
+    bool cand_in = false;
+    uint32_t index_in = 0;
+    if constexpr (!kDecodes<C>) {
+      st.Candidates(done, ndone, &cand);
+      const auto it = std::lower_bound(cand.begin(), cand.end(), in);
+      cand_in = it != cand.end() && *it == in;
+      index_in = static_cast<uint32_t>(it - cand.begin());
+    }
+    if (rc.Code(m.cand[ctx], cand_in)) {
+      if constexpr (kDecodes<C>) st.Candidates(done, ndone, &cand);
+      const uint32_t i = m.cand_index.Code(rc, index_in);
+      if (i >= cand.size()) return CorruptError("connectivity: neighbour index out of range");
+      out = cand[i];
+    } else {
+      const int64_t ref = ndone ? done[ndone - 1] : st.prev_new;
+      out = ref + m.far_delta.Code(rc, static_cast<int32_t>(int64_t(in) - ref));
+      if (out < 0 || out >= int64_t(V))
+        return CorruptError("connectivity: vertex index out of range");
+    }
   }
-  // A vertex never touched is in no slot (the usual new vertex).
-  if (st.seen[v])
-    st.cache.Touch(static_cast<uint32_t>(v));
+  // Step 4: to the front of the cache; a vertex never touched is in no slot (the usual new vertex).
+  if (st.seen[out])
+    st.cache.Touch(static_cast<uint32_t>(out));
   else
-    st.cache.MoveToFront(kCacheSize - 1, static_cast<uint32_t>(v));
-  *out = static_cast<uint32_t>(v);
+    st.cache.MoveToFront(kCacheSize - 1, static_cast<uint32_t>(out));
+  *v = static_cast<uint32_t>(out);
+  return Status::Ok();
+}
+
+// The shared edge of face f (n corners) that the encoder codes: the most
+// recent earlier face g holding the reverse of one of its edges, the edge's
+// place j among g's corners and k among f's, or g = -1 when none.
+void FindSharedEdge(const State& st, const uint32_t* f, uint32_t n, int64_t* g, uint32_t* j,
+                    uint32_t* k) {
+  *g = -1;
+  *j = *k = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t* owner = st.owner.find(HalfEdge(f[(i + 1) % n], f[i]));
+    if (owner && int64_t(*owner) > *g) {
+      *g = *owner;
+      *k = i;
+    }
+  }
+  if (*g < 0) return;
+  const uint32_t gn = st.face_size(uint32_t(*g));
+  const uint32_t* gf = st.face(uint32_t(*g));
+  while (!(gf[*j] == f[(*k + 1) % n] && gf[(*j + 1) % gn] == f[*k])) ++*j;
+}
+
+// Face fi, one definition for both directions: face holds its corners, read
+// when encoding and written (sized here) when decoding, which checks them
+// against the V vertices and the corners_left that the header allows. Its
+// corner count (triangle, else the polygon's extra corners); whether it
+// shares an edge with an earlier face, and then which (the distance back,
+// the edge among that face's corners and among this one's), whose two
+// corners it gives; then the other corners in order. The vertices are
+// cached and marked seen as the decoder learns them (the caller links the
+// face). Inlined into the decoder's face loop, as it was written before it
+// served both directions: a call per face cost 0.6 % more instructions of
+// the samba connectivity decode.
+template <class C>
+[[gnu::always_inline]] inline Status CodeFace(C& rc, Models& m, State& st, uint64_t fi, uint32_t V,
+                                              uint64_t corners_left, std::vector<uint32_t>& face,
+                                              std::vector<uint32_t>& done,
+                                              std::vector<uint32_t>& cand) {
+  // Step 1: the corner count.
+  const uint32_t n_in = kDecodes<C> ? 3 : static_cast<uint32_t>(face.size());  // decoding: ignored
+  uint32_t n = 3;
+  if (rc.Code(m.triangle, n_in != 3)) {
+    const uint32_t extra = m.polygon_extra.Code(rc, n_in - 4);
+    if (extra > (1u << 20)) return CorruptError("connectivity: polygon too large");
+    n = 4 + extra;
+  }
+  if (n > corners_left) return CorruptError("connectivity: more corners than the header says");
+  if constexpr (kDecodes<C>) face.assign(n, 0);
+  // Step 2: the shared edge and its two corners.
+  int64_t g_in = -1;  // decoding: ignored, as j_in and k_in
+  uint32_t j_in = 0, k_in = 0;
+  if constexpr (!kDecodes<C>) FindSharedEdge(st, face.data(), n, &g_in, &j_in, &k_in);
+  done.clear();
+  uint32_t start = 0, k = 0;
+  const bool has_edge = rc.Code(m.has_edge, g_in >= 0);
+  if (has_edge) {
+    const uint32_t d = m.distance.Code(rc, static_cast<uint32_t>(int64_t(fi) - g_in - 1));
+    if (uint64_t(d) + 1 > fi)
+      return CorruptError("connectivity: back reference before the first face");
+    const uint32_t g = static_cast<uint32_t>(fi - 1 - d);
+    const uint32_t gn = st.face_size(g);
+    const uint32_t j = CodeSmall(rc, m.edge_tri, m.edge_poly, j_in, gn);
+    k = CodeSmall(rc, m.rot_tri, m.rot_poly, k_in, n);
+    if (j >= gn || k >= n) return CorruptError("connectivity: edge reference out of range");
+    const uint32_t* gf = st.face(g);
+    const uint32_t k1 = k + 1 < n ? k + 1 : 0;
+    face[k] = gf[j + 1 < gn ? j + 1 : 0];  // encoding: the values it holds
+    face[k1] = gf[j];
+    // Appended, not assigned from a list: that assignment was an
+    // out-of-line call shared by both directions (2 % of the decode).
+    done.push_back(face[k]);
+    done.push_back(face[k1]);
+    for (uint32_t v : done) {
+      st.cache.Touch(v);
+      st.seen[v] = 1;
+    }
+    start = 2;
+  }
+  // Step 3: the other corners, from the one after the shared edge.
+  const int ctx = has_edge ? 1 : 0;
+  uint32_t at = k + start < n ? k + start : k + start - n;  // (k + i) % n, without dividing
+  for (uint32_t i = start; i < n; ++i, at = at + 1 < n ? at + 1 : 0) {
+    uint32_t v = face[at];
+    MCW_RETURN_IF_ERROR(CodeVertex(rc, m, st, V, done.data(), done.size(), ctx, cand, &v));
+    face[at] = v;
+    st.seen[v] = 1;
+    done.push_back(v);
+  }
   return Status::Ok();
 }
 
@@ -297,50 +375,12 @@ std::vector<uint8_t> EncodeConnectivity(const Mesh& mesh) {
   auto m = std::make_unique<Models>();
   State st(mesh.vertex_count, &mesh);
   st.owner.reserve(mesh.face_vertices.size());
-  std::vector<uint32_t> done, cand;
+  std::vector<uint32_t> done, cand, face;
   for (size_t fi = 0; fi < mesh.face_count(); ++fi) {
-    const uint32_t n = mesh.face_size(fi);
-    const uint32_t* f = mesh.face(fi);
-    rc.Encode(m->triangle, n != 3);
-    if (n != 3) m->polygon_extra.Encode(rc, n - 4);
-    // The most recent earlier face holding the reverse of one of our edges.
-    int64_t best_face = -1;
-    uint32_t best_k = 0;
-    for (uint32_t k = 0; k < n; ++k) {
-      const uint32_t* owner = st.owner.find(HalfEdge(f[(k + 1) % n], f[k]));
-      if (owner && int64_t(*owner) > best_face) {
-        best_face = *owner;
-        best_k = k;
-      }
-    }
-    rc.Encode(m->has_edge, best_face >= 0);
-    done.clear();
-    uint32_t start = 0;
-    if (best_face >= 0) {
-      const uint32_t g = static_cast<uint32_t>(best_face);
-      m->distance.Encode(rc, static_cast<uint32_t>(fi - g - 1));
-      const uint32_t gn = st.face_size(g);
-      const uint32_t* gf = st.face(g);
-      uint32_t j = 0;
-      while (!(gf[j] == f[(best_k + 1) % n] && gf[(j + 1) % gn] == f[best_k])) ++j;
-      EncodeSmall(rc, m->edge_tri, m->edge_poly, j, gn);
-      EncodeSmall(rc, m->rot_tri, m->rot_poly, best_k, n);
-      done = {f[best_k], f[(best_k + 1) % n]};
-      for (uint32_t v : done) {
-        st.cache.Touch(v);
-        st.seen[v] = 1;
-      }
-      start = 2;
-    }
-    const int ctx = best_face >= 0 ? 1 : 0;
-    for (uint32_t i = start; i < n; ++i) {
-      const uint32_t v = f[(best_k + i) % n];
-      EncodeVertex(rc, *m, st, v, done.data(), done.size(), ctx, cand);
-      st.cache.Touch(v);
-      st.seen[v] = 1;
-      done.push_back(v);
-    }
-    st.Add(f, n);
+    face.assign(mesh.face(fi), mesh.face(fi) + mesh.face_size(fi));
+    // A mesh whose indices are below vertex_count codes without error.
+    CodeFace(rc, *m, st, fi, mesh.vertex_count, UINT64_MAX, face, done, cand).IgnoreError();
+    st.Add(mesh.face(fi), mesh.face_size(fi));
   }
   rc.EncodeBits(kEndCheck, 24);
   return rc.Finish();
@@ -367,47 +407,9 @@ Status DecodeConnectivity(const uint8_t* data, size_t size, uint32_t vertex_coun
   std::vector<uint32_t> done, cand, face;
   uint64_t corners = 0;
   for (uint64_t fi = 0; fi < face_count; ++fi) {
-    uint32_t n = 3;
-    if (rd.Decode(m->triangle)) {
-      const uint32_t extra = m->polygon_extra.Decode(rd);
-      if (extra > (1u << 20)) return CorruptError("connectivity: polygon too large");
-      n = 4 + extra;
-    }
-    if (corners + n > corner_count)
-      return CorruptError("connectivity: more corners than the header says");
-    face.assign(n, 0);
-    done.clear();
-    uint32_t start = 0, k = 0;
-    const bool has_edge = rd.Decode(m->has_edge);
-    if (has_edge) {
-      const uint32_t d = m->distance.Decode(rd);
-      if (uint64_t(d) + 1 > fi)
-        return CorruptError("connectivity: back reference before the first face");
-      const uint32_t g = static_cast<uint32_t>(fi - 1 - d);
-      const uint32_t gn = st.face_size(g);
-      const uint32_t j = DecodeSmall(rd, m->edge_tri, m->edge_poly, gn);
-      k = DecodeSmall(rd, m->rot_tri, m->rot_poly, n);
-      if (j >= gn || k >= n) return CorruptError("connectivity: edge reference out of range");
-      const uint32_t* gf = st.face(g);
-      face[k] = gf[(j + 1) % gn];
-      face[(k + 1) % n] = gf[j];
-      done = {face[k], face[(k + 1) % n]};
-      for (uint32_t v : done) {
-        st.cache.Touch(v);
-        st.seen[v] = 1;
-      }
-      start = 2;
-    }
-    const int ctx = has_edge ? 1 : 0;
-    uint32_t at = k + start < n ? k + start : k + start - n;  // (k + i) % n, without dividing
-    for (uint32_t i = start; i < n; ++i, at = at + 1 < n ? at + 1 : 0) {
-      uint32_t v = 0;
-      MCW_RETURN_IF_ERROR(
-          DecodeVertex(rd, *m, st, vertex_count, done.data(), done.size(), ctx, cand, &v));
-      face[at] = v;
-      st.seen[v] = 1;
-      done.push_back(v);
-    }
+    MCW_RETURN_IF_ERROR(
+        CodeFace(rd, *m, st, fi, vertex_count, corner_count - corners, face, done, cand));
+    const uint32_t n = static_cast<uint32_t>(face.size());
     mesh->AddFace(face.data(), n);
     st.Add(face.data(), n);
     corners += n;

@@ -194,6 +194,39 @@ TEST(DisplacementSyntax, FixedStreamDecodes) {
   for (size_t i = 0; i < disp.size(); ++i) EXPECT_EQ(back[i], disp[i]) << "value " << i;
 }
 
+// ------------------------------------------------------------ connectivity
+
+TEST(ConnectivitySyntax, RoundTripsOnRandomMeshes) {
+  for (uint32_t seed = 1; seed <= 8; ++seed) {
+    const Mesh mesh = RandomMesh(5 + 3 * seed, 4 + seed, seed);
+    const std::vector<uint8_t> bytes = EncodeConnectivity(mesh);
+    Mesh back;
+    ASSERT_TRUE(DecodeConnectivity(bytes.data(), bytes.size(), mesh.vertex_count, mesh.face_count(),
+                                   mesh.face_vertices.size(), &back)
+                    .ok())
+        << seed;
+    EXPECT_EQ(back, mesh) << seed;
+  }
+}
+
+TEST(ConnectivitySyntax, FixedStreamDecodes) {
+  const Mesh mesh = SmallMesh();
+  const std::vector<uint8_t> fixed = {0x00, 0x15, 0x0c, 0xa4, 0x88, 0x2f, 0xf7,
+                                      0x17, 0x2d, 0x81, 0x3c, 0xe5, 0xd4, 0x40};
+  const std::vector<uint8_t> bytes = EncodeConnectivity(mesh);
+  EXPECT_EQ(bytes, fixed) << AsLiteral(bytes);
+  Mesh back;
+  ASSERT_TRUE(DecodeConnectivity(fixed.data(), fixed.size(), mesh.vertex_count, mesh.face_count(),
+                                 mesh.face_vertices.size(), &back)
+                  .ok());
+  ASSERT_EQ(back.face_count(), mesh.face_count());
+  for (size_t f = 0; f < mesh.face_count(); ++f) {
+    ASSERT_EQ(back.face_size(f), mesh.face_size(f)) << "face " << f;
+    for (uint32_t k = 0; k < mesh.face_size(f); ++k)
+      EXPECT_EQ(back.face(f)[k], mesh.face(f)[k]) << "face " << f << " corner " << k;
+  }
+}
+
 // ------------------------------------------------------------- corrections
 
 // The grid ints of x, frames of 3V lanes.
