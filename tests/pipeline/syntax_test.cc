@@ -366,5 +366,86 @@ TEST(CorrectionSyntax, FixedFloatResidualStreamDecodes) {
     EXPECT_EQ(std::bit_cast<uint32_t>(out[i]), std::bit_cast<uint32_t>(x[i])) << "lane " << i;
 }
 
+// ------------------------------------------------------- coefficient coder
+
+// The predictor the first sample of a one-subband stream chose: its models
+// are fresh, so the sample flag and the mode bits decode alone.
+int FirstSampleMode(const std::vector<uint8_t>& bytes) {
+  entropy::RangeDecoder rd(bytes.data(), bytes.size());
+  entropy::BitModel sample, mode0, mode1;
+  if (!rd.Decode(sample)) return -1;
+  if (!rd.Decode(mode0)) return 0;
+  return rd.Decode(mode1) ? 2 : 1;
+}
+
+// One sample per predictor mode, each made for that mode to win: sparse
+// spikes (none: the neighbours' means would spread them), a constant with
+// noise (mean), a linear ramp (parallelogram: exact on a regular grid).
+TEST(CoefficientSyntax, EveryPredictorModeRoundTrips) {
+  const uint32_t side = 14;
+  const Topology topo = BuildTopology(test::MakeWaveSequence(side, 1).mesh);
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  std::mt19937 rng(30);
+  std::vector<int32_t> q(2 * pitch, 0);
+  int32_t* f = q.data() + pitch;
+  for (int mode = 0; mode < 3; ++mode) {
+    for (uint32_t v = 0; v < topo.V; ++v) {
+      const int32_t x = int32_t(v % side), y = int32_t(v / side);
+      for (int c = 0; c < 3; ++c) {
+        int32_t& value = f[3 * size_t(v) + c];
+        if (mode == 0) value = rng() % 17 == 0 ? int32_t(rng() % 20001) - 10000 : 0;
+        if (mode == 1) value = 700 + int32_t(rng() % 7) - 3;
+        if (mode == 2) value = (37 + 5 * c) * x - (23 - 3 * c) * y + 11;
+      }
+    }
+    std::vector<Subband> subbands(1);
+    subbands[0].positions = {1};
+    for (const kernels::Kernels* k : {&kernels::ScalarKernels(), &kernels::HighwayKernels()}) {
+      CoefficientCoder enc(topo, Predictor::kSpatial, *k);
+      const std::vector<uint8_t> bytes = enc.Encode(subbands, q.data());
+      EXPECT_EQ(FirstSampleMode(bytes), mode);
+      std::vector<int32_t> back(2 * pitch, 77);
+      CoefficientCoder dec(topo, Predictor::kSpatial, *k);
+      ASSERT_TRUE(dec.Decode(subbands, bytes.data(), bytes.size(), back.data()).ok());
+      for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(back[pitch + i], f[i]) << "mode " << mode;
+    }
+  }
+}
+
+// Three frames of the small mesh as one subband (frames 1 and 2): a sample
+// with few non-zero values, then one with a neighbour's, both with the
+// spatial predictor and without.
+TEST(CoefficientSyntax, FixedStreamsDecode) {
+  const Topology topo = BuildTopology(SmallMesh());
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  std::vector<int32_t> q(3 * pitch, 0);
+  const int32_t sample1[30] = {5, 5, 5, 6, 5, 4, 0, 0, 0, 9, -9, 1, 0, 0, 0,
+                               0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0,  0, 0, 0, -4};
+  const int32_t sample2[30] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1000, -1000, 1,
+                               0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,    0,     0};
+  std::copy(sample1, sample1 + lanes, q.begin() + pitch);
+  std::copy(sample2, sample2 + lanes, q.begin() + 2 * pitch);
+  std::vector<Subband> subbands(1);
+  subbands[0].positions = {1, 2};
+  const std::vector<uint8_t> fixed[2] = {
+      {0x00, 0xb6, 0x6c, 0x99, 0xe6, 0x18, 0x39, 0x56, 0xe9, 0x79, 0x6f,
+       0xcc, 0xd3, 0x16, 0x95, 0xb5, 0xfe, 0x32, 0xc2, 0x40, 0x00, 0x00},
+      {0x00, 0xec, 0xd9, 0x73, 0x89, 0xc3, 0xbf, 0xbb, 0x73, 0xf8, 0x05,
+       0x65, 0x85, 0x7c, 0x7b, 0xca, 0x7b, 0xbd, 0x90, 0xc0, 0x00, 0x00}};
+  const Predictor predictors[2] = {Predictor::kSpatial, Predictor::kNone};
+  for (int p = 0; p < 2; ++p) {
+    CoefficientCoder enc(topo, predictors[p], kernels::ScalarKernels());
+    const std::vector<uint8_t> bytes = enc.Encode(subbands, q.data());
+    EXPECT_EQ(bytes, fixed[p]) << "predictor " << p << ": " << AsLiteral(bytes);
+    CoefficientCoder dec(topo, predictors[p], kernels::ScalarKernels());
+    std::vector<int32_t> back(3 * pitch, 77);
+    ASSERT_TRUE(dec.Decode(subbands, fixed[p].data(), fixed[p].size(), back.data()).ok()) << p;
+    for (size_t i = 0; i < lanes; ++i) {
+      EXPECT_EQ(back[pitch + i], sample1[i]) << "predictor " << p << " sample 1 lane " << i;
+      EXPECT_EQ(back[2 * pitch + i], sample2[i]) << "predictor " << p << " sample 2 lane " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mcw
