@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <type_traits>
 #include <unordered_map>
 
 #include "pipeline/format/bytes.h"
@@ -25,6 +24,7 @@ namespace mcw {
 namespace {
 
 using entropy::BitModel;
+using entropy::kDecodes;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
 using entropy::SIntModel;
@@ -249,15 +249,12 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
 // Each syntax below is written once for both directions, as a template over
 // the coder (entropy::RangeEncoder or RangeDecoder): the encoder passes the
 // true value and gets it back, the decoder passes a placeholder and gets the
-// decoded one. Only the decoder checks what it decodes (kDecode).
+// decoded one. Only the decoder checks what it decodes (kDecodes, range_coder.h).
 
 constexpr size_t kMaxVertexIndices = 16;  // indices remembered per vertex (corners)
 constexpr size_t kMaxVertexValues = 4;    // values remembered per vertex (value candidates)
 constexpr size_t kMaxCandidates = 8;      // value candidates per coded value
 constexpr uint8_t kCornersCoded = 0, kCornersOfUvs = 1;
-
-template <class Coder>
-constexpr bool kDecode = std::is_same_v<Coder, RangeDecoder>;
 
 // Moves `idx` to the front of `list` (most recent first), inserting it when
 // absent and dropping the last entry past `cap`.
@@ -292,10 +289,10 @@ Status CodeCornerIndices(Coder& rc, const Mesh& mesh, uint64_t n, const std::str
       const uint32_t vertex = mesh.face_vertices[k];
       std::vector<uint32_t>& list = seen[vertex];
       const size_t at =
-          kDecode<Coder> ? 0 : size_t(std::find(list.begin(), list.end(), idx) - list.begin());
+          kDecodes<Coder> ? 0 : size_t(std::find(list.begin(), list.end(), idx) - list.begin());
       if (!list.empty() && rc.Code(hit, at < list.size())) {
         const uint32_t i = list.size() > 1 ? which.Code(rc, uint32_t(at)) : 0;
-        if (kDecode<Coder> && i >= list.size()) {
+        if (kDecodes<Coder> && i >= list.size()) {
           return CorruptError(name + ": corner " + std::to_string(k) + " names index " +
                               std::to_string(i) + " of its vertex's " +
                               std::to_string(list.size()));
@@ -305,7 +302,7 @@ Status CodeCornerIndices(Coder& rc, const Mesh& mesh, uint64_t n, const std::str
         idx = vertex;
       } else {
         const int64_t v = next_new + delta.Code(rc, static_cast<int32_t>(int64_t(idx) - next_new));
-        if (kDecode<Coder> && (v < 0 || uint64_t(v) >= n)) {
+        if (kDecodes<Coder> && (v < 0 || uint64_t(v) >= n)) {
           return CorruptError(name + ": corner " + std::to_string(k) + " uses value " +
                               std::to_string(v) + " of " + std::to_string(n) +
                               " (index out of range)");
@@ -315,7 +312,7 @@ Status CodeCornerIndices(Coder& rc, const Mesh& mesh, uint64_t n, const std::str
       UseIndex(&list, idx, kMaxVertexIndices);
       next_new = std::max<int64_t>(next_new, int64_t(idx) + 1);
     }
-    if constexpr (kDecode<Coder>) {
+    if constexpr (kDecodes<Coder>) {
       if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": corner stream ends early");
     }
   }
@@ -368,13 +365,13 @@ Status CodeNewValue(Coder& rc, ValueModels& m, const uint32_t* pred, size_t dims
   const uint32_t max_q = t.bits > 0 ? uint32_t((uint64_t(1) << t.bits) - 1) : 0;
   int derived = -1;
   if (dims == 3 && t.bits == 0) {
-    const int a = kDecode<Coder> ? 0 : LargestAxis(code);
+    const int a = kDecodes<Coder> ? 0 : LargestAxis(code);
     derived = rc.Code(m.axis[0], a != 0) ? 1 + rc.Code(m.axis[1], a == 2) : 0;
   }
   for (size_t d = 0; d < dims; ++d) {
     if (int(d) == derived) continue;
     code[d] = Wrap(pred[d], m.coord[d].Code(rc, static_cast<int32_t>(code[d] - pred[d])));
-    if (kDecode<Coder> && t.bits > 0 && code[d] > max_q)
+    if (kDecodes<Coder> && t.bits > 0 && code[d] > max_q)
       return CorruptError(name + ": a value is off its grid");
   }
   if (derived < 0) return Status::Ok();
@@ -385,7 +382,7 @@ Status CodeNewValue(Coder& rc, ValueModels& m, const uint32_t* pred, size_t dims
   const uint32_t sign = static_cast<uint32_t>(rc.Code(m.sign, int(raw >> 31)));
   const uint32_t mag =
       Wrap(implied, m.magnitude.Code(rc, static_cast<int32_t>((raw & 0x7FFFFFFFu) - implied)));
-  if (kDecode<Coder> && mag > 0x7FFFFFFFu)
+  if (kDecodes<Coder> && mag > 0x7FFFFFFFu)
     return CorruptError(name + ": a normal's derived coordinate is out of range");
   code[derived] = static_cast<uint32_t>(OrderedBits((sign << 31) | mag));
   return Status::Ok();
@@ -437,7 +434,7 @@ Status CodeValueTable(Coder& rc, const Mesh& mesh, const std::vector<uint32_t>& 
     // Encoder: the first candidate equal to the value, else any earlier equal value.
     size_t hit = nc;
     int64_t source = -1;
-    if constexpr (!kDecode<Coder>) {
+    if constexpr (!kDecodes<Coder>) {
       for (size_t i = 0; i < nc && hit == nc; ++i)
         if (same(order[cand[i]], idx)) hit = i;
       if (hit < nc) {
@@ -449,13 +446,13 @@ Status CodeValueTable(Coder& rc, const Mesh& mesh, const std::vector<uint32_t>& 
     if (rc.Code(m.copy, source >= 0)) {
       if (nc > 0 && rc.Code(m.near, hit < nc)) {
         const uint32_t i = nc > 1 ? m.which.Code(rc, uint32_t(hit)) : 0;
-        if (kDecode<Coder> && i >= nc)
+        if (kDecodes<Coder> && i >= nc)
           return CorruptError(name + ": value " + std::to_string(idx) + " copies candidate " +
                               std::to_string(i) + " of " + std::to_string(nc));
         source = cand[i];
       } else {
         source = last_source + 1 + m.far.Code(rc, static_cast<int32_t>(source - (last_source + 1)));
-        if (kDecode<Coder> && (source < 0 || source >= int64_t(p)))
+        if (kDecodes<Coder> && (source < 0 || source >= int64_t(p)))
           return CorruptError(name + ": value " + std::to_string(idx) + " copies position " +
                               std::to_string(source) + " of " + std::to_string(p));
       }
@@ -470,11 +467,11 @@ Status CodeValueTable(Coder& rc, const Mesh& mesh, const std::vector<uint32_t>& 
         std::copy(codes->begin() + order[size_t(base)] * dims,
                   codes->begin() + (order[size_t(base)] + 1) * dims, pred);
       MCW_RETURN_IF_ERROR(CodeNewValue(rc, m, pred, dims, t, name, codes->data() + idx * dims));
-      if constexpr (!kDecode<Coder>) first.emplace(value_key(idx), p);
+      if constexpr (!kDecodes<Coder>) first.emplace(value_key(idx), p);
     }
     position[idx] = p;
     order.push_back(idx);
-    if constexpr (kDecode<Coder>) {
+    if constexpr (kDecodes<Coder>) {
       if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": value stream ends early");
     }
     return Status::Ok();
