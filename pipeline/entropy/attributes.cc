@@ -15,6 +15,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <string>
+#include <type_traits>
 #include <unordered_map>
 
 #include "pipeline/format/bytes.h"
@@ -83,38 +85,74 @@ float DecodedValue(const TableCode& t, size_t d, int32_t v) {
   return static_cast<float>(t.origin[d] + double(v) * t.step[d]);
 }
 
-std::vector<uint8_t> EncodeValues(const std::vector<float>& values, size_t dims,
-                                  const TableCode& t) {
-  RangeEncoder rc;
+// Coding 0 (chunk ATTR, format 1.1), written once for both directions as a
+// template over the coder (as coding 1 below): the encoder passes the true
+// values and indices, the decoder fills them in (pre-sized) and checks them.
+template <class Coder, class T>
+using TableRef = std::conditional_t<kDecodes<Coder>, std::vector<T>&, const std::vector<T>&>;
+
+// The values: per coordinate, the difference of its coded integer (its grid
+// index, or its ordered bits) from the previous value's.
+template <class Coder>
+Status CodeValues(Coder& rc, const TableCode& t, size_t dims, const std::string& name,
+                  TableRef<Coder, float> values) {
+  const uint32_t max_q = t.bits > 0 ? uint32_t((uint64_t(1) << t.bits) - 1) : 0;
   SIntModel models[3];
   uint32_t prev[3] = {0, 0, 0};
   for (size_t i = 0; i < values.size(); i += dims) {
     for (size_t d = 0; d < dims; ++d) {
-      const uint32_t v = static_cast<uint32_t>(CodedValue(t, d, values[i + d]));
-      models[d].Encode(rc, static_cast<int32_t>(v - prev[d]));
-      prev[d] = v;
+      uint32_t in = 0;  // decoding: a placeholder
+      if constexpr (!kDecodes<Coder>) in = static_cast<uint32_t>(CodedValue(t, d, values[i + d]));
+      prev[d] = Wrap(prev[d], models[d].Code(rc, static_cast<int32_t>(in - prev[d])));
+      if constexpr (kDecodes<Coder>) {
+        if (t.bits > 0 && prev[d] > max_q) {
+          return CorruptError(name + ": value " + std::to_string(i / dims) + " is off its grid");
+        }
+        values[i + d] = DecodedValue(t, d, static_cast<int32_t>(prev[d]));
+      }
     }
+    if constexpr (kDecodes<Coder>)
+      if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": value stream ends early");
   }
-  return rc.Finish();
+  return Status::Ok();
 }
 
-std::vector<uint8_t> EncodeCorners(const Mesh& mesh, const std::vector<uint32_t>& corners) {
-  RangeEncoder rc;
+// The corner indices: per corner "none", else "the vertex's last index" (when
+// it has one), else the index as a difference from the next unused one.
+template <class Coder>
+Status CodeCorners(Coder& rc, const Mesh& mesh, uint64_t n, const std::string& name,
+                   TableRef<Coder, uint32_t> corners) {
   BitModel none, same;
   SIntModel delta;
   std::vector<uint32_t> last(mesh.vertex_count, MeshAttributes::kNone);
   int64_t next_new = 0;
   for (size_t c = 0; c < corners.size(); ++c) {
-    const uint32_t idx = corners[c], v = mesh.face_vertices[c];
-    rc.Encode(none, idx == MeshAttributes::kNone);
-    if (idx == MeshAttributes::kNone) continue;
-    const bool is_same = last[v] == idx;
-    if (last[v] != MeshAttributes::kNone) rc.Encode(same, is_same);
-    if (!is_same) delta.Encode(rc, static_cast<int32_t>(int64_t(idx) - next_new));
-    last[v] = idx;
-    next_new = std::max<int64_t>(next_new, int64_t(idx) + 1);
+    const uint32_t v = mesh.face_vertices[c];
+    const uint32_t in = corners[c];  // decoding: a placeholder
+    if (rc.Code(none, in == MeshAttributes::kNone)) {
+      if constexpr (kDecodes<Coder>) corners[c] = MeshAttributes::kNone;
+    } else {
+      int64_t idx = 0;
+      if (last[v] != MeshAttributes::kNone && rc.Code(same, last[v] == in)) {
+        idx = last[v];
+      } else {
+        idx = next_new + delta.Code(rc, static_cast<int32_t>(int64_t(in) - next_new));
+        if constexpr (kDecodes<Coder>) {
+          if (idx < 0 || uint64_t(idx) >= n) {
+            return CorruptError(name + ": corner " + std::to_string(c) + " uses value " +
+                                std::to_string(idx) + " of " + std::to_string(n) +
+                                " (index out of range)");
+          }
+        }
+      }
+      if constexpr (kDecodes<Coder>) corners[c] = static_cast<uint32_t>(idx);
+      last[v] = static_cast<uint32_t>(idx);
+      next_new = std::max<int64_t>(next_new, idx + 1);
+    }
+    if constexpr (kDecodes<Coder>)
+      if (rc.overrun() > kMaxOverrun) return CorruptError(name + ": corner stream ends early");
   }
-  return rc.Finish();
+  return Status::Ok();
 }
 
 // A table's N, bits and grid (both codings).
@@ -168,8 +206,17 @@ void WriteTable(ByteWriter* w, const Mesh& mesh, const std::vector<float>& value
                 const std::vector<uint32_t>& corners, size_t dims, uint32_t bits,
                 AttributeTableInfo* info) {
   const TableCode t = WriteTableHead(w, values, dims, bits);
-  w->Blob(EncodeValues(values, dims, t));
-  w->Blob(corners.empty() ? std::vector<uint8_t>() : EncodeCorners(mesh, corners));
+  // The encoder's side of each syntax reports nothing (only decoding checks).
+  RangeEncoder values_rc;
+  (void)CodeValues(values_rc, t, dims, std::string(), values);
+  w->Blob(values_rc.Finish());
+  if (corners.empty()) {
+    w->Blob(std::vector<uint8_t>());
+  } else {
+    RangeEncoder corners_rc;
+    (void)CodeCorners(corners_rc, mesh, values.size() / dims, std::string(), corners);
+    w->Blob(corners_rc.Finish());
+  }
   FillTableInfo(t, values.size() / dims, corners, info);
 }
 
@@ -188,56 +235,16 @@ Status ReadTable(ByteReader* r, const Mesh& mesh, size_t dims, const char* what,
     return CorruptError(name + ": " + std::to_string(n) + " values cannot be in a stream of " +
                         std::to_string(vsize) + " bytes");
   }
-  // Values.
-  const uint32_t max_q = t.bits > 0 ? uint32_t((uint64_t(1) << t.bits) - 1) : 0;
   values->resize(n * dims);
   {
     RangeDecoder rd(vdata, vsize);
-    SIntModel models[3];
-    uint32_t prev[3] = {0, 0, 0};
-    for (uint64_t i = 0; i < n; ++i) {
-      for (size_t d = 0; d < dims; ++d) {
-        prev[d] = Wrap(prev[d], models[d].Decode(rd));
-        if (t.bits > 0 && prev[d] > max_q) {
-          return CorruptError(name + ": value " + std::to_string(i) + " is off its grid");
-        }
-        (*values)[i * dims + d] = DecodedValue(t, d, static_cast<int32_t>(prev[d]));
-      }
-      if (rd.overrun() > kMaxOverrun) return CorruptError(name + ": value stream ends early");
-    }
+    MCW_RETURN_IF_ERROR(CodeValues(rd, t, dims, name, *values));
   }
-  // Corners.
   corners->clear();
   if (csize > 0) {
-    const size_t C = mesh.face_vertices.size();
-    corners->resize(C);
+    corners->resize(mesh.face_vertices.size());
     RangeDecoder rd(cdata, csize);
-    BitModel none, same;
-    SIntModel delta;
-    std::vector<uint32_t> last(mesh.vertex_count, MeshAttributes::kNone);
-    int64_t next_new = 0;
-    for (size_t c = 0; c < C; ++c) {
-      const uint32_t v = mesh.face_vertices[c];
-      if (rd.Decode(none)) {
-        (*corners)[c] = MeshAttributes::kNone;
-      } else {
-        int64_t idx = 0;
-        if (last[v] != MeshAttributes::kNone && rd.Decode(same)) {
-          idx = last[v];
-        } else {
-          idx = next_new + delta.Decode(rd);
-          if (idx < 0 || uint64_t(idx) >= n) {
-            return CorruptError(name + ": corner " + std::to_string(c) + " uses value " +
-                                std::to_string(idx) + " of " + std::to_string(n) +
-                                " (index out of range)");
-          }
-        }
-        (*corners)[c] = static_cast<uint32_t>(idx);
-        last[v] = static_cast<uint32_t>(idx);
-        next_new = std::max<int64_t>(next_new, idx + 1);
-      }
-      if (rd.overrun() > kMaxOverrun) return CorruptError(name + ": corner stream ends early");
-    }
+    MCW_RETURN_IF_ERROR(CodeCorners(rd, mesh, n, name, *corners));
   }
   FillTableInfo(t, n, *corners, info);
   return Status::Ok();

@@ -4,6 +4,7 @@
 // the decoder, written back to OBJ; files without them keep their bytes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -514,6 +515,28 @@ TEST(Attributes, AttributeBitsAreRangeCheckedAndNamedInTheSettings) {
   EXPECT_EQ(SettingsText(d, OpenOptions()).find("attributes_bits"), std::string::npos);
   d.attributes_bits = 12;
   EXPECT_NE(SettingsText(d, OpenOptions()).find(" attributes_bits=12 "), std::string::npos);
+}
+
+// The 1.1 coding (ATTR) is no longer written by the encoder, so its encoding
+// side is pinned by the frozen golden file: the attributes read back from it,
+// serialized again, are its ATTR payload byte for byte.
+TEST(Attributes, TheDeltaCodingStillWritesTheGoldenPayload) {
+  const std::string path =
+      std::string(MCW_TEST_SOURCE_DIR) + "/tests/golden/objframes-attributes12.mcw";
+  auto src = OpenFileSource(path);
+  ASSERT_TRUE(src.ok()) << src.status().ToString();
+  Container c;
+  ASSERT_TRUE(OpenContainer(**src, &c).ok());
+  ASSERT_TRUE(c.has_attributes);
+  ASSERT_FALSE(c.attributes.uvs.empty());
+  ASSERT_FALSE(c.attributes.normals.empty());
+  const std::vector<uint8_t> payload = SerializeAttributes(
+      c.mesh, c.attributes, c.attributes_layout.uvs.bits, nullptr, AttributeCoding::kDelta);
+  std::vector<uint8_t> file((*src)->size());
+  ASSERT_TRUE((*src)->Read(0, file.size(), file.data()).ok());
+  ASSERT_GT(payload.size(), 100u);
+  EXPECT_NE(std::search(file.begin(), file.end(), payload.begin(), payload.end()), file.end())
+      << "the ATTR payload written today is not the one in " << path;
 }
 
 }  // namespace
