@@ -534,8 +534,15 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 // three samples spread over the subband with fresh models, scaled to all its
 // samples; distortions (and the rate proxy) from a spread sample of up to 64K
 // of its coefficients (quantization depends on |c| alone).
+//
+// With `rdoq` the curve is RDOQ's (rdoq.h), as the closed loop will quantize:
+// the picked samples are optimised at every step and priced with the real
+// coder there (the proxy's ratio to the real rate does not carry over to
+// RDOQ's output), and the sampled distortion is scaled by the ratio of their
+// optimised to their plainly rounded error (RDOQ depends on the neighbours,
+// not on |c| alone).
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget) {
+                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -599,6 +606,24 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   bool use_proxy = false;
   const std::vector<bool> price = PricedSteps(ladder, est, bits_budget, &use_proxy);
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, k);
+  // RDOQ of the picks, quantized at `step` in scratch, in place; returns the
+  // ratio of their error after it to their error before (1 if none before).
+  Subband picked;
+  picked.positions = local_pos;
+  auto picks_error = [&](int32_t step) {
+    double e = 0;
+    for (size_t j = 0; j < picks; ++j)
+      for (size_t i = 0; i < lanes; ++i) {
+        const double d = double(local[j * pitch + i]) - double(scratch[j * pitch + i]) * step;
+        e += d * d;
+      }
+    return e;
+  };
+  auto optimise_picks = [&](int32_t step) {
+    const double plain = picks_error(step);
+    coder.OptimiseSubband(picked, local.data(), scratch.data(), step, RdoqQuantizer::Kappa());
+    return plain > 0 ? picks_error(step) / plain : 1.0;
+  };
   std::vector<bool> priced;
   std::vector<double> proxy;
   for (size_t i = 0; i < ladder.size(); ++i) {
@@ -611,11 +636,13 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
     bool zero = true;
     for (size_t j = 0; j < picks; ++j) zero = zero && AllZero(scratch.data() + j * pitch, lanes);
-    if (price[i] || zero) pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
+    const double rdoq_ratio = rdoq && !zero ? optimise_picks(step) : 1.0;
+    if (price[i] || zero || rdoq)
+      pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
     const QuantizationStats qs = Quantization(mags, RoundingFor(sb, step), step);
-    pt.dist = qs.dist * dist_scale;
+    pt.dist = qs.dist * dist_scale * rdoq_ratio;
     rd.points.push_back(pt);
-    priced.push_back(price[i] || zero);
+    priced.push_back(price[i] || zero || rdoq);
     proxy.push_back(qs.proxy * dist_scale);
     if (zero) break;
   }
@@ -998,7 +1025,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   std::vector<SubbandRd> rd(S);
   tbb::parallel_for(size_t(0), S, [&](size_t s) {
     rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
-                      budget.kind == GofBudget::kBits);
+                      budget.kind == GofBudget::kBits, rdoq != nullptr);
   });
   auto steps_of = [&](const Allocation& a) {
     std::vector<int32_t> steps(S);

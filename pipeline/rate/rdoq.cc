@@ -24,9 +24,11 @@ RdoqQuantizer::RdoqQuantizer(const Topology& topo, Predictor predictor, const ke
       pitch_(kernels::FramePitch(size_t(topo.V) * 3)),
       kept_(subbands.size()) {}
 
+double RdoqQuantizer::Kappa() { return std::log(2.0) / 6.0; }
+
 void RdoqQuantizer::Quantize(const std::vector<int32_t>& steps,
                              const std::vector<int32_t>& roundings, int32_t* q, int32_t* dq) {
-  const double kappa = std::log(2.0) / 6.0;  // lambda / step^2 (rdoq.h)
+  const double kappa = Kappa();
   // Subbands share no models or contexts: each on its own, in parallel.
   tbb::parallel_for(size_t(0), subbands_.size(), [&](size_t s) {
     const Subband& sb = subbands_[s];

@@ -48,6 +48,9 @@ class RdoqQuantizer {
   void Quantize(const std::vector<int32_t>& steps, const std::vector<int32_t>& roundings,
                 int32_t* q, int32_t* dq);
 
+  // lambda / step^2, the multiplier every subband is optimised with (above).
+  static double Kappa();
+
  private:
   const Topology& topo_;
   Predictor predictor_;
