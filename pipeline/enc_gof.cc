@@ -601,11 +601,12 @@ StatusOr<Buffer> AdoptVariant(const CodecContext& ctx, const EncodedKey& key, Va
 // Stage: the measured rate-distortion curve of every subband of the lifted
 // coefficients C, in parallel.
 std::vector<SubbandRd> MeasureCurves(const CodecContext& ctx, const GofLayout& layout,
-                                     const Buffer& C, double rms_grid, bool bits_budget) {
+                                     const Buffer& C, double rms_grid, bool bits_budget,
+                                     bool rdoq) {
   const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
   std::vector<SubbandRd> rd(layout.subbands.size());
   tbb::parallel_for(size_t(0), rd.size(), [&](size_t s) {
-    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget);
+    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget, rdoq);
   });
   return rd;
 }
@@ -621,7 +622,8 @@ std::vector<int32_t> RateControl(const CodecContext& ctx, const float* frames,
   const CodecConfig& cfg = ctx.config;
   const GofData& g = enc.data;
   const std::vector<SubbandRd> rd =
-      MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits);
+      MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits,
+                    budget.kind == GofBudget::kDistortion && ctx.config.rdoq);
   if (budget.kind == GofBudget::kBits) {
     // Closed loop on the actual coded size: keep the allocation that lands
     // nearest the budget, less the GOF's side information.

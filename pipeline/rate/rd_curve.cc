@@ -9,6 +9,7 @@
 
 #include "pipeline/entropy/coefficients.h"
 #include "pipeline/gof_quantizer.h"
+#include "pipeline/rate/rdoq.h"
 
 namespace mcw {
 namespace {
@@ -212,7 +213,7 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 }
 
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget) {
+                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -225,6 +226,26 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
   bool use_proxy = false;
   const std::vector<bool> price = PricedSteps(ladder, est, bits_budget, &use_proxy);
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, k);
+  // RDOQ of the picks, quantized at `step` in scratch, in place; returns the
+  // ratio of their error after it to their error before (1 if none before).
+  Subband picked;
+  picked.positions = sample.local_pos;
+  auto picks_error = [&](int32_t step) {
+    double e = 0;
+    for (size_t j = 0; j < sample.picks; ++j)
+      for (size_t i = 0; i < lanes; ++i) {
+        const double d =
+            double(sample.local[j * pitch + i]) - double(scratch[j * pitch + i]) * step;
+        e += d * d;
+      }
+    return e;
+  };
+  auto optimise_picks = [&](int32_t step) {
+    const double plain = picks_error(step);
+    coder.OptimiseSubband(picked, sample.local.data(), scratch.data(), step,
+                          RdoqQuantizer::Kappa());
+    return plain > 0 ? picks_error(step) / plain : 1.0;
+  };
   std::vector<bool> priced;
   std::vector<double> proxy;
   for (size_t i = 0; i < ladder.size(); ++i) {
@@ -239,12 +260,13 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     bool zero = true;
     for (size_t j = 0; j < sample.picks; ++j)
       zero = zero && AllZero(scratch.data() + j * pitch, lanes);
-    if (price[i] || zero)
+    const double rdoq_ratio = rdoq && !zero ? optimise_picks(step) : 1.0;
+    if (price[i] || zero || rdoq)
       pt.bits = coder.EstimateBits(sample.local_pos, scratch.data()) * sample.rate_scale;
     const QuantizationStats qs = Quantization(sample.mags, RoundingFor(sb, step), step);
-    pt.dist = qs.dist * sample.dist_scale;
+    pt.dist = qs.dist * sample.dist_scale * rdoq_ratio;
     rd.points.push_back(pt);
-    priced.push_back(price[i] || zero);
+    priced.push_back(price[i] || zero || rdoq);
     proxy.push_back(qs.proxy * sample.dist_scale);
     if (zero) break;
   }

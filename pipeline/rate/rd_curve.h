@@ -46,7 +46,14 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 // spread over the subband with fresh models, scaled to all its samples;
 // distortions (and the rate proxy) from a spread sample of up to 64K of its
 // coefficients (quantization depends on |c| alone).
+//
+// With `rdoq` the curve is RDOQ's (rdoq.h), as the closed loop will quantize:
+// the picked samples are optimised at every step and priced with the real
+// coder there (the proxy's ratio to the real rate does not carry over to
+// RDOQ's output), and the sampled distortion is scaled by the ratio of their
+// optimised to their plainly rounded error (RDOQ depends on the neighbours,
+// not on |c| alone).
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget);
+                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq);
 
 }  // namespace mcw
