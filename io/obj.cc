@@ -138,6 +138,225 @@ Status FinishCorners(const std::string& path, size_t values, const char* what,
   return Status::Ok();
 }
 
+// One OBJ text's parse (ParseObjText), statement by statement: the state
+// carried from line to line. `reference`, when set, is the mesh the faces
+// are checked against instead of stored.
+class ObjParser {
+ public:
+  ObjParser(const std::string& path, const Mesh* reference, ObjMesh* out)
+      : path_(path), reference_(reference), out_(out), attr_(out->attributes) {
+    out->positions.clear();
+    out->mesh = Mesh();
+    out->attributes = MeshAttributes();
+  }
+
+  // The line [p, eol), the next one of the text.
+  Status Line(const char* p, const char* eol);
+  // After the last line: the counts checked, the per-corner arrays closed,
+  // the unkept statements named in `warnings` (when given), the mesh checked.
+  Status Finish(std::vector<std::string>* warnings);
+
+ private:
+  std::string Where() const { return path_ + ":" + std::to_string(line_); }
+  Status Vertex(const char* q, const char* eol);
+  Status Uv(const char* q, const char* eol);
+  Status Normal(const char* q, const char* eol);
+  Status Face(const char* q, const char* eol);
+  // One face corner: v, v/vt, v//vn or v/vt/vn.
+  Status Corner(std::string_view token);
+  // The corner's `vt`/`vn` indices (kNone: none) into the per-corner arrays.
+  void AddCornerAttributes(uint32_t uv, uint32_t normal);
+  // The face just read: stored, or checked against the reference's.
+  Status KeepOrCheckFace();
+  Status CloseCornerArrays();
+  void Warn(std::vector<std::string>* warnings) const;
+
+  const std::string& path_;
+  const Mesh* const reference_;
+  ObjMesh* const out_;
+  MeshAttributes& attr_;
+  size_t line_ = 0;
+  std::vector<uint32_t> corners_;  // the current face's
+  std::vector<Unkept> unkept_;
+  size_t face_index_ = 0, nonzero_w_ = 0, nonzero_w_line_ = 0;
+  bool has_uv_corners_ = false, has_normal_corners_ = false;
+  size_t corners_before_ = 0;  // corners of the faces before this one
+};
+
+Status ObjParser::Line(const char* p, const char* eol) {
+  ++line_;
+  const char* q = SkipSpace(p, eol);
+  const std::string_view keyword = Keyword(q, eol);
+  q += keyword.size();
+  MeshAttributes::Kind kind;
+  if (keyword == "v") return Vertex(q, eol);
+  if (keyword == "vt") return Uv(q, eol);
+  if (keyword == "vn") return Normal(q, eol);
+  if (keyword == "f") return Face(q, eol);
+  if (StatementKind(keyword, &kind)) {
+    attr_.statements.push_back({static_cast<uint32_t>(face_index_), kind, StatementValue(q, eol)});
+  } else if (!keyword.empty() && keyword[0] != '#') {
+    CountUnkept(keyword, line_, &unkept_);
+  }
+  return Status::Ok();
+}
+
+Status ObjParser::Vertex(const char* q, const char* eol) {
+  float xyz[3];
+  for (int k = 0; k < 3; ++k) {
+    q = SkipSpace(q, eol);
+    // from_chars refuses a leading '+', which some exporters write.
+    if (q < eol && *q == '+') ++q;
+    std::from_chars_result r = std::from_chars(q, eol, xyz[k]);
+    if (r.ec == std::errc::result_out_of_range)
+      return BadInputError(Where() + ": coordinate out of float range");
+    if (r.ec != std::errc()) return BadInputError(Where() + ": `v` needs three numbers");
+    if (!std::isfinite(xyz[k])) return BadInputError(Where() + ": NaN or infinite coordinate");
+    q = r.ptr;
+  }
+  out_->positions.insert(out_->positions.end(), xyz, xyz + 3);
+  return Status::Ok();
+}
+
+Status ObjParser::Uv(const char* q, const char* eol) {
+  float uvw[3];
+  if (ParseFloats(q, eol, uvw, 3, 1) < 0)
+    return BadInputError(Where() + ": `vt` needs one to three finite numbers");
+  if (uvw[2] != 0 && nonzero_w_++ == 0) nonzero_w_line_ = line_;
+  attr_.uvs.insert(attr_.uvs.end(), uvw, uvw + 2);
+  return Status::Ok();
+}
+
+Status ObjParser::Normal(const char* q, const char* eol) {
+  float xyz[3];
+  if (ParseFloats(q, eol, xyz, 3, 3) < 0)
+    return BadInputError(Where() + ": `vn` needs three finite numbers");
+  attr_.normals.insert(attr_.normals.end(), xyz, xyz + 3);
+  return Status::Ok();
+}
+
+Status ObjParser::Face(const char* q, const char* eol) {
+  corners_.clear();
+  while (true) {
+    q = SkipSpace(q, eol);
+    if (q >= eol || *q == '#') break;
+    const char* token_end = q;
+    while (token_end < eol && !IsSpace(*token_end)) ++token_end;
+    MCW_RETURN_IF_ERROR(Corner(std::string_view(q, size_t(token_end - q))));
+    q = token_end;
+  }
+  if (corners_.size() < 3) return BadInputError(Where() + ": face with fewer than 3 corners");
+  MCW_RETURN_IF_ERROR(KeepOrCheckFace());
+  corners_before_ += corners_.size();
+  ++face_index_;
+  return Status::Ok();
+}
+
+Status ObjParser::Corner(std::string_view token) {
+  const size_t s1 = token.find('/');
+  const size_t s2 = s1 == std::string_view::npos ? s1 : token.find('/', s1 + 1);
+  const char* const v_end = token.data() + std::min(token.size(), s1);
+  int64_t idx = 0;
+  auto [ptr, ec] = std::from_chars(token.data(), v_end, idx);
+  if (ec != std::errc() || ptr != v_end) return BadInputError(Where() + ": bad face index");
+  uint32_t uv = MeshAttributes::kNone, normal = MeshAttributes::kNone;
+  if (s1 != std::string_view::npos) {
+    const int64_t uv_count = static_cast<int64_t>(attr_.uvs.size() / 2);
+    const int64_t normal_count = static_cast<int64_t>(attr_.normals.size() / 3);
+    const std::string_view vt_field =
+        token.substr(s1 + 1, s2 == std::string_view::npos ? token.npos : s2 - s1 - 1);
+    MCW_RETURN_IF_ERROR(CornerIndex(vt_field, uv_count, Where(), "`vt`", &uv));
+    if (s2 != std::string_view::npos) {
+      MCW_RETURN_IF_ERROR(
+          CornerIndex(token.substr(s2 + 1), normal_count, Where(), "`vn`", &normal));
+    }
+  }
+  const int64_t vcount = static_cast<int64_t>(out_->positions.size() / 3);
+  if (idx < 0) idx = vcount + idx + 1;  // relative: -1 is the last vertex so far
+  if (idx <= 0)
+    return BadInputError(Where() + ": face index " + std::to_string(idx) + " out of range");
+  if (idx > 0xffffffffLL) return BadInputError(Where() + ": face index too large");
+  corners_.push_back(static_cast<uint32_t>(idx - 1));
+  AddCornerAttributes(uv, normal);
+  return Status::Ok();
+}
+
+void ObjParser::AddCornerAttributes(uint32_t uv, uint32_t normal) {
+  // Per-corner arrays start at the first corner with a value (the corners
+  // before it get kNone).
+  const size_t corner = corners_before_ + corners_.size() - 1;
+  if (uv != MeshAttributes::kNone && !has_uv_corners_) {
+    has_uv_corners_ = true;
+    attr_.uv_corners.assign(corner, MeshAttributes::kNone);
+  }
+  if (normal != MeshAttributes::kNone && !has_normal_corners_) {
+    has_normal_corners_ = true;
+    attr_.normal_corners.assign(corner, MeshAttributes::kNone);
+  }
+  if (has_uv_corners_) attr_.uv_corners.push_back(uv);
+  if (has_normal_corners_) attr_.normal_corners.push_back(normal);
+}
+
+Status ObjParser::KeepOrCheckFace() {
+  if (!reference_) {
+    out_->mesh.AddFace(corners_.data(), static_cast<uint32_t>(corners_.size()));
+    return Status::Ok();
+  }
+  if (face_index_ >= reference_->face_count()) {
+    return BadInputError(Where() + ": face " + std::to_string(face_index_ + 1) +
+                         " is not in the first frame (frames must share their faces)");
+  }
+  const uint32_t n = reference_->face_size(face_index_);
+  if (n != corners_.size() ||
+      !std::equal(corners_.begin(), corners_.end(), reference_->face(face_index_))) {
+    return BadInputError(Where() + ": face " + std::to_string(face_index_ + 1) +
+                         " differs from the first frame's (frames must share their faces)");
+  }
+  return Status::Ok();
+}
+
+Status ObjParser::Finish(std::vector<std::string>* warnings) {
+  out_->mesh.vertex_count = static_cast<uint32_t>(out_->positions.size() / 3);
+  if (reference_ && face_index_ != reference_->face_count()) {
+    return BadInputError(Where() + ": has " + std::to_string(face_index_) +
+                         " faces, the first frame has " + std::to_string(reference_->face_count()) +
+                         " (frames must share their faces)");
+  }
+  if (out_->mesh.vertex_count == 0) return BadInputError(path_ + ": no vertices (`v` lines)");
+  MCW_RETURN_IF_ERROR(CloseCornerArrays());
+  if (warnings) Warn(warnings);
+  if (reference_) {
+    out_->mesh.face_offsets = reference_->face_offsets;
+    out_->mesh.face_vertices = reference_->face_vertices;
+  }
+  return ValidateMesh(out_->mesh, path_);
+}
+
+// Per-corner arrays cover every corner (corners after the last valued one
+// get kNone), and name values the file has.
+Status ObjParser::CloseCornerArrays() {
+  const size_t corner_count = corners_before_;
+  if (!attr_.uv_corners.empty()) attr_.uv_corners.resize(corner_count, MeshAttributes::kNone);
+  if (!attr_.normal_corners.empty())
+    attr_.normal_corners.resize(corner_count, MeshAttributes::kNone);
+  MCW_RETURN_IF_ERROR(FinishCorners(path_, attr_.uvs.size() / 2, "`vt`", &attr_.uv_corners));
+  return FinishCorners(path_, attr_.normals.size() / 3, "`vn`", &attr_.normal_corners);
+}
+
+void ObjParser::Warn(std::vector<std::string>* warnings) const {
+  if (nonzero_w_ > 0) {
+    warnings->push_back(path_ + ": " + std::to_string(nonzero_w_) +
+                        " `vt` with a third coordinate w other than 0 " + "(first at line " +
+                        std::to_string(nonzero_w_line_) + "): w is not kept");
+  }
+  for (const Unkept& u : unkept_) {
+    warnings->push_back(path_ + ": " + std::to_string(u.count) + " `" + u.keyword + "` statement" +
+                        (u.count == 1 ? "" : "s") + " (first at line " +
+                        std::to_string(u.first_line) +
+                        ") not kept: only v, vt, vn, f, mtllib, o, g, usemtl and s are");
+  }
+}
+
 // Parses one OBJ text: positions, faces and the static attributes (`vt`,
 // `vn`, the corners' indices into them, `mtllib`/`o`/`g`/`usemtl`/`s`). With
 // `reference` set, faces are not stored but checked against it (the first
@@ -146,157 +365,16 @@ Status FinishCorners(const std::string& path, size_t values, const char* what,
 // given); comments and blank lines are not data and are not reported.
 Status ParseObjText(const std::string& text, const std::string& path, const Mesh* reference,
                     ObjMesh* out, std::vector<std::string>* warnings) {
-  out->positions.clear();
-  out->mesh = Mesh();
-  out->attributes = MeshAttributes();
-  MeshAttributes& attr = out->attributes;
-  std::vector<uint32_t> corners;
-  std::vector<Unkept> unkept;
-  size_t face_index = 0, nonzero_w = 0, nonzero_w_line = 0;
-  bool has_uv_corners = false, has_normal_corners = false;
-  size_t corners_before = 0;  // corners of the faces before this one
+  ObjParser parser(path, reference, out);
   const char* p = text.data();
   const char* const end = p + text.size();
-  size_t line = 0;
-  auto where = [&]() { return path + ":" + std::to_string(line); };
   while (p < end) {
-    ++line;
     const char* eol = static_cast<const char*>(std::memchr(p, '\n', size_t(end - p)));
     if (!eol) eol = end;
-    const char* q = SkipSpace(p, eol);
-    const std::string_view keyword = Keyword(q, eol);
-    q += keyword.size();
-    MeshAttributes::Kind kind;
-    if (keyword == "v") {
-      float xyz[3];
-      for (int k = 0; k < 3; ++k) {
-        q = SkipSpace(q, eol);
-        // from_chars refuses a leading '+', which some exporters write.
-        if (q < eol && *q == '+') ++q;
-        std::from_chars_result r = std::from_chars(q, eol, xyz[k]);
-        if (r.ec == std::errc::result_out_of_range)
-          return BadInputError(where() + ": coordinate out of float range");
-        if (r.ec != std::errc()) return BadInputError(where() + ": `v` needs three numbers");
-        if (!std::isfinite(xyz[k])) return BadInputError(where() + ": NaN or infinite coordinate");
-        q = r.ptr;
-      }
-      out->positions.insert(out->positions.end(), xyz, xyz + 3);
-    } else if (keyword == "vt") {
-      float uvw[3];
-      if (ParseFloats(q, eol, uvw, 3, 1) < 0)
-        return BadInputError(where() + ": `vt` needs one to three finite numbers");
-      if (uvw[2] != 0 && nonzero_w++ == 0) nonzero_w_line = line;
-      attr.uvs.insert(attr.uvs.end(), uvw, uvw + 2);
-    } else if (keyword == "vn") {
-      float xyz[3];
-      if (ParseFloats(q, eol, xyz, 3, 3) < 0)
-        return BadInputError(where() + ": `vn` needs three finite numbers");
-      attr.normals.insert(attr.normals.end(), xyz, xyz + 3);
-    } else if (keyword == "f") {
-      corners.clear();
-      const int64_t vcount = static_cast<int64_t>(out->positions.size() / 3);
-      const int64_t uv_count = static_cast<int64_t>(attr.uvs.size() / 2);
-      const int64_t normal_count = static_cast<int64_t>(attr.normals.size() / 3);
-      while (true) {
-        q = SkipSpace(q, eol);
-        if (q >= eol || *q == '#') break;
-        const char* token_end = q;
-        while (token_end < eol && !IsSpace(*token_end)) ++token_end;
-        // A corner is v, v/vt, v//vn or v/vt/vn.
-        const std::string_view token(q, size_t(token_end - q));
-        const size_t s1 = token.find('/');
-        const size_t s2 = s1 == std::string_view::npos ? s1 : token.find('/', s1 + 1);
-        int64_t idx = 0;
-        auto [ptr, ec] = std::from_chars(q, q + std::min(token.size(), s1), idx);
-        if (ec != std::errc() || ptr != q + std::min(token.size(), s1))
-          return BadInputError(where() + ": bad face index");
-        uint32_t uv = MeshAttributes::kNone, normal = MeshAttributes::kNone;
-        if (s1 != std::string_view::npos) {
-          const std::string_view vt_field =
-              token.substr(s1 + 1, s2 == std::string_view::npos ? token.npos : s2 - s1 - 1);
-          MCW_RETURN_IF_ERROR(CornerIndex(vt_field, uv_count, where(), "`vt`", &uv));
-          if (s2 != std::string_view::npos) {
-            MCW_RETURN_IF_ERROR(
-                CornerIndex(token.substr(s2 + 1), normal_count, where(), "`vn`", &normal));
-          }
-        }
-        q = token_end;
-        if (idx < 0) idx = vcount + idx + 1;  // relative: -1 is the last vertex so far
-        if (idx <= 0)
-          return BadInputError(where() + ": face index " + std::to_string(idx) + " out of range");
-        if (idx > 0xffffffffLL) return BadInputError(where() + ": face index too large");
-        corners.push_back(static_cast<uint32_t>(idx - 1));
-        // Per-corner arrays start at the first corner with a value (the
-        // corners before it get kNone).
-        const size_t corner = corners_before + corners.size() - 1;
-        if (uv != MeshAttributes::kNone && !has_uv_corners) {
-          has_uv_corners = true;
-          attr.uv_corners.assign(corner, MeshAttributes::kNone);
-        }
-        if (normal != MeshAttributes::kNone && !has_normal_corners) {
-          has_normal_corners = true;
-          attr.normal_corners.assign(corner, MeshAttributes::kNone);
-        }
-        if (has_uv_corners) attr.uv_corners.push_back(uv);
-        if (has_normal_corners) attr.normal_corners.push_back(normal);
-      }
-      if (corners.size() < 3) return BadInputError(where() + ": face with fewer than 3 corners");
-      if (reference) {
-        if (face_index >= reference->face_count()) {
-          return BadInputError(where() + ": face " + std::to_string(face_index + 1) +
-                               " is not in the first frame (frames must share their faces)");
-        }
-        const uint32_t n = reference->face_size(face_index);
-        if (n != corners.size() ||
-            !std::equal(corners.begin(), corners.end(), reference->face(face_index))) {
-          return BadInputError(where() + ": face " + std::to_string(face_index + 1) +
-                               " differs from the first frame's (frames must share their faces)");
-        }
-      } else {
-        out->mesh.AddFace(corners.data(), static_cast<uint32_t>(corners.size()));
-      }
-      corners_before += corners.size();
-      ++face_index;
-    } else if (StatementKind(keyword, &kind)) {
-      attr.statements.push_back({static_cast<uint32_t>(face_index), kind, StatementValue(q, eol)});
-    } else if (!keyword.empty() && keyword[0] != '#') {
-      CountUnkept(keyword, line, &unkept);
-    }
+    MCW_RETURN_IF_ERROR(parser.Line(p, eol));
     p = eol + (eol < end ? 1 : 0);
   }
-  out->mesh.vertex_count = static_cast<uint32_t>(out->positions.size() / 3);
-  if (reference) {
-    if (face_index != reference->face_count()) {
-      return BadInputError(
-          where() + ": has " + std::to_string(face_index) + " faces, the first frame has " +
-          std::to_string(reference->face_count()) + " (frames must share their faces)");
-    }
-  }
-  if (out->mesh.vertex_count == 0) return BadInputError(path + ": no vertices (`v` lines)");
-  // Per-corner arrays cover every corner (corners after the last valued one get kNone).
-  const size_t corner_count = corners_before;
-  if (!attr.uv_corners.empty()) attr.uv_corners.resize(corner_count, MeshAttributes::kNone);
-  if (!attr.normal_corners.empty()) attr.normal_corners.resize(corner_count, MeshAttributes::kNone);
-  MCW_RETURN_IF_ERROR(FinishCorners(path, attr.uvs.size() / 2, "`vt`", &attr.uv_corners));
-  MCW_RETURN_IF_ERROR(FinishCorners(path, attr.normals.size() / 3, "`vn`", &attr.normal_corners));
-  if (warnings) {
-    if (nonzero_w > 0) {
-      warnings->push_back(path + ": " + std::to_string(nonzero_w) +
-                          " `vt` with a third coordinate w other than 0 " + "(first at line " +
-                          std::to_string(nonzero_w_line) + "): w is not kept");
-    }
-    for (const Unkept& u : unkept) {
-      warnings->push_back(path + ": " + std::to_string(u.count) + " `" + u.keyword + "` statement" +
-                          (u.count == 1 ? "" : "s") + " (first at line " +
-                          std::to_string(u.first_line) +
-                          ") not kept: only v, vt, vn, f, mtllib, o, g, usemtl and s are");
-    }
-  }
-  if (reference) {
-    out->mesh.face_offsets = reference->face_offsets;
-    out->mesh.face_vertices = reference->face_vertices;
-  }
-  return ValidateMesh(out->mesh, path);
+  return parser.Finish(warnings);
 }
 
 // Natural order: digit runs compare by value, so "f2" < "f10".

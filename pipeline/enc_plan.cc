@@ -55,9 +55,34 @@ Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source,
   return m;
 }
 
-StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOptions& options) {
-  auto plan = std::make_unique<FilePlan>();
-  plan->t_start = Now();
+// A --bpvf rate out of the sequence's reach, either way: a warning with the
+// rate it was coded at (the fixed bytes included).
+void WarnOfAnUnreachedRate(const EncodeOptions& options, const BpvfCalibration& cal,
+                           FilePlan* plan) {
+  const CodecConfig& cfg = plan->header.config;
+  const double vf = double(cfg.vertices) * cfg.frames, fixed = 8.0 * plan->head_bytes.size() / vf;
+  char buf[256];
+  if (cal.below_reach) {
+    std::snprintf(buf, sizeof buf,
+                  "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): "
+                  "coded at that rate",
+                  options.target_value, cal.lowest_bits_vf + fixed);
+    plan->warnings.push_back(buf);
+  } else if (cal.above_reach) {
+    std::snprintf(buf, sizeof buf,
+                  "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): "
+                  "coded at that rate; "
+                  "--lossless keeps every bit",
+                  options.target_value, cal.highest_bits_vf + fixed);
+    plan->warnings.push_back(buf);
+  }
+}
+
+// The checks before anything is read: a mesh, options in range, a backend
+// that runs here (plan->kernels), a vertex count the format holds, and
+// attributes that fit the mesh.
+Status CheckInputAndPickKernels(const FrameReader& input, const EncodeOptions& options,
+                                FilePlan* plan) {
   if (!input.has_mesh())
     return InvalidArgumentError(input.path() +
                                 ": encoding needs the mesh (OpenOptions::mesh_path)");
@@ -70,104 +95,108 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
   }
   if (input.vertex_count() > kMaxVertices)
     return InvalidArgumentError(input.path() + ": too many vertices for mcw");
-  MCW_RETURN_IF_ERROR(ValidateAttributes(input.mesh(), input.attributes(), input.path()));
-  // The scan of the frames, the topology and the connectivity bytes need
-  // only the input: at once (serial, they delayed the first GOF).
+  return ValidateAttributes(input.mesh(), input.attributes(), input.path());
+}
+
+// The scan of the frames (plan->stats), the topology (plan->topo) and the
+// connectivity chunk's payload (returned) need only the input: made at
+// once (serial, they delayed the first GOF).
+StatusOr<std::vector<uint8_t>> ScanInput(FrameReader& input, FilePlan* plan) {
   Status scanned;
   std::vector<uint8_t> connectivity;
   tbb::parallel_invoke([&] { scanned = ScanSequence(input, &plan->stats); },
                        [&] { plan->topo = BuildTopology(input.mesh()); },
                        [&] { connectivity = EncodeConnectivity(input.mesh()); });
   MCW_RETURN_IF_ERROR(scanned);
-  const uint32_t V = plan->stats.vertices, F = plan->stats.frames;
-  FileHeader& header = plan->header;
-  CodecConfig& cfg = header.config;
-  cfg.vertices = V;
-  cfg.frames = F;
+  return connectivity;
+}
+
+// The file header from the scan and the options, all but the grid
+// (MakeHead chooses it).
+void FillHeader(const FrameReader& input, const EncodeOptions& options, const SequenceStats& stats,
+                FileHeader* header) {
+  CodecConfig& cfg = header->config;
+  cfg.vertices = stats.vertices;
+  cfg.frames = stats.frames;
   cfg.gof_size = options.gof ? options.gof : kDefaultGof;
   cfg.scheme = ToKernels(options.scheme);
   cfg.levels = options.levels;
   cfg.compensation = options.compensation;
   // Affine GOFs need format version 2; every other file stays version 1.
-  header.version = options.compensation == Compensation::kAffine || options.format_version == 2
-                       ? kMcwFormatVersion
-                       : kMcwBaseFormatVersion;
-  cfg.format_version = header.version;
+  header->version = options.compensation == Compensation::kAffine || options.format_version == 2
+                        ? kMcwFormatVersion
+                        : kMcwBaseFormatVersion;
+  cfg.format_version = header->version;
   cfg.predictor = options.predictor;
   cfg.rdoq = options.rdoq;
   cfg.target = options.target;
   cfg.target_value = options.target_value;
+  header->source = input.info();
+  header->faces = input.mesh().face_count();
+  header->corners = input.mesh().face_vertices.size();
+}
+
+// The grid (2^bpvf_grid_bits steps across the box for a --bpvf target), the
+// context coding runs in, and the bytes before the GOFs (HEAD holds the
+// grid): made again when a --bpvf target needs a finer grid. Returns the
+// per-coordinate RMS the grid was chosen for.
+double MakeHead(const FrameReader& input, const EncodeOptions& options,
+                const std::vector<uint8_t>& connectivity, int bpvf_grid_bits, FilePlan* plan) {
+  CodecConfig& cfg = plan->header.config;
   double rms = 0;
-  header.source = input.info();
-  header.faces = input.mesh().face_count();
-  header.corners = input.mesh().face_vertices.size();
-  // The grid, the context coding runs in, and the bytes before the GOFs
-  // (HEAD holds the grid): made again when a --bpvf target needs a finer grid.
-  auto make_head = [&](int bpvf_grid_bits) {
-    cfg.grid = ChooseGrid(plan->stats, options.target, options.target_value, &rms, bpvf_grid_bits);
-    plan->ctx = std::make_unique<CodecContext>(
-        CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
-    plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
-    AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(header));
-    plan->header_size = plan->head_bytes.size();
-    AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
-    plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
-    // The metadata chunk counts with the header.
-    const size_t before_metadata = plan->head_bytes.size();
-    AppendChunk(
-        &plan->head_bytes, kChunkMetadata,
-        SerializeMetadata(FileMetadata(options, input.info(), !input.attributes().empty())));
-    plan->header_size += plan->head_bytes.size() - before_metadata;
-  };
-  make_head(kBpvfGridBits);
-  // Per-coordinate error the key frames are sized for. Max-error: the key
-  // frames, like the other frames, are corrected where they exceed the bound,
-  // so they aim at the same RMS as the main layer of the frames around them.
-  plan->key_rms = rms;
-  if (options.target == TargetKind::kMaxError)
-    plan->key_rms = kMaxErrorRms[1] * options.target_value;
-  if (options.target == TargetKind::kBpvf) {
-    // A rate above what the grid reaches (a sequence that travels far
-    // compared with its detail) takes a finer grid, up to float32's own
-    // resolution; one out of reach either way is coded at the nearest
-    // rate reached, and the result says so.
-    // The grid: 2^kBpvfGridBits steps across the box, or finer where the
-    // search's first level is under 32 such steps (a sequence that travels
-    // far compared with its shape; a high rate). A second search, on the
-    // finest grid, starts where the first ended.
-    double extent = 0;
-    for (int c = 0; c < 3; ++c) extent = std::max(extent, plan->stats.hi[c] - plan->stats.lo[c]);
-    if (!(extent > 0)) extent = std::ldexp(cfg.grid.step, kBpvfGridBits);
-    const double start_rms = BpvfStartRms(plan->stats, options.target_value);
-    const int grid_bits = std::clamp(int(std::ceil(std::log2(32 * extent / start_rms))),
-                                     kBpvfGridBits, kFinestGridBits);
-    if (grid_bits != kBpvfGridBits) make_head(grid_bits);
+  cfg.grid = ChooseGrid(plan->stats, options.target, options.target_value, &rms, bpvf_grid_bits);
+  plan->ctx =
+      std::make_unique<CodecContext>(CodecContext{cfg, plan->topo, *plan->kernels, &plan->buffers});
+  plan->head_bytes.assign(kMcwSignature, kMcwSignature + 8);
+  AppendChunk(&plan->head_bytes, kChunkHeader, SerializeHeader(plan->header));
+  plan->header_size = plan->head_bytes.size();
+  AppendChunk(&plan->head_bytes, kChunkConnectivity, connectivity);
+  plan->connectivity_size = plan->head_bytes.size() - plan->header_size;
+  // The metadata chunk counts with the header.
+  const size_t before_metadata = plan->head_bytes.size();
+  AppendChunk(&plan->head_bytes, kChunkMetadata,
+              SerializeMetadata(FileMetadata(options, input.info(), !input.attributes().empty())));
+  plan->header_size += plan->head_bytes.size() - before_metadata;
+  return rms;
+}
+
+// A --bpvf target's rate calibration: the grid made finer where the rate
+// needs it (MakeHead again), plan->key_rms the calibrated error level, and
+// a warning where the rate is out of reach.
+//
+// A rate above what the grid reaches (a sequence that travels far compared
+// with its detail) takes a finer grid, up to float32's own resolution; one
+// out of reach either way is coded at the nearest rate reached, and the
+// result says so. The grid: 2^kBpvfGridBits steps across the box, or finer
+// where the search's first level is under 32 such steps (a sequence that
+// travels far compared with its shape; a high rate). A second search, on the
+// finest grid, starts where the first ended.
+Status CalibrateRate(FrameReader& input, const EncodeOptions& options,
+                     const std::vector<uint8_t>& connectivity, FilePlan* plan) {
+  double extent = 0;
+  for (int c = 0; c < 3; ++c) extent = std::max(extent, plan->stats.hi[c] - plan->stats.lo[c]);
+  if (!(extent > 0)) extent = std::ldexp(plan->header.config.grid.step, kBpvfGridBits);
+  const double start_rms = BpvfStartRms(plan->stats, options.target_value);
+  const int grid_bits = std::clamp(int(std::ceil(std::log2(32 * extent / start_rms))),
+                                   kBpvfGridBits, kFinestGridBits);
+  if (grid_bits != kBpvfGridBits) MakeHead(input, options, connectivity, grid_bits, plan);
+  MCW_ASSIGN_OR_RETURN(
+      BpvfCalibration cal,
+      CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, start_rms));
+  if (cal.above_reach && grid_bits < kFinestGridBits) {
+    MakeHead(input, options, connectivity, kFinestGridBits, plan);
     MCW_ASSIGN_OR_RETURN(
-        BpvfCalibration cal,
-        CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, start_rms));
-    if (cal.above_reach && grid_bits < kFinestGridBits) {
-      make_head(kFinestGridBits);
-      MCW_ASSIGN_OR_RETURN(
-          cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, cal.rms));
-    }
-    plan->key_rms = cal.rms;
-    const double vf = double(V) * F, fixed = 8.0 * plan->head_bytes.size() / vf;
-    char buf[256];
-    if (cal.below_reach) {
-      std::snprintf(buf, sizeof buf,
-                    "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): "
-                    "coded at that rate",
-                    options.target_value, cal.lowest_bits_vf + fixed);
-      plan->warnings.push_back(buf);
-    } else if (cal.above_reach) {
-      std::snprintf(buf, sizeof buf,
-                    "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): "
-                    "coded at that rate; "
-                    "--lossless keeps every bit",
-                    options.target_value, cal.highest_bits_vf + fixed);
-      plan->warnings.push_back(buf);
-    }
+        cal, CalibrateBpvf(input, *plan->ctx, options, plan->head_bytes.size(), extent, cal.rms));
   }
+  plan->key_rms = cal.rms;
+  WarnOfAnUnreachedRate(options, cal, plan);
+  return Status::Ok();
+}
+
+// The figures every GOF's coding reads: the key frames' step, the KG aim and
+// a --bpvf target's share for the geometry (the fixed overhead taken off).
+void SetGofBudgets(const EncodeOptions& options, FilePlan* plan) {
+  const CodecConfig& cfg = plan->header.config;
   plan->key_step = KeyFrameStep(cfg, plan->key_rms / cfg.grid.step);
   // A hair under the target: the per-GOF errors are exact, this covers the
   // order of summation.
@@ -178,15 +207,36 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOpt
                                       14.0 * G + kChunkFraming * G);
   if (options.target == TargetKind::kBpvf)
     plan->bpvf_geometry_target =
-        std::max(0.0, options.target_value - overhead_bits / (double(V) * F));
-  // The static attributes come last before the GOFs, outside the --bpvf
-  // budget (which is per frame; they are coded once whatever the rate).
-  if (!input.attributes().empty()) {
-    const size_t before = plan->head_bytes.size();
-    AppendChunk(&plan->head_bytes, kChunkAttributes,
-                SerializeAttributes(input.mesh(), input.attributes(), options.attributes_bits));
-    plan->attributes_size = plan->head_bytes.size() - before;
-  }
+        std::max(0.0, options.target_value - overhead_bits / (double(cfg.vertices) * cfg.frames));
+}
+
+// The static attributes come last before the GOFs, outside the --bpvf
+// budget (which is per frame; they are coded once whatever the rate).
+void AppendAttributes(const FrameReader& input, const EncodeOptions& options, FilePlan* plan) {
+  if (input.attributes().empty()) return;
+  const size_t before = plan->head_bytes.size();
+  AppendChunk(&plan->head_bytes, kChunkAttributes,
+              SerializeAttributes(input.mesh(), input.attributes(), options.attributes_bits));
+  plan->attributes_size = plan->head_bytes.size() - before;
+}
+
+StatusOr<std::unique_ptr<FilePlan>> PlanFile(FrameReader& input, const EncodeOptions& options) {
+  auto plan = std::make_unique<FilePlan>();
+  plan->t_start = Now();
+  MCW_RETURN_IF_ERROR(CheckInputAndPickKernels(input, options, plan.get()));
+  MCW_ASSIGN_OR_RETURN(const std::vector<uint8_t> connectivity, ScanInput(input, plan.get()));
+  FillHeader(input, options, plan->stats, &plan->header);
+  const double rms = MakeHead(input, options, connectivity, kBpvfGridBits, plan.get());
+  // Per-coordinate error the key frames are sized for. Max-error: the key
+  // frames, like the other frames, are corrected where they exceed the bound,
+  // so they aim at the same RMS as the main layer of the frames around them.
+  plan->key_rms = rms;
+  if (options.target == TargetKind::kMaxError)
+    plan->key_rms = kMaxErrorRms[1] * options.target_value;
+  if (options.target == TargetKind::kBpvf)
+    MCW_RETURN_IF_ERROR(CalibrateRate(input, options, connectivity, plan.get()));
+  SetGofBudgets(options, plan.get());
+  AppendAttributes(input, options, plan.get());
   return plan;
 }
 

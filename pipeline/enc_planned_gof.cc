@@ -87,29 +87,14 @@ EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& opti
   }
 }
 
-}  // namespace
-
-StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vector<float>& frames,
-                                const EncodeOptions& options) {
-  const CodecContext& ctx = *plan.ctx;
-  const CodecConfig& cfg = ctx.config;
-  const size_t lanes = cfg.lanes();
-  const uint32_t n = cfg.gof_frames(g), V = cfg.vertices;
-  const bool has_next = g + 1 < cfg.gof_count();
-  // This GOF's key frame and the next one (which that GOF codes too, the
-  // same way), at once: a GOF alone at the end of a file keeps two cores busy.
-  EncodedKey key, next;
-  tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
-                       [&] {
-                         if (has_next)
-                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes],
-                                                        cfg.gof_frames(g + 1));
-                       });
+// The budget of GOF `frames` (n frames of V vertices) under the target.
+GofBudget MakeBudget(const FilePlan& plan, const EncodeOptions& options, const float* frames,
+                     uint32_t n, uint32_t V) {
   GofBudget budget;
   budget.rms_hint = plan.key_rms;
   if (options.target == TargetKind::kKg) {
     budget.kind = GofBudget::kDistortion;
-    budget.value = (plan.kg_aim / 100) * (plan.kg_aim / 100) * KgDenominator(frames.data(), n, V);
+    budget.value = (plan.kg_aim / 100) * (plan.kg_aim / 100) * KgDenominator(frames, n, V);
   } else if (options.target == TargetKind::kBpvf) {
     budget.kind = GofBudget::kBits;
     budget.value = plan.bpvf_geometry_target * double(V) * n;
@@ -119,64 +104,84 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   } else {
     budget.kind = GofBudget::kExact;
   }
+  return budget;
+}
+
+// A --max-error GOF: the smallest total the allocator finds, the main layer
+// at a few RMS levels (kMaxErrorRms), the corrections making up the rest.
+StatusOr<EncodedGof> EncodeSmallestOverRmsLevels(const CodecContext& ctx, const float* frames,
+                                                 uint32_t n, const EncodedKey& key,
+                                                 const EncodedKey* next, GofBudget budget,
+                                                 const EncodeOptions& options) {
   EncodedGof enc;
-  if (budget.kind == GofBudget::kMaxError) {
-    // The smallest total the allocator finds: the main layer at a few RMS
-    // levels, the corrections making up the rest.
-    size_t best = SIZE_MAX;
-    for (double f : kMaxErrorRms) {
-      budget.rms_hint = f * options.target_value;
-      MCW_ASSIGN_OR_RETURN(
-          EncodedGof trial,
-          EncodeGof(ctx, frames.data(), n, key, has_next ? &next : nullptr, budget, options));
-      const size_t size = trial.Serialize().size();
-      if (size < best) {
-        best = size;
-        enc = std::move(trial);
-      }
+  size_t best = SIZE_MAX;
+  for (double f : kMaxErrorRms) {
+    budget.rms_hint = f * options.target_value;
+    MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames, n, key, next, budget, options));
+    const size_t size = trial.Serialize().size();
+    if (size < best) {
+      best = size;
+      enc = std::move(trial);
     }
-  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 &&
-             n < kLoneGofMaxFrames && uint64_t(n) * V <= kLoneGofMaxWork) {
-    const int32_t step = key.step;
-    MCW_ASSIGN_OR_RETURN(
-        enc, EncodeGof(ctx, frames.data(), n, std::move(key), nullptr, budget, options));
-    size_t best = enc.Serialize().size();
-    // Codes the GOF with the key frame's step times f; true when it meets
-    // the target (and keeps it when it is the smallest so far).
-    auto try_factor = [&](double f) -> StatusOr<bool> {
-      const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
-      EncodedKey wider = EncodeKeyFrame(ctx, frames.data(), coarser);
-      MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider),
-                                                       nullptr, budget, options));
-      if (trial.error > budget.value) return false;
-      const size_t size = trial.Serialize().size();
-      if (size < best) {
-        best = size;
-        enc = std::move(trial);
-      }
-      return true;
-    };
-    // Bracket: the coarsest factor of the ladder that meets the target and
-    // the next one, which does not; then halve that bracket (geometrically)
-    // kLoneKeyBisections times.
-    double good = 1, bad = 0;
-    for (double f : kLoneKeyCoarsening) {
-      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(f));
-      if (!meets) {
-        bad = f;
-        break;
-      }
-      good = f;
-    }
-    for (int i = 0; bad > 0 && i < kLoneKeyBisections; ++i) {
-      const double mid = std::sqrt(good * bad);
-      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(mid));
-      (meets ? good : bad) = mid;
-    }
-  } else {
-    MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key),
-                                        has_next ? &next : nullptr, budget, options));
   }
+  return enc;
+}
+
+// Whether a KG GOF is a file's lone GOF small enough for the key-step
+// search of EncodeLoneGof (kLoneGofMaxFrames, kLoneGofMaxWork).
+bool SearchesLoneKeyStep(const CodecConfig& cfg, const GofBudget& budget, uint32_t n) {
+  return budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 && n < kLoneGofMaxFrames &&
+         uint64_t(n) * cfg.vertices <= kLoneGofMaxWork;
+}
+
+// A file's lone GOF (see kLoneKeyCoarsening): coded with `key`, then with
+// its step coarser by the ladder's factors while the target is met, then by
+// bisection between the last factor that met it and the first that did
+// not; the smallest GOF that meets it (or the first) is kept.
+StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames, uint32_t n,
+                                   EncodedKey key, const GofBudget& budget,
+                                   const EncodeOptions& options) {
+  const int32_t step = key.step;
+  MCW_ASSIGN_OR_RETURN(EncodedGof enc,
+                       EncodeGof(ctx, frames, n, std::move(key), nullptr, budget, options));
+  size_t best = enc.Serialize().size();
+  // Codes the GOF with the key frame's step times f; true when it meets
+  // the target (and keeps it when it is the smallest so far).
+  auto try_factor = [&](double f) -> StatusOr<bool> {
+    const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
+    EncodedKey wider = EncodeKeyFrame(ctx, frames, coarser);
+    MCW_ASSIGN_OR_RETURN(EncodedGof trial,
+                         EncodeGof(ctx, frames, n, std::move(wider), nullptr, budget, options));
+    if (trial.error > budget.value) return false;
+    const size_t size = trial.Serialize().size();
+    if (size < best) {
+      best = size;
+      enc = std::move(trial);
+    }
+    return true;
+  };
+  // Bracket: the coarsest factor of the ladder that meets the target and
+  // the next one, which does not; then halve that bracket (geometrically)
+  // kLoneKeyBisections times.
+  double good = 1, bad = 0;
+  for (double f : kLoneKeyCoarsening) {
+    MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(f));
+    if (!meets) {
+      bad = f;
+      break;
+    }
+    good = f;
+  }
+  for (int i = 0; bad > 0 && i < kLoneKeyBisections; ++i) {
+    const double mid = std::sqrt(good * bad);
+    MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(mid));
+    (meets ? good : bad) = mid;
+  }
+  return enc;
+}
+
+// The coded GOF as the writer takes it: its chunk and its figures.
+GofOutput ToOutput(const EncodedGof& enc) {
   GofOutput out;
   AppendChunk(&out.chunk, kChunkGof, enc.Serialize());
   out.key = enc.key.size();
@@ -189,6 +194,40 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   out.refine_seconds = enc.refine_seconds;
   out.clusters = enc.data.clusters;
   return out;
+}
+
+}  // namespace
+
+StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vector<float>& frames,
+                                const EncodeOptions& options) {
+  const CodecContext& ctx = *plan.ctx;
+  const CodecConfig& cfg = ctx.config;
+  const uint32_t n = cfg.gof_frames(g);
+  const bool has_next = g + 1 < cfg.gof_count();
+  // This GOF's key frame and the next one (which that GOF codes too, the
+  // same way), at once: a GOF alone at the end of a file keeps two cores busy.
+  EncodedKey key, next;
+  tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
+                       [&] {
+                         if (has_next)
+                           next = EncodePlannedKeyFrame(plan, options,
+                                                        &frames[size_t(n) * cfg.lanes()],
+                                                        cfg.gof_frames(g + 1));
+                       });
+  const EncodedKey* const next_key = has_next ? &next : nullptr;
+  const GofBudget budget = MakeBudget(plan, options, frames.data(), n, cfg.vertices);
+  EncodedGof enc;
+  if (budget.kind == GofBudget::kMaxError) {
+    MCW_ASSIGN_OR_RETURN(
+        enc, EncodeSmallestOverRmsLevels(ctx, frames.data(), n, key, next_key, budget, options));
+  } else if (SearchesLoneKeyStep(cfg, budget, n)) {
+    MCW_ASSIGN_OR_RETURN(enc,
+                         EncodeLoneGof(ctx, frames.data(), n, std::move(key), budget, options));
+  } else {
+    MCW_ASSIGN_OR_RETURN(
+        enc, EncodeGof(ctx, frames.data(), n, std::move(key), next_key, budget, options));
+  }
+  return ToOutput(enc);
 }
 
 }  // namespace mcw

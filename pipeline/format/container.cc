@@ -308,7 +308,11 @@ Status ParseMetadata(const uint8_t* data, size_t size, Metadata* m) {
   return Status::Ok();
 }
 
-Status OpenContainer(const ByteSource& src, Container* c) {
+namespace {
+
+// The signature, then the header chunk (c->header): returns where the
+// header chunk ends.
+StatusOr<uint64_t> ReadSignatureAndHeader(const ByteSource& src, Container* c) {
   const std::string& name = src.name();
   if (src.size() < sizeof kMcwSignature)
     return TruncatedError(name + ": too short for an .mcw file");
@@ -329,15 +333,28 @@ Status OpenContainer(const ByteSource& src, Container* c) {
                         " vertices, impossible in a file of " + std::to_string(src.size()) +
                         " bytes");
   }
-  c->header_bytes = next;
-  const uint64_t conn_at = next;
-  MCW_RETURN_IF_ERROR(ReadChunk(src, conn_at, kChunkConnectivity, &payload, &next));
-  c->connectivity_bytes = next - conn_at;
+  return next;
+}
+
+// The connectivity chunk at `at` (c->mesh, c->connectivity_bytes).
+Status ReadConnectivity(const ByteSource& src, uint64_t at, Container* c) {
+  std::vector<uint8_t> payload;
+  uint64_t next = 0;
+  MCW_RETURN_IF_ERROR(ReadChunk(src, at, kChunkConnectivity, &payload, &next));
+  c->connectivity_bytes = next - at;
   Status cs = DecodeConnectivity(payload.data(), payload.size(), c->header.config.vertices,
                                  c->header.faces, c->header.corners, &c->mesh);
-  if (!cs.ok()) return cs.WithContext(name);
-  // Footer -> index.
-  if (src.size() < next + kFooterSize) return TruncatedError(name + ": file is cut off (no index)");
+  if (!cs.ok()) return cs.WithContext(src.name());
+  return Status::Ok();
+}
+
+// The footer, then the index chunk it points at, after `extras_at` (where
+// the chunks after the connectivity start): c->index, c->index_bytes, its
+// GOF count checked against the header. Returns where the index starts.
+StatusOr<uint64_t> ReadFooterAndIndex(const ByteSource& src, uint64_t extras_at, Container* c) {
+  const std::string& name = src.name();
+  if (src.size() < extras_at + kFooterSize)
+    return TruncatedError(name + ": file is cut off (no index)");
   uint8_t foot[kFooterSize];
   MCW_RETURN_IF_ERROR(src.Read(src.size() - kFooterSize, kFooterSize, foot));
   ByteReader fr(foot, kFooterSize);
@@ -349,8 +366,10 @@ Status OpenContainer(const ByteSource& src, Container* c) {
 #else
   (void)fcrc;
 #endif
-  if (index_at < next || index_at > src.size() - kFooterSize)
+  if (index_at < extras_at || index_at > src.size() - kFooterSize)
     return CorruptError(name + ": index offset out of range");
+  std::vector<uint8_t> payload;
+  uint64_t next = 0;
   MCW_RETURN_IF_ERROR(ReadChunk(src, index_at, kChunkIndex, &payload, &next));
   if (next != src.size() - kFooterSize)
     return CorruptError(name + ": bytes between index and footer");
@@ -358,17 +377,40 @@ Status OpenContainer(const ByteSource& src, Container* c) {
   Status is = ParseIndex(payload.data(), payload.size(), &c->index);
   if (!is.ok()) return is.WithContext(name);
   // The index must tile the frames with GOFs of the header's size, in order.
-  const CodecConfig& cfg = c->header.config;
-  if (c->index.size() != cfg.gof_count())
+  if (c->index.size() != c->header.config.gof_count())
     return CorruptError(name + ": index has the wrong number of GOFs");
-  // The extra chunks, from the connectivity to the first GOF (or the index):
-  // metadata is read, other types are checked and skipped.
-  const uint64_t extras_end = c->index.empty() ? index_at : c->index[0].offset;
-  uint64_t at = conn_at + c->connectivity_bytes;
-  while (at < extras_end) {
+  return index_at;
+}
+
+// One attributes chunk (ATTR or ATR2) at `at`, its payload read: c->attributes,
+// c->attributes_layout, c->attributes_bytes. A second one is corrupt.
+Status ParseAttributesChunk(const ByteSource& src, uint64_t at, uint64_t next, uint32_t type,
+                            const std::vector<uint8_t>& payload, Container* c) {
+  const std::string what = TypeName(type) + " chunk at byte " + std::to_string(at);
+  if (c->has_attributes)
+    return CorruptError(src.name() + ": a second attributes chunk (" + what + ")");
+  const AttributeCoding coding =
+      type == kChunkAttributes ? AttributeCoding::kPredicted : AttributeCoding::kDelta;
+  Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes,
+                              &c->attributes_layout, coding);
+  if (!as.ok()) return as.WithContext(src.name() + ": " + what);
+  c->has_attributes = true;
+  c->attributes_bytes = next - at;
+  return Status::Ok();
+}
+
+// The extra chunks in [at, end), from the connectivity to the first GOF (or
+// the index): metadata and attributes are read, other types are checked and
+// skipped (counted with the header). Returns where the last of them ends
+// (`end` in a well-formed file).
+StatusOr<uint64_t> ReadExtraChunks(const ByteSource& src, uint64_t at, uint64_t end, Container* c) {
+  const std::string& name = src.name();
+  std::vector<uint8_t> payload;
+  while (at < end) {
     uint32_t type = 0;
+    uint64_t next = 0;
     MCW_RETURN_IF_ERROR(ReadAnyChunk(src, at, &type, &payload, &next));
-    if (next > extras_end)
+    if (next > end)
       return CorruptError(name + ": chunk at byte " + std::to_string(at) +
                           " overlaps the first GOF");
     if (type == kChunkHeader || type == kChunkConnectivity || type == kChunkGof ||
@@ -381,34 +423,26 @@ Status OpenContainer(const ByteSource& src, Container* c) {
       if (!ms.ok()) return ms.WithContext(name);
     }
     if (type == kChunkAttributes || type == kChunkAttributesDelta) {
-      const std::string what = TypeName(type) + " chunk at byte " + std::to_string(at);
-      if (c->has_attributes)
-        return CorruptError(name + ": a second attributes chunk (" + what + ")");
-      const AttributeCoding coding =
-          type == kChunkAttributes ? AttributeCoding::kPredicted : AttributeCoding::kDelta;
-      Status as = ParseAttributes(payload.data(), payload.size(), c->mesh, &c->attributes,
-                                  &c->attributes_layout, coding);
-      if (!as.ok()) return as.WithContext(name + ": " + what);
-      c->has_attributes = true;
-      c->attributes_bytes = next - at;
-      at = next;
-      continue;
+      MCW_RETURN_IF_ERROR(ParseAttributesChunk(src, at, next, type, payload, c));
+    } else {
+      c->header_bytes += next - at;
     }
-    c->header_bytes += next - at;
     at = next;
   }
-  // An Alembic source's exact frame times (META source.time_sampling; one
-  // that does not fit F frames is ignored: metadata never makes a file corrupt).
-  for (const auto& [key, value] : c->metadata) {
-    if (key == "source.time_sampling") ParseTimeSamplingText(value, cfg.frames, &c->header.source);
-  }
-  // GOF chunks follow one another with nothing between them, the first
-  // right after the extra chunks, the index right after the last: every
-  // byte of the file belongs to a chunk (each GOF's CRC is checked when it
-  // is decoded, or by mcw verify).
-  uint64_t prev_end = at;
-  for (uint32_t g = 0; g < c->index.size(); ++g) {
-    const IndexEntry& e = c->index[g];
+  return at;
+}
+
+// GOF chunks follow one another with nothing between them, the first right
+// after the extra chunks (at `gofs_at`), the index (at `index_at`) right
+// after the last: every byte of the file belongs to a chunk (each GOF's CRC
+// is checked when it is decoded, or by mcw verify).
+Status CheckGofChunksTile(const ByteSource& src, uint64_t gofs_at, uint64_t index_at,
+                          const Container& c) {
+  const std::string& name = src.name();
+  const CodecConfig& cfg = c.header.config;
+  uint64_t prev_end = gofs_at;
+  for (uint32_t g = 0; g < c.index.size(); ++g) {
+    const IndexEntry& e = c.index[g];
     if (e.first_frame != cfg.gof_first(g) || e.frames != cfg.gof_frames(g) ||
         e.offset != prev_end || e.offset + kChunkFraming > index_at) {
       return CorruptError(name + ": index entry " + std::to_string(g) + " is inconsistent");
@@ -429,6 +463,25 @@ Status OpenContainer(const ByteSource& src, Container* c) {
                         " bytes between the last GOF and the index");
   }
   return Status::Ok();
+}
+
+}  // namespace
+
+Status OpenContainer(const ByteSource& src, Container* c) {
+  MCW_ASSIGN_OR_RETURN(c->header_bytes, ReadSignatureAndHeader(src, c));
+  const uint64_t conn_at = c->header_bytes;
+  MCW_RETURN_IF_ERROR(ReadConnectivity(src, conn_at, c));
+  const uint64_t extras_at = conn_at + c->connectivity_bytes;
+  MCW_ASSIGN_OR_RETURN(const uint64_t index_at, ReadFooterAndIndex(src, extras_at, c));
+  const uint64_t extras_end = c->index.empty() ? index_at : c->index[0].offset;
+  MCW_ASSIGN_OR_RETURN(const uint64_t gofs_at, ReadExtraChunks(src, extras_at, extras_end, c));
+  // An Alembic source's exact frame times (META source.time_sampling; one
+  // that does not fit F frames is ignored: metadata never makes a file corrupt).
+  for (const auto& [key, value] : c->metadata) {
+    if (key == "source.time_sampling")
+      ParseTimeSamplingText(value, c->header.config.frames, &c->header.source);
+  }
+  return CheckGofChunksTile(src, gofs_at, index_at, *c);
 }
 
 }  // namespace mcw
