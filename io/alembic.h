@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "io/alembic_plan.h"
 #include "io/endian.h"
 #include "io/file.h"
 #include "io/io.h"
@@ -51,8 +52,12 @@ struct AlembicOptions {
 StatusOr<std::unique_ptr<FrameReader>> OpenAlembic(const std::string& path,
                                                    const OpenOptions& options,
                                                    const AlembicOptions& alembic);
-// The object tree, meshes, samples and time samplings of an Alembic archive, as text.
-StatusOr<std::string> DescribeAlembic(const std::string& path);
+// The object tree, meshes, samples and time samplings of an Alembic archive,
+// and what an encode with no --object writes of it, as text. `plan`, when
+// given, gets that PlanAlembic(path, false), made from the same open archive
+// (its error where it has nothing to write; the text says why).
+StatusOr<std::string> DescribeAlembic(const std::string& path,
+                                      StatusOr<AlembicPlan>* plan = nullptr);
 // Writes an Ogawa Alembic file: one PolyMesh named after the output, P and
 // .selfBnds per frame, the faces (clockwise, as Alembic keeps them), UVs and
 // normals when every corner has one, a uniform time sampling at the

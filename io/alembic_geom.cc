@@ -696,28 +696,9 @@ void NameOutputs(AlembicPlan* plan) {
   }
 }
 
-// What an encode with no --object writes, as text.
-std::string DescribePlan(const std::string& path) {
-  auto plan = PlanAlembic(path, false);
-  if (!plan.ok())
-    return "an encode with no --object writes nothing: " + plan.status().message() + "\n";
-  std::string out =
-      "an encode with no --object writes (-o OUT.mcw; mcw batch and mcwd: NAME for OUT):\n";
-  for (const AlembicOutput& o : plan->outputs) {
-    const AlembicMesh& m = plan->meshes[o.mesh];
-    out += "  OUT" + (o.name.empty() ? std::string() : "." + o.name) + ".mcw  " + m.object + ", " +
-           (m.deforming ? "deforming, " : "static, ") + std::to_string(m.frames) +
-           (m.frames == 1 ? " frame\n" : " frames\n");
-  }
-  for (const AlembicMesh& m : plan->meshes)
-    if (!m.skip.empty()) out += "  skipped: " + m.object + " (" + m.skip + ")\n";
-  return out;
-}
-
-}  // namespace
-
-StatusOr<AlembicPlan> PlanAlembic(const std::string& path, bool deforming_only) {
-  MCW_ASSIGN_OR_RETURN(abc::Archive archive, abc::Archive::Open(path));
+// PlanAlembic of `archive`, open from `path`.
+StatusOr<AlembicPlan> PlanOpenArchive(const abc::Archive& archive, const std::string& path,
+                                      bool deforming_only) {
   std::vector<abc::MeshEntry> entries;
   std::vector<std::string> other;
   abc::ListMeshes(archive, &entries, &other);
@@ -740,22 +721,35 @@ StatusOr<AlembicPlan> PlanAlembic(const std::string& path, bool deforming_only) 
   return plan;
 }
 
-StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path) {
+// What an encode with no --object writes (`plan`), as text.
+std::string DescribePlan(const StatusOr<AlembicPlan>& plan) {
+  if (!plan.ok())
+    return "an encode with no --object writes nothing: " + plan.status().message() + "\n";
+  std::string out =
+      "an encode with no --object writes (-o OUT.mcw; mcw batch and mcwd: NAME for OUT):\n";
+  for (const AlembicOutput& o : plan->outputs) {
+    const AlembicMesh& m = plan->meshes[o.mesh];
+    out += "  OUT" + (o.name.empty() ? std::string() : "." + o.name) + ".mcw  " + m.object + ", " +
+           (m.deforming ? "deforming, " : "static, ") + std::to_string(m.frames) +
+           (m.frames == 1 ? " frame\n" : " frames\n");
+  }
+  for (const AlembicMesh& m : plan->meshes)
+    if (!m.skip.empty()) out += "  skipped: " + m.object + " (" + m.skip + ")\n";
+  return out;
+}
+
+}  // namespace
+
+StatusOr<AlembicPlan> PlanAlembic(const std::string& path, bool deforming_only) {
   MCW_ASSIGN_OR_RETURN(abc::Archive archive, abc::Archive::Open(path));
-  std::vector<abc::MeshEntry> meshes;
-  std::vector<std::string> skipped;
-  abc::ListMeshes(archive, &meshes, &skipped);
-  std::vector<std::string> deforming;
-  for (const abc::MeshEntry& m : meshes)
-    if (m.deforming) deforming.push_back(m.object->full_name);
-  return deforming;
+  return PlanOpenArchive(archive, path, deforming_only);
 }
 
 std::string AlembicMeshFileName(const std::string& object, size_t index) {
   return ClipFileName(object.empty() || object[0] != '/' ? object : object.substr(1), index);
 }
 
-StatusOr<std::string> DescribeAlembic(const std::string& path) {
+StatusOr<std::string> DescribeAlembic(const std::string& path, StatusOr<AlembicPlan>* plan) {
   using namespace abc;
   MCW_ASSIGN_OR_RETURN(Archive a, Archive::Open(path));
   std::string out = path + ": Alembic (Ogawa), file version " + std::to_string(a.file_version()) +
@@ -786,7 +780,9 @@ StatusOr<std::string> DescribeAlembic(const std::string& path) {
            std::to_string(points) + " points, " + std::to_string(faces) + " faces\n";
   }
   for (const std::string& s : skipped) out += "  skipped: " + s + "\n";
-  out += DescribePlan(path);
+  StatusOr<AlembicPlan> made = PlanOpenArchive(a, path, false);
+  out += DescribePlan(made);
+  if (plan) *plan = std::move(made);
   out += "objects:\n";
   for (const Object& c : a.top().children) DescribeObject(a, c, 1, &out);
   return out;

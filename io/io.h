@@ -231,10 +231,6 @@ StatusOr<GltfContents> InspectGltf(const std::string& path, double fps = 30);
 // bytes; "clipINDEX" when nothing of the name is left.
 std::string ClipFileName(const std::string& clip, size_t index);
 
-// The full object paths of an Alembic archive's deforming PolyMesh and SubD
-// meshes, in the archive's order. What encode, batch and mcwd write of an
-// archive (every mesh, static ones too): PlanAlembic, io/alembic_plan.h.
-StatusOr<std::vector<std::string>> AlembicDeformingMeshes(const std::string& path);
 // An Alembic object path as part of a file name: ClipFileName of the path
 // without its leading '/' ("/sphere1/OUT" -> "sphere1_OUT").
 std::string AlembicMeshFileName(const std::string& object, size_t index);

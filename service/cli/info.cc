@@ -210,10 +210,10 @@ void PrintStoredAttributes(const FileInfo& f) {
 // (faces, indices, every sample's size), so a mesh info lists but an encode
 // would refuse fails info too, with the same error (exit 65), after the tree.
 int RunAlembicInfo(const std::string& path) {
-  auto text = DescribeAlembic(path);
+  StatusOr<AlembicPlan> plan = InternalError("not planned");
+  auto text = DescribeAlembic(path, &plan);
   if (!text.ok()) return Fail(text.status());
   std::fputs(text->c_str(), stdout);
-  auto plan = PlanAlembic(path, false);
   if (!plan.ok()) return 0;  // the text above says why nothing would be written
   for (const AlembicOutput& o : plan->outputs) {
     InputOptions in;

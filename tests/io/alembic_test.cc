@@ -155,6 +155,41 @@ void Bounds(const float* p, uint32_t v, double lo[3], double hi[3]) {
       lo[k] = std::min<double>(lo[k], p[3 * i + k]), hi[k] = std::max<double>(hi[k], p[3 * i + k]);
 }
 
+// The plan DescribeAlembic makes from its open archive (what `mcw info`
+// lists and then opens) is PlanAlembic's, output for output, and so is its
+// error where nothing would be written.
+TEST(Alembic, DescribedPlanIsPlanAlembics) {
+  MCW_REQUIRE_ABC();
+  std::vector<std::string> paths;
+  for (const char* name : kGoodFiles) paths.push_back(AbcDir() + "/" + name);
+  paths.push_back(AbcDir() + "/vartopo_velocity.abc");
+  for (const std::string& path : paths) {
+    SCOPED_TRACE(path);
+    StatusOr<AlembicPlan> described = InternalError("not planned");
+    auto text = DescribeAlembic(path, &described);
+    ASSERT_TRUE(text.ok()) << text.status().ToString();
+    auto planned = PlanAlembic(path, false);
+    ASSERT_EQ(described.ok(), planned.ok()) << described.status().ToString();
+    if (!planned.ok()) {
+      EXPECT_EQ(described.status().message(), planned.status().message());
+      continue;
+    }
+    ASSERT_EQ(described->outputs.size(), planned->outputs.size());
+    for (size_t i = 0; i < planned->outputs.size(); ++i) {
+      EXPECT_EQ(described->outputs[i].object, planned->outputs[i].object);
+      EXPECT_EQ(described->outputs[i].name, planned->outputs[i].name);
+      EXPECT_EQ(described->outputs[i].mesh, planned->outputs[i].mesh);
+    }
+    ASSERT_EQ(described->meshes.size(), planned->meshes.size());
+    for (size_t i = 0; i < planned->meshes.size(); ++i) {
+      EXPECT_EQ(described->meshes[i].object, planned->meshes[i].object);
+      EXPECT_EQ(described->meshes[i].frames, planned->meshes[i].frames);
+      EXPECT_EQ(described->meshes[i].skip, planned->meshes[i].skip);
+    }
+    EXPECT_EQ(described->notes, planned->notes);
+  }
+}
+
 // Every mesh of every exporter file: P's keys are the hashes of its samples,
 // each sample's bounding box is .selfBnds, counts agree with the file; a
 // static mesh (the cloth files' sphere and collider) is one frame, which
