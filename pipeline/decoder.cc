@@ -325,9 +325,11 @@ StatusOr<std::unique_ptr<FrameReader>> OpenMcwBytes(std::vector<uint8_t> bytes,
   return std::unique_ptr<FrameReader>(std::move(r));
 }
 
-StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
-  Container c;
-  MCW_RETURN_IF_ERROR(OpenContainer(src, &c));
+namespace {
+
+// What a file's container says of it: its header's settings, its metadata
+// and the sizes of the parts before and after its GOFs.
+FileInfo InfoOfContainer(const Container& c, uint64_t file_size) {
   const CodecConfig& cfg = c.header.config;
   FileInfo info;
   info.format_version = c.header.version;
@@ -353,8 +355,14 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
   info.sizes.connectivity = c.connectivity_bytes;
   info.sizes.index = c.index_bytes;
   info.sizes.attributes = c.attributes_bytes;
-  info.sizes.total = src.size();
-  info.has_attributes = c.has_attributes;
+  info.sizes.total = file_size;
+  return info;
+}
+
+// The static attributes' tables and statements (FileInfo::uvs, normals,
+// statements, statement_counts).
+void AddAttributesInfo(const Container& c, FileInfo* info) {
+  info->has_attributes = c.has_attributes;
   auto table = [](const AttributeTableInfo& t) {
     FileInfo::AttributeTable out;
     out.values = t.values;
@@ -363,38 +371,47 @@ StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
     std::copy(t.step, t.step + 3, out.step);
     return out;
   };
-  info.uvs = table(c.attributes_layout.uvs);
-  info.normals = table(c.attributes_layout.normals);
-  info.statements = c.attributes_layout.statements;
+  info->uvs = table(c.attributes_layout.uvs);
+  info->normals = table(c.attributes_layout.normals);
+  info->statements = c.attributes_layout.statements;
   for (const MeshAttributes::Statement& st : c.attributes.statements)
-    ++info.statement_counts[size_t(st.kind)];
+    ++info->statement_counts[size_t(st.kind)];
+}
+
+// GOF g of the index, its parts read from its chunk (not decoded).
+StatusOr<GofInfo> ReadGofInfo(const ByteSource& src, const Container& c, size_t g) {
+  std::vector<uint8_t> payload;
+  uint64_t next = 0;
+  MCW_RETURN_IF_ERROR(ReadChunk(src, c.index[g].offset, kChunkGof, &payload, &next));
+  ParsedGof p;
+  GofInfo gi;
+  Status s = ParseGofSizes(payload.data(), payload.size(), &p, &gi.clusters, &gi.levels);
+  if (!s.ok()) return s.WithContext(src.name() + ": GOF " + std::to_string(g));
+  gi.first_frame = c.index[g].first_frame;
+  gi.frames = c.index[g].frames;
+  gi.offset = c.index[g].offset;
+  gi.bytes = next - c.index[g].offset;
+  gi.key = p.key_bytes;
+  gi.labels = p.label_bytes;
+  gi.displacements = p.disp_bytes;
+  gi.coefficients = p.coef_bytes;
+  gi.corrections = p.corrections_size;
+  return gi;
+}
+
+}  // namespace
+
+StatusOr<FileInfo> ReadInfoFrom(const ByteSource& src) {
+  Container c;
+  MCW_RETURN_IF_ERROR(OpenContainer(src, &c));
+  FileInfo info = InfoOfContainer(c, src.size());
+  AddAttributesInfo(c, &info);
   for (size_t g = 0; g < c.index.size(); ++g) {
-    std::vector<uint8_t> payload;
-    uint64_t next = 0;
-    MCW_RETURN_IF_ERROR(ReadChunk(src, c.index[g].offset, kChunkGof, &payload, &next));
-    ParsedGof p;
-    GofInfo gi;
-    Status s = ParseGofSizes(payload.data(), payload.size(), &p, &gi.clusters, &gi.levels);
-    if (!s.ok()) return s.WithContext(src.name() + ": GOF " + std::to_string(g));
-    gi.first_frame = c.index[g].first_frame;
-    gi.frames = c.index[g].frames;
-    gi.offset = c.index[g].offset;
-    gi.bytes = next - c.index[g].offset;
-    gi.key = p.key_bytes;
-    gi.labels = p.label_bytes;
-    gi.displacements = p.disp_bytes;
-    gi.coefficients = p.coef_bytes;
-    gi.corrections = p.corrections_size;
-    info.sizes.key_frames += gi.key;
-    info.sizes.labels += gi.labels;
-    info.sizes.displacements += gi.displacements;
-    info.sizes.coefficients += gi.coefficients;
-    info.sizes.corrections += gi.corrections;
-    info.sizes.gof_overhead +=
-        gi.bytes - gi.key - gi.labels - gi.displacements - gi.coefficients - gi.corrections;
+    MCW_ASSIGN_OR_RETURN(GofInfo gi, ReadGofInfo(src, c, g));
+    info.sizes.AddGof(gi);
     info.gofs.push_back(gi);
   }
-  const double vf = double(cfg.vertices) * cfg.frames;
+  const double vf = double(info.vertices) * info.frames;
   info.bpvf_total = 8.0 * info.sizes.total / vf;
   info.bpvf_geometry = 8.0 * info.sizes.geometry() / vf;
   return info;

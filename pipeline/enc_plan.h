@@ -49,9 +49,10 @@ struct FilePlan {
 // One coded GOF, ready to be written.
 struct GofOutput {
   std::vector<uint8_t> chunk;
-  uint64_t key = 0, labels = 0, displacements = 0, coefficients = 0, corrections = 0;
+  // The GOF as ReadInfo lists it (bytes: the chunk's, framing included),
+  // but for its offset and levels (0: the writer's and the decoder's).
+  GofInfo info;
   double error = 0, max_error2 = 0, refine_seconds = 0;
-  uint32_t clusters = 0;
 };
 
 // The plan of `input`'s file under `*options`: options checked, the

@@ -180,19 +180,23 @@ StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames,
   return enc;
 }
 
-// The coded GOF as the writer takes it: its chunk and its figures.
-GofOutput ToOutput(const EncodedGof& enc) {
+// Coded GOF g as the writer takes it: its chunk and its figures.
+GofOutput ToOutput(const CodecConfig& cfg, uint32_t g, const EncodedGof& enc) {
   GofOutput out;
   AppendChunk(&out.chunk, kChunkGof, enc.Serialize());
-  out.key = enc.key.size();
-  out.labels = enc.labels.size();
-  out.displacements = enc.displacements.size();
-  out.coefficients = enc.coefficients.size();
-  out.corrections = enc.corrections.size();
+  GofInfo& info = out.info;
+  info.first_frame = cfg.gof_first(g);
+  info.frames = cfg.gof_frames(g);
+  info.clusters = enc.data.clusters;
+  info.bytes = out.chunk.size();
+  info.key = enc.key.size();
+  info.labels = enc.labels.size();
+  info.displacements = enc.displacements.size();
+  info.coefficients = enc.coefficients.size();
+  info.corrections = enc.corrections.size();
   out.error = enc.error;
   out.max_error2 = enc.max_error2;
   out.refine_seconds = enc.refine_seconds;
-  out.clusters = enc.data.clusters;
   return out;
 }
 
@@ -227,7 +231,7 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
     MCW_ASSIGN_OR_RETURN(
         enc, EncodeGof(ctx, frames.data(), n, std::move(key), next_key, budget, options));
   }
-  return ToOutput(enc);
+  return ToOutput(cfg, g, enc);
 }
 
 }  // namespace mcw

@@ -31,16 +31,10 @@ Status FileWriter::Add(uint32_t g, const GofOutput& o) {
   const CodecConfig& cfg = plan_.header.config;
   index_.push_back({job_.sink->written(), cfg.gof_first(g), cfg.gof_frames(g)});
   MCW_RETURN_IF_ERROR(job_.sink->Write(o.chunk.data(), o.chunk.size()));
-  st_.sizes.key_frames += o.key;
-  st_.sizes.labels += o.labels;
-  st_.sizes.displacements += o.displacements;
-  st_.sizes.coefficients += o.coefficients;
-  st_.sizes.corrections += o.corrections;
-  st_.sizes.gof_overhead +=
-      o.chunk.size() - o.key - o.labels - o.displacements - o.coefficients - o.corrections;
+  st_.sizes.AddGof(o.info);
   exact_error_ += o.error;
   max_err2_ = std::max(max_err2_, o.max_error2);
-  clusters_ += o.clusters;
+  clusters_ += o.info.clusters;
   st_.refine_seconds += o.refine_seconds;
   if (job_.options.progress) {
     Progress pr;

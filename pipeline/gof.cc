@@ -94,4 +94,14 @@ void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch) {
     std::memmove(data + size_t(t) * lanes, data + size_t(t) * pitch, lanes * sizeof(int32_t));
 }
 
+void PartSizes::AddGof(const GofInfo& gof) {
+  key_frames += gof.key;
+  labels += gof.labels;
+  displacements += gof.displacements;
+  coefficients += gof.coefficients;
+  corrections += gof.corrections;
+  gof_overhead +=
+      gof.bytes - gof.key - gof.labels - gof.displacements - gof.coefficients - gof.corrections;
+}
+
 }  // namespace mcw

@@ -136,6 +136,8 @@ std::vector<std::pair<std::string, std::string>> SourceMetadata(
     const SourceIdentity& source, const std::string& settings,
     const std::string& clip = std::string());
 
+struct GofInfo;
+
 // Bytes per part of a file and the figures derived from them.
 struct PartSizes {
   uint64_t header = 0, connectivity = 0, index = 0;
@@ -147,6 +149,11 @@ struct PartSizes {
   uint64_t geometry() const {
     return key_frames + labels + displacements + coefficients + corrections;
   }
+  // Counts one GOF chunk of gof.bytes bytes: its parts (key .. corrections)
+  // to their sums, the rest of it (framing, per-GOF fields) to gof_overhead.
+  // The encoder's figures (EncodeStats) and ReadInfo's (FileInfo) both sum
+  // their GOFs so.
+  void AddGof(const GofInfo& gof);
 };
 
 struct EncodeStats {

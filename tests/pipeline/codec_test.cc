@@ -373,6 +373,42 @@ INSTANTIATE_TEST_SUITE_P(Codec, RealSequences,
                            return n;
                          });
 
+// The encoder's figures of a file's parts (EncodeStats::sizes) are what
+// ReadInfo reads back from it, part for part, and they add up to the file.
+TEST(Codec, EncoderAndReadInfoCountThePartsAlike) {
+  MCW_REQUIRE_DATA();
+  auto in = OpenSequence(test::DataPath("cow.pc2"));
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  EncodeOptions kg;
+  kg.target_value = 0.5;
+  kg.format_version = 2;  // kAuto may pick affine GOFs
+  EncodeOptions lossless;
+  lossless.target = TargetKind::kLossless;  // the float residuals are corrections
+  for (const EncodeOptions& o : {kg, lossless}) {
+    SCOPED_TRACE(TargetKindName(o.target));
+    EncodeStats st;
+    auto bytes = MustEncode(**in, o, &st);
+    auto info = ReadInfoBytes(bytes);
+    ASSERT_TRUE(info.ok()) << info.status().ToString();
+    const PartSizes &e = st.sizes, &r = info->sizes;
+    EXPECT_EQ(e.header, r.header);
+    EXPECT_EQ(e.connectivity, r.connectivity);
+    EXPECT_EQ(e.index, r.index);
+    EXPECT_EQ(e.attributes, r.attributes);
+    EXPECT_EQ(e.key_frames, r.key_frames);
+    EXPECT_EQ(e.labels, r.labels);
+    EXPECT_EQ(e.displacements, r.displacements);
+    EXPECT_EQ(e.coefficients, r.coefficients);
+    EXPECT_EQ(e.corrections, r.corrections);
+    EXPECT_EQ(e.gof_overhead, r.gof_overhead);
+    EXPECT_EQ(e.total, bytes.size());
+    EXPECT_EQ(r.total, bytes.size());
+    EXPECT_EQ(r.header + r.connectivity + r.attributes + r.geometry() + r.gof_overhead + r.index,
+              r.total);
+    EXPECT_GT(o.target == TargetKind::kLossless ? r.corrections : r.labels, 0u);
+  }
+}
+
 // Both PSNR definitions against the bounding-box diagonal (issue #19): an
 // error of d along x on every vertex is an RMSE of d per vertex distance and
 // d / sqrt(3) per coordinate.
