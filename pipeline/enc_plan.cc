@@ -55,26 +55,28 @@ Metadata FileMetadata(const EncodeOptions& options, const SourceInfo& source,
   return m;
 }
 
-// A --bpvf rate out of the sequence's reach, either way: a warning with the
-// rate it was coded at (the fixed bytes included).
+// A bpvf target out of the sequence's reach, either way: a warning, in the
+// options' words, with the rate it was coded at (the fixed bytes included).
 void WarnOfAnUnreachedRate(const EncodeOptions& options, const BpvfCalibration& cal,
                            FilePlan* plan) {
   const CodecConfig& cfg = plan->header.config;
   const double vf = double(cfg.vertices) * cfg.frames, fixed = 8.0 * plan->head_bytes.size() / vf;
   char buf[256];
   if (cal.below_reach) {
-    std::snprintf(buf, sizeof buf,
-                  "--bpvf %g is below the lowest rate this sequence reaches (about %.3g bpvf): "
-                  "coded at that rate",
-                  options.target_value, cal.lowest_bits_vf + fixed);
+    std::snprintf(
+        buf, sizeof buf,
+        "target_value %g is below the lowest rate this sequence reaches (about %.3g bpvf): "
+        "coded at that rate",
+        options.target_value, cal.lowest_bits_vf + fixed);
     plan->warnings.push_back(buf);
+    plan->rate_out_of_reach = true;
   } else if (cal.above_reach) {
     std::snprintf(buf, sizeof buf,
-                  "--bpvf %g is above the highest rate before lossless coding (about %.3g bpvf): "
-                  "coded at that rate; "
-                  "--lossless keeps every bit",
+                  "target_value %g is above the highest rate before lossless coding (about %.3g "
+                  "bpvf): coded at that rate; target kLossless keeps every bit",
                   options.target_value, cal.highest_bits_vf + fixed);
     plan->warnings.push_back(buf);
+    plan->rate_out_of_reach = true;
   }
 }
 
@@ -273,7 +275,7 @@ StatusOr<std::unique_ptr<FilePlan>> PlanFileWithinBound(FrameReader& input,
   if (exact_bytes >= bound_bytes) return bound;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "--max-error %g is near float32's resolution: coded lossless (every bit kept), "
+                "target_value %g is near float32's resolution: coded lossless (every bit kept), "
                 "which is smaller here "
                 "(%llu against %llu bytes on sample GOFs)",
                 options->target_value, static_cast<unsigned long long>(exact_bytes),

@@ -41,6 +41,7 @@ struct FilePlan {
   uint64_t header_size = 0, connectivity_size = 0, attributes_size = 0;
   SequenceStats stats;
   std::vector<std::string> warnings;  // for EncodeStats::warnings
+  bool rate_out_of_reach = false;     // a bpvf target's warnings say it is out of reach
   double key_rms = 0, kg_aim = 0, bpvf_geometry_target = 0;
   int32_t key_step = 1;
   double t_start = 0;

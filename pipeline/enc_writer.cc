@@ -72,15 +72,13 @@ Status FileWriter::Finish() {
 
 void FileWriter::WarnOfAMissedRate() {
   const CodecConfig& c = plan_.header.config;
-  if (c.target != TargetKind::kBpvf || !(c.target_value > 0)) return;
-  for (const std::string& w : st_.warnings)
-    if (w.rfind("--bpvf", 0) == 0) return;
+  if (c.target != TargetKind::kBpvf || !(c.target_value > 0) || plan_.rate_out_of_reach) return;
   const double off = st_.bpvf_total / c.target_value - 1;
   if (std::abs(off) <= kBpvfTolerance) return;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                off < 0 ? "--bpvf %g reached %.3g bpvf (%.0f %% under the target)"
-                        : "--bpvf %g reached %.3g bpvf (%.0f %% over the target)",
+                off < 0 ? "target_value %g reached %.3g bpvf (%.0f %% under the target)"
+                        : "target_value %g reached %.3g bpvf (%.0f %% over the target)",
                 c.target_value, st_.bpvf_total, 100 * std::abs(off));
   st_.warnings.push_back(buf);
 }

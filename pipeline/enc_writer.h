@@ -29,7 +29,7 @@ class FileWriter {
   Status Finish();
 
  private:
-  // A --bpvf file more than kBpvfTolerance off its target says so, with the
+  // A bpvf file more than kBpvfTolerance off its target says so, with the
   // rate it got, unless the plan has already said the target is out of reach
   // (issue #19: a rate is met or the result says it is not). The calibration
   // samples a few GOFs; another can stop short of its share at the grid's

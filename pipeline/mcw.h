@@ -166,8 +166,10 @@ struct EncodeStats {
   double seconds = 0;
   double refine_seconds = 0;         // summed over GOFs: time spent in the Ceres refinement
   uint32_t peak_gofs_in_flight = 0;  // most GOFs between the limiter and the writer at once
-  // What the encode could not do as asked, one line each (e.g. a --bpvf
-  // rate out of this sequence's reach, and the rate it was coded at).
+  // What the encode could not do as asked, one line each (e.g. a bpvf
+  // target_value out of this sequence's reach, and the rate it was coded
+  // at), in EncodeOptions' words ("target_value 8 is ...", "target
+  // kLossless ...") as ValidateEncodeOptions' errors are.
   std::vector<std::string> warnings;
 };
 

@@ -262,7 +262,8 @@ int RunBatch(BatchArgs a) {
     } else if (!a.quiet) {
       if (st)
         for (const std::string& w : st->warnings)
-          std::fprintf(stderr, "mcw: warning: %s: %s\n", it.input.c_str(), w.c_str());
+          std::fprintf(stderr, "mcw: warning: %s: %s\n", it.input.c_str(),
+                       WarningInFlagWords(w, options.target).c_str());
       if (!redo_reason.empty()) std::printf("replacing %s\n", redo_reason.c_str());
       std::printf("%s: %s -> %s\n", outcome, it.input.c_str(), it.output.c_str());
       std::fflush(stdout);

@@ -108,8 +108,12 @@ Status CodecArgs::ToOptions(EncodeOptions* o) const {
   return InFlagWords(ValidateEncodeOptions(*o), o->target);
 }
 
-Status InFlagWords(const Status& status, TargetKind target) {
-  if (status.code() != StatusCode::kInvalidArgument) return status;
+namespace {
+
+// An encoder message in the CLI's words (InFlagWords, WarningInFlagWords):
+// the EncodeOptions field it starts with becomes its flag, and the library
+// words it holds (a missing mesh, a lossless target) the CLI's.
+std::string FlagWords(std::string m, TargetKind target) {
   const std::string target_flag = std::string("--") + TargetKindName(target);
   const std::pair<const char*, std::string> kFlags[] = {
       {"gof ", "--gof "},
@@ -120,13 +124,28 @@ Status InFlagWords(const Status& status, TargetKind target) {
       {"compensation kAffine needs format_version 2",
        "--compensation affine needs --format-version 2"},
       {"target_value ", target_flag + " "}};
-  std::string m = status.message();
-  for (const auto& [field, flag] : kFlags)
-    if (m.rfind(field, 0) == 0) return Status(status.code(), flag + m.substr(std::strlen(field)));
-  const std::string mesh = " (OpenOptions::mesh_path)";
-  if (const size_t at = m.find(mesh); at != std::string::npos)
-    return Status(status.code(), m.replace(at, mesh.size(), ": give --mesh MESH.obj"));
-  return status;
+  for (const auto& [field, flag] : kFlags) {
+    if (m.rfind(field, 0) == 0) {
+      m = flag + m.substr(std::strlen(field));
+      break;
+    }
+  }
+  const std::pair<std::string, std::string> kWords[] = {
+      {" (OpenOptions::mesh_path)", ": give --mesh MESH.obj"}, {"target kLossless", "--lossless"}};
+  for (const auto& [words, flag] : kWords)
+    if (const size_t at = m.find(words); at != std::string::npos) m.replace(at, words.size(), flag);
+  return m;
+}
+
+}  // namespace
+
+Status InFlagWords(const Status& status, TargetKind target) {
+  if (status.code() != StatusCode::kInvalidArgument) return status;
+  return Status(status.code(), FlagWords(status.message(), target));
+}
+
+std::string WarningInFlagWords(const std::string& warning, TargetKind target) {
+  return FlagWords(warning, target);
 }
 
 Status CodecArgs::UserMetadata(std::vector<std::pair<std::string, std::string>>* out) const {

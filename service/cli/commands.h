@@ -66,6 +66,10 @@ Status ParseBackend(const std::string& name, Backend* out);
 // "--gof must be ..."; target_value: the flag of `target`), and a missing
 // mesh says to give --mesh. Other errors are returned as they are.
 Status InFlagWords(const Status& status, TargetKind target);
+// An EncodeStats warning in the CLI's words, as InFlagWords ("target_value
+// 8 is below ..." -> "--bpvf 8 is below ...", "target kLossless" ->
+// "--lossless").
+std::string WarningInFlagWords(const std::string& warning, TargetKind target);
 
 // Opens an animation cache (an .abc with --object and --local).
 StatusOr<std::unique_ptr<FrameReader>> OpenSource(const std::string& path, const InputOptions& in,

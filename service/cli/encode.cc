@@ -111,7 +111,7 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
     // What the reader found while the frames streamed (e.g. an OBJ frame
     // whose attributes differ from the first's), then the encoder's own.
     for (size_t i = warned; i < r.warnings().size(); ++i) Warn(r.warnings()[i]);
-    for (const std::string& w : s.warnings) Warn(a.input + ": " + w);
+    for (const std::string& w : s.warnings) Warn(a.input + ": " + WarningInFlagWords(w, o.target));
   }
   const double raw = 12.0 * s.vertices * s.frames;
   if (a.json) {
@@ -135,7 +135,7 @@ int EncodeOne(const EncodeArgs& a, const InputOptions& in, const std::string& ou
     j.Num("target_value", o.target_value, o.target != TargetKind::kLossless);
     std::string warnings = "[";
     for (size_t i = 0; i < s.warnings.size(); ++i)
-      warnings += (i ? "," : "") + JsonQuoted(s.warnings[i]);
+      warnings += (i ? "," : "") + JsonQuoted(WarningInFlagWords(s.warnings[i], o.target));
     j.Raw("warnings", warnings + "]");
     JsonObject parts;
     parts.Int("header", s.sizes.header)

@@ -157,6 +157,24 @@ TEST_F(CliCodec, QuietSilencesWarnings) {
   EXPECT_EQ(quiet.out, "");
 }
 
+// The encoder's warnings speak EncodeOptions' words (target_value, target
+// kLossless); mcw prints them, and lists them in --json, in its flags'.
+TEST_F(CliCodec, WarningsNameTheFlags) {
+  const std::string args = "encode " + sample_ + " -o " + ShellQuote(dir_ / "w.mcw") + " --force";
+  CliResult low = RunCli(args + " --bpvf 0.001 --json");
+  ASSERT_EQ(low.exit_code, 0) << low.err;
+  EXPECT_NE(low.err.find("--bpvf 0.001 is below the lowest rate"), std::string::npos) << low.err;
+  EXPECT_NE(low.out.find("\"--bpvf 0.001 is below the lowest rate"), std::string::npos) << low.out;
+  CliResult high = RunCli(args + " --bpvf 900");
+  ASSERT_EQ(high.exit_code, 0) << high.err;
+  EXPECT_NE(high.err.find("--bpvf 900 is above the highest rate"), std::string::npos) << high.err;
+  EXPECT_NE(high.err.find("--lossless keeps every bit"), std::string::npos) << high.err;
+  for (const std::string& err : {low.err, high.err}) {
+    EXPECT_EQ(err.find("target_value"), std::string::npos) << err;
+    EXPECT_EQ(err.find("kLossless"), std::string::npos) << err;
+  }
+}
+
 // The lines of an OBJ text but comments.
 std::string WithoutComments(const std::string& text) {
   std::string out;

@@ -214,7 +214,7 @@ TEST(Bpvf, EveryRateLandsWithinFivePercentOrSaysSo) {
     const double got = BpvfOf(s, asked, &st);
     if (std::abs(got - asked) <= 0.05 * asked) continue;
     ASSERT_EQ(st.warnings.size(), 1u) << "asked " << asked << ", got " << got << " without a word";
-    EXPECT_EQ(st.warnings[0].rfind("--bpvf", 0), 0u) << st.warnings[0];
+    EXPECT_EQ(st.warnings[0].rfind("target_value ", 0), 0u) << st.warnings[0];
   }
 }
 
@@ -235,7 +235,7 @@ TEST(Bpvf, ARateOutOfReachIsSaidNotSilent) {
   EncodeStats high;
   BpvfOf(s, 4 * lossless_st.bpvf_total, &high);
   ASSERT_EQ(high.warnings.size(), 1u) << "4x the lossless rate cannot be reached";
-  EXPECT_NE(high.warnings[0].find("--lossless"), std::string::npos) << high.warnings[0];
+  EXPECT_NE(high.warnings[0].find("target kLossless"), std::string::npos) << high.warnings[0];
 }
 
 // --max-error is never larger than --lossless (issue #19): near float32's
