@@ -41,6 +41,7 @@ struct FilePlan {
   uint64_t header_size = 0, connectivity_size = 0, attributes_size = 0;
   SequenceStats stats;
   std::vector<std::string> warnings;  // for EncodeStats::warnings
+  bool rate_out_of_reach = false;     // a bpvf target's warnings say it is out of reach
   double key_rms = 0, kg_aim = 0, bpvf_geometry_target = 0;
   int32_t key_step = 1;
   double t_start = 0;
@@ -49,9 +50,10 @@ struct FilePlan {
 // One coded GOF, ready to be written.
 struct GofOutput {
   std::vector<uint8_t> chunk;
-  uint64_t key = 0, labels = 0, displacements = 0, coefficients = 0, corrections = 0;
+  // The GOF as ReadInfo lists it (bytes: the chunk's, framing included),
+  // but for its offset and levels (0: the writer's and the decoder's).
+  GofInfo info;
   double error = 0, max_error2 = 0, refine_seconds = 0;
-  uint32_t clusters = 0;
 };
 
 // The plan of `input`'s file under `*options`: options checked, the

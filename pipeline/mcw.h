@@ -136,6 +136,8 @@ std::vector<std::pair<std::string, std::string>> SourceMetadata(
     const SourceIdentity& source, const std::string& settings,
     const std::string& clip = std::string());
 
+struct GofInfo;
+
 // Bytes per part of a file and the figures derived from them.
 struct PartSizes {
   uint64_t header = 0, connectivity = 0, index = 0;
@@ -147,6 +149,11 @@ struct PartSizes {
   uint64_t geometry() const {
     return key_frames + labels + displacements + coefficients + corrections;
   }
+  // Counts one GOF chunk of gof.bytes bytes: its parts (key .. corrections)
+  // to their sums, the rest of it (framing, per-GOF fields) to gof_overhead.
+  // The encoder's figures (EncodeStats) and ReadInfo's (FileInfo) both sum
+  // their GOFs so.
+  void AddGof(const GofInfo& gof);
 };
 
 struct EncodeStats {
@@ -159,8 +166,10 @@ struct EncodeStats {
   double seconds = 0;
   double refine_seconds = 0;         // summed over GOFs: time spent in the Ceres refinement
   uint32_t peak_gofs_in_flight = 0;  // most GOFs between the limiter and the writer at once
-  // What the encode could not do as asked, one line each (e.g. a --bpvf
-  // rate out of this sequence's reach, and the rate it was coded at).
+  // What the encode could not do as asked, one line each (e.g. a bpvf
+  // target_value out of this sequence's reach, and the rate it was coded
+  // at), in EncodeOptions' words ("target_value 8 is ...", "target
+  // kLossless ...") as ValidateEncodeOptions' errors are.
   std::vector<std::string> warnings;
 };
 
