@@ -147,6 +147,11 @@ bool Load(const std::string& path, Loaded* out) {
   return true;
 }
 
+double SelfCpuSeconds();
+
+// Wall-clock rates, and the CPU seconds (user + system, every thread of the
+// process, OpenCL runtime threads included) of each encode and decode: the
+// steadier figure on a shared machine.
 int Speed(const std::string& path, const std::vector<int>& threads, int repeats, double kg,
           Backend backend) {
   Loaded loaded;
@@ -157,9 +162,9 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
   std::printf(
       "sequence,backend,threads,encode_mvfps,decode_mvfps,encode_mbps,decode_mbps,encode_s,decode_"
       "s,bytes,bpvf,kg,"
-      "encode_peak_rss_mib,decode_peak_rss_mib\n");
+      "encode_peak_rss_mib,decode_peak_rss_mib,encode_cpu_s,decode_cpu_s\n");
   for (int t : threads) {
-    std::vector<double> enc_s, dec_s;
+    std::vector<double> enc_s, dec_s, enc_cpu, dec_cpu;
     double enc_rss = 0, dec_rss = 0;
     std::vector<uint8_t> bytes;
     EncodeStats st;
@@ -171,9 +176,10 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
       bytes.clear();
       bytes.shrink_to_fit();
       bench::ResetPeakRss();
-      const double t0 = Now();
+      const double t0 = Now(), c0 = SelfCpuSeconds();
       auto b = EncodeToMemory(*mem, o, &st);
       enc_s.push_back(Now() - t0);
+      enc_cpu.push_back(SelfCpuSeconds() - c0);
       enc_rss = std::max(enc_rss, bench::PeakRssMiB());
       if (!b.ok()) {
         std::fprintf(stderr, "%s\n", b.status().ToString().c_str());
@@ -185,20 +191,22 @@ int Speed(const std::string& path, const std::vector<int>& threads, int repeats,
       d.backend = backend;
       bench::ResetPeakRss();
       std::vector<float> out(size_t(seq->vertex_count) * 3 * seq->frame_count);
-      const double t1 = Now();
+      const double t1 = Now(), c1 = SelfCpuSeconds();
       {
         auto dec = OpenMcwBytes(bytes, d);
         if (!dec.ok() || !(*dec)->ReadFrames(0, seq->frame_count, out.data()).ok()) return 70;
         dec_s.push_back(Now() - t1);
+        dec_cpu.push_back(SelfCpuSeconds() - c1);
       }
       dec_rss = std::max(dec_rss, bench::PeakRssMiB());
     }
     const double e = Median(enc_s), d = Median(dec_s);
     // MB/s of raw float32 frames.
     const double mb = vf * 12 / 1e6;
-    std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f\n", path.c_str(),
-                BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d, e, d,
-                bytes.size(), st.bpvf_total, st.kg_percent, enc_rss, dec_rss);
+    std::printf("%s,%s,%d,%.3f,%.3f,%.2f,%.2f,%.4f,%.4f,%zu,%.4f,%.4f,%.1f,%.1f,%.4f,%.4f\n",
+                path.c_str(), BackendName(backend), t, vf / e / 1e6, vf / d / 1e6, mb / e, mb / d,
+                e, d, bytes.size(), st.bpvf_total, st.kg_percent, enc_rss, dec_rss, Median(enc_cpu),
+                Median(dec_cpu));
     std::fflush(stdout);
   }
   return 0;
