@@ -128,6 +128,22 @@ __kernel void lift_gof(__global int* data, __global const int* params, uint leve
   if (!forward && disp_frames) compensate_block(data, pitch, lane_index, disp, disp_stride, disp_frames, 1, i0, i1);
 }
 
+// floor(num / den) for |num| < 2^53 and 0 < den < 2^53, as a double
+// division (as the Highway backend does): the quotient rounded to a double
+// lies within |num / den| 2^-53 < 1 / den of the true one, closer than any
+// integer it is not, so its floor is exact. 64-bit integer division has no
+// vector instruction: PoCL ran it one lane at a time, and it was most of the
+// quantize kernels' time.
+inline long floor_div(long num, long den) { return (long)floor((double)num / (double)den); }
+
+// The deadzone quantizer of one value (quantize in kernels.h): |v| +
+// rounding < 2^32, within floor_div's range.
+inline int quantize_one(int v, uint step, uint rounding) {
+  const uint mag = v < 0 ? 0u - as_uint(v) : as_uint(v);
+  const uint k = (uint)floor_div((long)mag + (long)rounding, (long)step);
+  return as_int(v < 0 ? 0u - k : k);
+}
+
 // Frames of a GOF quantized and/or dequantized (QuantizeFramesArgs in
 // kernels.h): work-item (i, e) is lane i of entry e, entries holding
 // (frame, step, rounding); mode bit 0: q = quantize(c), else q is read;
@@ -141,10 +157,7 @@ __kernel void quantize_frames(__global const int* c, __global int* q, __global i
   const uint step = (uint)en[1];
   int k;
   if (mode & 1) {
-    const int v = c[at];
-    const uint mag = v < 0 ? 0u - as_uint(v) : as_uint(v);
-    const uint m = (uint)(((ulong)mag + (uint)en[2]) / step);
-    k = as_int(v < 0 ? 0u - m : m);
+    k = quantize_one(c[at], step, (uint)en[2]);
     q[at] = k;
   } else {
     k = q[at];
@@ -163,10 +176,7 @@ __kernel void apply_displacement(__global int* frame, __global const int* lane_i
 __kernel void quantize(__global const int* c, __global int* q, uint n, uint step, uint rounding) {
   const uint i = get_global_id(0);
   if (i >= n) return;
-  const int v = c[i];
-  const uint mag = v < 0 ? 0u - as_uint(v) : as_uint(v);
-  const uint k = (uint)(((ulong)mag + rounding) / step);
-  q[i] = as_int(v < 0 ? 0u - k : k);
+  q[i] = quantize_one(c[i], step, rounding);
 }
 
 __kernel void dequantize(__global const int* q, __global int* c, uint n, uint step) {
@@ -186,8 +196,8 @@ __kernel void mean_residuals(__global const int* q, __global int* r, __global co
     if (count > 0) {
       long sum = 0;
       for (uint k = b; k < e; ++k) sum += q[3 * (size_t)pn[k] + c];
-      const long num = 2 * sum + count, den = 2 * count;
-      pred = num >= 0 ? num / den : -((-num + den - 1) / den);
+      // |2 sum + count| < 2^53: fewer than 2^21 int32 terms.
+      pred = floor_div(2 * sum + count, 2 * count);
     }
     r[3 * (size_t)v + c] = as_int(as_uint(q[3 * (size_t)v + c]) - as_uint((int)pred));
   }
