@@ -77,7 +77,7 @@ void BM_Lift(benchmark::State& state) {
   LiftArgs a{scheme, data.data(), lanes, kFrames, 1, boundary.data(), true, pitch};
   const double cl0 = state.range(0) == 2 ? opencl::KernelSeconds() : 0;
   for (auto _ : state) {
-    k->lift_forward(a);
+    if (!k->lift_forward(a).ok()) state.SkipWithError("the kernel call failed");
     benchmark::DoNotOptimize(data.data());
     benchmark::ClobberMemory();
   }
@@ -104,7 +104,8 @@ void BM_Quantize(benchmark::State& state) {
   auto& c = Gof();
   std::vector<int32_t> q(c.size());
   for (auto _ : state) {
-    k->quantize(c.data(), q.data(), c.size(), 27, 11);
+    if (!k->quantize(c.data(), q.data(), c.size(), 27, 11).ok())
+      state.SkipWithError("the kernel call failed");
     benchmark::DoNotOptimize(q.data());
   }
   SetRates(state, c.size() * 4, kFrames * kVertices);
@@ -123,7 +124,8 @@ void BM_Displacement(benchmark::State& state) {
   const auto idx = LaneIndex(label.data(), kVertices);
   int sign = 1;
   for (auto _ : state) {
-    k->apply_displacement(frame.data(), idx.data(), disp.data(), kLanes, sign);
+    if (!k->apply_displacement(frame.data(), idx.data(), disp.data(), kLanes, sign).ok())
+      state.SkipWithError("the kernel call failed");
     sign = -sign;
     benchmark::DoNotOptimize(frame.data());
   }
@@ -161,7 +163,8 @@ void BM_MeanResiduals(benchmark::State& state) {
   Grid(&off, &nb, false);
   std::vector<int32_t> q(Gof().begin(), Gof().begin() + kLanes), r(kLanes);
   for (auto _ : state) {
-    k->mean_residuals(q.data(), r.data(), off.data(), nb.data(), kVertices);
+    if (!k->mean_residuals(q.data(), r.data(), off.data(), nb.data(), kVertices).ok())
+      state.SkipWithError("the kernel call failed");
     benchmark::DoNotOptimize(r.data());
   }
   SetRates(state, kLanes * 4, kVertices);
@@ -182,7 +185,8 @@ void BM_AffineNormals(benchmark::State& state) {
     p1[i] = p0[i] + 1.5;
   }
   for (auto _ : state) {
-    k->affine_normals(p0.data(), p1.data(), off.data(), nb.data(), kVertices, out.data());
+    if (!k->affine_normals(p0.data(), p1.data(), off.data(), nb.data(), kVertices, out.data()).ok())
+      state.SkipWithError("the kernel call failed");
     benchmark::DoNotOptimize(out.data());
   }
   SetRates(state, kLanes * 16, kVertices);

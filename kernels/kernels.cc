@@ -69,19 +69,21 @@ LiftArgs LevelArgs(const GofArgs& a, uint32_t level, size_t count) {
 
 }  // namespace
 
-void ForwardGofWith(const Kernels& k, const GofArgs& a) {
+Status ForwardGofWith(const Kernels& k, const GofArgs& a) {
   // Compensation, then the levels from the finest up.
   if (a.lane_index)
     for (size_t t = 1; t < a.n; ++t)
-      k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, -1);
+      MCW_RETURN_IF_ERROR(
+          k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, -1));
   size_t count = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) {
-    k.lift_forward(LevelArgs(a, l, count));
+    MCW_RETURN_IF_ERROR(k.lift_forward(LevelArgs(a, l, count)));
     count = (count + 1) / 2;
   }
+  return Status::Ok();
 }
 
-void InverseGofWith(const Kernels& k, const GofArgs& a) {
+Status InverseGofWith(const Kernels& k, const GofArgs& a) {
   // The source frames, then the levels from the coarsest down, then the compensation.
   if (a.src)
     for (size_t t = 0; t < a.n; ++t)
@@ -89,36 +91,50 @@ void InverseGofWith(const Kernels& k, const GofArgs& a) {
   std::vector<size_t> counts(a.levels + 1);
   counts[0] = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) counts[l] = (counts[l - 1] + 1) / 2;
-  for (uint32_t l = a.levels; l >= 1; --l) k.lift_inverse(LevelArgs(a, l, counts[l - 1]));
+  for (uint32_t l = a.levels; l >= 1; --l)
+    MCW_RETURN_IF_ERROR(k.lift_inverse(LevelArgs(a, l, counts[l - 1])));
   if (a.lane_index)
     for (size_t t = 1; t < a.n; ++t)
-      k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, +1);
+      MCW_RETURN_IF_ERROR(
+          k.apply_displacement(a.data + t * a.pitch, a.lane_index, DispOf(a, t), a.lanes, +1));
+  return Status::Ok();
 }
 
-void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a) {
+Status QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a) {
   for (size_t e = 0; e < a.count; ++e) {
     const size_t at = size_t(a.frames[e]) * a.pitch;
-    if (a.c) k.quantize(a.c + at, a.q + at, a.lanes, a.steps[e], a.roundings[e]);
-    if (a.dq) k.dequantize(a.q + at, a.dq + at, a.lanes, a.steps[e]);
+    if (a.c)
+      MCW_RETURN_IF_ERROR(k.quantize(a.c + at, a.q + at, a.lanes, a.steps[e], a.roundings[e]));
+    if (a.dq) MCW_RETURN_IF_ERROR(k.dequantize(a.q + at, a.dq + at, a.lanes, a.steps[e]));
   }
+  return Status::Ok();
 }
 
 namespace {
 
-std::string NoError() { return {}; }
+// A kernel that cannot fail as a table entry: it runs, then reports Ok.
+template <auto F>
+struct AlwaysOk;
+template <typename... A, void (*F)(A...)>
+struct AlwaysOk<F> {
+  static Status Call(A... a) {
+    F(a...);
+    return Status::Ok();
+  }
+};
 
 // The batched calls of a per-call table, one by one.
 template <const Kernels& (*Table)()>
-void ForwardGofOf(const GofArgs& a) {
-  ForwardGofWith(Table(), a);
+Status ForwardGofOf(const GofArgs& a) {
+  return ForwardGofWith(Table(), a);
 }
 template <const Kernels& (*Table)()>
-void InverseGofOf(const GofArgs& a) {
-  InverseGofWith(Table(), a);
+Status InverseGofOf(const GofArgs& a) {
+  return InverseGofWith(Table(), a);
 }
 template <const Kernels& (*Table)()>
-void QuantizeFramesOf(const QuantizeFramesArgs& a) {
-  QuantizeFramesWith(Table(), a);
+Status QuantizeFramesOf(const QuantizeFramesArgs& a) {
+  return QuantizeFramesWith(Table(), a);
 }
 
 }  // namespace
@@ -126,14 +142,13 @@ void QuantizeFramesOf(const QuantizeFramesArgs& a) {
 const Kernels& ScalarKernels() {
   static const Kernels k = {
       Backend::kScalar,
-      scalar::LiftForward,
-      scalar::LiftInverse,
-      scalar::ApplyDisplacement,
-      scalar::Quantize,
-      scalar::Dequantize,
-      scalar::AffineNormals,
-      scalar::MeanResiduals,
-      NoError,
+      AlwaysOk<scalar::LiftForward>::Call,
+      AlwaysOk<scalar::LiftInverse>::Call,
+      AlwaysOk<scalar::ApplyDisplacement>::Call,
+      AlwaysOk<scalar::Quantize>::Call,
+      AlwaysOk<scalar::Dequantize>::Call,
+      AlwaysOk<scalar::AffineNormals>::Call,
+      AlwaysOk<scalar::MeanResiduals>::Call,
       ForwardGofOf<ScalarKernels>,
       InverseGofOf<ScalarKernels>,
       QuantizeFramesOf<ScalarKernels>,
@@ -144,14 +159,13 @@ const Kernels& ScalarKernels() {
 const Kernels& HighwayKernels() {
   static const Kernels k = {
       Backend::kHighway,
-      highway::LiftForward,
-      highway::LiftInverse,
-      highway::ApplyDisplacement,
-      highway::Quantize,
-      highway::Dequantize,
-      highway::AffineNormals,
-      highway::MeanResiduals,
-      NoError,
+      AlwaysOk<highway::LiftForward>::Call,
+      AlwaysOk<highway::LiftInverse>::Call,
+      AlwaysOk<highway::ApplyDisplacement>::Call,
+      AlwaysOk<highway::Quantize>::Call,
+      AlwaysOk<highway::Dequantize>::Call,
+      AlwaysOk<highway::AffineNormals>::Call,
+      AlwaysOk<highway::MeanResiduals>::Call,
       ForwardGofOf<HighwayKernels>,
       InverseGofOf<HighwayKernels>,
       QuantizeFramesOf<HighwayKernels>,

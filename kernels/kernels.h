@@ -19,6 +19,8 @@
 #include <utility>
 #include <vector>
 
+#include "base/status.h"
+
 namespace mcw::kernels {
 
 // Lifting schemes in the (N, N~) notation of Calderbank-Daubechies-Sweldens-Yeo.
@@ -110,47 +112,48 @@ struct QuantizeFramesArgs {
   const int32_t* roundings;
 };
 
+// Every call returns its Status: Ok, or (OpenCL only: an API call did not
+// succeed, the device is gone or out of memory) kUnavailable, naming the
+// call; a call that failed may have left its outputs unwritten, and its
+// caller should stop using them. The scalar and Highway calls always return
+// Ok.
 struct Kernels {
   Backend backend;
-  void (*lift_forward)(const LiftArgs& a);
-  void (*lift_inverse)(const LiftArgs& a);
+  Status (*lift_forward)(const LiftArgs& a);
+  Status (*lift_inverse)(const LiftArgs& a);
   // frame[i] += sign * disp[lane_index[i]] for i < lanes (sign = +1 or -1),
   // lane_index[3v + c] = 3 * label[v] + c (see LaneIndex).
-  void (*apply_displacement)(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
-                             size_t lanes, int sign);
+  Status (*apply_displacement)(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
+                               size_t lanes, int sign);
   // Deadzone uniform quantizer: q = sign(c) * floor((|c| + rounding) / step),
   // 1 <= step, 0 <= rounding < step.
-  void (*quantize)(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding);
+  Status (*quantize)(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding);
   // c = q * step.
-  void (*dequantize)(const int32_t* q, int32_t* c, size_t n, int32_t step);
+  Status (*dequantize)(const int32_t* q, int32_t* c, size_t n, int32_t step);
   // Per-vertex affine normal equations over the closed 1-ring:
   //   A_v = sum_j h_j h_j^T (h_j = [p0_j; 1], 10 unique values, row-major upper)
   //   B_v = sum_j p1_j h_j^T (3 x 4, row-major)
   // for j in {v} and ring[ring_offsets[v] .. ring_offsets[v+1]); out has 22 doubles per vertex.
-  void (*affine_normals)(const double* p0, const double* p1, const uint32_t* ring_offsets,
-                         const uint32_t* ring, size_t V, double* out);
+  Status (*affine_normals)(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                           const uint32_t* ring, size_t V, double* out);
   // Spatial prediction residuals (encoder side, data-parallel): for every
   // vertex v and coordinate c, r = q - pred with pred the rounded mean of q
   // over v's predictor neighbours pn[pn_offsets[v] .. pn_offsets[v+1]) (or 0
   // when it has none): pred = floor((2 * sum + count) / (2 * count)).
-  void (*mean_residuals)(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
-                         const uint32_t* pn, size_t V);
-  // The first error this thread's calls met since the last call, "" if none
-  // (only the OpenCL backend can fail: an API call did not succeed). A call
-  // that failed may have left its outputs unwritten.
-  std::string (*take_error)();
+  Status (*mean_residuals)(const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
+                           const uint32_t* pn, size_t V);
   // The batched GOF calls (see GofArgs and QuantizeFramesArgs).
-  void (*forward_gof)(const GofArgs& a);
-  void (*inverse_gof)(const GofArgs& a);
-  void (*quantize_frames)(const QuantizeFramesArgs& a);
+  Status (*forward_gof)(const GofArgs& a);
+  Status (*inverse_gof)(const GofArgs& a);
+  Status (*quantize_frames)(const QuantizeFramesArgs& a);
 };
 
-// The batched calls as the calls of a per-call table, one by one: how the
-// scalar and Highway backends implement them, and the reference the OpenCL
-// batches are tested against.
-void ForwardGofWith(const Kernels& k, const GofArgs& a);
-void InverseGofWith(const Kernels& k, const GofArgs& a);
-void QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a);
+// The batched calls as the calls of a per-call table, one by one (stopping
+// at the first that fails): how the scalar and Highway backends implement
+// them, and the reference the OpenCL batches are tested against.
+Status ForwardGofWith(const Kernels& k, const GofArgs& a);
+Status InverseGofWith(const Kernels& k, const GofArgs& a);
+Status QuantizeFramesWith(const Kernels& k, const QuantizeFramesArgs& a);
 
 // Buffers the lifting runs over should start on a cache line (kAlignment
 // bytes): a SIMD load or store that straddles two lines costs about twice one

@@ -39,8 +39,7 @@ Status DecodeKey(const CodecContext& ctx, const GofHeader& h, int32_t* out) {
   std::vector<int32_t> q(lanes);
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, ctx.kernels);
   MCW_RETURN_IF_ERROR(coder.Decode({ks}, h.key, h.key_size, q.data()));
-  ctx.kernels.dequantize(q.data(), out, lanes, static_cast<int32_t>(h.key_step));
-  return Status::Ok();
+  return ctx.kernels.dequantize(q.data(), out, lanes, static_cast<int32_t>(h.key_step));
 }
 
 }  // namespace

@@ -123,7 +123,6 @@ class McwReader final : public FrameReader {
                     key.data(), &parsed);
     }
     if (s.ok()) s = Finish(parsed, next_key, frames);
-    if (s.ok()) s = KernelStatus(*kernels_);
     payloads_.Put(std::move(payload));
     parsed_.Put(std::move(parsed));
     return s.ok() ? s : GofError(g, s);
@@ -159,7 +158,8 @@ class McwReader final : public FrameReader {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
     ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
-    ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data());
+    MCW_RETURN_IF_ERROR(
+        ReconstructGof(*ctx_, cur.data, next_key.empty() ? nullptr : next_key.data(), rec.data()));
     if (cur.corrections.empty()) {
       for (uint32_t t = 0; t < cur.data.n; ++t)
         GridToFloats(cfg.grid, &rec[size_t(t) * pitch], frames + size_t(t) * lanes, lanes);

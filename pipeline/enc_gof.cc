@@ -12,6 +12,7 @@
 #include <cstring>
 #include <memory>
 
+#include "base/first_error.h"
 #include "pipeline/model/affine.h"
 #include "pipeline/rate/allocate.h"
 #include "pipeline/format/bytes.h"
@@ -56,12 +57,13 @@ int32_t DisplacementStep(const CodecConfig& cfg, double budget_rms_grid) {
 }
 
 // c and q: frames `pitch` apart.
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
-                     int32_t* q, size_t lanes, size_t pitch,
-                     const std::vector<uint32_t>& positions) {
+Status QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
+                       int32_t* q, size_t lanes, size_t pitch,
+                       const std::vector<uint32_t>& positions) {
   const int32_t r = RoundingFor(s, step);
   for (uint32_t p : positions)
-    k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
+    MCW_RETURN_IF_ERROR(k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r));
+  return Status::Ok();
 }
 
 // One way of preparing a GOF for coding: clusters and displacements (or a
@@ -77,6 +79,9 @@ struct Variant {
   bool affine = false;
   uint32_t blend_radius = 0, affine_shift = 0;
   std::vector<int32_t> affine_params;  // the per-lane displacements: CodeGofVariant
+  // OK, or the kernels' failure while preparing or estimating it (then
+  // coeff is not usable): checked before the variant is coded.
+  Status status;
 };
 
 // Hops over which neighbouring clusters' motions blend (affine.h). Fixed a
@@ -93,6 +98,7 @@ struct GofClusters {
   VertexMotions motions;       // shared by the clusterings at other thresholds
   Clustering cl;
   double eps = 0;
+  Status status;  // OK, or the kernels' failure (then the rest is not usable)
 };
 GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOptions& options) {
   const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
@@ -108,7 +114,13 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
   co.refine = false;
   co.kernels = &ctx.kernels;
   ClusterReport report;
-  c.motions = FitVertexMotions(ctx.topo, c.p0.data(), c.p1.data(), &ctx.kernels);
+  StatusOr<VertexMotions> motions =
+      FitVertexMotions(ctx.topo, c.p0.data(), c.p1.data(), &ctx.kernels);
+  if (!motions.ok()) {
+    c.status = motions.status();
+    return c;
+  }
+  c.motions = std::move(motions).value();
   c.cl = ClusterFromMotions(ctx.topo, c.p0.data(), c.p1.data(), c.motions, co, &report);
   c.eps = report.eps;
   return c;
@@ -179,8 +191,8 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   if (boundary) {
     B = next_key->decoded;
     if (compensate)
-      k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3],
-                           lanes, -1);
+      v.status = k.apply_displacement(B.data(), lane_index.data(),
+                                      &v.disp[size_t(n - 1) * v.clusters * 3], lanes, -1);
   }
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
   std::vector<int32_t> units(v.disp.size());
@@ -190,6 +202,8 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   // (the coefficients replace X in place; sample 0 stays the key frame), by
   // lane ranges in parallel, each through all frames while in cache.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
+  FirstError errors;
+  errors.Note(v.status);
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
     kernels::GofArgs a = TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
@@ -199,8 +213,9 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
       a.disp = v.disp.data();
       a.disp_stride = size_t(v.clusters) * 3;
     }
-    k.forward_gof(a);
+    if (!errors.failed()) errors.Note(k.forward_gof(a));
   });
+  v.status = errors.status();
   v.coeff = std::move(X);
   return v;
 }
@@ -282,17 +297,21 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
   v.disp_bytes = EncodeAffineParams(v.affine_params, nd, v.clusters);
   // Step 4: the temporal lifting by lane ranges in parallel.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
+  FirstError errors;
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
-    k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
-                                boundary ? B.data() + r.begin : nullptr));
+    if (!errors.failed())
+      errors.Note(k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
+                                              boundary ? B.data() + r.begin : nullptr)));
   });
+  v.status = errors.status();
   v.coeff = std::move(X);
   return v;
 }
 
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
-                    const Variant& v, double rms_grid, size_t lanes, size_t pitch);
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch,
+                    FirstError* errors);
 
 // The index of least cost along an axis of `count` candidates, by local
 // search: from `start` (default the middle) and its two neighbours, then
@@ -341,15 +360,21 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
                           const GofClusters* known = nullptr, double* cost = nullptr) {
   const CodecConfig& cfg = ctx.config;
   const GofClusters base = known ? *known : ClusterGof(ctx, X, options);
+  if (!base.status.ok()) {
+    Variant failed;
+    failed.status = base.status;
+    return failed;
+  }
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
   std::vector<double> v_cost(scales.size(), INFINITY);
   std::vector<Clustering> clusterings(scales.size());
   std::vector<AffineModel> models(scales.size());
+  FirstError errors;
   auto estimate = [&](const Variant& x) {
     CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch());
+    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch(), &errors);
   };
   auto copy_of_x = [&] {
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
@@ -413,22 +438,30 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
   if (cost) *cost = w_cost[pick];
+  // Any variant tried whose kernels failed fails the choice.
+  if (errors.failed()) w[pick].status = errors.status();
   return std::move(w[pick]);
 }
 
 // Estimated bits of a variant: its side information plus its subbands
 // quantized at the high-rate steps sqrt(12 / w) * rms (first sample of each).
+// Where the variant or the kernels failed: infinity, the failure noted in
+// *errors.
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
-                    const Variant& v, double rms_grid, size_t lanes, size_t pitch) {
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch,
+                    FirstError* errors) {
+  if (!errors->Note(v.status)) return INFINITY;
   double bits = 8.0 * (v.labels_bytes.size() + v.disp_bytes.size());
   std::vector<int32_t> q(lanes);
   const std::vector<uint32_t> first = {0};
   for (const Subband& s : layout.subbands) {
     const int32_t step = static_cast<int32_t>(
         std::clamp(std::round(std::sqrt(12.0 / s.weight) * rms_grid), 1.0, 1e9));
-    k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step,
-               RoundingFor(s, step));
+    if (!errors->Note(k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step,
+                                 RoundingFor(s, step))))
+      return INFINITY;
     bits += coder.EstimateBits(first, q.data()) * s.positions.size();
+    if (!errors->Note(coder.status())) return INFINITY;
   }
   return bits;
 }
@@ -534,8 +567,9 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 // three samples spread over the subband with fresh models, scaled to all its
 // samples; distortions (and the rate proxy) from a spread sample of up to 64K
 // of its coefficients (quantization depends on |c| alone).
+// A kernel failure is noted in *errors (the curve is then not usable).
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget) {
+                    size_t pitch, double rms_grid, bool bits_budget, FirstError* errors) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -608,10 +642,13 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     // The picks are quantized at every step (cheap next to coding them): a
     // step that zeroes them all is priced (a flag per sample) and ends the
     // ladder, since coarser steps change nothing.
-    QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos);
+    if (!errors->Note(
+            QuantizeSubband(k, sb, step, local.data(), scratch.data(), lanes, pitch, local_pos)))
+      return rd;
     bool zero = true;
     for (size_t j = 0; j < picks; ++j) zero = zero && AllZero(scratch.data() + j * pitch, lanes);
     if (price[i] || zero) pt.bits = coder.EstimateBits(local_pos, scratch.data()) * rate_scale;
+    if (!errors->Note(coder.status())) return rd;
     const QuantizationStats qs = Quantization(mags, RoundingFor(sb, step), step);
     pt.dist = qs.dist * dist_scale;
     rd.points.push_back(pt);
@@ -676,7 +713,7 @@ int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
       std::clamp(std::round(std::sqrt(12.0 / w) * rms_grid), 1.0, double(1 << 24)));
 }
 
-EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step) {
+StatusOr<EncodedKey> EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step) {
   const size_t lanes = ctx.config.lanes();
   EncodedKey key;
   key.step = step;
@@ -685,11 +722,13 @@ EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t s
   Subband ks;
   ks.key = true;
   ks.positions = {0};
-  QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, lanes, ks.positions);
+  MCW_RETURN_IF_ERROR(
+      QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, lanes, ks.positions));
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, ctx.kernels);
   key.bytes = coder.Encode({ks}, q.data());
+  MCW_RETURN_IF_ERROR(coder.status());
   key.decoded.resize(lanes);
-  ctx.kernels.dequantize(q.data(), key.decoded.data(), lanes, step);
+  MCW_RETURN_IF_ERROR(ctx.kernels.dequantize(q.data(), key.decoded.data(), lanes, step));
   return key;
 }
 
@@ -715,7 +754,8 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   if (!lossless && budget.kind != GofBudget::kMaxError) return Status::Ok();
   ScopedBuffer scoped(ctx.buffers, size_t(n) * cfg.pitch());
   Buffer& rec = scoped.get();
-  ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
+  MCW_RETURN_IF_ERROR(
+      ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data()));
   PackFrames(rec.data(), n, lanes, cfg.pitch());
   rec.resize(size_t(n) * lanes);
   const double E = budget.value;
@@ -829,6 +869,9 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   const kernels::Kernels& k = ctx.kernels;
   GofData& g = enc.data;
   const double step2 = cfg.grid.step * cfg.grid.step;
+  MCW_RETURN_IF_ERROR(chosen.status);
+  // The kernels' failures in the steps below, checked after each.
+  FirstError kernel_errors;
   Buffer X;
   g.label = std::move(chosen.label);
   g.clusters = chosen.clusters;
@@ -875,8 +918,8 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   // GOF, exact, since both lifting ends are the decoder's own key frames;
   // partial sums are added in range order, the same whatever the threads.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
-  const ReconstructionPlan plan =
-      PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr);
+  MCW_ASSIGN_OR_RETURN(const ReconstructionPlan plan,
+                       PlanReconstruction(ctx, g, g.boundary ? next_key->decoded.data() : nullptr));
   Pool<Buffer>
       range_buffers;  // a range's reconstruction (FramePitch(range) apart), one per range at work
   std::vector<double> lane_origin(
@@ -910,15 +953,15 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       }
     }
     auto quantize_range = [&](const LaneRange& r) {
-      k.quantize_frames({r.size(), pitch, C.data() + r.begin, q.data() + r.begin,
-                         g.coeff.data() + r.begin, positions.size(), positions.data(),
-                         frame_steps.data(), frame_roundings.data()});
+      kernel_errors.Note(k.quantize_frames(
+          {r.size(), pitch, C.data() + r.begin, q.data() + r.begin, g.coeff.data() + r.begin,
+           positions.size(), positions.data(), frame_steps.data(), frame_roundings.data()}));
     };
     // RDOQ goes by subband, over whole samples, before any range is rebuilt.
     if (steps && rdoq) {
       std::vector<int32_t> roundings(S);
       for (size_t s = 0; s < S; ++s) roundings[s] = RoundingFor(subbands[s], (*steps)[s]);
-      rdoq->Quantize(*steps, roundings, q.data(), g.coeff.data());
+      kernel_errors.Note(rdoq->Quantize(*steps, roundings, q.data(), g.coeff.data()));
     }
     tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
       const LaneRange r = ranges[i];
@@ -926,7 +969,10 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
       if (!rebuild) return;
       const size_t rp = kernels::FramePitch(r.size());
       Buffer rec = GetBuffer(&range_buffers, size_t(n) * rp);
-      ReconstructLanes(ctx, g, plan, r, rec.data(), rp);
+      if (!kernel_errors.Note(ReconstructLanes(ctx, g, plan, r, rec.data(), rp))) {
+        PutBuffer(&range_buffers, std::move(rec));
+        return;
+      }
       // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
       // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
       // on whole vertices); then per vertex, for the sum and the largest.
@@ -975,6 +1021,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   auto code_with_steps = [&](const std::vector<int32_t>& steps) {
     if (!quantized || g.steps != steps) quantize_and_measure(&steps, false);
     enc.coefficients = coder.Encode(subbands, q.data());
+    kernel_errors.Note(coder.status());
     coded_steps = steps;
   };
   // The error of what was coded last (measured only if it was not yet).
@@ -986,7 +1033,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     code_with_steps(std::vector<int32_t>(S, 1));
     measure();
     MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-    MCW_RETURN_IF_ERROR(KernelStatus(k));
+    MCW_RETURN_IF_ERROR(kernel_errors.status());
     release();
     return enc;
   }
@@ -998,8 +1045,9 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   std::vector<SubbandRd> rd(S);
   tbb::parallel_for(size_t(0), S, [&](size_t s) {
     rd[s] = MeasureRd(ctx, subbands[s], C.data(), lanes, pitch, rms_grid,
-                      budget.kind == GofBudget::kBits);
+                      budget.kind == GofBudget::kBits, &kernel_errors);
   });
+  MCW_RETURN_IF_ERROR(kernel_errors.status());
   auto steps_of = [&](const Allocation& a) {
     std::vector<int32_t> steps(S);
     for (size_t s = 0; s < S; ++s) steps[s] = rd[s].points[a.choice[s]].step;
@@ -1148,7 +1196,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   }
   measure();
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-  MCW_RETURN_IF_ERROR(KernelStatus(k));
+  MCW_RETURN_IF_ERROR(kernel_errors.status());
   release();
   return enc;
 }
@@ -1253,6 +1301,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
   };
   if (try_comp && cfg.compensation == Compensation::kOn) {
     clusters = ClusterGof(ctx, X, options);
+    MCW_RETURN_IF_ERROR(clusters.status);
     refine();
     comp = PrepareVariant(ctx, std::move(X), B, key, next_key, &clusters.cl, disp_step);
   } else if (try_comp && cfg.compensation == Compensation::kAffine) {
@@ -1265,8 +1314,13 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
         [&] { plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step); },
         [&] {
           clusters = ClusterGof(ctx, Xc, options);
-          comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
+          if (clusters.status.ok())
+            comp = PrepareVariant(ctx, std::move(Xc), B, key, next_key, &clusters.cl, disp_step);
+          else
+            comp.status = clusters.status;
         });
+    MCW_RETURN_IF_ERROR(plain.status);
+    MCW_RETURN_IF_ERROR(comp.status);
   } else {
     plain = PrepareVariant(ctx, std::move(X), B, key, next_key, nullptr, disp_step);
   }
@@ -1287,15 +1341,23 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
     constexpr double kWorthRefining = 1.2;
     CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
     double without = 0, with = 0;
+    FirstError estimate_errors;
     tbb::parallel_invoke(
-        [&] { without = EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch); },
-        [&] { with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch); });
+        [&] {
+          without =
+              EstimateCost(k, probe, g.layout, plain, rms_grid, lanes, pitch, &estimate_errors);
+        },
+        [&] {
+          with = EstimateCost(k, probe2, g.layout, comp, rms_grid, lanes, pitch, &estimate_errors);
+        });
+    MCW_RETURN_IF_ERROR(estimate_errors.status());
     const GofClusters unrefined = clusters;
     if (options.refine_clusters && with < kWorthRefining * without) {
       refine();
       PutBuffer(ctx.buffers, std::move(comp.coeff));
       comp = PrepareVariant(ctx, grid_ints(), B, key, next_key, &clusters.cl, disp_step);
-      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch);
+      with = EstimateCost(k, probe, g.layout, comp, rms_grid, lanes, pitch, &estimate_errors);
+      MCW_RETURN_IF_ERROR(estimate_errors.status());
     }
     chosen = with < without || comp.clusters <= 1 ? std::move(comp) : std::move(plain);
     // Version 2 files: the affine variant too, kept if its estimate is lower still.
@@ -1305,6 +1367,7 @@ StatusOr<EncodedGof> EncodeGof(const CodecContext& ctx, const float* frames, uin
       Variant affine = BestAffineVariant(ctx, Xa, B, key, next_key, disp_step, options, g.layout,
                                          rms_grid, &unrefined, &a);
       PutBuffer(ctx.buffers, std::move(Xa));
+      MCW_RETURN_IF_ERROR(affine.status);
       if (std::getenv("MCW_DEBUG"))
         std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", without, with,
                      a);

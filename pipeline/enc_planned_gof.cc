@@ -66,8 +66,8 @@ constexpr int kLoneKeyBisections = 4;
 constexpr uint32_t kLoneGofMaxFrames = 16;
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
-EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
-                                 const float* frame, uint32_t n) {
+StatusOr<EncodedKey> EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
+                                           const float* frame, uint32_t n) {
   const CodecContext& ctx = *plan.ctx;
   const CodecConfig& cfg = ctx.config;
   if (options.target != TargetKind::kKg) return EncodeKeyFrame(ctx, frame, plan.key_step);
@@ -76,7 +76,7 @@ EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& opti
                          KeyFrameWeight(n, cfg.levels, cfg.scheme);
   int32_t step = plan.key_step;
   for (;;) {
-    EncodedKey key = EncodeKeyFrame(ctx, frame, step);
+    MCW_ASSIGN_OR_RETURN(EncodedKey key, EncodeKeyFrame(ctx, frame, step));
     if (step == 1) return key;
     const double e = KeyFrameError(cfg, key, frame);
     if (e <= allowed) return key;
@@ -98,13 +98,15 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
   const bool has_next = g + 1 < cfg.gof_count();
   // This GOF's key frame and the next one (which that GOF codes too, the
   // same way), at once: a GOF alone at the end of a file keeps two cores busy.
-  EncodedKey key, next;
-  tbb::parallel_invoke([&] { key = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
+  StatusOr<EncodedKey> key_or = EncodedKey(), next_or = EncodedKey();
+  tbb::parallel_invoke([&] { key_or = EncodePlannedKeyFrame(plan, options, frames.data(), n); },
                        [&] {
                          if (has_next)
-                           next = EncodePlannedKeyFrame(plan, options, &frames[size_t(n) * lanes],
-                                                        cfg.gof_frames(g + 1));
+                           next_or = EncodePlannedKeyFrame(
+                               plan, options, &frames[size_t(n) * lanes], cfg.gof_frames(g + 1));
                        });
+  MCW_ASSIGN_OR_RETURN(EncodedKey key, std::move(key_or));
+  MCW_ASSIGN_OR_RETURN(EncodedKey next, std::move(next_or));
   GofBudget budget;
   budget.rms_hint = plan.key_rms;
   if (options.target == TargetKind::kKg) {
@@ -145,7 +147,7 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
     // the target (and keeps it when it is the smallest so far).
     auto try_factor = [&](double f) -> StatusOr<bool> {
       const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
-      EncodedKey wider = EncodeKeyFrame(ctx, frames.data(), coarser);
+      MCW_ASSIGN_OR_RETURN(EncodedKey wider, EncodeKeyFrame(ctx, frames.data(), coarser));
       MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider),
                                                        nullptr, budget, options));
       if (trial.error > budget.value) return false;

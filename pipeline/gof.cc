@@ -7,6 +7,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "base/first_error.h"
+
 namespace mcw {
 
 // x[i] += d[i] and x[i] -= d[i], wrapping (int32 modulo 2^32, as the kernels' displacements).
@@ -28,8 +30,8 @@ std::vector<LaneRange> LaneRanges(const CodecConfig& cfg) {
   return ranges;
 }
 
-ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof,
-                                      const int32_t* next_key) {
+StatusOr<ReconstructionPlan> PlanReconstruction(const CodecContext& ctx, const GofData& gof,
+                                                const int32_t* next_key) {
   ReconstructionPlan plan;
   if (gof.affine) {
     // Per-lane displacements, added outside the kernels (ReconstructLanes).
@@ -48,14 +50,14 @@ ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& go
     // The boundary was compensated with d_n onto this GOF's key frame.
     const int32_t* dn = gof.disp.data() + size_t(gof.n - 1) * gof.clusters * 3;
     if (plan.displaced)
-      ctx.kernels.apply_displacement(plan.boundary.data(), plan.lane_index.data(), dn,
-                                     ctx.config.lanes(), -1);
+      MCW_RETURN_IF_ERROR(ctx.kernels.apply_displacement(
+          plan.boundary.data(), plan.lane_index.data(), dn, ctx.config.lanes(), -1));
   }
   return plan;
 }
 
-void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
-                      LaneRange r, int32_t* out, size_t out_pitch) {
+Status ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
+                        LaneRange r, int32_t* out, size_t out_pitch) {
   // One batched call: the range's coefficients in, every level inverse, the
   // compensation, the frames out.
   kernels::GofArgs a =
@@ -68,23 +70,27 @@ void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const Reconst
     a.disp = gof.disp.data();
     a.disp_stride = size_t(gof.clusters) * 3;
   }
-  ctx.kernels.inverse_gof(a);
+  MCW_RETURN_IF_ERROR(ctx.kernels.inverse_gof(a));
   if (gof.affine) {
     const size_t lanes = ctx.config.lanes();
     for (uint32_t t = 1; t < gof.n; ++t)
       AddLanes(out + size_t(t) * out_pitch, gof.lane_disp.data() + size_t(t - 1) * lanes + r.begin,
                r.size());
   }
+  return Status::Ok();
 }
 
-void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
-                    int32_t* out) {
-  const ReconstructionPlan plan = PlanReconstruction(ctx, gof, next_key);
+Status ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
+                      int32_t* out) {
+  MCW_ASSIGN_OR_RETURN(const ReconstructionPlan plan, PlanReconstruction(ctx, gof, next_key));
   const std::vector<LaneRange> ranges = LaneRanges(ctx.config);
   const size_t pitch = ctx.config.pitch();
+  FirstError errors;
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
-    ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch);
+    if (!errors.failed())
+      errors.Note(ReconstructLanes(ctx, gof, plan, ranges[i], out + ranges[i].begin, pitch));
   });
+  return errors.status();
 }
 
 void PackFrames(int32_t* data, uint32_t n, size_t lanes, size_t pitch) {

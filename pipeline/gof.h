@@ -25,13 +25,6 @@
 
 namespace mcw {
 
-// What the kernels of this thread failed at since the last check (an OpenCL
-// API error), as a Status: kUnavailable, since another backend would work.
-inline Status KernelStatus(const kernels::Kernels& k) {
-  std::string e = k.take_error();
-  return e.empty() ? Status::Ok() : UnavailableError(std::move(e));
-}
-
 // Settings fixed for a whole file (they live in its header).
 struct CodecConfig {
   uint32_t vertices = 0;
@@ -95,9 +88,10 @@ Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofD
 
 // Frames 0 .. n-1 of the GOF in grid ints, as the decoder rebuilds them,
 // into `out` (n frames pitch() apart). `next_key` is the next GOF's decoded
-// key frame (grid ints), null for the last GOF.
-void ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
-                    int32_t* out);
+// key frame (grid ints), null for the last GOF. Fails only where the
+// kernels do (kUnavailable).
+Status ReconstructGof(const CodecContext& ctx, const GofData& gof, const int32_t* next_key,
+                      int32_t* out);
 
 // Reconstruction by lane ranges. Everything after entropy decoding (the
 // inverse lifting, the compensation) treats each lane on its own, so a GOF
@@ -120,13 +114,13 @@ struct ReconstructionPlan {
   std::vector<int32_t> boundary;
   bool displaced = false;  // some displacement is not zero (else adding them is skipped)
 };
-ReconstructionPlan PlanReconstruction(const CodecContext& ctx, const GofData& gof,
-                                      const int32_t* next_key);
+StatusOr<ReconstructionPlan> PlanReconstruction(const CodecContext& ctx, const GofData& gof,
+                                                const int32_t* next_key);
 // Lanes r of frames 0 .. n-1, from gof.coeff, into `out`: lane r.begin of
 // frame t at out[t * out_pitch] (a whole GOF buffer: its lane r.begin and
 // pitch(); a buffer for the range alone: FramePitch(r.size())).
-void ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
-                      LaneRange r, int32_t* out, size_t out_pitch);
+Status ReconstructLanes(const CodecContext& ctx, const GofData& gof, const ReconstructionPlan& plan,
+                        LaneRange r, int32_t* out, size_t out_pitch);
 // x[i] += d[i] and x[i] -= d[i] for i < lanes, wrapping modulo 2^32.
 void AddLanes(int32_t* x, const int32_t* d, size_t lanes);
 void SubtractLanes(int32_t* x, const int32_t* d, size_t lanes);
@@ -144,7 +138,8 @@ struct EncodedKey {
   std::vector<uint8_t> bytes;
   std::vector<int32_t> decoded;  // lanes grid ints
 };
-EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step);
+// Fails only where the kernels do (kUnavailable).
+StatusOr<EncodedKey> EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step);
 // Squared error (input units^2) of a decoded key frame against the frame.
 double KeyFrameError(const CodecConfig& cfg, const EncodedKey& key, const float* frame);
 

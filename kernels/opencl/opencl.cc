@@ -280,15 +280,20 @@ struct DeviceBuffer {
   size_t bytes = 0;
 };
 
-// Per thread and device: queue, kernels, batch buffers, the first error not
-// yet taken, kernel time.
+// An OpenCL call's result as a Status: kUnavailable (another backend would
+// work), naming the call and the error.
+Status Check(cl_int err, const std::string& what) {
+  if (err == CL_SUCCESS) return Status::Ok();
+  return UnavailableError("OpenCL " + what + ": " + ErrorName(err));
+}
+
+// Per thread and device: queue, kernels, batch buffers, kernel time.
 struct ThreadState {
   size_t index = 0;
   Queue queue;
   Kernel lift, disp, quant, dequant, mean, affine, lift_gof, quant_frames;
   DeviceBuffer frames, frames2, frames3, params;
   std::vector<cl_int> host_params;
-  std::string error;
   double kernel_seconds = 0;
   std::vector<cl_event> pending;
   bool ready = false;
@@ -297,14 +302,15 @@ struct ThreadState {
     for (cl_event ev : pending) clReleaseEvent(ev);
   }
 
-  bool Init() {
-    if (ready) return true;
+  // The queue and kernels, made on the first call (again after a failure).
+  Status Init() {
+    if (ready) return Status::Ok();
     Runtime& rt = Runtime::Get(index);
-    if (!rt.ok) return Fail("OpenCL unavailable: " + rt.why);
+    if (!rt.ok) return UnavailableError("OpenCL unavailable: " + rt.why);
     cl_int err = CL_SUCCESS;
     queue = Queue(clCreateCommandQueue(rt.context.get(), rt.device,
                                        rt.profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err));
-    if (err != CL_SUCCESS) return Fail(std::string("clCreateCommandQueue: ") + ErrorName(err));
+    MCW_RETURN_IF_ERROR(Check(err, "clCreateCommandQueue"));
     struct {
       Kernel* k;
       const char* name;
@@ -314,21 +320,12 @@ struct ThreadState {
                 {&lift_gof, "lift_gof"},   {&quant_frames, "quantize_frames"}};
     for (auto& e : list) {
       *e.k = Kernel(clCreateKernel(rt.program.get(), e.name, &err));
-      if (err != CL_SUCCESS)
-        return Fail(std::string("clCreateKernel ") + e.name + ": " + ErrorName(err));
+      MCW_RETURN_IF_ERROR(Check(err, std::string("clCreateKernel ") + e.name));
     }
     ready = true;
-    return true;
+    return Status::Ok();
   }
 
-  bool Fail(const std::string& what) {
-    if (error.empty()) error = what;
-    return false;
-  }
-  bool Check(cl_int err, const char* what) {
-    if (err == CL_SUCCESS) return true;
-    return Fail(std::string("OpenCL ") + what + ": " + ErrorName(err));
-  }
   // The events of commands to time, when profiling (else none is asked for).
   cl_event* EventFor() {
     if (!Runtime::Get(index).profile) return nullptr;
@@ -336,17 +333,17 @@ struct ThreadState {
     return &pending.back();
   }
   // Grows b to at least `bytes` (its contents are then lost).
-  bool Reserve(DeviceBuffer& b, size_t bytes) {
+  Status Reserve(DeviceBuffer& b, size_t bytes) {
     bytes = std::max<size_t>(bytes, sizeof(cl_int));
-    if (b.bytes >= bytes) return true;
+    if (b.bytes >= bytes) return Status::Ok();
     b.mem = Mem();
     b.bytes = 0;
     cl_int err = CL_SUCCESS;
     b.mem = Mem(
         clCreateBuffer(Runtime::Get(index).context.get(), CL_MEM_READ_WRITE, bytes, nullptr, &err));
-    if (!Check(err, "clCreateBuffer")) return false;
+    MCW_RETURN_IF_ERROR(Check(err, "clCreateBuffer"));
     b.bytes = bytes;
-    return true;
+    return Status::Ok();
   }
 };
 
@@ -360,61 +357,57 @@ ThreadState& State(size_t index) {
   return *st;
 }
 
-// A host array wrapped as a buffer for one call.
-class Buffer {
- public:
-  Buffer(ThreadState& st, const void* host, size_t bytes, bool writable) : st_(st), bytes_(bytes) {
-    if (bytes == 0) return;
-    cl_int err = CL_SUCCESS;
-    const cl_mem_flags flags =
-        (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
-    mem_ = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes,
-                              const_cast<void*>(host), &err));
-    st.Check(err, "clCreateBuffer");
-  }
-  Buffer(const Buffer&) = delete;
-  const cl_mem* arg() const { return mem_.ptr(); }
-  bool ok() const { return bytes_ == 0 || bool(mem_); }
-  // Queues the map and unmap that make the device's writes visible in the
-  // host array (after the kernels before them on the in-order queue); the
-  // caller's Finish waits for them, so one call waits once.
-  bool Sync() {
-    if (!mem_) return true;
-    cl_int err = CL_SUCCESS;
-    void* p = clEnqueueMapBuffer(st_.queue.get(), mem_.get(), CL_FALSE, CL_MAP_READ, 0, bytes_, 0,
-                                 nullptr, nullptr, &err);
-    if (!st_.Check(err, "clEnqueueMapBuffer")) return false;
-    return st_.Check(clEnqueueUnmapMemObject(st_.queue.get(), mem_.get(), p, 0, nullptr, nullptr),
-                     "clEnqueueUnmapMemObject");
-  }
+// A host array wrapped as a buffer for one call, into *out (left empty when
+// bytes is 0).
+Status Wrap(const ThreadState& st, const void* host, size_t bytes, bool writable, Mem* out) {
+  if (bytes == 0) return Status::Ok();
+  cl_int err = CL_SUCCESS;
+  const cl_mem_flags flags =
+      (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
+  *out = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes,
+                            const_cast<void*>(host), &err));
+  return Check(err, "clCreateBuffer");
+}
 
- private:
-  ThreadState& st_;
-  size_t bytes_;
-  Mem mem_;
-};
+// Queues the map and unmap that make the device's writes to a wrapped
+// buffer visible in its host array (after the kernels before them on the
+// in-order queue); the caller's Finish waits for them, so one call waits
+// once.
+Status Sync(ThreadState& st, const Mem& m, size_t bytes) {
+  if (!m) return Status::Ok();
+  cl_int err = CL_SUCCESS;
+  void* p = clEnqueueMapBuffer(st.queue.get(), m.get(), CL_FALSE, CL_MAP_READ, 0, bytes, 0, nullptr,
+                               nullptr, &err);
+  MCW_RETURN_IF_ERROR(Check(err, "clEnqueueMapBuffer"));
+  return Check(clEnqueueUnmapMemObject(st.queue.get(), m.get(), p, 0, nullptr, nullptr),
+               "clEnqueueUnmapMemObject");
+}
 
-template <typename T>
-bool Arg(ThreadState& st, const Kernel& k, cl_uint i, const T& v) {
-  return st.Check(clSetKernelArg(k.get(), i, sizeof(T), &v), "clSetKernelArg");
+// Sets the kernel's arguments 0, 1, ... to v..., stopping at the first failure.
+template <typename... T>
+Status SetArgs(const Kernel& k, const T&... v) {
+  cl_uint i = 0;
+  cl_int err = CL_SUCCESS;
+  ((err = err == CL_SUCCESS ? clSetKernelArg(k.get(), i++, sizeof(T), &v) : err), ...);
+  return Check(err, "clSetKernelArg");
 }
 
 // Enqueues a kernel over a g0 x g1 range of items in work-groups of
 // local x 1 (32 by default, which PoCL runs as SIMD loops over the items),
 // without waiting: calls on the in-order queue run one after the other, and
 // Finish waits for them all.
-bool Enqueue(ThreadState& st, const Kernel& k, size_t g, size_t local = 32, size_t g1 = 1) {
-  if (g == 0 || g1 == 0) return true;
+Status Enqueue(ThreadState& st, const Kernel& k, size_t g, size_t local = 32, size_t g1 = 1) {
+  if (g == 0 || g1 == 0) return Status::Ok();
   const size_t global[2] = {(g + local - 1) / local * local, g1};
   const size_t locals[2] = {local, 1};
-  return st.Check(clEnqueueNDRangeKernel(st.queue.get(), k.get(), g1 > 1 ? 2 : 1, nullptr, global,
-                                         locals, 0, nullptr, st.EventFor()),
-                  "clEnqueueNDRangeKernel");
+  return Check(clEnqueueNDRangeKernel(st.queue.get(), k.get(), g1 > 1 ? 2 : 1, nullptr, global,
+                                      locals, 0, nullptr, st.EventFor()),
+               "clEnqueueNDRangeKernel");
 }
 
 // Waits for everything queued and, when profiling, adds the kernels' run time.
-bool Finish(ThreadState& st) {
-  bool ok = st.Check(clFinish(st.queue.get()), "clFinish");
+Status Finish(ThreadState& st) {
+  const Status s = Check(clFinish(st.queue.get()), "clFinish");
   for (cl_event ev : st.pending) {
     if (!ev) continue;
     cl_ulong t0 = 0, t1 = 0;
@@ -428,7 +421,18 @@ bool Finish(ThreadState& st) {
     clReleaseEvent(ev);
   }
   st.pending.clear();
-  return ok;
+  return s;
+}
+
+// Runs `queue` (it queues a call's commands, returning the first failure),
+// then waits for everything queued whether or not it failed, so that no
+// command still uses the call's host arrays or buffers (declared outside
+// `queue`, they are released after this returns). The first failure.
+template <typename F>
+Status QueueAndFinish(ThreadState& st, F&& queue) {
+  const Status queued = queue();
+  const Status finished = Finish(st);
+  return queued.ok() ? finished : queued;
 }
 
 // LIFT_ITEM_LANES in kernels.cl.
@@ -454,9 +458,9 @@ size_t AppendRows(const LevelPlan& plan, Scheme scheme, bool fixed_first,
   return updates;
 }
 
-void Lift(ThreadState& st, const LiftArgs& a, bool forward) {
-  if (a.n < 2) return;
-  if (!st.Init()) return;
+Status Lift(ThreadState& st, const LiftArgs& a, bool forward) {
+  if (a.n < 2) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   const LevelPlan plan(a.n, a.boundary != nullptr);
   // Row table, one spare entry so that the buffer is never empty.
   std::vector<cl_int> rows;
@@ -465,94 +469,110 @@ void Lift(ThreadState& st, const LiftArgs& a, bool forward) {
   const size_t first = plan.FirstUpdated(a.fixed_first);
   const size_t span = (a.n - 1) * a.step * a.frame_pitch() + a.lanes;
   static const int32_t kNoBoundary = 0;
-  Buffer data(st, a.base, span * sizeof(int32_t), true);
-  Buffer bnd(st, plan.use_boundary ? a.boundary : &kNoBoundary,
-             plan.use_boundary ? a.lanes * sizeof(int32_t) : sizeof(int32_t), false);
-  Buffer tbl(st, rows.data(), rows.size() * sizeof(cl_int), false);
-  if (!data.ok() || !bnd.ok() || !tbl.ok()) return;
   // Neighbour index n stands for the boundary (the plan yields it only when used).
   const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step),
                 n = cl_uint(a.n), h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
-  const Kernel& k = st.lift;
-  if (Arg(st, k, 0, *data.arg()) && Arg(st, k, 1, *bnd.arg()) && Arg(st, k, 2, *tbl.arg()) &&
-      Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) && Arg(st, k, 5, step) && Arg(st, k, 6, n) &&
-      Arg(st, k, 7, h) && Arg(st, k, 8, f) && Arg(st, k, 9, nu) && Arg(st, k, 10, scheme) &&
-      Arg(st, k, 11, fwd) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
-    data.Sync();
-  Finish(st);
+  Mem data, bnd, tbl;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, a.base, span * sizeof(int32_t), true, &data));
+    MCW_RETURN_IF_ERROR(Wrap(st, plan.use_boundary ? a.boundary : &kNoBoundary,
+                             plan.use_boundary ? a.lanes * sizeof(int32_t) : sizeof(int32_t), false,
+                             &bnd));
+    MCW_RETURN_IF_ERROR(Wrap(st, rows.data(), rows.size() * sizeof(cl_int), false, &tbl));
+    MCW_RETURN_IF_ERROR(SetArgs(st.lift, data.get(), bnd.get(), tbl.get(), lanes, pitch, step, n, h,
+                                f, nu, scheme, fwd));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.lift, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1));
+    return Sync(st, data, span * sizeof(int32_t));
+  });
 }
 
-void ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_index,
-                       const int32_t* disp, size_t lanes, int sign) {
-  if (!st.Init() || lanes == 0) return;
+Status ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_index,
+                         const int32_t* disp, size_t lanes, int sign) {
+  if (lanes == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   int32_t max_index = 0;
   for (size_t i = 0; i < lanes; ++i) max_index = std::max(max_index, lane_index[i]);
-  Buffer f(st, frame, lanes * 4, true), li(st, lane_index, lanes * 4, false),
-      d(st, disp, size_t(max_index + 1) * 4, false);
   const cl_uint n = cl_uint(lanes);
   const cl_int s = sign;
-  if (f.ok() && li.ok() && d.ok() && Arg(st, st.disp, 0, *f.arg()) &&
-      Arg(st, st.disp, 1, *li.arg()) && Arg(st, st.disp, 2, *d.arg()) && Arg(st, st.disp, 3, n) &&
-      Arg(st, st.disp, 4, s) && Enqueue(st, st.disp, lanes))
-    f.Sync();
-  Finish(st);
+  Mem f, li, d;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, frame, lanes * 4, true, &f));
+    MCW_RETURN_IF_ERROR(Wrap(st, lane_index, lanes * 4, false, &li));
+    MCW_RETURN_IF_ERROR(Wrap(st, disp, size_t(max_index + 1) * 4, false, &d));
+    MCW_RETURN_IF_ERROR(SetArgs(st.disp, f.get(), li.get(), d.get(), n, s));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.disp, lanes));
+    return Sync(st, f, lanes * 4);
+  });
 }
 
-void Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t step,
-              int32_t rounding) {
-  if (!st.Init() || n == 0) return;
-  Buffer in(st, c, n * 4, false), out(st, q, n * 4, true);
+Status Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t step,
+                int32_t rounding) {
+  if (n == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   const cl_uint nn = cl_uint(n), s = cl_uint(step), r = cl_uint(rounding);
-  if (in.ok() && out.ok() && Arg(st, st.quant, 0, *in.arg()) && Arg(st, st.quant, 1, *out.arg()) &&
-      Arg(st, st.quant, 2, nn) && Arg(st, st.quant, 3, s) && Arg(st, st.quant, 4, r) &&
-      Enqueue(st, st.quant, n))
-    out.Sync();
-  Finish(st);
+  Mem in, out;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, c, n * 4, false, &in));
+    MCW_RETURN_IF_ERROR(Wrap(st, q, n * 4, true, &out));
+    MCW_RETURN_IF_ERROR(SetArgs(st.quant, in.get(), out.get(), nn, s, r));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.quant, n));
+    return Sync(st, out, n * 4);
+  });
 }
 
-void Dequantize(ThreadState& st, const int32_t* q, int32_t* c, size_t n, int32_t step) {
-  if (!st.Init() || n == 0) return;
-  Buffer in(st, q, n * 4, false), out(st, c, n * 4, true);
+Status Dequantize(ThreadState& st, const int32_t* q, int32_t* c, size_t n, int32_t step) {
+  if (n == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   const cl_uint nn = cl_uint(n), s = cl_uint(step);
-  if (in.ok() && out.ok() && Arg(st, st.dequant, 0, *in.arg()) &&
-      Arg(st, st.dequant, 1, *out.arg()) && Arg(st, st.dequant, 2, nn) &&
-      Arg(st, st.dequant, 3, s) && Enqueue(st, st.dequant, n))
-    out.Sync();
-  Finish(st);
+  Mem in, out;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, q, n * 4, false, &in));
+    MCW_RETURN_IF_ERROR(Wrap(st, c, n * 4, true, &out));
+    MCW_RETURN_IF_ERROR(SetArgs(st.dequant, in.get(), out.get(), nn, s));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.dequant, n));
+    return Sync(st, out, n * 4);
+  });
 }
 
-void MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
-                   const uint32_t* pn, size_t V) {
-  if (!st.Init() || V == 0) return;
+Status MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32_t* pn_offsets,
+                     const uint32_t* pn, size_t V) {
+  if (V == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   static const uint32_t kNone = 0;
   const size_t npn = pn_offsets[V];
-  Buffer bq(st, q, V * 12, false), br(st, r, V * 12, true), bo(st, pn_offsets, (V + 1) * 4, false),
-      bp(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false);
   const cl_uint v = cl_uint(V);
-  if (bq.ok() && br.ok() && bo.ok() && bp.ok() && Arg(st, st.mean, 0, *bq.arg()) &&
-      Arg(st, st.mean, 1, *br.arg()) && Arg(st, st.mean, 2, *bo.arg()) &&
-      Arg(st, st.mean, 3, *bp.arg()) && Arg(st, st.mean, 4, v) && Enqueue(st, st.mean, V))
-    br.Sync();
-  Finish(st);
+  Mem bq, br, bo, bp;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, q, V * 12, false, &bq));
+    MCW_RETURN_IF_ERROR(Wrap(st, r, V * 12, true, &br));
+    MCW_RETURN_IF_ERROR(Wrap(st, pn_offsets, (V + 1) * 4, false, &bo));
+    MCW_RETURN_IF_ERROR(Wrap(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false, &bp));
+    MCW_RETURN_IF_ERROR(SetArgs(st.mean, bq.get(), br.get(), bo.get(), bp.get(), v));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.mean, V));
+    return Sync(st, br, V * 12);
+  });
 }
 
-void AffineNormals(ThreadState& st, const double* p0, const double* p1,
-                   const uint32_t* ring_offsets, const uint32_t* ring, size_t V, double* out) {
-  if (!st.Init() || V == 0) return;
+Status AffineNormals(ThreadState& st, const double* p0, const double* p1,
+                     const uint32_t* ring_offsets, const uint32_t* ring, size_t V, double* out) {
+  if (V == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   static const uint32_t kNone = 0;
   const size_t nr = ring_offsets[V];
-  Buffer b0(st, p0, V * 24, false), b1(st, p1, V * 24, false),
-      bo(st, ring_offsets, (V + 1) * 4, false),
-      br(st, nr ? ring : &kNone, std::max<size_t>(1, nr) * 4, false),
-      bout(st, out, V * kAffineNormalsStride * sizeof(double), true);
+  const size_t out_bytes = V * kAffineNormalsStride * sizeof(double);
   const cl_uint v = cl_uint(V);
-  if (b0.ok() && b1.ok() && bo.ok() && br.ok() && bout.ok() && Arg(st, st.affine, 0, *b0.arg()) &&
-      Arg(st, st.affine, 1, *b1.arg()) && Arg(st, st.affine, 2, *bo.arg()) &&
-      Arg(st, st.affine, 3, *br.arg()) && Arg(st, st.affine, 4, v) &&
-      Arg(st, st.affine, 5, *bout.arg()) && Enqueue(st, st.affine, V))
-    bout.Sync();
-  Finish(st);
+  Mem b0, b1, bo, br, bout;
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Wrap(st, p0, V * 24, false, &b0));
+    MCW_RETURN_IF_ERROR(Wrap(st, p1, V * 24, false, &b1));
+    MCW_RETURN_IF_ERROR(Wrap(st, ring_offsets, (V + 1) * 4, false, &bo));
+    MCW_RETURN_IF_ERROR(Wrap(st, nr ? ring : &kNone, std::max<size_t>(1, nr) * 4, false, &br));
+    MCW_RETURN_IF_ERROR(Wrap(st, out, out_bytes, true, &bout));
+    MCW_RETURN_IF_ERROR(SetArgs(st.affine, b0.get(), b1.get(), bo.get(), br.get(), v, bout.get()));
+    MCW_RETURN_IF_ERROR(Enqueue(st, st.affine, V));
+    return Sync(st, bout, out_bytes);
+  });
 }
 
 // ---- The batched GOF calls ----
@@ -562,21 +582,21 @@ size_t DevicePitch(size_t lanes) { return (lanes + 15) / 16 * 16; }
 
 // Queues the copy of `rows` host frames (host_pitch int32s apart, `lanes`
 // each, from frame `first`) to or from a device buffer (device_pitch apart).
-bool CopyFrames(ThreadState& st, bool to_device, const DeviceBuffer& b, const int32_t* host,
-                size_t host_pitch, size_t device_pitch, size_t first, size_t rows, size_t lanes) {
-  if (rows == 0 || lanes == 0) return true;
+Status CopyFrames(ThreadState& st, bool to_device, const DeviceBuffer& b, const int32_t* host,
+                  size_t host_pitch, size_t device_pitch, size_t first, size_t rows, size_t lanes) {
+  if (rows == 0 || lanes == 0) return Status::Ok();
   const size_t buffer_origin[3] = {0, first, 0}, host_origin[3] = {0, first, 0};
   const size_t region[3] = {lanes * sizeof(int32_t), rows, 1};
   int32_t* h = const_cast<int32_t*>(host);
   if (to_device)
-    return st.Check(clEnqueueWriteBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
-                                             host_origin, region, device_pitch * 4, 0,
-                                             host_pitch * 4, 0, h, 0, nullptr, nullptr),
-                    "clEnqueueWriteBufferRect");
-  return st.Check(clEnqueueReadBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
+    return Check(clEnqueueWriteBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
                                           host_origin, region, device_pitch * 4, 0, host_pitch * 4,
                                           0, h, 0, nullptr, nullptr),
-                  "clEnqueueReadBufferRect");
+                 "clEnqueueWriteBufferRect");
+  return Check(clEnqueueReadBufferRect(st.queue.get(), b.mem.get(), CL_FALSE, buffer_origin,
+                                       host_origin, region, device_pitch * 4, 0, host_pitch * 4, 0,
+                                       h, 0, nullptr, nullptr),
+               "clEnqueueReadBufferRect");
 }
 
 // The parameters of lift_gof (see there) for a GOF call, and where its parts are.
@@ -611,12 +631,13 @@ GofParams BuildGofParams(const GofArgs& a, std::vector<cl_int>* p) {
   return g;
 }
 
-void Gof(ThreadState& st, const GofArgs& a, bool forward) {
-  if (a.n == 0 || a.lanes == 0 || !st.Init()) return;
+Status Gof(ThreadState& st, const GofArgs& a, bool forward) {
+  if (a.n == 0 || a.lanes == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   const size_t dp = DevicePitch(a.lanes);
   const GofParams g = BuildGofParams(a, &st.host_params);
-  if (!st.Reserve(st.frames, a.n * dp * 4) || !st.Reserve(st.params, st.host_params.size() * 4))
-    return;
+  MCW_RETURN_IF_ERROR(st.Reserve(st.frames, a.n * dp * 4));
+  MCW_RETURN_IF_ERROR(st.Reserve(st.params, st.host_params.size() * 4));
   const int32_t* src = !forward && a.src ? a.src : a.data;
   const size_t src_pitch = !forward && a.src ? a.src_pitch : a.pitch;
   const cl_uint levels = a.levels, lanes = cl_uint(a.lanes), pitch = cl_uint(dp),
@@ -624,18 +645,18 @@ void Gof(ThreadState& st, const GofArgs& a, bool forward) {
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
   const Kernel& k = st.lift_gof;
   // Upload, one launch, download, one wait.
-  if (CopyFrames(st, true, st.frames, src, src_pitch, dp, 0, a.n, a.lanes) &&
-      st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
-                                    st.host_params.size() * 4, st.host_params.data(), 0, nullptr,
-                                    nullptr),
-               "clEnqueueWriteBuffer") &&
-      Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.params.mem.get()) &&
-      Arg(st, k, 2, levels) && Arg(st, k, 3, lanes) && Arg(st, k, 4, pitch) &&
-      Arg(st, k, 5, scheme) && Arg(st, k, 6, fwd) && Arg(st, k, 7, g.boundary_at) &&
-      Arg(st, k, 8, g.lane_index_at) && Arg(st, k, 9, g.disp_at) && Arg(st, k, 10, stride) &&
-      Arg(st, k, 11, frames) && Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1))
-    CopyFrames(st, false, st.frames, a.data, a.pitch, dp, 0, a.n, a.lanes);
-  Finish(st);
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(CopyFrames(st, true, st.frames, src, src_pitch, dp, 0, a.n, a.lanes));
+    MCW_RETURN_IF_ERROR(Check(
+        clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
+                             st.host_params.size() * 4, st.host_params.data(), 0, nullptr, nullptr),
+        "clEnqueueWriteBuffer"));
+    MCW_RETURN_IF_ERROR(SetArgs(k, st.frames.mem.get(), st.params.mem.get(), levels, lanes, pitch,
+                                scheme, fwd, g.boundary_at, g.lane_index_at, g.disp_at, stride,
+                                frames));
+    MCW_RETURN_IF_ERROR(Enqueue(st, k, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1));
+    return CopyFrames(st, false, st.frames, a.data, a.pitch, dp, 0, a.n, a.lanes);
+  });
 }
 
 // Runs of consecutive frames among the entries' frames: (first, count).
@@ -652,8 +673,9 @@ std::vector<std::pair<size_t, size_t>> FrameRuns(const QuantizeFramesArgs& a) {
   return runs;
 }
 
-void QuantizeFrames(ThreadState& st, const QuantizeFramesArgs& a) {
-  if (a.count == 0 || a.lanes == 0 || !st.Init()) return;
+Status QuantizeFrames(ThreadState& st, const QuantizeFramesArgs& a) {
+  if (a.count == 0 || a.lanes == 0) return Status::Ok();
+  MCW_RETURN_IF_ERROR(st.Init());
   const size_t dp = DevicePitch(a.lanes);
   const size_t frames = *std::max_element(a.frames, a.frames + a.count) + size_t(1);
   std::vector<cl_int>& p = st.host_params;
@@ -665,87 +687,87 @@ void QuantizeFrames(ThreadState& st, const QuantizeFramesArgs& a) {
   }
   const std::vector<std::pair<size_t, size_t>> runs = FrameRuns(a);
   const size_t bytes = frames * dp * 4;
-  if (!st.Reserve(st.frames, bytes) || !st.Reserve(st.frames2, bytes) ||
-      !st.Reserve(st.frames3, bytes) || !st.Reserve(st.params, p.size() * 4))
-    return;
+  MCW_RETURN_IF_ERROR(st.Reserve(st.frames, bytes));
+  MCW_RETURN_IF_ERROR(st.Reserve(st.frames2, bytes));
+  MCW_RETURN_IF_ERROR(st.Reserve(st.frames3, bytes));
+  MCW_RETURN_IF_ERROR(st.Reserve(st.params, p.size() * 4));
   const cl_int mode = (a.c ? 1 : 0) | (a.dq ? 2 : 0);
   const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(dp);
   const Kernel& k = st.quant_frames;
   // Upload the input frames and the entries, one launch, download, one wait.
-  bool ok = st.Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
-                                          p.size() * 4, p.data(), 0, nullptr, nullptr),
-                     "clEnqueueWriteBuffer");
-  for (const auto& [first, rows] : runs)
-    ok = ok && CopyFrames(st, true, a.c ? st.frames : st.frames2, a.c ? a.c : a.q, a.pitch, dp,
-                          first, rows, a.lanes);
-  ok = ok && Arg(st, k, 0, st.frames.mem.get()) && Arg(st, k, 1, st.frames2.mem.get()) &&
-       Arg(st, k, 2, st.frames3.mem.get()) && Arg(st, k, 3, st.params.mem.get()) &&
-       Arg(st, k, 4, lanes) && Arg(st, k, 5, pitch) && Arg(st, k, 6, mode) &&
-       Enqueue(st, k, a.lanes, 64, a.count);
-  for (const auto& [first, rows] : runs) {
-    if (a.c) ok = ok && CopyFrames(st, false, st.frames2, a.q, a.pitch, dp, first, rows, a.lanes);
-    if (a.dq) ok = ok && CopyFrames(st, false, st.frames3, a.dq, a.pitch, dp, first, rows, a.lanes);
-  }
-  Finish(st);
+  return QueueAndFinish(st, [&]() -> Status {
+    MCW_RETURN_IF_ERROR(Check(clEnqueueWriteBuffer(st.queue.get(), st.params.mem.get(), CL_FALSE, 0,
+                                                   p.size() * 4, p.data(), 0, nullptr, nullptr),
+                              "clEnqueueWriteBuffer"));
+    for (const auto& [first, rows] : runs)
+      MCW_RETURN_IF_ERROR(CopyFrames(st, true, a.c ? st.frames : st.frames2, a.c ? a.c : a.q,
+                                     a.pitch, dp, first, rows, a.lanes));
+    MCW_RETURN_IF_ERROR(SetArgs(k, st.frames.mem.get(), st.frames2.mem.get(), st.frames3.mem.get(),
+                                st.params.mem.get(), lanes, pitch, mode));
+    MCW_RETURN_IF_ERROR(Enqueue(st, k, a.lanes, 64, a.count));
+    for (const auto& [first, rows] : runs) {
+      if (a.c)
+        MCW_RETURN_IF_ERROR(
+            CopyFrames(st, false, st.frames2, a.q, a.pitch, dp, first, rows, a.lanes));
+      if (a.dq)
+        MCW_RETURN_IF_ERROR(
+            CopyFrames(st, false, st.frames3, a.dq, a.pitch, dp, first, rows, a.lanes));
+    }
+    return Status::Ok();
+  });
 }
 
 // ---- The tables, one per device index ----
 
 template <size_t D>
-void LiftForwardOn(const LiftArgs& a) {
-  Lift(State(D), a, true);
+Status LiftForwardOn(const LiftArgs& a) {
+  return Lift(State(D), a, true);
 }
 template <size_t D>
-void LiftInverseOn(const LiftArgs& a) {
-  Lift(State(D), a, false);
+Status LiftInverseOn(const LiftArgs& a) {
+  return Lift(State(D), a, false);
 }
 template <size_t D>
-void ApplyDisplacementOn(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
-                         size_t lanes, int sign) {
-  ApplyDisplacement(State(D), frame, lane_index, disp, lanes, sign);
+Status ApplyDisplacementOn(int32_t* frame, const int32_t* lane_index, const int32_t* disp,
+                           size_t lanes, int sign) {
+  return ApplyDisplacement(State(D), frame, lane_index, disp, lanes, sign);
 }
 template <size_t D>
-void QuantizeOn(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
-  Quantize(State(D), c, q, n, step, rounding);
+Status QuantizeOn(const int32_t* c, int32_t* q, size_t n, int32_t step, int32_t rounding) {
+  return Quantize(State(D), c, q, n, step, rounding);
 }
 template <size_t D>
-void DequantizeOn(const int32_t* q, int32_t* c, size_t n, int32_t step) {
-  Dequantize(State(D), q, c, n, step);
+Status DequantizeOn(const int32_t* q, int32_t* c, size_t n, int32_t step) {
+  return Dequantize(State(D), q, c, n, step);
 }
 template <size_t D>
-void AffineNormalsOn(const double* p0, const double* p1, const uint32_t* ring_offsets,
-                     const uint32_t* ring, size_t V, double* out) {
-  AffineNormals(State(D), p0, p1, ring_offsets, ring, V, out);
+Status AffineNormalsOn(const double* p0, const double* p1, const uint32_t* ring_offsets,
+                       const uint32_t* ring, size_t V, double* out) {
+  return AffineNormals(State(D), p0, p1, ring_offsets, ring, V, out);
 }
 template <size_t D>
-void MeanResidualsOn(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
-                     size_t V) {
-  MeanResiduals(State(D), q, r, pn_offsets, pn, V);
+Status MeanResidualsOn(const int32_t* q, int32_t* r, const uint32_t* pn_offsets, const uint32_t* pn,
+                       size_t V) {
+  return MeanResiduals(State(D), q, r, pn_offsets, pn, V);
 }
 template <size_t D>
-std::string TakeErrorOn() {
-  std::string e;
-  e.swap(State(D).error);
-  return e;
+Status ForwardGofOn(const GofArgs& a) {
+  return Gof(State(D), a, true);
 }
 template <size_t D>
-void ForwardGofOn(const GofArgs& a) {
-  Gof(State(D), a, true);
+Status InverseGofOn(const GofArgs& a) {
+  return Gof(State(D), a, false);
 }
 template <size_t D>
-void InverseGofOn(const GofArgs& a) {
-  Gof(State(D), a, false);
-}
-template <size_t D>
-void QuantizeFramesOn(const QuantizeFramesArgs& a) {
-  QuantizeFrames(State(D), a);
+Status QuantizeFramesOn(const QuantizeFramesArgs& a) {
+  return QuantizeFrames(State(D), a);
 }
 
 template <size_t D>
 constexpr mcw::kernels::Kernels TableOn() {
   return {Backend::kOpenCL, LiftForwardOn<D>, LiftInverseOn<D>,   ApplyDisplacementOn<D>,
           QuantizeOn<D>,    DequantizeOn<D>,  AffineNormalsOn<D>, MeanResidualsOn<D>,
-          TakeErrorOn<D>,   ForwardGofOn<D>,  InverseGofOn<D>,    QuantizeFramesOn<D>};
+          ForwardGofOn<D>,  InverseGofOn<D>,  QuantizeFramesOn<D>};
 }
 template <size_t... D>
 constexpr std::array<mcw::kernels::Kernels, sizeof...(D)> Tables(std::index_sequence<D...>) {

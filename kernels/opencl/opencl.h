@@ -3,8 +3,8 @@
 // The OpenCL backend (internal to kernels/): the kernels of kernels.cl run
 // on one OpenCL device, chosen by its index among every platform's devices
 // (Devices; GetKernels' `device`, else MCW_OPENCL_DEVICE=N, else 0): PoCL
-// on the CPU here. Errors of the OpenCL API are kept per thread and device
-// and returned by the table's take_error.
+// on the CPU here. Every call returns its Status: an OpenCL API call that
+// failed gives kUnavailable, naming the call and the error code.
 #pragma once
 
 #include <cstddef>

@@ -226,7 +226,8 @@ const int32_t* CoefficientCoder::ChooseMode(const int32_t* q, int* mode_out) {
       return a ? 2 * uint64_t(32 - __builtin_clz(a)) + 1 : 0;
     };
     int32_t* r1 = r_[1].data();
-    k_.mean_residuals(q, r1, topo_.prior_offsets.data(), topo_.prior.data(), topo_.V);
+    Status s = k_.mean_residuals(q, r1, topo_.prior_offsets.data(), topo_.prior.data(), topo_.V);
+    if (!s.ok() && status_.ok()) status_ = std::move(s);
     uint64_t cost[3] = {0, 0, 0};
     for (size_t i = 0; i < topo_.order.size(); i += 4) {
       const uint32_t v = topo_.order[i];
@@ -449,7 +450,7 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
       DecodeSample<2, true>(rd, *m, prev, qs);
     else
       DecodeSample<0, true>(rd, *m, prev, qs);
-    if (step != 0) dequantize(qs, out, lanes, step);
+    if (step != 0) MCW_RETURN_IF_ERROR(dequantize(qs, out, lanes, step));
     prev = qs;
   }
   if (rd.overrun() > 4) return CorruptError("coefficient stream ends early");

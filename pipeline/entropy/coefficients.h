@@ -90,6 +90,11 @@ class CoefficientCoder {
   // models, as Encode would (used by the bit allocation).
   double EstimateBits(const std::vector<uint32_t>& positions, const int32_t* q);
 
+  // OK, or the first failure of the kernels this coder's Encode,
+  // EstimateBits and OptimiseSubband called (kUnavailable): their results
+  // since are not to be used. The encoder checks it after each of them.
+  const Status& status() const { return status_; }
+
   // Rate-distortion optimised quantization of one subband (encoder only):
   // q holds c (the coefficients, frames as q's) quantized at `step`, and is
   // rewritten, sample by sample in coding order, with the values minimising
@@ -120,6 +125,7 @@ class CoefficientCoder {
   const Topology& topo_;
   Predictor predictor_;
   const kernels::Kernels& k_;
+  Status status_;
   size_t pitch_;                          // between frames of q
   kernels::AlignedVector<int32_t> r_[3];  // residuals per mode 1 and 2 (encoder)
   kernels::AlignedVector<uint64_t>

@@ -219,14 +219,15 @@ void Renumber(const Topology& topo, Clustering* clp) {
 
 }  // namespace
 
-VertexMotions FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
-                               const kernels::Kernels* kernels) {
+StatusOr<VertexMotions> FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
+                                         const kernels::Kernels* kernels) {
   const uint32_t V = topo.V;
   const kernels::Kernels& k = kernels ? *kernels : kernels::ScalarKernels();
   VertexMotions m;
   // 1. Per-vertex affine motion over the closed 1-ring.
   std::vector<double> normals(size_t(V) * kernels::kAffineNormalsStride);
-  k.affine_normals(p0, p1, topo.ring_offsets.data(), topo.ring.data(), V, normals.data());
+  MCW_RETURN_IF_ERROR(
+      k.affine_normals(p0, p1, topo.ring_offsets.data(), topo.ring.data(), V, normals.data()));
   m.M.resize(V);
   for (uint32_t v = 0; v < V; ++v) {
     const double* a = &normals[size_t(v) * kernels::kAffineNormalsStride];
@@ -260,11 +261,12 @@ VertexMotions FitVertexMotions(const Topology& topo, const double* p0, const dou
   return m;
 }
 
-Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
-                           const ClusterOptions& options, ClusterReport* report) {
+StatusOr<Clustering> ClusterVertices(const Topology& topo, const double* p0, const double* p1,
+                                     const ClusterOptions& options, ClusterReport* report) {
   if (topo.V == 0) return Clustering();
-  return ClusterFromMotions(topo, p0, p1, FitVertexMotions(topo, p0, p1, options.kernels), options,
-                            report);
+  MCW_ASSIGN_OR_RETURN(const VertexMotions motions,
+                       FitVertexMotions(topo, p0, p1, options.kernels));
+  return ClusterFromMotions(topo, p0, p1, motions, options, report);
 }
 
 Clustering ClusterFromMotions(const Topology& topo, const double* p0, const double* p1,

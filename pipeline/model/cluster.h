@@ -54,8 +54,10 @@ struct ClusterReport {
 };
 
 // p0, p1: V x 3 positions (any unit; the grid's in the codec).
-Clustering ClusterVertices(const Topology& topo, const double* p0, const double* p1,
-                           const ClusterOptions& options, ClusterReport* report = nullptr);
+// Fails only where options.kernels do (kUnavailable).
+StatusOr<Clustering> ClusterVertices(const Topology& topo, const double* p0, const double* p1,
+                                     const ClusterOptions& options,
+                                     ClusterReport* report = nullptr);
 
 // Step 1 alone: what does not depend on the threshold, so that clusterings
 // of the same frames at several thresholds share it.
@@ -64,8 +66,8 @@ struct VertexMotions {
   std::vector<double> fit;  // per vertex, that motion's mean residual over the ring
   double default_eps = 0;   // the threshold used where options.eps <= 0
 };
-VertexMotions FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
-                               const kernels::Kernels* kernels);
+StatusOr<VertexMotions> FitVertexMotions(const Topology& topo, const double* p0, const double* p1,
+                                         const kernels::Kernels* kernels);
 // Steps 2 and 3 (where options.refine) from them: the same clustering as
 // ClusterVertices with the same frames and options (options.kernels unused).
 Clustering ClusterFromMotions(const Topology& topo, const double* p0, const double* p1,

@@ -29,7 +29,9 @@ double ImpulseEnergy(const GofLayout& L, uint32_t position, uint32_t from) {
     x[position] = kImpulse;
   else
     boundary = kImpulse;
-  InverseTransform(kernels::ScalarKernels(), L, x.data(), 1, 1, L.boundary ? &boundary : nullptr);
+  // The scalar reference cannot fail (its calls always return Ok).
+  InverseTransform(kernels::ScalarKernels(), L, x.data(), 1, 1, L.boundary ? &boundary : nullptr)
+      .IgnoreError();
   double e = 0;
   for (uint32_t t = from; t < L.n; ++t) e += double(x[t]) * double(x[t]);
   return e / (double(kImpulse) * kImpulse);
@@ -84,14 +86,14 @@ kernels::GofArgs TransformArgs(const GofLayout& layout, int32_t* data, size_t la
   return a;
 }
 
-void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
-                      size_t lanes, size_t pitch, const int32_t* boundary) {
-  k.forward_gof(TransformArgs(layout, data, lanes, pitch, boundary));
+Status ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                        size_t lanes, size_t pitch, const int32_t* boundary) {
+  return k.forward_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 
-void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
-                      size_t lanes, size_t pitch, const int32_t* boundary) {
-  k.inverse_gof(TransformArgs(layout, data, lanes, pitch, boundary));
+Status InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                        size_t lanes, size_t pitch, const int32_t* boundary) {
+  return k.inverse_gof(TransformArgs(layout, data, lanes, pitch, boundary));
 }
 
 }  // namespace mcw

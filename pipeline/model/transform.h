@@ -45,11 +45,11 @@ GofLayout MakeLayout(uint32_t n, bool boundary, uint32_t requested_levels, kerne
 
 // In place over data (n samples of `lanes` int32, `pitch` int32s apart);
 // sample 0 must already hold the decoded key frame. `boundary` may be null
-// (mirror). One batched call of the kernels (forward_gof / inverse_gof).
-void ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
-                      size_t lanes, size_t pitch, const int32_t* boundary);
-void InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
-                      size_t lanes, size_t pitch, const int32_t* boundary);
+// (mirror). One batched call of the kernels (forward_gof / inverse_gof), its Status.
+Status ForwardTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                        size_t lanes, size_t pitch, const int32_t* boundary);
+Status InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int32_t* data,
+                        size_t lanes, size_t pitch, const int32_t* boundary);
 // The kernels' batched-call arguments for the layout's transform (no
 // compensation; the caller adds lane_index/disp or src to them).
 kernels::GofArgs TransformArgs(const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,

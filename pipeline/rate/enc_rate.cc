@@ -76,9 +76,11 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
     for (const SampleGof& s : sample) {
       const uint32_t g = s.g, n = cfg.gof_frames(g);
       const bool has_next = g + 1 < G;
-      EncodedKey key = EncodeKeyFrame(ctx, s.frames.data(), key_step);
+      MCW_ASSIGN_OR_RETURN(EncodedKey key, EncodeKeyFrame(ctx, s.frames.data(), key_step));
       EncodedKey next;
-      if (has_next) next = EncodeKeyFrame(ctx, &s.frames[size_t(n) * lanes], key_step);
+      if (has_next) {
+        MCW_ASSIGN_OR_RETURN(next, EncodeKeyFrame(ctx, &s.frames[size_t(n) * lanes], key_step));
+      }
       GofBudget b;
       b.rms_hint = rms;
       b.kind = GofBudget::kDistortion;

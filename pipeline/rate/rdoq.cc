@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "base/first_error.h"
 #include "pipeline/entropy/coefficients.h"
 
 namespace mcw {
@@ -24,10 +25,11 @@ RdoqQuantizer::RdoqQuantizer(const Topology& topo, Predictor predictor, const ke
       pitch_(kernels::FramePitch(size_t(topo.V) * 3)),
       kept_(subbands.size()) {}
 
-void RdoqQuantizer::Quantize(const std::vector<int32_t>& steps,
-                             const std::vector<int32_t>& roundings, int32_t* q, int32_t* dq) {
+Status RdoqQuantizer::Quantize(const std::vector<int32_t>& steps,
+                               const std::vector<int32_t>& roundings, int32_t* q, int32_t* dq) {
   const double kappa = std::log(2.0) / 6.0;  // lambda / step^2 (rdoq.h)
   // Subbands share no models or contexts: each on its own, in parallel.
+  FirstError errors;
   tbb::parallel_for(size_t(0), subbands_.size(), [&](size_t s) {
     const Subband& sb = subbands_[s];
     const int32_t step = steps[s];
@@ -37,23 +39,26 @@ void RdoqQuantizer::Quantize(const std::vector<int32_t>& steps,
       for (size_t i = 0; i < sb.positions.size(); ++i) {
         const size_t at = size_t(sb.positions[i]) * pitch_;
         std::copy(samples.begin() + i * lanes_, samples.begin() + (i + 1) * lanes_, q + at);
-        k_.dequantize(q + at, dq + at, lanes_, step);
+        errors.Note(k_.dequantize(q + at, dq + at, lanes_, step));
       }
       return;
     }
     // Step 2: a new one: quantized, optimised, and kept.
     for (uint32_t p : sb.positions)
-      k_.quantize(c_ + size_t(p) * pitch_, q + size_t(p) * pitch_, lanes_, step, roundings[s]);
+      errors.Note(
+          k_.quantize(c_ + size_t(p) * pitch_, q + size_t(p) * pitch_, lanes_, step, roundings[s]));
     CoefficientCoder coder(topo_, predictor_, k_);
     coder.OptimiseSubband(sb, c_, q, step, kappa);
+    if (!errors.Note(coder.status())) return;
     std::vector<int32_t> samples(sb.positions.size() * lanes_);
     for (size_t i = 0; i < sb.positions.size(); ++i) {
       const size_t at = size_t(sb.positions[i]) * pitch_;
       std::copy(q + at, q + at + lanes_, samples.begin() + i * lanes_);
-      k_.dequantize(q + at, dq + at, lanes_, step);
+      errors.Note(k_.dequantize(q + at, dq + at, lanes_, step));
     }
     kept_[s].push_back({step, std::move(samples)});
   });
+  return errors.status();
 }
 
 }  // namespace mcw

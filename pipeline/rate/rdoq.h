@@ -45,8 +45,9 @@ class RdoqQuantizer {
 
   // Every subband s at steps[s] with rounding offsets roundings[s] (as the
   // quantize kernel's) then RDOQ: its samples into q, and q * step into dq.
-  void Quantize(const std::vector<int32_t>& steps, const std::vector<int32_t>& roundings,
-                int32_t* q, int32_t* dq);
+  // Fails only where the kernels do (kUnavailable).
+  Status Quantize(const std::vector<int32_t>& steps, const std::vector<int32_t>& roundings,
+                  int32_t* q, int32_t* dq);
 
  private:
   const Topology& topo_;

@@ -36,7 +36,6 @@ void ForEachBackend(const std::function<void(const Kernels&, const std::string&)
     return;
   }
   body(*cl, "opencl");
-  EXPECT_EQ(cl->take_error(), "");
 }
 
 std::vector<int32_t> Random(size_t n, uint32_t seed, bool extremes = true) {
@@ -81,15 +80,15 @@ TEST(Backends, LiftingMatchesTheScalarReference) {
             const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) +
                                      " lanes=" + std::to_string(lanes) +
                                      " pitch=" + std::to_string(pitch);
-            k.lift_forward(a);
-            ref.lift_forward(e);
+            EXPECT_TRUE(k.lift_forward(a).ok());
+            EXPECT_TRUE(ref.lift_forward(e).ok());
             ASSERT_EQ(data, expect) << "forward " << what;
             for (size_t i = 0; i < data.size(); ++i) {
               ASSERT_TRUE(i % pitch < lanes || data[i] == orig[i])
                   << "padding at " << i << " written: " << what;
             }
-            k.lift_inverse(a);
-            ref.lift_inverse(e);
+            EXPECT_TRUE(k.lift_inverse(a).ok());
+            EXPECT_TRUE(ref.lift_inverse(e).ok());
             ASSERT_EQ(data, expect) << "inverse " << what;
             ASSERT_EQ(data, orig) << "round trip " << what;
           }
@@ -108,11 +107,12 @@ TEST(Backends, ElementwiseKernelsMatchTheScalarReference) {
         for (int32_t frac : {0, 5, 8}) {
           const int32_t rounding = int32_t((int64_t(step) * frac) / 16);
           std::vector<int32_t> q(n), qr(n), d(n), dr(n);
-          k.quantize(c.data(), q.data(), n, step, std::min(rounding, step - 1));
-          ref.quantize(c.data(), qr.data(), n, step, std::min(rounding, step - 1));
+          EXPECT_TRUE(k.quantize(c.data(), q.data(), n, step, std::min(rounding, step - 1)).ok());
+          EXPECT_TRUE(
+              ref.quantize(c.data(), qr.data(), n, step, std::min(rounding, step - 1)).ok());
           ASSERT_EQ(q, qr) << name << " quantize step " << step;
-          k.dequantize(q.data(), d.data(), n, step);
-          ref.dequantize(q.data(), dr.data(), n, step);
+          EXPECT_TRUE(k.dequantize(q.data(), d.data(), n, step).ok());
+          EXPECT_TRUE(ref.dequantize(q.data(), dr.data(), n, step).ok());
           ASSERT_EQ(d, dr) << name << " dequantize step " << step;
         }
       }
@@ -124,8 +124,8 @@ TEST(Backends, ElementwiseKernelsMatchTheScalarReference) {
       const auto disp = Random(15, 3);
       auto f = Random(lanes, 4), fr = f;
       for (int sign : {+1, -1}) {
-        k.apply_displacement(f.data(), idx.data(), disp.data(), lanes, sign);
-        ref.apply_displacement(fr.data(), idx.data(), disp.data(), lanes, sign);
+        EXPECT_TRUE(k.apply_displacement(f.data(), idx.data(), disp.data(), lanes, sign).ok());
+        EXPECT_TRUE(ref.apply_displacement(fr.data(), idx.data(), disp.data(), lanes, sign).ok());
         ASSERT_EQ(f, fr) << name << " displacement";
       }
     }
@@ -146,16 +146,17 @@ TEST(Backends, GatherKernelsMatchTheScalarReference) {
       }
       const auto q = Random(3 * V, uint32_t(V));
       std::vector<int32_t> r(3 * V), rr(3 * V);
-      k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), V);
-      ref.mean_residuals(q.data(), rr.data(), off.data(), nb.data(), V);
+      EXPECT_TRUE(k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), V).ok());
+      EXPECT_TRUE(ref.mean_residuals(q.data(), rr.data(), off.data(), nb.data(), V).ok());
       ASSERT_EQ(r, rr) << name << " mean residuals V=" << V;
       std::uniform_real_distribution<double> u(-1e4, 1e4);
       std::vector<double> p0(3 * V), p1(3 * V);
       for (auto& x : p0) x = u(rng);
       for (auto& x : p1) x = u(rng) * 1e-3 + 0.1;
       std::vector<double> o(V * kAffineNormalsStride), orf(V * kAffineNormalsStride);
-      k.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, o.data());
-      ref.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, orf.data());
+      EXPECT_TRUE(k.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, o.data()).ok());
+      EXPECT_TRUE(
+          ref.affine_normals(p0.data(), p1.data(), off.data(), nb.data(), V, orf.data()).ok());
       ASSERT_EQ(0, std::memcmp(o.data(), orf.data(), o.size() * sizeof(double)))
           << name << " affine V=" << V;
     }
@@ -166,14 +167,17 @@ TEST(Backends, GatherKernelsMatchTheScalarReference) {
 // per-call kernels (written out here, apart from ForwardGofWith).
 void ReferenceForward(const GofArgs& a) {
   const Kernels& ref = ScalarKernels();
-  if (a.lane_index)
+  if (a.lane_index) {
     for (size_t t = 1; t < a.n; ++t)
-      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride,
-                             a.lanes, -1);
+      EXPECT_TRUE(ref.apply_displacement(a.data + t * a.pitch, a.lane_index,
+                                         a.disp + (t - 1) * a.disp_stride, a.lanes, -1)
+                      .ok());
+  }
   size_t count = a.n;
   for (uint32_t l = 1; l <= a.levels; ++l) {
-    ref.lift_forward({a.scheme, a.data, a.lanes, count, size_t(1) << (l - 1), a.boundary,
-                      a.fixed_first, a.pitch});
+    EXPECT_TRUE(ref.lift_forward({a.scheme, a.data, a.lanes, count, size_t(1) << (l - 1),
+                                  a.boundary, a.fixed_first, a.pitch})
+                    .ok());
     count = (count + 1) / 2;
   }
 }
@@ -185,12 +189,15 @@ void ReferenceInverse(const GofArgs& a) {
   std::vector<size_t> counts = {a.n};
   for (uint32_t l = 1; l <= a.levels; ++l) counts.push_back((counts.back() + 1) / 2);
   for (uint32_t l = a.levels; l >= 1; --l)
-    ref.lift_inverse({a.scheme, a.data, a.lanes, counts[l - 1], size_t(1) << (l - 1), a.boundary,
-                      a.fixed_first, a.pitch});
-  if (a.lane_index)
+    EXPECT_TRUE(ref.lift_inverse({a.scheme, a.data, a.lanes, counts[l - 1], size_t(1) << (l - 1),
+                                  a.boundary, a.fixed_first, a.pitch})
+                    .ok());
+  if (a.lane_index) {
     for (size_t t = 1; t < a.n; ++t)
-      ref.apply_displacement(a.data + t * a.pitch, a.lane_index, a.disp + (t - 1) * a.disp_stride,
-                             a.lanes, +1);
+      EXPECT_TRUE(ref.apply_displacement(a.data + t * a.pitch, a.lane_index,
+                                         a.disp + (t - 1) * a.disp_stride, a.lanes, +1)
+                      .ok());
+  }
 }
 
 // Levels whose sample counts are all 2 or more.
@@ -241,7 +248,7 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
             const std::string what = name + " " + SchemeName(s) + " n=" + std::to_string(n) +
                                      " lanes=" + std::to_string(lanes) +
                                      " variant=" + std::to_string(variant);
-            k.forward_gof(a);
+            EXPECT_TRUE(k.forward_gof(a).ok());
             ReferenceForward(e);
             ASSERT_EQ(data, expect) << "forward " << what;
             for (size_t i = 0; i < data.size(); ++i)
@@ -249,7 +256,7 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
                   << "padding at " << i << " written: " << what;
             // Inverse in place, then from a separate source into other frames.
             const auto coeff = data;
-            k.inverse_gof(a);
+            EXPECT_TRUE(k.inverse_gof(a).ok());
             ReferenceInverse(e);
             ASSERT_EQ(data, expect) << "inverse " << what;
             ASSERT_EQ(data, orig) << "round trip " << what;
@@ -262,7 +269,7 @@ TEST(Backends, BatchedGofTransformMatchesTheLevelByLevelReference) {
             a.pitch = out_pitch;
             e = a;
             e.data = out_ref.data();
-            k.inverse_gof(a);
+            EXPECT_TRUE(k.inverse_gof(a).ok());
             ReferenceInverse(e);
             ASSERT_EQ(out, out_ref) << "inverse from src " << what;
             ASSERT_EQ(src, coeff) << "src written: " << what;
@@ -307,12 +314,16 @@ TEST(Backends, BatchedQuantizeFramesMatchesTheReference) {
         QuantizeFramesArgs e = a;
         e.q = q_ref.data();
         e.dq = mode == 1 ? nullptr : dq_ref.data();
-        k.quantize_frames(a);
+        EXPECT_TRUE(k.quantize_frames(a).ok());
         // The reference: per-call kernels, frame by frame.
         for (size_t i = 0; i < frames.size(); ++i) {
           const size_t at = size_t(frames[i]) * pitch;
-          if (e.c) ref.quantize(e.c + at, e.q + at, lanes, steps[i], roundings[i]);
-          if (e.dq) ref.dequantize(e.q + at, e.dq + at, lanes, steps[i]);
+          if (e.c) {
+            EXPECT_TRUE(ref.quantize(e.c + at, e.q + at, lanes, steps[i], roundings[i]).ok());
+          }
+          if (e.dq) {
+            EXPECT_TRUE(ref.dequantize(e.q + at, e.dq + at, lanes, steps[i]).ok());
+          }
         }
         const std::string what =
             name + " lanes=" + std::to_string(lanes) + " mode=" + std::to_string(mode);
@@ -353,6 +364,20 @@ TEST(Backends, OpenClReportsWhatItIs) {
       ADD_FAILURE() << "OpenCL unavailable in CI: " << b.detail;
   }
   EXPECT_TRUE(found);
+}
+
+// An OpenCL call that cannot be made (a buffer past any device's largest
+// allocation) returns kUnavailable naming the call, and leaves the thread's
+// next call unaffected.
+TEST(Backends, OpenClFailureIsTheCallsStatus) {
+  const Kernels* cl = GetKernels(Backend::kOpenCL);
+  if (!cl) GTEST_SKIP() << "OpenCL unavailable here";
+  int32_t c = 5, q = 0;
+  const Status s = cl->quantize(&c, &q, size_t(1) << 40, 2, 0);
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable);
+  EXPECT_NE(s.message().find("clCreateBuffer"), std::string::npos) << s.message();
+  EXPECT_TRUE(cl->quantize(&c, &q, 1, 2, 0).ok());
+  EXPECT_EQ(q, 2);
 }
 
 }  // namespace

@@ -66,11 +66,11 @@ TEST(Lifting, EverySchemeIsExactlyInvertible) {
           std::vector<int32_t> b = Random(lanes, -1000000, 1000000, 7);
           const std::vector<int32_t> orig = data;
           LiftArgs a{s, data.data(), lanes, n, step, boundary ? b.data() : nullptr, fixed};
-          k.lift_forward(a);
+          EXPECT_TRUE(k.lift_forward(a).ok());
           if (n >= 2) {
             EXPECT_NE(data, orig) << SchemeName(s) << " n=" << n;
           }
-          k.lift_inverse(a);
+          EXPECT_TRUE(k.lift_inverse(a).ok());
           EXPECT_EQ(data, orig) << SchemeName(s) << " n=" << n << " variant=" << variant
                                 << " step=" << step;
         }
@@ -87,8 +87,8 @@ TEST(Lifting, WrapsInsteadOfOverflowing) {
                                  -1,        INT32_MAX, 0,         INT32_MIN};
     const auto orig = data;
     LiftArgs a{s, data.data(), 1, data.size(), 1, nullptr, false};
-    k.lift_forward(a);
-    k.lift_inverse(a);
+    EXPECT_TRUE(k.lift_forward(a).ok());
+    EXPECT_TRUE(k.lift_inverse(a).ok());
     EXPECT_EQ(data, orig) << SchemeName(s);
   }
 }
@@ -99,13 +99,13 @@ TEST(Lifting, MatchesTheDocumentedFormulas) {
   std::vector<int32_t> x = {0, 10, 20, 30, 40, 50, 60, 70};
   const int32_t next = 80;
   LiftArgs a{Scheme::k20, x.data(), 1, x.size(), 1, &next, true};
-  k.lift_forward(a);
+  EXPECT_TRUE(k.lift_forward(a).ok());
   EXPECT_EQ(x, (std::vector<int32_t>{0, 0, 20, 0, 40, 0, 60, 0}));
   // (4,2) predict of sample 3 from 0, 2, 4, 6: (9 (2 + 4) - (0 + 6) + 8) >> 4 with x = i^2.
   std::vector<int32_t> y = {0, 1, 4, 9, 16, 25, 36, 49};
   const int32_t ny = 64;
   LiftArgs b{Scheme::k42, y.data(), 1, y.size(), 1, &ny, true};
-  k.lift_forward(b);
+  EXPECT_TRUE(k.lift_forward(b).ok());
   const int32_t p3 = (9 * (4 + 16) - (0 + 36) + 8) >> 4;       // = 10
   const int32_t d1 = 1 - ((9 * (0 + 4) - (4 + 16) + 8) >> 4);  // left mirror: x_-2 = x_2
   const int32_t d3 = 9 - p3;
@@ -120,12 +120,12 @@ TEST(Quantize, DeadzoneAndSymmetry) {
   const Kernels& k = ScalarKernels();
   std::vector<int32_t> c = {0, 3, 4, 5, -5, 15, -16, INT32_MIN, INT32_MAX}, q(c.size()),
                        r(c.size());
-  k.quantize(c.data(), q.data(), c.size(), 10, 5);
+  EXPECT_TRUE(k.quantize(c.data(), q.data(), c.size(), 10, 5).ok());
   EXPECT_EQ(q, (std::vector<int32_t>{0, 0, 0, 1, -1, 2, -2, -214748365, 214748365}));
-  k.dequantize(q.data(), r.data(), q.size(), 10);
+  EXPECT_TRUE(k.dequantize(q.data(), r.data(), q.size(), 10).ok());
   EXPECT_EQ(r[5], 20);
   EXPECT_EQ(r[6], -20);
-  k.quantize(c.data(), q.data(), c.size(), 1, 0);
+  EXPECT_TRUE(k.quantize(c.data(), q.data(), c.size(), 1, 0).ok());
   EXPECT_EQ(q, c);  // step 1: lossless
 }
 
@@ -136,9 +136,9 @@ TEST(Displacement, AddsAndRemovesPerCluster) {
   const std::vector<int32_t> disp = {10, 20, 30, -1, -2, -3};
   const std::vector<int32_t> idx = LaneIndex(label.data(), 2);
   EXPECT_EQ(idx, (std::vector<int32_t>{3, 4, 5, 0, 1, 2}));
-  k.apply_displacement(f.data(), idx.data(), disp.data(), 6, +1);
+  EXPECT_TRUE(k.apply_displacement(f.data(), idx.data(), disp.data(), 6, +1).ok());
   EXPECT_EQ(f, (std::vector<int32_t>{0, 0, 0, 14, 25, 36}));
-  k.apply_displacement(f.data(), idx.data(), disp.data(), 6, -1);
+  EXPECT_TRUE(k.apply_displacement(f.data(), idx.data(), disp.data(), 6, -1).ok());
   EXPECT_EQ(f, (std::vector<int32_t>{1, 2, 3, 4, 5, 6}));
 }
 
@@ -148,7 +148,7 @@ TEST(MeanResiduals, RoundedMeanOfPriorNeighbours) {
   const std::vector<uint32_t> off = {0, 0, 1, 3}, nb = {0, 0, 1};
   const std::vector<int32_t> q = {4, -3, 9, 5, 1, 1, 0, 0, -2};
   std::vector<int32_t> r(9);
-  k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), 3);
+  EXPECT_TRUE(k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), 3).ok());
   EXPECT_EQ(r[0], 4);         // no neighbours: predicted 0
   EXPECT_EQ(r[3], 5 - 4);     // one neighbour
   EXPECT_EQ(r[6], 0 - 5);     // mean(4, 5) = 4.5 -> 5 (half up)
@@ -161,7 +161,7 @@ TEST(AffineNormals, SumsOverTheClosedRing) {
   const std::vector<double> p0 = {1, 2, 3, 4, 5, 6}, p1 = {0, 0, 1, 2, 2, 2};
   const std::vector<uint32_t> off = {0, 1, 1}, ring = {1};
   std::vector<double> out(2 * kAffineNormalsStride);
-  k.affine_normals(p0.data(), p1.data(), off.data(), ring.data(), 2, out.data());
+  EXPECT_TRUE(k.affine_normals(p0.data(), p1.data(), off.data(), ring.data(), 2, out.data()).ok());
   // A(0,0) = 1*1 + 4*4 for vertex 0 (itself and vertex 1); A(3,3) counts points.
   EXPECT_DOUBLE_EQ(out[0], 17);
   EXPECT_DOUBLE_EQ(out[9], 2);

@@ -52,6 +52,14 @@ TwoFrames ReadTwoFrames(const char* name, uint32_t first) {
   return t;
 }
 
+// The value of a clustering call that must succeed (the scalar kernels
+// cannot fail), or an empty one and a test failure.
+template <typename T>
+T Ok(StatusOr<T> r) {
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return r.ok() ? std::move(r).value() : T();
+}
+
 TEST(Cluster, TwoRigidHalvesGiveTwoClusters) {
   Sequence s = test::MakeWaveSequence(12, 2);
   Topology topo = BuildTopology(s.mesh);
@@ -75,7 +83,7 @@ TEST(Cluster, TwoRigidHalvesGiveTwoClusters) {
   o.eps = 0.5;
   for (bool refine : {false, true}) {
     o.refine = refine;
-    Clustering cl = ClusterVertices(topo, p0.data(), p1.data(), o);
+    Clustering cl = Ok(ClusterVertices(topo, p0.data(), p1.data(), o));
     ExpectPartition(cl, topo);
     EXPECT_LE(cl.count, 4u) << "refine=" << refine;
     EXPECT_NE(cl.label[0], cl.label[11]);
@@ -90,7 +98,7 @@ TEST(Cluster, PartitionHoldsOnRealMotion) {
     ClusterOptions o;
     o.eps = eps;
     ClusterReport rep;
-    Clustering cl = ClusterVertices(topo, p0.data(), p1.data(), o, &rep);
+    Clustering cl = Ok(ClusterVertices(topo, p0.data(), p1.data(), o, &rep));
     ExpectPartition(cl, topo);
     EXPECT_GE(cl.count, 1u);
   }
@@ -107,10 +115,10 @@ TEST(Cluster, RefiningLaterGivesTheSameLabelsAsRefiningAtOnce) {
     for (double eps : {1e-6, 1e-4}) {
       ClusterOptions o;
       o.eps = eps;
-      Clustering at_once = ClusterVertices(topo, p0.data(), p1.data(), o);
+      Clustering at_once = Ok(ClusterVertices(topo, p0.data(), p1.data(), o));
       o.refine = false;
       ClusterReport rep;
-      Clustering later = ClusterVertices(topo, p0.data(), p1.data(), o, &rep);
+      Clustering later = Ok(ClusterVertices(topo, p0.data(), p1.data(), o, &rep));
       const uint32_t before = later.count;
       const std::vector<uint32_t> unrefined = later.label;
       RefineClusters(topo, p0.data(), p1.data(), rep.eps, &later);
@@ -130,7 +138,7 @@ TEST(Cluster, OneSetOfVertexMotionsServesEveryThreshold) {
   MCW_REQUIRE_DATA();
   const auto [p0, p1, topo] = ReadTwoFrames("cow.pc2", 10);
   ASSERT_FALSE(p0.empty());
-  const VertexMotions motions = FitVertexMotions(topo, p0.data(), p1.data(), nullptr);
+  const VertexMotions motions = Ok(FitVertexMotions(topo, p0.data(), p1.data(), nullptr));
   std::vector<uint32_t> counts;
   for (bool refine : {false, true}) {
     for (double eps : {0.0, 1e-6, 1e-4}) {
@@ -140,7 +148,7 @@ TEST(Cluster, OneSetOfVertexMotionsServesEveryThreshold) {
       ClusterReport shared_report, fresh_report;
       const Clustering shared =
           ClusterFromMotions(topo, p0.data(), p1.data(), motions, o, &shared_report);
-      const Clustering fresh = ClusterVertices(topo, p0.data(), p1.data(), o, &fresh_report);
+      const Clustering fresh = Ok(ClusterVertices(topo, p0.data(), p1.data(), o, &fresh_report));
       ExpectPartition(shared, topo);
       EXPECT_EQ(shared.label, fresh.label) << "eps " << eps << " refine " << refine;
       EXPECT_EQ(shared_report.eps, fresh_report.eps) << "eps " << eps;

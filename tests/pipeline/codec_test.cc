@@ -50,12 +50,12 @@ TEST(Transform, ForwardInverseIsExactForEveryLayout) {
           std::vector<int32_t> x(n * pitch), b(lanes, 77);
           for (size_t i = 0; i < x.size(); ++i) x[i] = int32_t((i * 7919) % 1000) - 500;
           const auto orig = x;
-          ForwardTransform(k, L, x.data(), lanes, pitch, b.data());
+          ASSERT_TRUE(ForwardTransform(k, L, x.data(), lanes, pitch, b.data()).ok());
           for (size_t i = 0; i < lanes; ++i) ASSERT_EQ(x[i], orig[i]) << "key frame must stay";
           for (size_t i = 0; i < x.size(); ++i)
             ASSERT_TRUE(i % pitch < lanes || x[i] == orig[i]) << "padding at " << i;
           ASSERT_TRUE(n < 2 || L.levels == 0 || x != orig) << "the transform changed nothing";
-          InverseTransform(k, L, x.data(), lanes, pitch, b.data());
+          ASSERT_TRUE(InverseTransform(k, L, x.data(), lanes, pitch, b.data()).ok());
           ASSERT_EQ(x, orig) << kernels::SchemeName(s) << " n=" << n << " L=" << levels;
           // Every frame belongs to exactly one subband.
           std::vector<int> seen(n, 0);

@@ -201,7 +201,7 @@ TEST(CoefficientCoder, DecodeInvertsEncode) {
           const int32_t* want = q.data() + t * pitch;
           for (size_t i = 0; i < lanes; ++i)
             ASSERT_EQ(back[t * pitch + i], want[i]) << "frame " << t << " lane " << i;
-          k.dequantize(want, expected.data(), lanes, steps[b]);
+          EXPECT_TRUE(k.dequantize(want, expected.data(), lanes, steps[b]).ok());
           for (size_t i = 0; i < lanes; ++i)
             ASSERT_EQ(dq[t * pitch + i], expected[i]) << "dequantized frame " << t << " lane " << i;
         }

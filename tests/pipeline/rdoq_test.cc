@@ -68,12 +68,13 @@ TEST(Rdoq, TradesErrorForBitsAndCodesAsItIs) {
     std::vector<int32_t> plain(frames * f.pitch, 0), plain_dq(frames * f.pitch, 0);
     for (const Subband& s : subbands)
       for (uint32_t p : s.positions) {
-        k.quantize(&f.c[p * f.pitch], &plain[p * f.pitch], f.lanes, step, step / 2);
-        k.dequantize(&plain[p * f.pitch], &plain_dq[p * f.pitch], f.lanes, step);
+        ASSERT_TRUE(
+            k.quantize(&f.c[p * f.pitch], &plain[p * f.pitch], f.lanes, step, step / 2).ok());
+        ASSERT_TRUE(k.dequantize(&plain[p * f.pitch], &plain_dq[p * f.pitch], f.lanes, step).ok());
       }
     RdoqQuantizer rdoq(f.topo, predictor, k, subbands, f.c.data());
     std::vector<int32_t> q(frames * f.pitch, 0), dq(frames * f.pitch, 0);
-    rdoq.Quantize(steps, roundings, q.data(), dq.data());
+    ASSERT_TRUE(rdoq.Quantize(steps, roundings, q.data(), dq.data()).ok());
     // dq is q dequantized.
     size_t changed = 0;
     for (const Subband& s : subbands)
@@ -106,8 +107,8 @@ TEST(Rdoq, TradesErrorForBitsAndCodesAsItIs) {
         for (size_t i = 0; i < f.lanes; ++i) ASSERT_EQ(back[p * f.pitch + i], q[p * f.pitch + i]);
     // Other steps, then the first again: the same values as the first time.
     std::vector<int32_t> q2(frames * f.pitch, 0), dq2(frames * f.pitch, 0);
-    rdoq.Quantize({step, 2 * step}, {step / 2, step}, q2.data(), dq2.data());
-    rdoq.Quantize(steps, roundings, q2.data(), dq2.data());
+    ASSERT_TRUE(rdoq.Quantize({step, 2 * step}, {step / 2, step}, q2.data(), dq2.data()).ok());
+    ASSERT_TRUE(rdoq.Quantize(steps, roundings, q2.data(), dq2.data()).ok());
     for (const Subband& s : subbands)
       for (uint32_t p : s.positions)
         for (size_t i = 0; i < f.lanes; ++i) {

@@ -75,15 +75,15 @@ TEST(ReconstructGof, ByLaneRangesEqualsAllLanesAtOnce) {
     const int32_t* const keys[] = {next_key.data(), nullptr};
     for (const int32_t* key : keys) {
       Buffer whole(size_t(g.n) * pitch, 0), ranged(size_t(g.n) * pitch, 0);
-      ReconstructLanes(ctx, g, PlanReconstruction(ctx, g, key), LaneRange{0, lanes}, whole.data(),
-                       pitch);
-      ReconstructGof(ctx, g, key, ranged.data());
+      const StatusOr<ReconstructionPlan> plan = PlanReconstruction(ctx, g, key);
+      ASSERT_TRUE(plan.ok()) << plan.status().ToString();
+      ASSERT_TRUE(ReconstructLanes(ctx, g, *plan, LaneRange{0, lanes}, whole.data(), pitch).ok());
+      ASSERT_TRUE(ReconstructGof(ctx, g, key, ranged.data()).ok());
       for (uint32_t t = 0; t < g.n; ++t)
         for (size_t i = 0; i < lanes; ++i)
           ASSERT_EQ(ranged[t * pitch + i], whole[t * pitch + i])
               << kernels::BackendName(b) << " frame " << t << " lane " << i
               << (key ? " (boundary)" : "");
-      EXPECT_TRUE(KernelStatus(*k).ok());
     }
   }
 }
