@@ -13,6 +13,7 @@
 #include <iterator>
 #include <map>
 
+#include "base/first_error.h"
 #include "io/file.h"
 #include "pipeline/format/container.h"
 #include "pipeline/entropy/corrections.h"
@@ -123,7 +124,6 @@ class McwReader final : public FrameReader {
                     key.data(), &parsed);
     }
     if (s.ok()) s = Finish(parsed, next_key, frames);
-    if (s.ok()) s = KernelStatus(*kernels_);
     payloads_.Put(std::move(payload));
     parsed_.Put(std::move(parsed));
     return s.ok() ? s : GofError(g, s);
@@ -160,12 +160,11 @@ class McwReader final : public FrameReader {
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
     const int32_t* next = next_key.empty() ? nullptr : next_key.data();
     if (cur.corrections.empty()) {
-      RebuildFloats(cur.data, next, frames);
-      return Status::Ok();
+      return RebuildFloats(cur.data, next, frames);
     }
     // The correction layer works on whole packed frames of grid ints.
     ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
-    ReconstructGof(*ctx_, cur.data, next, rec.data());
+    MCW_RETURN_IF_ERROR(ReconstructGof(*ctx_, cur.data, next, rec.data()));
     PackFrames(rec.data(), cur.data.n, lanes, pitch);
     return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(),
                             cur.corrections.size(), rec.data(), frames);
@@ -176,21 +175,24 @@ class McwReader final : public FrameReader {
   // parallel): each range rebuilt into a buffer of its own size, which
   // stays in cache while it becomes floats. No GOF-sized buffer of grid
   // ints is written and read back (in a fresh process, one to fault in).
-  void RebuildFloats(const GofData& gof, const int32_t* next_key, float* frames) const {
+  Status RebuildFloats(const GofData& gof, const int32_t* next_key, float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes();
-    const ReconstructionPlan plan = PlanReconstruction(*ctx_, gof, next_key);
+    MCW_ASSIGN_OR_RETURN(const ReconstructionPlan plan, PlanReconstruction(*ctx_, gof, next_key));
     const std::vector<LaneRange> ranges = LaneRanges(cfg);
+    FirstError error;
     tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
+      if (error.failed()) return;
       const LaneRange r = ranges[i];
       const size_t rp = kernels::FramePitch(r.size());
       ScopedBuffer rec(&range_buffers_, size_t(gof.n) * rp);
-      ReconstructLanes(*ctx_, gof, plan, r, rec.data(), rp);
+      if (!error.Note(ReconstructLanes(*ctx_, gof, plan, r, rec.data(), rp))) return;
       // Ranges start on whole vertices: lane j of a range has axis j % 3.
       for (uint32_t t = 0; t < gof.n; ++t)
         GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t) * lanes + r.begin,
                      r.size());
     });
+    return error.status();
   }
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its

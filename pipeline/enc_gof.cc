@@ -15,6 +15,7 @@
 #include <cstring>
 #include <memory>
 
+#include "base/first_error.h"
 #include "pipeline/model/affine.h"
 #include "pipeline/rate/allocate.h"
 #include "pipeline/format/bytes.h"
@@ -65,6 +66,9 @@ struct Variant {
   bool affine = false;
   uint32_t blend_radius = 0, affine_shift = 0;
   std::vector<int32_t> affine_params;  // the per-lane displacements: CodeGofVariant
+  // OK, or the kernels' failure while preparing or estimating it (then
+  // coeff is not usable): checked before the variant is coded.
+  Status status;
 };
 
 // Hops over which neighbouring clusters' motions blend (affine.h). Fixed a
@@ -81,6 +85,7 @@ struct GofClusters {
   VertexMotions motions;       // shared by the clusterings at other thresholds
   Clustering cl;
   double eps = 0;
+  Status status;  // OK, or the kernels' failure (then the rest is not usable)
 };
 GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOptions& options) {
   const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
@@ -96,7 +101,13 @@ GofClusters ClusterGof(const CodecContext& ctx, const Buffer& X, const EncodeOpt
   co.refine = false;
   co.kernels = &ctx.kernels;
   ClusterReport report;
-  c.motions = FitVertexMotions(ctx.topo, c.p0.data(), c.p1.data(), &ctx.kernels);
+  StatusOr<VertexMotions> motions =
+      FitVertexMotions(ctx.topo, c.p0.data(), c.p1.data(), &ctx.kernels);
+  if (!motions.ok()) {
+    c.status = motions.status();
+    return c;
+  }
+  c.motions = std::move(motions).value();
   c.cl = ClusterFromMotions(ctx.topo, c.p0.data(), c.p1.data(), c.motions, co, &report);
   c.eps = report.eps;
   return c;
@@ -167,8 +178,8 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   if (boundary) {
     B = next_key->decoded;
     if (compensate)
-      k.apply_displacement(B.data(), lane_index.data(), &v.disp[size_t(n - 1) * v.clusters * 3],
-                           lanes, -1);
+      v.status = k.apply_displacement(B.data(), lane_index.data(),
+                                      &v.disp[size_t(n - 1) * v.clusters * 3], lanes, -1);
   }
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
   std::vector<int32_t> units(v.disp.size());
@@ -178,6 +189,8 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   // (the coefficients replace X in place; sample 0 stays the key frame), by
   // lane ranges in parallel, each through all frames while in cache.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
+  FirstError errors;
+  errors.Note(v.status);
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
     kernels::GofArgs a = TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
@@ -187,8 +200,9 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
       a.disp = v.disp.data();
       a.disp_stride = size_t(v.clusters) * 3;
     }
-    k.forward_gof(a);
+    if (!errors.failed()) errors.Note(k.forward_gof(a));
   });
+  v.status = errors.status();
   v.coeff = std::move(X);
   return v;
 }
@@ -270,17 +284,21 @@ Variant PrepareAffineVariant(const CodecContext& ctx, Buffer X, const EncodedKey
   v.disp_bytes = EncodeAffineParams(v.affine_params, nd, v.clusters);
   // Step 4: the temporal lifting by lane ranges in parallel.
   const std::vector<LaneRange> ranges = LaneRanges(cfg);
+  FirstError errors;
   tbb::parallel_for(size_t(0), ranges.size(), [&](size_t i) {
     const LaneRange r = ranges[i];
-    k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
-                                boundary ? B.data() + r.begin : nullptr));
+    if (!errors.failed())
+      errors.Note(k.forward_gof(TransformArgs(layout, X.data() + r.begin, r.size(), pitch,
+                                              boundary ? B.data() + r.begin : nullptr)));
   });
+  v.status = errors.status();
   v.coeff = std::move(X);
   return v;
 }
 
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
-                    const Variant& v, double rms_grid, size_t lanes, size_t pitch);
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch,
+                    FirstError* errors);
 
 // The index of least cost along an axis of `count` candidates, by local
 // search: from `start` (default the middle) and its two neighbours, then
@@ -329,15 +347,21 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
                           const GofClusters* known = nullptr, double* cost = nullptr) {
   const CodecConfig& cfg = ctx.config;
   const GofClusters base = known ? *known : ClusterGof(ctx, X, options);
+  if (!base.status.ok()) {
+    Variant failed;
+    failed.status = base.status;
+    return failed;
+  }
   std::vector<double> scales = {1};
   if (!(options.cluster_eps > 0)) scales = {1, 4, 16, 64, 256};
   std::vector<Variant> v(scales.size());
   std::vector<double> v_cost(scales.size(), INFINITY);
   std::vector<Clustering> clusterings(scales.size());
   std::vector<AffineModel> models(scales.size());
+  FirstError errors;
   auto estimate = [&](const Variant& x) {
     CoefficientCoder probe(ctx.topo, cfg.predictor, ctx.kernels);
-    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch());
+    return EstimateCost(ctx.kernels, probe, layout, x, rms_grid, cfg.lanes(), cfg.pitch(), &errors);
   };
   auto copy_of_x = [&] {
     Buffer Xc = GetBuffer(ctx.buffers, X.size());
@@ -401,22 +425,30 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
   for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
   if (cost) *cost = w_cost[pick];
+  // Any variant tried whose kernels failed fails the choice.
+  if (errors.failed()) w[pick].status = errors.status();
   return std::move(w[pick]);
 }
 
 // Estimated bits of a variant: its side information plus its subbands
 // quantized at the high-rate steps sqrt(12 / w) * rms (first sample of each).
+// Where the variant or the kernels failed: infinity, the failure noted in
+// *errors.
 double EstimateCost(const kernels::Kernels& k, CoefficientCoder& coder, const GofLayout& layout,
-                    const Variant& v, double rms_grid, size_t lanes, size_t pitch) {
+                    const Variant& v, double rms_grid, size_t lanes, size_t pitch,
+                    FirstError* errors) {
+  if (!errors->Note(v.status)) return INFINITY;
   double bits = 8.0 * (v.labels_bytes.size() + v.disp_bytes.size());
   std::vector<int32_t> q(lanes);
   const std::vector<uint32_t> first = {0};
   for (const Subband& s : layout.subbands) {
     const int32_t step = static_cast<int32_t>(
         std::clamp(std::round(std::sqrt(12.0 / s.weight) * rms_grid), 1.0, 1e9));
-    k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step,
-               RoundingFor(s, step));
+    if (!errors->Note(k.quantize(&v.coeff[size_t(s.positions[0]) * pitch], q.data(), lanes, step,
+                                 RoundingFor(s, step))))
+      return INFINITY;
     bits += coder.EstimateBits(first, q.data()) * s.positions.size();
+    if (!errors->Note(coder.status())) return INFINITY;
   }
   return bits;
 }
@@ -435,7 +467,7 @@ int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
       std::clamp(std::round(std::sqrt(12.0 / w) * rms_grid), 1.0, double(1 << 24)));
 }
 
-EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step) {
+StatusOr<EncodedKey> EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t step) {
   const size_t lanes = ctx.config.lanes();
   EncodedKey key;
   key.step = step;
@@ -444,11 +476,13 @@ EncodedKey EncodeKeyFrame(const CodecContext& ctx, const float* frame, int32_t s
   Subband ks;
   ks.key = true;
   ks.positions = {0};
-  QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, lanes, ks.positions);
+  MCW_RETURN_IF_ERROR(
+      QuantizeSubband(ctx.kernels, ks, step, x.data(), q.data(), lanes, lanes, ks.positions));
   CoefficientCoder coder(ctx.topo, ctx.config.predictor, ctx.kernels);
   key.bytes = coder.Encode({ks}, q.data());
+  MCW_RETURN_IF_ERROR(coder.status());
   key.decoded.resize(lanes);
-  ctx.kernels.dequantize(q.data(), key.decoded.data(), lanes, step);
+  MCW_RETURN_IF_ERROR(ctx.kernels.dequantize(q.data(), key.decoded.data(), lanes, step));
   return key;
 }
 
@@ -474,7 +508,8 @@ static Status AddCorrections(const CodecContext& ctx, const GofBudget& budget, c
   if (!lossless && budget.kind != GofBudget::kMaxError) return Status::Ok();
   ScopedBuffer scoped(ctx.buffers, size_t(n) * cfg.pitch());
   Buffer& rec = scoped.get();
-  ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data());
+  MCW_RETURN_IF_ERROR(
+      ReconstructGof(ctx, g, next_key ? next_key->decoded.data() : nullptr, rec.data()));
   PackFrames(rec.data(), n, lanes, cfg.pitch());
   rec.resize(size_t(n) * lanes);
   const double E = budget.value;
@@ -600,14 +635,17 @@ StatusOr<Buffer> AdoptVariant(const CodecContext& ctx, const EncodedKey& key, Va
 
 // Stage: the measured rate-distortion curve of every subband of the lifted
 // coefficients C, in parallel.
-std::vector<SubbandRd> MeasureCurves(const CodecContext& ctx, const GofLayout& layout,
-                                     const Buffer& C, double rms_grid, bool bits_budget,
-                                     bool rdoq) {
+StatusOr<std::vector<SubbandRd>> MeasureCurves(const CodecContext& ctx, const GofLayout& layout,
+                                               const Buffer& C, double rms_grid, bool bits_budget,
+                                               bool rdoq) {
   const size_t lanes = ctx.config.lanes(), pitch = ctx.config.pitch();
   std::vector<SubbandRd> rd(layout.subbands.size());
+  FirstError errors;
   tbb::parallel_for(size_t(0), rd.size(), [&](size_t s) {
-    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget, rdoq);
+    rd[s] = MeasureRd(ctx, layout.subbands[s], C.data(), lanes, pitch, rms_grid, bits_budget, rdoq,
+                      &errors);
   });
+  MCW_RETURN_IF_ERROR(errors.status());
   return rd;
 }
 
@@ -615,15 +653,15 @@ std::vector<SubbandRd> MeasureCurves(const CodecContext& ctx, const GofLayout& l
 // kExact): the R-D curves of C, then the closed loop on the measured error
 // (kDistortion, kMaxError) or on the coded size (kBits), through the GOF's
 // quantizer. enc: the GOF with its variant adopted.
-std::vector<int32_t> RateControl(const CodecContext& ctx, const float* frames,
-                                 const EncodedKey& key, const EncodedGof& enc, const Buffer& C,
-                                 const GofBudget& budget, double rms_grid,
-                                 GofQuantizer& quantizer) {
+StatusOr<std::vector<int32_t>> RateControl(const CodecContext& ctx, const float* frames,
+                                           const EncodedKey& key, const EncodedGof& enc,
+                                           const Buffer& C, const GofBudget& budget,
+                                           double rms_grid, GofQuantizer& quantizer) {
   const CodecConfig& cfg = ctx.config;
   const GofData& g = enc.data;
-  const std::vector<SubbandRd> rd =
-      MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits,
-                    budget.kind == GofBudget::kDistortion && ctx.config.rdoq);
+  MCW_ASSIGN_OR_RETURN(const std::vector<SubbandRd> rd,
+                       MeasureCurves(ctx, g.layout, C, rms_grid, budget.kind == GofBudget::kBits,
+                                     budget.kind == GofBudget::kDistortion && ctx.config.rdoq));
   if (budget.kind == GofBudget::kBits) {
     // Closed loop on the actual coded size: keep the allocation that lands
     // nearest the budget, less the GOF's side information.
@@ -655,6 +693,7 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
                                     double rms_grid) {
   const CodecConfig& cfg = ctx.config;
   GofData& g = enc.data;
+  MCW_RETURN_IF_ERROR(chosen.status);
   MCW_ASSIGN_OR_RETURN(Buffer C, AdoptVariant(ctx, key, std::move(chosen), &enc));
   const size_t S = g.layout.subbands.size();
   g.steps.assign(S, 1);
@@ -667,15 +706,16 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
     // the closed loop measures its error like any other.
     GofQuantizer quantizer(ctx, frames, next_key, C,
                            budget.kind == GofBudget::kDistortion && cfg.rdoq, &enc);
-    const std::vector<int32_t> steps =
-        budget.kind == GofBudget::kExact || S == 0
-            ? std::vector<int32_t>(S, 1)
-            : RateControl(ctx, frames, key, enc, C, budget, rms_grid, quantizer);
+    std::vector<int32_t> steps(S, 1);
+    if (budget.kind != GofBudget::kExact && S > 0) {
+      MCW_ASSIGN_OR_RETURN(steps,
+                           RateControl(ctx, frames, key, enc, C, budget, rms_grid, quantizer));
+    }
     quantizer.Code(steps);  // unless the closed loop coded them last
     quantizer.Measure();
+    MCW_RETURN_IF_ERROR(quantizer.status());  // the kernels' first failure in any step
   }
   MCW_RETURN_IF_ERROR(AddCorrections(ctx, budget, frames, next_key, &enc));
-  MCW_RETURN_IF_ERROR(KernelStatus(ctx.kernels));
   // GOF buffers back to the pool.
   PutBuffer(ctx.buffers, std::move(C));
   PutBuffer(ctx.buffers, std::move(g.coeff));
@@ -820,6 +860,11 @@ AutoVariants PrepareAutoVariants(const GofInputs& in, Buffer X) {
       },
       [&] {
         a.clusters = ClusterGof(ctx, Xc, in.options);
+        if (!a.clusters.status.ok()) {  // the kernels failed: CodeGofVariant returns it
+          PutBuffer(ctx.buffers, std::move(Xc));
+          a.comp.status = a.clusters.status;
+          return;
+        }
         a.comp = PrepareVariant(ctx, std::move(Xc), in.B, in.key, in.next_key, &a.clusters.cl,
                                 in.disp_step);
       });
@@ -847,17 +892,23 @@ Judged JudgeTranslation(const GofInputs& in, AutoVariants* a, double* refine_sec
   const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
   CoefficientCoder probe(ctx.topo, cfg.predictor, k), probe2(ctx.topo, cfg.predictor, k);
   Judged j;
+  FirstError errors;  // a kernel failure in an estimate fails the chosen variant
   tbb::parallel_invoke(
-      [&] { j.without = EstimateCost(k, probe, in.layout, a->plain, in.rms_grid, lanes, pitch); },
-      [&] { j.with = EstimateCost(k, probe2, in.layout, a->comp, in.rms_grid, lanes, pitch); });
-  if (in.options.refine_clusters && j.with < kWorthRefining * j.without) {
+      [&] {
+        j.without = EstimateCost(k, probe, in.layout, a->plain, in.rms_grid, lanes, pitch, &errors);
+      },
+      [&] {
+        j.with = EstimateCost(k, probe2, in.layout, a->comp, in.rms_grid, lanes, pitch, &errors);
+      });
+  if (!errors.failed() && in.options.refine_clusters && j.with < kWorthRefining * j.without) {
     RefineGofClusters(ctx, in.options, &a->clusters, refine_seconds);
     PutBuffer(ctx.buffers, std::move(a->comp.coeff));
     a->comp = PrepareVariant(ctx, GridInts(ctx, in.frames, in.n), in.B, in.key, in.next_key,
                              &a->clusters.cl, in.disp_step);
-    j.with = EstimateCost(k, probe, in.layout, a->comp, in.rms_grid, lanes, pitch);
+    j.with = EstimateCost(k, probe, in.layout, a->comp, in.rms_grid, lanes, pitch, &errors);
   }
   j.chosen = j.with < j.without || a->comp.clusters <= 1 ? std::move(a->comp) : std::move(a->plain);
+  if (errors.failed()) j.chosen.status = errors.status();
   return j;
 }
 
@@ -878,6 +929,11 @@ std::vector<Variant> CandidateVariants(const GofInputs& in, Buffer X, double* re
   }
   if (cfg.compensation == Compensation::kOn) {
     GofClusters clusters = ClusterGof(ctx, X, in.options);
+    if (!clusters.status.ok()) {  // the kernels failed: CodeGofVariant returns it
+      PutBuffer(ctx.buffers, std::move(X));
+      out.emplace_back().status = clusters.status;
+      return out;
+    }
     RefineGofClusters(ctx, in.options, &clusters, refine_seconds);
     out.push_back(
         PrepareVariant(ctx, std::move(X), in.B, in.key, in.next_key, &clusters.cl, in.disp_step));

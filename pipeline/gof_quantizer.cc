@@ -13,13 +13,24 @@ int32_t RoundingFor(const Subband& s, int32_t step) {
   return static_cast<int32_t>(std::min<int64_t>(step - 1, (int64_t(step) * num) / 16));
 }
 
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
-                     int32_t* q, size_t lanes, size_t pitch,
-                     const std::vector<uint32_t>& positions) {
+Status QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
+                       int32_t* q, size_t lanes, size_t pitch,
+                       const std::vector<uint32_t>& positions) {
   const int32_t r = RoundingFor(s, step);
   for (uint32_t p : positions)
-    k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r);
+    MCW_RETURN_IF_ERROR(k.quantize(c + size_t(p) * pitch, q + size_t(p) * pitch, lanes, step, r));
+  return Status::Ok();
 }
+
+namespace {
+
+// The plan, or an empty one with its failure noted in *errors.
+ReconstructionPlan PlanOrNote(StatusOr<ReconstructionPlan> plan, FirstError* errors) {
+  if (!errors->Note(plan.status())) return ReconstructionPlan();
+  return std::move(plan).value();
+}
+
+}  // namespace
 
 GofQuantizer::GofQuantizer(const CodecContext& ctx, const float* frames, const EncodedKey* next_key,
                            const Buffer& C, bool use_rdoq, EncodedGof* enc)
@@ -30,8 +41,9 @@ GofQuantizer::GofQuantizer(const CodecContext& ctx, const float* frames, const E
       n_(enc->data.n),
       q_(ctx.buffers, size_t(enc->data.n) * ctx.config.pitch()),
       ranges_(LaneRanges(ctx.config)),
-      plan_(PlanReconstruction(ctx, enc->data,
-                               enc->data.boundary ? next_key->decoded.data() : nullptr)),
+      plan_(PlanOrNote(PlanReconstruction(ctx, enc->data,
+                                          enc->data.boundary ? next_key->decoded.data() : nullptr),
+                       &errors_)),
       coder_(ctx.topo, ctx.config.predictor, ctx.kernels) {
   lane_origin_.resize(ranges_.empty() ? 0 : ranges_[0].size());
   for (size_t j = 0; j < lane_origin_.size(); ++j) lane_origin_[j] = ctx.config.grid.origin[j % 3];
@@ -52,6 +64,7 @@ void GofQuantizer::Code(const std::vector<int32_t>& steps) {
   if (coded_ && coded_steps_ == steps) return;
   if (!quantized_ || enc_.data.steps != steps) Quantize(steps);
   enc_.coefficients = coder_.Encode(enc_.data.layout.subbands, q_.get().data());
+  errors_.Note(coder_.status());
   coded_steps_ = steps;
   coded_ = true;
 }
@@ -93,14 +106,14 @@ double GofQuantizer::Run(const std::vector<int32_t>* steps, bool rebuild) {
     std::vector<int32_t> roundings(subbands.size());
     for (size_t s = 0; s < subbands.size(); ++s)
       roundings[s] = RoundingFor(subbands[s], (*steps)[s]);
-    rdoq_->Quantize(*steps, roundings, q, g.coeff.data());
+    errors_.Note(rdoq_->Quantize(*steps, roundings, q, g.coeff.data()));
   }
   tbb::parallel_for(size_t(0), ranges_.size(), [&](size_t i) {
     const LaneRange r = ranges_[i];
     if (steps && !rdoq_)
-      ctx_.kernels.quantize_frames({r.size(), pitch, C_.data() + r.begin, q + r.begin,
-                                    g.coeff.data() + r.begin, f.positions.size(),
-                                    f.positions.data(), f.steps.data(), f.roundings.data()});
+      errors_.Note(ctx_.kernels.quantize_frames(
+          {r.size(), pitch, C_.data() + r.begin, q + r.begin, g.coeff.data() + r.begin,
+           f.positions.size(), f.positions.data(), f.steps.data(), f.roundings.data()}));
     if (rebuild) MeasureRange(i);
   });
   if (!rebuild) return -1.0;
@@ -120,7 +133,12 @@ void GofQuantizer::MeasureRange(size_t i) {
   const size_t lanes = ctx_.config.lanes();
   const size_t rp = kernels::FramePitch(r.size());
   Buffer rec = GetBuffer(&range_buffers_, size_t(n_) * rp);
-  ReconstructLanes(ctx_, enc_.data, plan_, r, rec.data(), rp);
+  if (errors_.failed() ||
+      !errors_.Note(ReconstructLanes(ctx_, enc_.data, plan_, r, rec.data(), rp))) {
+    range_e_[i] = range_m_[i] = 0;  // not usable: status() says so
+    PutBuffer(&range_buffers_, std::move(rec));
+    return;
+  }
   // Per lane the decoded float (Grid::ToFloat) minus the input, squared,
   // in a loop that vectorizes (the axis of lane j is j % 3: ranges start
   // on whole vertices); then per vertex, for the sum and the largest.

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pipeline/entropy/coefficients.h"
+#include "base/first_error.h"
 #include "pipeline/gof.h"
 #include "pipeline/rate/closed_loop.h"
 #include "pipeline/rate/rdoq.h"
@@ -26,9 +27,9 @@ int32_t RoundingFor(const Subband& s, int32_t step);
 
 // The samples `positions` of subband s quantized at `step`: c and q hold
 // frames `pitch` apart, `lanes` each.
-void QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
-                     int32_t* q, size_t lanes, size_t pitch,
-                     const std::vector<uint32_t>& positions);
+Status QuantizeSubband(const kernels::Kernels& k, const Subband& s, int32_t step, const int32_t* c,
+                       int32_t* q, size_t lanes, size_t pitch,
+                       const std::vector<uint32_t>& positions);
 
 // One GOF quantized at a set of steps per subband. `enc` is the GOF being
 // coded, its variant adopted (enc->data's layout, clusters, displacements
@@ -59,6 +60,9 @@ class GofQuantizer final : public StepsTrial {
   void Code(const std::vector<int32_t>& steps);
   // The steps enc->coefficients holds (empty before any Code).
   const std::vector<int32_t>& coded_steps() const { return coded_steps_; }
+  // OK, or the kernels' first failure in any step so far (kUnavailable):
+  // then enc's coefficients and error are not usable.
+  Status status() const { return errors_.status(); }
 
   // StepsTrial: quantized at `steps`, rebuilt and measured; the squared error.
   double MeasuredError(const std::vector<int32_t>& steps) override;
@@ -88,6 +92,7 @@ class GofQuantizer final : public StepsTrial {
   const uint32_t n_;
   ScopedBuffer q_;  // the quantized GOF (only the subbands' positions are written)
   std::vector<LaneRange> ranges_;
+  FirstError errors_;  // before plan_, which may note one
   ReconstructionPlan plan_;
   Pool<Buffer> range_buffers_;       // a range's reconstruction, one per range at work
   std::vector<double> lane_origin_;  // the grid origin of each lane of a range

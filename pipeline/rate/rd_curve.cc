@@ -213,7 +213,8 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 }
 
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq) {
+                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq,
+                    FirstError* errors) {
   const kernels::Kernels& k = ctx.kernels;
   SubbandRd rd;
   rd.weight = sb.weight;
@@ -255,14 +256,16 @@ SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C
     // The picks are quantized at every step (cheap next to coding them): a
     // step that zeroes them all is priced (a flag per sample) and ends the
     // ladder, since coarser steps change nothing.
-    QuantizeSubband(k, sb, step, sample.local.data(), scratch.data(), lanes, pitch,
-                    sample.local_pos);
+    if (!errors->Note(QuantizeSubband(k, sb, step, sample.local.data(), scratch.data(), lanes,
+                                      pitch, sample.local_pos)))
+      return rd;
     bool zero = true;
     for (size_t j = 0; j < sample.picks; ++j)
       zero = zero && AllZero(scratch.data() + j * pitch, lanes);
     const double rdoq_ratio = rdoq && !zero ? optimise_picks(step) : 1.0;
     if (price[i] || zero || rdoq)
       pt.bits = coder.EstimateBits(sample.local_pos, scratch.data()) * sample.rate_scale;
+    if (!errors->Note(coder.status())) return rd;
     const QuantizationStats qs = Quantization(sample.mags, RoundingFor(sb, step), step);
     pt.dist = qs.dist * sample.dist_scale * rdoq_ratio;
     rd.points.push_back(pt);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/first_error.h"
 #include "pipeline/gof.h"
 #include "pipeline/rate/allocate.h"
 
@@ -52,8 +53,9 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 // coder there (the proxy's ratio to the real rate does not carry over to
 // RDOQ's output), and the sampled distortion is scaled by the ratio of their
 // optimised to their plainly rounded error (RDOQ depends on the neighbours,
-// not on |c| alone).
+// not on |c| alone). A kernel failure is noted in *errors (the curve is
+// then not usable).
 SubbandRd MeasureRd(const CodecContext& ctx, const Subband& sb, const int32_t* C, size_t lanes,
-                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq);
+                    size_t pitch, double rms_grid, bool bits_budget, bool rdoq, FirstError* errors);
 
 }  // namespace mcw
