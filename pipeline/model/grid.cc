@@ -93,8 +93,12 @@ Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value,
       const double rms = value / 100.0 * std::sqrt(stats.kg_denominator / std::max(1.0, n));
       *per_coordinate_rms = rms;
       // Grid rounding adds step^2 / 12 per coordinate: with step = rms / 8
-      // that is 0.13% of the budget.
-      g.step = rms / 8;
+      // that is 0.13% of the budget. A short set's error is mostly its key
+      // frame's, whose step (about 3.5 rms) is a whole number of grid steps:
+      // at rms / 8 one step more or less moves its error by 7 % or more, as
+      // much as the 5 % window under a KG target allows (10 % of the squared
+      // error), so its grid is 4x finer.
+      g.step = stats.frames < kShortSetFrames ? rms / 32 : rms / 8;
       break;
     }
     case TargetKind::kMaxError:

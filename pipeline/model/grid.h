@@ -66,6 +66,11 @@ struct Grid {
 constexpr int kBpvfGridBits = 18;
 constexpr int kFinestGridBits = 24;
 
+// A set of fewer frames than this is short (issue #19): it is one GOF, whose
+// key frame's step the encoder searches (enc_planned_gof.cc), and its --kg
+// grid is finer, so that the key frame's step can land its error near a target.
+constexpr uint32_t kShortSetFrames = 16;
+
 // The grid for a target. `per_coordinate_rms` is the error budget it must stay
 // far below (0 when the target gives none, e.g. bpvf). `bpvf_grid_bits`: the
 // bpvf grid's 2^bits steps across the box.
