@@ -9,6 +9,7 @@
 
 #include "pipeline/format/container.h"
 #include "pipeline/enc_plan.h"
+#include "pipeline/model/grid.h"
 #include "pipeline/model/transform.h"
 
 #include <tbb/parallel_invoke.h>
@@ -55,15 +56,15 @@ constexpr double kKeyShare = 0.25;
 // frame's error meets it, so the step chosen above (for long sequences) is
 // only where a search starts: the GOF is coded again with the key frame's
 // step made coarser by these factors until the whole GOF no longer meets
-// the target, then between the last two, and the smallest result is kept.
+// the target, then between the factor of the smallest result and the next
+// one, and the smallest result is kept.
 // A one-frame file is then its key frame near the target (issue #19: one
 // frame of fox asked KG 0.5 got 0.140 at 75.6 bpvf). The search codes the
-// GOF up to 13 times, so it runs only for sets of fewer than
-// kLoneGofMaxFrames frames (the short inputs of issue #19) of at most
+// GOF up to 14 times, so it runs only for sets of fewer than
+// kShortSetFrames frames (the short inputs of issue #19) of at most
 // kLoneGofMaxWork vertex-frames, which bounds the time it adds.
 constexpr double kLoneKeyCoarsening[] = {1.5, 2, 3, 4, 6, 8, 12, 16};
-constexpr int kLoneKeyBisections = 4;
-constexpr uint32_t kLoneGofMaxFrames = 16;
+constexpr int kLoneKeyBisections = 5;
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
 EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
@@ -135,43 +136,53 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
         enc = std::move(trial);
       }
     }
-  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 &&
-             n < kLoneGofMaxFrames && uint64_t(n) * V <= kLoneGofMaxWork) {
+  } else if (budget.kind == GofBudget::kDistortion && cfg.gof_count() == 1 && n < kShortSetFrames &&
+             uint64_t(n) * V <= kLoneGofMaxWork) {
     const int32_t step = key.step;
     MCW_ASSIGN_OR_RETURN(
         enc, EncodeGof(ctx, frames.data(), n, std::move(key), nullptr, budget, options));
     size_t best = enc.Serialize().size();
-    // Codes the GOF with the key frame's step times f; true when it meets
-    // the target (and keeps it when it is the smallest so far).
-    auto try_factor = [&](double f) -> StatusOr<bool> {
+    // Codes the GOF with the key frame's step times f; whether it meets the
+    // target, and whether it is the smallest result so far (then kept).
+    struct Trial {
+      bool meets = false, smallest = false;
+    };
+    auto try_factor = [&](double f) -> StatusOr<Trial> {
       const int32_t coarser = static_cast<int32_t>(std::min(std::round(step * f), double(1 << 24)));
       EncodedKey wider = EncodeKeyFrame(ctx, frames.data(), coarser);
       MCW_ASSIGN_OR_RETURN(EncodedGof trial, EncodeGof(ctx, frames.data(), n, std::move(wider),
                                                        nullptr, budget, options));
-      if (trial.error > budget.value) return false;
+      Trial t;
+      t.meets = trial.error <= budget.value;
       const size_t size = trial.Serialize().size();
-      if (size < best) {
+      if (t.meets && size < best) {
         best = size;
         enc = std::move(trial);
+        t.smallest = true;
       }
-      return true;
+      return t;
     };
-    // Bracket: the coarsest factor of the ladder that meets the target and
-    // the next one, which does not; then halve that bracket (geometrically)
-    // kLoneKeyBisections times.
-    double good = 1, bad = 0;
+    // Ladder: coarser factors until one misses the target. The size falls
+    // with the key's step until the detail bands must start repairing the
+    // key frame's error (a set of 2+ frames: its other frames reach it) or
+    // the target is missed (one frame), so the smallest result lies between
+    // the factor that gave it (`low`) and the next one tried (`high`); that
+    // bracket is then halved (geometrically) kLoneKeyBisections times.
+    double low = 1, high = 0;
     for (double f : kLoneKeyCoarsening) {
-      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(f));
-      if (!meets) {
-        bad = f;
-        break;
+      MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(f));
+      if (t.smallest) {
+        low = f;
+        high = 0;
+      } else if (high == 0) {
+        high = f;
       }
-      good = f;
+      if (!t.meets) break;
     }
-    for (int i = 0; bad > 0 && i < kLoneKeyBisections; ++i) {
-      const double mid = std::sqrt(good * bad);
-      MCW_ASSIGN_OR_RETURN(const bool meets, try_factor(mid));
-      (meets ? good : bad) = mid;
+    for (int i = 0; high > 0 && i < kLoneKeyBisections; ++i) {
+      const double mid = std::sqrt(low * high);
+      MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(mid));
+      (t.smallest ? low : high) = mid;
     }
   } else {
     MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key),
