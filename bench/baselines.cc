@@ -3,10 +3,12 @@
 // mcw_baselines: the per-frame and PCA coders mcw is compared with, run on
 // the same sequences in the same harness (bench/README.md).
 //
-//   mcw_baselines SEQ.pc2 [--quick]
-// prints CSV: sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s,peak_rss_mib
-// (peak RSS of the process while the row ran, the whole input sequence and
-// its decoded copy in memory included; PCA's rows include the one SVD).
+//   mcw_baselines SEQ.pc2 [--quick] [--only draco|meshopt|pca] [--frames N] [--speed S]
+// (--frames N: the first N frames only, e.g. 1 for a key frame's
+// comparison; --speed S: Draco at that speed only) prints CSV:
+// sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s,peak_rss_mib (peak RSS of the process
+// while the row ran, the whole input sequence and its decoded copy in memory included; PCA's rows
+// include the one SVD).
 //
 // Each baseline's distortion is measured on its real decoded output:
 //  - draco: every frame as a Draco mesh (libdraco), positions quantized to
@@ -33,7 +35,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -126,11 +130,13 @@ std::unique_ptr<draco::Mesh> DracoMesh(const Sequence& s, const float* pos, bool
   return m;
 }
 
-void Draco(const Sequence& s, const std::string& name, bool quick) {
+void Draco(const Sequence& s, const std::string& name, bool quick, int only_speed) {
   const uint32_t V = s.vertex_count;
   const std::vector<int> bits =
       quick ? std::vector<int>{10, 12} : std::vector<int>{8, 9, 10, 11, 12, 13, 14};
-  const std::vector<int> speeds = quick ? std::vector<int>{0} : std::vector<int>{0, 5, 10};
+  const std::vector<int> speeds = only_speed >= 0 ? std::vector<int>{only_speed}
+                                  : quick         ? std::vector<int>{0}
+                                                  : std::vector<int>{0, 5, 10};
   for (int speed : speeds) {
     for (int b : bits) {
       mcw::bench::ResetPeakRss();
@@ -347,14 +353,22 @@ void Pca(const Sequence& s, const std::string& name, bool quick) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: mcw_baselines SEQ.pc2 [--quick] [--only draco|meshopt|pca]\n");
+    std::fprintf(stderr,
+                 "usage: mcw_baselines SEQ.pc2 [--quick] [--only draco|meshopt|pca] [--frames N] "
+                 "[--speed S]\n");
     return 2;
   }
   bool quick = false;
   std::string only;
+  uint32_t frames = UINT32_MAX;
+  int speed = -1;
   for (int i = 2; i < argc; ++i) {
     if (std::string(argv[i]) == "--quick") quick = true;
     if (std::string(argv[i]) == "--only" && i + 1 < argc) only = argv[++i];
+    if (std::string(argv[i]) == "--frames" && i + 1 < argc)
+      frames = uint32_t(std::max(1L, std::strtol(argv[++i], nullptr, 10)));
+    if (std::string(argv[i]) == "--speed" && i + 1 < argc)
+      speed = int(std::clamp(std::strtol(argv[++i], nullptr, 10), 0L, 10L));
   }
   auto r = mcw::OpenSequence(argv[1]);
   if (!r.ok()) {
@@ -363,9 +377,12 @@ int main(int argc, char** argv) {
   }
   auto s = mcw::ReadAll(**r);
   if (!s.ok()) return 65;
+  // The first `frames` frames alone.
+  s->frame_count = std::min(s->frame_count, frames);
+  s->positions.resize(size_t(s->frame_count) * s->vertex_count * 3);
   const std::string name = mcw::BaseName(mcw::StripExtension(argv[1]));
   std::printf("sequence,coder,setting,bytes,bpvf,kg,encode_s,decode_s,peak_rss_mib\n");
-  if (only.empty() || only == "draco") Draco(*s, name, quick);
+  if (only.empty() || only == "draco") Draco(*s, name, quick, speed);
   if (only.empty() || only == "meshopt") Meshopt(*s, name, quick);
   if (only.empty() || only == "pca") Pca(*s, name, quick);
   return 0;
