@@ -65,6 +65,7 @@ constexpr double kKeyShare = 0.25;
 // kLoneGofMaxWork vertex-frames, which bounds the time it adds.
 constexpr double kLoneKeyCoarsening[] = {1.5, 2, 3, 4, 6, 8, 12, 16};
 constexpr int kLoneKeyBisections = 5;
+constexpr uint32_t kSizeBracketFrames = 4;
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
 EncodedKey EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
@@ -168,10 +169,14 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
     // the target is missed (one frame), so the smallest result lies between
     // the factor that gave it (`low`) and the next one tried (`high`); that
     // bracket is then halved (geometrically) kLoneKeyBisections times.
+    // Sets of kSizeBracketFrames or more keep the bracket they had (the
+    // last factor that met the target and the first that did not, bisected
+    // one time less), so the golden 12-frame encode keeps its bytes.
+    const bool by_size = n < kSizeBracketFrames;
     double low = 1, high = 0;
     for (double f : kLoneKeyCoarsening) {
       MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(f));
-      if (t.smallest) {
+      if (by_size ? t.smallest : t.meets) {
         low = f;
         high = 0;
       } else if (high == 0) {
@@ -179,10 +184,10 @@ StatusOr<GofOutput> EncodeGofOf(const FilePlan& plan, uint32_t g, const std::vec
       }
       if (!t.meets) break;
     }
-    for (int i = 0; high > 0 && i < kLoneKeyBisections; ++i) {
+    for (int i = 0; high > 0 && i < kLoneKeyBisections - (by_size ? 0 : 1); ++i) {
       const double mid = std::sqrt(low * high);
       MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(mid));
-      (t.smallest ? low : high) = mid;
+      ((by_size ? t.smallest : t.meets) ? low : high) = mid;
     }
   } else {
     MCW_ASSIGN_OR_RETURN(enc, EncodeGof(ctx, frames.data(), n, std::move(key),
