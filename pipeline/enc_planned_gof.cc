@@ -65,7 +65,6 @@ constexpr double kKeyShare = 0.25;
 // kLoneGofMaxWork vertex-frames, which bounds the time it adds.
 constexpr double kLoneKeyCoarsening[] = {1.5, 2, 3, 4, 6, 8, 12, 16};
 constexpr int kLoneKeyBisections = 5;
-constexpr uint32_t kSizeBracketFrames = 4;
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
 StatusOr<EncodedKey> EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
@@ -173,10 +172,10 @@ StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames,
   // the target is missed (one frame), so the smallest result lies between
   // the factor that gave it (`low`) and the next one tried (`high`); that
   // bracket is then halved (geometrically) kLoneKeyBisections times.
-  // Sets of kSizeBracketFrames or more keep the bracket they had (the
+  // Sets of kTinySetFrames or more keep the bracket they had (the
   // last factor that met the target and the first that did not, bisected
   // one time less), so the golden 12-frame encode keeps its bytes.
-  const bool by_size = n < kSizeBracketFrames;
+  const bool by_size = n < kTinySetFrames;
   double low = 1, high = 0;
   for (double f : kLoneKeyCoarsening) {
     MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(f));

@@ -97,10 +97,8 @@ Grid ChooseGrid(const SequenceStats& stats, TargetKind target, double value,
       // frame's, whose step (about 3.5 rms) is a whole number of grid steps:
       // at rms / 8 one step more or less moves its error by 7 % or more, as
       // much as the 5 % window under a KG target allows (10 % of the squared
-      // error), so its grid is 4x finer. Only for sets of up to 3 frames: the
-      // golden 12-frame encode keeps its bytes.
-      constexpr uint32_t kFinerGridFrames = 4;
-      g.step = stats.frames < kFinerGridFrames ? rms / 32 : rms / 8;
+      // error), so its grid is 4x finer. Only for tiny sets (kTinySetFrames).
+      g.step = stats.frames < kTinySetFrames ? rms / 32 : rms / 8;
       break;
     }
     case TargetKind::kMaxError:

@@ -67,9 +67,13 @@ constexpr int kBpvfGridBits = 18;
 constexpr int kFinestGridBits = 24;
 
 // A set of fewer frames than this is short (issue #19): it is one GOF, whose
-// key frame's step the encoder searches (enc_planned_gof.cc), and its --kg
-// grid is finer, so that the key frame's step can land its error near a target.
+// key frame's step the encoder searches (enc_planned_gof.cc).
 constexpr uint32_t kShortSetFrames = 16;
+// A set of fewer frames than this (1 to 3) is tiny: its error is mostly its
+// key frame's, so its --kg grid is 4x finer (grid.cc) and the key step search
+// brackets its smallest result (enc_planned_gof.cc). Larger short sets keep
+// the grid and search they had (the golden 12-frame encode pins them).
+constexpr uint32_t kTinySetFrames = 4;
 
 // The grid for a target. `per_coordinate_rms` is the error budget it must stay
 // far below (0 when the target gives none, e.g. bpvf). `bpvf_grid_bits`: the
