@@ -379,9 +379,8 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
       co.refine = false;
       cl = ClusterFromMotions(ctx.topo, base.p0.data(), base.p1.data(), base.motions, co);
     }
-    // The Ceres refinement (robust per-cluster motions, border vertices
-    // reassigned): measured on horse-gallop at KG 0.5, 16x threshold, it
-    // took the file from 1.73 to 1.49 bpvf.
+    // The Ceres refinement: robust per-cluster motions, border vertices
+    // reassigned (what it gains: bench/README.md, "Encoder constants").
     if (options.refine_clusters) RefineClusters(ctx.topo, base.p0.data(), base.p1.data(), eps, &cl);
     clusterings[i] = std::move(cl);
     models[i] = FitAffineModel(ctx, X, B, key, clusterings[i]);
@@ -460,8 +459,8 @@ int32_t KeyFrameStep(const CodecConfig& cfg, double rms_grid) {
   const double w = KeyFrameWeight(cfg.gof_size, cfg.levels, cfg.scheme);
   // The high-rate rule assumes every subband at high rate; at the rates mcw
   // runs, most detail coefficients quantize to zero and err less than step^2/12,
-  // so the rule over-weights the key frames: twice its step was the best of
-  // 0.7..3x on all six development sequences at KG 0.1 and 0.5.
+  // so the rule over-weights the key frames: its step is doubled (how the
+  // factor was chosen: bench/README.md, "Encoder constants").
   rms_grid *= 2.0;
   return static_cast<int32_t>(
       std::clamp(std::round(std::sqrt(12.0 / w) * rms_grid), 1.0, double(1 << 24)));
@@ -723,12 +722,11 @@ StatusOr<EncodedGof> CodeGofVariant(const CodecContext& ctx, const float* frames
   return enc;
 }
 
-// Where the estimate is least reliable, on small meshes (measured on fox,
-// 290 vertices: the estimate's choices cost 1.03x of version 1's), and
-// coding is cheap, every candidate variant of a GOF with a distortion
-// target is coded and the smallest kept: a GOF of at most kTrialSamples
-// coordinates (n x 3V) is coded in a few milliseconds, less than the
-// affine search of the meshes above it costs.
+// Where the estimate is least reliable, on small meshes, and coding is
+// cheap, every candidate variant of a GOF with a distortion target is
+// coded and the smallest kept: a GOF of at most kTrialSamples coordinates
+// (n x 3V) is coded in a few milliseconds, less than the affine search of
+// the meshes above it costs (bench/README.md, "Encoder constants").
 constexpr size_t kTrialSamples = size_t(1) << 17;
 bool TrialCoded(const CodecConfig& cfg, uint32_t n, const GofBudget& budget) {
   return budget.kind == GofBudget::kDistortion && size_t(n) * cfg.lanes() <= kTrialSamples;
@@ -875,11 +873,9 @@ AutoVariants PrepareAutoVariants(const GofInputs& in, Buffer X) {
 // cost, side information included, is lower at the steps the target
 // suggests. It is first judged with the least-squares clusters; only when
 // that comes within kWorthRefining of the plain GOF are they refined
-// (Ceres, about a tenth of the encoder's time) and judged again. Over 319
-// GOFs (six sequences; KG 0.5 and 0.1, GOF 64, 16, 8, bpvf 2) the refined
-// clusters won 69 times, each time with least-squares ones at most 1.149 x
-// plain; 139 GOFs were above 1.2, samba's and horse's all. Returns the
-// variant chosen (moved out of `a`) and both estimates.
+// (Ceres, about a tenth of the encoder's time) and judged again (why 1.2:
+// bench/README.md, "Encoder constants"). Returns the variant chosen (moved
+// out of `a`) and both estimates.
 struct Judged {
   Variant chosen;
   double without = 0, with = 0;  // the plain and translation estimates

@@ -181,13 +181,8 @@ QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32
 // (see MeasureRd), so two anchors sit nearest 1.2 est and 4 est; the rates
 // at the other steps come from the proxy, scaled by its ratio to the real
 // rate at the anchors (log-linear in the step, extrapolated beyond them).
-// Measured on the six development sequences at KG 0.5 and 0.1 against
-// pricing every step: from 0.8 to 6.5 est the rates are off by 0.9 %
-// (median) and 7 % (90th percentile); pricing every other step and
-// interpolating, as before, was off by 0.7 % and 5 % at the unpriced steps
-// for five times the pricing. File sizes at equal KG did not change
-// (-0.07 % over 24 encodes of the six sequences at KG 0.1 to 1); three
-// anchors (1, 2.5 and 6 est) did no better (-0.04 %).
+// How close that comes to pricing every step: bench/README.md, "Encoder
+// constants".
 //
 // A size target only hints at the rms and its steps spread wider: every
 // other entry is priced there, and the rates between are interpolated; so
