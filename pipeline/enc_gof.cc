@@ -16,6 +16,7 @@
 #include <memory>
 
 #include "base/first_error.h"
+#include "pipeline/trace.h"
 #include "pipeline/model/affine.h"
 #include "pipeline/rate/allocate.h"
 #include "pipeline/format/bytes.h"
@@ -387,7 +388,7 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
     v[i] =
         PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[i], models[i], disp_step);
     v_cost[i] = estimate(v[i]);
-    if (std::getenv("MCW_DEBUG"))
+    if (TraceOn())
       std::fprintf(stderr, "  affine eps x%g: %u clusters, %.0f bits\n", scales[i], v[i].clusters,
                    v_cost[i]);
     return v_cost[i];
@@ -414,12 +415,11 @@ Variant BestAffineVariant(const CodecContext& ctx, const Buffer& X, const std::v
         w[i] = PrepareAffineVariant(ctx, copy_of_x(), key, next_key, clusterings[best],
                                     models[best], int32_t(step));
         w_cost[i] = estimate(w[i]);
-        if (std::getenv("MCW_DEBUG"))
-          std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], w_cost[i]);
+        if (TraceOn()) std::fprintf(stderr, "  affine step x%d: %.0f bits\n", factor[i], w_cost[i]);
         return w_cost[i];
       },
       0);
-  if (std::getenv("MCW_DEBUG"))
+  if (TraceOn())
     std::fprintf(stderr, "  affine chosen: eps x%g, step x%d\n", scales[best], factor[pick]);
   for (size_t i = 0; i < factor.size(); ++i)
     if (i != pick) PutBuffer(ctx.buffers, std::move(w[i].coeff));
@@ -676,7 +676,7 @@ StatusOr<std::vector<int32_t>> RateControl(const CodecContext& ctx, const float*
                             : budget.rms_hint * budget.rms_hint * double(g.n) * cfg.lanes();
   const double key_error = KeyFrameError(cfg, key, frames);
   return StepsForError(rd, target, key_error, cfg.grid.step * cfg.grid.step, quantizer,
-                       std::getenv("MCW_DEBUG") ? PrintDistortionTry : nullptr);
+                       TraceOn() ? PrintDistortionTry : nullptr);
 }
 
 }  // namespace
@@ -752,7 +752,7 @@ StatusOr<EncodedGof> SmallestCoded(const CodecContext& ctx, const float* frames,
     MCW_RETURN_IF_ERROR(coded[i].status());
     if (CodedSize(*coded[i]) < CodedSize(*coded[best])) best = i;
   }
-  if (std::getenv("MCW_DEBUG")) {
+  if (TraceOn()) {
     for (size_t i = 0; i < coded.size(); ++i) {
       const GofData& d = coded[i]->data;
       std::fprintf(stderr, "  trial: %s %zu bytes%s\n",
@@ -956,7 +956,7 @@ std::vector<Variant> CandidateVariants(const GofInputs& in, Buffer X, double* re
     Variant affine = BestAffineVariant(ctx, Xa, in.B, in.key, in.next_key, in.disp_step, in.options,
                                        in.layout, in.rms_grid, &unrefined, &cost);
     PutBuffer(ctx.buffers, std::move(Xa));
-    if (std::getenv("MCW_DEBUG"))
+    if (TraceOn())
       std::fprintf(stderr, "  auto: off %.0f translation %.0f affine %.0f bits\n", j.without,
                    j.with, cost);
     if (in.trial) {

@@ -9,6 +9,7 @@
 #include <cstdlib>
 
 #include "pipeline/format/container.h"
+#include "pipeline/trace.h"
 
 namespace mcw {
 namespace {
@@ -89,7 +90,7 @@ StatusOr<BpvfCalibration> CalibrateBpvf(FrameReader& input, const CodecContext& 
                                                    has_next ? &next : nullptr, b, options));
       bits += 8.0 * (e.Serialize().size() + kChunkFraming);
     }
-    if (std::getenv("MCW_DEBUG"))
+    if (TraceOn())
       std::fprintf(stderr, "  calibration rms %.4g: %.4g bits/vf (target %.4g)\n", rms,
                    bits / sample_vf, target_bits_vf);
     return bits / sample_vf;
