@@ -64,7 +64,8 @@ constexpr double kKeyShare = 0.25;
 // kShortSetFrames frames (the short inputs of issue #19) of at most
 // kLoneGofMaxWork vertex-frames, which bounds the time it adds.
 constexpr double kLoneKeyCoarsening[] = {1.5, 2, 3, 4, 6, 8, 12, 16};
-constexpr int kLoneKeyBisections = 5;
+constexpr int kLoneKeyBisections = 4;
+constexpr int kTinyKeyBisections = 5;  // sets of fewer than kTinySetFrames
 constexpr uint64_t kLoneGofMaxWork = uint64_t(1) << 16;
 
 StatusOr<EncodedKey> EncodePlannedKeyFrame(const FilePlan& plan, const EncodeOptions& options,
@@ -137,8 +138,8 @@ bool SearchesLoneKeyStep(const CodecConfig& cfg, const GofBudget& budget, uint32
 
 // A file's lone GOF (see kLoneKeyCoarsening): coded with `key`, then with
 // its step coarser by the ladder's factors while the target is met, then by
-// bisection between the last factor that met it and the first that did
-// not; the smallest GOF that meets it (or the first) is kept.
+// bisection of a bracket (below); the smallest GOF that meets it (or the
+// first) is kept.
 StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames, uint32_t n,
                                    EncodedKey key, const GofBudget& budget,
                                    const EncodeOptions& options) {
@@ -171,10 +172,10 @@ StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames,
   // key frame's error (a set of 2+ frames: its other frames reach it) or
   // the target is missed (one frame), so the smallest result lies between
   // the factor that gave it (`low`) and the next one tried (`high`); that
-  // bracket is then halved (geometrically) kLoneKeyBisections times.
-  // Sets of kTinySetFrames or more keep the bracket they had (the
-  // last factor that met the target and the first that did not, bisected
-  // one time less), so the golden 12-frame encode keeps its bytes.
+  // bracket is then halved (geometrically) kTinyKeyBisections times.
+  // Sets of kTinySetFrames or more keep the bracket they had (the last
+  // factor that met the target and the first that did not, halved
+  // kLoneKeyBisections times), so the golden 12-frame encode keeps its bytes.
   const bool by_size = n < kTinySetFrames;
   double low = 1, high = 0;
   for (double f : kLoneKeyCoarsening) {
@@ -187,7 +188,7 @@ StatusOr<EncodedGof> EncodeLoneGof(const CodecContext& ctx, const float* frames,
     }
     if (!t.meets) break;
   }
-  for (int i = 0; high > 0 && i < kLoneKeyBisections - (by_size ? 0 : 1); ++i) {
+  for (int i = 0; high > 0 && i < (by_size ? kTinyKeyBisections : kLoneKeyBisections); ++i) {
     const double mid = std::sqrt(low * high);
     MCW_ASSIGN_OR_RETURN(const Trial t, try_factor(mid));
     ((by_size ? t.smallest : t.meets) ? low : high) = mid;
