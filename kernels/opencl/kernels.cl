@@ -128,19 +128,26 @@ __kernel void lift_gof(__global int* data, __global const int* params, uint leve
   if (!forward && disp_frames) compensate_block(data, pitch, lane_index, disp, disp_stride, disp_frames, 1, i0, i1);
 }
 
-// floor(num / den) for |num| < 2^53 and 0 < den < 2^53, as a double
-// division (as the Highway backend does): the quotient rounded to a double
-// lies within |num / den| 2^-53 < 1 / den of the true one, closer than any
-// integer it is not, so its floor is exact. 64-bit integer division has no
-// vector instruction: PoCL ran it one lane at a time, and it was most of the
-// quantize kernels' time.
-inline long floor_div(long num, long den) { return (long)floor((double)num / (double)den); }
+// floor(num / den) for integers |num| < 2^53 and 0 < den < 2^53 held exactly
+// in doubles, with the floor in int range, by a double division (as the
+// Highway backend does): the quotient rounded to a double lies within
+// |num / den| 2^-53 < 1 / den of the true one, closer than any integer it is
+// not, so its floor is exact. 64-bit integer division has no vector
+// instruction: PoCL ran it one lane at a time, and it was most of the
+// quantize kernels' time. The floor is the truncation, less one below an
+// integer: PoCL's floor() of doubles was a long emulated sequence.
+inline int floor_div(double num, double den) {
+  const double x = num / den;
+  const int t = convert_int_rtz(x);
+  return (double)t > x ? t - 1 : t;
+}
 
-// The deadzone quantizer of one value (quantize in kernels.h): |v| +
-// rounding < 2^32, within floor_div's range.
+// The deadzone quantizer of one value (quantize in kernels.h), in doubles as
+// floor_div: |v| + rounding < 2^33 is exact, the quotient at most 2^31 + 1.
 inline int quantize_one(int v, uint step, uint rounding) {
   const uint mag = v < 0 ? 0u - as_uint(v) : as_uint(v);
-  const uint k = (uint)floor_div((long)mag + (long)rounding, (long)step);
+  // The quotient is not negative: its truncation is its floor.
+  const uint k = convert_uint_rtz(((double)mag + (double)rounding) / (double)step);
   return as_int(v < 0 ? 0u - k : k);
 }
 
@@ -190,16 +197,19 @@ __kernel void mean_residuals(__global const int* q, __global int* r, __global co
   const uint v = get_global_id(0);
   if (v >= V) return;
   const uint b = off[v], e = off[v + 1];
-  const long count = (long)e - (long)b;
+  // One pass over the neighbours for the three sums, in doubles: exact, as
+  // |2 sum + count| < 2^53 (fewer than 2^21 int32 terms).
+  double s[3] = {0.0, 0.0, 0.0};
+  for (uint k = b; k < e; ++k) {
+    __global const int* u = q + 3 * (size_t)pn[k];
+    s[0] += (double)u[0];
+    s[1] += (double)u[1];
+    s[2] += (double)u[2];
+  }
+  const double count = (double)(e - b);
   for (int c = 0; c < 3; ++c) {
-    long pred = 0;
-    if (count > 0) {
-      long sum = 0;
-      for (uint k = b; k < e; ++k) sum += q[3 * (size_t)pn[k] + c];
-      // |2 sum + count| < 2^53: fewer than 2^21 int32 terms.
-      pred = floor_div(2 * sum + count, 2 * count);
-    }
-    r[3 * (size_t)v + c] = as_int(as_uint(q[3 * (size_t)v + c]) - as_uint((int)pred));
+    const int pred = e > b ? floor_div(2.0 * s[c] + count, 2.0 * count) : 0;
+    r[3 * (size_t)v + c] = as_int(as_uint(q[3 * (size_t)v + c]) - as_uint(pred));
   }
 }
 

@@ -6,17 +6,20 @@
 // context and program are made on its first use (built from the embedded
 // kernels.cl). Per thread and device: one in-order command queue, one set
 // of cl_kernel objects (clSetKernelArg on a shared kernel is not
-// thread-safe) and the device buffers of the batched GOF calls, created on
-// the first batch and grown, never shrunk, so that a thread coding GOF after
-// GOF allocates them once. Handles are owned by RAII wrappers.
+// thread-safe) and every device buffer the calls use (ThreadState owns
+// them): created on the thread's first call that needs each and grown,
+// never shrunk, so that a thread coding GOF after GOF (a reader's or an
+// encoder's, whichever runs on it) allocates them once and no call creates
+// a buffer of its own. Handles are owned by RAII wrappers.
 //
 // Two kinds of call:
 //  - the batched ones (forward_gof, inverse_gof, quantize_frames): one write
 //    of the frames and one of the parameters, one launch (every level, or
 //    every frame, in it), one read, one wait;
-//  - the per-call table entries (lift_forward, quantize, ...): host arrays
-//    wrapped with CL_MEM_USE_HOST_PTR for the one call, mapped after the
-//    kernel so that its writes are visible to the host.
+//  - the per-call table entries (lift_forward, quantize, ...): each array
+//    copied into the thread's device buffer for that argument (made on the
+//    first call and grown, never made per call), the kernel, the outputs
+//    copied back, one wait.
 // Profiling events are asked for only with MCW_OPENCL_PROFILE=1 (then
 // KernelSeconds adds up the kernels' time).
 #define CL_TARGET_OPENCL_VERSION 120
@@ -278,6 +281,8 @@ struct Runtime {
 struct DeviceBuffer {
   Mem mem;
   size_t bytes = 0;
+  // For UploadKept: a host copy of what the buffer holds (empty: unknown).
+  std::vector<unsigned char> held;
 };
 
 // An OpenCL call's result as a Status: kUnavailable (another backend would
@@ -293,6 +298,12 @@ struct ThreadState {
   Queue queue;
   Kernel lift, disp, quant, dequant, mean, affine, lift_gof, quant_frames;
   DeviceBuffer frames, frames2, frames3, params;
+  // The per-call kernels' arrays, argument by argument (slot 0 the first).
+  std::array<DeviceBuffer, 3> arg;
+  // The neighbour lists of mean_residuals and affine_normals (offsets, then
+  // entries): the same topology call after call, kept on the device while
+  // unchanged (UploadKept).
+  DeviceBuffer list_offsets, list_entries;
   std::vector<cl_int> host_params;
   double kernel_seconds = 0;
   std::vector<cl_event> pending;
@@ -338,6 +349,7 @@ struct ThreadState {
     if (b.bytes >= bytes) return Status::Ok();
     b.mem = Mem();
     b.bytes = 0;
+    b.held.clear();
     cl_int err = CL_SUCCESS;
     b.mem = Mem(
         clCreateBuffer(Runtime::Get(index).context.get(), CL_MEM_READ_WRITE, bytes, nullptr, &err));
@@ -357,30 +369,37 @@ ThreadState& State(size_t index) {
   return *st;
 }
 
-// A host array wrapped as a buffer for one call, into *out (left empty when
-// bytes is 0).
-Status Wrap(const ThreadState& st, const void* host, size_t bytes, bool writable, Mem* out) {
+// Queues the copy of `bytes` from a host array into slot b of the thread's
+// device buffers (grown first if need be), without waiting: the caller's
+// Finish waits, and the host array must stay as it is until then.
+Status Upload(ThreadState& st, DeviceBuffer& b, const void* host, size_t bytes) {
+  MCW_RETURN_IF_ERROR(st.Reserve(b, bytes));
   if (bytes == 0) return Status::Ok();
-  cl_int err = CL_SUCCESS;
-  const cl_mem_flags flags =
-      (writable ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY) | CL_MEM_USE_HOST_PTR;
-  *out = Mem(clCreateBuffer(Runtime::Get(st.index).context.get(), flags, bytes,
-                            const_cast<void*>(host), &err));
-  return Check(err, "clCreateBuffer");
+  return Check(clEnqueueWriteBuffer(st.queue.get(), b.mem.get(), CL_FALSE, 0, bytes, host, 0,
+                                    nullptr, nullptr),
+               "clEnqueueWriteBuffer");
+}
+// Upload, unless b holds those very bytes already (compared with the host
+// copy of what was last uploaded into it this way): for arrays, such as a
+// mesh's neighbour lists, that most calls pass again unchanged. A buffer
+// given to UploadKept is never written any other way.
+Status UploadKept(ThreadState& st, DeviceBuffer& b, const void* host, size_t bytes) {
+  const unsigned char* h = static_cast<const unsigned char*>(host);
+  if (bytes > 0 && b.held.size() == bytes && std::equal(h, h + bytes, b.held.begin()))
+    return Status::Ok();
+  b.held.clear();
+  MCW_RETURN_IF_ERROR(Upload(st, b, host, bytes));
+  b.held.assign(h, h + bytes);
+  return Status::Ok();
 }
 
-// Queues the map and unmap that make the device's writes to a wrapped
-// buffer visible in its host array (after the kernels before them on the
-// in-order queue); the caller's Finish waits for them, so one call waits
-// once.
-Status Sync(ThreadState& st, const Mem& m, size_t bytes) {
-  if (!m) return Status::Ok();
-  cl_int err = CL_SUCCESS;
-  void* p = clEnqueueMapBuffer(st.queue.get(), m.get(), CL_FALSE, CL_MAP_READ, 0, bytes, 0, nullptr,
-                               nullptr, &err);
-  MCW_RETURN_IF_ERROR(Check(err, "clEnqueueMapBuffer"));
-  return Check(clEnqueueUnmapMemObject(st.queue.get(), m.get(), p, 0, nullptr, nullptr),
-               "clEnqueueUnmapMemObject");
+// Queues the copy of the first `bytes` of slot b into a host array, after the
+// kernels queued before it (in-order queue), without waiting.
+Status Download(ThreadState& st, const DeviceBuffer& b, void* host, size_t bytes) {
+  if (bytes == 0) return Status::Ok();
+  return Check(clEnqueueReadBuffer(st.queue.get(), b.mem.get(), CL_FALSE, 0, bytes, host, 0,
+                                   nullptr, nullptr),
+               "clEnqueueReadBuffer");
 }
 
 // Sets the kernel's arguments 0, 1, ... to v..., stopping at the first failure.
@@ -428,10 +447,15 @@ Status Finish(ThreadState& st) {
 // then waits for everything queued whether or not it failed, so that no
 // command still uses the call's host arrays or buffers (declared outside
 // `queue`, they are released after this returns). The first failure.
+// After a failure the kept buffers' contents are unknown.
 template <typename F>
 Status QueueAndFinish(ThreadState& st, F&& queue) {
   const Status queued = queue();
   const Status finished = Finish(st);
+  if (!queued.ok() || !finished.ok()) {
+    st.list_offsets.held.clear();
+    st.list_entries.held.clear();
+  }
   return queued.ok() ? finished : queued;
 }
 
@@ -473,17 +497,16 @@ Status Lift(ThreadState& st, const LiftArgs& a, bool forward) {
   const cl_uint lanes = cl_uint(a.lanes), pitch = cl_uint(a.frame_pitch()), step = cl_uint(a.step),
                 n = cl_uint(a.n), h = cl_uint(plan.h), f = cl_uint(first), nu = cl_uint(updates);
   const cl_int scheme = cl_int(a.scheme), fwd = forward ? 1 : 0;
-  Mem data, bnd, tbl;
+  DeviceBuffer &data = st.arg[0], &bnd = st.arg[1], &tbl = st.arg[2];
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, a.base, span * sizeof(int32_t), true, &data));
-    MCW_RETURN_IF_ERROR(Wrap(st, plan.use_boundary ? a.boundary : &kNoBoundary,
-                             plan.use_boundary ? a.lanes * sizeof(int32_t) : sizeof(int32_t), false,
-                             &bnd));
-    MCW_RETURN_IF_ERROR(Wrap(st, rows.data(), rows.size() * sizeof(cl_int), false, &tbl));
-    MCW_RETURN_IF_ERROR(SetArgs(st.lift, data.get(), bnd.get(), tbl.get(), lanes, pitch, step, n, h,
-                                f, nu, scheme, fwd));
+    MCW_RETURN_IF_ERROR(Upload(st, data, a.base, span * sizeof(int32_t)));
+    MCW_RETURN_IF_ERROR(Upload(st, bnd, plan.use_boundary ? a.boundary : &kNoBoundary,
+                               plan.use_boundary ? a.lanes * sizeof(int32_t) : sizeof(int32_t)));
+    MCW_RETURN_IF_ERROR(Upload(st, tbl, rows.data(), rows.size() * sizeof(cl_int)));
+    MCW_RETURN_IF_ERROR(SetArgs(st.lift, data.mem.get(), bnd.mem.get(), tbl.mem.get(), lanes, pitch,
+                                step, n, h, f, nu, scheme, fwd));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.lift, (a.lanes + kLiftItemLanes - 1) / kLiftItemLanes, 1));
-    return Sync(st, data, span * sizeof(int32_t));
+    return Download(st, data, a.base, span * sizeof(int32_t));
   });
 }
 
@@ -495,14 +518,14 @@ Status ApplyDisplacement(ThreadState& st, int32_t* frame, const int32_t* lane_in
   for (size_t i = 0; i < lanes; ++i) max_index = std::max(max_index, lane_index[i]);
   const cl_uint n = cl_uint(lanes);
   const cl_int s = sign;
-  Mem f, li, d;
+  DeviceBuffer &f = st.arg[0], &li = st.arg[1], &d = st.arg[2];
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, frame, lanes * 4, true, &f));
-    MCW_RETURN_IF_ERROR(Wrap(st, lane_index, lanes * 4, false, &li));
-    MCW_RETURN_IF_ERROR(Wrap(st, disp, size_t(max_index + 1) * 4, false, &d));
-    MCW_RETURN_IF_ERROR(SetArgs(st.disp, f.get(), li.get(), d.get(), n, s));
+    MCW_RETURN_IF_ERROR(Upload(st, f, frame, lanes * 4));
+    MCW_RETURN_IF_ERROR(Upload(st, li, lane_index, lanes * 4));
+    MCW_RETURN_IF_ERROR(Upload(st, d, disp, size_t(max_index + 1) * 4));
+    MCW_RETURN_IF_ERROR(SetArgs(st.disp, f.mem.get(), li.mem.get(), d.mem.get(), n, s));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.disp, lanes));
-    return Sync(st, f, lanes * 4);
+    return Download(st, f, frame, lanes * 4);
   });
 }
 
@@ -511,13 +534,13 @@ Status Quantize(ThreadState& st, const int32_t* c, int32_t* q, size_t n, int32_t
   if (n == 0) return Status::Ok();
   MCW_RETURN_IF_ERROR(st.Init());
   const cl_uint nn = cl_uint(n), s = cl_uint(step), r = cl_uint(rounding);
-  Mem in, out;
+  DeviceBuffer &in = st.arg[0], &out = st.arg[1];
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, c, n * 4, false, &in));
-    MCW_RETURN_IF_ERROR(Wrap(st, q, n * 4, true, &out));
-    MCW_RETURN_IF_ERROR(SetArgs(st.quant, in.get(), out.get(), nn, s, r));
+    MCW_RETURN_IF_ERROR(Upload(st, in, c, n * 4));
+    MCW_RETURN_IF_ERROR(st.Reserve(out, n * 4));
+    MCW_RETURN_IF_ERROR(SetArgs(st.quant, in.mem.get(), out.mem.get(), nn, s, r));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.quant, n));
-    return Sync(st, out, n * 4);
+    return Download(st, out, q, n * 4);
   });
 }
 
@@ -525,13 +548,13 @@ Status Dequantize(ThreadState& st, const int32_t* q, int32_t* c, size_t n, int32
   if (n == 0) return Status::Ok();
   MCW_RETURN_IF_ERROR(st.Init());
   const cl_uint nn = cl_uint(n), s = cl_uint(step);
-  Mem in, out;
+  DeviceBuffer &in = st.arg[0], &out = st.arg[1];
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, q, n * 4, false, &in));
-    MCW_RETURN_IF_ERROR(Wrap(st, c, n * 4, true, &out));
-    MCW_RETURN_IF_ERROR(SetArgs(st.dequant, in.get(), out.get(), nn, s));
+    MCW_RETURN_IF_ERROR(Upload(st, in, q, n * 4));
+    MCW_RETURN_IF_ERROR(st.Reserve(out, n * 4));
+    MCW_RETURN_IF_ERROR(SetArgs(st.dequant, in.mem.get(), out.mem.get(), nn, s));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.dequant, n));
-    return Sync(st, out, n * 4);
+    return Download(st, out, c, n * 4);
   });
 }
 
@@ -542,15 +565,16 @@ Status MeanResiduals(ThreadState& st, const int32_t* q, int32_t* r, const uint32
   static const uint32_t kNone = 0;
   const size_t npn = pn_offsets[V];
   const cl_uint v = cl_uint(V);
-  Mem bq, br, bo, bp;
+  DeviceBuffer &bq = st.arg[0], &br = st.arg[1], &bo = st.list_offsets, &bp = st.list_entries;
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, q, V * 12, false, &bq));
-    MCW_RETURN_IF_ERROR(Wrap(st, r, V * 12, true, &br));
-    MCW_RETURN_IF_ERROR(Wrap(st, pn_offsets, (V + 1) * 4, false, &bo));
-    MCW_RETURN_IF_ERROR(Wrap(st, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4, false, &bp));
-    MCW_RETURN_IF_ERROR(SetArgs(st.mean, bq.get(), br.get(), bo.get(), bp.get(), v));
+    MCW_RETURN_IF_ERROR(Upload(st, bq, q, V * 12));
+    MCW_RETURN_IF_ERROR(st.Reserve(br, V * 12));
+    MCW_RETURN_IF_ERROR(UploadKept(st, bo, pn_offsets, (V + 1) * 4));
+    MCW_RETURN_IF_ERROR(UploadKept(st, bp, npn ? pn : &kNone, std::max<size_t>(1, npn) * 4));
+    MCW_RETURN_IF_ERROR(
+        SetArgs(st.mean, bq.mem.get(), br.mem.get(), bo.mem.get(), bp.mem.get(), v));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.mean, V));
-    return Sync(st, br, V * 12);
+    return Download(st, br, r, V * 12);
   });
 }
 
@@ -562,16 +586,18 @@ Status AffineNormals(ThreadState& st, const double* p0, const double* p1,
   const size_t nr = ring_offsets[V];
   const size_t out_bytes = V * kAffineNormalsStride * sizeof(double);
   const cl_uint v = cl_uint(V);
-  Mem b0, b1, bo, br, bout;
+  DeviceBuffer &b0 = st.arg[0], &b1 = st.arg[1], &bo = st.list_offsets, &br = st.list_entries,
+               &bout = st.arg[2];
   return QueueAndFinish(st, [&]() -> Status {
-    MCW_RETURN_IF_ERROR(Wrap(st, p0, V * 24, false, &b0));
-    MCW_RETURN_IF_ERROR(Wrap(st, p1, V * 24, false, &b1));
-    MCW_RETURN_IF_ERROR(Wrap(st, ring_offsets, (V + 1) * 4, false, &bo));
-    MCW_RETURN_IF_ERROR(Wrap(st, nr ? ring : &kNone, std::max<size_t>(1, nr) * 4, false, &br));
-    MCW_RETURN_IF_ERROR(Wrap(st, out, out_bytes, true, &bout));
-    MCW_RETURN_IF_ERROR(SetArgs(st.affine, b0.get(), b1.get(), bo.get(), br.get(), v, bout.get()));
+    MCW_RETURN_IF_ERROR(Upload(st, b0, p0, V * 24));
+    MCW_RETURN_IF_ERROR(Upload(st, b1, p1, V * 24));
+    MCW_RETURN_IF_ERROR(UploadKept(st, bo, ring_offsets, (V + 1) * 4));
+    MCW_RETURN_IF_ERROR(UploadKept(st, br, nr ? ring : &kNone, std::max<size_t>(1, nr) * 4));
+    MCW_RETURN_IF_ERROR(st.Reserve(bout, out_bytes));
+    MCW_RETURN_IF_ERROR(SetArgs(st.affine, b0.mem.get(), b1.mem.get(), bo.mem.get(), br.mem.get(),
+                                v, bout.mem.get()));
     MCW_RETURN_IF_ERROR(Enqueue(st, st.affine, V));
-    return Sync(st, bout, out_bytes);
+    return Download(st, bout, out, out_bytes);
   });
 }
 

@@ -163,6 +163,38 @@ TEST(Backends, GatherKernelsMatchTheScalarReference) {
   });
 }
 
+// The per-call kernels keep their device buffers from call to call (and the
+// neighbour lists while unchanged): calls of falling and rising sizes, a
+// list changed in place between calls (the same pointers, other values),
+// and means of extreme values, which round at half-integers of either sign.
+TEST(Backends, RepeatedCallsMatchTheScalarReference) {
+  const Kernels& ref = ScalarKernels();
+  ForEachBackend([&](const Kernels& k, const std::string& name) {
+    for (size_t V : {2000u, 3u, 700u, 700u}) {
+      std::vector<uint32_t> off(V + 1, 0), nb;
+      for (size_t v = 0; v < V; ++v) {
+        for (uint32_t j = 0; j < uint32_t(v % 4); ++j) nb.push_back(uint32_t((v + 5 * j + 1) % V));
+        off[v + 1] = uint32_t(nb.size());
+      }
+      std::vector<int32_t> q = Random(3 * V, uint32_t(V) + 11);
+      for (size_t i = 0; i < q.size(); i += 5) q[i] = (i & 1) ? INT32_MIN : INT32_MAX;
+      for (size_t i = 2; i < q.size(); i += 7) q[i] = -int32_t(i % 3) - 1;
+      for (int round = 0; round < 2; ++round) {
+        std::vector<int32_t> r(3 * V), rr(3 * V);
+        ASSERT_TRUE(k.mean_residuals(q.data(), r.data(), off.data(), nb.data(), V).ok());
+        ASSERT_TRUE(ref.mean_residuals(q.data(), rr.data(), off.data(), nb.data(), V).ok());
+        ASSERT_EQ(r, rr) << name << " mean residuals V=" << V << " round " << round;
+        // The same arrays with other neighbours for the second round.
+        for (auto& u : nb) u = uint32_t((u * 3 + 1) % V);
+      }
+      std::vector<int32_t> c = Random(5 * V, uint32_t(V)), qk(5 * V), qr(5 * V);
+      ASSERT_TRUE(k.quantize(c.data(), qk.data(), c.size(), 7, 3).ok());
+      ASSERT_TRUE(ref.quantize(c.data(), qr.data(), c.size(), 7, 3).ok());
+      ASSERT_EQ(qk, qr) << name << " quantize V=" << V;
+    }
+  });
+}
+
 // The batched GOF calls level by level through the scalar reference's
 // per-call kernels (written out here, apart from ForwardGofWith).
 void ReferenceForward(const GofArgs& a) {
