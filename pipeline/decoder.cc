@@ -8,6 +8,7 @@
 // frame of one GOF more than it covers. GOFs are decoded in parallel batches
 // (see Frames), so reading a sequence front to back decodes every GOF once.
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <iterator>
@@ -108,24 +109,28 @@ class McwReader final : public FrameReader {
     return Status::Ok();
   }
 
-  // Decodes GOF g from its decoded key frame and the next GOF's (empty for
-  // the last GOF) into `frames` (its n x lanes floats), without the caches:
-  // safe to run for several GOFs at once.
-  Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key,
-                         const std::vector<int32_t>& next_key, float* frames) const {
+  // Decodes GOF g's chunk, given its decoded key frame, into *parsed (the
+  // dequantized coefficients, not yet rebuilt into frames), without the
+  // caches: safe to run for several GOFs at once.
+  Status DecodeGofChunk(uint32_t g, const std::vector<int32_t>& key, ParsedGof* parsed) const {
     const IndexEntry& e = c_.index[g];
-    // Reused between GOFs, from pools (see pool.h: thread_local buffers are
+    // Reused between GOFs, from a pool (see pool.h: thread_local buffers are
     // not safe under TBB's nested loops).
     std::vector<uint8_t> payload = payloads_.Get();
-    ParsedGof parsed = parsed_.Get();
     Status s = ReadChunk(*src_, e.offset, kChunkGof, &payload);
     if (s.ok()) {
       s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(),
-                    key.data(), &parsed);
+                    key.data(), parsed);
     }
-    if (s.ok()) s = Finish(parsed, next_key, frames);
     payloads_.Put(std::move(payload));
-    parsed_.Put(std::move(parsed));
+    return s.ok() ? s : GofError(g, s);
+  }
+
+  // Rebuilds GOF g, decoded into `parsed`, with the next GOF's key frame
+  // (empty for the last GOF) into `frames` (its n x lanes floats).
+  Status RebuildGof(uint32_t g, const ParsedGof& parsed, const std::vector<int32_t>& next_key,
+                    float* frames) const {
+    Status s = Finish(parsed, next_key, frames);
     return s.ok() ? s : GofError(g, s);
   }
 
@@ -196,36 +201,60 @@ class McwReader final : public FrameReader {
   }
 
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
-  // frames). Their key frames [b, e + 1) are each decoded once, in parallel
-  // (GOF x needs its own and x + 1's): those kept from earlier calls are
-  // taken, and the new ones are kept for later calls (see KeepKeys).
+  // frames). Their key frames [b, e + 1) are each decoded once (GOF x needs
+  // its own and x + 1's): those kept from earlier calls are taken, and the
+  // new ones are kept for later calls (see KeepKeys).
+  //
+  // One task per GOF decodes its key frame (when not kept), then its chunk;
+  // one more decodes the key frame after the batch, if needed. A GOF is
+  // rebuilt as soon as it has both its chunk and the next key frame, by the
+  // task that supplied the last of them: no stage waits for all GOFs of
+  // another, so the rebuilds' lane ranges and the subbands of the GOFs still
+  // decoding share the threads (with 2 threads and 3 GOFs, a stage of key
+  // frames alone left a thread idle for one key frame's decode).
   template <class Dest>
   Status DecodeBatch(uint32_t b, uint32_t e, Dest dest) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
       if (k >= b && k < key_end) keys[k] = std::move(key);
-    std::vector<uint32_t> missing;
+    std::vector<uint8_t> missing(key_end - b, 0);  // key frame b + i is decoded here
     for (uint32_t k = b; k < key_end; ++k)
-      if (!keys.count(k)) missing.push_back(k), keys[k];
-    std::vector<Status> key_status(missing.size());
+      if (!keys.count(k)) missing[k - b] = 1, keys[k];
+    std::vector<Status> key_status(key_end - b), status(e - b);
+    std::vector<ParsedGof> parsed(e - b);
+    // Inputs GOF b + i's rebuild still waits for: its chunk, and the next
+    // key frame unless it was kept.
+    std::vector<std::atomic<int>> pending(e - b);
+    for (uint32_t i = 0; i < e - b; ++i) pending[i] = 1 + (b + i + 1 < key_end && missing[i + 1]);
+    static const std::vector<int32_t> kNone;
+    // One input of GOF x's rebuild is there; the last one rebuilds it (the
+    // acquire-release count makes the other input's writes visible), unless
+    // an input failed (its status is reported instead).
+    auto input_ready = [&](uint32_t x) {
+      const uint32_t i = x - b;
+      if (pending[i].fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+      const bool next = x + 1 < key_end;
+      if (status[i].ok() && key_status[i].ok() && (!next || key_status[i + 1].ok()))
+        status[i] = RebuildGof(x, parsed[i], next ? keys.at(x + 1) : kNone, dest(x));
+      parsed_.Put(std::move(parsed[i]));
+    };
+    // In the arena even for one GOF: its subbands and lane ranges run in
+    // parallel too, and --threads bounds them.
     arena_.execute([&] {
-      tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
-        key_status[i] = ReadKeyFrame(missing[i], &keys.find(missing[i])->second);
+      tbb::parallel_for(uint32_t(0), key_end - b, [&](uint32_t i) {
+        const uint32_t x = b + i;
+        if (missing[i]) {
+          key_status[i] = ReadKeyFrame(x, &keys.at(x));
+          if (i > 0) input_ready(x - 1);
+        }
+        if (x >= e) return;  // the key frame after the batch, alone
+        parsed[i] = parsed_.Get();
+        if (key_status[i].ok()) status[i] = DecodeGofChunk(x, keys.at(x), &parsed[i]);
+        input_ready(x);
       });
     });
     for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
-    static const std::vector<int32_t> kNone;
-    std::vector<Status> status(e - b);
-    // In the arena even for one GOF: its subbands decode in parallel too,
-    // and --threads bounds them.
-    arena_.execute([&] {
-      tbb::parallel_for(uint32_t(0), e - b, [&](uint32_t i) {
-        const uint32_t x = b + i;
-        status[i] =
-            DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
-      });
-    });
     KeepKeys(b, std::move(keys));
     for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
     return Status::Ok();
