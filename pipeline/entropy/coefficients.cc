@@ -416,7 +416,7 @@ void CoefficientCoder::DecodeSample(RangeDecoder& rd_out, SubbandModels& m, cons
 }
 
 Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, size_t size,
-                                       int32_t* q, int32_t step) {
+                                       int32_t* q, int32_t step, size_t count) {
   PrepareDecoder(step != 0);
   RangeDecoder rd(data, size);
   const bool spatial = predictor_ == Predictor::kSpatial;
@@ -431,7 +431,7 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
       k_.backend == kernels::Backend::kOpenCL ? kernels::ScalarKernels().dequantize : k_.dequantize;
   auto m = std::make_unique<SubbandModels>();
   const int32_t* prev = nullptr;
-  for (size_t i = 0; i < s.positions.size(); ++i) {
+  for (size_t i = 0; i < std::min(count, s.positions.size()); ++i) {
     int32_t* out = q + size_t(s.positions[i]) * pitch_;
     int32_t* qs = step != 0 ? sample_[i % 2].data() : out;
     if (!rd.Decode(m->sample)) {
@@ -458,11 +458,14 @@ Status CoefficientCoder::DecodeSubband(const Subband& s, const uint8_t* data, si
 }
 
 Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint8_t* data,
-                                size_t size, int32_t* q, const int32_t* steps) {
+                                size_t size, int32_t* q, const int32_t* steps,
+                                const uint32_t* counts) {
   if (subbands.empty()) {  // a one-frame GOF: nothing but its key frame
     return size == 0 ? Status::Ok() : CorruptError("coefficient bytes in a GOF without subbands");
   }
-  if (subbands.size() == 1) return DecodeSubband(subbands[0], data, size, q, steps ? steps[0] : 0);
+  auto count = [&](size_t i) { return counts ? size_t(counts[i]) : subbands[i].positions.size(); };
+  if (subbands.size() == 1)
+    return DecodeSubband(subbands[0], data, size, q, steps ? steps[0] : 0, count(0));
   // Stream sizes (all but the last, which takes the rest), each checked
   // against what is left before it is used.
   ByteReader r(data, size);
@@ -483,9 +486,10 @@ Status CoefficientCoder::Decode(const std::vector<Subband>& subbands, const uint
   }
   std::vector<Status> status(subbands.size());
   tbb::parallel_for(size_t(0), subbands.size(), [&](size_t i) {
+    if (count(i) == 0) return;
     CoefficientCoder coder(topo_, predictor_, k_);
     status[i] = coder.DecodeSubband(subbands[i], streams[i].first, streams[i].second, q,
-                                    steps ? steps[i] : 0);
+                                    steps ? steps[i] : 0, count(i));
   });
   for (const Status& st : status) MCW_RETURN_IF_ERROR(st);
   return Status::Ok();

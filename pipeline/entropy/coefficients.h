@@ -82,9 +82,11 @@ class CoefficientCoder {
   std::vector<uint8_t> Encode(const std::vector<Subband>& subbands, const int32_t* q);
   // Decodes into q, overwriting the subbands' positions. With `steps` (one
   // per subband, each >= 1) q receives the dequantized values, q * step (the
-  // dequantize kernel's), instead of the quantized ones.
+  // dequantize kernel's), instead of the quantized ones. With `counts` (one
+  // per subband) only samples 0 .. counts[i]-1 of subband i are decoded (its
+  // stream read no further) and its later positions of q are not written.
   Status Decode(const std::vector<Subband>& subbands, const uint8_t* data, size_t size, int32_t* q,
-                const int32_t* steps = nullptr);
+                const int32_t* steps = nullptr, const uint32_t* counts = nullptr);
 
   // Cost in bits of coding the samples `positions` of one subband from fresh
   // models, as Encode would (used by the bit allocation).
@@ -107,9 +109,9 @@ class CoefficientCoder {
   void PrepareEncoder();
   void PrepareDecoder(bool dequantize);
   std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
-  // step 0: no dequantization.
-  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q,
-                       int32_t step);
+  // step 0: no dequantization. Samples 0 .. count-1 only.
+  Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q, int32_t step,
+                       size_t count);
   void OptimiseSample(entropy::CostCounter& cc, SubbandModels& m, const int32_t* c, int32_t* q,
                       const int32_t* prev_q, int32_t step, double kappa);
   template <class Coder>

@@ -2,7 +2,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pipeline/model/transform.h"
 
+#include <algorithm>
 #include <cstring>
+
+#include "kernels/lifting_plan.h"
 
 namespace mcw {
 
@@ -70,6 +73,74 @@ GofLayout MakeLayout(uint32_t n, bool boundary, uint32_t requested_levels, kerne
   }
   L.key.weight = ImpulseEnergy(L, 0, 0);
   return L;
+}
+
+namespace {
+
+// One inverse level's reads: from the samples it must give (indices into
+// the level's samples, `need`), the details it reads (count of the prefix of
+// H_l: the largest index + 1) and the samples of the next level it reads
+// (indices, into `next`). Sample 0 with fixed_first is the key frame and the
+// boundary (index n) is given: neither is read from a subband.
+uint32_t LevelReads(const GofLayout& L, const std::vector<bool>& need, std::vector<bool>* next) {
+  const size_t n = need.size();
+  const kernels::LevelPlan plan(n, L.boundary);
+  const bool update = L.scheme != kernels::Scheme::k20 && plan.h > 0;
+  uint32_t details = 0;
+  auto read_detail = [&](size_t index) { details = std::max(details, uint32_t(index / 2 + 1)); };
+  // Evens rebuilt by the inverse update: s_j - U(D_{j-1}, D_j) (coded details).
+  std::vector<bool> evens(plan.m, false);
+  auto read_even = [&](size_t index) {
+    if (index < n) evens[index / 2] = true;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    if (!need[i]) continue;
+    if (i % 2 == 0) {
+      read_even(i);
+      continue;
+    }
+    // Inverse predict of odd k: its coded detail and the rebuilt evens around it.
+    const size_t k = i / 2;
+    read_detail(i);
+    read_even(plan.Even(ptrdiff_t(k)));
+    read_even(plan.Even(ptrdiff_t(k) + 1));
+    if (L.scheme == kernels::Scheme::k42) {
+      read_even(plan.Even(ptrdiff_t(k) - 1));
+      read_even(plan.Even(ptrdiff_t(k) + 2));
+    }
+  }
+  next->assign(plan.m, false);
+  for (size_t j = 0; j < plan.m; ++j) {
+    if (!evens[j] || j == 0) continue;  // E_0: the key frame, never updated
+    (*next)[j] = true;
+    if (update) {
+      read_detail(plan.Detail(ptrdiff_t(j) - 1));
+      read_detail(plan.Detail(ptrdiff_t(j)));
+    }
+  }
+  return details;
+}
+
+}  // namespace
+
+std::vector<uint32_t> SamplesNeeded(const GofLayout& layout, uint32_t first, uint32_t end) {
+  // Step 1: level 1's samples are the frames; those asked are needed.
+  std::vector<bool> need(layout.n, false);
+  for (uint32_t t = first; t < end && t < layout.n; ++t) need[t] = true;
+  // Step 2: each level, from 1 up, gives its detail prefix and what the next level must give.
+  std::vector<uint32_t> details(layout.levels + 1, 0);
+  for (uint32_t l = 1; l <= layout.levels; ++l) {
+    std::vector<bool> next;
+    details[l] = LevelReads(layout, need, &next);
+    need = std::move(next);
+  }
+  // Step 3: the top level's samples other than 0 are the low band (sample j at index j - 1).
+  uint32_t low = 0;
+  for (size_t j = 1; j < need.size(); ++j)
+    if (need[j]) low = uint32_t(j);
+  std::vector<uint32_t> counts;
+  for (const Subband& s : layout.subbands) counts.push_back(s.low ? low : details[s.level]);
+  return counts;
 }
 
 double KeyFrameWeight(uint32_t n, uint32_t requested_levels, kernels::Scheme scheme) {

@@ -55,6 +55,18 @@ Status InverseTransform(const kernels::Kernels& k, const GofLayout& layout, int3
 kernels::GofArgs TransformArgs(const GofLayout& layout, int32_t* data, size_t lanes, size_t pitch,
                                const int32_t* boundary);
 
+// The samples frames [first, end) of the GOF (first < end <= layout.n) are
+// rebuilt from by the inverse transform: per subband of layout.subbands, a
+// count c such that samples 0 .. c-1 of the subband (positions[0 .. c-1])
+// are all the frames read of it, with the key frame and the boundary.
+// Whatever the subband's later samples hold, InverseTransform then gives the
+// frames [first, end) exactly (their values elsewhere are not to be used).
+// A subband's samples are range coded in order, each with contexts from the
+// one before: a prefix is what can be decoded alone. Derived from the
+// lifting's index logic (kernels/lifting_plan.h), level by level down from
+// the frames asked.
+std::vector<uint32_t> SamplesNeeded(const GofLayout& layout, uint32_t first, uint32_t end);
+
 // Energy that a unit error in a key frame spreads over the frames it helps
 // rebuild (its own GOF, as the left end, and the previous GOF, as the right
 // end), for a GOF of n frames: the weight that sizes the key frame's step.
