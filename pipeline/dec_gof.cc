@@ -3,6 +3,7 @@
 // Decoder side of a GOF: parses a chunk payload, decodes labels,
 // displacements and coefficients, and dequantizes. Every field is checked
 // before it sizes anything.
+#include <algorithm>
 #include <cstring>
 
 #include "pipeline/model/affine.h"
@@ -42,6 +43,18 @@ Status DecodeKey(const CodecContext& ctx, const GofHeader& h, int32_t* out) {
   return ctx.kernels.dequantize(q.data(), out, lanes, static_cast<int32_t>(h.key_step));
 }
 
+// Zeroes the subbands' samples past their decoded prefixes (counts, see
+// SamplesNeeded): the inverse lifting reads every sample, and what it makes
+// of these is never used, but it reads defined values.
+void ClearUnread(const GofLayout& layout, const std::vector<uint32_t>& counts, size_t pitch,
+                 int32_t* coeff) {
+  for (size_t i = 0; i < layout.subbands.size(); ++i) {
+    const std::vector<uint32_t>& positions = layout.subbands[i].positions;
+    for (size_t k = counts[i]; k < positions.size(); ++k)
+      std::memset(coeff + size_t(positions[k]) * pitch, 0, pitch * sizeof(int32_t));
+  }
+}
+
 }  // namespace
 
 Status AffineLaneDisplacements(const CodecContext& ctx, const int32_t* key, GofData* g) {
@@ -73,7 +86,8 @@ Status ParseGofSizes(const uint8_t* payload, size_t size, ParsedGof* out, uint32
 }
 
 Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary,
-                 const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out) {
+                 const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out,
+                 uint32_t first, uint32_t end) {
   const CodecConfig& cfg = ctx.config;
   GofHeader h;
   MCW_RETURN_IF_ERROR(ParseGofHeader(payload, size, &h));
@@ -127,9 +141,15 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   }
   // Dequantized as each sample is decoded, straight into the coefficients:
   // no GOF-sized buffer of quantized values to write and read back.
+  const bool partial = (first > 0 || end < g.n) && h.corr_size == 0;
+  out->first = partial ? first : 0;
+  out->end = partial ? std::min(end, g.n) : g.n;
+  const std::vector<uint32_t> counts =
+      partial ? SamplesNeeded(g.layout, out->first, out->end) : std::vector<uint32_t>();
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
-  MCW_RETURN_IF_ERROR(
-      coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(), g.steps.data()));
+  MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(),
+                                   g.steps.data(), partial ? counts.data() : nullptr));
+  if (partial) ClearUnread(g.layout, counts, pitch, g.coeff.data());
   out->corrections.assign(h.corr, h.corr + h.corr_size);
   out->corrections_size = h.corr_size;
   out->key_bytes = h.key_size;

@@ -98,21 +98,29 @@ class McwReader final : public FrameReader {
         f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
         continue;
       }
-      MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
+      if (Seeking(g, f, stop)) {
+        MCW_RETURN_IF_ERROR(DecodePart(g, f, stop, out + size_t(f - first) * lanes));
+        f = stop;
+        continue;
+      }
+      MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       std::memcpy(out + size_t(f - first) * lanes,
                   frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
                   size_t(stop - f) * lanes * sizeof(float));
       f = stop;
     }
+    last_end_ = end;
     return Status::Ok();
   }
 
   // Decodes GOF g from its decoded key frame and the next GOF's (empty for
-  // the last GOF) into `frames` (its n x lanes floats), without the caches:
-  // safe to run for several GOFs at once.
+  // the last GOF) into `frames` (its n x lanes floats; with a part [a, b) of
+  // its frames, those alone, from what they need: DecodeGof), without the
+  // caches: safe to run for several GOFs at once.
   Status DecodeGofFrames(uint32_t g, const std::vector<int32_t>& key,
-                         const std::vector<int32_t>& next_key, float* frames) const {
+                         const std::vector<int32_t>& next_key, float* frames, uint32_t a = 0,
+                         uint32_t b = UINT32_MAX) const {
     const IndexEntry& e = c_.index[g];
     // Reused between GOFs, from pools (see pool.h: thread_local buffers are
     // not safe under TBB's nested loops).
@@ -121,9 +129,9 @@ class McwReader final : public FrameReader {
     Status s = ReadChunk(*src_, e.offset, kChunkGof, &payload);
     if (s.ok()) {
       s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(),
-                    key.data(), &parsed);
+                    key.data(), &parsed, a, b);
     }
-    if (s.ok()) s = Finish(parsed, next_key, frames);
+    if (s.ok()) s = Finish(parsed, next_key, a, std::min(b, e.frames), frames);
     payloads_.Put(std::move(payload));
     parsed_.Put(std::move(parsed));
     return s.ok() ? s : GofError(g, s);
@@ -152,22 +160,32 @@ class McwReader final : public FrameReader {
     return s.ok() ? s : GofError(g, s);
   }
 
-  // Rebuilds the frames of a parsed GOF into `frames` (n x lanes floats):
-  // wavelet reconstruction, then the correction layer (or the plain grid).
-  // Errors are the caller's to place (GofError).
-  Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
+  // Rebuilds frames [a, b) of a parsed GOF (within [cur.first, cur.end))
+  // into `frames` ((b - a) x lanes floats): wavelet reconstruction, then the
+  // correction layer (or the plain grid). Errors are the caller's to place
+  // (GofError).
+  Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, uint32_t a, uint32_t b,
+                float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
     const int32_t* next = next_key.empty() ? nullptr : next_key.data();
     if (cur.corrections.empty()) {
-      return RebuildFloats(cur.data, next, frames);
+      return RebuildFloats(cur.data, next, a, b, frames);
     }
-    // The correction layer works on whole packed frames of grid ints.
-    ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
+    // The correction layer is one stream over the GOF's whole packed frames of grid ints.
+    const uint32_t n = cur.data.n;
+    ScopedBuffer rec(&buffers_, size_t(n) * pitch);
     MCW_RETURN_IF_ERROR(ReconstructGof(*ctx_, cur.data, next, rec.data()));
-    PackFrames(rec.data(), cur.data.n, lanes, pitch);
-    return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(),
-                            cur.corrections.size(), rec.data(), frames);
+    PackFrames(rec.data(), n, lanes, pitch);
+    if (a == 0 && b == n) {
+      return ApplyCorrections(topo_, cfg.grid, n, cur.corrections.data(), cur.corrections.size(),
+                              rec.data(), frames);
+    }
+    std::vector<float> all(size_t(n) * lanes);
+    MCW_RETURN_IF_ERROR(ApplyCorrections(topo_, cfg.grid, n, cur.corrections.data(),
+                                         cur.corrections.size(), rec.data(), all.data()));
+    std::memcpy(frames, all.data() + size_t(a) * lanes, size_t(b - a) * lanes * sizeof(float));
+    return Status::Ok();
   }
 
   // The frames of a GOF without corrections, from its coefficients, as
@@ -175,7 +193,9 @@ class McwReader final : public FrameReader {
   // parallel): each range rebuilt into a buffer of its own size, which
   // stays in cache while it becomes floats. No GOF-sized buffer of grid
   // ints is written and read back (in a fresh process, one to fault in).
-  Status RebuildFloats(const GofData& gof, const int32_t* next_key, float* frames) const {
+  // Frames [a, b) alone become floats (frames: b - a of them).
+  Status RebuildFloats(const GofData& gof, const int32_t* next_key, uint32_t a, uint32_t b,
+                       float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes();
     MCW_ASSIGN_OR_RETURN(const ReconstructionPlan plan, PlanReconstruction(*ctx_, gof, next_key));
@@ -188,8 +208,8 @@ class McwReader final : public FrameReader {
       ScopedBuffer rec(&range_buffers_, size_t(gof.n) * rp);
       if (!error.Note(ReconstructLanes(*ctx_, gof, plan, r, rec.data(), rp))) return;
       // Ranges start on whole vertices: lane j of a range has axis j % 3.
-      for (uint32_t t = 0; t < gof.n; ++t)
-        GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t) * lanes + r.begin,
+      for (uint32_t t = a; t < b; ++t)
+        GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t - a) * lanes + r.begin,
                      r.size());
     });
     return error.status();
@@ -198,9 +218,10 @@ class McwReader final : public FrameReader {
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
   // frames). Their key frames [b, e + 1) are each decoded once, in parallel
   // (GOF x needs its own and x + 1's): those kept from earlier calls are
-  // taken, and the new ones are kept for later calls (see KeepKeys).
+  // taken, and the new ones are kept for later calls (see KeepKeys). With a
+  // part [a, z) of the GOFs' frames, only those (see DecodeGofFrames).
   template <class Dest>
-  Status DecodeBatch(uint32_t b, uint32_t e, Dest dest) {
+  Status DecodeBatch(uint32_t b, uint32_t e, Dest dest, uint32_t a = 0, uint32_t z = UINT32_MAX) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
@@ -223,7 +244,7 @@ class McwReader final : public FrameReader {
       tbb::parallel_for(uint32_t(0), e - b, [&](uint32_t i) {
         const uint32_t x = b + i;
         status[i] =
-            DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x));
+            DecodeGofFrames(x, keys.at(x), x + 1 < key_end ? keys.at(x + 1) : kNone, dest(x), a, z);
       });
     });
     KeepKeys(b, std::move(keys));
@@ -245,6 +266,25 @@ class McwReader final : public FrameReader {
       const uint32_t above = last->first > near ? last->first - near : 0;
       keys_.erase(below >= above ? first : last);
     }
+  }
+
+  // A seek: frames [f, stop) of GOF g (not all of it), not cached, read
+  // neither from frame 0 nor on from where the last read ended, and GOF g
+  // not the one the last seek read (a GOF read a second time is decoded
+  // whole, into the cache, for the reads that follow). Such a read decodes
+  // only what its frames need (DecodePart) and leaves the cache as it is,
+  // so playback that goes on from it still reads whole cached GOFs.
+  bool Seeking(uint32_t g, uint32_t f, uint32_t stop) const {
+    const CodecConfig& cfg = c_.header.config;
+    return f != 0 && f != last_end_ && g != seek_gof_ && stop - f < cfg.gof_frames(g) && !Cached(g);
+  }
+
+  // Frames [f, stop) of GOF g into dst, from the coefficients they need.
+  Status DecodePart(uint32_t g, uint32_t f, uint32_t stop, float* dst) {
+    const uint32_t g0 = c_.header.config.gof_first(g);
+    seek_gof_ = g;
+    return DecodeBatch(
+        g, g + 1, [&](uint32_t) { return dst; }, f - g0, stop - g0);
   }
 
   // GOFs [g, h) decoded into dst (their frames back to back), batch_ GOFs
@@ -321,6 +361,8 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
+  uint32_t last_end_ = UINT32_MAX;  // where the last read ended (ReadFrames)
+  uint32_t seek_gof_ = UINT32_MAX;  // the GOF the last seek read (Seeking)
   tbb::task_arena
       arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };

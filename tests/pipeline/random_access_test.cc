@@ -21,12 +21,11 @@ struct Encoded {
   Sequence all;  // the full decode, whole GOFs straight into the output
 };
 
-Encoded EncodeFox(uint32_t gof) {
+Encoded EncodeFox(uint32_t gof, EncodeOptions o = {}) {
   Encoded e;
   auto r = OpenSequence(test::SamplePath("fox.pc2"));
   EXPECT_TRUE(r.ok()) << r.status().ToString();
   e.in = std::move(*r);
-  EncodeOptions o;
   o.gof = gof;
   auto bytes = EncodeToMemory(*e.in, o);
   EXPECT_TRUE(bytes.ok()) << bytes.status().ToString();
@@ -58,6 +57,45 @@ TEST(RandomAccess, ReadsInAnyOrderOnOneReaderEqualTheFullDecode) {
       ASSERT_TRUE((*reader)->ReadFrames(a, n, out.data()).ok());
       ASSERT_EQ(0, std::memcmp(out.data(), e.all.frame(a), out.size() * 4))
           << "frames " << a << ":" << a + n << ", threads " << threads << ", read " << i;
+    }
+  }
+}
+
+// Seeks (single frames and short ranges, each in a GOF other than the last
+// read's: decoded from the coefficients they need alone) equal the full
+// decode, for every lifting scheme, some level counts and GOF lengths (fox's
+// last GOF is short), and with a correction layer (decoded whole).
+TEST(RandomAccess, SeeksDecodingPartOfAGofEqualTheFullDecode) {
+  struct Config {
+    Scheme scheme;
+    uint32_t levels, gof;
+    TargetKind target;
+  };
+  for (const Config& c :
+       {Config{Scheme::k42, 0, 16, TargetKind::kKg}, Config{Scheme::k22, 0, 13, TargetKind::kKg},
+        Config{Scheme::k20, 0, 16, TargetKind::kKg}, Config{Scheme::k42, 2, 9, TargetKind::kKg},
+        Config{Scheme::k22, 1, 7, TargetKind::kKg},
+        Config{Scheme::k42, 0, 32, TargetKind::kMaxError}}) {
+    EncodeOptions o;
+    o.scheme = c.scheme;
+    o.levels = c.levels;
+    o.target = c.target;
+    if (c.target == TargetKind::kMaxError) o.target_value = 0.002;
+    const Encoded e = EncodeFox(c.gof, o);
+    const uint32_t F = e.all.frame_count;
+    const size_t lanes = size_t(e.all.vertex_count) * 3;
+    auto reader = OpenMcwBytes(e.bytes);
+    ASSERT_TRUE(reader.ok());
+    std::vector<float> out;
+    for (uint32_t i = 0; i < 2 * F; ++i) {
+      // Stepping 2T + 1 frames: each read in another GOF than the last.
+      const uint32_t a = (1 + i * (2 * c.gof + 1)) % F;
+      const uint32_t n = i % 5 == 4 ? std::min<uint32_t>(3, F - a) : 1;
+      out.assign(n * lanes, -1.f);
+      ASSERT_TRUE((*reader)->ReadFrames(a, n, out.data()).ok());
+      ASSERT_EQ(0, std::memcmp(out.data(), e.all.frame(a), out.size() * 4))
+          << "frames " << a << ":" << a + n << ", scheme " << int(c.scheme) << ", levels "
+          << c.levels << ", gof " << c.gof;
     }
   }
 }
