@@ -29,7 +29,8 @@
 //   [--dir /dev/shm]
 //       random access through an open reader (OpenMcw): single frames from
 //       a GOF not in the reader's cache (cold), from the GOF just decoded
-//       (warm), every frame played in order one at a time (sequential),
+//       (warm), on a reader opened with partial_reads (partial), every
+//       frame played in order one at a time (sequential),
 //       against the whole-file decode; and the one-shot CLI
 //       `mcw decode --frames A:A+1` as a child process; medians
 //   mcw_bench attributes ASSET [--repeats 5]
@@ -498,6 +499,19 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
     if (!(*reader)->ReadFrames(w, 1, frame.data()).ok()) return 70;
     warm_s.push_back(Now() - t0);
   }
+  // Random single frames on a reader opened with partial_reads (each read
+  // decodes the coefficients its frame needs and keeps nothing).
+  DecodeOptions dp = d;
+  dp.partial_reads = true;
+  auto partial = OpenMcw(archive, dp);
+  if (!partial.ok()) return 70;
+  std::vector<double> partial_s;
+  for (int r = 0; r < repeats; ++r) {
+    const uint32_t f = pick(rng);
+    const double t0 = Now();
+    if (!(*partial)->ReadFrames(f, 1, frame.data()).ok()) return 70;
+    partial_s.push_back(Now() - t0);
+  }
   // Every frame in order, one per call, on a fresh reader.
   std::vector<double> seq_s;
   for (int r = 0; r < 3; ++r) {
@@ -523,12 +537,13 @@ int Seek(const std::string& path, int threads, int repeats, double kg, uint32_t 
   const double vf = double(V) * F;
   std::printf(
       "sequence,vertices,frames,gof,bpvf,threads,cold_reader,open_ms,cold_frame_ms,warm_frame_ms,"
-      "sequential_mvfps,"
+      "partial_frame_ms,sequential_mvfps,"
       "whole_file_mvfps,sequential_ratio,cli_one_frame_ms\n");
-  std::printf("%s,%u,%u,%u,%.4f,%d,%s,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V, F, T,
-              info->bpvf_total, threads, fresh ? "fresh" : "same", 1e3 * Median(open_s),
-              1e3 * Median(cold_s), 1e3 * Median(warm_s), vf / Median(seq_s) / 1e6,
-              vf / Median(whole_s) / 1e6, Median(whole_s) / Median(seq_s), 1e3 * Median(cli_s));
+  std::printf("%s,%u,%u,%u,%.4f,%d,%s,%.3f,%.3f,%.4f,%.3f,%.3f,%.3f,%.3f,%.2f\n", path.c_str(), V,
+              F, T, info->bpvf_total, threads, fresh ? "fresh" : "same", 1e3 * Median(open_s),
+              1e3 * Median(cold_s), 1e3 * Median(warm_s), 1e3 * Median(partial_s),
+              vf / Median(seq_s) / 1e6, vf / Median(whole_s) / 1e6, Median(whole_s) / Median(seq_s),
+              1e3 * Median(cli_s));
   ::unlink(archive.c_str());
   ::unlink(one.c_str());
   ::unlink((dir + "/mcw_bench_seek.obj").c_str());

@@ -42,6 +42,7 @@ class McwReader final : public FrameReader {
       return UnavailableError(std::string("backend ") + BackendName(options.backend) +
                               " is not available: " + why);
     }
+    partial_reads_ = options.partial_reads;
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
     // GOFs decoded at once hold about four GOF-sized buffers each (the
@@ -99,7 +100,7 @@ class McwReader final : public FrameReader {
         continue;
       }
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
-      if (Seeking(g, f, stop)) {
+      if (f == first && Seeking(g, f, stop, end)) {
         MCW_RETURN_IF_ERROR(DecodePart(g, f, stop, out + size_t(f - first) * lanes));
         f = stop;
         continue;
@@ -110,7 +111,6 @@ class McwReader final : public FrameReader {
                   size_t(stop - f) * lanes * sizeof(float));
       f = stop;
     }
-    last_end_ = end;
     return Status::Ok();
   }
 
@@ -268,21 +268,17 @@ class McwReader final : public FrameReader {
     }
   }
 
-  // A seek: frames [f, stop) of GOF g (not all of it), not cached, read
-  // neither from frame 0 nor on from where the last read ended, and GOF g
-  // not the one the last seek read (a GOF read a second time is decoded
-  // whole, into the cache, for the reads that follow). Such a read decodes
-  // only what its frames need (DecodePart) and leaves the cache as it is,
-  // so playback that goes on from it still reads whole cached GOFs.
-  bool Seeking(uint32_t g, uint32_t f, uint32_t stop) const {
+  // A read of part of GOF g alone (frames [f, stop), the whole read), not
+  // cached, by a reader opened with DecodeOptions::partial_reads: decodes
+  // only what those frames need (DecodePart) and caches nothing.
+  bool Seeking(uint32_t g, uint32_t f, uint32_t stop, uint32_t end) const {
     const CodecConfig& cfg = c_.header.config;
-    return f != 0 && f != last_end_ && g != seek_gof_ && stop - f < cfg.gof_frames(g) && !Cached(g);
+    return partial_reads_ && stop == end && stop - f < cfg.gof_frames(g) && !Cached(g);
   }
 
   // Frames [f, stop) of GOF g into dst, from the coefficients they need.
   Status DecodePart(uint32_t g, uint32_t f, uint32_t stop, float* dst) {
     const uint32_t g0 = c_.header.config.gof_first(g);
-    seek_gof_ = g;
     return DecodeBatch(
         g, g + 1, [&](uint32_t) { return dst; }, f - g0, stop - g0);
   }
@@ -361,8 +357,7 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
-  uint32_t last_end_ = UINT32_MAX;  // where the last read ended (ReadFrames)
-  uint32_t seek_gof_ = UINT32_MAX;  // the GOF the last seek read (Seeking)
+  bool partial_reads_ = false;  // DecodeOptions::partial_reads (Seeking)
   tbb::task_arena
       arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };

@@ -228,6 +228,14 @@ struct DecodeOptions {
   Backend backend = Backend::kHighway;
   int device = -1;  // OpenCL device index (mcw info --backends); -1: MCW_OPENCL_DEVICE, else 0
   int threads = 0;
+  // false (default): reads decode whole GOFs and the reader keeps the last
+  // ones for the reads that follow (playback, scrubbing within a GOF).
+  // true: a read that lies within part of one GOF not held decodes only the
+  // coefficients its frames need (the subband prefixes, SamplesNeeded) and
+  // keeps nothing: cheaper for frames read once (`mcw decode --frames` of a
+  // few frames), dearer for a second read in the same GOF, which decodes
+  // again. The frames are the same either way.
+  bool partial_reads = false;
 };
 
 // An .mcw as a FrameReader: frames are decoded on demand, only the GOFs they

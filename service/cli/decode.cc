@@ -231,6 +231,9 @@ int RunDecodeOrThrow(const DecodeArgs& a) {
     return Fail(
         InvalidArgumentError("--device picks an OpenCL device: give it with --backend opencl"));
   o.device = a.device;
+  // --frames reads its range once: a range within one GOF decodes only what
+  // it needs.
+  o.partial_reads = !a.frames.empty();
   // "-o -": a PC2 (or, with --format mdd, an MDD) cache on stdout.
   const bool to_stdout = a.output == "-";
   OutputKind stream_kind = OutputKind::kPc2;

@@ -61,11 +61,11 @@ TEST(RandomAccess, ReadsInAnyOrderOnOneReaderEqualTheFullDecode) {
   }
 }
 
-// Seeks (single frames and short ranges, each in a GOF other than the last
-// read's: decoded from the coefficients they need alone) equal the full
-// decode, for every lifting scheme, some level counts and GOF lengths (fox's
-// last GOF is short), and with a correction layer (decoded whole).
-TEST(RandomAccess, SeeksDecodingPartOfAGofEqualTheFullDecode) {
+// Partial reads (DecodeOptions::partial_reads: single frames and short
+// ranges within a GOF, decoded from the coefficients they need alone, the
+// same GOF read again too) equal the full decode, for every lifting scheme, some level counts and
+// GOF lengths (fox's last GOF is short), and with a correction layer (decoded whole).
+TEST(RandomAccess, PartialReadsDecodingPartOfAGofEqualTheFullDecode) {
   struct Config {
     Scheme scheme;
     uint32_t levels, gof;
@@ -84,12 +84,17 @@ TEST(RandomAccess, SeeksDecodingPartOfAGofEqualTheFullDecode) {
     const Encoded e = EncodeFox(c.gof, o);
     const uint32_t F = e.all.frame_count;
     const size_t lanes = size_t(e.all.vertex_count) * 3;
-    auto reader = OpenMcwBytes(e.bytes);
+    DecodeOptions d;
+    d.partial_reads = true;
+    auto reader = OpenMcwBytes(e.bytes, d);
     ASSERT_TRUE(reader.ok());
     std::vector<float> out;
+    uint32_t last = 0;
     for (uint32_t i = 0; i < 2 * F; ++i) {
-      // Stepping 2T + 1 frames: each read in another GOF than the last.
-      const uint32_t a = (1 + i * (2 * c.gof + 1)) % F;
+      // Stepping 2T + 1 frames: another GOF than the last read's; every
+      // fourth read is one frame on from the last, mostly in its GOF.
+      const uint32_t a = i % 4 == 3 ? std::min(F - 1, last + 1) : (1 + i * (2 * c.gof + 1)) % F;
+      last = a;
       const uint32_t n = i % 5 == 4 ? std::min<uint32_t>(3, F - a) : 1;
       out.assign(n * lanes, -1.f);
       ASSERT_TRUE((*reader)->ReadFrames(a, n, out.data()).ok());
