@@ -43,6 +43,7 @@ class McwReader final : public FrameReader {
       return UnavailableError(std::string("backend ") + BackendName(options.backend) +
                               " is not available: " + why);
     }
+    partial_reads_ = options.partial_reads;
     threads_ = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
     batch_ = threads_ > 1 ? 2 * threads_ : 1;
     // GOFs decoded at once hold about four GOF-sized buffers each (the
@@ -99,8 +100,13 @@ class McwReader final : public FrameReader {
         f = cfg.gof_first(h - 1) + cfg.gof_frames(h - 1);
         continue;
       }
-      MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
+      if (f == first && Seeking(g, f, stop, end)) {
+        MCW_RETURN_IF_ERROR(DecodePart(g, f, stop, out + size_t(f - first) * lanes));
+        f = stop;
+        continue;
+      }
+      MCW_ASSIGN_OR_RETURN(const GofFrames* frames, Frames(g, (end - 1) / cfg.gof_size, f == 0));
       std::memcpy(out + size_t(f - first) * lanes,
                   frames->data() + size_t(f - cfg.gof_first(g)) * lanes,
                   size_t(stop - f) * lanes * sizeof(float));
@@ -110,9 +116,11 @@ class McwReader final : public FrameReader {
   }
 
   // Decodes GOF g's chunk, given its decoded key frame, into *parsed (the
-  // dequantized coefficients, not yet rebuilt into frames), without the
+  // dequantized coefficients, not yet rebuilt into frames; with a part
+  // [a, b) of its frames, only what those need: DecodeGof), without the
   // caches: safe to run for several GOFs at once.
-  Status DecodeGofChunk(uint32_t g, const std::vector<int32_t>& key, ParsedGof* parsed) const {
+  Status DecodeGofChunk(uint32_t g, const std::vector<int32_t>& key, ParsedGof* parsed,
+                        uint32_t a = 0, uint32_t b = UINT32_MAX) const {
     const IndexEntry& e = c_.index[g];
     // Reused between GOFs, from a pool (see pool.h: thread_local buffers are
     // not safe under TBB's nested loops).
@@ -120,17 +128,18 @@ class McwReader final : public FrameReader {
     Status s = ReadChunk(*src_, e.offset, kChunkGof, &payload);
     if (s.ok()) {
       s = DecodeGof(*ctx_, e.frames, g + 1 < c_.index.size(), payload.data(), payload.size(),
-                    key.data(), parsed);
+                    key.data(), parsed, a, b);
     }
     payloads_.Put(std::move(payload));
     return s.ok() ? s : GofError(g, s);
   }
 
   // Rebuilds GOF g, decoded into `parsed`, with the next GOF's key frame
-  // (empty for the last GOF) into `frames` (its n x lanes floats).
+  // (empty for the last GOF) into `frames` (its n x lanes floats; with a
+  // part [a, b) of its frames, within what `parsed` rebuilds, those alone).
   Status RebuildGof(uint32_t g, const ParsedGof& parsed, const std::vector<int32_t>& next_key,
-                    float* frames) const {
-    Status s = Finish(parsed, next_key, frames);
+                    float* frames, uint32_t a = 0, uint32_t b = UINT32_MAX) const {
+    Status s = Finish(parsed, next_key, a, std::min(b, parsed.data.n), frames);
     return s.ok() ? s : GofError(g, s);
   }
 
@@ -157,22 +166,32 @@ class McwReader final : public FrameReader {
     return s.ok() ? s : GofError(g, s);
   }
 
-  // Rebuilds the frames of a parsed GOF into `frames` (n x lanes floats):
-  // wavelet reconstruction, then the correction layer (or the plain grid).
-  // Errors are the caller's to place (GofError).
-  Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, float* frames) const {
+  // Rebuilds frames [a, b) of a parsed GOF (within [cur.first, cur.end))
+  // into `frames` ((b - a) x lanes floats): wavelet reconstruction, then the
+  // correction layer (or the plain grid). Errors are the caller's to place
+  // (GofError).
+  Status Finish(const ParsedGof& cur, const std::vector<int32_t>& next_key, uint32_t a, uint32_t b,
+                float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes(), pitch = cfg.pitch();
     const int32_t* next = next_key.empty() ? nullptr : next_key.data();
     if (cur.corrections.empty()) {
-      return RebuildFloats(cur.data, next, frames);
+      return RebuildFloats(cur.data, next, a, b, frames);
     }
-    // The correction layer works on whole packed frames of grid ints.
-    ScopedBuffer rec(&buffers_, size_t(cur.data.n) * pitch);
+    // The correction layer is one stream over the GOF's whole packed frames of grid ints.
+    const uint32_t n = cur.data.n;
+    ScopedBuffer rec(&buffers_, size_t(n) * pitch);
     MCW_RETURN_IF_ERROR(ReconstructGof(*ctx_, cur.data, next, rec.data()));
-    PackFrames(rec.data(), cur.data.n, lanes, pitch);
-    return ApplyCorrections(topo_, cfg.grid, cur.data.n, cur.corrections.data(),
-                            cur.corrections.size(), rec.data(), frames);
+    PackFrames(rec.data(), n, lanes, pitch);
+    if (a == 0 && b == n) {
+      return ApplyCorrections(topo_, cfg.grid, n, cur.corrections.data(), cur.corrections.size(),
+                              rec.data(), frames);
+    }
+    std::vector<float> all(size_t(n) * lanes);
+    MCW_RETURN_IF_ERROR(ApplyCorrections(topo_, cfg.grid, n, cur.corrections.data(),
+                                         cur.corrections.size(), rec.data(), all.data()));
+    std::memcpy(frames, all.data() + size_t(a) * lanes, size_t(b - a) * lanes * sizeof(float));
+    return Status::Ok();
   }
 
   // The frames of a GOF without corrections, from its coefficients, as
@@ -180,7 +199,9 @@ class McwReader final : public FrameReader {
   // parallel): each range rebuilt into a buffer of its own size, which
   // stays in cache while it becomes floats. No GOF-sized buffer of grid
   // ints is written and read back (in a fresh process, one to fault in).
-  Status RebuildFloats(const GofData& gof, const int32_t* next_key, float* frames) const {
+  // Frames [a, b) alone become floats (frames: b - a of them).
+  Status RebuildFloats(const GofData& gof, const int32_t* next_key, uint32_t a, uint32_t b,
+                       float* frames) const {
     const CodecConfig& cfg = c_.header.config;
     const size_t lanes = cfg.lanes();
     MCW_ASSIGN_OR_RETURN(const ReconstructionPlan plan, PlanReconstruction(*ctx_, gof, next_key));
@@ -193,8 +214,8 @@ class McwReader final : public FrameReader {
       ScopedBuffer rec(&range_buffers_, size_t(gof.n) * rp);
       if (!error.Note(ReconstructLanes(*ctx_, gof, plan, r, rec.data(), rp))) return;
       // Ranges start on whole vertices: lane j of a range has axis j % 3.
-      for (uint32_t t = 0; t < gof.n; ++t)
-        GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t) * lanes + r.begin,
+      for (uint32_t t = a; t < b; ++t)
+        GridToFloats(cfg.grid, &rec[size_t(t) * rp], frames + size_t(t - a) * lanes + r.begin,
                      r.size());
     });
     return error.status();
@@ -203,7 +224,8 @@ class McwReader final : public FrameReader {
   // GOFs [b, e) decoded in parallel, GOF x into dest(x) (room for its
   // frames). Their key frames [b, e + 1) are each decoded once (GOF x needs
   // its own and x + 1's): those kept from earlier calls are taken, and the
-  // new ones are kept for later calls (see KeepKeys).
+  // new ones are kept for later calls (see KeepKeys). With a part [a, z) of
+  // the GOFs' frames, only those (see DecodeGofChunk, RebuildGof).
   //
   // One task per GOF decodes its key frame (when not kept), then its chunk;
   // one more decodes the key frame after the batch, if needed. A GOF is
@@ -213,7 +235,7 @@ class McwReader final : public FrameReader {
   // decoding share the threads (with 2 threads and 3 GOFs, a stage of key
   // frames alone left a thread idle for one key frame's decode).
   template <class Dest>
-  Status DecodeBatch(uint32_t b, uint32_t e, Dest dest) {
+  Status DecodeBatch(uint32_t b, uint32_t e, Dest dest, uint32_t a = 0, uint32_t z = UINT32_MAX) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
     for (auto& [k, key] : keys_)
@@ -236,7 +258,7 @@ class McwReader final : public FrameReader {
       if (pending[i].fetch_sub(1, std::memory_order_acq_rel) != 1) return;
       const bool next = x + 1 < key_end;
       if (status[i].ok() && key_status[i].ok() && (!next || key_status[i + 1].ok()))
-        status[i] = RebuildGof(x, parsed[i], next ? keys.at(x + 1) : kNone, dest(x));
+        status[i] = RebuildGof(x, parsed[i], next ? keys.at(x + 1) : kNone, dest(x), a, z);
       parsed_.Put(std::move(parsed[i]));
     };
     // In the arena even for one GOF: its subbands and lane ranges run in
@@ -250,7 +272,7 @@ class McwReader final : public FrameReader {
         }
         if (x >= e) return;  // the key frame after the batch, alone
         parsed[i] = parsed_.Get();
-        if (key_status[i].ok()) status[i] = DecodeGofChunk(x, keys.at(x), &parsed[i]);
+        if (key_status[i].ok()) status[i] = DecodeGofChunk(x, keys.at(x), &parsed[i], a, z);
         input_ready(x);
       });
     });
@@ -274,6 +296,21 @@ class McwReader final : public FrameReader {
       const uint32_t above = last->first > near ? last->first - near : 0;
       keys_.erase(below >= above ? first : last);
     }
+  }
+
+  // A read of part of GOF g alone (frames [f, stop), the whole read), not
+  // cached, by a reader opened with DecodeOptions::partial_reads: decodes
+  // only what those frames need (DecodePart) and caches nothing.
+  bool Seeking(uint32_t g, uint32_t f, uint32_t stop, uint32_t end) const {
+    const CodecConfig& cfg = c_.header.config;
+    return partial_reads_ && stop == end && stop - f < cfg.gof_frames(g) && !Cached(g);
+  }
+
+  // Frames [f, stop) of GOF g into dst, from the coefficients they need.
+  Status DecodePart(uint32_t g, uint32_t f, uint32_t stop, float* dst) {
+    const uint32_t g0 = c_.header.config.gof_first(g);
+    return DecodeBatch(
+        g, g + 1, [&](uint32_t) { return dst; }, f - g0, stop - g0);
   }
 
   // GOFs [g, h) decoded into dst (their frames back to back), batch_ GOFs
@@ -350,6 +387,7 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
+  bool partial_reads_ = false;  // DecodeOptions::partial_reads (Seeking)
   tbb::task_arena
       arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };
