@@ -43,8 +43,7 @@ GofQuantizer::GofQuantizer(const CodecContext& ctx, const float* frames, const E
       ranges_(LaneRanges(ctx.config)),
       plan_(PlanOrNote(PlanReconstruction(ctx, enc->data,
                                           enc->data.boundary ? next_key->decoded.data() : nullptr),
-                       &errors_)),
-      coder_(ctx.topo, ctx.config.predictor, ctx.kernels) {
+                       &errors_)) {
   lane_origin_.resize(ranges_.empty() ? 0 : ranges_[0].size());
   for (size_t j = 0; j < lane_origin_.size(); ++j) lane_origin_[j] = ctx.config.grid.origin[j % 3];
   range_e_.resize(ranges_.size());
@@ -63,10 +62,38 @@ void GofQuantizer::Measure() {
 void GofQuantizer::Code(const std::vector<int32_t>& steps) {
   if (coded_ && coded_steps_ == steps) return;
   if (!quantized_ || enc_.data.steps != steps) Quantize(steps);
-  enc_.coefficients = coder_.Encode(enc_.data.layout.subbands, q_.get().data());
-  errors_.Note(coder_.status());
+  enc_.coefficients = CoefficientCoder::JoinStreams(StreamsAt(steps));
   coded_steps_ = steps;
   coded_ = true;
+}
+
+std::vector<const std::vector<uint8_t>*> GofQuantizer::StreamsAt(
+    const std::vector<int32_t>& steps) {
+  const std::vector<Subband>& subbands = enc_.data.layout.subbands;
+  streams_.resize(subbands.size());
+  // The streams kept; a slot for each subband new at its step.
+  std::vector<const std::vector<uint8_t>*> parts(subbands.size(), nullptr);
+  std::vector<size_t> missing;
+  for (size_t s = 0; s < subbands.size(); ++s) {
+    for (const auto& [step, bytes] : streams_[s])
+      if (step == steps[s]) parts[s] = &bytes;
+    if (!parts[s]) {
+      missing.push_back(s);
+      streams_[s].emplace_back(steps[s], std::vector<uint8_t>());
+    }
+  }
+  // Those coded from the quantized GOF, in parallel (as CoefficientCoder::Encode).
+  std::vector<Status> failures(missing.size());
+  tbb::parallel_for(size_t(0), missing.size(), [&](size_t i) {
+    CoefficientCoder coder(ctx_.topo, ctx_.config.predictor, ctx_.kernels);
+    streams_[missing[i]].back().second = coder.EncodeSubband(subbands[missing[i]], q_.get().data());
+    failures[i] = coder.status();
+  });
+  for (size_t i = 0; i < missing.size(); ++i) {
+    errors_.Note(failures[i]);
+    parts[missing[i]] = &streams_[missing[i]].back().second;
+  }
+  return parts;
 }
 
 double GofQuantizer::MeasuredError(const std::vector<int32_t>& steps) { return Run(&steps, true); }

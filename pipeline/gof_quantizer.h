@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "pipeline/entropy/coefficients.h"
@@ -56,7 +57,9 @@ class GofQuantizer final : public StepsTrial {
   // The error of what was quantized last, measured unless it was already.
   void Measure();
   // enc->coefficients: the GOF coded at `steps`, quantized first unless it
-  // is at them already; nothing is done if they were the last coded.
+  // is at them already; nothing is done if they were the last coded. Each
+  // subband's stream is kept per step it was coded at, so a later Code
+  // codes only the subbands whose step is new (the bytes are the same).
   void Code(const std::vector<int32_t>& steps);
   // The steps enc->coefficients holds (empty before any Code).
   const std::vector<int32_t>& coded_steps() const { return coded_steps_; }
@@ -81,6 +84,9 @@ class GofQuantizer final : public StepsTrial {
   // with `rebuild`, rebuilds and measures (sets enc->error and
   // enc->max_error2, returns the error), else returns -1.
   double Run(const std::vector<int32_t>* steps, bool rebuild);
+  // Each subband's stream at `steps` (quantized there): those kept in
+  // streams_, the others coded and kept.
+  std::vector<const std::vector<uint8_t>*> StreamsAt(const std::vector<int32_t>& steps);
   // Range i rebuilt and measured: its squared error and largest squared
   // vertex distance into range_e_[i] and range_m_[i].
   void MeasureRange(size_t i);
@@ -98,7 +104,8 @@ class GofQuantizer final : public StepsTrial {
   std::vector<double> lane_origin_;  // the grid origin of each lane of a range
   std::vector<double> range_e_, range_m_;
   std::unique_ptr<RdoqQuantizer> rdoq_;
-  CoefficientCoder coder_;
+  // Per subband, its streams coded so far, by step.
+  std::vector<std::vector<std::pair<int32_t, std::vector<uint8_t>>>> streams_;
   bool quantized_ = false, coded_ = false;
   std::vector<int32_t> coded_steps_;     // the steps enc->coefficients holds
   std::vector<int32_t> measured_steps_;  // the steps enc->error was measured at

@@ -332,9 +332,16 @@ std::vector<uint8_t> CoefficientCoder::Encode(const std::vector<Subband>& subban
     CoefficientCoder coder(topo_, predictor_, k_);
     parts[i] = coder.EncodeSubband(subbands[i], q);
   });
+  std::vector<const std::vector<uint8_t>*> streams;
+  for (const auto& part : parts) streams.push_back(&part);
+  return JoinStreams(streams);
+}
+
+std::vector<uint8_t> CoefficientCoder::JoinStreams(
+    const std::vector<const std::vector<uint8_t>*>& parts) {
   ByteWriter w;
-  for (size_t i = 0; i + 1 < parts.size(); ++i) w.Var(parts[i].size());
-  for (const auto& part : parts) w.Bytes(part.data(), part.size());
+  for (size_t i = 0; i + 1 < parts.size(); ++i) w.Var(parts[i]->size());
+  for (const auto* part : parts) w.Bytes(part->data(), part->size());
   return std::move(w.data());
 }
 

@@ -80,6 +80,12 @@ class CoefficientCoder {
   // the last (varints), then one range-coder stream per subband (a single
   // subband: its stream alone).
   std::vector<uint8_t> Encode(const std::vector<Subband>& subbands, const int32_t* q);
+  // One subband's range-coder stream, from fresh models: it depends on that
+  // subband's values alone, so an encoder trying several steps per subband
+  // may keep the streams and join them (JoinStreams) into what Encode gives.
+  std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
+  // The section of Encode from its streams, one per subband in order.
+  static std::vector<uint8_t> JoinStreams(const std::vector<const std::vector<uint8_t>*>& parts);
   // Decodes into q, overwriting the subbands' positions. With `steps` (one
   // per subband, each >= 1) q receives the dequantized values, q * step (the
   // dequantize kernel's), instead of the quantized ones.
@@ -106,7 +112,6 @@ class CoefficientCoder {
  private:
   void PrepareEncoder();
   void PrepareDecoder(bool dequantize);
-  std::vector<uint8_t> EncodeSubband(const Subband& s, const int32_t* q);
   // step 0: no dequantization.
   Status DecodeSubband(const Subband& s, const uint8_t* data, size_t size, int32_t* q,
                        int32_t step);

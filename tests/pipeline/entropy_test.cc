@@ -147,11 +147,10 @@ TEST(RoundedMean, ThreeAtOnceEqualsOneByOne) {
 // small residuals, smooth fields that the spatial predictors pick up, the
 // full int32 range) coded and decoded back, with both predictors, as one
 // subband and as several streams, quantized and dequantized.
-TEST(CoefficientCoder, DecodeInvertsEncode) {
-  const Sequence seq = test::MakeWaveSequence(12, 2);
-  const Topology topo = BuildTopology(seq.mesh);
-  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
-  const uint32_t frames = 10;
+// Quantized samples of every kind the coder meets, frames 1..frames-1 of
+// `lanes` values `pitch` apart (frame 0, the key frame, zero): all-zero,
+// sparse, smooth, and extremes (frame 3 starts with INT32_MIN, INT32_MAX).
+std::vector<int32_t> MixedSamples(size_t lanes, size_t pitch, uint32_t frames) {
   std::mt19937 rng(20);
   std::vector<int32_t> q(frames * pitch, 0);
   for (uint32_t t = 1; t < frames; ++t) {
@@ -178,6 +177,15 @@ TEST(CoefficientCoder, DecodeInvertsEncode) {
   }
   q[3 * pitch] = INT32_MIN;
   q[3 * pitch + 1] = INT32_MAX;
+  return q;
+}
+
+TEST(CoefficientCoder, DecodeInvertsEncode) {
+  const Sequence seq = test::MakeWaveSequence(12, 2);
+  const Topology topo = BuildTopology(seq.mesh);
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  const uint32_t frames = 10;
+  const std::vector<int32_t> q = MixedSamples(lanes, pitch, frames);
   std::vector<std::vector<Subband>> layouts(2);
   layouts[0].resize(1);
   layouts[0][0].positions = {1, 2, 3, 4, 5, 6, 7, 8, 9};
@@ -210,6 +218,36 @@ TEST(CoefficientCoder, DecodeInvertsEncode) {
       CoefficientCoder cut(topo, predictor, k);
       EXPECT_FALSE(cut.Decode(subbands, bytes.data(), bytes.size() / 2, back.data()).ok());
     }
+  }
+}
+
+// The encoder keeps each subband's stream per step and joins them
+// (GofQuantizer::Code): the joined streams must be Encode's section.
+TEST(CoefficientCoder, JoinedSubbandStreamsAreTheSection) {
+  const Sequence seq = test::MakeWaveSequence(12, 2);
+  const Topology topo = BuildTopology(seq.mesh);
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  const std::vector<int32_t> q = MixedSamples(lanes, pitch, 10);
+  std::vector<std::vector<Subband>> layouts(2);
+  layouts[0].resize(1);
+  layouts[0][0].positions = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  layouts[1].resize(3);
+  layouts[1][0].positions = {1, 5, 9};
+  layouts[1][1].positions = {2, 3, 4};
+  layouts[1][2].positions = {6, 7, 8};
+  const kernels::Kernels& k = kernels::HighwayKernels();
+  for (const std::vector<Subband>& subbands : layouts) {
+    CoefficientCoder whole(topo, Predictor::kSpatial, k);
+    const std::vector<uint8_t> section = whole.Encode(subbands, q.data());
+    // Streams coded in another order, by one coder, then joined in subband order.
+    std::vector<std::vector<uint8_t>> streams(subbands.size());
+    CoefficientCoder one(topo, Predictor::kSpatial, k);
+    for (size_t b = subbands.size(); b-- > 0;)
+      streams[b] = one.EncodeSubband(subbands[b], q.data());
+    std::vector<const std::vector<uint8_t>*> parts;
+    for (const auto& st : streams) parts.push_back(&st);
+    EXPECT_EQ(CoefficientCoder::JoinStreams(parts), section) << subbands.size() << " subbands";
+    EXPECT_TRUE(one.status().ok());
   }
 }
 
