@@ -72,16 +72,17 @@ SubbandSample SampleSubband(const Subband& sb, const int32_t* C, size_t lanes, s
 // With an error target the chosen step was between 0.8 and 6.5 est on all
 // six development sequences at KG 0.05..3 (or the step that zeroes the
 // whole subband): the ladder spans est / 2 to 16 est, plus that last step.
-// A size target only hints at the rms, so its ladder spans est / 32 up.
+// A size target's rms is the --bpvf calibration's level (enc_rate.h), the
+// file's average; its GOFs share the bits equally, not the error, so a GOF
+// may need much finer steps: its ladder spans est / 32 to 16 est.
 std::vector<int32_t> RdLadder(double est, double rms_grid, bool bits_budget, int32_t max_step) {
   const int32_t min_step =
       rms_grid > 0
           ? static_cast<int32_t>(std::clamp(est / (bits_budget ? 32 : 2), 1.0, double(max_step)))
           : 1;
   const int32_t top_step =
-      rms_grid > 0 && !bits_budget
-          ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
-          : max_step;
+      rms_grid > 0 ? static_cast<int32_t>(std::clamp(est * 16, double(min_step), double(max_step)))
+                   : max_step;
   std::vector<int32_t> ladder = StepLadder(min_step, top_step);
   if (ladder.back() < max_step) ladder.push_back(max_step);  // the whole subband zeroed
   return ladder;
@@ -184,18 +185,21 @@ QuantizationStats Quantization(const std::vector<double>& mags, int32_t r, int32
 // How close that comes to pricing every step: bench/README.md, "Encoder
 // constants".
 //
-// A size target only hints at the rms and its steps spread wider: every
-// other entry is priced there, and the rates between are interpolated; so
-// too on short ladders.
+// A size target's ladder reaches four octaves further down (RdLadder):
+// two more anchors sit nearest 0.35 est and 0.1 est, each about as far
+// under the one above as 4 est is over 1.2 est. On short ladders every
+// other entry is priced, and the rates between are interpolated.
 std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bool bits_budget,
                               bool* proxy) {
   std::vector<bool> priced(ladder.size(), false);
-  *proxy = !(bits_budget || ladder.size() <= 6 || !(est > 0));
+  *proxy = !(ladder.size() <= 6 || !(est > 0));
   if (!*proxy) {
     for (size_t i = 0; i < ladder.size(); ++i) priced[i] = i % 2 == 0 || i + 1 == ladder.size();
     return priced;
   }
-  for (double f : {1.2, 4.0}) {
+  const std::vector<double> anchors =
+      bits_budget ? std::vector<double>{0.1, 0.35, 1.2, 4.0} : std::vector<double>{1.2, 4.0};
+  for (double f : anchors) {
     size_t best = 0;
     for (size_t i = 1; i < ladder.size(); ++i)
       if (std::fabs(std::log(ladder[i] / (f * est))) <

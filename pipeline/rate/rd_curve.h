@@ -42,11 +42,11 @@ std::vector<bool> PricedSteps(const std::vector<int32_t>& ladder, double est, bo
 
 // Measured rate-distortion curve of one subband of the lifted coefficients
 // C (frames `pitch` apart, `lanes` each), around the high-rate step for the
-// per-coordinate error rms_grid (grid units); `bits_budget`: a size target,
-// whose ladder spans wider. Rates come from coding up to three samples
-// spread over the subband with fresh models, scaled to all its samples;
-// distortions (and the rate proxy) from a spread sample of up to 64K of its
-// coefficients (quantization depends on |c| alone).
+// per-coordinate error rms_grid (grid units); `bits_budget`: a size target
+// (rms_grid its calibrated level), whose ladder reaches finer steps. Rates come from coding up to
+// three samples spread over the subband with fresh models, scaled to all its samples; distortions
+// (and the rate proxy) from a spread sample of up to 64K of its coefficients (quantization depends
+// on |c| alone).
 //
 // With `rdoq` the curve is RDOQ's (rdoq.h), as the closed loop will quantize:
 // the picked samples are optimised at every step and priced with the real

@@ -394,7 +394,7 @@ std::vector<Pin> Pins() {
          o->target_value = 3;
          o->compensation = Compensation::kOn;
        },
-       "04ecdd0cb4f91e87-32709"},
+       "ff5ee6a06009c4e4-32715"},
   };
 }
 
