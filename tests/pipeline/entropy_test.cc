@@ -180,12 +180,8 @@ std::vector<int32_t> MixedSamples(size_t lanes, size_t pitch, uint32_t frames) {
   return q;
 }
 
-TEST(CoefficientCoder, DecodeInvertsEncode) {
-  const Sequence seq = test::MakeWaveSequence(12, 2);
-  const Topology topo = BuildTopology(seq.mesh);
-  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
-  const uint32_t frames = 10;
-  const std::vector<int32_t> q = MixedSamples(lanes, pitch, frames);
+// Two layouts of frames 1..9: one subband, and three.
+std::vector<std::vector<Subband>> TwoLayouts() {
   std::vector<std::vector<Subband>> layouts(2);
   layouts[0].resize(1);
   layouts[0][0].positions = {1, 2, 3, 4, 5, 6, 7, 8, 9};
@@ -193,6 +189,16 @@ TEST(CoefficientCoder, DecodeInvertsEncode) {
   layouts[1][0].positions = {1, 5, 9};
   layouts[1][1].positions = {2, 3, 4};
   layouts[1][2].positions = {6, 7, 8};
+  return layouts;
+}
+
+TEST(CoefficientCoder, DecodeInvertsEncode) {
+  const Sequence seq = test::MakeWaveSequence(12, 2);
+  const Topology topo = BuildTopology(seq.mesh);
+  const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
+  const uint32_t frames = 10;
+  const std::vector<int32_t> q = MixedSamples(lanes, pitch, frames);
+  const std::vector<std::vector<Subband>> layouts = TwoLayouts();
   const kernels::Kernels& k = kernels::HighwayKernels();
   for (Predictor predictor : {Predictor::kSpatial, Predictor::kNone}) {
     for (const std::vector<Subband>& subbands : layouts) {
@@ -228,13 +234,7 @@ TEST(CoefficientCoder, JoinedSubbandStreamsAreTheSection) {
   const Topology topo = BuildTopology(seq.mesh);
   const size_t lanes = size_t(topo.V) * 3, pitch = kernels::FramePitch(lanes);
   const std::vector<int32_t> q = MixedSamples(lanes, pitch, 10);
-  std::vector<std::vector<Subband>> layouts(2);
-  layouts[0].resize(1);
-  layouts[0][0].positions = {1, 2, 3, 4, 5, 6, 7, 8, 9};
-  layouts[1].resize(3);
-  layouts[1][0].positions = {1, 5, 9};
-  layouts[1][1].positions = {2, 3, 4};
-  layouts[1][2].positions = {6, 7, 8};
+  const std::vector<std::vector<Subband>> layouts = TwoLayouts();
   const kernels::Kernels& k = kernels::HighwayKernels();
   for (const std::vector<Subband>& subbands : layouts) {
     CoefficientCoder whole(topo, Predictor::kSpatial, k);
