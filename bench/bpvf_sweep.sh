@@ -2,11 +2,14 @@
 # SPDX-FileCopyrightText: 2026 The mcw authors
 # SPDX-License-Identifier: Apache-2.0
 # The --bpvf sweep of issue #19: for each rate asked, the rate got, its KG,
-# the warning if any, the encode's wall time, then a --kg encode at the KG
-# got (its time and rate: the time bound is "at most twice a --kg encode at
-# the same rate"). Sequences: .pc2 files with their .obj beside them;
-# `travel:NAME.pc2` makes a travelling copy first (x moved by twice the
-# box's largest side more each frame: the box grows far past the shape).
+# the warning if any, the encode's CPU seconds (user + system: the machine
+# is shared, wall time is not comparable), then a --kg encode at the KG got
+# (its CPU seconds and rate) and the ratio of the two times (the bound is
+# "at most twice a --kg encode at the same rate"). Sequences: .pc2 files
+# with their .obj beside them; `travel:NAME.pc2` makes a travelling copy
+# first (x moved by twice the box's largest side more each frame: the box
+# grows far past the shape). MCW_ARGS: more encode options for both
+# encodes, e.g. "--threads 1".
 #   bench/bpvf_sweep.sh build/mcw ../shared/data/cow.pc2 travel:../shared/data/cow.pc2
 set -euo pipefail
 MCW=$1
@@ -34,26 +37,33 @@ EOF
   echo "$TMP/$name-travel.pc2"
 }
 
+read -r -a extra <<< "${MCW_ARGS:-}"
+# cpu_seconds CMD...: runs CMD, its stdout to stdout, its CPU seconds to $TMP/cpu.
+cpu_seconds() {
+  /usr/bin/time -o "$TMP/time" -f '%U %S' "$@"
+  awk '{printf "%.2f", $1 + $2}' "$TMP/time" > "$TMP/cpu"
+}
+
 field() { python3 -c 'import json,sys; d=json.load(sys.stdin); print(eval(sys.argv[1]))' "$1"; }
 
 for seq in "$@"; do
   if [[ $seq == travel:* ]]; then seq=$(travelling "${seq#travel:}"); fi
   mesh=${seq%.pc2}.obj
   echo "== $(basename "$seq")"
-  echo "asked got kg_percent warning seconds | kg_seconds kg_bpvf"
+  echo "asked got kg_percent warning cpu_s | kg_cpu_s kg_bpvf ratio"
   for r in $RATES; do
     if [ "$r" = lossless ]; then args=(--lossless); else args=(--bpvf "$r"); fi
-    t0=$(date +%s.%N)
-    j=$("$MCW" encode "$seq" --mesh "$mesh" -o "$TMP/o.mcw" --force "${args[@]}" --json 2>/dev/null)
-    t1=$(date +%s.%N)
+    j=$(cpu_seconds "$MCW" encode "$seq" --mesh "$mesh" -o "$TMP/o.mcw" --force "${args[@]}" \
+      ${extra[@]+"${extra[@]}"} --json 2>/dev/null)
+    t=$(cat "$TMP/cpu")
     got=$(echo "$j" | field '"%.4g %.4g %s" % (d["bpvf"], d["kg_percent"], "W" if d["warnings"] else "-")')
     kg=$(echo "$got" | cut -d' ' -f2)
-    line="$r $got $(python3 -c "print('%.2f' % ($t1 - $t0))")"
+    line="$r $got $t"
     if [ "$r" != lossless ] && python3 -c "import sys; sys.exit(not (0 < $kg <= 100))"; then
-      t2=$(date +%s.%N)
-      k=$("$MCW" encode "$seq" --mesh "$mesh" -o "$TMP/o.mcw" --force --kg "$kg" --json 2>/dev/null | field '"%.4g" % d["bpvf"]')
-      t3=$(date +%s.%N)
-      line="$line | $(python3 -c "print('%.2f' % ($t3 - $t2))") $k"
+      k=$(cpu_seconds "$MCW" encode "$seq" --mesh "$mesh" -o "$TMP/o.mcw" --force --kg "$kg" \
+        ${extra[@]+"${extra[@]}"} --json 2>/dev/null | field '"%.4g" % d["bpvf"]')
+      tk=$(cat "$TMP/cpu")
+      line="$line | $tk $k $(python3 -c "print('%.1f' % ($t / max($tk, 0.01)))")"
     fi
     echo "$line"
   done
