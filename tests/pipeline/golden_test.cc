@@ -81,9 +81,10 @@ struct GoldenCase {
   std::function<Sequence()> source;
   std::function<void(EncodeOptions*)> set;
   bool obj_frames = false;  // encode from an OBJ frame folder written from the source
-  // Written by an earlier encoder that this one cannot stand in for (format
-  // 1.1's ATTR chunk; the encoder writes ATR2 since 1.2): WriteGolden keeps
-  // its file and line as they are.
+  // Written by an earlier encoder that this one does not stand in for (format
+  // 1.1's ATTR chunk, the encoder writes ATR2 since 1.2; an earlier --bpvf
+  // search): WriteGolden keeps its file and line as they are, and the
+  // encoder is not held to its bytes; it is decoded as every golden file.
   bool frozen = false;
 };
 
@@ -96,7 +97,19 @@ std::vector<GoldenCase> Cases() {
          o->scheme = Scheme::k20;
          o->target_value = 1.0;
        }},
+      // Frozen since the --bpvf rate curves are measured around the
+      // calibrated error level (the encoder's bytes for it changed, 2894 ->
+      // 2892): fox20-lift22-bpvf4-calibrated is what it writes now.
       {"fox20-lift22-bpvf4", "lifting (2,2), bit rate target 4 bpvf", [] { return Fox(20); },
+       [](EncodeOptions* o) {
+         o->scheme = Scheme::k22;
+         o->target = TargetKind::kBpvf;
+         o->target_value = 4;
+       },
+       false, true},
+      {"fox20-lift22-bpvf4-calibrated",
+       "lifting (2,2), 4 bpvf, rate curves around the calibrated error level",
+       [] { return Fox(20); },
        [](EncodeOptions* o) {
          o->scheme = Scheme::k22;
          o->target = TargetKind::kBpvf;
@@ -334,7 +347,8 @@ std::vector<uint8_t> CoreBytes(const std::vector<uint8_t>& f) {
 
 TEST(Golden, TheEncoderStillMakesTheGoldenBytes) {
   for (const GoldenCase& c : Cases()) {
-    if (c.obj_frames) continue;  // the same frames as fox; its source is a folder
+    // The same frames as fox (its source is a folder), or an earlier encoder's.
+    if (c.obj_frames || c.frozen) continue;
     Sequence s = c.source();
     for (int threads : {1, 2}) {
       EncodeOptions o;
@@ -394,7 +408,7 @@ std::vector<Pin> Pins() {
          o->target_value = 3;
          o->compensation = Compensation::kOn;
        },
-       "04ecdd0cb4f91e87-32709"},
+       "ff5ee6a06009c4e4-32715"},
   };
 }
 
