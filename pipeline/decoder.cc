@@ -238,8 +238,12 @@ class McwReader final : public FrameReader {
   Status DecodeBatch(uint32_t b, uint32_t e, Dest dest, uint32_t a = 0, uint32_t z = UINT32_MAX) {
     const uint32_t key_end = std::min<uint32_t>(e + 1, uint32_t(c_.index.size()));
     std::map<uint32_t, std::vector<int32_t>> keys;
-    for (auto& [k, key] : keys_)
-      if (k >= b && k < key_end) keys[k] = std::move(key);
+    // Taken out of keys_ (not left there empty: an empty key frame reads
+    // as "no next GOF"); KeepKeys puts back every one that is whole.
+    for (auto it = keys_.lower_bound(b); it != keys_.end() && it->first < key_end;) {
+      keys[it->first] = std::move(it->second);
+      it = keys_.erase(it);
+    }
     std::vector<uint8_t> missing(key_end - b, 0);  // key frame b + i is decoded here
     for (uint32_t k = b; k < key_end; ++k)
       if (!keys.count(k)) missing[k - b] = 1, keys[k];
@@ -276,8 +280,12 @@ class McwReader final : public FrameReader {
         input_ready(x);
       });
     });
-    for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
+    // A key frame that failed is not kept (it may be half written); the
+    // others are, whatever the GOFs' status.
+    for (uint32_t i = 0; i < key_end - b; ++i)
+      if (!key_status[i].ok()) keys.erase(b + i);
     KeepKeys(b, std::move(keys));
+    for (const Status& s : key_status) MCW_RETURN_IF_ERROR(s);
     for (const Status& s : status) MCW_RETURN_IF_ERROR(s);
     return Status::Ok();
   }

@@ -105,6 +105,44 @@ TEST(RandomAccess, PartialReadsDecodingPartOfAGofEqualTheFullDecode) {
   }
 }
 
+// A read that fails on a damaged key frame leaves the key frames the reader
+// keeps as they were: GOF 3's chunk is damaged, so a read of GOF 2 (which
+// needs key frames 2 and 3) fails; GOF 1, read again once out of the GOF
+// cache, still needs key frame 2 and must get it whole, not an empty one
+// taken for "no next GOF".
+TEST(RandomAccess, AFailedReadKeepsTheKeyFramesItTook) {
+  const Encoded e = EncodeFox(8);
+  const uint32_t F = e.all.frame_count;
+  const size_t lanes = size_t(e.all.vertex_count) * 3;
+  auto info = ReadInfoBytes(e.bytes);
+  ASSERT_TRUE(info.ok());
+  ASSERT_GE(info->gofs.size(), 5u);
+  std::vector<uint8_t> bad = e.bytes;
+  bad[info->gofs[3].offset + 40] ^= 0x10;  // caught by the chunk's CRC
+  for (int threads : {1, 2}) {
+    DecodeOptions d;
+    d.threads = threads;
+    auto reader = OpenMcwBytes(bad, d);
+    ASSERT_TRUE(reader.ok());
+    std::vector<float> out(8 * lanes);
+    auto read = [&](uint32_t gof) { return (*reader)->ReadFrames(8 * gof, 8, out.data()); };
+    auto same = [&](uint32_t gof) {
+      return std::memcmp(out.data(), e.all.frame(8 * gof), out.size() * 4) == 0;
+    };
+    ASSERT_TRUE(read(1).ok());
+    EXPECT_EQ(read(2).code(), StatusCode::kCorrupt);
+    // Out of the cache: other GOFs read in between.
+    for (uint32_t g : {0u, 4u, 0u}) {
+      if (8 * g + 8 > F) continue;
+      ASSERT_TRUE(read(g).ok()) << "GOF " << g;
+      EXPECT_TRUE(same(g)) << "GOF " << g << " at " << threads << " threads";
+    }
+    ASSERT_TRUE(read(1).ok());
+    EXPECT_TRUE(same(1)) << "GOF 1 read again at " << threads << " threads";
+    EXPECT_EQ(read(2).code(), StatusCode::kCorrupt);
+  }
+}
+
 TEST(RandomAccess, PreferredReadsAreWholeGofBatchesAndEqualTheFullDecode) {
   const Encoded e = EncodeFox(16);
   const uint32_t F = e.all.frame_count;
