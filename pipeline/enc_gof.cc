@@ -185,7 +185,14 @@ Variant PrepareVariant(const CodecContext& ctx, Buffer X, const std::vector<int3
   v.labels_bytes = EncodeLabels(ctx.topo, v.label, v.clusters);
   std::vector<int32_t> units(v.disp.size());
   for (size_t i = 0; i < units.size(); ++i) units[i] = v.disp[i] / disp_step;
-  v.disp_bytes = EncodeDisplacements(units, nd, v.clusters);
+  StatusOr<std::vector<uint8_t>> disp_bytes = EncodeDisplacements(units, nd, v.clusters);
+  if (disp_bytes.ok()) {
+    v.disp_bytes = std::move(*disp_bytes);
+  } else if (v.status.ok()) {
+    v.status = InvalidArgumentError(disp_bytes.status().message() +
+                                    ": motion this large cannot be compensated "
+                                    "(--compensation off codes it)");
+  }
   // Compensation x_t -= d_t(C) of frames 1..n-1, then the temporal lifting
   // (the coefficients replace X in place; sample 0 stays the key frame), by
   // lane ranges in parallel, each through all frames while in cache.

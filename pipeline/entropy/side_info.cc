@@ -3,6 +3,7 @@
 #include "pipeline/entropy/side_info.h"
 
 #include <algorithm>
+#include <string>
 
 #include "pipeline/entropy/range_coder.h"
 
@@ -82,9 +83,11 @@ Status CodeLabels(Coder& rc, const Topology& topo, uint32_t clusters, Labels& la
 // The displacement syntax, one definition for both directions: disp holds
 // frames x clusters x 3 values, read when encoding and written when
 // decoding. Per cluster and axis along time, the residual to the
-// second-order prediction 2 d_{t-1} - d_{t-2} (d_{-1} = 0: the key frame),
-// clamped to the model's range when encoding (the prediction then follows
-// the input, not what the clamped residual decodes to).
+// second-order prediction 2 d_{t-1} - d_{t-2} (d_{-1} = 0: the key frame).
+// Both directions hold the same bounds: a displacement within
+// [INT32_MIN / 2, INT32_MAX / 2], a residual within (INT32_MIN, INT32_MAX].
+// The encoder refuses a value beyond them (kInvalidArgument) rather than
+// write a stream that decodes to other values.
 template <class Coder, class Values>
 Status CodeDisplacements(Coder& rc, uint32_t frames, uint32_t clusters, Values& disp) {
   SIntModel first[3], rest[3];
@@ -94,9 +97,15 @@ Status CodeDisplacements(Coder& rc, uint32_t frames, uint32_t clusters, Values& 
       for (uint32_t t = 0; t < frames; ++t) {
         const size_t i = (size_t(t) * clusters + c) * 3 + a;
         const int64_t pred = t == 0 ? 0 : 2 * d1 - d2;
-        const int64_t r_in = std::clamp<int64_t>(int64_t(disp[i]) - pred, INT32_MIN + 1, INT32_MAX);
+        int64_t d = disp[i], r_in = 0;
+        if constexpr (!kDecodes<Coder>) {
+          r_in = d - pred;
+          if (d < INT32_MIN / 2 || d > INT32_MAX / 2 || r_in <= INT32_MIN || r_in > INT32_MAX)
+            return InvalidArgumentError("displacement " + std::to_string(d) + " (frame " +
+                                        std::to_string(t) + ", cluster " + std::to_string(c) +
+                                        ") is beyond the format's range");
+        }
         const int32_t r = (t == 0 ? first[a] : rest[a]).Code(rc, static_cast<int32_t>(r_in));
-        int64_t d = disp[i];
         if constexpr (kDecodes<Coder>) {
           d = pred + r;
           if (d < INT32_MIN / 2 || d > INT32_MAX / 2)
@@ -131,10 +140,10 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
   return Status::Ok();
 }
 
-std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames,
-                                         uint32_t clusters) {
+StatusOr<std::vector<uint8_t>> EncodeDisplacements(const std::vector<int32_t>& disp,
+                                                   uint32_t frames, uint32_t clusters) {
   RangeEncoder rc;
-  CodeDisplacements(rc, frames, clusters, disp).IgnoreError();  // encoding checks nothing
+  MCW_RETURN_IF_ERROR(CodeDisplacements(rc, frames, clusters, disp));
   return rc.Finish();
 }
 

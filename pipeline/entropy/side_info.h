@@ -25,9 +25,11 @@ Status DecodeLabels(const Topology& topo, const uint8_t* data, size_t size, uint
 // disp holds frames x clusters x 3 integers (multiples of nothing: already
 // divided by the displacement step), frame 0 being the first compensated
 // frame. Coded per cluster along time with a second-order predictor
-// (2 d_{t-1} - d_{t-2}), which follows smooth motion.
-std::vector<uint8_t> EncodeDisplacements(const std::vector<int32_t>& disp, uint32_t frames,
-                                         uint32_t clusters);
+// (2 d_{t-1} - d_{t-2}), which follows smooth motion. kInvalidArgument when
+// a value lies beyond [INT32_MIN / 2, INT32_MAX / 2] or its residual beyond
+// an int32 (the decoder would give other values).
+StatusOr<std::vector<uint8_t>> EncodeDisplacements(const std::vector<int32_t>& disp,
+                                                   uint32_t frames, uint32_t clusters);
 Status DecodeDisplacements(const uint8_t* data, size_t size, uint32_t frames, uint32_t clusters,
                            std::vector<int32_t>* disp);
 

@@ -40,7 +40,9 @@ TEST(SideInfo, DisplacementsRoundTrip) {
   const uint32_t frames = 17, clusters = 5;
   std::vector<int32_t> disp(frames * clusters * 3);
   for (auto& x : disp) x = d(rng);
-  auto bytes = EncodeDisplacements(disp, frames, clusters);
+  auto encoded = EncodeDisplacements(disp, frames, clusters);
+  ASSERT_TRUE(encoded.ok()) << encoded.status().ToString();
+  const std::vector<uint8_t>& bytes = *encoded;
   std::vector<int32_t> back;
   ASSERT_TRUE(DecodeDisplacements(bytes.data(), bytes.size(), frames, clusters, &back).ok());
   EXPECT_EQ(back, disp);

@@ -156,7 +156,7 @@ TEST(DisplacementSyntax, RoundTripsSmoothAndExtreme) {
   const uint32_t frames = 23, clusters = 4;
   std::vector<int32_t> disp(size_t(frames) * clusters * 3);
   // The extremes (cluster 2) stay where the residuals fit an int32: the
-  // encoder clamps larger ones, which then do not decode to the input.
+  // encoder refuses larger ones (DisplacementSyntax.BeyondTheRangeIsRefused).
   std::uniform_int_distribution<int32_t> noise(-50, 50), wide(INT32_MIN / 4, INT32_MAX / 4);
   for (uint32_t t = 0; t < frames; ++t) {
     for (uint32_t c = 0; c < clusters; ++c) {
@@ -170,11 +170,41 @@ TEST(DisplacementSyntax, RoundTripsSmoothAndExtreme) {
       }
     }
   }
-  const std::vector<uint8_t> bytes = EncodeDisplacements(disp, frames, clusters);
+  auto encoded = EncodeDisplacements(disp, frames, clusters);
+  ASSERT_TRUE(encoded.ok()) << encoded.status().ToString();
+  const std::vector<uint8_t>& bytes = *encoded;
   std::vector<int32_t> back;
   ASSERT_TRUE(DecodeDisplacements(bytes.data(), bytes.size(), frames, clusters, &back).ok());
   EXPECT_EQ(back, disp);
   EXPECT_FALSE(DecodeDisplacements(bytes.data(), bytes.size() / 2, frames, clusters, &back).ok());
+}
+
+// A displacement the decoder would refuse, or a residual beyond an int32
+// (which the encoder once clamped, so that the stream decoded to other
+// values), is an error of the encoder, not a stream.
+TEST(DisplacementSyntax, BeyondTheRangeIsRefused) {
+  const uint32_t clusters = 1;
+  // [t][a]: each case one axis; the others 0.
+  const std::vector<std::vector<int32_t>> bad = {
+      {INT32_MAX / 2 + 1, 0, 0},                                // beyond the decoder's bound
+      {0, 0, INT32_MIN / 2 - 1},                                // below it
+      {INT32_MAX / 2, 0, 0, INT32_MIN / 2, 0, 0},               // residual -3/2 2^31
+      {0, 0, 0, INT32_MAX / 2, 0, 0, -(INT32_MAX / 2), 0, 0}};  // pred 2^31, residual -3/2 2^31
+  for (const std::vector<int32_t>& disp : bad) {
+    auto encoded = EncodeDisplacements(disp, uint32_t(disp.size() / 3), clusters);
+    ASSERT_FALSE(encoded.ok()) << "frames " << disp.size() / 3;
+    EXPECT_EQ(encoded.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(encoded.status().message().find("beyond the format's range"), std::string::npos)
+        << encoded.status().message();
+  }
+  // The bounds themselves are coded, and decode to the input.
+  const std::vector<int32_t> edge = {INT32_MAX / 2, INT32_MIN / 2, 0,
+                                     INT32_MAX / 2, INT32_MIN / 2, 0};
+  auto encoded = EncodeDisplacements(edge, 2, clusters);
+  ASSERT_TRUE(encoded.ok()) << encoded.status().ToString();
+  std::vector<int32_t> back;
+  ASSERT_TRUE(DecodeDisplacements(encoded->data(), encoded->size(), 2, clusters, &back).ok());
+  EXPECT_EQ(back, edge);
 }
 
 TEST(DisplacementSyntax, FixedStreamDecodes) {
@@ -187,7 +217,9 @@ TEST(DisplacementSyntax, FixedStreamDecodes) {
   const std::vector<uint8_t> fixed = {0x00, 0xa9, 0xd6, 0xac, 0x88, 0x17, 0x10, 0x79,
                                       0x82, 0x69, 0xaf, 0xce, 0x98, 0x77, 0xf8, 0x77,
                                       0xfd, 0x16, 0x27, 0xe0, 0x00, 0x00};
-  const std::vector<uint8_t> bytes = EncodeDisplacements(disp, frames, clusters);
+  auto encoded = EncodeDisplacements(disp, frames, clusters);
+  ASSERT_TRUE(encoded.ok()) << encoded.status().ToString();
+  const std::vector<uint8_t>& bytes = *encoded;
   EXPECT_EQ(bytes, fixed) << AsLiteral(bytes);
   std::vector<int32_t> back;
   ASSERT_TRUE(DecodeDisplacements(fixed.data(), fixed.size(), frames, clusters, &back).ok());
