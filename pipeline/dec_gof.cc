@@ -142,10 +142,8 @@ Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_bou
   // Dequantized as each sample is decoded, straight into the coefficients:
   // no GOF-sized buffer of quantized values to write and read back.
   const bool partial = (first > 0 || end < g.n) && h.corr_size == 0;
-  out->first = partial ? first : 0;
-  out->end = partial ? std::min(end, g.n) : g.n;
   const std::vector<uint32_t> counts =
-      partial ? SamplesNeeded(g.layout, out->first, out->end) : std::vector<uint32_t>();
+      partial ? SamplesNeeded(g.layout, first, std::min(end, g.n)) : std::vector<uint32_t>();
   CoefficientCoder coder(ctx.topo, cfg.predictor, ctx.kernels);
   MCW_RETURN_IF_ERROR(coder.Decode(g.layout.subbands, h.coef, h.coef_size, g.coeff.data(),
                                    g.steps.data(), partial ? counts.data() : nullptr));

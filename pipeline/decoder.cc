@@ -101,7 +101,7 @@ class McwReader final : public FrameReader {
         continue;
       }
       const uint32_t stop = std::min(end, cfg.gof_first(g) + cfg.gof_frames(g));
-      if (f == first && Seeking(g, f, stop, end)) {
+      if (f == first && ReadsPartOfOneGof(g, f, stop, end)) {
         MCW_RETURN_IF_ERROR(DecodePart(g, f, stop, out + size_t(f - first) * lanes));
         f = stop;
         continue;
@@ -166,7 +166,7 @@ class McwReader final : public FrameReader {
     return s.ok() ? s : GofError(g, s);
   }
 
-  // Rebuilds frames [a, b) of a parsed GOF (within [cur.first, cur.end))
+  // Rebuilds frames [a, b) of a parsed GOF (within the range DecodeGof was given)
   // into `frames` ((b - a) x lanes floats): wavelet reconstruction, then the
   // correction layer (or the plain grid). Errors are the caller's to place
   // (GofError).
@@ -309,7 +309,7 @@ class McwReader final : public FrameReader {
   // A read of part of GOF g alone (frames [f, stop), the whole read), not
   // cached, by a reader opened with DecodeOptions::partial_reads: decodes
   // only what those frames need (DecodePart) and caches nothing.
-  bool Seeking(uint32_t g, uint32_t f, uint32_t stop, uint32_t end) const {
+  bool ReadsPartOfOneGof(uint32_t g, uint32_t f, uint32_t stop, uint32_t end) const {
     const CodecConfig& cfg = c_.header.config;
     return partial_reads_ && stop == end && stop - f < cfg.gof_frames(g) && !Cached(g);
   }
@@ -395,7 +395,7 @@ class McwReader final : public FrameReader {
   std::vector<std::pair<uint32_t, GofFrames>> decoded_;
   std::map<uint32_t, std::vector<int32_t>> keys_;  // decoded key frames kept (KeepKeys)
   int threads_ = 1, batch_ = 1;
-  bool partial_reads_ = false;  // DecodeOptions::partial_reads (Seeking)
+  bool partial_reads_ = false;  // DecodeOptions::partial_reads (ReadsPartOfOneGof)
   tbb::task_arena
       arena_;  // initialized in Open to threads_: every parallel part of decoding runs in it
 };

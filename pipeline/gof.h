@@ -176,16 +176,13 @@ struct ParsedGof {
   GofData data;
   std::vector<uint8_t> corrections;  // owned copy (the payload is not kept)
   size_t corrections_size = 0;
-  // The frames [first, end) that data.coeff rebuilds (the whole GOF unless
-  // fewer were asked of DecodeGof): rebuild no others from it.
-  uint32_t first = 0, end = 0;
   uint64_t key_bytes = 0, label_bytes = 0, disp_bytes = 0, coef_bytes = 0;
 };
 // `decoded_key`: the GOF's key frame if the caller already decoded it (from
 // this chunk), else null. With [first, end) narrower than the GOF, only the
 // coefficients those frames need are decoded (SamplesNeeded; the others are
 // zero), unless the GOF has a correction layer (one stream over all its
-// frames): out->first and out->end say which frames the result rebuilds.
+// frames): then the whole GOF. Rebuild only frames [first, end) from it.
 Status DecodeGof(const CodecContext& ctx, uint32_t expected_n, bool expected_boundary,
                  const uint8_t* payload, size_t size, const int32_t* decoded_key, ParsedGof* out,
                  uint32_t first = 0, uint32_t end = UINT32_MAX);
